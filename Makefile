@@ -1,0 +1,28 @@
+# Two commands set everything up on a fresh machine:
+#   make run   create .venv, install ptmsim, run the main job on the embedded default
+#   make test  create the same .venv and run the whole suite
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+
+.PHONY: run test venv clean
+
+venv: $(STAMP)
+
+# The stamp depends on pyproject.toml so a changed dependency list reinstalls.
+$(STAMP): pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "ptmsim needs Python >= 3.11; set PYTHON=...")'
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@touch $@
+
+run: $(STAMP)
+	$(BIN)/ptmsim report --out reports/latest
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+clean:
+	rm -rf $(VENV) reports/latest .pytest_cache .hypothesis

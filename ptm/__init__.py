@@ -1,0 +1,37 @@
+"""ptm: the domain. The `Ptm` container, `.ptm` / `.lp` I/O, fitting, the
+float64 reference relighting, synthetic captures.
+
+Knows nothing of fixed point; imports only numpy and Pillow.
+"""
+
+from ._atomic import atomic_directory, atomic_path, atomic_write_bytes
+from ._container import N_COEFFS, TERM_NAMES, Ptm
+from ._errors import PtmError
+from ._fit import MAX_CONDITION, Capture, FloatPtm, LightSolver, fit, fit_ptm, light_terms, load_capture, quantise
+from ._lp import LightSet, parse_lp, read_lp, write_lp
+from ._ptmfile import (
+    READABLE_FORMATS,
+    VERSIONS,
+    WRITABLE_FORMATS,
+    JpegHeader,
+    PtmHeader,
+    canonical_format,
+    encode_ptm,
+    parse_ptm,
+    read_ptm,
+    read_ptm_header,
+    write_ptm,
+)
+from ._relight import PROFILES, Relighting, evaluate_polynomial, parse_light, relight
+from ._synth import Surface, dome_lights, render_capture, shadow_mask, synth_capture, synth_surface, write_capture
+
+__all__ = [
+    "N_COEFFS", "TERM_NAMES", "Ptm", "PtmError",
+    "atomic_directory", "atomic_path", "atomic_write_bytes",
+    "Capture", "FloatPtm", "LightSolver", "MAX_CONDITION", "fit", "fit_ptm", "light_terms", "load_capture", "quantise",
+    "LightSet", "parse_lp", "read_lp", "write_lp",
+    "READABLE_FORMATS", "VERSIONS", "WRITABLE_FORMATS", "JpegHeader", "PtmHeader", "canonical_format",
+    "encode_ptm", "parse_ptm", "read_ptm", "read_ptm_header", "write_ptm",
+    "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight",
+    "Surface", "dome_lights", "render_capture", "shadow_mask", "synth_capture", "synth_surface", "write_capture",
+]

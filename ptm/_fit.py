@@ -1,0 +1,255 @@
+"""Fitting PTMs to photographs (the seed's "Fitting PTMs to image data").
+
+Least squares in the L2 norm by SVD: the pseudo-inverse of the light matrix
+is computed once per light set and applied to every texel. The work runs in
+row bands, so memory is bounded by one band of every image in float64 plus
+the float coefficients, never the whole capture in float.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ._container import N_COEFFS, Ptm
+from ._errors import PtmError
+from ._lp import LightSet, read_lp
+
+__all__ = [
+    "Capture",
+    "load_capture",
+    "light_terms",
+    "LightSolver",
+    "FloatPtm",
+    "fit",
+    "quantise",
+    "fit_ptm",
+    "MAX_CONDITION",
+]
+
+#: Light sets whose light matrix is worse conditioned than this are refused:
+#: the coefficients they give are dominated by noise.
+MAX_CONDITION = 1e8
+#: Bytes of float64 image data one band may hold.
+_BAND_BYTES = 64 << 20
+
+
+def light_terms(lu, lv) -> np.ndarray:
+    """The six light terms ``(lu^2, lv^2, lu*lv, lu, lv, 1)`` stacked on a new last axis."""
+    lu = np.asarray(lu, dtype=np.float64)
+    lv = np.asarray(lv, dtype=np.float64)
+    lu, lv = np.broadcast_arrays(lu, lv)
+    return np.stack([lu * lu, lv * lv, lu * lv, lu, lv, np.ones_like(lu)], axis=-1)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Capture:
+    """Photographs under known lights: ``images`` uint8 (N, H, W, 3), top-down."""
+
+    images: np.ndarray
+    lights: LightSet
+
+    def __post_init__(self) -> None:
+        im = self.images
+        if im.dtype != np.uint8 or im.ndim != 4 or im.shape[3] != 3:
+            raise PtmError(f"must be uint8 (N, H, W, 3), got {im.dtype} {im.shape}", field="images")
+        if im.shape[0] != len(self.lights):
+            raise PtmError(f"{im.shape[0]} images but {len(self.lights)} lights", field="images")
+
+
+def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress: bool = False) -> Capture:
+    """Load the images an `.lp` file names (paths relative to its folder).
+
+    Images are held as uint8; when they would take more than ``memmap_above``
+    bytes they go to an anonymous temporary file mapped into memory, so a
+    capture larger than RAM still fits band by band.
+    """
+    from PIL import Image
+
+    lp_path = Path(lp_path)
+    lights = read_lp(lp_path)
+    if lights.paths is None:
+        raise PtmError("a bare 'x y z' list names no images; a capture needs 'path x y z' lines", file=str(lp_path))
+    files = [lp_path.parent / p for p in lights.paths]
+    images = None
+    it = range(len(files))
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(it, desc="loading images", unit="img", leave=False)
+    for i in it:
+        try:
+            with Image.open(files[i]) as im:
+                arr = np.asarray(im.convert("RGB"), dtype=np.uint8)
+        except FileNotFoundError:
+            raise PtmError(f"image {lights.paths[i]!r} (light {i + 1}) not found", file=str(lp_path)) from None
+        except Exception as e:  # Pillow's errors for unreadable images vary
+            raise PtmError(f"image {lights.paths[i]!r} cannot be read: {e}", file=str(lp_path)) from None
+        if images is None:
+            shape = (len(files),) + arr.shape
+            if np.prod(shape) > memmap_above:
+                images = np.memmap(tempfile.TemporaryFile(), dtype=np.uint8, mode="w+", shape=shape)
+            else:
+                images = np.empty(shape, dtype=np.uint8)
+        elif arr.shape != images.shape[1:]:
+            raise PtmError(f"image {lights.paths[i]!r} is {arr.shape[1]}x{arr.shape[0]}, the first is "
+                           f"{images.shape[2]}x{images.shape[1]}", file=str(lp_path))
+        images[i] = arr
+    return Capture(images, lights)
+
+
+class LightSolver:
+    """The SVD pseudo-inverse of one light set's matrix, computed once.
+
+    ``pinv`` is (6, N): coefficients = pinv @ observations.
+    """
+
+    def __init__(self, lu, lv) -> None:
+        lu = np.asarray(lu, dtype=np.float64).reshape(-1)
+        lv = np.asarray(lv, dtype=np.float64).reshape(-1)
+        n = lu.size
+        if n < N_COEFFS:
+            raise PtmError(f"{n} lights cannot determine 6 coefficients; at least 6 are needed", field="lights")
+        if not (np.all(np.isfinite(lu)) and np.all(np.isfinite(lv))):
+            raise PtmError("light directions must be finite", field="lights")
+        a = light_terms(lu, lv)
+        u, s, vt = np.linalg.svd(a, full_matrices=False)
+        self.singular_values = s
+        self.condition = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+        if not self.condition <= MAX_CONDITION:
+            raise PtmError(
+                f"the {n} lights are rank-deficient for a biquadratic fit (condition number "
+                f"{self.condition:.3g} > {MAX_CONDITION:.0e}); the lights need to spread in both lu and lv",
+                field="lights",
+            )
+        self.pinv = (vt.T / s) @ u.T
+        self.matrix = a
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class FloatPtm:
+    """A fitted PTM before quantisation (float64, top-down).
+
+    LRGB: ``coeffs`` (H, W, 6) luminance polynomial in 0..255 units with
+    ``L(0, 0)`` normalised near 255, ``rgb`` (H, W, 3) float colour.
+    RGB: ``coeffs`` (H, W, 3, 6), one polynomial per channel, ``rgb`` None.
+    """
+
+    coeffs: np.ndarray
+    rgb: np.ndarray | None
+
+    @property
+    def kind(self) -> str:
+        return "LRGB" if self.coeffs.ndim == 3 else "RGB"
+
+
+def fit(
+    images: np.ndarray,
+    lights: LightSet,
+    kind: str = "LRGB",
+    *,
+    band_rows: int | None = None,
+    progress: bool = False,
+) -> FloatPtm:
+    """Fit a PTM to ``images`` ((N, H, W, 3), uint8 photographs or float
+    values on the same 0..255 scale) taken under ``lights``.
+
+    Every channel of every texel gets its least-squares polynomial
+    ``c_c = pinv @ I_c``. RGB PTMs keep these. LRGB PTMs are derived from
+    them by ptmsim's convention (docs/fitting.md):
+
+    - luminance per image ``Y = (R + G + B) / 3``, fitted ``y = mean_c c_c``;
+    - chroma ``k_c = sum_i I_c,i / sum_i Y_i`` (1 where the texel is never lit),
+      so the model is ``I_c(l) = k_c * y(l)``;
+    - a per-texel normaliser ``n = clip(y(0, 0), 1, 255 / max_c k_c)``;
+    - ``L = 255 * y / n`` and ``rgb_c = k_c * n``.
+
+    So ``rgb * L / 255 = k_c * y`` for any n, and L(0, 0) is 255 exactly
+    unless the texel is dark overhead (n = 1) or so bright and saturated that
+    the colour would leave 0..255 (then L(0, 0) > 255, as in HP's files).
+    """
+    kind = kind.upper()
+    if kind not in ("LRGB", "RGB"):
+        raise PtmError(f"kind must be LRGB or RGB, got {kind!r}", field="kind")
+    if images.dtype.kind not in "uif" or images.ndim != 4 or images.shape[3] != 3:
+        raise PtmError(f"images must be real (N, H, W, 3), got {images.dtype} {images.shape}", field="images")
+    n, h, w, _ = images.shape
+    if n != len(lights):
+        raise PtmError(f"{n} images but {len(lights)} lights", field="images")
+    solver = LightSolver(lights.lu, lights.lv)
+    if band_rows is None:
+        band_rows = max(1, _BAND_BYTES // max(1, n * w * 3 * 8))
+    chan = np.empty((h, w, 3, N_COEFFS), dtype=np.float64)
+    sums = np.empty((h, w, 3), dtype=np.float64)
+    bands = range(0, h, band_rows)
+    if progress:
+        from tqdm import tqdm
+
+        bands = tqdm(bands, desc="fitting", unit="band", leave=False)
+    for r0 in bands:
+        r1 = min(h, r0 + band_rows)
+        x = np.asarray(images[:, r0:r1], dtype=np.float64).reshape(n, -1)
+        c = solver.pinv @ x  # (6, band texels * 3)
+        chan[r0:r1] = c.T.reshape(r1 - r0, w, 3, N_COEFFS)
+        sums[r0:r1] = x.sum(axis=0).reshape(r1 - r0, w, 3)
+    if kind == "RGB":
+        return FloatPtm(chan, None)
+    y = chan.mean(axis=2)
+    sum_y = sums.mean(axis=2, keepdims=True)
+    chroma = np.divide(sums, sum_y, out=np.ones_like(sums), where=sum_y > 0)
+    norm = np.clip(y[..., 5], 1.0, 255.0 / chroma.max(axis=2))
+    return FloatPtm(255.0 * y / norm[..., None], chroma * norm[..., None])
+
+
+def quantise(f: FloatPtm, *, pow2_scale: bool = False) -> Ptm:
+    """Quantise float coefficients to 8 bits with per-coefficient scale and bias.
+
+    For each coefficient i (over all texels and channels): ``scale = (max -
+    min) / 255`` (rounded up to a power of two with ``pow2_scale``, as HP's
+    own files use), integer ``bias = ceil(-0.5 - min / scale)``, and ``raw =
+    round_half_up(a / scale + bias)``. That bias is the one integer that keeps
+    both ends inside 0..255 after rounding, so no value is clipped and every
+    coefficient is within half a step (scale / 2) of its float value. A
+    constant plane v (span below 2^-24 of its magnitude) gets ``scale = |v| /
+    255`` (1 when v = 0) and bias 0 (255 when v < 0), which represents it
+    exactly. The colour bytes are ``round_half_up`` of the float
+    colour clipped to 0..255.
+    """
+    coeffs = f.coeffs
+    flat = coeffs.reshape(-1, N_COEFFS)
+    if not np.all(np.isfinite(flat)):
+        raise PtmError("coefficients must be finite", field="coeffs")
+    lo, hi = flat.min(axis=0), flat.max(axis=0)
+    scale = np.empty(N_COEFFS)
+    bias = np.empty(N_COEFFS, dtype=np.int64)
+    for i in range(N_COEFFS):
+        magnitude = max(abs(lo[i]), abs(hi[i]))
+        # A span below float32 resolution of the values is float noise on a
+        # constant plane; treating it as a range would give an absurd bias.
+        constant = hi[i] - lo[i] <= magnitude * 2.0**-24
+        if constant:
+            s = magnitude / 255.0 if magnitude > 0 else 1.0
+        else:
+            s = (hi[i] - lo[i]) / 255.0
+        if pow2_scale:
+            s = 2.0 ** np.ceil(np.log2(s))
+        scale[i] = s
+        if constant:  # raw 255 (or 0 for a negative plane) with bias 0 (or 255)
+            bias[i] = 0 if lo[i] >= 0 else 255
+        else:
+            bias[i] = int(np.ceil(-0.5 - lo[i] / s))
+    raw = np.floor(coeffs / scale + bias + 0.5)
+    # Float rounding can put an end value a hair outside 0..255.
+    raw = np.clip(raw, 0, 255).astype(np.uint8)
+    rgb = None
+    if f.rgb is not None:
+        rgb = np.clip(np.floor(f.rgb + 0.5), 0, 255).astype(np.uint8)
+    return Ptm(coeffs=raw, rgb=rgb, scale=scale, bias=bias)
+
+
+def fit_ptm(capture: Capture, kind: str = "LRGB", *, pow2_scale: bool = False, progress: bool = False) -> Ptm:
+    """Fit and quantise in one step."""
+    return quantise(fit(capture.images, capture.lights, kind, progress=progress), pow2_scale=pow2_scale)

@@ -1,0 +1,538 @@
+"""Reading and writing HP `.ptm` files.
+
+Follows ``shared/notes/ptm-file-format.md`` (HPL-2001-104 v1.2 as real files
+and open readers have it). Payload rows are stored bottom-up; the flip to
+ptmsim's top-down arrays happens here and nowhere else.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import re
+from pathlib import Path
+
+import numpy as np
+
+from ._atomic import atomic_write_bytes
+from ._container import N_COEFFS, Ptm
+from ._errors import PtmError
+
+__all__ = [
+    "VERSIONS",
+    "READABLE_FORMATS",
+    "WRITABLE_FORMATS",
+    "PtmHeader",
+    "JpegHeader",
+    "read_ptm",
+    "parse_ptm",
+    "read_ptm_header",
+    "write_ptm",
+    "encode_ptm",
+    "canonical_format",
+]
+
+VERSIONS = ("PTM_1.0", "PTM_1.1", "PTM_1.2")
+LRGB = "PTM_FORMAT_LRGB"
+RGB = "PTM_FORMAT_RGB"
+JPEG_LRGB = "PTM_FORMAT_JPEG_LRGB"
+JPEG_RGB = "PTM_FORMAT_JPEG_RGB"
+READABLE_FORMATS = (LRGB, RGB, JPEG_LRGB, JPEG_RGB)
+WRITABLE_FORMATS = READABLE_FORMATS
+# Named by HPL-2001-104 but with no public byte layout, decoder or sample.
+_UNSUPPORTED = {
+    "PTM_FORMAT_LUM": "no public reader decodes it and its layout is unverified",
+    "PTM_FORMAT_PTM_LUT": "its palette layout is not public",
+    "PTM_FORMAT_PTM_C_LUT": "its palette layout is not public",
+    "PTM_FORMAT_JPEGLS_RGB": "JPEG-LS decoding is not supported",
+    "PTM_FORMAT_JPEGLS_LRGB": "JPEG-LS decoding is not supported",
+}
+_PLANES = {JPEG_LRGB: 9, JPEG_RGB: 18}
+# Guards against absurd headers before any payload is touched.
+_MAX_DIM = 1 << 20
+_MAX_HEADER_LINE = 1 << 16
+_INT_RE = re.compile(r"^[+-]?[0-9]+$")
+_FLOAT_RE = re.compile(r"^[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?$")
+
+
+@dataclasses.dataclass(frozen=True)
+class JpegHeader:
+    """The eight extra header lines of the JPEG formats (one entry per plane)."""
+
+    quality: int
+    transforms: tuple[int, ...]
+    motion_x: tuple[int, ...]
+    motion_y: tuple[int, ...]
+    order: tuple[int, ...]
+    refs: tuple[int, ...]
+    sizes: tuple[int, ...]
+    side_sizes: tuple[int, ...]
+
+
+@dataclasses.dataclass(frozen=True)
+class PtmHeader:
+    """Everything before the payload, plus where the payload's parts lie."""
+
+    version: str
+    format: str
+    width: int
+    height: int
+    scale: tuple[float, ...]
+    bias: tuple[int, ...]
+    payload_offset: int
+    file_size: int
+    jpeg: JpegHeader | None = None
+
+    @property
+    def kind(self) -> str:
+        return "RGB" if self.format in (RGB, JPEG_RGB) else "LRGB"
+
+    def layout(self) -> list[tuple[str, int, int]]:
+        """(part name, byte offset, byte length) for every part of the payload."""
+        h, w, off = self.height, self.width, self.payload_offset
+        n = w * h
+        if self.format == LRGB and self.version == "PTM_1.2":
+            return [("coefficients a0..a5 (6 bytes/texel)", off, 6 * n), ("R,G,B (3 bytes/texel)", off + 6 * n, 3 * n)]
+        if self.format == LRGB:
+            return [("a0..a5,R,G,B interleaved (9 bytes/texel)", off, 9 * n)]
+        if self.format == RGB:
+            return [(f"{c} coefficients a0..a5 (6 bytes/texel)", off + i * 6 * n, 6 * n) for i, c in enumerate("RGB")]
+        parts = []
+        names = _plane_names(self.format)
+        for k, name in enumerate(names):
+            parts.append((f"plane {k} {name} JPEG", off, self.jpeg.sizes[k]))
+            off += self.jpeg.sizes[k]
+            if self.jpeg.side_sizes[k]:
+                parts.append((f"plane {k} {name} side records", off, self.jpeg.side_sizes[k]))
+            off += self.jpeg.side_sizes[k]
+        return parts
+
+
+def _plane_names(fmt: str) -> list[str]:
+    coeffs = [f"a{i}" for i in range(N_COEFFS)]
+    if fmt == JPEG_LRGB:
+        return coeffs + ["R", "G", "B"]
+    return [f"{c}.{a}" for c in "RGB" for a in coeffs]
+
+
+def canonical_format(name: str) -> str:
+    """Accept ``LRGB`` or ``PTM_FORMAT_LRGB`` (any case); return the file's spelling."""
+    upper = str(name).upper()
+    full = upper if upper.startswith("PTM_FORMAT_") else f"PTM_FORMAT_{upper}"
+    if full in READABLE_FORMATS:
+        return full
+    if full in _UNSUPPORTED:
+        raise PtmError(f"{full} is not supported: {_UNSUPPORTED[full]}", field="format")
+    raise PtmError(f"unknown format {name!r}; choose one of {', '.join(READABLE_FORMATS)}", field="format")
+
+
+# ---------------------------------------------------------------------------
+# Reading
+# ---------------------------------------------------------------------------
+class _Lines:
+    """Header lines of a byte string, consuming exactly one newline per line."""
+
+    def __init__(self, data: bytes) -> None:
+        self.data = data
+        self.pos = 0
+        self.lineno = 0
+
+    def next(self, field: str) -> tuple[list[str], int]:
+        start = self.pos
+        end = self.data.find(b"\n", start, start + _MAX_HEADER_LINE)
+        self.lineno += 1
+        if end < 0:
+            raise PtmError("header ends before this line is complete (truncated file?)",
+                           field=field, offset=start, line=self.lineno)
+        raw = self.data[start:end]
+        self.pos = end + 1
+        try:
+            text = raw.decode("ascii")
+        except UnicodeDecodeError:
+            raise PtmError("header line is not ASCII text", field=field, offset=start, line=self.lineno) from None
+        # The note allows one optional space before each newline and CRLF endings.
+        return text.split(), start
+
+
+def _parse_ints(tokens, count, field, offset, line) -> tuple[int, ...]:
+    if len(tokens) != count:
+        raise PtmError(f"expected {count} integer(s), found {len(tokens)} token(s): {' '.join(tokens)[:80]!r}",
+                       field=field, offset=offset, line=line)
+    out = []
+    for t in tokens:
+        if _INT_RE.match(t):
+            out.append(int(t))
+        elif _FLOAT_RE.match(t) and float(t).is_integer():
+            out.append(int(float(t)))  # some writers print integral biases as floats
+        else:
+            raise PtmError(f"{t[:40]!r} is not an integer", field=field, offset=offset, line=line)
+    return tuple(out)
+
+
+def _parse_floats(tokens, count, field, offset, line) -> tuple[float, ...]:
+    if len(tokens) != count:
+        raise PtmError(f"expected {count} numbers, found {len(tokens)} token(s)", field=field, offset=offset, line=line)
+    out = []
+    for t in tokens:
+        if not _FLOAT_RE.match(t):
+            raise PtmError(f"{t[:40]!r} is not a finite number", field=field, offset=offset, line=line)
+        v = float(t)
+        if not np.isfinite(v):
+            raise PtmError(f"{t[:40]!r} is not finite", field=field, offset=offset, line=line)
+        out.append(v)
+    return tuple(out)
+
+
+def _parse_header(data: bytes) -> PtmHeader:
+    lines = _Lines(data)
+    toks, off = lines.next("version")
+    if len(toks) != 1 or toks[0] not in VERSIONS:
+        raise PtmError(f"expected one of {', '.join(VERSIONS)}, found {' '.join(toks)[:40]!r}",
+                       field="version", offset=off, line=lines.lineno)
+    version = toks[0]
+    toks, off = lines.next("format")
+    if len(toks) != 1:
+        raise PtmError(f"expected one format name, found {len(toks)} tokens", field="format", offset=off, line=lines.lineno)
+    fmt = toks[0]
+    if fmt in _UNSUPPORTED:
+        raise PtmError(f"{fmt} is not supported: {_UNSUPPORTED[fmt]}", field="format", offset=off, line=lines.lineno)
+    if fmt not in READABLE_FORMATS:
+        raise PtmError(f"unknown format {fmt[:40]!r}", field="format", offset=off, line=lines.lineno)
+
+    toks, off = lines.next("width")
+    if len(toks) == 2:  # the note allows "w h" on one line
+        width, height = _parse_ints(toks, 2, "width height", off, lines.lineno)
+    else:
+        (width,) = _parse_ints(toks, 1, "width", off, lines.lineno)
+        toks, off2 = lines.next("height")
+        (height,) = _parse_ints(toks, 1, "height", off2, lines.lineno)
+    for name, v in (("width", width), ("height", height)):
+        if not 1 <= v <= _MAX_DIM:
+            raise PtmError(f"{v} is outside the allowed range 1..{_MAX_DIM}", field=name, offset=off)
+
+    toks, off = lines.next("scale")
+    if len(toks) == 2 * N_COEFFS:  # some writers put scales and biases on one line
+        scale = _parse_floats(toks[:N_COEFFS], N_COEFFS, "scale", off, lines.lineno)
+        bias = _parse_ints(toks[N_COEFFS:], N_COEFFS, "bias", off, lines.lineno)
+    else:
+        scale = _parse_floats(toks, N_COEFFS, "scale", off, lines.lineno)
+        toks, off = lines.next("bias")
+        bias = _parse_ints(toks, N_COEFFS, "bias", off, lines.lineno)
+    if any(abs(b) > 2**31 - 1 for b in bias):
+        raise PtmError(f"values must fit in 32 bits, got {list(bias)}", field="bias", offset=off, line=lines.lineno)
+
+    jpeg = None
+    if fmt in _PLANES:
+        n = _PLANES[fmt]
+        fields = {}
+        toks, off = lines.next("compression parameter")
+        (fields["quality"],) = _parse_ints(toks, 1, "compression parameter", off, lines.lineno)
+        for name in ("transforms", "motion_x", "motion_y", "order", "refs", "sizes", "side_sizes"):
+            label = name.replace("_", " ")
+            toks, off = lines.next(label)
+            fields[name] = _parse_ints(toks, n, label, off, lines.lineno)
+            fields[name + "_offset"] = (off, lines.lineno)
+        jpeg = _check_jpeg_header(fields, n)
+
+    header = PtmHeader(version=version, format=fmt, width=width, height=height, scale=scale, bias=bias,
+                       payload_offset=lines.pos, file_size=len(data), jpeg=jpeg)
+    _check_payload_size(header)
+    return header
+
+
+def _check_jpeg_header(f: dict, n: int) -> JpegHeader:
+    def err(name, msg):
+        off, line = f[name + "_offset"]
+        return PtmError(msg, field=name.replace("_", " "), offset=off, line=line)
+
+    for k, t in enumerate(f["transforms"]):
+        if t == 2:
+            raise err("transforms", f"plane {k} uses motion compensation (transform 2), which no public decoder "
+                                    "implements; refusing rather than decoding it wrongly")
+        if t not in (0, 1):
+            raise err("transforms", f"plane {k} has transform {t}; allowed: 0 (none), 1 (inversion), 2 (motion)")
+    for name in ("motion_x", "motion_y"):
+        for k, v in enumerate(f[name]):
+            if v != 0:
+                raise err(name, f"plane {k} has a non-zero motion vector ({v}); motion compensation is not supported")
+    order = f["order"]
+    if sorted(order) != list(range(n)):
+        raise err("order", f"must be a permutation of 0..{n - 1}, got {list(order)}")
+    for k, r in enumerate(f["refs"]):
+        if r == -1:
+            continue
+        if not 0 <= r < n or r == k:
+            raise err("refs", f"plane {k} refers to plane {r}; allowed: -1 or another plane 0..{n - 1}")
+        if order[r] >= order[k]:
+            raise err("refs", f"plane {k} refers to plane {r}, which is decoded after it (order {order[r]} >= {order[k]})")
+    for k, s in enumerate(f["sizes"]):
+        if s <= 0:
+            raise err("sizes", f"plane {k} has compressed size {s}; it must be positive")
+    for k, s in enumerate(f["side_sizes"]):
+        if s < 0 or s % 5:
+            raise err("side_sizes", f"plane {k} has side-information size {s}; it must be a non-negative multiple of 5")
+    return JpegHeader(**{k: v for k, v in f.items() if not k.endswith("_offset")})
+
+
+def _raw_payload_bytes(fmt: str, w: int, h: int) -> int:
+    return (9 if fmt == LRGB else 18) * w * h
+
+
+def _check_payload_size(hd: PtmHeader) -> None:
+    """Refuse, before allocating, a payload the file cannot hold."""
+    have = hd.file_size - hd.payload_offset
+    if hd.jpeg is None:
+        need = _raw_payload_bytes(hd.format, hd.width, hd.height)
+        if have < need:
+            raise PtmError(f"payload truncated: {hd.width}x{hd.height} {hd.format} needs {need} bytes after the "
+                           f"header, the file has {have}", field="payload", offset=hd.file_size)
+        if have > need:
+            raise PtmError(f"{have - need} unexpected bytes after the {need}-byte payload",
+                           field="payload", offset=hd.payload_offset + need)
+        return
+    total = hd.payload_offset + sum(hd.jpeg.sizes) + sum(hd.jpeg.side_sizes)
+    if total != hd.file_size:
+        raise PtmError(f"header length {hd.payload_offset} + compressed sizes {sum(hd.jpeg.sizes)} + side sizes "
+                       f"{sum(hd.jpeg.side_sizes)} = {total} bytes, but the file has {hd.file_size}",
+                       field="sizes", offset=min(total, hd.file_size))
+    # A baseline JPEG spends at least two bits (DC difference and end of block)
+    # on every 8x8 block, so a stream shorter than that cannot hold the plane.
+    min_stream = -(-((-(-hd.width // 8)) * (-(-hd.height // 8)) * 2) // 8)
+    off = hd.payload_offset
+    for k, s in enumerate(hd.jpeg.sizes):
+        if s < min_stream:
+            raise PtmError(f"plane {k}: a {s}-byte JPEG stream cannot hold a {hd.width}x{hd.height} plane "
+                           f"(at least {min_stream} bytes)", field="sizes", offset=off)
+        off += s + hd.jpeg.side_sizes[k]
+
+
+def read_ptm_header(path: str | Path) -> PtmHeader:
+    """Parse and check only the header of a `.ptm` file."""
+    data = _read_file(path)
+    try:
+        return _parse_header(data)
+    except PtmError as e:
+        raise e.with_file(str(path)) from None
+
+
+def read_ptm(path: str | Path) -> Ptm:
+    """Read a `.ptm` file into a top-down `Ptm`; any malformation raises `PtmError`."""
+    data = _read_file(path)
+    try:
+        return parse_ptm(data)
+    except PtmError as e:
+        raise e.with_file(str(path)) from None
+
+
+def _read_file(path) -> bytes:
+    try:
+        return Path(path).read_bytes()
+    except OSError as e:
+        raise PtmError(f"cannot read: {e.strerror or e}", file=str(path)) from None
+
+
+def parse_ptm(data: bytes) -> Ptm:
+    """Decode the bytes of a `.ptm` file."""
+    hd = _parse_header(data)
+    w, h, off = hd.width, hd.height, hd.payload_offset
+    payload = np.frombuffer(data, dtype=np.uint8, offset=off)
+    n = w * h
+    if hd.format == LRGB and hd.version == "PTM_1.2":
+        coeffs = payload[: 6 * n].reshape(h, w, 6)[::-1]
+        rgb = payload[6 * n: 9 * n].reshape(h, w, 3)[::-1]
+    elif hd.format == LRGB:  # 1.0 / 1.1: a0..a5, R, G, B interleaved per texel
+        texels = payload[: 9 * n].reshape(h, w, 9)[::-1]
+        coeffs, rgb = texels[..., :6], texels[..., 6:]
+    elif hd.format == RGB:
+        coeffs = payload[: 18 * n].reshape(3, h, w, 6)[:, ::-1].transpose(1, 2, 0, 3)
+        rgb = None
+    else:
+        planes = _decode_jpeg_planes(data, hd)  # (n, h, w), top-down
+        if hd.format == JPEG_LRGB:
+            coeffs = planes[:6].transpose(1, 2, 0)
+            rgb = planes[6:].transpose(1, 2, 0)
+        else:
+            coeffs = planes.reshape(3, 6, h, w).transpose(2, 3, 0, 1)
+            rgb = None
+    return Ptm(
+        coeffs=np.ascontiguousarray(coeffs),
+        rgb=None if rgb is None else np.ascontiguousarray(rgb),
+        scale=np.array(hd.scale),
+        bias=np.array(hd.bias, dtype=np.int64),
+        format=hd.format,
+        version=hd.version,
+    )
+
+
+def _decode_jpeg_stream(stream: bytes, w: int, h: int, k: int, offset: int) -> np.ndarray:
+    from PIL import Image
+
+    try:
+        with Image.open(io.BytesIO(stream), formats=["JPEG"]) as im:
+            # Checked from the stream's own header, before any pixel is decoded.
+            if im.size != (w, h) or im.mode != "L":
+                raise PtmError(f"plane {k}: JPEG stream is {im.mode} {im.size[0]}x{im.size[1]}, "
+                               f"expected one-component (L) {w}x{h}", field="plane", offset=offset)
+            im.load()
+            return np.array(im, dtype=np.uint8)
+    except PtmError:
+        raise
+    except Exception as e:  # Pillow reports corrupt streams with many exception types
+        raise PtmError(f"plane {k}: JPEG stream does not decode ({type(e).__name__}: {e})",
+                       field="plane", offset=offset) from None
+
+
+def _decode_jpeg_planes(data: bytes, hd: PtmHeader) -> np.ndarray:
+    jp, w, h = hd.jpeg, hd.width, hd.height
+    n = len(jp.sizes)
+    offsets = []
+    off = hd.payload_offset
+    for k in range(n):
+        offsets.append(off)
+        off += jp.sizes[k] + jp.side_sizes[k]
+    planes: list[np.ndarray | None] = [None] * n
+    for k in sorted(range(n), key=lambda k: jp.order[k]):
+        start = offsets[k]
+        p = _decode_jpeg_stream(data[start: start + jp.sizes[k]], w, h, k, start).reshape(-1)
+        if jp.refs[k] >= 0:
+            r = planes[jp.refs[k]].astype(np.int16)
+            if jp.transforms[k] == 1:
+                r = 255 - r
+            p = ((r + p.astype(np.int16) - 128) % 256).astype(np.uint8)
+        side_off = start + jp.sizes[k]
+        if jp.side_sizes[k]:
+            side = np.frombuffer(data, dtype=np.uint8, count=jp.side_sizes[k], offset=side_off).reshape(-1, 5)
+            idx = (side[:, 0].astype(np.int64) << 24) | (side[:, 1].astype(np.int64) << 16) \
+                | (side[:, 2].astype(np.int64) << 8) | side[:, 3].astype(np.int64)
+            bad = np.flatnonzero(idx >= w * h)
+            if bad.size:
+                raise PtmError(f"plane {k}: side record {bad[0]} indexes texel {idx[bad[0]]}, beyond {w * h} texels",
+                               field="side information", offset=side_off + 5 * int(bad[0]))
+            p = p.copy()
+            p[idx] = side[:, 4]
+        planes[k] = p
+    # Stored bottom-up, like every payload.
+    return np.stack(planes).reshape(n, h, w)[:, ::-1]
+
+
+# ---------------------------------------------------------------------------
+# Writing
+# ---------------------------------------------------------------------------
+def _fmt_float(x: float) -> str:
+    """HP's "2.000000" style when that is exact, else the shortest exact repr."""
+    t = f"{x:f}"
+    return t if float(t) == x else repr(float(x))
+
+
+def _header_text(version, fmt, w, h, scale, bias) -> str:
+    return (f"{version}\n{fmt}\n{w}\n{h}\n"
+            + " ".join(_fmt_float(s) for s in scale) + "\n"
+            + " ".join(str(int(b)) for b in bias) + "\n")
+
+
+def encode_ptm(
+    ptm: Ptm,
+    format: str | None = None,
+    version: str = "PTM_1.2",
+    *,
+    quality: int = 95,
+    predict: bool = True,
+    max_error: int = 8,
+) -> bytes:
+    """The bytes of a `.ptm` file for `ptm`.
+
+    ``format`` defaults to LRGB or RGB to match the PTM. For the JPEG formats,
+    ``quality`` is the JPEG quality (1..100), ``predict`` lets each plane be
+    coded as a residual against an earlier plane (optionally inverted) when
+    that is smaller, and every texel whose decoded value is off by more than
+    ``max_error`` (0..255) is corrected exactly by a side-information record,
+    so the decoded error never exceeds it.
+    """
+    fmt = canonical_format(format or ptm.kind)
+    if version not in VERSIONS:
+        raise PtmError(f"unknown version {version!r}; choose one of {', '.join(VERSIONS)}", field="version")
+    want_kind = "RGB" if fmt in (RGB, JPEG_RGB) else "LRGB"
+    if want_kind != ptm.kind:
+        raise PtmError(f"cannot write an {ptm.kind} PTM as {fmt}", field="format")
+    head = _header_text(version, fmt, ptm.width, ptm.height, ptm.scale, ptm.bias).encode("ascii")
+    up = slice(None, None, -1)  # bottom-up rows in the file
+    if fmt == LRGB and version == "PTM_1.2":
+        body = ptm.coeffs[up].tobytes() + ptm.rgb[up].tobytes()
+    elif fmt == LRGB:
+        body = np.concatenate([ptm.coeffs, ptm.rgb], axis=2)[up].tobytes()
+    elif fmt == RGB:
+        body = np.ascontiguousarray(ptm.coeffs[up].transpose(2, 0, 1, 3)).tobytes()
+    else:
+        if not 1 <= int(quality) <= 100:
+            raise PtmError(f"{quality} is outside 1..100", field="quality")
+        if not 0 <= int(max_error) <= 255:
+            raise PtmError(f"{max_error} is outside 0..255", field="max_error")
+        if fmt == JPEG_LRGB:
+            planes = [ptm.coeffs[..., i] for i in range(6)] + [ptm.rgb[..., c] for c in range(3)]
+        else:
+            planes = [ptm.coeffs[:, :, c, i] for c in range(3) for i in range(6)]
+        planes = [np.ascontiguousarray(p[up]) for p in planes]
+        extra, body = _encode_jpeg_planes(planes, int(quality), predict, int(max_error))
+        head = head + extra
+    return head + body
+
+
+def _jpeg_bytes(plane: np.ndarray, quality: int) -> bytes:
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(plane, mode="L").save(buf, format="JPEG", quality=quality)
+    return buf.getvalue()
+
+
+def _code_plane(target: np.ndarray, ref: np.ndarray | None, quality: int, max_error: int):
+    """Code one bottom-up plane; return (stream, side records, decoded plane)."""
+    if ref is None:
+        stream = _jpeg_bytes(target, quality)
+        decoded = _decode_jpeg_stream(stream, target.shape[1], target.shape[0], -1, 0)
+    else:
+        residual = ((target.astype(np.int16) - ref + 128) % 256).astype(np.uint8)
+        stream = _jpeg_bytes(residual, quality)
+        dec = _decode_jpeg_stream(stream, target.shape[1], target.shape[0], -1, 0)
+        decoded = ((ref.astype(np.int16) + dec - 128) % 256).astype(np.uint8)
+    flat_t, flat_d = target.reshape(-1), decoded.reshape(-1).copy()
+    fix = np.flatnonzero(np.abs(flat_t.astype(np.int16) - flat_d) > max_error)
+    side = np.zeros((fix.size, 5), dtype=np.uint8)
+    for byte in range(4):  # big-endian texel index, as decoders read it
+        side[:, byte] = (fix >> (8 * (3 - byte))) & 0xFF
+    side[:, 4] = flat_t[fix]
+    flat_d[fix] = flat_t[fix]
+    return stream, side.tobytes(), flat_d.reshape(target.shape)
+
+
+def _encode_jpeg_planes(planes, quality, predict, max_error):
+    n = len(planes)
+    streams, sides, refs, transforms, decoded = [], [], [], [], []
+    for k, target in enumerate(planes):
+        best = None
+        candidates = [(-1, 0)] + ([(j, t) for j in range(k) for t in (0, 1)] if predict else [])
+        for j, t in candidates:
+            ref = None if j < 0 else (255 - decoded[j].astype(np.int16) if t else decoded[j].astype(np.int16))
+            stream, side, dec = _code_plane(target, ref, quality, max_error)
+            cost = len(stream) + len(side)
+            if best is None or cost < best[0]:
+                best = (cost, j, t, stream, side, dec)
+        _, j, t, stream, side, dec = best
+        streams.append(stream)
+        sides.append(side)
+        refs.append(j)
+        transforms.append(t)
+        decoded.append(dec)
+
+    def line(vals):
+        return " ".join(str(v) for v in vals) + "\n"
+
+    extra = (f"{quality}\n" + line(transforms) + line([0] * n) + line([0] * n) + line(range(n)) + line(refs)
+             + line(len(s) for s in streams) + line(len(s) for s in sides)).encode("ascii")
+    body = b"".join(s + side for s, side in zip(streams, sides))
+    return extra, body
+
+
+def write_ptm(ptm: Ptm, path: str | Path, format: str | None = None, version: str = "PTM_1.2", **jpeg_options) -> None:
+    """Write `ptm` to `path` atomically (see `encode_ptm` for the options)."""
+    atomic_write_bytes(path, encode_ptm(ptm, format, version, **jpeg_options))

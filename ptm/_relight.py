@@ -1,0 +1,126 @@
+"""The float64 reference relighting, and the viewers' compatibility profiles.
+
+``canonical`` is the truth every fixed-point datapath is measured against.
+``rtiviewer`` and ``jpview`` reproduce what those viewers compute, so a user
+comparing ptmsim against them can tell the arithmetic apart from a bug.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ._container import Ptm
+from ._errors import PtmError
+from ._fit import light_terms
+
+__all__ = ["PROFILES", "Relighting", "relight", "parse_light", "evaluate_polynomial"]
+
+PROFILES = ("canonical", "rtiviewer", "jpview")
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Relighting:
+    """``image`` uint8 (H, W, 3); ``luminance`` the unclamped L before the
+    colour stage: (H, W) for LRGB, (H, W, 3) per channel for RGB PTMs (float64
+    for canonical and rtiviewer, the integer L as float64 for jpview)."""
+
+    image: np.ndarray
+    luminance: np.ndarray
+
+
+def parse_light(ptm: Ptm, light) -> tuple[np.ndarray | float, np.ndarray | float, bool]:
+    """Validate ``light``: ``(lu, lv)`` numbers, or a pair of (H, W) arrays.
+
+    Returns (lu, lv, per_texel). Any finite value is accepted: the seed
+    evaluates outside the unit disk on purpose.
+    """
+    try:
+        lu, lv = light
+    except (TypeError, ValueError):
+        raise PtmError("light must be a pair (lu, lv)", field="light") from None
+    lu = np.asarray(lu, dtype=np.float64)
+    lv = np.asarray(lv, dtype=np.float64)
+    if lu.ndim == 0 and lv.ndim == 0:
+        per_texel = False
+    elif lu.shape == lv.shape == (ptm.height, ptm.width):
+        per_texel = True
+    else:
+        raise PtmError(f"lu and lv must both be numbers or both ({ptm.height}, {ptm.width}) arrays, "
+                       f"got shapes {lu.shape} and {lv.shape}", field="light")
+    if not (np.all(np.isfinite(lu)) and np.all(np.isfinite(lv))):
+        raise PtmError("lu and lv must be finite", field="light")
+    if per_texel:
+        return lu, lv, True
+    return float(lu), float(lv), False
+
+
+def evaluate_polynomial(coeffs: np.ndarray, lu, lv) -> np.ndarray:
+    """``sum_i coeffs[..., i] * m_i(lu, lv)`` in float64; lu, lv scalars or (H, W).
+
+    ``coeffs`` is (H, W, 6) or (H, W, 3, 6).
+    """
+    m = light_terms(lu, lv)  # (6,) or (H, W, 6)
+    if coeffs.ndim == 4 and m.ndim == 3:
+        m = m[:, :, None, :]
+    return np.sum(coeffs * m, axis=-1)
+
+
+def _round_half_up(x: np.ndarray) -> np.ndarray:
+    return np.floor(x + 0.5)
+
+
+def _to_u8(x: np.ndarray) -> np.ndarray:
+    return np.clip(x, 0, 255).astype(np.uint8)
+
+
+def relight(ptm: Ptm, light, profile: str = "canonical") -> Relighting:
+    """Relight ``ptm`` under ``light``; see `PROFILES`.
+
+    - ``canonical``: L from ``(raw - bias) * scale`` in float64, never clamped;
+      LRGB output ``clip(round(RGB * L / 255), 0, 255)``, RGB PTMs
+      ``clip(round(L_c), 0, 255)``; round is half up.
+    - ``rtiviewer``: coefficients truncated toward zero to integers after
+      dequantisation, L in float, then ``clamp(trunc(RGB * L / 255))``
+      (``clamp(trunc(L_c))`` for RGB PTMs).
+    - ``jpview``: integer arithmetic: coefficients truncated toward zero, light
+      in Q8 (``trunc(l * 256)``), each term product ``>> 8`` (floor), so L is
+      an integer; colour ``(RGB * L * 256) >> 16`` then clamped, i.e. divide by
+      256; RGB PTMs clamp L_c.
+    """
+    if profile not in PROFILES:
+        raise PtmError(f"unknown profile {profile!r}; choose one of {', '.join(PROFILES)}", field="profile")
+    lu, lv, _ = parse_light(ptm, light)
+    coeffs = ptm.dequantised()
+    if profile == "canonical":
+        lum = evaluate_polynomial(coeffs, lu, lv)
+        if ptm.kind == "LRGB":
+            return Relighting(_to_u8(_round_half_up(ptm.rgb * lum[..., None] / 255.0)), lum)
+        return Relighting(_to_u8(_round_half_up(lum)), lum)
+    if profile == "rtiviewer":
+        lum = evaluate_polynomial(np.trunc(coeffs), lu, lv)
+        if ptm.kind == "LRGB":
+            return Relighting(_to_u8(np.trunc(ptm.rgb * lum[..., None] / 255.0)), lum)
+        return Relighting(_to_u8(np.trunc(lum)), lum)
+    # jpview: exact integers. With |a| < 2^31 and |l| <= 64 (Q8 below 2^15),
+    # every product stays below 2^51 and RGB * L * 256 below 2^62: int64 holds it.
+    if np.max(np.abs(coeffs)) >= 2**31:
+        raise PtmError("dequantised coefficients reach 2^31; jpview's integer arithmetic would overflow",
+                       field="coeffs")
+    if max(np.max(np.abs(lu)), np.max(np.abs(lv))) > 64:
+        raise PtmError("the jpview profile models |lu|, |lv| <= 64", field="light")
+    a = np.trunc(coeffs).astype(np.int64)
+    lu8 = np.trunc(np.asarray(lu) * 256).astype(np.int64)
+    lv8 = np.trunc(np.asarray(lv) * 256).astype(np.int64)
+    terms = [(lu8 * lu8) >> 8, (lv8 * lv8) >> 8, (lu8 * lv8) >> 8, lu8, lv8, np.full_like(lu8, 256)]
+    lum = np.zeros(a.shape[:-1], dtype=np.int64)
+    for i, t in enumerate(terms):
+        t = np.asarray(t)
+        if t.ndim == 2 and a.ndim == 4:
+            t = t[:, :, None]
+        lum += (a[..., i] * t) >> 8
+    if ptm.kind == "LRGB":
+        out = (ptm.rgb.astype(np.int64) * lum[..., None] * 256) >> 16
+        return Relighting(_to_u8(out), lum.astype(np.float64))
+    return Relighting(_to_u8(lum), lum.astype(np.float64))

@@ -1,0 +1,187 @@
+"""The `ptmsim` command line.
+
+Every command exits 0 on success, 1 on bad input (one line naming the
+problem, no traceback) and 2 on a usage error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import sys
+from pathlib import Path
+
+import ptm
+from ptmsim import __version__
+
+EXIT_OK, EXIT_BAD_INPUT, EXIT_USAGE = 0, 1, 2
+
+_EPILOG = """\
+examples:
+  ptmsim synth -o capture/                      write the embedded synthetic capture
+  ptmsim fit capture/capture.lp -o tablet.ptm   fit an LRGB PTM by SVD
+  ptmsim info tablet.ptm                        header, scale, bias, byte layout
+  ptmsim relight tablet.ptm --light 0.5 0.5 -o lit.png
+  ptmsim relight tablet.ptm --light 1.6 0 -o extrapolated.png   (|l| > 1 is allowed)
+  ptmsim report --out reports/latest            the main job (what `make run` runs)
+
+Light (lu, lv) is the projection of the unit light vector onto the image:
+lu toward the right edge, lv toward the top edge.
+"""
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="ptmsim",
+        description="Polynomial texture maps: read, write, fit and relight HP .ptm files, "
+                    "and report on their accuracy.",
+        epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--version", action="version", version=f"ptmsim {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    s = sub.add_parser("info", help="describe a .ptm file: format, size, scale, bias, byte layout",
+                       description="Print a .ptm file's header and where each part of its payload lies.")
+    s.add_argument("file", metavar="FILE.ptm")
+    s.set_defaults(func=_cmd_info)
+
+    s = sub.add_parser("fit", help="fit a PTM to a capture (images + .lp light file) by SVD",
+                       description="Least-squares fit of the biquadratic PTM to every texel of a capture "
+                                   "(pseudo-inverse computed once per light set), quantised to 8 bits "
+                                   "with per-coefficient scale and bias.")
+    s.add_argument("capture", metavar="CAPTURE.lp", help="light file; image paths are relative to its folder")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.ptm")
+    s.add_argument("--format", default="LRGB", choices=["LRGB", "RGB", "JPEG_LRGB", "JPEG_RGB"],
+                   help="file format (default LRGB: luminance polynomial plus colour)")
+    s.add_argument("--version-tag", default="PTM_1.2", choices=list(ptm.VERSIONS),
+                   help="file version (PTM_1.1 and 1.0 interleave LRGB texels; default PTM_1.2)")
+    s.add_argument("--pow2-scale", action="store_true", help="round scales up to powers of two, as HP's files do")
+    s.add_argument("--quality", type=int, default=95, help="JPEG quality for the JPEG formats (default 95)")
+    s.add_argument("--max-error", type=int, default=8,
+                   help="JPEG formats: texels decoded more than this many LSB off are stored exactly (default 8)")
+    s.add_argument("--no-predict", action="store_true", help="JPEG formats: do not code planes against each other")
+    s.set_defaults(func=_cmd_fit)
+
+    s = sub.add_parser("relight", help="relight a PTM under a light and write a PNG",
+                       description="Evaluate the PTM under light (lu, lv) with the float64 reference or a "
+                                   "viewer's compatibility profile, and write an 8-bit RGB PNG.")
+    s.add_argument("file", metavar="FILE.ptm")
+    s.add_argument("--light", nargs=2, type=float, required=True, metavar=("LU", "LV"),
+                   help="light projection; any finite value (outside the unit disk extrapolates)")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.png")
+    s.add_argument("--profile", default="canonical", choices=list(ptm.PROFILES),
+                   help="canonical: float64, rounded (default); rtiviewer / jpview: those viewers' arithmetic")
+    s.set_defaults(func=_cmd_relight)
+
+    s = sub.add_parser("synth", help="write the deterministic synthetic capture (PNG images + .lp)",
+                       description="A procedural clay tablet with wedge impressions, albedo variation, cast "
+                                   "shadows and a little specular, under a dome of lights in rings down to "
+                                   "grazing. The same seed gives the same bytes.")
+    s.add_argument("-o", "--output", required=True, metavar="DIR")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--size", nargs=2, type=int, default=(256, 192), metavar=("W", "H"))
+    s.add_argument("--lights", type=int, default=50, help="number of lights (default 50, at least 6)")
+    s.set_defaults(func=_cmd_synth)
+
+    s = sub.add_parser("report", help="the main job: fit and relight captures, write the report",
+                       description="Fit each capture, relight it, measure the fit error per light and write "
+                                   "index.md, results.json and images. With no --capture, uses the embedded "
+                                   "synthetic capture.")
+    s.add_argument("--capture", action="append", default=[], metavar="FILE.lp",
+                   help="a capture to include (repeatable)")
+    s.add_argument("--out", default="reports/latest", metavar="DIR", help="output folder (default reports/latest)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the synthetic capture")
+    s.add_argument("--quick", action="store_true", help="a smaller synthetic capture")
+    s.add_argument("--no-synthetic", action="store_true", help="leave out the synthetic capture")
+    s.set_defaults(func=_cmd_report)
+    return p
+
+
+def _cmd_info(a) -> int:
+    hd = ptm.read_ptm_header(a.file)
+    print(f"file:     {a.file}")
+    print(f"version:  {hd.version}")
+    print(f"format:   {hd.format} ({hd.kind})")
+    print(f"size:     {hd.width} x {hd.height} texels")
+    print(f"scale:    {' '.join(f'{s:g}' for s in hd.scale)}")
+    print(f"bias:     {' '.join(str(b) for b in hd.bias)}")
+    if hd.jpeg is not None:
+        print(f"jpeg:     quality {hd.jpeg.quality}, refs {list(hd.jpeg.refs)}, transforms {list(hd.jpeg.transforms)}")
+    print(f"header:   {hd.payload_offset} bytes; file {hd.file_size} bytes")
+    print("layout (rows stored bottom-up):")
+    for name, off, size in hd.layout():
+        print(f"  {off:>10}  {size:>10}  {name}")
+    return EXIT_OK
+
+
+def _cmd_fit(a) -> int:
+    capture = ptm.load_capture(a.capture, progress=True)
+    kind = "RGB" if a.format in ("RGB", "JPEG_RGB") else "LRGB"
+    p = ptm.fit_ptm(capture, kind, pow2_scale=a.pow2_scale, progress=True)
+    options = {}
+    if a.format.startswith("JPEG"):
+        options = {"quality": a.quality, "max_error": a.max_error, "predict": not a.no_predict}
+    ptm.write_ptm(p, a.output, a.format, a.version_tag, **options)
+    print(f"wrote {a.output}: {a.format} {p.width}x{p.height} from {len(capture.lights)} lights")
+    return EXIT_OK
+
+
+def _write_png(img, path) -> None:
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(img).save(buf, format="PNG")
+    ptm.atomic_write_bytes(path, buf.getvalue())
+
+
+def _cmd_relight(a) -> int:
+    p = ptm.read_ptm(a.file)
+    result = ptm.relight(p, tuple(a.light), a.profile)
+    _write_png(result.image, a.output)
+    print(f"wrote {a.output}: {p.width}x{p.height}, light ({a.light[0]:g}, {a.light[1]:g}), profile {a.profile}")
+    return EXIT_OK
+
+
+def _cmd_synth(a) -> int:
+    capture, _ = ptm.synth_capture(a.size[0], a.size[1], a.lights, a.seed)
+    lp = ptm.write_capture(capture, a.output)
+    print(f"wrote {lp} and {len(capture.lights)} images of {a.size[0]}x{a.size[1]}")
+    return EXIT_OK
+
+
+def _cmd_report(a) -> int:
+    import reports
+
+    inputs = []
+    if not a.no_synthetic:
+        w, h = (128, 96) if a.quick else (256, 192)
+        capture, surface = ptm.synth_capture(w, h, 50, a.seed)
+        inputs.append(reports.FitInput("synthetic", capture, surface))
+    for lp in a.capture:
+        inputs.append(reports.FitInput(Path(lp).parent.name or Path(lp).stem, ptm.load_capture(lp, progress=True)))
+    if not inputs:
+        raise ptm.PtmError("nothing to report on: give --capture or drop --no-synthetic")
+    results = reports.build_fit_report(inputs, a.out, progress=True)
+    for inp in results["inputs"]:
+        o = inp["fit"]["overall"]
+        print(f"{inp['name']}: {inp['width']}x{inp['height']}, {inp['lights']} lights, fit RMSE {o['rmse']:.2f}, "
+              f"PSNR {o['psnr_db']:.2f} dB")
+    print(f"wrote {Path(a.out) / 'index.md'}")
+    return EXIT_OK
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ptm.PtmError as e:
+        print(f"ptmsim: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as e:
+        print(f"ptmsim: error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("ptmsim: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,9 @@
+"""reports: builders of the reports ptmsim writes (Markdown, JSON, PNG).
+
+Every figure in a Markdown report is rendered from its ``results.json``;
+nothing is typed by hand.
+"""
+
+from ._fit_report import FitInput, build_fit_report, fit_section, render_index
+
+__all__ = ["FitInput", "build_fit_report", "fit_section", "render_index"]

@@ -1,0 +1,298 @@
+"""`.ptm` reading and writing, against byte layouts built by hand from the format note."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from PIL import Image
+
+import ptm
+from conftest import random_ptm
+
+HEAD = "PTM_1.2\nPTM_FORMAT_LRGB\n{w}\n{h}\n2.000000 2.000000 2.000000 2.000000 2.000000 2.000000\n160 160 160 127 127 0\n"
+
+
+def _lrgb_12_bytes(coeffs_topdown, rgb_topdown):
+    """The note's table, texel by texel: H + 6p + k, then H + 6wh + 3p + c, p = yf*w + x, yf = 0 bottom."""
+    h, w = coeffs_topdown.shape[:2]
+    out = bytearray(9 * w * h)
+    for yf in range(h):
+        y = h - 1 - yf
+        for x in range(w):
+            p = yf * w + x
+            for k in range(6):
+                out[6 * p + k] = coeffs_topdown[y, x, k]
+            for c in range(3):
+                out[6 * w * h + 3 * p + c] = rgb_topdown[y, x, c]
+    return bytes(out)
+
+
+def test_lrgb_12_layout_matches_the_note(rng):
+    c = rng.integers(0, 256, (3, 4, 6), dtype=np.uint8)
+    rgb = rng.integers(0, 256, (3, 4, 3), dtype=np.uint8)
+    data = HEAD.format(w=4, h=3).encode() + _lrgb_12_bytes(c, rgb)
+    p = ptm.parse_ptm(data)
+    assert np.array_equal(p.coeffs, c) and np.array_equal(p.rgb, rgb)
+    assert p.scale.tolist() == [2.0] * 6 and p.bias.tolist() == [160, 160, 160, 127, 127, 0]
+    assert (p.format, p.version) == ("PTM_FORMAT_LRGB", "PTM_1.2")
+    assert ptm.encode_ptm(p) == data  # byte for byte
+
+
+def test_lrgb_11_interleaved_layout(rng):
+    c = rng.integers(0, 256, (2, 3, 6), dtype=np.uint8)
+    rgb = rng.integers(0, 256, (2, 3, 3), dtype=np.uint8)
+    body = bytearray()
+    for yf in range(2):
+        for x in range(3):
+            body += bytes(c[1 - yf, x]) + bytes(rgb[1 - yf, x])
+    for version in ("PTM_1.1", "PTM_1.0"):
+        data = HEAD.format(w=3, h=2).replace("PTM_1.2", version).encode() + bytes(body)
+        p = ptm.parse_ptm(data)
+        assert np.array_equal(p.coeffs, c) and np.array_equal(p.rgb, rgb)
+        assert ptm.encode_ptm(p, version=version) == data
+
+
+def test_rgb_layout_colour_major(rng):
+    c = rng.integers(0, 256, (2, 3, 3, 6), dtype=np.uint8)
+    h, w = 2, 3
+    body = bytearray(18 * w * h)
+    for ch in range(3):
+        for yf in range(h):
+            for x in range(w):
+                p = yf * w + x
+                for k in range(6):
+                    body[ch * 6 * w * h + 6 * p + k] = c[h - 1 - yf, x, ch, k]
+    data = HEAD.format(w=w, h=h).replace("LRGB", "RGB").encode() + bytes(body)
+    p = ptm.parse_ptm(data)
+    assert p.kind == "RGB" and p.rgb is None and np.array_equal(p.coeffs, c)
+    assert ptm.encode_ptm(p) == data
+
+
+@pytest.mark.parametrize("fmt, version", [("LRGB", "PTM_1.2"), ("LRGB", "PTM_1.1"), ("RGB", "PTM_1.2")])
+def test_raw_round_trip_is_byte_identical(rng, tmp_path, fmt, version):
+    p = random_ptm(rng, 6, 9, kind="RGB" if fmt == "RGB" else "LRGB")
+    path = tmp_path / "x.ptm"
+    ptm.write_ptm(p, path, fmt, version)
+    q = ptm.read_ptm(path)
+    assert q.equal(p)
+    assert ptm.encode_ptm(q, fmt, version) == path.read_bytes()
+
+
+def test_non_dyadic_scale_survives_exactly(rng):
+    p = random_ptm(rng).replace(scale=np.array([1 / 75, 0.1, 1e-7, 3.0, 2.5e5, 2.0]))
+    assert ptm.parse_ptm(ptm.encode_ptm(p)).equal(p)
+
+
+@pytest.mark.parametrize("variant", ["space", "one_line_dims", "twelve_tokens", "crlf"])
+def test_header_tolerance(rng, variant):
+    c = rng.integers(0, 256, (2, 2, 6), dtype=np.uint8)
+    rgb = rng.integers(0, 256, (2, 2, 3), dtype=np.uint8)
+    # Payload bytes that a whitespace-skipping reader would eat: 0x20, 0x0A, 0x09, 0x0D.
+    c[1, 0, :4] = [0x20, 0x0A, 0x09, 0x0D]
+    lines = ["PTM_1.2", "PTM_FORMAT_LRGB", "2", "2", "2.000000 " * 5 + "2.000000", "160 160 160 127 127 0"]
+    if variant == "one_line_dims":
+        lines[2:4] = ["2 2"]
+    if variant == "twelve_tokens":
+        lines[4:6] = [lines[4] + " " + lines[5]]
+    end = {"space": " \n", "crlf": "\r\n"}.get(variant, "\n")
+    data = "".join(line + end for line in lines).encode() + _lrgb_12_bytes(c, rgb)
+    p = ptm.parse_ptm(data)
+    assert np.array_equal(p.coeffs, c) and np.array_equal(p.rgb, rgb)
+
+
+# -- JPEG ---------------------------------------------------------------------
+def _jpeg(plane_bottom_up, quality=95):
+    buf = io.BytesIO()
+    Image.fromarray(plane_bottom_up, "L").save(buf, "JPEG", quality=quality)
+    return buf.getvalue()
+
+
+def _decode(stream):
+    return np.array(Image.open(io.BytesIO(stream)))
+
+
+def test_jpeg_lrgb_decoding_by_hand(rng):
+    """Plane prediction, inversion, the -128 offset mod 256 and side records, built without the writer."""
+    h, w, n = 8, 8, 9
+    streams = [_jpeg(rng.integers(100, 156, (h, w), dtype=np.uint8)) for _ in range(n)]
+    refs = [-1, 0, -1, -1, 2, -1, -1, -1, 6]
+    transforms = [0, 0, 0, 0, 1, 0, 0, 0, 0]
+    order = [0, 1, 2, 3, 4, 5, 6, 7, 8]
+    order[0], order[1] = 1, 0  # plane 0 decoded second ... plane 1 cannot refer to it then
+    refs[1] = -1
+    refs[0] = 1  # plane 0 refers to plane 1, decoded first
+    sides = [b""] * n
+    sides[4] = bytes([0, 0, 0, 3, 77, 0, 0, 0, 63, 200])  # texels 3 and 63 (stream order)
+    lines = ["PTM_1.2", "PTM_FORMAT_JPEG_LRGB", str(w), str(h), "1 1 1 1 1 1", "0 0 0 0 0 0", "95",
+             " ".join(map(str, transforms)), " ".join(["0"] * n), " ".join(["0"] * n), " ".join(map(str, order)),
+             " ".join(map(str, refs)), " ".join(str(len(s)) for s in streams), " ".join(str(len(s)) for s in sides)]
+    data = ("\n".join(lines) + "\n").encode() + b"".join(s + sd for s, sd in zip(streams, sides))
+    dec = [_decode(s).astype(int) for s in streams]
+    want = [None] * n
+    for k in (1, 0, 2, 3, 4, 5, 6, 7, 8):
+        p = dec[k]
+        if refs[k] >= 0:
+            r = want[refs[k]]
+            r = 255 - r if transforms[k] == 1 else r
+            p = (r + p - 128) % 256
+        if k == 4:
+            p = p.copy().reshape(-1)
+            p[3], p[63] = 77, 200
+            p = p.reshape(h, w)
+        want[k] = p
+    got = ptm.parse_ptm(data)
+    for k in range(6):
+        assert np.array_equal(got.coeffs[..., k], want[k][::-1]), k
+    for c in range(3):
+        assert np.array_equal(got.rgb[..., c], want[6 + c][::-1])
+
+
+@pytest.mark.parametrize("kind", ["LRGB", "RGB"])
+@pytest.mark.parametrize("predict", [True, False])
+def test_jpeg_round_trip_within_measured_loss(synthetic, kind, predict):
+    capture, _ = synthetic
+    p = ptm.fit_ptm(capture, kind)
+    fmt = f"JPEG_{kind}"
+    data = ptm.encode_ptm(p, fmt, quality=95, predict=predict, max_error=6)
+    q = ptm.parse_ptm(data)
+    err = np.abs(q.coeffs.astype(int) - p.coeffs)
+    assert err.max() <= 6  # side records correct everything beyond max_error
+    # Measured on this capture at quality 95: mean coefficient error 1.23 LSB
+    # (LRGB) and 1.48 LSB (RGB), with or without prediction.
+    assert err.mean() < 1.6
+    if kind == "LRGB":
+        assert np.abs(q.rgb.astype(int) - p.rgb).max() <= 6
+    assert np.array_equal(q.scale, p.scale) and np.array_equal(q.bias, p.bias)
+
+
+def test_jpeg_prediction_never_grows_the_file(synthetic):
+    p = ptm.fit_ptm(synthetic[0], "RGB")
+    with_pred = ptm.encode_ptm(p, "JPEG_RGB", predict=True)
+    without = ptm.encode_ptm(p, "JPEG_RGB", predict=False)
+    assert len(with_pred) <= len(without)
+    hd = ptm._ptmfile._parse_header(with_pred)
+    # RGB colour planes of one coefficient are strongly correlated: prediction is chosen somewhere.
+    assert any(r >= 0 for r in hd.jpeg.refs)
+
+
+def test_jpeg_sizes_must_add_up(synthetic):
+    data = ptm.encode_ptm(ptm.fit_ptm(synthetic[0]), "JPEG_LRGB")
+    with pytest.raises(ptm.PtmError, match="add|bytes") as e:
+        ptm.parse_ptm(data + b"\0")
+    assert e.value.field == "sizes"
+    with pytest.raises(ptm.PtmError):
+        ptm.parse_ptm(data[:-1])
+
+
+# -- refusals -------------------------------------------------------------------
+def _lrgb_file(w=2, h=2, head=None):
+    return (head or HEAD.format(w=w, h=h)).encode() + bytes(9 * w * h)
+
+
+def _jpeg_header(transforms="0 0 0 0 0 0 0 0 0", mvx="0 0 0 0 0 0 0 0 0", size=8):
+    lines = ["PTM_1.2", "PTM_FORMAT_JPEG_LRGB", str(size), str(size), "1 1 1 1 1 1", "0 0 0 0 0 0", "95", transforms, mvx,
+             "0 0 0 0 0 0 0 0 0", "0 1 2 3 4 5 6 7 8", "-1 -1 -1 -1 -1 -1 -1 -1 -1", "100 " * 8 + "100",
+             "0 0 0 0 0 0 0 0 0"]
+    return ("\n".join(lines) + "\n").encode() + bytes(900)
+
+
+@pytest.mark.parametrize(
+    "data, field, text",
+    [
+        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_LUM"), "format", "not supported"),
+        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_PTM_LUT"), "format", "not supported"),
+        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_PTM_C_LUT"), "format", "not supported"),
+        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_JPEGLS_RGB"), "format", "JPEG-LS"),
+        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_BOGUS"), "format", "unknown"),
+        (_lrgb_file().replace(b"PTM_1.2", b"PTM_2.0"), "version", "PTM_1"),
+        (_lrgb_file()[:-1], "payload", "truncated"),
+        (_lrgb_file() + b"x", "payload", "unexpected"),
+        (_lrgb_file(head=HEAD.format(w=100000, h=100000)), "payload", "truncated"),
+        (_lrgb_file(head=HEAD.format(w=0, h=2)), "width", "range"),
+        (_lrgb_file(head=HEAD.format(w="x", h=2)), "width", "integer"),
+        (_lrgb_file(head=HEAD.format(w=2, h=2).replace("2.000000 2.000000\n", "2.000000 nan\n")), "scale", "finite"),
+        (_lrgb_file(head=HEAD.format(w=2, h=2).replace("2.000000 2.000000\n", "2.000000 1e999\n")), "scale", "finite"),
+        (_lrgb_file(head=HEAD.format(w=2, h=2).replace(" 0\n", "\n")), "bias", "expected 6"),
+        (_lrgb_file(head=HEAD.format(w=2, h=2).replace("2.000000 2.000000\n", "2.000000\n")), "scale", "expected 6"),
+        (b"PTM_1.2\nPTM_FORMAT_LRGB\n2\n", "height", "truncated"),
+        (_jpeg_header(transforms="0 0 2 0 0 0 0 0 0"), "transforms", "motion compensation"),
+        (_jpeg_header(mvx="0 0 0 0 0 0 0 3 0"), "motion x", "motion"),
+        (_jpeg_header(size=60000), "sizes", "cannot hold"),
+    ],
+)
+def test_refusals_name_field_and_offset(data, field, text):
+    with pytest.raises(ptm.PtmError, match=text) as e:
+        ptm.parse_ptm(data)
+    assert e.value.field == field
+    assert e.value.offset is not None
+
+
+def test_read_names_the_file(tmp_path):
+    path = tmp_path / "bad.ptm"
+    path.write_bytes(_lrgb_file()[:-3])
+    with pytest.raises(ptm.PtmError) as e:
+        ptm.read_ptm(path)
+    assert str(path) in str(e.value) and "byte" in str(e.value)
+    with pytest.raises(ptm.PtmError, match="cannot read"):
+        ptm.read_ptm(tmp_path / "missing.ptm")
+
+
+def test_writer_refuses_kind_mismatch(rng):
+    with pytest.raises(ptm.PtmError, match="format"):
+        ptm.encode_ptm(random_ptm(rng), "RGB")
+    with pytest.raises(ptm.PtmError, match="LUM"):
+        ptm.encode_ptm(random_ptm(rng), "LUM")
+
+
+def test_failed_write_leaves_nothing(rng, tmp_path):
+    path = tmp_path / "out.ptm"
+    path.write_bytes(b"previous")
+    with pytest.raises(ptm.PtmError):
+        ptm.write_ptm(random_ptm(rng), path, "RGB")
+    assert path.read_bytes() == b"previous"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.ptm"]
+
+
+# -- fuzzing -------------------------------------------------------------------
+_SEEDS = {
+    "lrgb": ptm.encode_ptm(random_ptm(np.random.default_rng(5), 3, 4)),
+    "rgb": ptm.encode_ptm(random_ptm(np.random.default_rng(6), 3, 4, "RGB")),
+    "jpeg": ptm.encode_ptm(random_ptm(np.random.default_rng(7), 8, 8), "JPEG_LRGB", max_error=4),
+}
+
+
+def _parse_or_ptmerror(data: bytes) -> None:
+    try:
+        p = ptm.parse_ptm(data)
+    except ptm.PtmError:
+        return
+    # What parses is a valid PTM no larger than the file could hold.
+    assert p.coeffs.size <= 18 * len(data) * 64
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.sampled_from(sorted(_SEEDS)), edits=st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 255)), max_size=6),
+       cut=st.one_of(st.none(), st.integers(0, 10**6)))
+def test_fuzz_mutated_files_raise_only_ptmerror(seed, edits, cut):
+    data = bytearray(_SEEDS[seed])
+    for pos, val in edits:
+        data[pos % len(data)] = val
+    if cut is not None:
+        data = data[: cut % (len(data) + 1)]
+    _parse_or_ptmerror(bytes(data))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.binary(max_size=400))
+def test_fuzz_random_bytes(data):
+    _parse_or_ptmerror(data)
+
+
+@settings(max_examples=200, deadline=None)
+@given(header=st.lists(st.text(alphabet="PTM_FORMAT_LRGBJPE0123456789.-+e \r", max_size=30), min_size=1, max_size=16))
+def test_fuzz_header_text(header):
+    _parse_or_ptmerror(("\n".join(header) + "\n").encode() + bytes(64))
