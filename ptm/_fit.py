@@ -2,8 +2,9 @@
 
 Least squares in the L2 norm by SVD: the pseudo-inverse of the light matrix
 is computed once per light set and applied to every texel. The work runs in
-row bands, so memory is bounded by one band of every image in float64 plus
-the float coefficients, never the whole capture in float.
+row bands: besides the uint8 images (memory-mapped from disk when large) and
+the float64 result, memory holds one band of every image in float64 (at most
+64 MiB), never the whole capture in float.
 """
 
 from __future__ import annotations
@@ -182,8 +183,10 @@ def fit(
     solver = LightSolver(lights.lu, lights.lv)
     if band_rows is None:
         band_rows = max(1, _BAND_BYTES // max(1, n * w * 3 * 8))
-    chan = np.empty((h, w, 3, N_COEFFS), dtype=np.float64)
-    sums = np.empty((h, w, 3), dtype=np.float64)
+    if kind == "RGB":
+        coeffs, rgb = np.empty((h, w, 3, N_COEFFS)), None
+    else:
+        coeffs, rgb = np.empty((h, w, N_COEFFS)), np.empty((h, w, 3))
     bands = range(0, h, band_rows)
     if progress:
         from tqdm import tqdm
@@ -192,16 +195,18 @@ def fit(
     for r0 in bands:
         r1 = min(h, r0 + band_rows)
         x = np.asarray(images[:, r0:r1], dtype=np.float64).reshape(n, -1)
-        c = solver.pinv @ x  # (6, band texels * 3)
-        chan[r0:r1] = c.T.reshape(r1 - r0, w, 3, N_COEFFS)
-        sums[r0:r1] = x.sum(axis=0).reshape(r1 - r0, w, 3)
-    if kind == "RGB":
-        return FloatPtm(chan, None)
-    y = chan.mean(axis=2)
-    sum_y = sums.mean(axis=2, keepdims=True)
-    chroma = np.divide(sums, sum_y, out=np.ones_like(sums), where=sum_y > 0)
-    norm = np.clip(y[..., 5], 1.0, 255.0 / chroma.max(axis=2))
-    return FloatPtm(255.0 * y / norm[..., None], chroma * norm[..., None])
+        chan = (solver.pinv @ x).T.reshape(r1 - r0, w, 3, N_COEFFS)
+        if kind == "RGB":
+            coeffs[r0:r1] = chan
+            continue
+        sums = x.sum(axis=0).reshape(r1 - r0, w, 3)
+        y = chan.mean(axis=2)
+        sum_y = sums.mean(axis=2, keepdims=True)
+        chroma = np.divide(sums, sum_y, out=np.ones_like(sums), where=sum_y > 0)
+        norm = np.clip(y[..., 5], 1.0, 255.0 / chroma.max(axis=2))
+        coeffs[r0:r1] = 255.0 * y / norm[..., None]
+        rgb[r0:r1] = chroma * norm[..., None]
+    return FloatPtm(coeffs, rgb)
 
 
 def quantise(f: FloatPtm, *, pow2_scale: bool = False) -> Ptm:

@@ -40,8 +40,11 @@ def parse_light(ptm: Ptm, light) -> tuple[np.ndarray | float, np.ndarray | float
         lu, lv = light
     except (TypeError, ValueError):
         raise PtmError("light must be a pair (lu, lv)", field="light") from None
-    lu = np.asarray(lu, dtype=np.float64)
-    lv = np.asarray(lv, dtype=np.float64)
+    try:
+        lu = np.asarray(lu, dtype=np.float64)
+        lv = np.asarray(lv, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise PtmError(f"lu and lv must be numbers or arrays of numbers, got {lu!r}, {lv!r}", field="light") from None
     if lu.ndim == 0 and lv.ndim == 0:
         per_texel = False
     elif lu.shape == lv.shape == (ptm.height, ptm.width):

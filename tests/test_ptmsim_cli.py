@@ -1,0 +1,93 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import ptm
+from ptmsim.cli import main
+
+
+@pytest.mark.parametrize("command", ["info", "fit", "relight", "synth", "report"])
+def test_help_explains_each_command(command, capsys):
+    with pytest.raises(SystemExit) as e:
+        main([command, "--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert "usage: ptmsim " + command in out and len(out.splitlines()) > 4
+
+
+def test_top_level_help_lists_commands(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    for cmd in ("info", "fit", "relight", "synth", "report", "examples:"):
+        assert cmd in out
+
+
+def test_synth_fit_info_relight_pipeline(tmp_path, capsys):
+    cap = tmp_path / "cap"
+    assert main(["synth", "-o", str(cap), "--size", "40", "30", "--lights", "24", "--seed", "2"]) == 0
+    out = tmp_path / "t.ptm"
+    assert main(["fit", str(cap / "capture.lp"), "-o", str(out)]) == 0
+    assert ptm.read_ptm(out).kind == "LRGB"
+    assert main(["fit", str(cap / "capture.lp"), "-o", str(tmp_path / "j.ptm"), "--format", "JPEG_RGB"]) == 0
+    assert ptm.read_ptm(tmp_path / "j.ptm").kind == "RGB"
+    capsys.readouterr()
+    assert main(["info", str(tmp_path / "j.ptm")]) == 0
+    info = capsys.readouterr().out
+    assert "PTM_FORMAT_JPEG_RGB" in info and "40 x 30" in info and "plane 17" in info
+    for profile in ptm.PROFILES:
+        png = tmp_path / f"{profile}.png"
+        assert main(["relight", str(out), "--light", "1.5", "-0.5", "-o", str(png), "--profile", profile]) == 0
+        img = np.asarray(Image.open(png))
+        assert img.shape == (30, 40, 3)
+        assert np.array_equal(img, ptm.relight(ptm.read_ptm(out), (1.5, -0.5), profile).image)
+
+
+def test_bad_input_is_one_line_no_traceback(tmp_path):
+    bad = tmp_path / "bad.ptm"
+    bad.write_bytes(b"PTM_1.2\nPTM_FORMAT_LRGB\n4\n4\n1 1 1 1 1 1\n0 0 0 0 0 0\n" + bytes(10))
+    r = subprocess.run([sys.executable, "-m", "ptmsim", "info", str(bad)], capture_output=True, text=True)
+    assert r.returncode == 1
+    assert "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ptmsim: error:")
+    assert "bad.ptm" in lines[0] and "truncated" in lines[0] and "byte" in lines[0]
+
+
+def test_missing_files_and_bad_values_exit_1(tmp_path, capsys):
+    assert main(["fit", str(tmp_path / "none.lp"), "-o", str(tmp_path / "x.ptm")]) == 1
+    assert main(["relight", str(tmp_path / "none.ptm"), "--light", "0", "0", "-o", str(tmp_path / "x.png")]) == 1
+    assert main(["synth", "-o", str(tmp_path / "s"), "--lights", "3"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("ptmsim: error:") == 3
+    assert not (tmp_path / "x.ptm").exists() and not (tmp_path / "x.png").exists()
+
+
+def test_usage_errors_exit_2():
+    with pytest.raises(SystemExit) as e:
+        main(["relight", "x.ptm", "--light", "0"])
+    assert e.value.code == 2
+
+
+def test_report_quick(tmp_path):
+    out = tmp_path / "rep"
+    assert main(["report", "--quick", "--out", str(out)]) == 0
+    results = json.loads((out / "results.json").read_text())
+    index = (out / "index.md").read_text()
+    (inp,) = results["inputs"]
+    assert inp["name"] == "synthetic" and len(inp["fit"]["per_light"]) == 50
+    # Every figure in index.md is rendered from results.json.
+    assert f"RMSE {inp['fit']['overall']['rmse']:.2f}" in index
+    for row in inp["fit"]["per_light"]:
+        assert f"| {row['index']} | {row['lu']:+.3f} | {row['lv']:+.3f} |" in index
+        assert f"{row['rmse']:.2f} |" in index
+    for f in [inp["files"]["comparison"], inp["files"]["psnr_plot"]] + [r["file"] for r in inp["files"]["relit"]]:
+        assert (out / f).is_file() and f in index
+    assert any(r["outside_unit_disk"] for r in inp["files"]["relit"])
+    # Hard shadows soften: the fit errs more inside cast shadows than on lit texels.
+    shadowed = [r for r in inp["fit"]["per_light"] if r["rmse_in_cast_shadow"] is not None and r["shadow_fraction"] > 0.02]
+    assert shadowed and all(r["rmse_in_cast_shadow"] > r["rmse_lit"] for r in shadowed)
