@@ -36,11 +36,16 @@ def synthetic():
     return ptm.synth_capture(96, 72, 50, seed=0)
 
 
-@pytest.fixture(scope="session")
-def real_capture():
-    """The real RTI capture beside the clone. CI always has it; locally it may be absent."""
+def require_real_capture() -> Path:
+    """The real RTI capture's .lp beside the clone. CI always has it (a miss
+    there fails); on a developer's machine without ../shared the test skips."""
     if not REAL_CAPTURE.exists():
         if os.environ.get("CI"):
             pytest.fail(f"the real capture {REAL_CAPTURE} is missing on CI")
         pytest.skip(f"real capture not found at {REAL_CAPTURE} (set PTMSIM_SHARED)")
-    return ptm.load_capture(REAL_CAPTURE)
+    return REAL_CAPTURE
+
+
+@pytest.fixture(scope="session")
+def real_capture():
+    return ptm.load_capture(require_real_capture())

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 import ptm
-from conftest import REAL_CAPTURE
 
 
 def _known_rgb_capture(rng, h=6, w=5):

@@ -49,11 +49,9 @@ def test_write_read_round_trip(tmp_path):
 
 
 def test_real_light_file_parses():
-    from conftest import REAL_CAPTURE
+    from conftest import require_real_capture
 
-    if not REAL_CAPTURE.exists():
-        pytest.skip("real capture absent")
-    ls = ptm.read_lp(REAL_CAPTURE)
+    ls = ptm.read_lp(require_real_capture())
     assert len(ls) == 240 and np.allclose(np.linalg.norm(ls.directions, axis=1), 1)
 
 
