@@ -23,7 +23,7 @@ from ._ptmfile import (
     write_ptm,
 )
 from ._relight import PROFILES, Relighting, evaluate_polynomial, parse_light, relight
-from ._synth import Surface, dome_lights, render_capture, shadow_mask, synth_capture, synth_surface, write_capture
+from ._synth import SYNTH_EXPOSURE, Surface, dome_lights, render_capture, shadow_mask, specular_term, synth_capture, synth_surface, write_capture
 
 __all__ = [
     "N_COEFFS", "TERM_NAMES", "Ptm", "PtmError",
@@ -33,5 +33,5 @@ __all__ = [
     "READABLE_FORMATS", "VERSIONS", "WRITABLE_FORMATS", "JpegHeader", "PtmHeader", "canonical_format",
     "encode_ptm", "parse_ptm", "read_ptm", "read_ptm_header", "write_ptm",
     "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight",
-    "Surface", "dome_lights", "render_capture", "shadow_mask", "synth_capture", "synth_surface", "write_capture",
+    "SYNTH_EXPOSURE", "Surface", "dome_lights", "render_capture", "shadow_mask", "specular_term", "synth_capture", "synth_surface", "write_capture",
 ]

@@ -18,8 +18,10 @@ from ._errors import PtmError
 from ._fit import Capture
 from ._lp import LightSet, write_lp
 
-__all__ = ["Surface", "dome_lights", "synth_surface", "shadow_mask", "render_capture", "synth_capture", "write_capture"]
+__all__ = ["SYNTH_EXPOSURE", "Surface", "dome_lights", "synth_surface", "shadow_mask", "specular_term", "render_capture", "synth_capture", "write_capture"]
 
+#: Grey levels per unit radiance: 255 * EXPOSURE puts lit clay at about 150..200.
+SYNTH_EXPOSURE = 0.82
 #: Elevations (degrees above the horizon) of the dome's rings, zenith first.
 _RING_ELEVATIONS = (90.0, 68.0, 50.0, 34.0, 20.0, 9.0)
 
@@ -149,6 +151,15 @@ def shadow_mask(hmap: np.ndarray, light: np.ndarray) -> np.ndarray:
     return lit.astype(np.float64)
 
 
+def specular_term(surface: Surface, light: np.ndarray) -> np.ndarray:
+    """Blinn-Phong highlight (exponent 40, view straight down) in 0..1 radiance, before shadowing."""
+    light = np.asarray(light, dtype=np.float64)
+    half = (light + np.array([0.0, 0.0, 1.0]))
+    half /= np.linalg.norm(half)
+    ndotl = surface.normals @ light
+    return 0.25 * surface.gloss * np.clip(surface.normals @ half, 0, None) ** 40 * (ndotl > 0)
+
+
 def render_capture(surface: Surface, lights: LightSet, seed: int = 0, noise: float = 0.8) -> np.ndarray:
     """Photograph ``surface`` under each light: uint8 (N, H, W, 3).
 
@@ -159,14 +170,12 @@ def render_capture(surface: Surface, lights: LightSet, seed: int = 0, noise: flo
     rng = np.random.default_rng(seed + 7919)
     n = surface.normals
     out = np.empty((len(lights),) + surface.height.shape + (3,), dtype=np.uint8)
-    view = np.array([0.0, 0.0, 1.0])
     for i, l in enumerate(lights.directions):
         ndotl = np.clip(n @ l, 0, None)
         shadow = shadow_mask(surface.height, l)
-        half = (l + view) / np.linalg.norm(l + view)
-        spec = 0.25 * surface.gloss * np.clip(n @ half, 0, None) ** 40 * (ndotl > 0)
+        spec = specular_term(surface, l)
         radiance = surface.albedo * (0.06 + 0.94 * ndotl * shadow)[..., None] + (spec * shadow)[..., None]
-        img = 255.0 * 0.82 * radiance + rng.normal(0, noise, radiance.shape)
+        img = 255.0 * SYNTH_EXPOSURE * radiance + rng.normal(0, noise, radiance.shape)
         out[i] = np.clip(np.floor(img + 0.5), 0, 255).astype(np.uint8)
     return out
 

@@ -60,6 +60,10 @@ def fit_section(inp: FitInput, out_dir: Path, relights=DEFAULT_RELIGHTS, progres
             row["shadow_fraction"] = float((~lit).mean())
             row["rmse_in_cast_shadow"] = float(np.sqrt(shadow_sq.mean())) if shadow_sq.size else None
             row["rmse_lit"] = float(np.sqrt(sq[lit].mean())) if lit.any() else None
+            # Highlight: where the specular term adds more than 8 grey levels.
+            highlight = ptm.specular_term(inp.surface, dirs[i]) * lit * 255 * ptm.SYNTH_EXPOSURE > 8
+            row["highlight_fraction"] = float(highlight.mean())
+            row["rmse_in_highlight"] = float(np.sqrt(sq[highlight].mean())) if highlight.any() else None
         per_light.append(row)
     mse_all = sq_total / len(cap.lights)
     images_dir = out_dir / inp.name
@@ -163,8 +167,8 @@ def render_index(results: dict) -> str:
         head = "| light | lu | lv | elevation | RMSE | PSNR (dB) |"
         rule = "|---:|---:|---:|---:|---:|---:|"
         if has_shadow:
-            head += " cast shadow | RMSE in shadow | RMSE lit |"
-            rule += "---:|---:|---:|"
+            head += " cast shadow | RMSE in shadow | RMSE lit | highlight | RMSE in highlight |"
+            rule += "---:|---:|---:|---:|---:|"
         out += [head, rule]
         for r in fit["per_light"]:
             line = (f"| {r['index']} | {r['lu']:+.3f} | {r['lv']:+.3f} | {r['elevation_deg']:.1f} | "
@@ -172,8 +176,10 @@ def render_index(results: dict) -> str:
             if has_shadow:
                 sh = r["rmse_in_cast_shadow"]
                 lit = r["rmse_lit"]
+                hl = r["rmse_in_highlight"]
                 line += (f" {100 * r['shadow_fraction']:.1f}% | {'-' if sh is None else f'{sh:.2f}'} | "
-                         f"{'-' if lit is None else f'{lit:.2f}'} |")
+                         f"{'-' if lit is None else f'{lit:.2f}'} | {100 * r['highlight_fraction']:.1f}% | "
+                         f"{'-' if hl is None else f'{hl:.2f}'} |")
             out.append(line)
         w = fit["per_light"][fit["worst_light"]]
         out += ["", f"Where the fit errs most: light {w['index']} (elevation {w['elevation_deg']:.1f} degrees). "

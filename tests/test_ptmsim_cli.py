@@ -91,3 +91,9 @@ def test_report_quick(tmp_path):
     # Hard shadows soften: the fit errs more inside cast shadows than on lit texels.
     shadowed = [r for r in inp["fit"]["per_light"] if r["rmse_in_cast_shadow"] is not None and r["shadow_fraction"] > 0.02]
     assert shadowed and all(r["rmse_in_cast_shadow"] > r["rmse_lit"] for r in shadowed)
+    # Highlights spread: where a highlight is local (1..20% of texels; near the
+    # zenith the flat tablet shines almost everywhere, which is sheen, not a
+    # highlight), the fit errs more on it than on lit texels overall.
+    glossy = [r for r in inp["fit"]["per_light"]
+              if r["rmse_in_highlight"] is not None and 0.01 < r["highlight_fraction"] < 0.2]
+    assert glossy and all(r["rmse_in_highlight"] > r["rmse_lit"] for r in glossy)
