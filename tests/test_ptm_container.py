@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import ptm
-from conftest import random_ptm
+from tests.helpers import random_ptm
 
 
 def test_lrgb_and_rgb_kinds(rng):

@@ -49,7 +49,7 @@ def test_write_read_round_trip(tmp_path):
 
 
 def test_real_light_file_parses():
-    from conftest import require_real_capture
+    from tests.helpers import require_real_capture
 
     ls = ptm.read_lp(require_real_capture())
     assert len(ls) == 240 and np.allclose(np.linalg.norm(ls.directions, axis=1), 1)

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from PIL import Image
 
 import ptm
-from conftest import random_ptm
+from tests.helpers import random_ptm
 
 HEAD = "PTM_1.2\nPTM_FORMAT_LRGB\n{w}\n{h}\n2.000000 2.000000 2.000000 2.000000 2.000000 2.000000\n160 160 160 127 127 0\n"
 

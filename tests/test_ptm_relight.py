@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import ptm
-from conftest import random_ptm
+from tests.helpers import random_ptm
 
 RAW = [200, 100, 128, 150, 90, 255]
 BIAS = [128, 128, 128, 128, 128, 0]
