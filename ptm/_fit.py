@@ -209,7 +209,7 @@ def fit(
     return FloatPtm(coeffs, rgb)
 
 
-def quantise(f: FloatPtm, *, pow2_scale: bool = False) -> Ptm:
+def quantise(f: FloatPtm, *, pow2_scale: bool = False, include_zero: bool = True) -> Ptm:
     """Quantise float coefficients to 8 bits with per-coefficient scale and bias.
 
     For each coefficient i (over all texels and channels): ``scale = (max -
@@ -220,7 +220,10 @@ def quantise(f: FloatPtm, *, pow2_scale: bool = False) -> Ptm:
     coefficient is within half a step (scale / 2) of its float value. A
     constant plane v (span below 2^-24 of its magnitude) gets ``scale = |v| /
     255`` (1 when v = 0) and bias 0 (255 when v < 0), which represents it
-    exactly. The colour bytes are ``round_half_up`` of the float
+    exactly. With ``include_zero`` (the default) each range is first widened
+    to contain 0, which keeps every bias in 0..255 as in HP's files and as
+    narrow datapaths (mmx16, vlsi-texel) need, at the price of a coarser step
+    for a plane whose values all share one sign. The colour bytes are ``round_half_up`` of the float
     colour clipped to 0..255.
     """
     coeffs = f.coeffs
@@ -228,6 +231,10 @@ def quantise(f: FloatPtm, *, pow2_scale: bool = False) -> Ptm:
     if not np.all(np.isfinite(flat)):
         raise PtmError("coefficients must be finite", field="coeffs")
     lo, hi = flat.min(axis=0), flat.max(axis=0)
+    if include_zero:
+        nonconstant = (hi - lo) > np.maximum(np.abs(lo), np.abs(hi)) * 2.0**-24
+        lo = np.where(nonconstant, np.minimum(lo, 0.0), lo)
+        hi = np.where(nonconstant, np.maximum(hi, 0.0), hi)
     scale = np.empty(N_COEFFS)
     bias = np.empty(N_COEFFS, dtype=np.int64)
     for i in range(N_COEFFS):
@@ -255,6 +262,8 @@ def quantise(f: FloatPtm, *, pow2_scale: bool = False) -> Ptm:
     return Ptm(coeffs=raw, rgb=rgb, scale=scale, bias=bias)
 
 
-def fit_ptm(capture: Capture, kind: str = "LRGB", *, pow2_scale: bool = False, progress: bool = False) -> Ptm:
+def fit_ptm(capture: Capture, kind: str = "LRGB", *, pow2_scale: bool = False, include_zero: bool = True,
+            progress: bool = False) -> Ptm:
     """Fit and quantise in one step."""
-    return quantise(fit(capture.images, capture.lights, kind, progress=progress), pow2_scale=pow2_scale)
+    return quantise(fit(capture.images, capture.lights, kind, progress=progress), pow2_scale=pow2_scale,
+                    include_zero=include_zero)

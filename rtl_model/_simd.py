@@ -20,7 +20,7 @@ __all__ = [
     "s8", "s16", "s32", "u16", "sat_s8", "sat_s16", "sat_u8",
     "paddw", "paddsw", "paddusw", "psubw", "psubsw", "paddd", "psubd",
     "pmullw", "pmulhw", "pmulhuw", "pmulhrsw", "pmaddwd", "pmaddubsw",
-    "psraw", "psrad", "psrlw", "packssdw", "packsswb", "packuswb", "punpcklbw",
+    "psraw", "psrad", "psrlw", "psllw", "packssdw", "packsswb", "packuswb", "punpcklbw", "punpckhbw",
     "words_from_bytes", "bytes_from_words", "to_register", "from_register",
 ]
 
@@ -145,6 +145,13 @@ def psrlw(a, count: int):
     return s16(u16(a) >> int(count))
 
 
+def psllw(a, count: int):
+    """PSLLW: left shift of the 16-bit pattern; a count above 15 gives 0."""
+    if int(count) > 15:
+        return np.zeros_like(_i64(a))
+    return s16(u16(a) << int(count))
+
+
 # -- pack / unpack ---------------------------------------------------------------------
 def packssdw(a, b):
     """PACKSSDW: s32 lanes of a then b to s16 with signed saturation."""
@@ -168,6 +175,16 @@ def punpcklbw(a, b):
     out = np.empty(a.shape[:-1] + (2 * half,), dtype=np.int64)
     out[..., 0::2] = a[..., :half]
     out[..., 1::2] = b[..., :half]
+    return out
+
+
+def punpckhbw(a, b):
+    """PUNPCKHBW: interleave the high half of the bytes: a4, b4, a5, b5, ... (for 8-byte registers)."""
+    a, b = _i64(a), _i64(b)
+    half = a.shape[-1] // 2
+    out = np.empty(a.shape[:-1] + (2 * half,), dtype=np.int64)
+    out[..., 0::2] = a[..., half:]
+    out[..., 1::2] = b[..., half:]
     return out
 
 

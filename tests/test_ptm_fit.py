@@ -50,11 +50,20 @@ def test_quantiser_within_half_a_step(rng, pow2):
         assert np.all(np.log2(p.scale) == np.round(np.log2(p.scale)))
 
 
-def test_quantiser_uses_the_whole_byte_range(rng):
+def test_quantiser_tight_range_uses_the_whole_byte(rng):
     images, lights, _ = _known_rgb_capture(rng, 9, 11)
-    p = ptm.quantise(ptm.fit(images, lights, "RGB"))
+    p = ptm.quantise(ptm.fit(images, lights, "RGB"), include_zero=False)
     flat = p.coeffs.reshape(-1, 6)
     assert flat.min(axis=0).tolist() == [0] * 6 and flat.max(axis=0).tolist() == [255] * 6
+
+
+def test_quantiser_default_keeps_biases_in_a_byte(rng):
+    images, lights, coeffs = _known_rgb_capture(rng, 9, 11)  # a5 is all positive: its tight bias is negative
+    f = ptm.fit(images, lights, "RGB")
+    assert ptm.quantise(f, include_zero=False).bias[5] < 0
+    p = ptm.quantise(f)
+    assert all(0 <= b <= 255 for b in p.bias)
+    assert np.all(np.abs(p.dequantised() - f.coeffs) <= p.scale / 2 * (1 + 1e-9))
 
 
 @pytest.mark.parametrize("value", [0.0, 255.0, -3.5])

@@ -91,7 +91,7 @@ def test_pmaddubsw(oracle):
     assert np.array_equal(got, want)
 
 
-@pytest.mark.parametrize("op, bits", [("psraw", 16), ("psrad", 32), ("psrlw", 16)])
+@pytest.mark.parametrize("op, bits", [("psraw", 16), ("psrad", 32), ("psrlw", 16), ("psllw", 16)])
 def test_shifts_every_count_including_beyond_the_lane(oracle, words, op, bits):
     a = words[0][: 4 * 40000] if bits == 16 else RNG.integers(-2**31, 2**31, 80000)
     regs = _regs(a, bits)
@@ -113,6 +113,13 @@ def test_packs(oracle, op, src_bits, dst_bits):
     got = simd.to_register(out, dst_bits)
     want = run_pairs(oracle, op, simd.to_register(a, src_bits), simd.to_register(b, src_bits))
     assert np.array_equal(got, want)
+
+
+def test_punpckhbw(oracle):
+    a = RNG.integers(0, 256, (100000, 8))
+    b = RNG.integers(0, 256, (100000, 8))
+    got = simd.to_register(simd.punpckhbw(a, b), 8)
+    assert np.array_equal(got, run_pairs(oracle, "punpckhbw", simd.to_register(a, 8), simd.to_register(b, 8)))
 
 
 def test_punpcklbw_zero_extends_bytes(oracle):
