@@ -1,0 +1,100 @@
+"""Hypothesis strategies shared by the rtl_model tests: datapath configs, PTMs, lights."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import strategies as st
+
+import ptm
+import rtl_model
+from rtl_model import ConfigError, Format, Overflow, Rounding
+
+ROUNDINGS = st.sampled_from(list(Rounding))
+OVERFLOWS = st.sampled_from(list(Overflow))
+
+
+@st.composite
+def vlsi_configs(draw):
+    wb = draw(st.integers(4, 24))
+    fields = dict(
+        arch="vlsi", name="drawn",
+        weight_bits=wb,
+        weight_shift=draw(st.one_of(st.none(), st.integers(0, 20))),
+        weight_round=draw(ROUNDINGS),
+        product_bits=draw(st.one_of(st.none(), st.integers(max(2, wb - 2), wb + 8))),
+        product_round=draw(ROUNDINGS),
+        acc_overflow=draw(OVERFLOWS),
+        lum_int_bits=draw(st.integers(7, 11)),
+        lum_frac_bits=draw(st.integers(0, 8)),
+        lum_round=draw(ROUNDINGS),
+        lum_overflow=draw(OVERFLOWS),
+        color_norm=draw(st.sampled_from(["div255", "shift8"])),
+        color_round=draw(ROUNDINGS),
+    )
+    pw = wb + 8 if fields["product_bits"] is None else fields["product_bits"]
+    fields["acc_bits"] = draw(st.one_of(st.none(), st.integers(pw, min(60, pw + 6))))
+    return rtl_model.DatapathConfig(**fields)
+
+
+@st.composite
+def texel_configs(draw):
+    def fmt(int_lo, int_hi, frac_lo, frac_hi):
+        return Format.s(draw(st.integers(int_lo, int_hi)), draw(st.integers(frac_lo, frac_hi)))
+
+    pf = fmt(12, 20, 0, 12)
+    return rtl_model.DatapathConfig(
+        arch="vlsi-texel", name="drawn",
+        light_fmt=fmt(2, 4, 4, 14), term_fmt=fmt(2, 5, 4, 14), term_round=draw(ROUNDINGS),
+        scale_fmt=Format.u(draw(st.integers(3, 6)), draw(st.integers(4, 14))),
+        coef_fmt=fmt(10, 14, 0, 10), coef_round=draw(ROUNDINGS), product_fmt=pf, product_round=draw(ROUNDINGS),
+        acc_bits=draw(st.one_of(st.none(), st.integers(pf.bits, min(60, pf.bits + 4)))),
+        acc_overflow=draw(OVERFLOWS), lum_int_bits=draw(st.integers(7, 11)), lum_frac_bits=draw(st.integers(0, 8)),
+        lum_round=draw(ROUNDINGS), lum_overflow=draw(OVERFLOWS),
+        color_norm=draw(st.sampled_from(["div255", "shift8"])), color_round=draw(ROUNDINGS))
+
+
+@st.composite
+def mmx_configs(draw):
+    arch = draw(st.sampled_from(["mmx", "mmx16"]))
+    base = rtl_model.preset(arch)
+    lo, hi = (0, 30) if arch == "mmx" else (9, 24)
+    return base.replace(name="drawn", weight_shift=draw(st.one_of(st.none(), st.integers(lo, min(hi, 16)))),
+                        lum_round=draw(st.sampled_from([Rounding.TRN, Rounding.RND])))
+
+
+ANY_CONFIG = st.one_of(mmx_configs(), vlsi_configs(), texel_configs(), st.sampled_from(list(rtl_model.PRESETS.values())))
+
+#: Lights at the corners the datapaths must get right, then anything in |l| <= 2.
+CORNER_LIGHTS = [(0.0, 0.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0), (0.7071, -0.7071),
+                 (2.0, 0.0), (-2.0, 2.0), (1.999, -1.999)]
+LIGHTS = st.one_of(st.sampled_from(CORNER_LIGHTS),
+                   st.tuples(st.floats(-2, 2, allow_nan=False), st.floats(-2, 2, allow_nan=False)))
+
+
+@st.composite
+def small_ptms(draw, kind=None, h=3, w=4):
+    kind = kind or draw(st.sampled_from(["LRGB", "RGB"]))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    shape = (h, w, 6) if kind == "LRGB" else (h, w, 3, 6)
+    coeffs = rng.integers(0, 256, shape, dtype=np.uint8)
+    # Corner texels: all 0 and all 255 coefficients.
+    coeffs[0, 0] = 0
+    coeffs[0, 1] = 255
+    rgb = rng.integers(0, 256, (h, w, 3), dtype=np.uint8) if kind == "LRGB" else None
+    if rgb is not None:
+        rgb[0, 0], rgb[0, 1] = 255, 255
+        rgb[0, 2] = 0
+    bias = np.array([draw(st.sampled_from([0, 255, 127, 128])) if rng.random() < 0.3 else int(rng.integers(0, 256))
+                     for _ in range(6)])
+    scale = np.array([draw(st.sampled_from([0.01, 1.0, 2.0, 3.99, 7.5])) if rng.random() < 0.2
+                      else float(rng.uniform(0.05, 4.0)) for _ in range(6)])
+    return ptm.Ptm(coeffs, rgb, scale, bias)
+
+
+def try_config(make):
+    """A config or None where the drawn combination is refused (validation is tested elsewhere)."""
+    try:
+        return make()
+    except ConfigError:
+        return None
