@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: run test venv clean
+.PHONY: run test soak venv clean
 
 venv: $(STAMP)
 
@@ -26,3 +26,7 @@ test: $(STAMP)
 
 clean:
 	rm -rf $(VENV) reports/latest .pytest_cache .hypothesis
+
+# Long property searches (not part of `make test`): 100x the hypothesis examples.
+soak: $(STAMP)
+	PTMSIM_SOAK=100 $(BIN)/python -m pytest -q -x tests/test_rtl_model_bound.py tests/test_rtl_model_scalar.py tests/test_rtl_model_formats.py tests/test_ptm_ptmfile.py tests/test_ptm_lp.py

@@ -23,3 +23,4 @@ def synthetic():
 @pytest.fixture(scope="session")
 def real_capture():
     return ptm.load_capture(require_real_capture())
+

@@ -33,3 +33,8 @@ def require_real_capture() -> Path:
             pytest.fail(f"the real capture {REAL_CAPTURE} is missing on CI")
         pytest.skip(f"real capture not found at {REAL_CAPTURE} (set PTMSIM_SHARED)")
     return REAL_CAPTURE
+
+
+def examples(n: int) -> int:
+    """Hypothesis examples for a property: n in `make test`, n x PTMSIM_SOAK in `make soak`."""
+    return n * int(os.environ.get("PTMSIM_SOAK", "1"))

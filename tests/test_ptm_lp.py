@@ -4,6 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import ptm
+from tests.helpers import examples
 
 
 def test_count_and_paths():
@@ -55,7 +56,7 @@ def test_real_light_file_parses():
     assert len(ls) == 240 and np.allclose(np.linalg.norm(ls.directions, axis=1), 1)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(st.text(alphabet="0123456789.,-+eE \t\n\rabc/_", max_size=200))
 def test_fuzz_lp_raises_only_ptmerror(text):
     try:

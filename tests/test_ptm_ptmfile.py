@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from PIL import Image
 
 import ptm
-from tests.helpers import random_ptm
+from tests.helpers import examples, random_ptm
 
 HEAD = "PTM_1.2\nPTM_FORMAT_LRGB\n{w}\n{h}\n2.000000 2.000000 2.000000 2.000000 2.000000 2.000000\n160 160 160 127 127 0\n"
 
@@ -274,7 +274,7 @@ def _parse_or_ptmerror(data: bytes) -> None:
     assert p.coeffs.size <= 18 * len(data) * 64
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(300), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.sampled_from(sorted(_SEEDS)), edits=st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 255)), max_size=6),
        cut=st.one_of(st.none(), st.integers(0, 10**6)))
 def test_fuzz_mutated_files_raise_only_ptmerror(seed, edits, cut):
@@ -286,13 +286,13 @@ def test_fuzz_mutated_files_raise_only_ptmerror(seed, edits, cut):
     _parse_or_ptmerror(bytes(data))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(st.binary(max_size=400))
 def test_fuzz_random_bytes(data):
     _parse_or_ptmerror(data)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(header=st.lists(st.text(alphabet="PTM_FORMAT_LRGBJPE0123456789.-+e \r", max_size=30), min_size=1, max_size=16))
 def test_fuzz_header_text(header):
     _parse_or_ptmerror(("\n".join(header) + "\n").encode() + bytes(64))

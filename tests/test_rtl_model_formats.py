@@ -8,6 +8,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from tests.helpers import examples
 from rtl_model import ConfigError, Format, Overflow, Rounding, requantise
 
 
@@ -97,7 +98,7 @@ apytypes = pytest.importorskip("apytypes", reason="apytypes is a test dependency
 _APY_Q = {Rounding.TRN: "TRN", Rounding.TRN_ZERO: "TRN_ZERO", Rounding.RND: "RND", Rounding.RND_CONV: "RND_CONV"}
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=examples(400), deadline=None)
 @given(src_bits=st.integers(2, 48), src_frac=st.integers(-8, 48), dst_bits=st.integers(2, 48),
        dst_frac=st.integers(-8, 48), mode=st.sampled_from(list(Rounding)), ovf=st.sampled_from(list(Overflow)),
        data=st.data())

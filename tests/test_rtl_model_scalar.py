@@ -11,7 +11,7 @@ import ptm
 import rtl_model
 from rtl_model import ConfigError, _scalar
 from tests.strategies import ANY_CONFIG, CORNER_LIGHTS, LIGHTS, small_ptms
-from tests.helpers import random_ptm
+from tests.helpers import examples, random_ptm
 
 
 def _model_and_oracle_agree(p: ptm.Ptm, light, cfg) -> rtl_model.Evaluation:
@@ -74,7 +74,7 @@ def test_per_texel_light_on_the_texel_datapath():
             assert ev.stages["lum"][y, x] == o["channels"][0]["lum"]
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(max_examples=examples(150), deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(cfg=ANY_CONFIG, p=small_ptms(), light=LIGHTS)
 def test_drawn_configs_agree_with_the_oracle(cfg, p, light):
     ev = _model_and_oracle_agree(p, light, cfg)
