@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import ptm
+import rtl_model
 from ptmsim import __version__
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_USAGE = 0, 1, 2
@@ -23,6 +24,9 @@ examples:
   ptmsim info tablet.ptm                        header, scale, bias, byte layout
   ptmsim relight tablet.ptm --light 0.5 0.5 -o lit.png
   ptmsim relight tablet.ptm --light 1.6 0 -o extrapolated.png   (|l| > 1 is allowed)
+  ptmsim relight tablet.ptm --light 0.5 0.5 --engine model --datapath vlsi --set acc_bits=24 -o hw.png
+  ptmsim datapath list                          the datapath presets
+  ptmsim datapath show mmx                      its wire table and error bound
   ptmsim report --out reports/latest            the main job (what `make run` runs)
 
 Light (lu, lv) is the projection of the unit light vector onto the image:
@@ -71,8 +75,27 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="light projection; any finite value (outside the unit disk extrapolates)")
     s.add_argument("-o", "--output", required=True, metavar="OUT.png")
     s.add_argument("--profile", default="canonical", choices=list(ptm.PROFILES),
-                   help="canonical: float64, rounded (default); rtiviewer / jpview: those viewers' arithmetic")
+                   help="reference engine: canonical float64, rounded (default); rtiviewer / jpview: those "
+                        "viewers' arithmetic")
+    s.add_argument("--engine", default="reference", choices=["reference", "model"],
+                   help="reference: the float64 reference (default); model: the bit-accurate datapath model")
+    _datapath_args(s)
     s.set_defaults(func=_cmd_relight)
+
+    s = sub.add_parser("datapath", help="list the datapath presets, or show one's wire table and error bound",
+                       description="The fixed-point datapaths rtl_model simulates (docs/datapath.md).")
+    dsub = s.add_subparsers(dest="datapath_command", metavar="ACTION", required=True)
+    d = dsub.add_parser("list", help="the presets by name")
+    d.set_defaults(func=_cmd_datapath_list)
+    d = dsub.add_parser("show", help="a config's wire table (width, signedness, rounding, overflow of every wire) "
+                                     "and its error bound",
+                        description="Print the wire table of a preset (with any --set changes) and its error bound "
+                                    "against the float64 reference: the worst over a hemisphere light grid and an "
+                                    "extrapolated ring, on --ptm or the embedded synthetic PTM.")
+    d.add_argument("preset", metavar="PRESET", nargs="?", default=None)
+    _datapath_args(d, preset_flag=False)
+    d.add_argument("--ptm", metavar="FILE.ptm", help="PTM for the error bound (default: the synthetic capture's)")
+    d.set_defaults(func=_cmd_datapath_show)
 
     s = sub.add_parser("synth", help="write the deterministic synthetic capture (PNG images + .lp)",
                        description="A procedural clay tablet with wedge impressions, albedo variation, cast "
@@ -96,6 +119,18 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-synthetic", action="store_true", help="leave out the synthetic capture")
     s.set_defaults(func=_cmd_report)
     return p
+
+
+def _datapath_args(s, preset_flag: bool = True) -> None:
+    if preset_flag:
+        s.add_argument("--datapath", default="mmx", metavar="PRESET",
+                       help=f"model engine: datapath preset ({', '.join(rtl_model.PRESETS)}; default mmx)")
+    s.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", dest="settings",
+                   help="change one config field, e.g. acc_bits=24 or lum_round=RND_CONV (repeatable)")
+
+
+def _config(name: str, settings: list[str]) -> rtl_model.DatapathConfig:
+    return rtl_model.apply_settings(rtl_model.preset(name), settings)
 
 
 def _cmd_info(a) -> int:
@@ -137,9 +172,61 @@ def _write_png(img, path) -> None:
 
 def _cmd_relight(a) -> int:
     p = ptm.read_ptm(a.file)
-    result = ptm.relight(p, tuple(a.light), a.profile)
-    _write_png(result.image, a.output)
-    print(f"wrote {a.output}: {p.width}x{p.height}, light ({a.light[0]:g}, {a.light[1]:g}), profile {a.profile}")
+    if a.engine == "reference":
+        if a.settings:
+            raise ptm.PtmError("--set configures the model engine; add --engine model")
+        image = ptm.relight(p, tuple(a.light), a.profile).image
+        how = f"profile {a.profile}"
+    else:
+        if a.profile != "canonical":
+            raise ptm.PtmError("--profile selects a reference profile; the model engine takes --datapath")
+        cfg = _config(a.datapath, a.settings)
+        ev = rtl_model.run(p, tuple(a.light), cfg)
+        image = ev.image
+        sat = {k: v for k, v in ev.events.items() if v}
+        how = f"datapath {cfg.name} ({cfg.config_hash()})" + (f", overflow events {sat}" if sat else "")
+    _write_png(image, a.output)
+    print(f"wrote {a.output}: {p.width}x{p.height}, light ({a.light[0]:g}, {a.light[1]:g}), {how}")
+    return EXIT_OK
+
+
+def _cmd_datapath_list(a) -> int:
+    for name, text in rtl_model.preset_names():
+        print(f"{name:<12} {text}")
+    return EXIT_OK
+
+
+def _bound_lights() -> list[tuple[float, float]]:
+    """A hemisphere grid (|l| <= 1) and an extrapolated ring at |l| = 1.5."""
+    import numpy as np
+
+    grid = [(float(u), float(v)) for u in np.linspace(-1, 1, 9) for v in np.linspace(-1, 1, 9) if u * u + v * v <= 1]
+    ring = [(1.5 * float(np.cos(t)), 1.5 * float(np.sin(t))) for t in np.linspace(0, 2 * np.pi, 16, endpoint=False)]
+    return grid + ring
+
+
+def _cmd_datapath_show(a) -> int:
+    if a.preset is None:
+        raise ptm.PtmError(f"name a preset: {', '.join(rtl_model.PRESETS)}")
+    cfg = _config(a.preset, a.settings)
+    print(f"datapath {cfg.name} (arch {cfg.arch}, config hash {cfg.config_hash()})")
+    print(f"{'stage':<15} {'when':<6} {'bits':>4}  {'sign':<8} {'format':<20} {'rounding':<34} overflow")
+    for w in rtl_model.wire_table(cfg):
+        lanes = f" x{w.lanes}" if w.lanes > 1 else ""
+        print(f"{w.stage:<15} {w.when:<6} {w.bits:>4}  {'signed' if w.signed else 'unsigned':<8} "
+              f"{(w.text + lanes):<20} {w.rounding:<34} {w.overflow}")
+    if a.ptm:
+        p, source = ptm.read_ptm(a.ptm), a.ptm
+    else:
+        capture, _ = ptm.synth_capture(128, 96, 50, 0)
+        p, source = ptm.fit_ptm(capture), "the embedded synthetic PTM"
+    lights = [l for l in _bound_lights() if not (cfg.texel_light and max(map(abs, l)) >= 2)]
+    bounds = [rtl_model.error_bound(cfg, p, light) for light in lights]
+    worst = max(range(len(bounds)), key=lambda i: bounds[i].lsb)
+    b = bounds[worst]
+    print(f"error bound on {source}: {b.lsb} output LSB (worst of {len(lights)} lights, at "
+          f"({lights[worst][0]:+.2f}, {lights[worst][1]:+.2f}); luminance error {b.lum_error:.4g}), for texels "
+          f"with reference L <= {b.lum_max:g}")
     return EXIT_OK
 
 
@@ -176,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except ptm.PtmError as e:
+    except ptm.PtmError as e:  # rtl_model's ConfigError is one
         print(f"ptmsim: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OSError as e:

@@ -80,8 +80,8 @@ class DatapathConfig:
             if f.name in ("name", "arch") or f.name in _FREE[self.arch]:
                 continue
             if getattr(self, f.name) != getattr(base, f.name):
-                raise ConfigError(f"{f.name} is fixed at {_show(getattr(base, f.name))} in the {self.arch} datapath "
-                                  f"(free fields: {', '.join(sorted(_FREE[self.arch]))})")
+                raise ConfigError(f"{f.name} cannot be changed in the {self.arch} datapath: its wires are fixed by "
+                                  f"its structure (free fields: {', '.join(sorted(_FREE[self.arch]))})")
         _validate(self)
 
     # -- derived ----------------------------------------------------------------
@@ -163,8 +163,11 @@ def _validate(c: DatapathConfig) -> None:
         _need(c.weight_shift is None or (isinstance(c.weight_shift, int) and 0 <= c.weight_shift <= 40),
               f"weight_shift {c.weight_shift!r} must be None (per frame) or 0..40")
         full = c.weight_bits + 8
-        _need(c.product_bits is None or (isinstance(c.product_bits, int) and 2 <= c.product_bits <= full),
-              f"product_bits {c.product_bits} is outside 2..{full} (weight_bits + 8 is the exact u8 x weight product)")
+        # At 9 bits or more the largest product, 255 x 2^(product_bits - 9), is an integer
+        # below 2^(product_bits - 1), so dropping LSBs cannot round it out of range.
+        _need(c.product_bits is None or (isinstance(c.product_bits, int) and 9 <= c.product_bits <= full),
+              f"product_bits {c.product_bits} is outside 9..{full} (weight_bits + 8 is the exact u8 x weight "
+              "product; below 9 bits rounding could overflow it)")
         _need(c.product_width <= c.acc_width <= 60, f"acc_bits {c.acc_width} must be at least the product width "
                                                     f"({c.product_width}) and at most 60")
         return

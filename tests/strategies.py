@@ -21,7 +21,7 @@ def vlsi_configs(draw):
         weight_bits=wb,
         weight_shift=draw(st.one_of(st.none(), st.integers(0, 20))),
         weight_round=draw(ROUNDINGS),
-        product_bits=draw(st.one_of(st.none(), st.integers(max(2, wb - 2), wb + 8))),
+        product_bits=draw(st.one_of(st.none(), st.integers(9, wb + 8))),
         product_round=draw(ROUNDINGS),
         acc_overflow=draw(OVERFLOWS),
         lum_int_bits=draw(st.integers(7, 11)),

@@ -97,3 +97,34 @@ def test_report_quick(tmp_path):
     glossy = [r for r in inp["fit"]["per_light"]
               if r["rmse_in_highlight"] is not None and 0.01 < r["highlight_fraction"] < 0.2]
     assert glossy and all(r["rmse_in_highlight"] > r["rmse_lit"] for r in glossy)
+
+
+def test_datapath_list_and_show(capsys):
+    assert main(["datapath", "list"]) == 0
+    out = capsys.readouterr().out
+    assert all(name in out for name in ("mmx", "mmx16", "vlsi", "vlsi-texel"))
+    assert main(["datapath", "show", "vlsi", "--set", "acc_bits=30", "--set", "lum_frac_bits=2"]) == 0
+    out = capsys.readouterr().out
+    assert "s30, frac F" in out and "u9.2" in out and "error bound" in out and "LSB" in out
+
+
+def test_datapath_show_bad_setting_exits_1(capsys):
+    assert main(["datapath", "show", "mmx", "--set", "acc_bits=24"]) == 1
+    assert "cannot be changed in the mmx datapath" in capsys.readouterr().err
+
+
+def test_relight_with_the_model_engine(tmp_path, rng):
+    from tests.helpers import random_ptm
+    import rtl_model
+
+    p = random_ptm(rng, 5, 6)
+    ptm.write_ptm(p, tmp_path / "p.ptm")
+    for preset in rtl_model.PRESETS:
+        png = tmp_path / f"{preset}.png"
+        args = ["relight", str(tmp_path / "p.ptm"), "--light", "0.3", "-0.2", "-o", str(png), "--engine", "model",
+                "--datapath", preset]
+        assert main(args) == 0
+        want = rtl_model.evaluate(ptm.read_ptm(tmp_path / "p.ptm"), (0.3, -0.2), rtl_model.preset(preset))
+        assert np.array_equal(np.asarray(Image.open(png)), want)
+    assert main(["relight", str(tmp_path / "p.ptm"), "--light", "0", "0", "-o", str(tmp_path / "x.png"),
+                 "--set", "acc_bits=20"]) == 1
