@@ -302,13 +302,26 @@ def _texel_luminance(c, lu_q, lv_q, bias, scale_q, cfg: DatapathConfig, ev: Eval
 # ---------------------------------------------------------------------------
 # entry points
 # ---------------------------------------------------------------------------
-def run(p: ptm_mod.Ptm, light, cfg: DatapathConfig, trace: bool = False) -> Evaluation:
-    """Evaluate ``p`` under ``light`` on datapath ``cfg``; see `Evaluation`."""
+def run(p: ptm_mod.Ptm, light, cfg: DatapathConfig, trace: bool = False, fast: bool = True) -> Evaluation:
+    """Evaluate ``p`` under ``light`` on datapath ``cfg``; see `Evaluation`.
+
+    Without ``trace``, frame-light datapaths take the table-driven fast path
+    (`_fast`), bit-exact with the stage model; ``fast=False`` forces the stage
+    model (for testing the two against each other)."""
     lu, lv, per_texel = ptm_mod.parse_light(p, light)
-    c = p.coeffs.astype(np.int64)
-    rgb = None if p.rgb is None else p.rgb.astype(np.int64)
     ev = Evaluation(image=None, stages={}, formats={}, events={})
     keep = trace
+    if not cfg.texel_light and not per_texel and fast and not trace:
+        from ._fast import fast_run
+
+        fc = frame_constants(cfg, p.scale, p.bias, lu, lv)
+        result = fast_run(p.coeffs, p.rgb, p.bias, fc, cfg)
+        if result is not None:
+            ev.frame = fc
+            ev.image, ev.events = result
+            return ev
+    c = p.coeffs.astype(np.int64)
+    rgb = None if p.rgb is None else p.rgb.astype(np.int64)
     if cfg.texel_light:
         if any(not 0 <= int(b) <= 255 for b in p.bias):
             raise ConfigError(f"{cfg.name} decodes c - bias in s10 and needs biases in 0..255, got {p.bias.tolist()}")

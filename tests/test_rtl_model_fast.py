@@ -1,0 +1,58 @@
+"""The table-driven fast path equals the stage model bit for bit, events included."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import ptm
+import rtl_model
+from rtl_model import ConfigError
+from tests.helpers import examples, random_ptm
+from tests.strategies import CORNER_LIGHTS, LIGHTS, mmx_configs, small_ptms, vlsi_configs
+
+
+def _same(p, light, cfg):
+    fast = rtl_model.run(p, light, cfg)
+    slow = rtl_model.run(p, light, cfg, fast=False)
+    assert np.array_equal(fast.image, slow.image)
+    nonzero = lambda ev: {k: v for k, v in ev.items() if v}
+    assert nonzero(fast.events) == nonzero(slow.events)
+    return fast
+
+
+@pytest.mark.parametrize("name", ["mmx", "mmx16", "vlsi"])
+@pytest.mark.parametrize("kind", ["LRGB", "RGB"])
+@pytest.mark.parametrize("size", [(1, 1), (7, 3), (300, 301)])  # 300 x 301 spans two chunks for RGB PTMs
+def test_presets(name, kind, size):
+    rng = np.random.default_rng(size[0])
+    p = random_ptm(rng, size[0], size[1], kind)
+    for light in CORNER_LIGHTS:
+        _same(p, light, rtl_model.preset(name))
+
+
+def test_fitted_ptms_take_the_fast_path(synthetic):
+    for kind in ("LRGB", "RGB"):
+        p = ptm.fit_ptm(synthetic[0], kind)
+        for name in ("mmx", "mmx16", "vlsi"):
+            for light in [(0, 0), (0.5, -0.3), (1.5, 0.9), (-2, 0)]:
+                _same(p, light, rtl_model.preset(name))
+
+
+def test_saturating_fixed_shift_falls_back_exactly():
+    rng = np.random.default_rng(12)
+    p = random_ptm(rng, 16, 16).replace(scale=np.full(6, 3.5))
+    cfg = rtl_model.preset("mmx16").replace(weight_shift=16)
+    ev = _same(p, (1.2, -1.1), cfg)
+    assert ev.events.get("acc", 0) > 0  # the stage model ran and counted PADDSW saturations
+
+
+@settings(max_examples=examples(150), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(cfg=st.one_of(mmx_configs(), vlsi_configs()), p=small_ptms(h=5, w=9), light=LIGHTS)
+def test_drawn_configs(cfg, p, light):
+    try:
+        _same(p, light, cfg)
+    except ConfigError:
+        assume(False)
