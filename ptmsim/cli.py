@@ -107,6 +107,18 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--lights", type=int, default=50, help="number of lights (default 50, at least 6)")
     s.set_defaults(func=_cmd_synth)
 
+    s = sub.add_parser("bench", help="throughput of every engine, measured in one run on this machine",
+                       description="Time the float64 reference and the bit-accurate model of each datapath preset "
+                                   "on random LRGB PTMs (a different light every frame). Each figure: one warm-up "
+                                   "frame, then repeats until --seconds have passed. Prints Mpixel/s, the ratio "
+                                   "to the reference and to the seed's 6.5 Mpixel/s (MMX, 1 GHz CPU).")
+    s.add_argument("--sizes", nargs="+", type=int, default=[256, 1024, 2048], metavar="N",
+                   help="PTM side lengths in texels (default 256 1024 2048; 2048^2 is 4 Mpixel)")
+    s.add_argument("--seconds", type=float, default=0.3, help="minimum time per figure (default 0.3)")
+    s.add_argument("--quick", action="store_true", help="sizes 256 and 1024 only")
+    s.add_argument("--json", action="store_true", help="print the figures as one JSON document instead")
+    s.set_defaults(func=_cmd_bench)
+
     s = sub.add_parser("report", help="the main job: fit and relight captures, write the report",
                        description="Fit each capture, relight it, measure the fit error per light and write "
                                    "index.md, results.json and images. With no --capture, uses the embedded "
@@ -234,6 +246,34 @@ def _cmd_synth(a) -> int:
     capture, _ = ptm.synth_capture(a.size[0], a.size[1], a.lights, a.seed)
     lp = ptm.write_capture(capture, a.output)
     print(f"wrote {lp} and {len(capture.lights)} images of {a.size[0]}x{a.size[1]}")
+    return EXIT_OK
+
+
+def _cmd_bench(a) -> int:
+    import json
+
+    import reports
+
+    sizes = [256, 1024] if a.quick else a.sizes
+    if any(n < 1 or n > 16384 for n in sizes):
+        raise ptm.PtmError(f"sizes must lie in 1..16384, got {sizes}")
+    if not a.json:
+        print(f"machine: {reports.machine_name()}")
+        print(f"{'engine':<28} {'size':>10} {'Mpixel/s':>10} {'x reference':>12} {'x seed 6.5':>11}")
+    reference = {}
+
+    def show(fig):
+        if fig.engine.endswith("reference"):
+            reference[fig.size] = fig.mpixels_per_s
+        if not a.json:
+            ratio = fig.mpixels_per_s / reference[fig.size] if fig.size in reference else float("nan")
+            print(f"{fig.engine:<28} {fig.size:>4}^2 {'':>3} {fig.mpixels_per_s:>10.1f} {ratio:>12.2f} "
+                  f"{fig.mpixels_per_s / reports.SEED_MPIXELS:>11.1f}", flush=True)
+
+    figures = reports.run_bench(sizes, a.seconds, progress=show)
+    if a.json:
+        print(json.dumps({"machine": reports.machine_name(), "seed_mpixels_per_s": reports.SEED_MPIXELS,
+                          "figures": [f.as_dict() for f in figures]}, indent=2))
     return EXIT_OK
 
 

@@ -4,6 +4,8 @@ Every figure in a Markdown report is rendered from its ``results.json``;
 nothing is typed by hand.
 """
 
+from ._bench import SEED_MPIXELS, Figure, bench_ptm, machine_name, numpy_engines, run_bench, time_engine
 from ._fit_report import FitInput, build_fit_report, fit_section, render_index
 
-__all__ = ["FitInput", "build_fit_report", "fit_section", "render_index"]
+__all__ = [
+    "SEED_MPIXELS", "Figure", "bench_ptm", "machine_name", "numpy_engines", "run_bench", "time_engine","FitInput", "build_fit_report", "fit_section", "render_index"]

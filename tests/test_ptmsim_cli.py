@@ -128,3 +128,19 @@ def test_relight_with_the_model_engine(tmp_path, rng):
         assert np.array_equal(np.asarray(Image.open(png)), want)
     assert main(["relight", str(tmp_path / "p.ptm"), "--light", "0", "0", "-o", str(tmp_path / "x.png"),
                  "--set", "acc_bits=20"]) == 1
+
+
+def test_bench_json_has_every_engine_and_size(capsys):
+    assert main(["bench", "--sizes", "8", "16", "--seconds", "0.001", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    engines = {f["engine"] for f in doc["figures"]}
+    assert engines == {"numpy float64 reference"} | {f"numpy model {n}" for n in ("mmx", "mmx16", "vlsi", "vlsi-texel")}
+    assert {f["size"] for f in doc["figures"]} == {8, 16}
+    assert all(f["mpixels_per_s"] > 0 and f["repeats"] >= 1 for f in doc["figures"])
+    assert doc["seed_mpixels_per_s"] == 6.5 and "cores" in doc["machine"]
+
+
+def test_bench_table(capsys):
+    assert main(["bench", "--sizes", "8", "--seconds", "0.001"]) == 0
+    out = capsys.readouterr().out
+    assert "machine:" in out and "x reference" in out and "numpy model mmx" in out
