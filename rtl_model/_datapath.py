@@ -15,7 +15,8 @@ from . import _simd as simd
 from ._config import DatapathConfig
 from ._formats import ConfigError, Format, Overflow, Rounding, requantise
 
-__all__ = ["FrameConstants", "Evaluation", "frame_constants", "run", "evaluate", "light_terms_f64"]
+__all__ = ["FrameConstants", "Evaluation", "frame_constants", "run", "evaluate", "light_terms_f64", "quantise_light",
+           "scale_register"]
 
 S16 = Format.s(16)
 S32 = Format.s(32)
@@ -100,6 +101,12 @@ def frame_constants(cfg: DatapathConfig, scale, bias, lu: float, lv: float) -> F
             raise ConfigError(f"mmx: the bias constant {k} does not fit PSUBD's 32 bits (biases {bias})")
     elif cfg.arch == "mmx16":
         k = 0  # mmx16 subtracts the bias per texel
+    else:
+        drop = wb + 8 - cfg.product_width
+        if drop:  # vlsi: K in the units of the narrowed products, RND(K / 2^drop)
+            k_src = Format(wb + 11, shift, True)
+            k = int(requantise(np.array(k), k_src, Format(wb + 11 - drop, shift - drop, True), Rounding.RND,
+                               Overflow.SAT)[0])
     return FrameConstants(shift, tuple(weights), k, sats, Format(wb, shift, True))
 
 
@@ -233,12 +240,7 @@ def _vlsi_luminance(c, fc: FrameConstants, cfg: DatapathConfig, ev: Evaluation, 
     prod_fmt = Format(cfg.product_width, f - drop, True)
     products, _ = requantise(c * np.array(fc.weights), full_fmt, prod_fmt, cfg.product_round, Overflow.SAT)
     ev.record("products", products, prod_fmt, keep=keep)
-    k = fc.bias_constant
-    if drop:
-        k_fmt = Format(wb + 8 + 3, f, True)
-        k_arr, _ = requantise(np.array(k), k_fmt, Format(wb + 8 + 3 - drop, f - drop, True), Rounding.RND, Overflow.SAT)
-        k = int(k_arr)
-    acc_full = products.sum(axis=-1) - k
+    acc_full = products.sum(axis=-1) - fc.bias_constant
     acc_fmt = Format(cfg.acc_width, f - drop, True)
     acc, n = requantise(acc_full, Format(cfg.product_width + 4, f - drop, True), acc_fmt, Rounding.TRN,
                         cfg.acc_overflow)
@@ -246,6 +248,16 @@ def _vlsi_luminance(c, fc: FrameConstants, cfg: DatapathConfig, ev: Evaluation, 
     lum, n = requantise(acc, acc_fmt, cfg.lum_fmt, cfg.lum_round, cfg.lum_overflow)
     ev.record("lum", lum, cfg.lum_fmt, n, keep=keep)
     return lum
+
+
+def quantise_light(cfg: DatapathConfig, lu, lv, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, int]:
+    """vlsi-texel's light at the datapath's edge: (lu_q, lv_q) raw in ``light_fmt``
+    (RND, SAT) over ``shape``, and how many values saturated."""
+    lu_a = np.broadcast_to(np.asarray(lu, dtype=np.float64), shape)
+    lv_a = np.broadcast_to(np.asarray(lv, dtype=np.float64), shape)
+    lu_q, n1 = _quantise_real(lu_a, cfg.light_fmt)
+    lv_q, n2 = _quantise_real(lv_a, cfg.light_fmt)
+    return lu_q, lv_q, n1 + n2
 
 
 def _quantise_real(x: np.ndarray, fmt: Format) -> tuple[np.ndarray, int]:
@@ -326,11 +338,8 @@ def run(p: ptm_mod.Ptm, light, cfg: DatapathConfig, trace: bool = False, fast: b
         if any(not 0 <= int(b) <= 255 for b in p.bias):
             raise ConfigError(f"{cfg.name} decodes c - bias in s10 and needs biases in 0..255, got {p.bias.tolist()}")
         scale_q = scale_register(cfg, p.scale)
-        lu_a = np.broadcast_to(np.asarray(lu, dtype=np.float64), (p.height, p.width))
-        lv_a = np.broadcast_to(np.asarray(lv, dtype=np.float64), (p.height, p.width))
-        lu_q, n1 = _quantise_real(lu_a, cfg.light_fmt)
-        lv_q, n2 = _quantise_real(lv_a, cfg.light_fmt)
-        ev.record("light", np.stack([lu_q, lv_q], axis=-1), cfg.light_fmt, n1 + n2, keep=keep)
+        lu_q, lv_q, n = quantise_light(cfg, lu, lv, (p.height, p.width))
+        ev.record("light", np.stack([lu_q, lv_q], axis=-1), cfg.light_fmt, n, keep=keep)
         ev.stages["scale"] = scale_q  # a per-PTM register
         ev.formats["scale"] = cfg.scale_fmt
         lum = _texel_luminance(c, lu_q, lv_q, p.bias, scale_q, cfg, ev, keep)

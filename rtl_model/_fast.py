@@ -134,12 +134,7 @@ def _luminance(acc: np.ndarray, fc: FrameConstants, cfg: DatapathConfig):
         lum8, n8 = _clamp_counted(acc, 0, 255)
         return lum8.astype(np.uint8), {"lum8": n8}
     drop = cfg.weight_bits + 8 - cfg.product_width
-    k = fc.bias_constant
-    if drop:
-        k_fmt = Format(cfg.weight_bits + 11, fc.shift, True)
-        k = int(requantise(np.array(k), k_fmt, Format(cfg.weight_bits + 11 - drop, fc.shift - drop, True),
-                           Rounding.RND, Overflow.SAT)[0])
-    acc_full = acc.astype(np.int64) - k
+    acc_full = acc.astype(np.int64) - fc.bias_constant
     acc_fmt = Format(cfg.acc_width, fc.shift - drop, True)
     acc_v, n_acc = requantise(acc_full, Format(cfg.product_width + 4, fc.shift - drop, True), acc_fmt, Rounding.TRN,
                               cfg.acc_overflow)

@@ -88,6 +88,8 @@ def frame_stages(cfg, scale, bias, lu: float, lv: float) -> dict:
         k -= 1 << (f - 1)
     if arch == "mmx16":
         k = 0
+    if arch == "vlsi":  # in the units of the narrowed products
+        k = _round_shift(k, wb + 8 - cfg.product_width, "RND")
     return {"shift": f, "weights": weights, "bias_constant": k}
 
 
@@ -128,8 +130,7 @@ def _lum_vlsi(c, fr, cfg) -> dict:
     pw = cfg.product_width
     drop = wb + 8 - pw
     products = [_round_shift(c[i] * w[i], drop, _name(cfg.product_round)) for i in range(6)]
-    k = _round_shift(fr["bias_constant"], drop, "RND")
-    acc = _fit(sum(products) - k, cfg.acc_width, True, _name(cfg.acc_overflow))
+    acc = _fit(sum(products) - fr["bias_constant"], cfg.acc_width, True, _name(cfg.acc_overflow))
     lum = _requant(acc, f - drop, cfg.lum_int_bits + cfg.lum_frac_bits, cfg.lum_frac_bits, False,
                    _name(cfg.lum_round), _name(cfg.lum_overflow))
     return {"products": products, "acc": acc, "lum": lum}
