@@ -55,10 +55,10 @@ inline long rq_shift(long x, int s, int mode) {
     long q = x >> s; /* arithmetic: floor */
     if (mode == TRN) return q;
     long r = x - (q << s);
-    long half = 1L << (s - 1);
+    long halfway = 1L << (s - 1);
     if (mode == TRN_ZERO) return q + ((x < 0 && r != 0) ? 1 : 0);
-    if (mode == RND) return q + (r >= half ? 1 : 0);
-    return q + ((r > half || (r == half && (q & 1))) ? 1 : 0);
+    if (mode == RND) return q + (r >= halfway ? 1 : 0);
+    return q + ((r > halfway || (r == halfway && (q & 1))) ? 1 : 0);
 }
 
 /* Fit x into a bits-wide wire, wrapping or saturating; count an overflow. */

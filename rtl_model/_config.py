@@ -170,6 +170,12 @@ def _validate(c: DatapathConfig) -> None:
               "product; below 9 bits rounding could overflow it)")
         _need(c.product_width <= c.acc_width <= 60, f"acc_bits {c.acc_width} must be at least the product width "
                                                     f"({c.product_width}) and at most 60")
+        drop = full - c.product_width
+        # With F = 0 the accumulator's LSB weighs 2^drop; moving it to the luminance
+        # wire then shifts left by drop + lum_frac_bits, which the host must hold.
+        _need(c.acc_width + drop + c.lum_frac_bits <= 62,
+              f"acc_bits {c.acc_width} + dropped product bits {drop} + lum_frac_bits {c.lum_frac_bits} exceed the "
+              "host's 62 bits at weight shift 0")
         return
     # vlsi-texel
     _need(c.light_fmt.signed and c.light_fmt.int_bits >= 2,

@@ -1,0 +1,11 @@
+"""kernels: the OpenCL evaluators (PoCL on the CPU), bit-exact with rtl_model.
+
+Sources are ``*.cl`` files beside this module with one shared header
+(``ptm_datapath.h``); integer kernels are specialised by ``-D`` options
+derived from a `DatapathConfig`. Imports rtl_model, ptm and pyopencl.
+"""
+
+from ._build import build_options
+from ._host import KERNEL_DIR, KernelError, Session, compare, evaluate, get_context
+
+__all__ = ["KERNEL_DIR", "KernelError", "Session", "build_options", "compare", "evaluate", "get_context"]

@@ -1,0 +1,230 @@
+"""Host side: device choice, program cache, resident PTMs, launches."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+import ptm
+import rtl_model
+from rtl_model import ConfigError, DatapathConfig
+
+from ._build import EV_NAMES, build_options, frame_params, texel_params
+
+__all__ = ["KernelError", "get_context", "Session", "compare", "evaluate", "KERNEL_DIR"]
+
+KERNEL_DIR = Path(__file__).resolve().parent
+_INSTALL_HINT = ("install PoCL's CPU driver with the project's dependency: pip install 'pyopencl[pocl]' "
+                 "(make test does this)")
+
+
+class KernelError(ptm.PtmError):
+    """No usable OpenCL device, or a build failure; the message says what to do."""
+
+
+_CONTEXT = None
+_PROGRAMS: dict = {}
+
+
+def _cl():
+    try:
+        import pyopencl as cl
+    except ImportError as e:
+        raise KernelError(f"pyopencl is not installed ({e}); {_INSTALL_HINT}") from None
+    return cl
+
+
+def get_context():
+    """The OpenCL context: ``PYOPENCL_CTX`` if set, else the first PoCL CPU device."""
+    global _CONTEXT
+    if _CONTEXT is not None:
+        return _CONTEXT
+    cl = _cl()
+    try:
+        platforms = cl.get_platforms()
+    except cl.Error as e:
+        raise KernelError(f"no OpenCL platform found ({e}); {_INSTALL_HINT}") from None
+    if os.environ.get("PYOPENCL_CTX"):
+        _CONTEXT = cl.create_some_context(interactive=False)
+        return _CONTEXT
+    for p in platforms:
+        if "Portable Computing Language" in p.name or "pocl" in p.name.lower():
+            cpus = [d for d in p.get_devices() if d.type & cl.device_type.CPU]
+            if cpus:
+                _CONTEXT = cl.Context([cpus[0]])
+                return _CONTEXT
+    names = ", ".join(p.name for p in platforms) or "none"
+    raise KernelError(f"no PoCL CPU device among the OpenCL platforms ({names}); {_INSTALL_HINT}, or choose a "
+                      "device with PYOPENCL_CTX")
+
+
+def _program(ctx, source: str, options: tuple[str, ...]):
+    key = (ctx.int_ptr, source, options)
+    prog = _PROGRAMS.get(key)
+    if prog is None:
+        cl = _cl()
+        text = (KERNEL_DIR / source).read_text()
+        try:
+            prog = cl.Program(ctx, text).build(options=list(options) + [f"-I{KERNEL_DIR}"])
+        except cl.RuntimeError as e:
+            raise KernelError(f"building {source} with {' '.join(options)} failed: {e}") from None
+        _PROGRAMS[key] = prog
+    return prog
+
+
+def _kernel(ctx, source: str, name: str, options: tuple[str, ...]):
+    prog = _program(ctx, source, options)
+    cache = prog.__dict__.setdefault("_ptmsim_kernels", {})
+    if name not in cache:
+        cache[name] = getattr(prog, name)
+    return cache[name]
+
+
+class Session:
+    """A PTM resident on the device, evaluated under any light and config.
+
+    Coefficients are uploaded once as planes (NPOLY x 6 planes of H*W bytes),
+    colour as three planes, as a texture stays resident in a viewer;
+    ``upload_seconds`` records what that took.
+    """
+
+    def __init__(self, p: ptm.Ptm, context=None):
+        cl = _cl()
+        self.ptm = p
+        self.ctx = context or get_context()
+        self.queue = cl.CommandQueue(self.ctx)
+        self.n = p.height * p.width
+        mf = cl.mem_flags
+        start = time.perf_counter()
+        coef = p.coeffs.reshape(self.n, -1).T  # (NPOLY*6, n): RGB PTMs channel-major
+        rgb = np.zeros((3, self.n), np.uint8) if p.rgb is None else p.rgb.reshape(self.n, 3).T
+        self.coef_buf = cl.Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(coef))
+        self.rgb_buf = cl.Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(rgb))
+        self.out_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, 3 * self.n)
+        self.ev_buf = cl.Buffer(self.ctx, mf.READ_WRITE, 4 * len(EV_NAMES))
+        self.fp_buf = cl.Buffer(self.ctx, mf.READ_ONLY, 8 * 24)
+        self.light_buf = None
+        self.queue.finish()
+        self.upload_seconds = time.perf_counter() - start
+
+    # -- integer datapaths ------------------------------------------------------
+    def launch(self, light, cfg: DatapathConfig, debug=None) -> dict:
+        """Enqueue one evaluation (without reading back); return the host-side events.
+
+        ``debug``: a device buffer of int64 (one per texel and polynomial) that
+        receives the luminance wire, for mismatch reports."""
+        cl = _cl()
+        p = self.ptm
+        lu, lv, per_texel = ptm.parse_light(p, light)
+        options = build_options(cfg, p.kind == "RGB") + (("-DDEBUG_LUM=1",) if debug is not None else ())
+        kern = _kernel(self.ctx, "ptm_eval.cl", "eval_ptm", options)
+        host_events = {}
+        if cfg.texel_light:
+            if any(not 0 <= int(b) <= 255 for b in p.bias):
+                raise ConfigError(f"{cfg.name} needs biases in 0..255, got {p.bias.tolist()}")
+            fp = texel_params(cfg, p)
+            lu_q, lv_q, n_light = rtl_model.quantise_light(cfg, lu, lv, (p.height, p.width))
+            host_events["light"] = n_light
+            planes = np.ascontiguousarray(np.stack([lu_q.reshape(-1), lv_q.reshape(-1)]).astype(np.int32))
+            if self.light_buf is None:
+                self.light_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY, planes.nbytes)
+            cl.enqueue_copy(self.queue, self.light_buf, planes)
+            args = (self.coef_buf, self.rgb_buf, self.light_buf, self.out_buf, self.fp_buf)
+        else:
+            if per_texel:
+                raise ConfigError(f"{cfg.name} is a frame-light datapath: give one (lu, lv), or use vlsi-texel")
+            fc = rtl_model.frame_constants(cfg, p.scale, p.bias, lu, lv)
+            host_events["weights"] = fc.weight_saturations
+            fp = frame_params(cfg, p, fc)
+            args = (self.coef_buf, self.rgb_buf, self.out_buf, self.fp_buf)
+        cl.enqueue_copy(self.queue, self.fp_buf, fp)
+        cl.enqueue_fill_buffer(self.queue, self.ev_buf, np.int32(0), 0, 4 * len(EV_NAMES))
+        kern(self.queue, (self.n,), None, *args, np.int32(self.n), self.ev_buf, *(() if debug is None else (debug,)))
+        return host_events
+
+    def run(self, light, cfg: DatapathConfig) -> tuple[np.ndarray, dict]:
+        """The uint8 (H, W, 3) image and the overflow events per stage."""
+        cl = _cl()
+        events = self.launch(light, cfg)
+        out = np.empty((self.ptm.height, self.ptm.width, 3), np.uint8)
+        dev_events = np.empty(len(EV_NAMES), np.int32)
+        cl.enqueue_copy(self.queue, out, self.out_buf)
+        cl.enqueue_copy(self.queue, dev_events, self.ev_buf)
+        self.queue.finish()
+        events.update({name: int(v) for name, v in zip(EV_NAMES, dev_events) if v})
+        return out, events
+
+    def evaluate(self, light, cfg: DatapathConfig) -> np.ndarray:
+        return self.run(light, cfg)[0]
+
+    def luminance(self, light, cfg: DatapathConfig) -> np.ndarray:
+        """The kernel's luminance wire: (H, W) for LRGB, (H, W, 3) for RGB PTMs (debug build)."""
+        cl = _cl()
+        polys = 3 if self.ptm.kind == "RGB" else 1
+        dbg = cl.Buffer(self.ctx, cl.mem_flags.WRITE_ONLY, 8 * self.n * polys)
+        self.launch(light, cfg, debug=dbg)
+        lum = np.empty(self.n * polys, np.int64)
+        cl.enqueue_copy(self.queue, lum, dbg)
+        self.queue.finish()
+        shape = (self.ptm.height, self.ptm.width) + ((3,) if polys == 3 else ())
+        return lum.reshape(shape)
+
+    # -- float32 shader path and roofline probe --------------------------------------
+    def launch_float(self, light) -> None:
+        cl = _cl()
+        lu, lv, per_texel = ptm.parse_light(self.ptm, light)
+        if per_texel:
+            raise ConfigError("the float32 kernel takes a frame light")
+        sb = np.concatenate([self.ptm.scale, self.ptm.bias]).astype(np.float32)
+        if not hasattr(self, "sb_buf"):
+            self.sb_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY, sb.nbytes)
+        cl.enqueue_copy(self.queue, self.sb_buf, sb)
+        kern = _kernel(self.ctx, "ptm_float.cl", "eval_float", ())
+        kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.out_buf, self.sb_buf, np.float32(lu),
+             np.float32(lv), np.int32(self.n), np.int32(self.ptm.kind == "RGB"))
+
+    def evaluate_float(self, light) -> np.ndarray:
+        cl = _cl()
+        self.launch_float(light)
+        out = np.empty((self.ptm.height, self.ptm.width, 3), np.uint8)
+        cl.enqueue_copy(self.queue, out, self.out_buf)
+        self.queue.finish()
+        return out
+
+    def launch_copy(self) -> None:
+        kern = _kernel(self.ctx, "ptm_copy.cl", "copy_frame", ())
+        kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.out_buf, np.int32(self.n))
+
+    def finish(self) -> None:
+        self.queue.finish()
+
+
+def compare(session: Session, light, cfg: DatapathConfig) -> str | None:
+    """None if the kernel equals rtl_model bit for bit (image and events), else a report
+    naming the first differing texel and the first stage at which it differs."""
+    p = session.ptm
+    img, events = session.run(light, cfg)
+    _, ev = rtl_model.evaluate(p, light, cfg, trace=True)
+    model_events = {k: v for k, v in ev.events.items() if v}
+    kernel_events = {k: v for k, v in events.items() if v}
+    if np.array_equal(img, ev.image):
+        if kernel_events != model_events:
+            return f"{cfg.name}: images equal but overflow events differ: kernel {kernel_events}, model {model_events}"
+        return None
+    y, x = (int(v) for v in np.argwhere(np.any(img != ev.image, axis=-1))[0])
+    lum_name = "lum8" if cfg.arch in ("mmx", "mmx16") else "lum"
+    k_lum = session.luminance(light, cfg)[y, x]
+    m_lum = ev.stages[lum_name][y, x]
+    if not np.array_equal(k_lum, m_lum):
+        return (f"{cfg.name}: first mismatch at texel (row {y}, column {x}), stage {lum_name}: kernel "
+                f"{np.asarray(k_lum).tolist()}, model {np.asarray(m_lum).tolist()}")
+    return (f"{cfg.name}: first mismatch at texel (row {y}, column {x}), stage out: kernel {img[y, x].tolist()}, "
+            f"model {ev.image[y, x].tolist()} (luminance {np.asarray(m_lum).tolist()} agrees)")
+
+
+def evaluate(p: ptm.Ptm, light, cfg: DatapathConfig) -> np.ndarray:
+    """Mirror of `rtl_model.evaluate`: the same uint8 (H, W, 3) image, from the OpenCL kernel."""
+    return Session(p).evaluate(light, cfg)

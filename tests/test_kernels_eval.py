@@ -1,0 +1,117 @@
+"""The OpenCL kernels equal rtl_model bit for bit: images and overflow events."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import kernels
+import ptm
+import rtl_model
+from rtl_model import ConfigError
+from tests.helpers import examples, random_ptm
+from tests.strategies import CORNER_LIGHTS, LIGHTS, mmx_configs, small_ptms, texel_configs, vlsi_configs
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    # pyopencl[pocl] is a dependency: a machine without a device fails here, it does not skip.
+    return kernels.get_context()
+
+
+def _exact(session, light, cfg):
+    report = kernels.compare(session, light, cfg)
+    assert report is None, report
+
+
+@pytest.mark.parametrize("kind", ["LRGB", "RGB"])
+@pytest.mark.parametrize("size", [(1, 1), (3, 7), (129, 257)])
+def test_every_preset_corner_lights_odd_sizes(ctx, kind, size):
+    p = random_ptm(np.random.default_rng(size[1]), size[0], size[1], kind)
+    s = kernels.Session(p, ctx)
+    for name in rtl_model.PRESETS:
+        for light in CORNER_LIGHTS:
+            _exact(s, light, rtl_model.preset(name))
+
+
+def test_fitted_ptms(ctx, synthetic, real_capture):
+    for capture in (synthetic[0], real_capture):
+        for kind in ("LRGB", "RGB"):
+            s = kernels.Session(ptm.fit_ptm(capture, kind), ctx)
+            for name in rtl_model.PRESETS:
+                for light in [(0.0, 0.0), (0.31, -0.52), (-0.9, 0.1), (1.6, 1.1)]:
+                    _exact(s, light, rtl_model.preset(name))
+
+
+def test_per_texel_light_maps(ctx):
+    rng = np.random.default_rng(5)
+    p = random_ptm(rng, 33, 17).replace(scale=np.array([2.0, 1.0, 0.5, 3.0, 2.5, 1.25]))
+    s = kernels.Session(p, ctx)
+    light = (rng.uniform(-2.5, 2.5, (33, 17)), rng.uniform(-2.5, 2.5, (33, 17)))  # some saturate s3.13? no: < 4
+    _exact(s, light, rtl_model.preset("vlsi-texel"))
+    _exact(s, (np.full((33, 17), 5.0), light[1]), rtl_model.preset("vlsi-texel"))  # light saturates
+
+
+@pytest.mark.parametrize("cfg", [
+    rtl_model.preset("mmx").replace(weight_shift=0), rtl_model.preset("mmx").replace(weight_shift=30),
+    rtl_model.preset("mmx16").replace(weight_shift=9), rtl_model.preset("mmx16").replace(weight_shift=24),
+    rtl_model.preset("vlsi").replace(weight_shift=0), rtl_model.preset("vlsi").replace(weight_shift=40),
+    rtl_model.preset("vlsi").replace(lum_frac_bits=0), rtl_model.preset("vlsi").replace(lum_frac_bits=24),
+    rtl_model.preset("vlsi").replace(weight_bits=24, product_bits=12, acc_bits=30),
+    rtl_model.preset("vlsi-texel").replace(light_fmt=rtl_model.Format.s(2, 28), term_fmt=rtl_model.Format.s(4, 26)),
+], ids=lambda c: c.name + str(c.config_hash()))
+def test_shift_counts_at_their_edges(ctx, cfg):
+    p = random_ptm(np.random.default_rng(9), 9, 11).replace(scale=np.array([0.02, 0.5, 1.0, 2.0, 3.0, 3.9]))
+    s = kernels.Session(p, ctx)
+    for light in [(0.0, 0.0), (1.0, -1.0), (0.003, 0.001)]:
+        try:
+            rtl_model.frame_constants(cfg, p.scale, p.bias, *light) if not cfg.texel_light else None
+        except ConfigError:
+            continue
+        _exact(s, light, cfg)
+
+
+@settings(max_examples=examples(40), deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                           HealthCheck.function_scoped_fixture])
+@given(cfg=st.one_of(mmx_configs(), vlsi_configs(), texel_configs()), p=small_ptms(h=4, w=5), light=LIGHTS)
+def test_drawn_configs(ctx, cfg, p, light):
+    try:
+        rtl_model.evaluate(p, light, cfg)
+    except ConfigError:
+        assume(False)
+    _exact(kernels.Session(p, ctx), light, cfg)
+
+
+def test_mismatch_report_names_texel_and_stage(ctx, monkeypatch):
+    p = random_ptm(np.random.default_rng(1), 4, 4)
+    s = kernels.Session(p, ctx)
+    cfg = rtl_model.preset("vlsi")
+    real_run = s.run
+
+    def broken(light, c):  # a kernel whose output is off by one at texel (2, 1)
+        img, ev = real_run(light, c)
+        img = img.copy()
+        img[2, 1, 0] ^= 1
+        return img, ev
+
+    monkeypatch.setattr(s, "run", broken)
+    report = kernels.compare(s, (0.2, 0.3), cfg)
+    assert "row 2, column 1" in report and "stage out" in report
+
+
+def test_float_kernel_is_close_to_the_reference(ctx, synthetic):
+    """float32 with 8-bit textures: within one LSB of the float64 reference almost everywhere."""
+    p = ptm.fit_ptm(synthetic[0])
+    s = kernels.Session(p, ctx)
+    for light in [(0.0, 0.0), (0.4, -0.3), (1.5, 0.5)]:
+        d = np.abs(s.evaluate_float(light).astype(int) - ptm.relight(p, light).image)
+        assert d.max() <= 1 and np.mean(d == 0) > 0.99
+
+
+def test_evaluate_mirrors_rtl_model(ctx):
+    p = random_ptm(np.random.default_rng(2), 6, 5)
+    for name in rtl_model.PRESETS:
+        assert np.array_equal(kernels.evaluate(p, (0.1, 0.7), rtl_model.preset(name)),
+                              rtl_model.evaluate(p, (0.1, 0.7), rtl_model.preset(name)))
