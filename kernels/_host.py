@@ -141,7 +141,8 @@ class Session:
             fp = frame_params(cfg, p, fc)
             args = (self.coef_buf, self.rgb_buf, self.out_buf, self.fp_buf)
         cl.enqueue_copy(self.queue, self.fp_buf, fp)
-        cl.enqueue_fill_buffer(self.queue, self.ev_buf, np.int32(0), 0, 4 * len(EV_NAMES))
+        # Zeroed by a copy, not clEnqueueFillBuffer, which Oclgrind does not count as initialising.
+        cl.enqueue_copy(self.queue, self.ev_buf, np.zeros(len(EV_NAMES), np.int32))
         kern(self.queue, (self.n,), None, *args, np.int32(self.n), self.ev_buf, *(() if debug is None else (debug,)))
         return host_events
 
