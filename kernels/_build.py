@@ -13,7 +13,7 @@ __all__ = ["ARCH_CODE", "build_options", "frame_params", "texel_params", "FP_LEN
 ARCH_CODE = {"mmx": 0, "mmx16": 1, "vlsi": 2, "vlsi-texel": 3}
 _ROUND = {"TRN": 0, "TRN_ZERO": 1, "RND": 2, "RND_CONV": 3}
 _OVF = {"WRAP": 0, "SAT": 1}
-#: Must match FP_* and EV_* in ptm_datapath.h.
+#: Must match the fa/fb/fc layout and EV_* in ptm_datapath.h.
 FP_LEN = 24
 EV_NAMES = ("acc", "lum16", "lum8", "lum", "out", "terms", "coeffs", "products")
 
@@ -37,7 +37,7 @@ def build_options(cfg: DatapathConfig, rgb_ptm: bool) -> tuple[str, ...]:
 
 
 def frame_params(cfg: DatapathConfig, p: ptm.Ptm, fc: FrameConstants) -> np.ndarray:
-    """The frame constants as the kernel's __constant long array."""
+    """The frame constants, 24 int64 that become the kernel's fa, fb, fc long8 arguments."""
     fp = np.zeros(FP_LEN, dtype=np.int64)
     fp[0:6] = fc.weights
     fp[6] = fc.bias_constant

@@ -25,6 +25,8 @@ class KernelError(ptm.PtmError):
     """No usable OpenCL device, or a build failure; the message says what to do."""
 
 
+#: Must match WG_SIZE in ptm_eval.cl.
+WG_SIZE = 256
 _CONTEXT = None
 _PROGRAMS: dict = {}
 
@@ -88,12 +90,16 @@ class Session:
 
     Coefficients are uploaded once as planes (NPOLY x 6 planes of H*W bytes),
     colour as three planes, as a texture stays resident in a viewer;
-    ``upload_seconds`` records what that took.
+    ``upload_seconds`` records what that took. The output is planar on the
+    device too (measured: interleaved RGB stores ran at a third of the
+    speed); it is interleaved into an (H, W, 3) image only when read back.
     """
 
-    def __init__(self, p: ptm.Ptm, context=None):
+    def __init__(self, p: ptm.Ptm, context=None, extra_options: tuple[str, ...] = ()):
         cl = _cl()
         self.ptm = p
+        # e.g. ("-cl-opt-disable",) for Oclgrind, whose interpreter lacks some LLVM intrinsics
+        self.extra_options = tuple(extra_options)
         self.ctx = context or get_context()
         self.queue = cl.CommandQueue(self.ctx)
         self.n = p.height * p.width
@@ -105,58 +111,74 @@ class Session:
         self.rgb_buf = cl.Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(rgb))
         self.out_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, 3 * self.n)
         self.ev_buf = cl.Buffer(self.ctx, mf.READ_WRITE, 4 * len(EV_NAMES))
-        self.fp_buf = cl.Buffer(self.ctx, mf.READ_ONLY, 8 * 24)
         self.light_buf = None
+        self._light_key = None
+        self.global_size = -(-self.n // WG_SIZE) * WG_SIZE
         self.queue.finish()
         self.upload_seconds = time.perf_counter() - start
 
     # -- integer datapaths ------------------------------------------------------
-    def launch(self, light, cfg: DatapathConfig, debug=None) -> dict:
+    def launch(self, light, cfg: DatapathConfig, count_events: bool = True, debug=None) -> dict:
         """Enqueue one evaluation (without reading back); return the host-side events.
 
+        ``count_events`` builds the variant that counts overflow events per stage
+        (read back by `run`); without it the kernel computes the image only.
         ``debug``: a device buffer of int64 (one per texel and polynomial) that
         receives the luminance wire, for mismatch reports."""
         cl = _cl()
         p = self.ptm
         lu, lv, per_texel = ptm.parse_light(p, light)
-        options = build_options(cfg, p.kind == "RGB") + (("-DDEBUG_LUM=1",) if debug is not None else ())
-        kern = _kernel(self.ctx, "ptm_eval.cl", "eval_ptm", options)
+        options = build_options(cfg, p.kind == "RGB") + (("-DCOUNT_EVENTS=1",) if count_events else ()) \
+            + (("-DDEBUG_LUM=1",) if debug is not None else ())
+        kern = _kernel(self.ctx, "ptm_eval.cl", "eval_ptm", options + self.extra_options)
         host_events = {}
         if cfg.texel_light:
             if any(not 0 <= int(b) <= 255 for b in p.bias):
                 raise ConfigError(f"{cfg.name} needs biases in 0..255, got {p.bias.tolist()}")
             fp = texel_params(cfg, p)
-            lu_q, lv_q, n_light = rtl_model.quantise_light(cfg, lu, lv, (p.height, p.width))
-            host_events["light"] = n_light
-            planes = np.ascontiguousarray(np.stack([lu_q.reshape(-1), lv_q.reshape(-1)]).astype(np.int32))
-            if self.light_buf is None:
-                self.light_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY, planes.nbytes)
-            cl.enqueue_copy(self.queue, self.light_buf, planes)
-            args = (self.coef_buf, self.rgb_buf, self.light_buf, self.out_buf, self.fp_buf)
+            key = (id(lu), id(lv), lu if not per_texel else None, lv if not per_texel else None, cfg.light_fmt)
+            if key != self._light_key:  # the same light maps stay resident across frames and configs
+                lu_q, lv_q, n_light = rtl_model.quantise_light(cfg, lu, lv, (p.height, p.width))
+                planes = np.ascontiguousarray(np.stack([lu_q.reshape(-1), lv_q.reshape(-1)]).astype(np.int32))
+                if self.light_buf is None:
+                    self.light_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY, planes.nbytes)
+                cl.enqueue_copy(self.queue, self.light_buf, planes)
+                self._light_key, self._light_events = key, n_light
+            host_events["light"] = self._light_events
+            args = (self.coef_buf, self.rgb_buf, self.light_buf, self.out_buf)
         else:
             if per_texel:
                 raise ConfigError(f"{cfg.name} is a frame-light datapath: give one (lu, lv), or use vlsi-texel")
             fc = rtl_model.frame_constants(cfg, p.scale, p.bias, lu, lv)
             host_events["weights"] = fc.weight_saturations
             fp = frame_params(cfg, p, fc)
-            args = (self.coef_buf, self.rgb_buf, self.out_buf, self.fp_buf)
-        cl.enqueue_copy(self.queue, self.fp_buf, fp)
+            args = (self.coef_buf, self.rgb_buf, self.out_buf)
+        long8 = cl.cltypes.long8
+        frame_args = tuple(np.ascontiguousarray(fp[k:k + 8]).view(long8)[0] for k in (0, 8, 16))
         # Zeroed by a copy, not clEnqueueFillBuffer, which Oclgrind does not count as initialising.
         cl.enqueue_copy(self.queue, self.ev_buf, np.zeros(len(EV_NAMES), np.int32))
-        kern(self.queue, (self.n,), None, *args, np.int32(self.n), self.ev_buf, *(() if debug is None else (debug,)))
+        grid = ((self.global_size,), (WG_SIZE,)) if count_events else ((self.n,), None)
+        kern(self.queue, *grid, *args, *frame_args, np.int32(self.n), self.ev_buf,
+             *(() if debug is None else (debug,)))
         return host_events
 
     def run(self, light, cfg: DatapathConfig) -> tuple[np.ndarray, dict]:
         """The uint8 (H, W, 3) image and the overflow events per stage."""
         cl = _cl()
         events = self.launch(light, cfg)
-        out = np.empty((self.ptm.height, self.ptm.width, 3), np.uint8)
         dev_events = np.empty(len(EV_NAMES), np.int32)
-        cl.enqueue_copy(self.queue, out, self.out_buf)
         cl.enqueue_copy(self.queue, dev_events, self.ev_buf)
-        self.queue.finish()
+        out = self.read_image()
         events.update({name: int(v) for name, v in zip(EV_NAMES, dev_events) if v})
         return out, events
+
+    def read_image(self) -> np.ndarray:
+        """The last evaluation's planar output as an (H, W, 3) image."""
+        cl = _cl()
+        planar = np.empty((3, self.ptm.height, self.ptm.width), np.uint8)
+        cl.enqueue_copy(self.queue, planar, self.out_buf)
+        self.queue.finish()
+        return np.ascontiguousarray(planar.transpose(1, 2, 0))
 
     def evaluate(self, light, cfg: DatapathConfig) -> np.ndarray:
         return self.run(light, cfg)[0]
@@ -166,7 +188,7 @@ class Session:
         cl = _cl()
         polys = 3 if self.ptm.kind == "RGB" else 1
         dbg = cl.Buffer(self.ctx, cl.mem_flags.WRITE_ONLY, 8 * self.n * polys)
-        self.launch(light, cfg, debug=dbg)
+        self.launch(light, cfg, count_events=False, debug=dbg)
         lum = np.empty(self.n * polys, np.int64)
         cl.enqueue_copy(self.queue, lum, dbg)
         self.queue.finish()
@@ -175,29 +197,37 @@ class Session:
 
     # -- float32 shader path and roofline probe --------------------------------------
     def launch_float(self, light) -> None:
+        """The float32 shader path: light terms formed in float32, as a shader would."""
         cl = _cl()
         lu, lv, per_texel = ptm.parse_light(self.ptm, light)
         if per_texel:
             raise ConfigError("the float32 kernel takes a frame light")
-        sb = np.concatenate([self.ptm.scale, self.ptm.bias]).astype(np.float32)
-        if not hasattr(self, "sb_buf"):
-            self.sb_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY, sb.nbytes)
-        cl.enqueue_copy(self.queue, self.sb_buf, sb)
-        kern = _kernel(self.ctx, "ptm_float.cl", "eval_float", ())
-        kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.out_buf, self.sb_buf, np.float32(lu),
-             np.float32(lv), np.int32(self.n), np.int32(self.ptm.kind == "RGB"))
+        lu32, lv32 = np.float32(lu), np.float32(lv)
+        terms = np.array([lu32 * lu32, lv32 * lv32, lu32 * lv32, lu32, lv32, 1, 0, 0], np.float32)
+        f8 = cl.cltypes.float8
+        vecs = [np.pad(self.ptm.scale.astype(np.float32), (0, 2)), np.pad(self.ptm.bias.astype(np.float32), (0, 2)),
+                terms]
+        kern = _kernel(self.ctx, "ptm_float.cl", "eval_float",
+                       (f"-DPTM_RGB={int(self.ptm.kind == 'RGB')}",) + self.extra_options)
+        kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.out_buf,
+             *(np.ascontiguousarray(v).view(f8)[0] for v in vecs), np.int32(self.n))
 
     def evaluate_float(self, light) -> np.ndarray:
-        cl = _cl()
         self.launch_float(light)
-        out = np.empty((self.ptm.height, self.ptm.width, 3), np.uint8)
-        cl.enqueue_copy(self.queue, out, self.out_buf)
-        self.queue.finish()
-        return out
+        return self.read_image()
 
-    def launch_copy(self) -> None:
-        kern = _kernel(self.ctx, "ptm_copy.cl", "copy_frame", ())
-        kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.out_buf, np.int32(self.n))
+    def launch_copy(self, with_light: bool = False) -> None:
+        """The roofline probe: the bytes of one frame (and of the light maps) moved, no arithmetic."""
+        cl = _cl()
+        if not with_light:
+            kern = _kernel(self.ctx, "ptm_copy.cl", "copy_frame", self.extra_options)
+            kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.out_buf, np.int32(self.n))
+            return
+        if self.light_buf is None:
+            self.light_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR,
+                                       hostbuf=np.zeros(2 * self.n, np.int32))
+        kern = _kernel(self.ctx, "ptm_copy.cl", "copy_frame_texel", self.extra_options)
+        kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.light_buf, self.out_buf, np.int32(self.n))
 
     def finish(self) -> None:
         self.queue.finish()

@@ -1,11 +1,24 @@
-/* The roofline probe: moves the bytes one LRGB frame moves (9 read, 3 written per texel),
- * in the same layout as eval_ptm, with next to no arithmetic. */
+/* Roofline probes: move the bytes one frame moves, in eval_ptm's planar layout, with
+ * next to no arithmetic. copy_frame: an LRGB frame (9 bytes read, 3 written per
+ * texel); copy_frame_texel: the same plus the two int32 light planes (17 read). */
 __kernel void copy_frame(__global const uchar *coef, __global const uchar *rgb, __global uchar *out, const int n) {
     int i = get_global_id(0);
     if (i >= n) return;
     uchar a = coef[i] ^ coef[n + i] ^ coef[2 * n + i];
     uchar b = coef[3 * n + i] ^ coef[4 * n + i] ^ coef[5 * n + i];
-    out[3 * i + 0] = a ^ rgb[i];
-    out[3 * i + 1] = b ^ rgb[n + i];
-    out[3 * i + 2] = a ^ b ^ rgb[2 * n + i];
+    out[i] = a ^ rgb[i];
+    out[n + i] = b ^ rgb[n + i];
+    out[2 * n + i] = a ^ b ^ rgb[2 * n + i];
+}
+
+__kernel void copy_frame_texel(__global const uchar *coef, __global const uchar *rgb, __global const int *light,
+                               __global uchar *out, const int n) {
+    int i = get_global_id(0);
+    if (i >= n) return;
+    uchar l = (uchar)(light[i] ^ light[n + i]);
+    uchar a = coef[i] ^ coef[n + i] ^ coef[2 * n + i];
+    uchar b = coef[3 * n + i] ^ coef[4 * n + i] ^ coef[5 * n + i];
+    out[i] = a ^ rgb[i];
+    out[n + i] = b ^ rgb[n + i];
+    out[2 * n + i] = a ^ b ^ rgb[2 * n + i] ^ l;
 }

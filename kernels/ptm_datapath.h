@@ -6,8 +6,16 @@
  *   PTM_RGB         1 for RGB PTMs (three polynomials, no colour multiply)
  *   *_ROUND         TRN, TRN_ZERO, RND, RND_CONV;  *_OVF  WRAP, SAT
  *   widths and fraction bits of each wire (see _build.py)
- * Frame constants (weights, shift, bias constant) arrive per launch in a
- * __constant long array, laid out by the FP_* indices below.
+ * Frame constants (weights, shift, bias constant) arrive per launch as three
+ * long8 arguments (FRAME_ARGS below).
+ *
+ * Overflow events: built with -DCOUNT_EVENTS=1, each work-item counts its
+ * texel's events privately (EVENT), the work-group adds them in local memory
+ * and one work-item adds the group's total to the global counters. Without
+ * it EVENT expands to nothing: the image path pays nothing for counting.
+ *
+ * clamp(), min() and max() are avoided: PoCL does not inline or vectorise
+ * them, which measured 5x slower than the ternary CLAMP below.
  *
  * Shifts: OpenCL takes a shift count modulo the width, so every count here
  * is kept in 0..62 by the config validation; rq_shift handles s <= 0.
@@ -29,14 +37,17 @@
 #define ARCH_VLSI 2
 #define ARCH_TEXEL 3
 
-/* Frame-constant layout (a __constant long array). */
-#define FP_W 0          /* W0..W5 */
-#define FP_K 6          /* bias constant (mmx: with the folded rounding offset; vlsi: in product units) */
-#define FP_F 7          /* weight shift F */
-#define FP_BIAS 8       /* bias0..bias5 */
-#define FP_HALF 14      /* mmx16 rounding constant */
-#define FP_SCALE 16     /* texel: scale register scale_q0..5 */
-#define FP_LEN 24
+/* Frame constants arrive as three long8 kernel arguments (measured: reading them
+ * from a __constant array per work-item ran 4x slower):
+ *   fa = W0..W5, K (bias constant), F (weight shift)
+ *   fb = bias0..bias5, mmx16's rounding constant, 0
+ *   fc = the texel datapath's scale register scale_q0..5, 0, 0
+ * A texel's coefficients are read in place, c(k) = p[k * n] (the PTM's planes
+ * at this texel): private arrays defeat PoCL's vectoriser (measured 4x
+ * slower), and so does gathering them into a uchar8. */
+#define COEFS __global const uchar *p, const int n
+#define C(k) ((int)p[(k) * n])
+#define FRAME_ARGS const long8 fa, const long8 fb, const long8 fc
 
 /* Overflow event counters, one per stage, as rtl_model names them. */
 #define EV_ACC 0
@@ -48,6 +59,13 @@
 #define EV_COEFFS 6
 #define EV_PRODUCTS 7
 #define EV_LEN 8
+
+#if COUNT_EVENTS
+#define EVENT(stage, count) (ev[stage] += (count))
+#else
+#define EVENT(stage, count) ((void)0)
+#endif
+#define CLAMP(x, lo, hi) ((x) < (lo) ? (lo) : ((x) > (hi) ? (hi) : (x)))
 
 /* x / 2^s rounded by mode; s <= 0 is an exact left shift. */
 inline long rq_shift(long x, int s, int mode) {
@@ -62,92 +80,103 @@ inline long rq_shift(long x, int s, int mode) {
 }
 
 /* Fit x into a bits-wide wire, wrapping or saturating; count an overflow. */
-inline long fit(long x, int bits, int is_signed, int ovf, __global int *ev, int stage) {
+inline long fit(long x, int bits, int is_signed, int ovf, int *ev, int stage) {
     long lo = is_signed ? -(1L << (bits - 1)) : 0;
     long hi = is_signed ? (1L << (bits - 1)) - 1 : (1L << bits) - 1;
     if (x >= lo && x <= hi) return x;
-    atomic_inc(ev + stage);
+    EVENT(stage, 1);
     if (ovf == SAT) return x < lo ? lo : hi;
     long m = x & ((1L << bits) - 1);
     return (is_signed && m > hi) ? m - (1L << bits) : m;
 }
 
-inline int sat16(int x) { return clamp(x, -32768, 32767); }
+inline int sat16(int x) { return CLAMP(x, -32768, 32767); }
 
 #if ARCH == ARCH_MMX
 /* PMADDWD / PADDD / PSUBD / PSRAD / PACKSSDW / PACKUSWB on one texel: L as u8. */
-inline int luminance(const uchar *c, __constant long *fp, __global int *ev) {
-    int acc = c[0] * (int)fp[0] + c[1] * (int)fp[1] + c[2] * (int)fp[2] + c[3] * (int)fp[3]
-            + c[4] * (int)fp[4] + c[5] * (int)fp[5];               /* exact: below 2^26 */
-    int lum_acc = as_int(as_uint(acc) - as_uint((int)fp[FP_K]));   /* PSUBD wraps */
-    int lum32 = lum_acc >> (int)fp[FP_F];
+inline int luminance(COEFS, FRAME_ARGS, int *ev) {
+    int acc = C(0) * (int)fa.s0 + C(1) * (int)fa.s1 + C(2) * (int)fa.s2 + C(3) * (int)fa.s3
+            + C(4) * (int)fa.s4 + C(5) * (int)fa.s5;      /* exact: below 2^26 */
+    int lum_acc = as_int(as_uint(acc) - as_uint((int)fa.s6));       /* PSUBD wraps */
+    int lum32 = lum_acc >> (int)fa.s7;
+#if COUNT_EVENTS
     int lum16 = sat16(lum32);
-    if (lum16 != lum32) atomic_inc(ev + EV_LUM16);
-    int lum8 = clamp(lum16, 0, 255);
-    if (lum8 != lum16) atomic_inc(ev + EV_LUM8);
+    EVENT(EV_LUM16, lum16 != lum32);
+    int lum8 = CLAMP(lum16, 0, 255);
+    EVENT(EV_LUM8, lum8 != lum16);
     return lum8;
+#else
+    return CLAMP(lum32, 0, 255); /* PACKSSDW then PACKUSWB: the same value in one clamp */
+#endif
 }
 #elif ARCH == ARCH_MMX16
-/* PSUBW bias, PSLLW 7, PMULHW, PADDSW in MMX register order, PSRAW. */
-inline int luminance(const uchar *c, __constant long *fp, __global int *ev) {
-    int t[6];
-    for (int k = 0; k < 6; k++) {
-        int d = (int)(short)(ushort)(c[k] - (int)fp[FP_BIAS + k]);   /* PSUBW */
-        int s = (int)(short)(ushort)(((uint)(ushort)d) << 7);        /* PSLLW 7 */
-        t[k] = (s * (int)fp[k]) >> 16;                               /* PMULHW */
-    }
-    int sat = 0, a0, a1, b0, b1, s, acc;
-    a0 = sat16(t[0] + t[4]); sat += a0 != t[0] + t[4];
-    a1 = sat16(t[1] + t[5]); sat += a1 != t[1] + t[5];
-    b0 = sat16(a0 + t[2]); sat += b0 != a0 + t[2];
-    b1 = sat16(a1 + t[3]); sat += b1 != a1 + t[3];
-    s = sat16(b0 + b1); sat += s != b0 + b1;
-    acc = sat16(s + (int)fp[FP_HALF]); sat += acc != s + (int)fp[FP_HALF];
-    if (sat) atomic_add(ev + EV_ACC, sat);
-    int lum16 = acc >> ((int)fp[FP_F] - 9);
-    int lum8 = clamp(lum16, 0, 255);
-    if (lum8 != lum16) atomic_inc(ev + EV_LUM8);
+/* PSUBW bias, PSLLW 7: the centred coefficient times 128 as an s16 lane. */
+#define MMX16_LANE(cb, b) ((int)(short)(ushort)(((uint)(ushort)((int)(cb) - (int)(b))) << 7))
+/* PSUBW, PSLLW 7, PMULHW, then PADDSW in MMX register order, PSRAW. */
+inline int luminance(COEFS, FRAME_ARGS, int *ev) {
+    int t0 = (MMX16_LANE(C(0), fb.s0) * (int)fa.s0) >> 16, t1 = (MMX16_LANE(C(1), fb.s1) * (int)fa.s1) >> 16;
+    int t2 = (MMX16_LANE(C(2), fb.s2) * (int)fa.s2) >> 16, t3 = (MMX16_LANE(C(3), fb.s3) * (int)fa.s3) >> 16;
+    int t4 = (MMX16_LANE(C(4), fb.s4) * (int)fa.s4) >> 16, t5 = (MMX16_LANE(C(5), fb.s5) * (int)fa.s5) >> 16;
+    int a0 = sat16(t0 + t4), a1 = sat16(t1 + t5);
+    int b0 = sat16(a0 + t2), b1 = sat16(a1 + t3);
+    int s = sat16(b0 + b1);
+    int acc = sat16(s + (int)fb.s6);
+    EVENT(EV_ACC, (a0 != t0 + t4) + (a1 != t1 + t5) + (b0 != a0 + t2) + (b1 != a1 + t3) + (s != b0 + b1)
+                  + (acc != s + (int)fb.s6));
+    int lum16 = acc >> ((int)fa.s7 - 9);
+    int lum8 = CLAMP(lum16, 0, 255);
+    EVENT(EV_LUM8, lum8 != lum16);
     return lum8;
 }
 #elif ARCH == ARCH_VLSI
-inline long luminance(const uchar *c, __constant long *fp, __global int *ev) {
-    int f = (int)fp[FP_F];
-    long sum = 0;
-    for (int k = 0; k < 6; k++) sum += rq_shift((long)c[k] * fp[k], PRODUCT_DROP, PRODUCT_ROUND);
-    long acc = fit(sum - fp[FP_K], ACC_BITS, 1, ACC_OVF, ev, EV_ACC);
+inline long luminance(COEFS, FRAME_ARGS, int *ev) {
+    int f = (int)fa.s7;
+    long sum = rq_shift((long)C(0) * fa.s0, PRODUCT_DROP, PRODUCT_ROUND) + rq_shift((long)C(1) * fa.s1, PRODUCT_DROP, PRODUCT_ROUND)
+             + rq_shift((long)C(2) * fa.s2, PRODUCT_DROP, PRODUCT_ROUND) + rq_shift((long)C(3) * fa.s3, PRODUCT_DROP, PRODUCT_ROUND)
+             + rq_shift((long)C(4) * fa.s4, PRODUCT_DROP, PRODUCT_ROUND) + rq_shift((long)C(5) * fa.s5, PRODUCT_DROP, PRODUCT_ROUND);
+    long acc = fit(sum - fa.s6, ACC_BITS, 1, ACC_OVF, ev, EV_ACC);
     return fit(rq_shift(acc, f - PRODUCT_DROP - LUM_FRAC, LUM_ROUND), LUM_BITS, 0, LUM_OVF, ev, EV_LUM);
 }
 #elif ARCH == ARCH_TEXEL
-inline long luminance(const uchar *c, const long *terms, __constant long *fp, __global int *ev) {
-    long sum = 0;
-    for (int k = 0; k < 6; k++) {
-        long centred = (long)c[k] - fp[FP_BIAS + k];
-        long a = fit(rq_shift(centred * fp[FP_SCALE + k], SCALE_FRAC - COEF_FRAC, COEF_ROUND), COEF_BITS, 1, SAT,
-                     ev, EV_COEFFS);
-        sum += fit(rq_shift(a * terms[k], COEF_FRAC + TERM_FRAC - PROD_FRAC, PRODUCT_ROUND), PROD_BITS, 1, SAT, ev,
-                   EV_PRODUCTS);
-    }
+/* (c - bias) x scale_q requantised to the coefficient wire, times the term, requantised to the product wire. */
+inline long texel_product(int cb, long bias, long scale_q, long term, int *ev) {
+    long a = fit(rq_shift(((long)cb - bias) * scale_q, SCALE_FRAC - COEF_FRAC, COEF_ROUND), COEF_BITS, 1, SAT, ev,
+                 EV_COEFFS);
+    return fit(rq_shift(a * term, COEF_FRAC + TERM_FRAC - PROD_FRAC, PRODUCT_ROUND), PROD_BITS, 1, SAT, ev,
+               EV_PRODUCTS);
+}
+
+inline long luminance(COEFS, long8 t, FRAME_ARGS, int *ev) {
+    long sum = texel_product(C(0), fb.s0, fc.s0, t.s0, ev) + texel_product(C(1), fb.s1, fc.s1, t.s1, ev)
+             + texel_product(C(2), fb.s2, fc.s2, t.s2, ev) + texel_product(C(3), fb.s3, fc.s3, t.s3, ev)
+             + texel_product(C(4), fb.s4, fc.s4, t.s4, ev) + texel_product(C(5), fb.s5, fc.s5, t.s5, ev);
     long acc = fit(sum, ACC_BITS, 1, ACC_OVF, ev, EV_ACC);
     return fit(rq_shift(acc, PROD_FRAC - LUM_FRAC, LUM_ROUND), LUM_BITS, 0, LUM_OVF, ev, EV_LUM);
 }
 
 /* lu^2, lv^2, lu*lv, lu, lv, 1 from the quantised light, each requantised to the term wire. */
-inline void texel_terms(long lq, long vq, long *t, __global int *ev) {
-    t[0] = fit(rq_shift(lq * lq, 2 * LIGHT_FRAC - TERM_FRAC, TERM_ROUND), TERM_BITS, 1, SAT, ev, EV_TERMS);
-    t[1] = fit(rq_shift(vq * vq, 2 * LIGHT_FRAC - TERM_FRAC, TERM_ROUND), TERM_BITS, 1, SAT, ev, EV_TERMS);
-    t[2] = fit(rq_shift(lq * vq, 2 * LIGHT_FRAC - TERM_FRAC, TERM_ROUND), TERM_BITS, 1, SAT, ev, EV_TERMS);
-    t[3] = fit(rq_shift(lq, LIGHT_FRAC - TERM_FRAC, TERM_ROUND), TERM_BITS, 1, SAT, ev, EV_TERMS);
-    t[4] = fit(rq_shift(vq, LIGHT_FRAC - TERM_FRAC, TERM_ROUND), TERM_BITS, 1, SAT, ev, EV_TERMS);
-    t[5] = 1L << TERM_FRAC;
+inline long term_wire(long x, int frac, int *ev) {
+    return fit(rq_shift(x, frac - TERM_FRAC, TERM_ROUND), TERM_BITS, 1, SAT, ev, EV_TERMS);
+}
+
+inline long8 texel_terms(long lq, long vq, int *ev) {
+    long8 t = (long8)(0);
+    t.s0 = term_wire(lq * lq, 2 * LIGHT_FRAC, ev);
+    t.s1 = term_wire(vq * vq, 2 * LIGHT_FRAC, ev);
+    t.s2 = term_wire(lq * vq, 2 * LIGHT_FRAC, ev);
+    t.s3 = term_wire(lq, LIGHT_FRAC, ev);
+    t.s4 = term_wire(vq, LIGHT_FRAC, ev);
+    t.s5 = 1L << TERM_FRAC;
+    return t;
 }
 #endif
 
 #if ARCH == ARCH_MMX || ARCH == ARCH_MMX16
-/* PMULLW + PSRLW 8 + PACKUSWB: exact below 2^16, never saturates. */
-inline uchar colour(int lum8, uchar r, __global int *ev) { return (uchar)((r * lum8) >> 8); }
-inline uchar channel_out(int lum8, __global int *ev) { return (uchar)lum8; }
+/* PMULLW + PSRLW 8 + PACKUSWB: exact below 2^16, never saturates; 16-bit lanes as in MMX. */
+inline uchar colour(int lum8, uchar r, int *ev) { return (uchar)(((ushort)r * (ushort)lum8) >> 8); }
+inline uchar channel_out(int lum8, int *ev) { return (uchar)lum8; }
 #else
-inline uchar colour(long lum, uchar r, __global int *ev) {
+inline uchar colour(long lum, uchar r, int *ev) {
     long p = (long)r * lum;
 #if COLOR_DIV255
     long d = 255L << LUM_FRAC;
@@ -157,13 +186,14 @@ inline uchar colour(long lum, uchar r, __global int *ev) {
 #elif COLOR_ROUND == RND_CONV
     q += (2 * rem > d || (2 * rem == d && (q & 1)));
 #endif
-    if (q > 255) { atomic_inc(ev + EV_OUT); q = 255; }
+    EVENT(EV_OUT, q > 255);
+    q = q > 255 ? 255 : q;
     return (uchar)q;
 #else
     return (uchar)fit(rq_shift(p, LUM_FRAC + 8, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
 #endif
 }
-inline uchar channel_out(long lum, __global int *ev) {
+inline uchar channel_out(long lum, int *ev) {
     return (uchar)fit(rq_shift(lum, LUM_FRAC, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
 }
 #endif

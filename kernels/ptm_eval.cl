@@ -1,49 +1,69 @@
-/* Integer evaluation kernels: one work-item per texel, planar inputs. */
+/* Integer evaluation kernel: one work-item per texel, planar inputs and output. */
 #include "ptm_datapath.h"
 
+#define WG_SIZE 256
+
 /* coef: NPOLY*6 planes of n bytes (RGB PTMs channel-major); rgb: 3 planes (LRGB);
- * out: interleaved R, G, B bytes; light (texel arch): two planes of quantised lu, lv. */
-__kernel void eval_ptm(__global const uchar *coef, __global const uchar *rgb,
+ * light (texel arch): two planes of quantised lu, lv; out: 3 planes R, G, B.
+ * Counting events, the global size is n rounded up to WG_SIZE (the work-group adds its
+ * counts in local memory); otherwise it is n and PoCL picks the work-group size
+ * (measured faster than any fixed one). */
+#if COUNT_EVENTS
+__kernel __attribute__((reqd_work_group_size(WG_SIZE, 1, 1)))
+#else
+__kernel
+#endif
+void eval_ptm(__global const uchar *coef, __global const uchar *rgb,
 #if ARCH == ARCH_TEXEL
-                       __global const int *light,
+              __global const int *light,
 #endif
-                       __global uchar *out, __constant long *fp, const int n, __global int *ev
+              __global uchar *out, FRAME_ARGS, const int n, __global int *events
 #if DEBUG_LUM
-                       , __global long *dbg  /* the luminance wire per texel and polynomial, for mismatch reports */
+              , __global long *dbg  /* the luminance wire per texel and polynomial, for mismatch reports */
 #endif
-                       ) {
+              ) {
+    int ev[EV_LEN] = {0};
     int i = get_global_id(0);
-    if (i >= n) return;
-#if ARCH == ARCH_TEXEL
-    long terms[6];
-    texel_terms(light[i], light[n + i], terms, ev);
+#if COUNT_EVENTS
+    __local int wg_events[EV_LEN];
+    if (get_local_id(0) < EV_LEN) wg_events[get_local_id(0)] = 0;
+    barrier(CLK_LOCAL_MEM_FENCE);
 #endif
-    uchar c[6];
+    if (i < n) {
+#if ARCH == ARCH_TEXEL
+        long8 terms = texel_terms(light[i], light[n + i], ev);
+#endif
 #if PTM_RGB
-    for (int ch = 0; ch < 3; ch++) {
-        for (int k = 0; k < 6; k++) c[k] = coef[(ch * 6 + k) * n + i];
+        for (int ch = 0; ch < 3; ch++) {
 #if ARCH == ARCH_TEXEL
-        long lum = luminance(c, terms, fp, ev);
+            long lum = luminance(coef + ch * 6 * n + i, n, terms, fa, fb, fc, ev);
 #else
-        long lum = luminance(c, fp, ev);
+            long lum = luminance(coef + ch * 6 * n + i, n, fa, fb, fc, ev);
 #endif
 #if DEBUG_LUM
-        dbg[3 * i + ch] = lum;
+            dbg[3 * i + ch] = lum;
 #endif
-        out[3 * i + ch] = channel_out(lum, ev);
+            out[ch * n + i] = channel_out(lum, ev);
+        }
+#else
+#if ARCH == ARCH_TEXEL
+        long lum = luminance(coef + i, n, terms, fa, fb, fc, ev);
+#else
+        long lum = luminance(coef + i, n, fa, fb, fc, ev);
+#endif
+#if DEBUG_LUM
+        dbg[i] = lum;
+#endif
+        out[i] = colour(lum, rgb[i], ev);
+        out[n + i] = colour(lum, rgb[n + i], ev);
+        out[2 * n + i] = colour(lum, rgb[2 * n + i], ev);
+#endif
     }
-#else
-    for (int k = 0; k < 6; k++) c[k] = coef[k * n + i];
-#if ARCH == ARCH_TEXEL
-    long lum = luminance(c, terms, fp, ev);
-#else
-    long lum = luminance(c, fp, ev);
-#endif
-#if DEBUG_LUM
-    dbg[i] = lum;
-#endif
-    out[3 * i + 0] = colour(lum, rgb[i], ev);
-    out[3 * i + 1] = colour(lum, rgb[n + i], ev);
-    out[3 * i + 2] = colour(lum, rgb[2 * n + i], ev);
+#if COUNT_EVENTS
+    for (int k = 0; k < EV_LEN; k++)
+        if (ev[k]) atomic_add(wg_events + k, ev[k]);
+    barrier(CLK_LOCAL_MEM_FENCE);
+    if (get_local_id(0) < EV_LEN && wg_events[get_local_id(0)])
+        atomic_add(events + get_local_id(0), wg_events[get_local_id(0)]);
 #endif
 }

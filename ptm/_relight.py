@@ -67,7 +67,14 @@ def evaluate_polynomial(coeffs: np.ndarray, lu, lv) -> np.ndarray:
     m = light_terms(lu, lv)  # (6,) or (H, W, 6)
     if coeffs.ndim == 4 and m.ndim == 3:
         m = m[:, :, None, :]
-    return np.sum(coeffs * m, axis=-1)
+    # Summed left to right, a0*m0 + a1*m1 + ... + a5*m5, spelt out so that
+    # other implementations of the reference (the OpenCL study kernel) can
+    # match it bit for bit rather than depend on np.sum's internal order.
+    p = coeffs * m
+    total = p[..., 0] + p[..., 1]
+    for i in range(2, 6):
+        total = total + p[..., i]
+    return total
 
 
 def _round_half_up(x: np.ndarray) -> np.ndarray:

@@ -20,7 +20,9 @@ def main() -> None:
     for kind in ("LRGB", "RGB"):
         for h, w in ((1, 1), (3, 5), (7, 3)):
             p = random_ptm(rng, h, w, kind)
-            s = kernels.Session(p, ctx)
+            # Oclgrind's interpreter lacks the saturating-add intrinsics LLVM's optimiser
+            # makes of mmx16's PADDSW; unoptimised code has the same memory accesses.
+            s = kernels.Session(p, ctx, extra_options=("-cl-opt-disable",))
             for name in rtl_model.PRESETS:
                 for light in ((0.0, 0.0), (0.8, -0.6), (2.0, -1.5)):
                     img, _ = s.run(light, rtl_model.preset(name))
