@@ -25,8 +25,10 @@ class KernelError(ptm.PtmError):
     """No usable OpenCL device, or a build failure; the message says what to do."""
 
 
-#: Must match WG_SIZE in ptm_eval.cl.
+#: Must match WG_SIZE in ptm_eval.cl, and BLOCK, NSTAT in ptm_study.cl.
 WG_SIZE = 256
+STUDY_BLOCK = 256
+STUDY_NSTAT = 4 + 2 * rtl_model.HIST_HALF + 3
 _CONTEXT = None
 _PROGRAMS: dict = {}
 
@@ -228,6 +230,41 @@ class Session:
                                        hostbuf=np.zeros(2 * self.n, np.int32))
         kern = _kernel(self.ctx, "ptm_copy.cl", "copy_frame_texel", self.extra_options)
         kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.light_buf, self.out_buf, np.int32(self.n))
+
+    # -- fused study kernel ----------------------------------------------------------
+    def study(self, cfg: DatapathConfig, lights) -> list[rtl_model.ErrorStats]:
+        """Error statistics of ``cfg`` against the canonical reference, one per frame light,
+        all lights in one pass, no image written."""
+        cl = _cl()
+        p = self.ptm
+        lights = [tuple(float(v) for v in light) for light in lights]
+        frames = np.zeros((len(lights), 24), np.int64)
+        for j, (lu, lv) in enumerate(lights):
+            ptm.parse_light(p, (lu, lv))
+            if cfg.texel_light:
+                frames[j] = texel_params(cfg, p)
+                lu_q, lv_q, _ = rtl_model.quantise_light(cfg, lu, lv, (1, 1))
+                frames[j, 0], frames[j, 1] = int(lu_q[0, 0]), int(lv_q[0, 0])
+            else:
+                frames[j] = frame_params(cfg, p, rtl_model.frame_constants(cfg, p.scale, p.bias, lu, lv))
+        sb = np.concatenate([p.scale, p.bias.astype(np.float64)])
+        mf = cl.mem_flags
+        bufs = [cl.Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(a))
+                for a in (frames, np.array(lights, np.float64), sb)]
+        nblocks = -(-self.n // STUDY_BLOCK)
+        partial = np.empty((len(lights), nblocks, STUDY_NSTAT), np.int64)
+        part_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, partial.nbytes)
+        options = build_options(cfg, p.kind == "RGB") + self.extra_options
+        kern = _kernel(self.ctx, "ptm_study.cl", "study", options)
+        kern(self.queue, (nblocks, len(lights)), None, self.coef_buf, self.rgb_buf, *bufs, np.int32(self.n), part_buf)
+        cl.enqueue_copy(self.queue, partial, part_buf)
+        self.queue.finish()
+        out = []
+        for j in range(len(lights)):
+            t = partial[j]
+            out.append(rtl_model.ErrorStats(3 * self.n, int(t[:, 0].max()), int(t[:, 1].sum()), int(t[:, 2].sum()),
+                                            int(t[:, 3].sum()), tuple(int(v) for v in t[:, 4:].sum(axis=0))))
+        return out
 
     def finish(self) -> None:
         self.queue.finish()

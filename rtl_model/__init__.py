@@ -8,6 +8,7 @@ error bounds (docs/datapath.md is the design). Imports `ptm` and numpy only.
 from ._bound import ErrorBound, error_bound
 from ._config import ARCHS, PRESETS, DatapathConfig, apply_settings, preset, preset_names
 from ._datapath import Evaluation, FrameConstants, evaluate, frame_constants, quantise_light, run, scale_register
+from ._stats import HIST_HALF, ErrorStats, error_stats
 from ._wires import Wire, wire_table
 from ._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise
 
@@ -15,6 +16,7 @@ __all__ = [
     "ErrorBound", "error_bound",
     "ARCHS", "PRESETS", "DatapathConfig", "apply_settings", "preset", "preset_names",
     "Evaluation", "FrameConstants", "evaluate", "frame_constants", "quantise_light", "run", "scale_register",
+    "HIST_HALF", "ErrorStats", "error_stats",
     "Wire", "wire_table",
     "HOST_BITS", "ConfigError", "Format", "Overflow", "Rounding", "requantise",
 ]
