@@ -36,7 +36,7 @@ def test_study_of_swept_configs(ctx, real_capture):
     p = ptm.fit_ptm(real_capture)
     s = kernels.Session(p, ctx)
     base = rtl_model.preset("vlsi")
-    for cfg in (base.replace(acc_bits=22), base.replace(weight_bits=10, product_bits=12, lum_frac_bits=1),
+    for cfg in (base.replace(product_bits=18, acc_bits=20), base.replace(weight_bits=10, product_bits=12, lum_frac_bits=1),
                 base.replace(lum_int_bits=8, color_norm="shift8", color_round=rtl_model.Rounding.TRN)):
         assert s.study(cfg, LIGHTS) == [_numpy_stats(p, light, cfg) for light in LIGHTS]
 
