@@ -22,13 +22,16 @@ void eval_ptm(__global const uchar *coef, __global const uchar *rgb,
               , __global long *dbg  /* the luminance wire per texel and polynomial, for mismatch reports */
 #endif
               ) {
-    int ev[EV_LEN] = {0};
     int i = get_global_id(0);
 #if COUNT_EVENTS
     __local int wg_events[EV_LEN];
     if (get_local_id(0) < EV_LEN) wg_events[get_local_id(0)] = 0;
     barrier(CLK_LOCAL_MEM_FENCE);
 #endif
+    /* Declared after the first barrier and dead before the second: PoCL keeps a private
+     * variable that lives across a barrier in memory, one copy per work-item (measured
+     * 20x slower). */
+    int ev[EV_LEN] = {0};
     if (i < n) {
 #if ARCH == ARCH_TEXEL
         long8 terms = texel_terms(light[i], light[n + i], ev);

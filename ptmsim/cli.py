@@ -77,8 +77,9 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--profile", default="canonical", choices=list(ptm.PROFILES),
                    help="reference engine: canonical float64, rounded (default); rtiviewer / jpview: those "
                         "viewers' arithmetic")
-    s.add_argument("--engine", default="reference", choices=["reference", "model"],
-                   help="reference: the float64 reference (default); model: the bit-accurate datapath model")
+    s.add_argument("--engine", default="reference", choices=["reference", "model", "opencl"],
+                   help="reference: the float64 reference (default); model: the bit-accurate datapath model; "
+                        "opencl: the same datapath as an OpenCL kernel (PoCL)")
     _datapath_args(s)
     s.set_defaults(func=_cmd_relight)
 
@@ -107,15 +108,33 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--lights", type=int, default=50, help="number of lights (default 50, at least 6)")
     s.set_defaults(func=_cmd_synth)
 
+    s = sub.add_parser("verify", help="float reference, model and OpenCL kernel side by side, per preset",
+                       description="Evaluate each datapath with the bit-accurate model and the OpenCL kernel under "
+                                   "a set of lights (inside the unit disk, on its rim and extrapolated), report "
+                                   "whether they agree bit for bit (or the first mismatching texel and stage), "
+                                   "and the error of each against the float64 reference with its bound. Exit "
+                                   "status 1 if any engine disagrees.")
+    s.add_argument("--ptm", metavar="FILE.ptm", help="PTM to verify on (default: the embedded synthetic PTM)")
+    s.add_argument("--datapath", nargs="+", default=list(rtl_model.PRESETS), metavar="PRESET",
+                   help=f"presets to verify (default all: {' '.join(rtl_model.PRESETS)})")
+    s.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", dest="settings",
+                   help="change a config field of every preset verified (repeatable)")
+    s.add_argument("--lights", type=int, default=12, metavar="N", help="number of lights (default 12)")
+    s.set_defaults(func=_cmd_verify)
+
     s = sub.add_parser("bench", help="throughput of every engine, measured in one run on this machine",
-                       description="Time the float64 reference and the bit-accurate model of each datapath preset "
-                                   "on random LRGB PTMs (a different light every frame). Each figure: one warm-up "
-                                   "frame, then repeats until --seconds have passed. Prints Mpixel/s, the ratio "
-                                   "to the reference and to the seed's 6.5 Mpixel/s (MMX, 1 GHz CPU).")
-    s.add_argument("--sizes", nargs="+", type=int, default=[256, 1024, 2048], metavar="N",
-                   help="PTM side lengths in texels (default 256 1024 2048; 2048^2 is 4 Mpixel)")
+                       description="Time the float64 reference, the numpy model and the OpenCL kernels of each "
+                                   "datapath, the float32 kernel and a roofline probe (an OpenCL copy of the bytes "
+                                   "one frame moves) on random LRGB PTMs, a different light every frame. Engines "
+                                   "of a size are timed in interleaved rounds after a warm-up; a figure is the "
+                                   "median time per frame, over at least --seconds. Prints Mpixel/s, GB/s, the "
+                                   "fraction of the roofline and the ratio to the seed's 6.5 Mpixel/s (MMX, "
+                                   "1 GHz CPU).")
+    s.add_argument("--sizes", nargs="+", type=int, default=[256, 1024, 4096], metavar="N",
+                   help="PTM side lengths in texels (default 256 1024 4096)")
     s.add_argument("--seconds", type=float, default=0.3, help="minimum time per figure (default 0.3)")
     s.add_argument("--quick", action="store_true", help="sizes 256 and 1024 only")
+    s.add_argument("--no-opencl", action="store_true", help="numpy engines only")
     s.add_argument("--json", action="store_true", help="print the figures as one JSON document instead")
     s.set_defaults(func=_cmd_bench)
 
@@ -191,12 +210,17 @@ def _cmd_relight(a) -> int:
         how = f"profile {a.profile}"
     else:
         if a.profile != "canonical":
-            raise ptm.PtmError("--profile selects a reference profile; the model engine takes --datapath")
+            raise ptm.PtmError(f"--profile selects a reference profile; the {a.engine} engine takes --datapath")
         cfg = _config(a.datapath, a.settings)
-        ev = rtl_model.run(p, tuple(a.light), cfg)
-        image = ev.image
-        sat = {k: v for k, v in ev.events.items() if v}
-        how = f"datapath {cfg.name} ({cfg.config_hash()})" + (f", overflow events {sat}" if sat else "")
+        if a.engine == "model":
+            ev = rtl_model.run(p, tuple(a.light), cfg)
+            image, events = ev.image, ev.events
+        else:
+            import kernels
+
+            image, events = kernels.Session(p).run(tuple(a.light), cfg)
+        sat = {k: v for k, v in events.items() if v}
+        how = f"{a.engine} datapath {cfg.name} ({cfg.config_hash()})" + (f", overflow events {sat}" if sat else "")
     _write_png(image, a.output)
     print(f"wrote {a.output}: {p.width}x{p.height}, light ({a.light[0]:g}, {a.light[1]:g}), {how}")
     return EXIT_OK
@@ -249,31 +273,98 @@ def _cmd_synth(a) -> int:
     return EXIT_OK
 
 
+def _verify_lights(n: int) -> list[tuple[float, float]]:
+    """0, the rim of the unit disk and an extrapolated ring, interleaved, n in all."""
+    import math
+
+    if n < 1:
+        raise ptm.PtmError(f"--lights must be at least 1, got {n}")
+    lights = [(0.0, 0.0)]
+    k = 1
+    while len(lights) < n:
+        r = (0.5, 1.0, 1.8)[k % 3]
+        t = 2.399963 * k  # golden angle: no two lights share an azimuth
+        lights.append((r * math.cos(t), r * math.sin(t)))
+        k += 1
+    return lights[:n]
+
+
+def _cmd_verify(a) -> int:
+    import numpy as np
+
+    import kernels
+
+    if a.ptm:
+        p, source = ptm.read_ptm(a.ptm), a.ptm
+    else:
+        capture, _ = ptm.synth_capture(128, 96, 50, 0)
+        p, source = ptm.fit_ptm(capture), "the embedded synthetic PTM"
+    lights = _verify_lights(a.lights)
+    session = kernels.Session(p)
+    print(f"verifying on {source} ({p.kind} {p.width}x{p.height}), {len(lights)} lights")
+    print(f"{'datapath':<12} {'model = kernel':<16} {'max err':>8} {'mean err':>9} {'exact':>8} {'in domain':>10} "
+          f"{'bound':>6}")
+    failed = False
+    for name in a.datapath:
+        cfg = _config(name, a.settings)
+        usable = [l for l in lights if not (cfg.texel_light and max(map(abs, l)) >= 2)]
+        reports = [kernels.compare(session, light, cfg) for light in usable]
+        mismatches = [r for r in reports if r]
+        stats, worst_bound, worst_in_domain = None, 0, 0
+        for light in usable:
+            ev = rtl_model.run(p, light, cfg)
+            ref = ptm.relight(p, light)
+            st = rtl_model.error_stats(ev.image, ref.image)
+            stats = st if stats is None else stats + st
+            bound = rtl_model.error_bound(cfg, p, light)
+            worst_bound = max(worst_bound, bound.lsb)
+            mask = bound.in_domain(ref.luminance, ev.events)
+            if mask.any():
+                err = np.abs(ev.image.astype(np.int64) - ref.image)[mask]
+                worst_in_domain = max(worst_in_domain, int(err.max()))
+        agree = "bit-exact" if not mismatches else f"{len(mismatches)} of {len(usable)} differ"
+        print(f"{cfg.name:<12} {agree:<16} {stats.max_abs:>8} {stats.mean:>+9.3f} "
+              f"{100 * stats.exact_fraction:>7.2f}% {worst_in_domain:>10} {worst_bound:>6}")
+        for r in mismatches[:1]:
+            print(f"  {r}")
+        failed |= bool(mismatches)
+    print("errors: output - float64 reference in LSBs, over all texels; 'in domain' is the worst error where "
+          "the bound applies (reference L within the luminance wire, no overflow before it)")
+    return EXIT_BAD_INPUT if failed else EXIT_OK
+
+
 def _cmd_bench(a) -> int:
     import json
 
     import reports
 
     sizes = [256, 1024] if a.quick else a.sizes
-    if any(n < 1 or n > 16384 for n in sizes):
-        raise ptm.PtmError(f"sizes must lie in 1..16384, got {sizes}")
-    if not a.json:
-        print(f"machine: {reports.machine_name()}")
-        print(f"{'engine':<28} {'size':>10} {'Mpixel/s':>10} {'x reference':>12} {'x seed 6.5':>11}")
+    if any(n < 1 or n > 8192 for n in sizes):
+        raise ptm.PtmError(f"sizes must lie in 1..8192, got {sizes}")
     reference = {}
 
     def show(fig):
         if fig.engine.endswith("reference"):
             reference[fig.size] = fig.mpixels_per_s
-        if not a.json:
-            ratio = fig.mpixels_per_s / reference[fig.size] if fig.size in reference else float("nan")
-            print(f"{fig.engine:<28} {fig.size:>4}^2 {'':>3} {fig.mpixels_per_s:>10.1f} {ratio:>12.2f} "
-                  f"{fig.mpixels_per_s / reports.SEED_MPIXELS:>11.1f}", flush=True)
+        if a.json:
+            return
+        ratio = fig.mpixels_per_s / reference[fig.size] if fig.size in reference else float("nan")
+        roof = f"{100 * fig.roofline_fraction:6.1f}%" if fig.roofline_fraction is not None else "      -"
+        print(f"{fig.engine:<36} {fig.size:>5}^2 {fig.mpixels_per_s:>10.1f} {fig.gb_per_s:>7.2f} {roof:>9} "
+              f"{ratio:>8.1f} {fig.mpixels_per_s / reports.SEED_MPIXELS:>9.1f}", flush=True)
 
-    figures = reports.run_bench(sizes, a.seconds, progress=show)
+    if not a.json:
+        print(f"machine: {reports.machine_name()}")
+        print(f"{'engine':<36} {'size':>7} {'Mpixel/s':>10} {'GB/s':>7} {'roofline':>9} {'x ref':>8} "
+              f"{'x seed':>9}")
+    result = reports.run_bench(sizes, a.seconds, opencl=not a.no_opencl, progress=show)
     if a.json:
-        print(json.dumps({"machine": reports.machine_name(), "seed_mpixels_per_s": reports.SEED_MPIXELS,
-                          "figures": [f.as_dict() for f in figures]}, indent=2))
+        doc = dict(result, figures=[f.as_dict() for f in result["figures"]])
+        print(json.dumps(doc, indent=2))
+        return EXIT_OK
+    for size, up in result["upload_seconds"].items():
+        if up is not None:
+            print(f"upload of the {size}^2 PTM to the device: {up * 1e3:.1f} ms (once, not per frame)")
     return EXIT_OK
 
 

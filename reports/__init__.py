@@ -4,10 +4,10 @@ Every figure in a Markdown report is rendered from its ``results.json``;
 nothing is typed by hand.
 """
 
-from ._bench import SEED_MPIXELS, Figure, bench_ptm, machine_name, numpy_engines, run_bench, time_engine
+from ._bench import SEED_MPIXELS, Engine, Figure, bench_ptm, engines_for, machine_name, run_bench
 from ._studies import study_lights, weight_shift_study
 from ._fit_report import FitInput, build_fit_report, fit_section, render_index
 
 __all__ = [
     "study_lights", "weight_shift_study",
-    "SEED_MPIXELS", "Figure", "bench_ptm", "machine_name", "numpy_engines", "run_bench", "time_engine","FitInput", "build_fit_report", "fit_section", "render_index"]
+    "SEED_MPIXELS", "Engine", "Figure", "bench_ptm", "engines_for", "machine_name", "run_bench","FitInput", "build_fit_report", "fit_section", "render_index"]

@@ -1,7 +1,10 @@
 """Throughput benchmarks: every figure measured in the same run, on the machine named.
 
-Each engine is warmed up, then repeated until at least ``min_seconds`` have
-passed; the figure is the mean time per frame over those repeats.
+Each engine gets one warm-up frame; then the engines of a size are timed in
+interleaved rounds (so a burst of noise on this shared machine hits all of
+them alike), each round repeating an engine's frame until its share of
+``min_seconds`` has passed. A figure is the median time per frame over the
+rounds. A different light every frame, so nothing carries over.
 """
 
 from __future__ import annotations
@@ -9,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import platform
+import statistics
 import time
 from typing import Callable
 
@@ -17,10 +21,24 @@ import numpy as np
 import ptm
 import rtl_model
 
-__all__ = ["SEED_MPIXELS", "Figure", "bench_ptm", "time_engine", "numpy_engines", "run_bench", "machine_name"]
+__all__ = ["SEED_MPIXELS", "Engine", "Figure", "bench_ptm", "machine_name", "engines_for", "run_bench"]
 
 #: The seed's MMX figure: 6.5 Mpixel/s on a 1 GHz CPU (software only).
 SEED_MPIXELS = 6.5
+#: Bytes one LRGB frame moves per texel (six coefficients and RGB read, RGB written);
+#: the per-texel light datapath also reads two int32 light planes.
+FRAME_BYTES = 12
+TEXEL_BYTES = 20
+ROUNDS = 5
+
+
+@dataclasses.dataclass(frozen=True)
+class Engine:
+    name: str
+    bytes_per_texel: int
+    frame: Callable[[int], object]
+    probe: str | None = None  # the roofline probe this engine is measured against
+    sync: Callable[[], None] | None = None  # waits for queued device work
 
 
 @dataclasses.dataclass(frozen=True)
@@ -29,15 +47,27 @@ class Figure:
     size: int  # texels per side
     seconds_per_frame: float
     repeats: int
+    bytes_per_texel: int
+    probe: str | None = None
+    roofline_fraction: float | None = None
+
+    @property
+    def texels(self) -> int:
+        return self.size * self.size
 
     @property
     def mpixels_per_s(self) -> float:
-        return self.size * self.size / self.seconds_per_frame / 1e6
+        return self.texels / self.seconds_per_frame / 1e6
+
+    @property
+    def gb_per_s(self) -> float:
+        return self.texels * self.bytes_per_texel / self.seconds_per_frame / 1e9
 
     def as_dict(self) -> dict:
-        return {"engine": self.engine, "size": self.size, "texels": self.size * self.size,
+        return {"engine": self.engine, "size": self.size, "texels": self.texels,
                 "seconds_per_frame": self.seconds_per_frame, "repeats": self.repeats,
-                "mpixels_per_s": self.mpixels_per_s}
+                "mpixels_per_s": self.mpixels_per_s, "gb_per_s": self.gb_per_s,
+                "roofline_probe": self.probe, "roofline_fraction": self.roofline_fraction}
 
 
 def machine_name() -> str:
@@ -60,38 +90,88 @@ def bench_ptm(size: int, seed: int = 0) -> ptm.Ptm:
                    np.full(6, 2.0), np.array([160, 160, 160, 127, 127, 0]))
 
 
-def time_engine(name: str, size: int, frame: Callable[[int], object], min_seconds: float = 0.3) -> Figure:
-    """Warm up ``frame`` once, then repeat it (with a frame index) until ``min_seconds`` have passed."""
-    frame(0)
-    repeats, start = 0, time.perf_counter()
-    while True:
-        frame(repeats + 1)
-        repeats += 1
-        elapsed = time.perf_counter() - start
-        if elapsed >= min_seconds:
-            return Figure(name, size, elapsed / repeats, repeats)
-
-
 def _light(i: int) -> tuple[float, float]:
-    """A different light each frame, so nothing can be reused between frames."""
     t = 0.7 * i
     return (0.6 * float(np.cos(t)), 0.6 * float(np.sin(t)))
 
 
-def numpy_engines(p: ptm.Ptm) -> dict[str, Callable[[int], object]]:
-    engines = {"numpy float64 reference": lambda i: ptm.relight(p, _light(i))}
+def engines_for(p: ptm.Ptm, opencl: bool = True, numpy_texel_limit: int = 1024) -> tuple[list[Engine], dict]:
+    """The engines of the benchmark on ``p``, and facts about them (upload time)."""
+    size = p.width
+    engines = [Engine("numpy float64 reference", FRAME_BYTES, lambda i: ptm.relight(p, _light(i)))]
     for name in rtl_model.PRESETS:
         cfg = rtl_model.preset(name)
-        engines[f"numpy model {name}"] = (lambda c: lambda i: rtl_model.evaluate(p, _light(i), c))(cfg)
-    return engines
+        if name == "vlsi-texel" and size > numpy_texel_limit:
+            continue  # about 10 s per 4096^2 frame: measured at the smaller sizes only
+        engines.append(Engine(f"numpy model {name}", TEXEL_BYTES if cfg.texel_light else FRAME_BYTES,
+                              (lambda c: lambda i: rtl_model.evaluate(p, _light(i), c))(cfg)))
+    facts = {}
+    if opencl:
+        import kernels
+
+        s = kernels.Session(p)
+        facts["upload_seconds"] = s.upload_seconds
+        lu = np.full((p.height, p.width), 0.31)
+        lv = np.full((p.height, p.width), -0.27)  # one resident pair of light maps, as a scan converter leaves them
+        engines.append(Engine("opencl roofline probe", FRAME_BYTES, lambda i: s.launch_copy(), sync=s.finish))
+        engines.append(Engine("opencl roofline probe (light maps)", TEXEL_BYTES,
+                              lambda i: s.launch_copy(with_light=True), sync=s.finish))
+        for name in rtl_model.PRESETS:
+            cfg = rtl_model.preset(name)
+            if cfg.texel_light:
+                engines.append(Engine(f"opencl {name}", TEXEL_BYTES,
+                                      (lambda c: lambda i: s.launch((lu, lv), c, count_events=False))(cfg),
+                                      "opencl roofline probe (light maps)", s.finish))
+            else:
+                engines.append(Engine(f"opencl {name}", FRAME_BYTES,
+                                      (lambda c: lambda i: s.launch(_light(i), c, count_events=False))(cfg),
+                                      "opencl roofline probe", s.finish))
+        engines.append(Engine("opencl mmx with event counters", FRAME_BYTES,
+                              lambda i: s.launch(_light(i), rtl_model.preset("mmx")), "opencl roofline probe",
+                              s.finish))
+        engines.append(Engine("opencl float32", FRAME_BYTES, lambda i: s.launch_float(_light(i)),
+                              "opencl roofline probe", s.finish))
+    return engines, facts
 
 
-def run_bench(sizes: list[int], min_seconds: float = 0.3, engines=numpy_engines, progress=None) -> list[Figure]:
-    figures = []
+def _time_round(e: Engine, seconds: float, start_index: int) -> tuple[float, int]:
+    n, t0 = 0, time.perf_counter()
+    while True:
+        e.frame(start_index + n)
+        if e.sync:
+            e.sync()
+        n += 1
+        elapsed = time.perf_counter() - t0
+        if elapsed >= seconds:
+            return elapsed / n, n
+
+
+def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, progress=None) -> dict:
+    """All figures, grouped by size; ``progress(figure)`` is called as each is made."""
+    figures, facts = [], {}
     for size in sizes:
         p = bench_ptm(size)
-        for name, frame in engines(p).items():
-            figures.append(time_engine(name, size, frame, min_seconds))
+        engines, facts[size] = engines_for(p, opencl)
+        for e in engines:  # warm-up: builds, caches, first-touch of buffers
+            e.frame(0)
+            if e.sync:
+                e.sync()
+        times = {e.name: [] for e in engines}
+        repeats = {e.name: 0 for e in engines}
+        for r in range(ROUNDS):
+            for e in engines:
+                per_frame, n = _time_round(e, min_seconds / ROUNDS, 1 + 1000 * r)
+                times[e.name].append(per_frame)
+                repeats[e.name] += n
+        median = {name: statistics.median(v) for name, v in times.items()}
+        for e in engines:
+            fraction = None
+            if e.probe:
+                fraction = median[e.probe] / median[e.name]  # same bytes: the time ratio is the GB/s ratio
+            fig = Figure(e.name, size, median[e.name], repeats[e.name], e.bytes_per_texel, e.probe, fraction)
+            figures.append(fig)
             if progress:
-                progress(figures[-1])
-    return figures
+                progress(fig)
+    return {"machine": machine_name(), "seed_mpixels_per_s": SEED_MPIXELS, "rounds": ROUNDS,
+            "min_seconds": min_seconds, "figures": figures,
+            "upload_seconds": {size: f.get("upload_seconds") for size, f in facts.items()}}

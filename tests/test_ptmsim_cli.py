@@ -134,7 +134,12 @@ def test_bench_json_has_every_engine_and_size(capsys):
     assert main(["bench", "--sizes", "8", "16", "--seconds", "0.001", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     engines = {f["engine"] for f in doc["figures"]}
-    assert engines == {"numpy float64 reference"} | {f"numpy model {n}" for n in ("mmx", "mmx16", "vlsi", "vlsi-texel")}
+    presets = ("mmx", "mmx16", "vlsi", "vlsi-texel")
+    assert engines == ({"numpy float64 reference", "opencl roofline probe", "opencl roofline probe (light maps)",
+                        "opencl mmx with event counters", "opencl float32"}
+                       | {f"numpy model {n}" for n in presets} | {f"opencl {n}" for n in presets})
+    for f in doc["figures"]:
+        assert (f["roofline_fraction"] is None) == (not f["engine"].startswith("opencl") or "probe" in f["engine"])
     assert {f["size"] for f in doc["figures"]} == {8, 16}
     assert all(f["mpixels_per_s"] > 0 and f["repeats"] >= 1 for f in doc["figures"])
     assert doc["seed_mpixels_per_s"] == 6.5 and "cores" in doc["machine"]
@@ -143,4 +148,34 @@ def test_bench_json_has_every_engine_and_size(capsys):
 def test_bench_table(capsys):
     assert main(["bench", "--sizes", "8", "--seconds", "0.001"]) == 0
     out = capsys.readouterr().out
-    assert "machine:" in out and "x reference" in out and "numpy model mmx" in out
+    assert "machine:" in out and "roofline" in out and "opencl mmx" in out and "upload" in out
+
+
+def test_verify_reports_bit_exact_and_errors(tmp_path, capsys, synthetic):
+    p = ptm.fit_ptm(synthetic[0])
+    ptm.write_ptm(p, tmp_path / "s.ptm")
+    assert main(["verify", "--ptm", str(tmp_path / "s.ptm"), "--lights", "4", "--datapath", "mmx", "vlsi"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("bit-exact") == 2 and "in domain" in out and "bound" in out
+
+
+def test_verify_fails_on_a_mismatch(monkeypatch, capsys):
+    import kernels
+
+    monkeypatch.setattr(kernels, "compare", lambda s, light, cfg: f"{cfg.name}: first mismatch at texel (row 0)")
+    assert main(["verify", "--lights", "2", "--datapath", "vlsi"]) == 1
+    assert "2 of 2 differ" in capsys.readouterr().out
+
+
+def test_relight_with_the_opencl_engine(tmp_path, rng):
+    from tests.helpers import random_ptm
+    import rtl_model
+
+    p = random_ptm(rng, 5, 6)
+    ptm.write_ptm(p, tmp_path / "p.ptm")
+    png = tmp_path / "cl.png"
+    assert main(["relight", str(tmp_path / "p.ptm"), "--light", "0.3", "-0.2", "-o", str(png), "--engine", "opencl",
+                 "--datapath", "vlsi", "--set", "acc_bits=26"]) == 0
+    cfg = rtl_model.apply_settings(rtl_model.preset("vlsi"), ["acc_bits=26"])
+    assert np.array_equal(np.asarray(Image.open(png)), rtl_model.evaluate(ptm.read_ptm(tmp_path / "p.ptm"),
+                                                                          (0.3, -0.2), cfg))
