@@ -25,7 +25,8 @@ def build_options(cfg: DatapathConfig, rgb_ptm: bool) -> tuple[str, ...]:
         d.update(LUM_FRAC=cfg.lum_frac_bits, LUM_BITS=cfg.lum_fmt.bits, LUM_ROUND=_ROUND[cfg.lum_round.name],
                  LUM_OVF=_OVF[cfg.lum_overflow.name], ACC_BITS=cfg.acc_width, ACC_OVF=_OVF[cfg.acc_overflow.name],
                  COLOR_DIV255=int(cfg.color_norm == "div255"), COLOR_ROUND=_ROUND[cfg.color_round.name],
-                 PRODUCT_ROUND=_ROUND[cfg.product_round.name])
+                 PRODUCT_ROUND=_ROUND[cfg.product_round.name],
+                 COLOR_INT=int(cfg.color_product_fmt.bits + 1 <= 31))  # + 1: 2 * remainder in the /255 rounding
     if cfg.arch == "vlsi":
         d["PRODUCT_DROP"] = cfg.weight_bits + 8 - cfg.product_width
     if cfg.arch == "vlsi-texel":

@@ -67,28 +67,35 @@
 #endif
 #define CLAMP(x, lo, hi) ((x) < (lo) ? (lo) : ((x) > (hi) ? (hi) : (x)))
 
-/* x / 2^s rounded by mode; s <= 0 is an exact left shift. */
-inline long rq_shift(long x, int s, int mode) {
-    if (s <= 0) return x << (-s);
-    long q = x >> s; /* arithmetic: floor */
-    if (mode == TRN) return q;
-    long r = x - (q << s);
-    long halfway = 1L << (s - 1);
-    if (mode == TRN_ZERO) return q + ((x < 0 && r != 0) ? 1 : 0);
-    if (mode == RND) return q + (r >= halfway ? 1 : 0);
-    return q + ((r > halfway || (r == halfway && (q & 1))) ? 1 : 0);
-}
-
-/* Fit x into a bits-wide wire, wrapping or saturating; count an overflow. */
-inline long fit(long x, int bits, int is_signed, int ovf, int *ev, int stage) {
-    long lo = is_signed ? -(1L << (bits - 1)) : 0;
-    long hi = is_signed ? (1L << (bits - 1)) - 1 : (1L << bits) - 1;
-    if (x >= lo && x <= hi) return x;
-    EVENT(stage, 1);
-    if (ovf == SAT) return x < lo ? lo : hi;
-    long m = x & ((1L << bits) - 1);
-    return (is_signed && m > hi) ? m - (1L << bits) : m;
-}
+/* x / 2^s rounded by mode; s <= 0 is an exact left shift. Fit x into a
+ * bits-wide wire, wrapping or saturating, and count an overflow. Defined for
+ * long (rq_shift, fit) and for int (rq_shift32, fit32): AVX2 has no 64-bit
+ * arithmetic shift or multiply, so 32-bit wires are used where widths allow
+ * (the colour stage, COLOR_INT). */
+#define DEFINE_WIRE_OPS(T, ONE, RQ, FIT)                                                   \
+    inline T RQ(T x, int s, int mode) {                                                   \
+        if (s <= 0) return x << (-s); /* s and mode are build-time constants */           \
+        T q = x >> s; /* arithmetic: floor */                                             \
+        T r = x - (q << s);                                                               \
+        T halfway = ONE << (s - 1);                                                       \
+        T up = mode == TRN ? 0 : mode == TRN_ZERO ? (x < 0 && r != 0)                     \
+             : mode == RND ? (r >= halfway) : (r > halfway || (r == halfway && (q & 1)));   \
+        return q + up;                                                                    \
+    }                                                                                     \
+    /* Branch-free (selects only): PoCL stops vectorising once a kernel has many         \
+     * early returns (measured 10x slower for vlsi-texel). */                             \
+    inline T FIT(T x, int bits, int is_signed, int ovf, int *ev, int stage) {            \
+        T lo = is_signed ? -(ONE << (bits - 1)) : 0;                                      \
+        T hi = is_signed ? (ONE << (bits - 1)) - 1 : (ONE << bits) - 1;                   \
+        T m = x & ((ONE << bits) - 1);                                                    \
+        T wrapped = (is_signed && m > hi) ? m - (ONE << bits) : m;                        \
+        T sat = x < lo ? lo : (x > hi ? hi : x);                                          \
+        T y = ovf == SAT ? sat : wrapped;                                                 \
+        EVENT(stage, y != x);                                                             \
+        return y;                                                                         \
+    }
+DEFINE_WIRE_OPS(long, 1L, rq_shift, fit)
+DEFINE_WIRE_OPS(int, 1, rq_shift32, fit32)
 
 inline int sat16(int x) { return CLAMP(x, -32768, 32767); }
 
@@ -138,35 +145,43 @@ inline long luminance(COEFS, FRAME_ARGS, int *ev) {
     return fit(rq_shift(acc, f - PRODUCT_DROP - LUM_FRAC, LUM_ROUND), LUM_BITS, 0, LUM_OVF, ev, EV_LUM);
 }
 #elif ARCH == ARCH_TEXEL
-/* (c - bias) x scale_q requantised to the coefficient wire, times the term, requantised to the product wire. */
-inline long texel_product(int cb, long bias, long scale_q, long term, int *ev) {
-    long a = fit(rq_shift(((long)cb - bias) * scale_q, SCALE_FRAC - COEF_FRAC, COEF_ROUND), COEF_BITS, 1, SAT, ev,
-                 EV_COEFFS);
-    return fit(rq_shift(a * term, COEF_FRAC + TERM_FRAC - PROD_FRAC, PRODUCT_ROUND), PROD_BITS, 1, SAT, ev,
-               EV_PRODUCTS);
+typedef long tw;
+typedef long8 tw8;
+#define RQ rq_shift
+#define FIT fit
+inline long product_wire(long a, long t, int *ev) {
+    return fit(rq_shift(a * t, COEF_FRAC + TERM_FRAC - PROD_FRAC, PRODUCT_ROUND), PROD_BITS, 1, SAT, ev, EV_PRODUCTS);
 }
 
-inline long luminance(COEFS, long8 t, FRAME_ARGS, int *ev) {
-    long sum = texel_product(C(0), fb.s0, fc.s0, t.s0, ev) + texel_product(C(1), fb.s1, fc.s1, t.s1, ev)
-             + texel_product(C(2), fb.s2, fc.s2, t.s2, ev) + texel_product(C(3), fb.s3, fc.s3, t.s3, ev)
-             + texel_product(C(4), fb.s4, fc.s4, t.s4, ev) + texel_product(C(5), fb.s5, fc.s5, t.s5, ev);
-    long acc = fit(sum, ACC_BITS, 1, ACC_OVF, ev, EV_ACC);
-    return fit(rq_shift(acc, PROD_FRAC - LUM_FRAC, LUM_ROUND), LUM_BITS, 0, LUM_OVF, ev, EV_LUM);
+/* (c - bias) x scale_q requantised to the coefficient wire, times the term, requantised to the product wire. */
+inline tw texel_product(int cb, long bias, long scale_q, tw term, int *ev) {
+    tw a = FIT(RQ(((tw)cb - (tw)bias) * (tw)scale_q, SCALE_FRAC - COEF_FRAC, COEF_ROUND), COEF_BITS, 1, SAT, ev,
+               EV_COEFFS);
+    return product_wire(a, term, ev);
+}
+
+inline long luminance(COEFS, tw8 t, FRAME_ARGS, int *ev) {
+    tw sum = texel_product(C(0), fb.s0, fc.s0, (tw)t.s0, ev) + texel_product(C(1), fb.s1, fc.s1, (tw)t.s1, ev)
+           + texel_product(C(2), fb.s2, fc.s2, (tw)t.s2, ev) + texel_product(C(3), fb.s3, fc.s3, (tw)t.s3, ev)
+           + texel_product(C(4), fb.s4, fc.s4, (tw)t.s4, ev) + texel_product(C(5), fb.s5, fc.s5, (tw)t.s5, ev);
+    tw acc = FIT(sum, ACC_BITS, 1, ACC_OVF, ev, EV_ACC);
+    return FIT(RQ(acc, PROD_FRAC - LUM_FRAC, LUM_ROUND), LUM_BITS, 0, LUM_OVF, ev, EV_LUM);
 }
 
 /* lu^2, lv^2, lu*lv, lu, lv, 1 from the quantised light, each requantised to the term wire. */
-inline long term_wire(long x, int frac, int *ev) {
-    return fit(rq_shift(x, frac - TERM_FRAC, TERM_ROUND), TERM_BITS, 1, SAT, ev, EV_TERMS);
+inline tw term_wire(tw x, int frac, int *ev) {
+    return FIT(RQ(x, frac - TERM_FRAC, TERM_ROUND), TERM_BITS, 1, SAT, ev, EV_TERMS);
 }
 
-inline long8 texel_terms(long lq, long vq, int *ev) {
-    long8 t = (long8)(0);
+inline tw8 texel_terms(long lq_l, long vq_l, int *ev) {
+    tw lq = (tw)lq_l, vq = (tw)vq_l;
+    tw8 t = (tw8)(0);
     t.s0 = term_wire(lq * lq, 2 * LIGHT_FRAC, ev);
     t.s1 = term_wire(vq * vq, 2 * LIGHT_FRAC, ev);
     t.s2 = term_wire(lq * vq, 2 * LIGHT_FRAC, ev);
     t.s3 = term_wire(lq, LIGHT_FRAC, ev);
     t.s4 = term_wire(vq, LIGHT_FRAC, ev);
-    t.s5 = 1L << TERM_FRAC;
+    t.s5 = (tw)1 << TERM_FRAC;
     return t;
 }
 #endif
@@ -176,11 +191,23 @@ inline long8 texel_terms(long lq, long vq, int *ev) {
 inline uchar colour(int lum8, uchar r, int *ev) { return (uchar)(((ushort)r * (ushort)lum8) >> 8); }
 inline uchar channel_out(int lum8, int *ev) { return (uchar)lum8; }
 #else
+/* The colour product and its /255 in 32 bits when they fit (COLOR_INT, set by the host):
+ * a division by the constant 255 << LUM_FRAC then compiles to a vector multiply, where
+ * a 64-bit division runs scalar (measured 12x slower for vlsi-texel). */
+#if COLOR_INT
+typedef int cw;
+#define CRQ rq_shift32
+#define CFIT fit32
+#else
+typedef long cw;
+#define CRQ rq_shift
+#define CFIT fit
+#endif
 inline uchar colour(long lum, uchar r, int *ev) {
-    long p = (long)r * lum;
+    cw p = (cw)r * (cw)lum;
 #if COLOR_DIV255
-    long d = 255L << LUM_FRAC;
-    long q = p / d, rem = p - q * d;
+    const cw d = (cw)255 << LUM_FRAC;
+    cw q = p / d, rem = p - q * d;
 #if COLOR_ROUND == RND
     q += (2 * rem >= d);
 #elif COLOR_ROUND == RND_CONV
@@ -190,7 +217,7 @@ inline uchar colour(long lum, uchar r, int *ev) {
     q = q > 255 ? 255 : q;
     return (uchar)q;
 #else
-    return (uchar)fit(rq_shift(p, LUM_FRAC + 8, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
+    return (uchar)CFIT(CRQ(p, LUM_FRAC + 8, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
 #endif
 }
 inline uchar channel_out(long lum, int *ev) {

@@ -34,7 +34,7 @@ void eval_ptm(__global const uchar *coef, __global const uchar *rgb,
     int ev[EV_LEN] = {0};
     if (i < n) {
 #if ARCH == ARCH_TEXEL
-        long8 terms = texel_terms(light[i], light[n + i], ev);
+        tw8 terms = texel_terms(light[i], light[n + i], ev);
 #endif
 #if PTM_RGB
         for (int ch = 0; ch < 3; ch++) {
