@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: run test soak venv clean
+.PHONY: run test soak venv clean hdl-tools
 
 venv: $(STAMP)
 
@@ -21,8 +21,15 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/ptmsim report --out reports/latest
 
-test: $(STAMP)
+test: $(STAMP) hdl-tools
 	$(BIN)/python -m pytest -q
+
+# The HDL tests run the golden vectors through Icarus Verilog (Debian's iverilog).
+hdl-tools:
+	@command -v iverilog >/dev/null 2>&1 || { \
+	  echo "installing iverilog (Debian package) for the HDL tests"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq iverilog >/dev/null; }
 
 clean:
 	rm -rf $(VENV) reports/latest .pytest_cache .hypothesis

@@ -122,6 +122,33 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--lights", type=int, default=12, metavar="N", help="number of lights (default 12)")
     s.set_defaults(func=_cmd_verify)
 
+    s = sub.add_parser("golden", help="golden vectors for RTL testbenches: generate a set, or check one",
+                       description="Golden vectors: every stage of a datapath, exact to the bit, as $readmemh "
+                                   "files (one fixed-width hex word per line) with a manifest.")
+    gsub = s.add_subparsers(dest="golden_command", metavar="ACTION", required=True)
+    g = gsub.add_parser("generate", help="write a vector set",
+                        description="Directed corners (with values one LSB either side of each rounding tie and "
+                                    "saturation threshold), seeded random texels and lights, then texels of a PTM; "
+                                    "per stage an input or expected-value file, frame constants in their own "
+                                    "files, manifest.json with widths, counts and sha256. The same seed and config "
+                                    "give byte-identical files; the directory appears whole or not at all.")
+    g.add_argument("--datapath", default="mmx", metavar="PRESET", help=f"one of {', '.join(rtl_model.PRESETS)}")
+    g.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", dest="settings",
+                   help="change one config field (repeatable)")
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--out", required=True, metavar="DIR")
+    g.add_argument("--ptm", metavar="FILE.ptm", help="texels for the third case kind (default: the synthetic PTM)")
+    g.add_argument("--count", type=int, default=10000, help="random vectors (the PTM case adds a quarter as many)")
+    g.add_argument("--npz", action="store_true", help="also write stages.npz with every file's values")
+    g.set_defaults(func=_cmd_golden_generate)
+    g = gsub.add_parser("check", help="verify a set's hashes and re-evaluate every vector",
+                        description="Report changed, missing or extra files by name, then re-evaluate every "
+                                    "vector with rtl_model and the OpenCL kernel and report the first mismatching "
+                                    "vector and stage. Exit status 0 only if everything agrees.")
+    g.add_argument("dir", metavar="DIR")
+    g.add_argument("--no-opencl", action="store_true", help="re-evaluate with rtl_model only")
+    g.set_defaults(func=_cmd_golden_check)
+
     s = sub.add_parser("bench", help="throughput of every engine, measured in one run on this machine",
                        description="Time the float64 reference, the numpy model and the OpenCL kernels of each "
                                    "datapath, the float32 kernel and a roofline probe (an OpenCL copy of the bytes "
@@ -270,6 +297,46 @@ def _cmd_synth(a) -> int:
     capture, _ = ptm.synth_capture(a.size[0], a.size[1], a.lights, a.seed)
     lp = ptm.write_capture(capture, a.output)
     print(f"wrote {lp} and {len(capture.lights)} images of {a.size[0]}x{a.size[1]}")
+    return EXIT_OK
+
+
+def _cmd_golden_generate(a) -> int:
+    import shlex
+
+    import golden
+
+    if a.count < 1:
+        raise ptm.PtmError(f"--count must be at least 1, got {a.count}")
+    cfg = _config(a.datapath, a.settings)
+    p = ptm.read_ptm(a.ptm) if a.ptm else None
+    # The command that makes these vectors, without --out: the same set regenerated
+    # anywhere has the same bytes.
+    parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
+    parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", a.ptm] if a.ptm else [])
+    command = " ".join(shlex.quote(x) for x in parts)
+    manifest, seconds = golden.generate(cfg, a.out, a.seed, a.count, p, command, a.npz)
+    counts = ", ".join(f"{k} {v}" for k, v in manifest["counts"].items())
+    print(f"wrote {manifest['vectors']} vectors ({counts}) in {len(manifest['files'])} files to {a.out}")
+    missing = [k for k, v in manifest["thresholds_found"].items() if v == 0]
+    if missing:
+        print(f"thresholds not reachable in the search pool: {'; '.join(missing)}")
+    print(f"{manifest['vectors'] / seconds:,.0f} vectors/s ({seconds:.2f} s)")
+    return EXIT_OK
+
+
+def _cmd_golden_check(a) -> int:
+    import golden
+
+    problems = golden.check_golden(a.dir, use_kernel=not a.no_opencl)
+    if problems:
+        for p in problems:
+            print(f"FAIL {p}")
+        return EXIT_BAD_INPUT
+    import json
+
+    n = json.loads((Path(a.dir) / "manifest.json").read_text())["vectors"]
+    engines = "rtl_model" if a.no_opencl else "rtl_model and the OpenCL kernel"
+    print(f"OK {a.dir}: every hash matches, {n} vectors re-evaluated by {engines} agree")
     return EXIT_OK
 
 

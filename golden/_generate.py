@@ -1,0 +1,180 @@
+"""Writing a golden-vector set: per-stage `$readmemh` files, manifest.json and golden.npz."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+import ptm
+import rtl_model
+from rtl_model import DatapathConfig, Format
+
+from ._cases import Group, corner_groups, ptm_groups, random_groups, threshold_groups
+from ._hexfile import encode_hex
+
+__all__ = ["TOOL", "VectorSet", "build_vectors", "write_golden", "generate"]
+
+TOOL = "ptmsim 0.1.0"
+# Traced stages that are datapath inputs or registers rather than expected values.
+_INPUT_STAGES = {"light": "in_light", "scale": "ptm_scale"}
+
+
+class VectorSet:
+    """All vectors of a set, stage by stage: ``files`` maps a file stem to
+    (role, stage, lane, Format or (bits, signed, text), values (N,))."""
+
+    def __init__(self, cfg: DatapathConfig, groups: list[Group]):
+        self.cfg = cfg
+        self.groups = groups
+        self.files: dict[str, tuple] = {}
+        self.kinds: list[tuple[str, int, int]] = []
+        cols: dict[str, list] = {}
+        formats: dict[str, tuple] = {}
+        wires = {w.stage: w for w in rtl_model.wire_table(cfg)}
+        starts, first = [], 0
+        for g in groups:
+            k = g.coeffs.shape[0]
+            starts.append(first)
+            if self.kinds and self.kinds[-1][0] == g.kind:
+                kind, a, n = self.kinds[-1]
+                self.kinds[-1] = (kind, a, n + k)
+            else:
+                self.kinds.append((g.kind, first, k))
+            first += k
+            _, ev = rtl_model.evaluate(g.as_ptm(), g.light(cfg), cfg, trace=True)
+
+            def add(stem, role, stage, lane, fmt, values):
+                cols.setdefault(stem, []).append(np.broadcast_to(np.asarray(values, np.int64), (k,)))
+                formats.setdefault(stem, (role, stage, lane, fmt))
+
+            for i in range(6):
+                add(f"in_coeff_{i}", "input", "coeff", i, Format.u(8), g.coeffs[:, i])
+            for i in range(3):
+                add(f"in_rgb_{i}", "input", "rgb", i, Format.u(8), g.rgb[:, i])
+            if ev.frame is not None:
+                w = wires["weights"]
+                for i in range(6):
+                    add(f"frame_weights_{i}", "frame", "weights", i, (w.bits, True, w.text), ev.frame.weights[i])
+                if "bias_constant" in wires:
+                    b = wires["bias_constant"]
+                    add("frame_bias_constant", "frame", "bias_constant", 0, (b.bits, True, b.text),
+                        ev.frame.bias_constant)
+                add("frame_shift", "frame", "weight_shift", 0, Format.u(8), ev.frame.shift)
+            if cfg.texel_light:
+                for i in range(6):
+                    add(f"ptm_bias_{i}", "frame", "bias", i, Format.u(8), int(g.bias[i]))
+            for stage, value in ev.stages.items():
+                fmt = ev.formats[stage]
+                if stage in wires and wires[stage].fmt is None:
+                    fmt = (fmt.bits, fmt.signed, wires[stage].text)  # fraction set by the frame's shift
+                v = value.reshape(k, -1) if stage != "scale" else np.broadcast_to(value, (k, 6))
+                prefix = _INPUT_STAGES.get(stage, f"exp_{stage}")
+                role = "input" if stage in _INPUT_STAGES else "expected"
+                if v.shape[1] == 1:
+                    add(prefix, role, stage, 0, fmt, v[:, 0])
+                else:
+                    for lane in range(v.shape[1]):
+                        add(f"{prefix}_{lane}", role, stage, lane, fmt, v[:, lane])
+        self.count = first
+        self.group_starts = np.array(starts, dtype=np.int64)
+        for stem, parts in cols.items():
+            role, stage, lane, fmt = formats[stem]
+            self.files[stem] = (role, stage, lane, fmt, np.concatenate(parts))
+
+
+def build_vectors(cfg: DatapathConfig, seed: int, count: int, p: ptm.Ptm | None) -> tuple[VectorSet, dict]:
+    """The corner, threshold, random and PTM vectors of ``cfg`` for ``seed``."""
+    rng = np.random.default_rng(seed)
+    corners = corner_groups(cfg)
+    thresholds, found = threshold_groups(cfg, rng, corners)
+    randoms = random_groups(cfg, rng, count)
+    if p is None:
+        capture, _ = ptm.synth_capture(64, 48, 50, seed)
+        p = ptm.fit_ptm(capture)
+    ptms = ptm_groups(cfg, p, rng, max(1, count // 4))
+    return VectorSet(cfg, corners + thresholds + randoms + ptms), found
+
+
+def _fmt_fields(fmt) -> dict:
+    if isinstance(fmt, Format):
+        return {"bits": fmt.bits, "signed": fmt.signed, "format": str(fmt), "int_bits": fmt.int_bits,
+                "frac_bits": fmt.frac_bits}
+    bits, signed, text = fmt
+    return {"bits": bits, "signed": signed, "format": text}
+
+
+def write_golden(vs: VectorSet, out: str | Path, seed: int, command: str, thresholds: dict,
+                 npz: bool = False) -> dict:
+    """Write the set into ``out`` atomically; return the manifest.
+
+    ``source.npz`` keeps what the hex files cannot: each group's float64 scale and
+    light (and per-texel lights), for re-evaluation by the checker. With ``npz``,
+    ``stages.npz`` holds every file's values for Python consumers too."""
+    cfg = vs.cfg
+    files_meta = {}
+    with ptm.atomic_directory(out) as tmp:
+        def put(name, data: bytes, meta: dict) -> None:
+            (tmp / name).write_bytes(data)
+            files_meta[name] = dict(meta, sha256=hashlib.sha256(data).hexdigest())
+
+        stages = {}
+
+        def one_file(item):
+            stem, (role, stage, lane, fmt, values) = item
+            meta = _fmt_fields(fmt)
+            header = [f"ptmsim golden vectors: {role} {stage} lane {lane}, {'signed' if meta['signed'] else 'unsigned'}"
+                      f" {meta['bits']} bits ({meta['format']}), two's complement masked, one vector per line",
+                      f"command: {command}", f"seed {seed}, datapath {cfg.name}, config hash {cfg.config_hash()}, "
+                      f"{vs.count} vectors"]
+            data = encode_hex(values, meta["bits"], header)
+            (tmp / f"{stem}.hex").write_bytes(data)
+            return stem, values, dict(meta, role=role, stage=stage, lane=lane, sha256=hashlib.sha256(data).hexdigest())
+
+        # numpy, file writes and sha256 release the GIL: the files are made on every core.
+        with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+            for stem, values, meta in pool.map(one_file, sorted(vs.files.items())):
+                files_meta[f"{stem}.hex"] = meta
+                stages[stem] = values
+        source = {"group_starts": vs.group_starts,
+                  "scale": np.array([g.scale for g in vs.groups]), "bias": np.array([g.bias for g in vs.groups])}
+        if cfg.texel_light:
+            source.update(lu=np.concatenate([g.lu for g in vs.groups]), lv=np.concatenate([g.lv for g in vs.groups]))
+        else:
+            source.update(lu=np.array([g.lu[0] for g in vs.groups]), lv=np.array([g.lv[0] for g in vs.groups]))
+        put("source.npz", _npz_bytes(source), {"role": "source"})
+        if npz:
+            put("stages.npz", _npz_bytes(stages), {"role": "python"})
+        manifest = {
+            "tool": TOOL, "command": command, "seed": seed, "vectors": vs.count,
+            "datapath": cfg.name, "config": cfg.as_dict(), "config_hash": cfg.config_hash(),
+            "cases": [{"kind": k, "first": a, "count": n} for k, a, n in vs.kinds],
+            "counts": {k: sum(n for kk, _, n in vs.kinds if kk == k) for k in ("corner", "threshold", "random", "ptm")},
+            "thresholds_found": thresholds,
+            "files": files_meta,
+        }
+        (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+    return manifest
+
+
+def _npz_bytes(arrays: dict) -> bytes:
+    import io
+
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)  # uncompressed: zlib took 3/4 of the generation time
+    return buf.getvalue()
+
+
+def generate(cfg: DatapathConfig, out, seed: int = 0, count: int = 1000, p: ptm.Ptm | None = None,
+             command: str = "", npz: bool = False) -> tuple[dict, float]:
+    """Build and write a set; return the manifest and the seconds it took."""
+    t0 = time.perf_counter()
+    vs, found = build_vectors(cfg, seed, count, p)
+    manifest = write_golden(vs, out, seed, command or f"golden.generate(datapath={cfg.name}, seed={seed})", found,
+                            npz)
+    return manifest, time.perf_counter() - t0
