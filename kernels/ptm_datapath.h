@@ -224,3 +224,11 @@ inline uchar channel_out(long lum, int *ev) {
     return (uchar)fit(rq_shift(lum, LUM_FRAC, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
 }
 #endif
+
+/* The luminance wire of the texel whose planes start at p, for the datapath built. Expects
+ * the kernel's n, fa, fb, fc, ev (and, for the texel datapath, terms) in scope. */
+#if ARCH == ARCH_TEXEL
+#define LUMINANCE_AT(p) luminance((p), n, terms, fa, fb, fc, ev)
+#else
+#define LUMINANCE_AT(p) luminance((p), n, fa, fb, fc, ev)
+#endif

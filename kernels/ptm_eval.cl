@@ -38,22 +38,14 @@ void eval_ptm(__global const uchar *coef, __global const uchar *rgb,
 #endif
 #if PTM_RGB
         for (int ch = 0; ch < 3; ch++) {
-#if ARCH == ARCH_TEXEL
-            long lum = luminance(coef + ch * 6 * n + i, n, terms, fa, fb, fc, ev);
-#else
-            long lum = luminance(coef + ch * 6 * n + i, n, fa, fb, fc, ev);
-#endif
+            long lum = LUMINANCE_AT(coef + ch * 6 * n + i);
 #if DEBUG_LUM
             dbg[3 * i + ch] = lum;
 #endif
             out[ch * n + i] = channel_out(lum, ev);
         }
 #else
-#if ARCH == ARCH_TEXEL
-        long lum = luminance(coef + i, n, terms, fa, fb, fc, ev);
-#else
-        long lum = luminance(coef + i, n, fa, fb, fc, ev);
-#endif
+        long lum = LUMINANCE_AT(coef + i);
 #if DEBUG_LUM
         dbg[i] = lum;
 #endif

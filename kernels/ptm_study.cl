@@ -52,19 +52,11 @@ __kernel void study(__global const uchar *coef, __global const uchar *rgb, __glo
 #if PTM_RGB
         for (int ch = 0; ch < 3; ch++) {
             __global const uchar *p = coef + ch * 6 * n + i;
-#if ARCH == ARCH_TEXEL
-            model[ch] = channel_out(luminance(p, n, terms, fa, fb, fc, ev), ev);
-#else
-            model[ch] = channel_out(luminance(p, n, fa, fb, fc, ev), ev);
-#endif
+            model[ch] = channel_out(LUMINANCE_AT(p), ev);
             ref[ch] = ref_u8(ref_luminance(p, n, sb, m));
         }
 #else
-#if ARCH == ARCH_TEXEL
-        long lum = luminance(coef + i, n, terms, fa, fb, fc, ev);
-#else
-        long lum = luminance(coef + i, n, fa, fb, fc, ev);
-#endif
+        long lum = LUMINANCE_AT(coef + i);
         double L = ref_luminance(coef + i, n, sb, m);
         for (int ch = 0; ch < 3; ch++) {
             uchar r = rgb[ch * n + i];

@@ -117,8 +117,7 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--ptm", metavar="FILE.ptm", help="PTM to verify on (default: the embedded synthetic PTM)")
     s.add_argument("--datapath", nargs="+", default=list(rtl_model.PRESETS), metavar="PRESET",
                    help=f"presets to verify (default all: {' '.join(rtl_model.PRESETS)})")
-    s.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", dest="settings",
-                   help="change a config field of every preset verified (repeatable)")
+    _datapath_args(s, preset_flag=False)
     s.add_argument("--lights", type=int, default=12, metavar="N", help="number of lights (default 12)")
     s.set_defaults(func=_cmd_verify)
 
@@ -132,9 +131,7 @@ def _build_parser() -> argparse.ArgumentParser:
                                     "per stage an input or expected-value file, frame constants in their own "
                                     "files, manifest.json with widths, counts and sha256. The same seed and config "
                                     "give byte-identical files; the directory appears whole or not at all.")
-    g.add_argument("--datapath", default="mmx", metavar="PRESET", help=f"one of {', '.join(rtl_model.PRESETS)}")
-    g.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", dest="settings",
-                   help="change one config field (repeatable)")
+    _datapath_args(g)
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--out", required=True, metavar="DIR")
     g.add_argument("--ptm", metavar="FILE.ptm", help="texels for the third case kind (default: the synthetic PTM)")
@@ -182,7 +179,7 @@ def _build_parser() -> argparse.ArgumentParser:
 def _datapath_args(s, preset_flag: bool = True) -> None:
     if preset_flag:
         s.add_argument("--datapath", default="mmx", metavar="PRESET",
-                       help=f"model engine: datapath preset ({', '.join(rtl_model.PRESETS)}; default mmx)")
+                       help=f"datapath preset ({', '.join(rtl_model.PRESETS)}; default mmx)")
     s.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", dest="settings",
                    help="change one config field, e.g. acc_bits=24 or lum_round=RND_CONV (repeatable)")
 

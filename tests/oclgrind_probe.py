@@ -8,7 +8,6 @@ import numpy as np
 import pyopencl as cl
 
 import kernels
-import ptm
 import rtl_model
 from tests.helpers import random_ptm
 

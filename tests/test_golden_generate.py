@@ -51,7 +51,7 @@ def test_manifest_and_files(sets, name):
         words = [ln for ln in lines if not ln.startswith("//")]
         assert len(words) == m["vectors"], fname
         assert {len(w) for w in words} == {-(-meta["bits"] // 4)}, fname  # fixed width
-        assert any(f"seed 7" in h and m["config_hash"] in h for h in header) and any("command:" in h for h in header)
+        assert any("seed 7" in h and m["config_hash"] in h for h in header) and any("command:" in h for h in header)
         v = decode_hex(data, meta["bits"], meta["signed"])
         lo, hi = (-(1 << (meta["bits"] - 1)), (1 << (meta["bits"] - 1)) - 1) if meta["signed"] else (0, (1 << meta["bits"]) - 1)
         assert v.min() >= lo and v.max() <= hi
