@@ -16,7 +16,7 @@ import rtl_model
 from rtl_model import DatapathConfig, Format
 
 from ._cases import Group, corner_groups, ptm_groups, random_groups, threshold_groups
-from ._hexfile import encode_hex
+from ._hexfile import encode_hex_parts
 
 __all__ = ["TOOL", "VectorSet", "build_vectors", "write_golden", "generate"]
 
@@ -34,24 +34,24 @@ class VectorSet:
         self.groups = groups
         self.files: dict[str, tuple] = {}
         self.kinds: list[tuple[str, int, int]] = []
-        cols: dict[str, list] = {}
-        formats: dict[str, tuple] = {}
+        sizes = [g.coeffs.shape[0] for g in groups]
+        self.count = int(sum(sizes))
+        self.group_starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
         wires = {w.stage: w for w in rtl_model.wire_table(cfg)}
-        starts, first = [], 0
-        for g in groups:
-            k = g.coeffs.shape[0]
-            starts.append(first)
+        for g, first, k in zip(groups, self.group_starts, sizes):
             if self.kinds and self.kinds[-1][0] == g.kind:
                 kind, a, n = self.kinds[-1]
                 self.kinds[-1] = (kind, a, n + k)
             else:
-                self.kinds.append((g.kind, first, k))
-            first += k
+                self.kinds.append((g.kind, int(first), k))
             _, ev = rtl_model.evaluate(g.as_ptm(), g.light(cfg), cfg, trace=True)
 
             def add(stem, role, stage, lane, fmt, values):
-                cols.setdefault(stem, []).append(np.broadcast_to(np.asarray(values, np.int64), (k,)))
-                formats.setdefault(stem, (role, stage, lane, fmt))
+                if stem not in self.files:  # one preallocated column per file, as narrow as the wire
+                    bits = fmt.bits if isinstance(fmt, Format) else fmt[0]
+                    dtype = np.int16 if bits < 16 else np.int32 if bits < 32 else np.int64
+                    self.files[stem] = (role, stage, lane, fmt, np.empty(self.count, dtype))
+                self.files[stem][4][first:first + k] = values
 
             for i in range(6):
                 add(f"in_coeff_{i}", "input", "coeff", i, Format.u(8), g.coeffs[:, i])
@@ -81,11 +81,6 @@ class VectorSet:
                 else:
                     for lane in range(v.shape[1]):
                         add(f"{prefix}_{lane}", role, stage, lane, fmt, v[:, lane])
-        self.count = first
-        self.group_starts = np.array(starts, dtype=np.int64)
-        for stem, parts in cols.items():
-            role, stage, lane, fmt = formats[stem]
-            self.files[stem] = (role, stage, lane, fmt, np.concatenate(parts))
 
 
 def build_vectors(cfg: DatapathConfig, seed: int, count: int, p: ptm.Ptm | None) -> tuple[VectorSet, dict]:
@@ -132,9 +127,13 @@ def write_golden(vs: VectorSet, out: str | Path, seed: int, command: str, thresh
                       f" {meta['bits']} bits ({meta['format']}), two's complement masked, one vector per line",
                       f"command: {command}", f"seed {seed}, datapath {cfg.name}, config hash {cfg.config_hash()}, "
                       f"{vs.count} vectors"]
-            data = encode_hex(values, meta["bits"], header)
-            (tmp / f"{stem}.hex").write_bytes(data)
-            return stem, values, dict(meta, role=role, stage=stage, lane=lane, sha256=hashlib.sha256(data).hexdigest())
+            head, body = encode_hex_parts(values, meta["bits"], header)
+            digest = hashlib.sha256(head)
+            digest.update(memoryview(body).cast("B"))
+            with open(tmp / f"{stem}.hex", "wb") as f:
+                f.write(head)
+                f.write(memoryview(body).cast("B"))
+            return stem, values, dict(meta, role=role, stage=stage, lane=lane, sha256=digest.hexdigest())
 
         # numpy, file writes and sha256 release the GIL: the files are made on every core.
         with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
