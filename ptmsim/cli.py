@@ -162,15 +162,19 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print the figures as one JSON document instead")
     s.set_defaults(func=_cmd_bench)
 
-    s = sub.add_parser("report", help="the main job: fit and relight captures, write the report",
-                       description="Fit each capture, relight it, measure the fit error per light and write "
-                                   "index.md, results.json and images. With no --capture, uses the embedded "
-                                   "synthetic capture.")
+    s = sub.add_parser("report", help="the main job: error budget, precision sweep, throughput; writes a report",
+                       description="Fit each capture, then for every input: the error budget (fit, 8-bit "
+                                   "quantisation, each datapath, the float32 kernel, the viewers), a precision "
+                                   "sweep with its Pareto front and cheapest config, error against light "
+                                   "direction, throughput of every engine, and the seed's claims measured. Writes "
+                                   "index.md, results.json and PNG plots. With no --capture or --ptm, uses the "
+                                   "embedded synthetic capture.")
     s.add_argument("--capture", action="append", default=[], metavar="FILE.lp",
-                   help="a capture to include (repeatable)")
+                   help="a capture to fit and include (repeatable)")
+    s.add_argument("--ptm", action="append", default=[], metavar="FILE.ptm", help="a PTM to include (repeatable)")
     s.add_argument("--out", default="reports/latest", metavar="DIR", help="output folder (default reports/latest)")
     s.add_argument("--seed", type=int, default=0, help="seed of the synthetic capture")
-    s.add_argument("--quick", action="store_true", help="a smaller synthetic capture")
+    s.add_argument("--quick", action="store_true", help="smaller capture, light sets, sweep and benchmark (< 1 min)")
     s.add_argument("--no-synthetic", action="store_true", help="leave out the synthetic capture")
     s.set_defaults(func=_cmd_report)
     return p
@@ -435,20 +439,35 @@ def _cmd_bench(a) -> int:
 def _cmd_report(a) -> int:
     import reports
 
+    def from_capture(name, capture, surface=None):
+        fitted = ptm.fit(capture.images, capture.lights, "LRGB", progress=True)
+        return reports.ReportInput(name, ptm.quantise(fitted), fitted, reports.FitInput(name, capture, surface))
+
     inputs = []
-    if not a.no_synthetic:
+    if not a.no_synthetic and not (a.capture or a.ptm):
         w, h = (128, 96) if a.quick else (256, 192)
         capture, surface = ptm.synth_capture(w, h, 50, a.seed)
-        inputs.append(reports.FitInput("synthetic", capture, surface))
+        inputs.append(from_capture("synthetic", capture, surface))
+    elif not a.no_synthetic:
+        capture, surface = ptm.synth_capture(128, 96, 50, a.seed)
+        inputs.append(from_capture("synthetic", capture, surface))
     for lp in a.capture:
-        inputs.append(reports.FitInput(Path(lp).parent.name or Path(lp).stem, ptm.load_capture(lp, progress=True)))
+        inputs.append(from_capture(Path(lp).parent.name or Path(lp).stem, ptm.load_capture(lp, progress=True)))
+    for f in a.ptm:
+        inputs.append(reports.ReportInput(Path(f).stem, ptm.read_ptm(f)))
     if not inputs:
-        raise ptm.PtmError("nothing to report on: give --capture or drop --no-synthetic")
-    results = reports.build_fit_report(inputs, a.out, progress=True)
+        raise ptm.PtmError("nothing to report on: give --capture or --ptm, or drop --no-synthetic")
+    results = reports.build_report(inputs, a.out, quick=a.quick, progress=True)
     for inp in results["inputs"]:
-        o = inp["fit"]["overall"]
-        print(f"{inp['name']}: {inp['width']}x{inp['height']}, {inp['lights']} lights, fit RMSE {o['rmse']:.2f}, "
-              f"PSNR {o['psnr_db']:.2f} dB")
+        line = f"{inp['name']}: {inp['kind']} {inp['width']}x{inp['height']}"
+        if "fit" in inp:
+            o = inp["fit"]["fit"]["overall"]
+            line += f", fit RMSE {o['rmse']:.2f} (PSNR {o['psnr_db']:.2f} dB)"
+        print(line)
+    c = results["cheapest"].get("hemisphere")
+    if c:
+        print(f"cheapest config with max <= 1 LSB and RMS <= 0.5 LSB inside the unit disk: {c['name']} "
+              f"({c['bits']} bits)")
     print(f"wrote {Path(a.out) / 'index.md'}")
     return EXIT_OK
 

@@ -36,11 +36,13 @@ def _db(x: float | None) -> str:
     return "exact" if x is None else f"{x:.2f}"
 
 
-def fit_section(inp: FitInput, out_dir: Path, relights=DEFAULT_RELIGHTS, progress: bool = False) -> dict:
-    """Fit, quantise and compare; write images into ``out_dir``; return the JSON section."""
+def fit_section(inp: FitInput, out_dir: Path, relights=DEFAULT_RELIGHTS, progress: bool = False,
+                p: ptm.Ptm | None = None) -> dict:
+    """Compare the quantised PTM ``p`` (fitted here if not given) with every photograph;
+    write images into ``out_dir``; return the JSON section."""
     cap = inp.capture
-    fitted = ptm.fit(cap.images, cap.lights, "LRGB", progress=progress)
-    p = ptm.quantise(fitted)
+    if p is None:
+        p = ptm.quantise(ptm.fit(cap.images, cap.lights, "LRGB", progress=progress))
     dirs = cap.lights.directions
     per_light = []
     sq_total = 0.0

@@ -9,7 +9,7 @@ from ._bound import ErrorBound, error_bound
 from ._config import ARCHS, PRESETS, DatapathConfig, apply_settings, preset, preset_names
 from ._datapath import Evaluation, FrameConstants, evaluate, frame_constants, quantise_light, run, scale_register
 from ._stats import HIST_HALF, ErrorStats, error_stats
-from ._wires import Wire, wire_table
+from ._wires import Wire, datapath_bits, wire_table
 from ._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise
 
 __all__ = [
@@ -17,6 +17,6 @@ __all__ = [
     "ARCHS", "PRESETS", "DatapathConfig", "apply_settings", "preset", "preset_names",
     "Evaluation", "FrameConstants", "evaluate", "frame_constants", "quantise_light", "run", "scale_register",
     "HIST_HALF", "ErrorStats", "error_stats",
-    "Wire", "wire_table",
+    "Wire", "datapath_bits", "wire_table",
     "HOST_BITS", "ConfigError", "Format", "Overflow", "Rounding", "requantise",
 ]

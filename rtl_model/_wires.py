@@ -7,7 +7,7 @@ import dataclasses
 from ._config import DatapathConfig
 from ._formats import Format
 
-__all__ = ["Wire", "wire_table"]
+__all__ = ["Wire", "wire_table", "datapath_bits"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,3 +94,8 @@ def wire_table(cfg: DatapathConfig) -> list[Wire]:
         _w("acc", "texel", Format(cfg.acc_width, cfg.product_fmt.frac_bits, True), rounding="exact",
            overflow=cfg.acc_overflow.name),
     ] + out_stage
+
+
+def datapath_bits(cfg: DatapathConfig) -> int:
+    """Total width of the per-texel wires (bits x lanes): the hardware cost a sweep trades against error."""
+    return sum(w.bits * w.lanes for w in wire_table(cfg) if w.when == "texel")

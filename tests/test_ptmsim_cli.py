@@ -74,29 +74,50 @@ def test_usage_errors_exit_2():
 
 
 def test_report_quick(tmp_path):
+    """The main job in quick mode: every section, every figure rendered from results.json."""
     out = tmp_path / "rep"
     assert main(["report", "--quick", "--out", str(out)]) == 0
     results = json.loads((out / "results.json").read_text())
     index = (out / "index.md").read_text()
+    for heading in ("## Error budget", "## Precision sweep", "## Error against light direction", "## Throughput",
+                    "## Viewer compatibility", "## The seed's claims, measured", "## Fit error per light"):
+        assert heading in index
     (inp,) = results["inputs"]
-    assert inp["name"] == "synthetic" and len(inp["fit"]["per_light"]) == 50
+    fit = inp["fit"]
+    assert inp["name"] == "synthetic" and len(fit["fit"]["per_light"]) == 50
     # Every figure in index.md is rendered from results.json.
-    assert f"RMSE {inp['fit']['overall']['rmse']:.2f}" in index
-    for row in inp["fit"]["per_light"]:
+    assert f"RMSE {fit['fit']['overall']['rmse']:.2f}" in index
+    for row in fit["fit"]["per_light"]:
         assert f"| {row['index']} | {row['lu']:+.3f} | {row['lv']:+.3f} |" in index
-        assert f"{row['rmse']:.2f} |" in index
-    for f in [inp["files"]["comparison"], inp["files"]["psnr_plot"]] + [r["file"] for r in inp["files"]["relit"]]:
+    for name, st in inp["budget"].items():
+        assert f"| {name} | {st['max_abs']} | {st['mean']:+.3f} | {st['rms']:.3f} |" in index
+    for row in results["sweep"]:
+        h = row["hemisphere"]
+        assert f"| {row['name']} | {row['arch']} | {row['bits']} | {h['max_abs']} | {h['rms']:.3f} |" in index
+    for c in results["cheapest"].values():
+        if c:
+            assert f"**{c['name']}** ({c['bits']} bits" in index
+    for f in results["throughput"]["figures"]:
+        assert f"| {f['engine']} | {f['size']}^2 | {f['mpixels_per_s']:.1f} |" in index
+    images = [fit["files"]["comparison"], fit["files"]["psnr_plot"], inp["heat_plot"], results["pareto_plot"],
+              *results["throughput_plots"].values()] + [r["file"] for r in fit["files"]["relit"]]
+    for f in images:
         assert (out / f).is_file() and f in index
-    assert any(r["outside_unit_disk"] for r in inp["files"]["relit"])
+    assert any(r["outside_unit_disk"] for r in fit["files"]["relit"])
     # Hard shadows soften: the fit errs more inside cast shadows than on lit texels.
-    shadowed = [r for r in inp["fit"]["per_light"] if r["rmse_in_cast_shadow"] is not None and r["shadow_fraction"] > 0.02]
+    shadowed = [r for r in fit["fit"]["per_light"] if r["rmse_in_cast_shadow"] is not None and r["shadow_fraction"] > 0.02]
     assert shadowed and all(r["rmse_in_cast_shadow"] > r["rmse_lit"] for r in shadowed)
     # Highlights spread: where a highlight is local (1..20% of texels; near the
     # zenith the flat tablet shines almost everywhere, which is sheen, not a
     # highlight), the fit errs more on it than on lit texels overall.
-    glossy = [r for r in inp["fit"]["per_light"]
+    glossy = [r for r in fit["fit"]["per_light"]
               if r["rmse_in_highlight"] is not None and 0.01 < r["highlight_fraction"] < 0.2]
     assert glossy and all(r["rmse_in_highlight"] > r["rmse_lit"] for r in glossy)
+    claims = {c["claim"] for c in results["claims"]}
+    assert {"8-bit coefficients suffice", "hard shadows soften",
+            "smoothing is in light space; high spatial frequencies are kept"} <= claims
+    # The datapath rows of the budget agree with the presets' own error bounds where they apply.
+    assert inp["budget"]["datapath vlsi (vs canonical, same 8-bit PTM)"]["max_abs"] <= 1
 
 
 def test_datapath_list_and_show(capsys):

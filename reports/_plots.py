@@ -1,0 +1,101 @@
+"""The report's plots (matplotlib, Agg); each returns the file name it wrote."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+import ptm
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: Path) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    _plt().close(fig)
+    ptm.atomic_write_bytes(path, buf.getvalue())
+    return path.name
+
+
+def heat_maps(heat: dict, axis: np.ndarray, path: Path, title: str) -> str:
+    plt = _plt()
+    names = list(heat)
+    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.2), dpi=90, squeeze=False)
+    k = axis.size
+    for ax, name in zip(axes[0], names):
+        grid = np.array([np.nan if v is None else v for v in heat[name]["max_abs"]], float).reshape(k, k)
+        im = ax.imshow(grid, origin="lower", extent=(axis[0], axis[-1], axis[0], axis[-1]), cmap="magma",
+                       vmin=0, vmax=max(4, np.nanmax(grid)))
+        t = np.linspace(0, 2 * np.pi, 100)
+        ax.plot(np.cos(t), np.sin(t), "c-", lw=0.8)
+        ax.set_title(name, fontsize=9)
+        ax.set_xlabel("lu")
+        fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+    axes[0][0].set_ylabel("lv")
+    fig.suptitle(f"{title}: worst |error| (LSB) per light", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def pareto(rows: list[dict], path: Path) -> str:
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 4), dpi=100)
+    for arch, marker in (("vlsi", "o"), ("vlsi-texel", "s"), ("mmx", "^"), ("mmx16", "v")):
+        pts = [(r["bits"], r["hemisphere"]["max_abs"]) for r in rows if r["arch"] == arch and r["hemisphere"]]
+        if pts:
+            ax.scatter(*zip(*pts), marker=marker, label=arch, s=22)
+    good = sorted((r["bits"], r["hemisphere"]["max_abs"]) for r in rows if r["hemisphere"])
+    front, best = [], None
+    for b, e in good:
+        if best is None or e < best:
+            front.append((b, e))
+            best = e
+    if front:
+        ax.step(*zip(*front), where="post", color="grey", lw=0.8, label="Pareto front")
+    ax.set_yscale("symlog", linthresh=1)
+    ax.set_xlabel("total bits of the per-texel wires")
+    ax.set_ylabel("max |error| (LSB), |l| <= 1, worst input")
+    ax.axhline(1, color="green", lw=0.6, ls="--")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def throughput(t: dict, out: Path) -> dict:
+    plt = _plt()
+    figs = t["figures"]
+    sizes = sorted({f["size"] for f in figs})
+    big = [f for f in figs if f["size"] == sizes[-1]]
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
+    ax.barh([f["engine"] for f in big], [f["gb_per_s"] for f in big], color="tab:blue")
+    for probe in [f for f in big if "probe" in f["engine"]]:
+        ax.axvline(probe["gb_per_s"], color="red", lw=0.8, ls="--")
+    ax.set_xlabel(f"GB/s at {sizes[-1]}^2 (dashed: roofline probes)")
+    ax.tick_params(axis="y", labelsize=7)
+    fig.tight_layout()
+    roofline = _save(fig, out / "roofline.png")
+    fig, ax = plt.subplots(figsize=(6.5, 4), dpi=100)
+    for engine in sorted({f["engine"] for f in figs}):
+        pts = sorted((f["size"] ** 2, f["mpixels_per_s"]) for f in figs if f["engine"] == engine)
+        if len(pts) > 1:
+            ax.plot(*zip(*pts), marker="o", ms=3, label=engine)
+    ax.axhline(t["seed_mpixels_per_s"], color="black", ls=":", label="seed: 6.5 Mpixel/s, 1 GHz MMX")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("texels")
+    ax.set_ylabel("Mpixel/s")
+    ax.legend(fontsize=6, ncol=2)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return {"roofline": roofline, "scaling": _save(fig, out / "scaling.png")}

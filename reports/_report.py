@@ -1,0 +1,453 @@
+"""The main report (`ptmsim report`, `make run`): error budget, precision sweep, error
+against light direction, throughput, viewer compatibility, the seed's claims.
+
+`build_report` measures everything into one results dict (written as results.json);
+`render_report` writes index.md from that dict alone, so no figure is typed by hand.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import json
+import platform
+from pathlib import Path
+
+import numpy as np
+
+import ptm
+import rtl_model
+from rtl_model import ConfigError, Overflow, Rounding
+
+from . import _plots
+from ._bench import SEED_MPIXELS, machine_name, run_bench
+from ._fit_report import FitInput, _db, _psnr, fit_section
+
+__all__ = ["ReportInput", "build_report", "render_report", "sweep_configs", "dense_lights", "heat_lights"]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ReportInput:
+    """One input: an 8-bit PTM, and when it came from a capture, the fit behind it."""
+
+    name: str
+    ptm: ptm.Ptm
+    fitted: ptm.FloatPtm | None = None
+    fit_input: FitInput | None = None
+
+
+def dense_lights(quick: bool) -> list[tuple[float, float]]:
+    """A grid inside the unit disk (the hemisphere) and a ring at |l| = 1.5 (extrapolation)."""
+    k = 7 if quick else 13
+    grid = [(float(u), float(v)) for u in np.linspace(-1, 1, k) for v in np.linspace(-1, 1, k) if u * u + v * v <= 1]
+    ring = [(1.5 * float(np.cos(t)), 1.5 * float(np.sin(t))) for t in np.linspace(0, 2 * np.pi, 8 if quick else 16,
+                                                                               endpoint=False)]
+    return grid + ring
+
+
+def heat_lights(quick: bool) -> tuple[np.ndarray, list[tuple[float, float]]]:
+    """A square grid over lu, lv in [-2, 2] (beyond the unit disk on purpose)."""
+    axis = np.linspace(-2, 2, 17 if quick else 33)
+    return axis, [(float(u), float(v)) for v in axis for u in axis]
+
+
+def sweep_configs(quick: bool) -> list[rtl_model.DatapathConfig]:
+    """The precision sweep: each wire of vlsi varied alone, a grid of the three that matter
+    most, the texel datapath's term and coefficient widths, and the MMX presets."""
+    base = rtl_model.preset("vlsi")
+    configs = []
+
+    def add(name, **changes):
+        try:
+            configs.append(base.replace(name=name, **changes))
+        except ConfigError:
+            pass
+
+    for wb in (8, 10, 12, 14, 16, 20):
+        add(f"weights {wb} bits", weight_bits=wb)
+    add("weights fixed shift 11", weight_shift=11)
+    for drop in (4, 8):
+        add(f"products drop {drop}", product_bits=24 - drop)
+    for acc in (20, 22):
+        add(f"acc {acc} bits SAT", product_bits=min(acc, 24), acc_bits=acc)
+    add("acc 22 bits WRAP", product_bits=22, acc_bits=22, acc_overflow=Overflow.WRAP)
+    for li in (8, 10):
+        add(f"lum u{li}.4" + (" (clamp 255)" if li == 8 else ""), lum_int_bits=li)
+    for lf in (0, 2, 6):
+        add(f"lum u9.{lf}", lum_frac_bits=lf)
+    for r in (Rounding.TRN, Rounding.TRN_ZERO, Rounding.RND_CONV):
+        add(f"lum round {r.name}", lum_round=r)
+    add("colour >>8 RND", color_norm="shift8")
+    add("colour >>8 TRN", color_norm="shift8", color_round=Rounding.TRN)
+    add("colour /255 TRN", color_round=Rounding.TRN)
+    grid_w = (10, 12, 14) if quick else (9, 10, 11, 12, 13, 14)
+    for wb in grid_w:
+        for lf in (0, 1, 2, 4):
+            for norm in ("div255", "shift8"):
+                add(f"grid w{wb} u9.{lf} {norm}", weight_bits=wb, lum_frac_bits=lf, color_norm=norm)
+    configs.append(base)
+    texel = rtl_model.preset("vlsi-texel")
+    for tf in ((8, 12) if quick else (6, 8, 10, 12)):
+        for cf in ((2, 6) if quick else (0, 2, 4, 6)):
+            try:
+                configs.append(texel.replace(name=f"texel terms s4.{tf} coef s13.{cf}",
+                                             term_fmt=rtl_model.Format.s(4, tf), coef_fmt=rtl_model.Format.s(13, cf)))
+            except ConfigError:
+                pass
+    configs += [rtl_model.preset("mmx"), rtl_model.preset("mmx16")]
+    unique, seen = [], set()
+    for c in configs:  # the grid repeats some one-at-a-time configs: keep the first name
+        if c.config_hash() not in seen:
+            seen.add(c.config_hash())
+            unique.append(c)
+    return unique
+
+
+class _Engine:
+    """Error statistics per light: the fused study kernel, or rtl_model where no device exists."""
+
+    def __init__(self, p: ptm.Ptm):
+        self.p = p
+        try:
+            import kernels
+
+            self.session = kernels.Session(p)
+            self.name = "OpenCL fused study kernel"
+        except ptm.PtmError:
+            self.session = None
+            self.name = "rtl_model (no OpenCL device)"
+
+    def stats(self, cfg, lights) -> list[rtl_model.ErrorStats]:
+        if self.session is not None:
+            return self.session.study(cfg, lights)
+        return [rtl_model.error_stats(rtl_model.evaluate(self.p, light, cfg), ptm.relight(self.p, light).image)
+                for light in lights]
+
+
+def _summary(stats: list[rtl_model.ErrorStats]) -> dict:
+    total = stats[0]
+    for st in stats[1:]:
+        total = total + st
+    mse = total.sum_sq / total.count
+    return {"max_abs": total.max_abs, "mean": total.mean, "rms": float(np.sqrt(mse)), "exact": total.exact_fraction,
+            "psnr_db": _psnr(mse), "hist": list(total.hist), "count": total.count}
+
+
+def _image_stats(pairs) -> dict:
+    return _summary([rtl_model.error_stats(a, b) for a, b in pairs])
+
+
+def _environment(configs) -> dict:
+    import numpy
+
+    env = {"tool": "ptmsim 0.1.0", "machine": machine_name(), "python": platform.python_version(),
+           "numpy": numpy.__version__, "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d")}
+    try:
+        import pyopencl as cl
+
+        import kernels
+
+        dev = kernels.get_context().devices[0]
+        env.update(pyopencl=cl.VERSION_TEXT, opencl_platform=dev.platform.version, opencl_device=dev.name)
+    except Exception as e:  # no OpenCL: the report says so and falls back
+        env.update(pyopencl=None, opencl_platform=f"unavailable ({type(e).__name__})")
+    env["config_hashes"] = {c.name: c.config_hash() for c in configs}
+    return env
+
+
+def _float_reference(f: ptm.FloatPtm, light) -> np.ndarray:
+    """The float PTM (coefficients and colour before 8-bit quantisation), relit in float64."""
+    lum = ptm.evaluate_polynomial(f.coeffs, *light)
+    return np.clip(np.floor(f.rgb * lum[..., None] / 255.0 + 0.5), 0, 255).astype(np.uint8)
+
+
+def _budget(inp: ReportInput, engine: _Engine, lights, progress) -> dict:
+    p = inp.ptm
+    out = {}
+    if inp.fitted is not None:
+        out["coefficient quantisation (8-bit vs float PTM)"] = _image_stats(
+            (ptm.relight(p, l).image, _float_reference(inp.fitted, l)) for l in lights)
+    for name in rtl_model.PRESETS:
+        cfg = rtl_model.preset(name)
+        usable = [l for l in lights if not (cfg.texel_light and max(map(abs, l)) >= 2)]
+        out[f"datapath {name} (vs canonical, same 8-bit PTM)"] = _summary(engine.stats(cfg, usable))
+    if engine.session is not None:
+        out["float32 kernel (vs canonical)"] = _image_stats(
+            (engine.session.evaluate_float(l), ptm.relight(p, l).image) for l in lights)
+    for profile in ("rtiviewer", "jpview"):
+        out[f"viewer {profile} (vs canonical)"] = _image_stats(
+            (ptm.relight(p, l, profile).image, ptm.relight(p, l).image) for l in lights)
+    return out
+
+
+def _sweep(inputs, engines, configs, lights, progress) -> list[dict]:
+    """Per config and input, error statistics over the hemisphere (|l| <= 1) and over all lights
+    (with the extrapolated ring); per config, the worst input."""
+    rows = []
+    it = configs
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(configs, desc="precision sweep", unit="config", leave=False)
+    for cfg in it:
+        row = {"name": cfg.name, "arch": cfg.arch, "bits": rtl_model.datapath_bits(cfg), "hash": cfg.config_hash(),
+               "inputs": {}}
+        usable = [l for l in lights if not (cfg.texel_light and max(map(abs, l)) >= 2)]
+        hemi = [i for i, l in enumerate(usable) if l[0] ** 2 + l[1] ** 2 <= 1 + 1e-12]
+        for inp, eng in zip(inputs, engines):
+            try:
+                stats = eng.stats(cfg, usable)
+            except ConfigError as e:
+                row["inputs"][inp.name] = {"refused": str(e)}
+                continue
+            row["inputs"][inp.name] = {"all": _summary(stats), "hemisphere": _summary([stats[i] for i in hemi])}
+        ok = [v for v in row["inputs"].values() if "refused" not in v]
+        for part in ("hemisphere", "all"):
+            row[part] = ({"max_abs": max(v[part]["max_abs"] for v in ok), "rms": max(v[part]["rms"] for v in ok),
+                          "mean": max(abs(v[part]["mean"]) for v in ok)} if ok else None)
+        rows.append(row)
+    return rows
+
+
+def _cheapest(rows, part: str) -> dict | None:
+    """The fewest-bit config with max error <= 1 LSB and RMS (>= mean |error|) <= 0.5 LSB on every input."""
+    good = [r for r in rows if r[part] is not None and r[part]["max_abs"] <= 1 and r[part]["rms"] <= 0.5]
+    return min(good, key=lambda r: (r["bits"], r[part]["max_abs"], r[part]["rms"])) if good else None
+
+
+def _claims(results: dict) -> list[dict]:
+    claims = []
+    for inp in results["inputs"]:
+        b = inp["budget"]
+        q = b.get("coefficient quantisation (8-bit vs float PTM)")
+        fit = inp.get("fit")
+        if q and fit:
+            claims.append({"claim": "8-bit coefficients suffice", "input": inp["name"],
+                           "quantisation_rms": q["rms"], "quantisation_max": q["max_abs"],
+                           "fit_rmse": fit["fit"]["overall"]["rmse"],
+                           "verdict": "supported" if q["rms"] < 0.25 * fit["fit"]["overall"]["rmse"] else "qualified"})
+        if fit and "rmse_in_cast_shadow" in fit["fit"]["per_light"][0]:
+            rows = [r for r in fit["fit"]["per_light"] if r["rmse_in_cast_shadow"] is not None
+                    and r["shadow_fraction"] > 0.02]
+            if rows:
+                ratio = float(np.mean([r["rmse_in_cast_shadow"] / r["rmse_lit"] for r in rows]))
+                claims.append({"claim": "hard shadows soften", "input": inp["name"], "shadow_to_lit_rmse": ratio,
+                               "lights": len(rows), "verdict": "supported" if ratio > 1.5 else "qualified"})
+        if "detail" in inp:
+            d = inp["detail"]
+            claims.append({"claim": "smoothing is in light space; high spatial frequencies are kept",
+                           "input": inp["name"], "highpass_correlation": d["highpass_correlation"],
+                           "lowpass_correlation": d["lowpass_correlation"],
+                           "verdict": "supported" if d["highpass_correlation"] > 0.8 else "qualified"})
+    return claims
+
+
+def _detail(fi: FitInput, p: ptm.Ptm) -> dict:
+    """How well the PTM keeps spatial detail: correlation of the high-pass (image minus a 5x5
+    box blur) of each photograph with that of the relit PTM, against the same for the low-pass."""
+    hp, lp = [], []
+    for i, d in enumerate(fi.capture.lights.directions):
+        photo = fi.capture.images[i].astype(np.float64).mean(axis=2)
+        relit = ptm.relight(p, (d[0], d[1])).image.astype(np.float64).mean(axis=2)
+        for out, keep_high in ((hp, True), (lp, False)):
+            a, b = _box(photo), _box(relit)
+            x, y = (photo - a, relit - b) if keep_high else (a, b)
+            out.append(float(np.corrcoef(x.ravel(), y.ravel())[0, 1]))
+    return {"highpass_correlation": float(np.mean(hp)), "lowpass_correlation": float(np.mean(lp))}
+
+
+def _box(img: np.ndarray, r: int = 2) -> np.ndarray:
+    pad = np.pad(img, r, mode="edge")
+    c = np.cumsum(np.cumsum(pad, axis=0), axis=1)
+    c = np.pad(c, ((1, 0), (1, 0)))
+    k = 2 * r + 1
+    return (c[k:, k:] - c[:-k, k:] - c[k:, :-k] + c[:-k, :-k]) / (k * k)
+
+
+def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False, progress: bool = False,
+                 bench_sizes: list[int] | None = None) -> dict:
+    """Measure everything, write results.json, index.md and the plots into ``out`` (atomically)."""
+    configs = sweep_configs(quick)
+    lights = dense_lights(quick)
+    axis, grid = heat_lights(quick)
+    results = {"environment": _environment(configs + [rtl_model.preset(n) for n in rtl_model.PRESETS]),
+               "quick": quick, "lights": {"dense": len(lights), "heat_axis": axis.tolist()}, "inputs": []}
+    with ptm.atomic_directory(out) as tmp:
+        engines = [_Engine(inp.ptm) for inp in inputs]
+        results["study_engine"] = engines[0].name
+        for inp, eng in zip(inputs, engines):
+            entry = {"name": inp.name, "kind": inp.ptm.kind, "width": inp.ptm.width, "height": inp.ptm.height,
+                     "scale": inp.ptm.scale.tolist(), "bias": inp.ptm.bias.tolist()}
+            if inp.fit_input is not None:
+                entry["fit"] = fit_section(inp.fit_input, tmp, progress=progress, p=inp.ptm)
+                entry["detail"] = _detail(inp.fit_input, inp.ptm)
+            entry["budget"] = _budget(inp, eng, lights, progress)
+            heat = {}
+            for name in rtl_model.PRESETS:
+                cfg = rtl_model.preset(name)
+                usable = [l for l in grid if not (cfg.texel_light and max(map(abs, l)) >= 2)]
+                st = {l: s for l, s in zip(usable, eng.stats(cfg, usable))}
+                heat[name] = {"max_abs": [st[l].max_abs if l in st else None for l in grid],
+                              "rms": [float(np.sqrt(st[l].sum_sq / st[l].count)) if l in st else None for l in grid]}
+            entry["heat"] = heat
+            entry["heat_plot"] = _plots.heat_maps(heat, axis, tmp / f"heat_{inp.name}.png", inp.name)
+            results["inputs"].append(entry)
+        results["sweep"] = _sweep(inputs, engines, configs, lights, progress)
+        results["cheapest"] = {}
+        for part in ("hemisphere", "all"):
+            best = _cheapest(results["sweep"], part)
+            if best:
+                cfg = next(c for c in configs if c.name == best["name"])
+                best = {"name": best["name"], "bits": best["bits"], "max_abs": best[part]["max_abs"],
+                        "rms": best[part]["rms"], "config": cfg.as_dict(),
+                        "wires": [dataclasses.asdict(w) | {"fmt": str(w.fmt) if w.fmt else None}
+                                  for w in rtl_model.wire_table(cfg)]}
+            results["cheapest"][part] = best
+        results["pareto_plot"] = _plots.pareto(results["sweep"], tmp / "pareto.png")
+        sizes = bench_sizes or ([256, 1024] if quick else [256, 1024, 4096])
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(desc="throughput", unit="figure", leave=False)
+        bench = run_bench(sizes, 0.05 if quick else 0.3, opencl=engines[0].session is not None,
+                          progress=(lambda fig: bar.update()) if bar is not None else None)
+        if bar is not None:
+            bar.close()
+        results["throughput"] = {"machine": bench["machine"], "seed_mpixels_per_s": SEED_MPIXELS,
+                                 "figures": [f.as_dict() for f in bench["figures"]],
+                                 "upload_seconds": {str(k): v for k, v in bench["upload_seconds"].items()},
+                                 "lights_per_pass": _lights_per_pass(engines[0], quick)}
+        results["throughput_plots"] = _plots.throughput(results["throughput"], tmp)
+        results["claims"] = _claims(results)
+        (tmp / "results.json").write_text(json.dumps(results, indent=1, allow_nan=False) + "\n")
+        (tmp / "index.md").write_text(render_report(results))
+    return results
+
+
+def _lights_per_pass(engine: _Engine, quick: bool) -> list[dict]:
+    """Study-kernel throughput against lights per pass (texel-lights per second)."""
+    import time
+
+    if engine.session is None:
+        return []
+    cfg = rtl_model.preset("vlsi")
+    rows = []
+    for k in (1, 4, 16) if quick else (1, 4, 16, 64):
+        lights = [(0.5 * float(np.cos(t)), 0.5 * float(np.sin(t))) for t in np.linspace(0, 6, k)]
+        engine.stats(cfg, lights)
+        t0, n = time.perf_counter(), 0
+        while time.perf_counter() - t0 < (0.05 if quick else 0.3):
+            engine.stats(cfg, lights)
+            n += 1
+        dt = (time.perf_counter() - t0) / n
+        rows.append({"lights": k, "seconds": dt,
+                     "mtexel_lights_per_s": engine.p.width * engine.p.height * k / dt / 1e6})
+    return rows
+
+
+# ---------------------------------------------------------------------------
+# Markdown, from results alone
+# ---------------------------------------------------------------------------
+def _row(cells) -> str:
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def _f(x, spec=".3f") -> str:
+    return "-" if x is None else format(x, spec)
+
+
+def render_report(r: dict) -> str:
+    env = r["environment"]
+    L = ["# ptmsim report", "",
+         f"{env['tool']}, {env['date']}. Machine: {env['machine']}. Python {env['python']}, numpy {env['numpy']}, "
+         f"pyopencl {env.get('pyopencl') or 'none'}, OpenCL {env.get('opencl_platform')} "
+         f"({env.get('opencl_device', 'no device')}). Sweeps and heat maps ran on the {r['study_engine']}."
+         + (" Quick mode: smaller light sets and sweep." if r["quick"] else ""), "",
+         "Every figure below is read from `results.json` beside this file. Errors are output minus reference in "
+         "8-bit output LSBs, over every channel of every texel.", ""]
+    L += ["## Error budget", ""]
+    for inp in r["inputs"]:
+        L += [f"### {inp['name']} ({inp['kind']} {inp['width']}x{inp['height']})", ""]
+        if "fit" in inp:
+            o = inp["fit"]["fit"]["overall"]
+            L += [f"Fit (PTM against the capture's photographs, {inp['fit']['lights']} lights): RMSE "
+                  f"{o['rmse']:.2f} grey levels, PSNR {_db(o['psnr_db'])} dB; per light below.", ""]
+        L += [_row(["source", "max", "mean", "RMS", "exact", "PSNR (dB)"]), _row(["---"] + ["---:"] * 5)]
+        for name, s in inp["budget"].items():
+            L.append(_row([name, s["max_abs"], _f(s["mean"], "+.3f"), _f(s["rms"]), f"{100 * s['exact']:.2f}%",
+                           _db(s["psnr_db"])]))
+        L += ["", f"Over {r['lights']['dense']} lights: a grid in the unit disk and a ring at |l| = 1.5. mmx and "
+              "mmx16 clamp L at 255 before the colour multiply, which is most of their error under raking and "
+              "extrapolated lights.", ""]
+    L += ["## Precision sweep", "",
+          f"vlsi with one wire changed at a time, a grid over weight width, luminance fraction and colour "
+          f"normalisation, vlsi-texel term and coefficient widths, and the MMX presets; worst input per column. "
+          f"Bits: total width of the per-texel wires.", "", f"![Pareto]({r['pareto_plot']})", "",
+          _row(["config", "arch", "bits", "max (|l| <= 1)", "RMS (|l| <= 1)", "max (with |l| = 1.5)",
+                "RMS (with |l| = 1.5)"]), _row(["---", "---"] + ["---:"] * 5)]
+    for row in sorted(r["sweep"], key=lambda x: (x["bits"], x["name"])):
+        h, a = row["hemisphere"], row["all"]
+        L.append(_row([row["name"], row["arch"], row["bits"], h["max_abs"] if h else "-", _f(h and h["rms"]),
+                       a["max_abs"] if a else "-", _f(a and a["rms"])]))
+    L += [""]
+    for part, where in (("hemisphere", "inside the unit disk"), ("all", "including the extrapolated ring")):
+        c = r["cheapest"].get(part)
+        if not c:
+            L += [f"No swept config reaches max <= 1 LSB and RMS <= 0.5 LSB {where} on every input "
+                  "(extrapolated light drives L past the top of the luminance wire, and the clamp decides).", ""]
+            continue
+        L += [f"Cheapest config with max error <= 1 LSB and RMS <= 0.5 LSB (so mean |error| <= 0.5) {where}, on "
+              f"every input: **{c['name']}** ({c['bits']} bits; max {c['max_abs']}, RMS {c['rms']:.3f}). Its wires:",
+              "", _row(["stage", "when", "bits", "signed", "format", "rounding", "overflow"]), _row(["---"] * 7)]
+        for w in c["wires"]:
+            L.append(_row([w["stage"], w["when"], w["bits"], "yes" if w["signed"] else "no",
+                           w["text"] + (f" x{w['lanes']}" if w["lanes"] > 1 else ""), w["rounding"], w["overflow"]]))
+        L.append("")
+    L += ["", "## Error against light direction", ""]
+    for inp in r["inputs"]:
+        L += [f"{inp['name']}: worst |error| per light over lu, lv in [-2, 2] (the unit circle drawn):", "",
+              f"![heat]({inp['heat_plot']})", ""]
+    t = r["throughput"]
+    L += ["## Throughput", "", f"Measured in this run on {t['machine']}; the seed's MMX code did "
+          f"{t['seed_mpixels_per_s']} Mpixel/s on a 1 GHz CPU.", "",
+          f"![roofline]({r['throughput_plots']['roofline']}) ![scaling]({r['throughput_plots']['scaling']})", "",
+          _row(["engine", "size", "Mpixel/s", "GB/s", "of roofline", "x seed"]), _row(["---"] + ["---:"] * 5)]
+    for f in t["figures"]:
+        roof = "-" if f["roofline_fraction"] is None else f"{100 * f['roofline_fraction']:.1f}%"
+        L.append(_row([f["engine"], f"{f['size']}^2", f"{f['mpixels_per_s']:.1f}", f"{f['gb_per_s']:.2f}", roof,
+                       f"{f['mpixels_per_s'] / t['seed_mpixels_per_s']:.1f}"]))
+    if t["lights_per_pass"]:
+        L += ["", "Fused study kernel (vlsi), lights per pass:", "", _row(["lights", "Mtexel-lights/s"]),
+              _row(["---:", "---:"])]
+        L += [_row([x["lights"], f"{x['mtexel_lights_per_s']:.1f}"]) for x in t["lights_per_pass"]]
+    L += ["", "## Viewer compatibility", "", "How far the viewers' arithmetic sits from the canonical reference "
+          "(rows `viewer ...` of each error budget):", "", _row(["input", "profile", "max", "mean", "exact"]),
+          _row(["---", "---", "---:", "---:", "---:"])]
+    for inp in r["inputs"]:
+        for name, s in inp["budget"].items():
+            if name.startswith("viewer"):
+                L.append(_row([inp["name"], name.split()[1], s["max_abs"], _f(s["mean"], "+.3f"),
+                               f"{100 * s['exact']:.2f}%"]))
+    L += ["", "## The seed's claims, measured", ""]
+    for c in r["claims"]:
+        if c["claim"] == "8-bit coefficients suffice":
+            why = (f"quantising to 8 bits moves the output by RMS {c['quantisation_rms']:.3f} LSB (max "
+                   f"{c['quantisation_max']}), against a fit error of RMSE {c['fit_rmse']:.2f}")
+        elif c["claim"] == "hard shadows soften":
+            why = (f"inside cast shadows the fit errs {c['shadow_to_lit_rmse']:.2f}x its error on lit texels "
+                   f"(mean over {c['lights']} lights with shadow)")
+        else:
+            why = (f"the high-pass of the relit PTM correlates {c['highpass_correlation']:.3f} with the "
+                   f"photographs' (low-pass {c['lowpass_correlation']:.3f}), mean over lights")
+        L.append(f"- **{c['claim']}** ({c['input']}): {c['verdict']}: {why}.")
+    L.append("")
+    if any("fit" in inp for inp in r["inputs"]):
+        L += ["## Fit error per light", ""]
+        from ._fit_report import render_index
+
+        fit_md = render_index({"environment": {"tool": env["tool"], "processor": env["machine"], "machine": "",
+                                               "python": env["python"], "numpy": env["numpy"], "date": env["date"]},
+                               "inputs": [inp["fit"] for inp in r["inputs"] if "fit" in inp]})
+        L += fit_md.split("\n")[4:]
+    return "\n".join(L) + "\n"

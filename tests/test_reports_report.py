@@ -1,0 +1,43 @@
+"""The report builder on a PTM input (no capture) with the model fallback, and its sweep list."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+import ptm
+import reports
+import rtl_model
+from tests.helpers import random_ptm
+
+
+def test_sweep_configs_are_valid_and_distinct():
+    configs = reports.sweep_configs(quick=False)
+    hashes = [c.config_hash() for c in configs]
+    assert len(hashes) == len(set(hashes)) > 30
+    assert {c.arch for c in configs} == {"vlsi", "vlsi-texel", "mmx", "mmx16"}
+    assert all(rtl_model.datapath_bits(c) > 0 for c in configs)
+
+
+def test_report_on_a_ptm_without_opencl(tmp_path, monkeypatch):
+    """Where no OpenCL device exists, sweeps fall back to rtl_model and the report still builds."""
+    import kernels
+
+    def no_device(*args, **kwargs):
+        raise kernels.KernelError("no OpenCL platform found (test)")
+
+    monkeypatch.setattr(kernels, "Session", no_device)
+    monkeypatch.setattr(kernels, "get_context", no_device)
+    p = random_ptm(np.random.default_rng(0), 12, 16).replace(bias=np.array([160, 160, 160, 127, 127, 0]),
+                                                              scale=np.full(6, 2.0))
+    monkeypatch.setattr(reports._report, "sweep_configs", lambda quick: [rtl_model.preset("vlsi"),
+                                                                          rtl_model.preset("mmx")])
+    res = reports.build_report([reports.ReportInput("random", p)], tmp_path / "r", quick=True, bench_sizes=[16])
+    assert res["study_engine"].startswith("rtl_model")
+    saved = json.loads((tmp_path / "r" / "results.json").read_text())
+    assert saved["sweep"][0]["inputs"]["random"]["all"]["count"] > 0
+    assert not any(f["engine"].startswith("opencl") for f in saved["throughput"]["figures"])
+    assert "float32 kernel (vs canonical)" not in saved["inputs"][0]["budget"]
+    index = (tmp_path / "r" / "index.md").read_text()
+    assert "rtl_model (no OpenCL device)" in index and "## Precision sweep" in index
