@@ -165,12 +165,15 @@ def fit(
     - luminance per image ``Y = (R + G + B) / 3``, fitted ``y = mean_c c_c``;
     - chroma ``k_c = sum_i I_c,i / sum_i Y_i`` (1 where the texel is never lit),
       so the model is ``I_c(l) = k_c * y(l)``;
-    - a per-texel normaliser ``n = clip(y(0, 0), 1, 255 / max_c k_c)``;
+    - a per-texel normaliser ``n = min(max(y(0, 0), 1, Ymax / 2), 255 / max_c k_c)``
+      with ``Ymax`` the texel's brightest photograph;
     - ``L = 255 * y / n`` and ``rgb_c = k_c * n``.
 
-    So ``rgb * L / 255 = k_c * y`` for any n, and L(0, 0) is 255 exactly
-    unless the texel is dark overhead (n = 1) or so bright and saturated that
-    the colour would leave 0..255 (then L(0, 0) > 255, as in HP's files).
+    So ``rgb * L / 255 = k_c * y`` for any n. L(0, 0) is 255 exactly unless
+    the texel is more than twice as bright under some light as overhead (then
+    n = Ymax / 2 keeps L <= 510 under the capture's lights: a 9-bit luminance
+    wire holds it) or so bright and saturated that the colour would leave
+    0..255 (then L(0, 0) > 255, as in HP's files).
     """
     kind = kind.upper()
     if kind not in ("LRGB", "RGB"):
@@ -203,7 +206,12 @@ def fit(
         y = chan.mean(axis=2)
         sum_y = sums.mean(axis=2, keepdims=True)
         chroma = np.divide(sums, sum_y, out=np.ones_like(sums), where=sum_y > 0)
-        norm = np.clip(y[..., 5], 1.0, 255.0 / chroma.max(axis=2))
+        # The brightest photograph of the texel bounds L to 510 under the capture's lights
+        # (a 9-bit luminance wire), as HP's files do; without it a texel dark overhead but
+        # lit from the side gets an L in the tens of thousands.
+        brightest = x.reshape(n, -1, 3).mean(axis=2).max(axis=0).reshape(r1 - r0, w)
+        floor = np.maximum(1.0, brightest / 2.0)
+        norm = np.minimum(np.maximum(y[..., 5], floor), 255.0 / chroma.max(axis=2))
         coeffs[r0:r1] = 255.0 * y / norm[..., None]
         rgb[r0:r1] = chroma * norm[..., None]
     return FloatPtm(coeffs, rgb)

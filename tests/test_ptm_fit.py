@@ -32,9 +32,15 @@ def test_lrgb_fit_reproduces_colour_times_luminance(rng):
     f = ptm.fit(images, lights, "LRGB")
     recon = np.einsum("hwc,hwk,nk->nhwc", f.rgb, f.coeffs, ptm.light_terms(lights.lu, lights.lv)) / 255
     assert np.max(np.abs(recon - images)) < 1e-9
-    # The convention: L(0, 0) = 255 where the colour stays inside 0..255.
-    inside = (f.rgb.max(axis=2) < 255 - 1e-9) & (lum[..., 5] * colour.mean(axis=2) > 1)
+    # The convention: L(0, 0) = 255 where the colour stays inside 0..255 and no light
+    # makes the texel more than twice as bright as overhead ...
+    y0 = lum[..., 5] * colour.mean(axis=2)
+    ymax = (colour.mean(axis=2)[..., None] * y).max(axis=-1)
+    inside = (f.rgb.max(axis=2) < 255 - 1e-9) & (y0 > 1) & (y0 >= ymax / 2)
     assert inside.any() and np.allclose(f.coeffs[..., 5][inside], 255)
+    # ... and L stays within 510 under every capture light.
+    lum_at_lights = f.coeffs @ ptm.light_terms(lights.lu, lights.lv).T
+    assert lum_at_lights.max() <= 510 + 1e-6
 
 
 @pytest.mark.parametrize("pow2", [False, True])
