@@ -3,16 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
-import datetime
-import json
-import platform
 from pathlib import Path
 
 import numpy as np
 
 import ptm
 
-__all__ = ["FitInput", "fit_section", "build_fit_report", "render_index"]
+__all__ = ["FitInput", "fit_section", "render_fit"]
 
 #: Lights the report relights at: overhead, two in the dome, one extrapolated.
 DEFAULT_RELIGHTS = ((0.0, 0.0), (0.5, 0.5), (-0.6, 0.3), (1.6, -0.4))
@@ -131,75 +128,45 @@ def _plot_psnr(per_light, path: Path, title: str) -> None:
     ptm.atomic_write_bytes(path, buf.getvalue())
 
 
-def _environment() -> dict:
-    import numpy
-
-    return {"tool": "ptmsim 0.1.0", "python": platform.python_version(), "numpy": numpy.__version__,
-            "machine": platform.machine(), "processor": _cpu_name(),
-            "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d")}
-
-
-def _cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-def render_index(results: dict) -> str:
-    """The Markdown report, rendered only from ``results``."""
-    env = results["environment"]
-    out = ["# ptmsim report", "",
-           f"{env['tool']} on {env['processor']} ({env['machine']}), Python {env['python']}, "
-           f"numpy {env['numpy']}, {env['date']}.", ""]
-    for inp in results["inputs"]:
-        fit = inp["fit"]
-        out += [f"## {inp['name']}: fit error", "",
-                f"{inp['width']}x{inp['height']} texels, {inp['lights']} lights, light-matrix condition number "
-                f"{inp['condition_number']:.1f}. Fitted as LRGB by SVD, quantised to 8 bits "
-                f"(scale {', '.join(f'{s:.4g}' for s in inp['scale'])}; bias "
-                f"{', '.join(str(b) for b in inp['bias'])}), relit with the canonical float64 reference and "
-                "compared with each photograph in float.", "",
-                f"Overall: RMSE {fit['overall']['rmse']:.2f} grey levels, PSNR {_db(fit['overall']['psnr_db'])} dB.", "",
-                f"![PSNR by elevation]({inp['files']['psnr_plot']})", ""]
-        has_shadow = "rmse_in_cast_shadow" in fit["per_light"][0]
-        head = "| light | lu | lv | elevation | RMSE | PSNR (dB) |"
-        rule = "|---:|---:|---:|---:|---:|---:|"
+def render_fit(inp: dict) -> str:
+    """The Markdown of one input's fit section, rendered only from its results."""
+    out = []
+    fit = inp["fit"]
+    out += [f"## {inp['name']}: fit error", "",
+            f"{inp['width']}x{inp['height']} texels, {inp['lights']} lights, light-matrix condition number "
+            f"{inp['condition_number']:.1f}. Fitted as LRGB by SVD, quantised to 8 bits "
+            f"(scale {', '.join(f'{s:.4g}' for s in inp['scale'])}; bias "
+            f"{', '.join(str(b) for b in inp['bias'])}), relit with the canonical float64 reference and "
+            "compared with each photograph in float.", "",
+            f"Overall: RMSE {fit['overall']['rmse']:.2f} grey levels, PSNR {_db(fit['overall']['psnr_db'])} dB.", "",
+            f"![PSNR by elevation]({inp['files']['psnr_plot']})", ""]
+    has_shadow = "rmse_in_cast_shadow" in fit["per_light"][0]
+    head = "| light | lu | lv | elevation | RMSE | PSNR (dB) |"
+    rule = "|---:|---:|---:|---:|---:|---:|"
+    if has_shadow:
+        head += " cast shadow | RMSE in shadow | RMSE lit | highlight | RMSE in highlight |"
+        rule += "---:|---:|---:|---:|---:|"
+    out += [head, rule]
+    for r in fit["per_light"]:
+        line = (f"| {r['index']} | {r['lu']:+.3f} | {r['lv']:+.3f} | {r['elevation_deg']:.1f} | "
+                f"{r['rmse']:.2f} | {_db(r['psnr_db'])} |")
         if has_shadow:
-            head += " cast shadow | RMSE in shadow | RMSE lit | highlight | RMSE in highlight |"
-            rule += "---:|---:|---:|---:|---:|"
-        out += [head, rule]
-        for r in fit["per_light"]:
-            line = (f"| {r['index']} | {r['lu']:+.3f} | {r['lv']:+.3f} | {r['elevation_deg']:.1f} | "
-                    f"{r['rmse']:.2f} | {_db(r['psnr_db'])} |")
-            if has_shadow:
-                sh = r["rmse_in_cast_shadow"]
-                lit = r["rmse_lit"]
-                hl = r["rmse_in_highlight"]
-                line += (f" {100 * r['shadow_fraction']:.1f}% | {'-' if sh is None else f'{sh:.2f}'} | "
-                         f"{'-' if lit is None else f'{lit:.2f}'} | {100 * r['highlight_fraction']:.1f}% | "
-                         f"{'-' if hl is None else f'{hl:.2f}'} |")
-            out.append(line)
-        w = fit["per_light"][fit["worst_light"]]
-        out += ["", f"Where the fit errs most: light {w['index']} (elevation {w['elevation_deg']:.1f} degrees). "
-                "Photograph, PTM and 4x difference; a biquadratic in (lu, lv) cannot switch a cast shadow on "
-                "and off, so hard shadows soften and highlights spread, as the seed's slide says:", "",
-                f"![worst light]({inp['files']['comparison']})", "", "Relit with the 8-bit PTM:", ""]
-        for r in inp["files"]["relit"]:
-            note = " (outside the unit disk: extrapolated)" if r["outside_unit_disk"] else ""
-            out.append(f"- lu {r['lu']:+.2f}, lv {r['lv']:+.2f}{note}: ![relit]({r['file']})")
-        out.append("")
+            sh = r["rmse_in_cast_shadow"]
+            lit = r["rmse_lit"]
+            hl = r["rmse_in_highlight"]
+            line += (f" {100 * r['shadow_fraction']:.1f}% | {'-' if sh is None else f'{sh:.2f}'} | "
+                     f"{'-' if lit is None else f'{lit:.2f}'} | {100 * r['highlight_fraction']:.1f}% | "
+                     f"{'-' if hl is None else f'{hl:.2f}'} |")
+        out.append(line)
+    w = fit["per_light"][fit["worst_light"]]
+    out += ["", f"Where the fit errs most: light {w['index']} (elevation {w['elevation_deg']:.1f} degrees). "
+            "Photograph, PTM and 4x difference; a biquadratic in (lu, lv) cannot switch a cast shadow on "
+            "and off, so hard shadows soften and highlights spread, as the seed's slide says:", "",
+            f"![worst light]({inp['files']['comparison']})", "", "Relit with the 8-bit PTM:", ""]
+    for r in inp["files"]["relit"]:
+        note = " (outside the unit disk: extrapolated)" if r["outside_unit_disk"] else ""
+        out.append(f"- lu {r['lu']:+.2f}, lv {r['lv']:+.2f}{note}: ![relit]({r['file']})")
+    out.append("")
     return "\n".join(out)
 
 
-def build_fit_report(inputs: list[FitInput], out: str | Path, progress: bool = False) -> dict:
-    """Write ``index.md``, ``results.json`` and the images into ``out`` atomically."""
-    with ptm.atomic_directory(out) as tmp:
-        results = {"environment": _environment(),
-                   "inputs": [fit_section(inp, tmp, progress=progress) for inp in inputs]}
-        (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False) + "\n")
-        (tmp / "index.md").write_text(render_index(results))
-    return results

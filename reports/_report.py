@@ -21,7 +21,7 @@ from rtl_model import ConfigError, Overflow, Rounding
 
 from . import _plots
 from ._bench import SEED_MPIXELS, machine_name, run_bench
-from ._fit_report import FitInput, _db, _psnr, fit_section
+from ._fit_report import FitInput, _db, _psnr, fit_section, render_fit
 
 __all__ = ["ReportInput", "build_report", "render_report", "sweep_configs", "dense_lights", "heat_lights"]
 
@@ -381,9 +381,9 @@ def render_report(r: dict) -> str:
               "mmx16 clamp L at 255 before the colour multiply, which is most of their error under raking and "
               "extrapolated lights.", ""]
     L += ["## Precision sweep", "",
-          f"vlsi with one wire changed at a time, a grid over weight width, luminance fraction and colour "
-          f"normalisation, vlsi-texel term and coefficient widths, and the MMX presets; worst input per column. "
-          f"Bits: total width of the per-texel wires.", "", f"![Pareto]({r['pareto_plot']})", "",
+          "vlsi with one wire changed at a time, a grid over weight width, luminance fraction and colour "
+          "normalisation, vlsi-texel term and coefficient widths, and the MMX presets; worst input per column. "
+          "Bits: total width of the per-texel wires.", "", f"![Pareto]({r['pareto_plot']})", "",
           _row(["config", "arch", "bits", "max (|l| <= 1)", "RMS (|l| <= 1)", "max (with |l| = 1.5)",
                 "RMS (with |l| = 1.5)"]), _row(["---", "---"] + ["---:"] * 5)]
     for row in sorted(r["sweep"], key=lambda x: (x["bits"], x["name"])):
@@ -442,12 +442,9 @@ def render_report(r: dict) -> str:
                    f"photographs' (low-pass {c['lowpass_correlation']:.3f}), mean over lights")
         L.append(f"- **{c['claim']}** ({c['input']}): {c['verdict']}: {why}.")
     L.append("")
-    if any("fit" in inp for inp in r["inputs"]):
+    fits = [inp["fit"] for inp in r["inputs"] if "fit" in inp]
+    if fits:
         L += ["## Fit error per light", ""]
-        from ._fit_report import render_index
-
-        fit_md = render_index({"environment": {"tool": env["tool"], "processor": env["machine"], "machine": "",
-                                               "python": env["python"], "numpy": env["numpy"], "date": env["date"]},
-                               "inputs": [inp["fit"] for inp in r["inputs"] if "fit" in inp]})
-        L += fit_md.split("\n")[4:]
+        for fit in fits:
+            L += ["#" + line if line.startswith("## ") else line for line in render_fit(fit).split("\n")]
     return "\n".join(L) + "\n"
