@@ -357,6 +357,15 @@ def _f(x, spec=".3f") -> str:
     return "-" if x is None else format(x, spec)
 
 
+def _hist(hist: list[int]) -> str:
+    """Fractions of errors below -2, at -2..+2 and above +2 LSB, from the full histogram."""
+    h = np.asarray(hist, dtype=np.float64)
+    mid = rtl_model.HIST_HALF + 1  # the bin of error 0
+    parts = [h[:mid - 2].sum(), *h[mid - 2:mid + 3], h[mid + 3:].sum()]
+    total = h.sum()
+    return " / ".join(f"{100 * p / total:.2f}%" for p in parts)
+
+
 def render_report(r: dict) -> str:
     env = r["environment"]
     L = ["# ptmsim report", "",
@@ -365,7 +374,9 @@ def render_report(r: dict) -> str:
          f"({env.get('opencl_device', 'no device')}). Sweeps and heat maps ran on the {r['study_engine']}."
          + (" Quick mode: smaller light sets and sweep." if r["quick"] else ""), "",
          "Every figure below is read from `results.json` beside this file. Errors are output minus reference in "
-         "8-bit output LSBs, over every channel of every texel.", ""]
+         "8-bit output LSBs, over every channel of every texel.", "",
+         "Config hashes: " + ", ".join(f"{n} `{h}`" for n, h in env["config_hashes"].items()
+                                       if n in rtl_model.PRESETS) + " (every swept config's in results.json).", ""]
     L += ["## Error budget", ""]
     for inp in r["inputs"]:
         L += [f"### {inp['name']} ({inp['kind']} {inp['width']}x{inp['height']})", ""]
@@ -373,10 +384,11 @@ def render_report(r: dict) -> str:
             o = inp["fit"]["fit"]["overall"]
             L += [f"Fit (PTM against the capture's photographs, {inp['fit']['lights']} lights): RMSE "
                   f"{o['rmse']:.2f} grey levels, PSNR {_db(o['psnr_db'])} dB; per light below.", ""]
-        L += [_row(["source", "max", "mean", "RMS", "exact", "PSNR (dB)"]), _row(["---"] + ["---:"] * 5)]
+        L += [_row(["source", "max", "mean", "RMS", "exact", "PSNR (dB)", "histogram: <-2, -2, -1, 0, +1, +2, >+2"]),
+              _row(["---"] + ["---:"] * 5 + ["---"])]
         for name, s in inp["budget"].items():
             L.append(_row([name, s["max_abs"], _f(s["mean"], "+.3f"), _f(s["rms"]), f"{100 * s['exact']:.2f}%",
-                           _db(s["psnr_db"])]))
+                           _db(s["psnr_db"]), _hist(s["hist"])]))
         L += ["", f"Over {r['lights']['dense']} lights: a grid in the unit disk and a ring at |l| = 1.5. mmx and "
               "mmx16 clamp L at 255 before the colour multiply, which is most of their error under raking and "
               "extrapolated lights.", ""]

@@ -91,6 +91,10 @@ def test_report_quick(tmp_path):
         assert f"| {row['index']} | {row['lu']:+.3f} | {row['lv']:+.3f} |" in index
     for name, st in inp["budget"].items():
         assert f"| {name} | {st['max_abs']} | {st['mean']:+.3f} | {st['rms']:.3f} |" in index
+        assert sum(st["hist"]) == st["count"]
+    for name, h in results["environment"]["config_hashes"].items():
+        if name in ("mmx", "vlsi"):
+            assert f"{name} `{h}`" in index
     for row in results["sweep"]:
         h = row["hemisphere"]
         assert f"| {row['name']} | {row['arch']} | {row['bits']} | {h['max_abs']} | {h['rms']:.3f} |" in index
