@@ -161,8 +161,8 @@ def test_jpeg_round_trip_within_measured_loss(synthetic, kind, predict):
     q = ptm.parse_ptm(data)
     err = np.abs(q.coeffs.astype(int) - p.coeffs)
     assert err.max() <= 6  # side records correct everything beyond max_error
-    # Measured on this capture at quality 95: mean coefficient error 1.23 LSB
-    # (LRGB) and 1.48 LSB (RGB), with or without prediction.
+    # Measured on this capture at quality 95: mean coefficient error 1.22 LSB
+    # (LRGB) and 1.47 LSB (RGB), with or without prediction.
     assert err.mean() < 1.6
     if kind == "LRGB":
         assert np.abs(q.rgb.astype(int) - p.rgb).max() <= 6
