@@ -6,6 +6,6 @@ derived from a `DatapathConfig`. Imports rtl_model, ptm and pyopencl.
 """
 
 from ._build import build_options
-from ._host import KERNEL_DIR, KernelError, Session, compare, evaluate, get_context
+from ._host import KERNEL_DIR, RESIDENT_LIGHT, KernelError, Session, compare, evaluate, get_context
 
-__all__ = ["KERNEL_DIR", "KernelError", "Session", "build_options", "compare", "evaluate", "get_context"]
+__all__ = ["KERNEL_DIR", "RESIDENT_LIGHT", "KernelError", "Session", "build_options", "compare", "evaluate", "get_context"]

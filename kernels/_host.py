@@ -14,7 +14,7 @@ from rtl_model import ConfigError, DatapathConfig
 
 from ._build import EV_NAMES, build_options, frame_params, texel_params
 
-__all__ = ["KernelError", "get_context", "Session", "compare", "evaluate", "KERNEL_DIR"]
+__all__ = ["KernelError", "RESIDENT_LIGHT", "get_context", "Session", "compare", "evaluate", "KERNEL_DIR"]
 
 KERNEL_DIR = Path(__file__).resolve().parent
 _INSTALL_HINT = ("install PoCL's CPU driver with the project's dependency: pip install 'pyopencl[pocl]' "
@@ -25,6 +25,8 @@ class KernelError(ptm.PtmError):
     """No usable OpenCL device, or a build failure; the message says what to do."""
 
 
+#: Pass as the light to launch vlsi-texel on the light maps `Session.upload_light` made resident.
+RESIDENT_LIGHT = object()
 #: Must match WG_SIZE in ptm_eval.cl, and BLOCK, NSTAT in ptm_study.cl.
 WG_SIZE = 256
 STUDY_BLOCK = 256
@@ -114,7 +116,7 @@ class Session:
         self.out_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, 3 * self.n)
         self.ev_buf = cl.Buffer(self.ctx, mf.READ_WRITE, 4 * len(EV_NAMES))
         self.light_buf = None
-        self._light_key = None
+        self._resident_light = None  # (light_fmt, saturations) of the maps in light_buf
         self.global_size = -(-self.n // WG_SIZE) * WG_SIZE
         self.queue.finish()
         self.upload_seconds = time.perf_counter() - start
@@ -129,7 +131,7 @@ class Session:
         receives the luminance wire, for mismatch reports."""
         cl = _cl()
         p = self.ptm
-        lu, lv, per_texel = ptm.parse_light(p, light)
+        lu, lv, per_texel = (None, None, True) if light is RESIDENT_LIGHT else ptm.parse_light(p, light)
         options = build_options(cfg, p.kind == "RGB") + (("-DCOUNT_EVENTS=1",) if count_events else ()) \
             + (("-DDEBUG_LUM=1",) if debug is not None else ())
         kern = _kernel(self.ctx, "ptm_eval.cl", "eval_ptm", options + self.extra_options)
@@ -138,15 +140,12 @@ class Session:
             if any(not 0 <= int(b) <= 255 for b in p.bias):
                 raise ConfigError(f"{cfg.name} needs biases in 0..255, got {p.bias.tolist()}")
             fp = texel_params(cfg, p)
-            key = (id(lu), id(lv), lu if not per_texel else None, lv if not per_texel else None, cfg.light_fmt)
-            if key != self._light_key:  # the same light maps stay resident across frames and configs
-                lu_q, lv_q, n_light = rtl_model.quantise_light(cfg, lu, lv, (p.height, p.width))
-                planes = np.ascontiguousarray(np.stack([lu_q.reshape(-1), lv_q.reshape(-1)]).astype(np.int32))
-                if self.light_buf is None:
-                    self.light_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY, planes.nbytes)
-                cl.enqueue_copy(self.queue, self.light_buf, planes)
-                self._light_key, self._light_events = key, n_light
-            host_events["light"] = self._light_events
+            if light is RESIDENT_LIGHT:
+                if self._resident_light is None or self._resident_light[0] != cfg.light_fmt:
+                    raise ConfigError("no light maps resident for this light_fmt: call upload_light first")
+                host_events["light"] = self._resident_light[1]
+            else:
+                host_events["light"] = self.upload_light(cfg, (lu, lv))
             args = (self.coef_buf, self.rgb_buf, self.light_buf, self.out_buf)
         else:
             if per_texel:
@@ -163,6 +162,20 @@ class Session:
         kern(self.queue, *grid, *args, *frame_args, np.int32(self.n), self.ev_buf,
              *(() if debug is None else (debug,)))
         return host_events
+
+    def upload_light(self, cfg: DatapathConfig, light) -> int:
+        """Quantise per-texel light maps to ``cfg.light_fmt`` and make them resident, so frames can
+        launch with `RESIDENT_LIGHT` without sending them again; returns the saturated values."""
+        cl = _cl()
+        p = self.ptm
+        lu, lv, _ = ptm.parse_light(p, light)
+        lu_q, lv_q, n_light = rtl_model.quantise_light(cfg, lu, lv, (p.height, p.width))
+        planes = np.ascontiguousarray(np.stack([lu_q.reshape(-1), lv_q.reshape(-1)]).astype(np.int32))
+        if self.light_buf is None:
+            self.light_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY, planes.nbytes)
+        cl.enqueue_copy(self.queue, self.light_buf, planes)
+        self._resident_light = (cfg.light_fmt, n_light)
+        return n_light
 
     def run(self, light, cfg: DatapathConfig) -> tuple[np.ndarray, dict]:
         """The uint8 (H, W, 3) image and the overflow events per stage."""

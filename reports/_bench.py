@@ -119,8 +119,9 @@ def engines_for(p: ptm.Ptm, opencl: bool = True, numpy_texel_limit: int = 1024) 
         for name in rtl_model.PRESETS:
             cfg = rtl_model.preset(name)
             if cfg.texel_light:
+                s.upload_light(cfg, (lu, lv))
                 engines.append(Engine(f"opencl {name}", TEXEL_BYTES,
-                                      (lambda c: lambda i: s.launch((lu, lv), c, count_events=False))(cfg),
+                                      (lambda c: lambda i: s.launch(kernels.RESIDENT_LIGHT, c, count_events=False))(cfg),
                                       "opencl roofline probe (light maps)", s.finish))
             else:
                 engines.append(Engine(f"opencl {name}", FRAME_BYTES,

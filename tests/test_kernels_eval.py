@@ -115,3 +115,19 @@ def test_evaluate_mirrors_rtl_model(ctx):
     for name in rtl_model.PRESETS:
         assert np.array_equal(kernels.evaluate(p, (0.1, 0.7), rtl_model.preset(name)),
                               rtl_model.evaluate(p, (0.1, 0.7), rtl_model.preset(name)))
+
+
+def test_light_maps_are_sent_every_frame_unless_made_resident(ctx):
+    """A light map changed in place between frames is seen; resident maps are reused on request."""
+    p = random_ptm(np.random.default_rng(6), 8, 9).replace(scale=np.array([2.0, 1.0, 0.5, 3.0, 2.5, 1.25]))
+    cfg = rtl_model.preset("vlsi-texel")
+    s = kernels.Session(p, ctx)
+    lu, lv = np.full((8, 9), 0.2), np.full((8, 9), -0.4)
+    first = s.evaluate((lu, lv), cfg)
+    lu[:] = 1.3  # the same array, new values
+    assert np.array_equal(s.evaluate((lu, lv), cfg), rtl_model.evaluate(p, (lu, lv), cfg))
+    assert not np.array_equal(first, rtl_model.evaluate(p, (lu, lv), cfg))
+    s.upload_light(cfg, (lu, lv))
+    assert np.array_equal(s.evaluate(kernels.RESIDENT_LIGHT, cfg), rtl_model.evaluate(p, (lu, lv), cfg))
+    with pytest.raises(ConfigError, match="upload_light"):
+        s.evaluate(kernels.RESIDENT_LIGHT, cfg.replace(light_fmt=rtl_model.Format.s(3, 12)))
