@@ -44,8 +44,7 @@ def frame_params(cfg: DatapathConfig, p: ptm.Ptm, fc: FrameConstants) -> np.ndar
     fp[6] = fc.bias_constant
     fp[7] = fc.shift
     fp[8:14] = p.bias
-    if cfg.arch == "mmx16":
-        fp[14] = (1 << (fc.shift - 10)) if (cfg.lum_round.name == "RND" and fc.shift >= 10) else 0
+    fp[14] = fc.round_offset
     return fp
 
 

@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 from typing import Iterator
 
-__all__ = ["atomic_write_bytes", "atomic_path", "atomic_directory"]
+__all__ = ["atomic_write_bytes", "atomic_path", "atomic_directory", "write_png"]
 
 
 @contextlib.contextmanager
@@ -45,6 +45,17 @@ def atomic_write_bytes(target: str | os.PathLike, data: bytes) -> None:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
+
+
+def write_png(img, target: str | os.PathLike) -> None:
+    """An 8-bit image (H, W) or (H, W, 3) as a PNG file, written atomically."""
+    import io
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(img).save(buf, format="PNG")
+    atomic_write_bytes(target, buf.getvalue())
 
 
 @contextlib.contextmanager

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._atomic import atomic_directory
+from ._atomic import atomic_directory, write_png
 from ._errors import PtmError
 from ._fit import Capture
 from ._lp import LightSet, write_lp
@@ -189,16 +189,11 @@ def synth_capture(width: int = 256, height: int = 192, n_lights: int = 50, seed:
 
 def write_capture(capture: Capture, directory: str | Path, stem: str = "synth") -> Path:
     """Write PNG images and ``capture.lp`` into ``directory`` (atomically); return the `.lp` path."""
-    from PIL import Image
-    import io
-
     directory = Path(directory)
     names = tuple(f"images/{stem}_{i:03d}.png" for i in range(len(capture.lights)))
     with atomic_directory(directory) as tmp:
         (tmp / "images").mkdir()
         for name, img in zip(names, capture.images):
-            buf = io.BytesIO()
-            Image.fromarray(img, mode="RGB").save(buf, format="PNG")
-            (tmp / name).write_bytes(buf.getvalue())
+            write_png(img, tmp / name)
         write_lp(LightSet(capture.lights.directions, names), tmp / "capture.lp")
     return directory / "capture.lp"

@@ -7,7 +7,6 @@ problem, no traceback) and 2 on a usage error.
 from __future__ import annotations
 
 import argparse
-import io
 import sys
 from pathlib import Path
 
@@ -221,14 +220,6 @@ def _cmd_fit(a) -> int:
     return EXIT_OK
 
 
-def _write_png(img, path) -> None:
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(img).save(buf, format="PNG")
-    ptm.atomic_write_bytes(path, buf.getvalue())
-
-
 def _cmd_relight(a) -> int:
     p = ptm.read_ptm(a.file)
     if a.engine == "reference":
@@ -249,7 +240,7 @@ def _cmd_relight(a) -> int:
             image, events = kernels.Session(p).run(tuple(a.light), cfg)
         sat = {k: v for k, v in events.items() if v}
         how = f"{a.engine} datapath {cfg.name} ({cfg.config_hash()})" + (f", overflow events {sat}" if sat else "")
-    _write_png(image, a.output)
+    ptm.write_png(image, a.output)
     print(f"wrote {a.output}: {p.width}x{p.height}, light ({a.light[0]:g}, {a.light[1]:g}), {how}")
     return EXIT_OK
 
@@ -258,15 +249,6 @@ def _cmd_datapath_list(a) -> int:
     for name, text in rtl_model.preset_names():
         print(f"{name:<12} {text}")
     return EXIT_OK
-
-
-def _bound_lights() -> list[tuple[float, float]]:
-    """A hemisphere grid (|l| <= 1) and an extrapolated ring at |l| = 1.5."""
-    import numpy as np
-
-    grid = [(float(u), float(v)) for u in np.linspace(-1, 1, 9) for v in np.linspace(-1, 1, 9) if u * u + v * v <= 1]
-    ring = [(1.5 * float(np.cos(t)), 1.5 * float(np.sin(t))) for t in np.linspace(0, 2 * np.pi, 16, endpoint=False)]
-    return grid + ring
 
 
 def _cmd_datapath_show(a) -> int:
@@ -284,7 +266,9 @@ def _cmd_datapath_show(a) -> int:
     else:
         capture, _ = ptm.synth_capture(128, 96, 50, 0)
         p, source = ptm.fit_ptm(capture), "the embedded synthetic PTM"
-    lights = [l for l in _bound_lights() if not (cfg.texel_light and max(map(abs, l)) >= 2)]
+    import reports
+
+    lights = [l for l in reports.dense_lights(quick=False) if not (cfg.texel_light and max(map(abs, l)) >= 2)]
     bounds = [rtl_model.error_bound(cfg, p, light) for light in lights]
     worst = max(range(len(bounds)), key=lambda i: bounds[i].lsb)
     b = bounds[worst]

@@ -70,7 +70,7 @@ def fit_section(inp: FitInput, out_dir: Path, relights=DEFAULT_RELIGHTS, progres
     relit = []
     for lu, lv in relights:
         name = f"relit_lu{lu:+.2f}_lv{lv:+.2f}.png"
-        _save_png(ptm.relight(p, (lu, lv)).image, images_dir / name)
+        ptm.write_png(ptm.relight(p, (lu, lv)).image, images_dir / name)
         relit.append({"lu": lu, "lv": lv, "outside_unit_disk": bool(lu * lu + lv * lv > 1), "file": f"{inp.name}/{name}"})
     worst = max(per_light, key=lambda r: r["rmse"])
     comparison = f"{inp.name}/worst_light_comparison.png"
@@ -89,30 +89,17 @@ def fit_section(inp: FitInput, out_dir: Path, relights=DEFAULT_RELIGHTS, progres
     }
 
 
-def _save_png(img: np.ndarray, path: Path) -> None:
-    import io
-
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(img).save(buf, format="PNG")
-    ptm.atomic_write_bytes(path, buf.getvalue())
-
-
 def _save_comparison(photo, relit, path: Path, row: dict) -> None:
     """Photograph | PTM | |difference| x4, one strip."""
     diff = np.abs(photo.astype(np.int16) - relit.astype(np.int16)) * 4
     strip = np.concatenate([photo, relit, np.clip(diff, 0, 255).astype(np.uint8)], axis=1)
-    _save_png(strip, path)
+    ptm.write_png(strip, path)
 
 
 def _plot_psnr(per_light, path: Path, title: str) -> None:
-    import matplotlib
+    from ._plots import _plt, _save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5), dpi=100)
+    fig, ax = _plt().subplots(figsize=(6, 3.5), dpi=100)
     rows = [r for r in per_light if r["psnr_db"] is not None]
     ax.scatter([r["elevation_deg"] for r in rows], [r["psnr_db"] for r in rows], s=14)
     ax.set_xlabel("light elevation (degrees above horizon)")
@@ -120,12 +107,7 @@ def _plot_psnr(per_light, path: Path, title: str) -> None:
     ax.set_title(f"{title}: fit error per light")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    plt.close(fig)
-    ptm.atomic_write_bytes(path, buf.getvalue())
+    _save(fig, path)
 
 
 def render_fit(inp: dict) -> str:

@@ -34,7 +34,8 @@ class FrameConstants:
     """Per-frame values of a frame-light datapath (docs/datapath.md, "Frame constants").
 
     ``shift`` F, ``weights`` W_i (raw, fraction F), ``bias_constant`` K (with
-    any folded rounding offset), ``weight_saturations`` the weights clamped.
+    any folded rounding offset), ``weight_saturations`` the weights clamped,
+    ``round_offset`` mmx16's rounding constant added before PSRAW (0 elsewhere).
     """
 
     shift: int
@@ -42,6 +43,12 @@ class FrameConstants:
     bias_constant: int
     weight_saturations: int
     weight_format: Format
+    round_offset: int = 0
+
+
+def _mmx16_round_offset(cfg: DatapathConfig, f: int) -> int:
+    """2^(F-10): half of PSRAW's F-9 dropped bits, with lum_round=RND (none at F = 9)."""
+    return (1 << (f - 10)) if (cfg.lum_round is Rounding.RND and f >= 10) else 0
 
 
 def _round_half_up(x: float) -> int:
@@ -75,7 +82,7 @@ def frame_constants(cfg: DatapathConfig, scale, bias, lu: float, lv: float) -> F
             shift = None
             for f in range(24, 8, -1):
                 w = [_round_half_up(x * 2.0**f) for x in w_real]
-                half = (1 << (f - 10)) if (cfg.lum_round is Rounding.RND and f >= 10) else 0
+                half = _mmx16_round_offset(cfg, f)
                 if all(abs(v) <= wmax for v in w) and sum(s * abs(v) for s, v in zip(span, w)) / 512 + half <= 32767:
                     shift = f
                     break
@@ -107,7 +114,8 @@ def frame_constants(cfg: DatapathConfig, scale, bias, lu: float, lv: float) -> F
             k_src = Format(wb + 11, shift, True)
             k = int(requantise(np.array(k), k_src, Format(wb + 11 - drop, shift - drop, True), Rounding.RND,
                                Overflow.SAT)[0])
-    return FrameConstants(shift, tuple(weights), k, sats, Format(wb, shift, True))
+    offset = _mmx16_round_offset(cfg, shift) if cfg.arch == "mmx16" else 0
+    return FrameConstants(shift, tuple(weights), k, sats, Format(wb, shift, True), offset)
 
 
 @dataclasses.dataclass
@@ -177,8 +185,7 @@ def _mmx16_luminance(c: np.ndarray, fc: FrameConstants, bias, cfg: DatapathConfi
     sat += _count_changed(a[..., 0:2] + a[..., 2:4], b)
     s = simd.paddsw(b[..., 0], b[..., 1])
     sat += _count_changed(b[..., 0] + b[..., 1], s)
-    f = fc.shift
-    half = (1 << (f - 10)) if (cfg.lum_round is Rounding.RND and f >= 10) else 0
+    f, half = fc.shift, fc.round_offset
     acc = simd.paddsw(s, half)
     sat += _count_changed(s + half, acc)
     ev.record("acc", acc, S16, sat, keep=keep)

@@ -61,8 +61,7 @@ def fast_run(coeffs: np.ndarray, rgb: np.ndarray | None, bias, fc: FrameConstant
     if cfg.arch == "mmx":
         offset = -fc.bias_constant  # PSUBD K, folded into the first table
     elif cfg.arch == "mmx16":
-        f = fc.shift
-        offset = (1 << (f - 10)) if (cfg.lum_round is Rounding.RND and f >= 10) else 0
+        offset = fc.round_offset
         # Exact only if no partial sum of PADDSW can saturate, in any order.
         if sum(int(np.abs(x).max()) for x in t) + offset > 32767:
             return None

@@ -27,6 +27,16 @@ class ConfigError(PtmError):
     """An invalid format or datapath configuration; the message names the bad value."""
 
 
+def _parse_mode(cls, v, what: str):
+    """A member of the enum ``cls`` from itself or its name (any case)."""
+    if isinstance(v, cls):
+        return v
+    try:
+        return cls[str(v).upper()]
+    except KeyError:
+        raise ConfigError(f"unknown {what} {v!r}; choose one of {', '.join(m.name for m in cls)}") from None
+
+
 class Rounding(enum.Enum):
     """How dropped LSBs are resolved (apytypes' names)."""
 
@@ -37,12 +47,7 @@ class Rounding(enum.Enum):
 
     @classmethod
     def parse(cls, v) -> "Rounding":
-        if isinstance(v, cls):
-            return v
-        try:
-            return cls[str(v).upper()]
-        except KeyError:
-            raise ConfigError(f"unknown rounding {v!r}; choose one of {', '.join(m.name for m in cls)}") from None
+        return _parse_mode(cls, v, "rounding")
 
 
 class Overflow(enum.Enum):
@@ -53,12 +58,7 @@ class Overflow(enum.Enum):
 
     @classmethod
     def parse(cls, v) -> "Overflow":
-        if isinstance(v, cls):
-            return v
-        try:
-            return cls[str(v).upper()]
-        except KeyError:
-            raise ConfigError(f"unknown overflow mode {v!r}; choose one of {', '.join(m.name for m in cls)}") from None
+        return _parse_mode(cls, v, "overflow mode")
 
 
 @dataclasses.dataclass(frozen=True)

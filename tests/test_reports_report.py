@@ -6,7 +6,6 @@ import json
 
 import numpy as np
 
-import ptm
 import reports
 import rtl_model
 from tests.helpers import random_ptm

@@ -18,8 +18,9 @@ def oracle(tmp_path_factory):
     return require_x86_compiler(tmp_path_factory.mktemp("mmxdp"), "mmx_datapath.c")
 
 
-def _run_c(exe, arch, p: ptm.Ptm, fc: rtl_model.FrameConstants, half: int) -> np.ndarray:
-    head = np.array(list(fc.weights) + [fc.bias_constant, fc.shift] + p.bias.tolist() + [half, 0], dtype="<i8")
+def _run_c(exe, arch, p: ptm.Ptm, fc: rtl_model.FrameConstants) -> np.ndarray:
+    head = np.array(list(fc.weights) + [fc.bias_constant, fc.shift] + p.bias.tolist() + [fc.round_offset, 0],
+                    dtype="<i8")
     rec = np.zeros((p.height * p.width, 16), dtype=np.uint8)
     rec[:, :6] = p.coeffs.reshape(-1, 6)
     rec[:, 6:9] = p.rgb.reshape(-1, 3)
@@ -30,9 +31,7 @@ def _run_c(exe, arch, p: ptm.Ptm, fc: rtl_model.FrameConstants, half: int) -> np
 def _check(exe, arch, p, light):
     cfg = rtl_model.preset(arch)
     img, ev = rtl_model.evaluate(p, light, cfg, trace=True)
-    fc = ev.frame
-    half = (1 << (fc.shift - 10)) if (arch == "mmx16" and fc.shift >= 10) else 0
-    c = _run_c(exe, arch, p, fc, half)
+    c = _run_c(exe, arch, p, ev.frame)
     st = ev.stages
     assert np.array_equal(c[..., 0], st["acc"]), "acc"
     if arch == "mmx":
@@ -76,8 +75,6 @@ def test_fixed_shifts_that_saturate(oracle, arch):
     p = random_ptm(rng, 32, 32).replace(scale=np.full(6, 3.5))
     cfg = rtl_model.preset(arch).replace(weight_shift=14 if arch == "mmx" else 16)
     img, ev = rtl_model.evaluate(p, (1.2, -1.1), cfg, trace=True)
-    fc = ev.frame
     assert ev.events["weights"] > 0 or ev.events.get("acc", 0) > 0
-    half = (1 << (fc.shift - 10)) if arch == "mmx16" else 0
-    c = _run_c(oracle, arch, p, fc, half)
+    c = _run_c(oracle, arch, p, ev.frame)
     assert np.array_equal(c[..., 3], ev.stages["lum16"]) and np.array_equal(c[..., 5:8], img)
