@@ -39,10 +39,7 @@ class Group:
     def evaluable(self, cfg: DatapathConfig) -> bool:
         """Whether ``cfg`` accepts this group's scale, bias and light (its frame constants or registers)."""
         try:
-            if cfg.texel_light:
-                rtl_model.scale_register(cfg, self.scale)
-                return bool(np.all((self.bias >= 0) & (self.bias <= 255)))
-            rtl_model.frame_constants(cfg, self.scale, self.bias, float(self.lu[0]), float(self.lv[0]))
+            rtl_model.prepare(cfg, self.as_ptm(), self.light(cfg))
             return True
         except ConfigError:
             return False
@@ -132,58 +129,11 @@ def ptm_groups(cfg: DatapathConfig, p: ptm.Ptm, rng: np.random.Generator, count:
     return groups
 
 
-def _thresholds(cfg: DatapathConfig, ev: rtl_model.Evaluation) -> dict[str, np.ndarray]:
-    """For every rounding tie and saturation threshold of ``cfg``, the values one LSB either
-    side of it (and on it), as `_PointMasks` over the traced stage values."""
-    st, out = ev.stages, {}
-
-    near = _PointMasks
-    if cfg.arch in ("mmx", "mmx16"):
-        if cfg.arch == "mmx":
-            f = ev.frame.shift
-            if f > 0:
-                # Distance of lum_acc from a multiple of 2^F (where PSRAD's floor steps): -1, 0, +1.
-                dist = ((st["lum_acc"] + 1) & ((1 << f) - 1)) - 1
-                out["lum32 rounding step (PSRAD), LSBs from it"] = near(dist, [-1, 0, 1])
-            out["lum16 saturation (PACKSSDW)"] = near(st["lum32"], [32766, 32767, 32768, -32768, -32769])
-            pre8 = st["lum16"]
-        else:
-            s = ev.frame.shift - 9
-            if s > 0:
-                dist = ((st["acc"] + 1) & ((1 << s) - 1)) - 1
-                out["lum16 rounding step (PSRAW), LSBs from it"] = near(dist, [-1, 0, 1])
-            pre8 = st["lum16"]
-        out["lum8 clamp at 0 (PACKUSWB)"] = near(pre8, [-1, 0, 1])
-        out["lum8 clamp at 255, L > 255 (PACKUSWB)"] = near(pre8, [254, 255, 256])
-        cp = st["color_product"]
-        out["colour >> 8 step (PSRLW), LSBs from it"] = near(((cp + 1) & 255) - 1, [-1, 0, 1])
-        out["colour full scale (255 x 255)"] = near(cp, [255 * 254, 255 * 255])
-        return out
-    acc, fmt = st["acc"], ev.formats["acc"]
-    s = fmt.frac_bits - cfg.lum_frac_bits
-    lum_max = cfg.lum_fmt.max_raw
-    if s > 0:
-        r = acc & ((1 << s) - 1)
-        half = 1 << (s - 1)
-        out["lum rounding tie, LSBs from it"] = near(r - half, [-1, 0, 1])
-        pre = acc >> s
-    else:
-        pre = acc << (-s)
-    out["lum saturation at 0"] = near(pre, [-1, 0, 1])
-    out["lum saturation at max (L above the wire)"] = near(pre, [lum_max - 1, lum_max, lum_max + 1])
-    out["acc saturation"] = near(acc, [fmt.max_raw, fmt.min_raw])
-    cp = st["color_product"]
-    lf = cfg.lum_frac_bits
-    if cfg.color_norm == "div255":
-        d = 255 << lf
-        rem = cp % d
-        out["colour /255 rounding tie, half-LSBs from it"] = near(2 * rem - d, [-2, -1, 0, 1, 2])
-        out["colour saturation at 255"] = near(cp // d, [254, 255, 256])
-    else:
-        sh = lf + 8
-        out["colour >> 8 rounding tie, LSBs from it"] = near((cp & ((1 << sh) - 1)) - (1 << (sh - 1)), [-1, 0, 1])
-        out["colour saturation at 255"] = near(cp >> sh, [254, 255, 256])
-    return out
+def _thresholds(cfg: DatapathConfig, ev: rtl_model.Evaluation) -> dict:
+    """For every rounding tie and saturation threshold of ``cfg`` (its architecture names them),
+    the values one LSB either side of it (and on it), as `_PointMasks` over the traced stage values."""
+    return {name: _PointMasks(values, points) for name, (values, points)
+            in rtl_model.architecture(cfg).thresholds(cfg, ev).items()}
 
 
 class _PointMasks:

@@ -57,21 +57,22 @@ class VectorSet:
                 add(f"in_coeff_{i}", "input", "coeff", i, Format.u(8), g.coeffs[:, i])
             for i in range(3):
                 add(f"in_rgb_{i}", "input", "rgb", i, Format.u(8), g.rgb[:, i])
-            if ev.frame is not None:
-                w = wires["weights"]
-                for i in range(6):
-                    add(f"frame_weights_{i}", "frame", "weights", i, (w.bits, True, w.text), ev.frame.weights[i])
-                if "bias_constant" in wires:
-                    b = wires["bias_constant"]
-                    add("frame_bias_constant", "frame", "bias_constant", 0, (b.bits, True, b.text),
-                        ev.frame.bias_constant)
-                add("frame_shift", "frame", "weight_shift", 0, Format.u(8), ev.frame.shift)
+            if ev.frame is not None:  # every frame register of the wire table, one line per vector
+                for stem_w in (w for w in wires.values() if w.when == "frame"):
+                    value = ev.frame.register(stem_w.stage)
+                    fmt = stem_w.format(ev.frame.shift)
+                    fmt = fmt if not stem_w.shifted else (fmt.bits, fmt.signed, stem_w.text)
+                    if stem_w.lanes > 1:
+                        for i in range(stem_w.lanes):
+                            add(f"frame_{stem_w.stage}_{i}", "frame", stem_w.stage, i, fmt, value[i])
+                    else:
+                        add(f"frame_{stem_w.stage}", "frame", stem_w.stage, 0, fmt, value)
             if cfg.texel_light:
                 for i in range(6):
                     add(f"ptm_bias_{i}", "frame", "bias", i, Format.u(8), int(g.bias[i]))
             for stage, value in ev.stages.items():
                 fmt = ev.formats[stage]
-                if stage in wires and wires[stage].fmt is None:
+                if wires[stage].shifted:
                     fmt = (fmt.bits, fmt.signed, wires[stage].text)  # fraction set by the frame's shift
                 v = value.reshape(k, -1) if stage != "scale" else np.broadcast_to(value, (k, 6))
                 prefix = _INPUT_STAGES.get(stage, f"exp_{stage}")

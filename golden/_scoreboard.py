@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from rtl_model import _scalar
 from rtl_model._config import DatapathConfig
+from rtl_model._wires import wire_table
 
 __all__ = ["expected_stages"]
 
@@ -19,14 +20,16 @@ def expected_stages(cfg: DatapathConfig, coeffs, rgb, scale, bias, light) -> dic
     out: dict[str, int] = {}
     for name, v in o["channels"][0].items():
         _put(out, f"exp_{name}", v)
-    for name in ("color_product", "color_shifted", "out"):
-        if name in o:
-            _put(out, f"exp_{name}", o[name])
+    for name, v in o.items():  # the colour stages, one value per channel
+        if name not in ("frame", "channels", "light", "terms", "scale"):
+            _put(out, f"exp_{name}", v)
     if "frame" in o:
-        _put(out, "frame_weights", o["frame"]["weights"])
-        if cfg.arch != "mmx16":
-            out["frame_bias_constant"] = o["frame"]["bias_constant"]
-        out["frame_shift"] = o["frame"]["shift"]
+        frame_wires = {w.stage for w in wire_table(cfg) if w.when == "frame"}
+        fr = o["frame"]
+        for stage, value in (("weight_shift", fr["shift"]), ("weights", fr["weights"]),
+                             ("bias_constant", fr["bias_constant"]), ("round_offset", fr["round_offset"])):
+            if stage in frame_wires:
+                _put(out, f"frame_{stage}", value)
     else:
         _put(out, "exp_terms", o["terms"])
         _put(out, "in_light", o["light"])

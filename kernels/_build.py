@@ -1,4 +1,10 @@
-"""Build options for the OpenCL kernels, derived from a DatapathConfig and nothing else."""
+"""Build options and launch arguments for the OpenCL kernels, from a DatapathConfig's architecture.
+
+Everything the host and the device must agree on is defined here once and
+passed as ``-D`` options: the architecture's header and ``kernel_defines``
+(its wire table), the device-counted event stages (``EV_<STAGE>``,
+``EV_LEN``), the work-group size, the study kernel's block and histogram.
+"""
 
 from __future__ import annotations
 
@@ -6,51 +12,53 @@ import numpy as np
 
 import ptm
 import rtl_model
-from rtl_model import DatapathConfig, FrameConstants
+from rtl_model import DatapathConfig, FrameConstants, TexelRegisters
 
-__all__ = ["ARCH_CODE", "build_options", "frame_params", "texel_params", "FP_LEN", "EV_NAMES"]
+__all__ = ["build_options", "event_names", "event_slots", "frame_params", "FP_LEN", "WG_SIZE", "STUDY_BLOCK", "STUDY_NSTAT"]
 
-ARCH_CODE = {"mmx": 0, "mmx16": 1, "vlsi": 2, "vlsi-texel": 3}
-_ROUND = {"TRN": 0, "TRN_ZERO": 1, "RND": 2, "RND_CONV": 3}
-_OVF = {"WRAP": 0, "SAT": 1}
-#: Must match the fa/fb/fc layout and EV_* in ptm_datapath.h.
+#: Frame arguments: three long8 (fa = W0..W5, K, F; fb = bias0..5, mmx16's rounding constant, 0;
+#: fc = the texel datapath's scale register, 0, 0).
 FP_LEN = 24
-EV_NAMES = ("acc", "lum16", "lum8", "lum", "out", "terms", "coeffs", "products")
+#: Work-group size of eval_ptm when it counts events (the group adds its counts in local memory).
+WG_SIZE = 256
+#: Texels per work-item of the study kernel, and its statistics per work-item.
+STUDY_BLOCK = 256
+STUDY_NSTAT = 4 + 2 * rtl_model.HIST_HALF + 3
+
+
+def event_names(cfg: DatapathConfig) -> tuple[str, ...]:
+    """The stages whose overflow events the kernel counts, in counter order."""
+    return rtl_model.architecture(cfg).event_stages
+
+
+def event_slots(cfg: DatapathConfig) -> int:
+    """The length of the kernel's counter arrays: the event stages, padded to a multiple of 4.
+
+    Measured under PoCL 3.0: with EV_LEN = 2 (mmx16's two stages) the kernel counted
+    nothing at all, while 3, 4 and 8 counted exactly; padding keeps every
+    architecture on array lengths that were shown to work. The unused slots stay 0."""
+    return max(4, -(-len(event_names(cfg)) // 4) * 4)
 
 
 def build_options(cfg: DatapathConfig, rgb_ptm: bool) -> tuple[str, ...]:
-    """``-D`` options selecting and sizing the datapath in ptm_datapath.h."""
-    d = {"ARCH": ARCH_CODE[cfg.arch], "PTM_RGB": int(rgb_ptm)}
-    if cfg.arch in ("vlsi", "vlsi-texel"):
-        d.update(LUM_FRAC=cfg.lum_frac_bits, LUM_BITS=cfg.lum_fmt.bits, LUM_ROUND=_ROUND[cfg.lum_round.name],
-                 LUM_OVF=_OVF[cfg.lum_overflow.name], ACC_BITS=cfg.acc_width, ACC_OVF=_OVF[cfg.acc_overflow.name],
-                 COLOR_DIV255=int(cfg.color_norm == "div255"), COLOR_ROUND=_ROUND[cfg.color_round.name],
-                 PRODUCT_ROUND=_ROUND[cfg.product_round.name],
-                 COLOR_INT=int(cfg.color_product_fmt.bits + 1 <= 31))  # + 1: 2 * remainder in the /255 rounding
-    if cfg.arch == "vlsi":
-        d["PRODUCT_DROP"] = cfg.weight_bits + 8 - cfg.product_width
-    if cfg.arch == "vlsi-texel":
-        d.update(LIGHT_FRAC=cfg.light_fmt.frac_bits, TERM_FRAC=cfg.term_fmt.frac_bits, TERM_BITS=cfg.term_fmt.bits,
-                 TERM_ROUND=_ROUND[cfg.term_round.name], SCALE_FRAC=cfg.scale_fmt.frac_bits,
-                 COEF_FRAC=cfg.coef_fmt.frac_bits, COEF_BITS=cfg.coef_fmt.bits, COEF_ROUND=_ROUND[cfg.coef_round.name],
-                 PROD_FRAC=cfg.product_fmt.frac_bits, PROD_BITS=cfg.product_fmt.bits)
-    return tuple(f"-D{k}={v}" for k, v in sorted(d.items()))
+    """``-D`` options selecting and sizing the datapath (ptm_datapath.h and the architecture's header)."""
+    arch = rtl_model.architecture(cfg)
+    d = dict(arch.kernel_defines(cfg), PTM_RGB=int(rgb_ptm), WG_SIZE=WG_SIZE, BLOCK=STUDY_BLOCK,
+             HIST_HALF=rtl_model.HIST_HALF, EV_LEN=event_slots(cfg))
+    d.update({f"EV_{stage.upper()}": k for k, stage in enumerate(arch.event_stages)})
+    return (f"-DARCH_HEADER={arch.kernel_header}",) + tuple(f"-D{k}={v}" for k, v in sorted(d.items()))
 
 
-def frame_params(cfg: DatapathConfig, p: ptm.Ptm, fc: FrameConstants) -> np.ndarray:
-    """The frame constants, 24 int64 that become the kernel's fa, fb, fc long8 arguments."""
-    fp = np.zeros(FP_LEN, dtype=np.int64)
-    fp[0:6] = fc.weights
-    fp[6] = fc.bias_constant
-    fp[7] = fc.shift
-    fp[8:14] = p.bias
-    fp[14] = fc.round_offset
-    return fp
-
-
-def texel_params(cfg: DatapathConfig, p: ptm.Ptm) -> np.ndarray:
-    """vlsi-texel's per-PTM registers: biases and the quantised scales."""
+def frame_params(cfg: DatapathConfig, p: ptm.Ptm, consts) -> np.ndarray:
+    """The frame constants or per-PTM registers as the 24 int64 of the fa, fb, fc arguments."""
     fp = np.zeros(FP_LEN, dtype=np.int64)
     fp[8:14] = p.bias
-    fp[16:22] = rtl_model.scale_register(cfg, p.scale)
+    if isinstance(consts, FrameConstants):
+        fp[0:6] = consts.weights
+        fp[6] = consts.bias_constant
+        fp[7] = consts.shift
+        fp[14] = consts.round_offset
+    else:
+        assert isinstance(consts, TexelRegisters)
+        fp[16:22] = consts.scale
     return fp

@@ -12,7 +12,7 @@ import ptm
 import rtl_model
 from rtl_model import ConfigError, DatapathConfig
 
-from ._build import EV_NAMES, build_options, frame_params, texel_params
+from ._build import STUDY_BLOCK, STUDY_NSTAT, WG_SIZE, build_options, event_names, event_slots, frame_params
 
 __all__ = ["KernelError", "RESIDENT_LIGHT", "get_context", "Session", "compare", "evaluate", "KERNEL_DIR"]
 
@@ -27,10 +27,6 @@ class KernelError(ptm.PtmError):
 
 #: Pass as the light to launch vlsi-texel on the light maps `Session.upload_light` made resident.
 RESIDENT_LIGHT = object()
-#: Must match WG_SIZE in ptm_eval.cl, and BLOCK, NSTAT in ptm_study.cl.
-WG_SIZE = 256
-STUDY_BLOCK = 256
-STUDY_NSTAT = 4 + 2 * rtl_model.HIST_HALF + 3
 _CONTEXT = None
 _PROGRAMS: dict = {}
 
@@ -114,7 +110,7 @@ class Session:
         self.coef_buf = cl.Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(coef))
         self.rgb_buf = cl.Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(rgb))
         self.out_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, 3 * self.n)
-        self.ev_buf = cl.Buffer(self.ctx, mf.READ_WRITE, 4 * len(EV_NAMES))
+        self.ev_buf = None  # event counters, sized per architecture at launch
         self.light_buf = None
         self._resident_light = None  # (light_fmt, saturations) of the maps in light_buf
         self.global_size = -(-self.n // WG_SIZE) * WG_SIZE
@@ -136,28 +132,32 @@ class Session:
             + (("-DDEBUG_LUM=1",) if debug is not None else ())
         kern = _kernel(self.ctx, "ptm_eval.cl", "eval_ptm", options + self.extra_options)
         host_events = {}
-        if cfg.texel_light:
-            if any(not 0 <= int(b) <= 255 for b in p.bias):
-                raise ConfigError(f"{cfg.name} needs biases in 0..255, got {p.bias.tolist()}")
-            fp = texel_params(cfg, p)
-            if light is RESIDENT_LIGHT:
-                if self._resident_light is None or self._resident_light[0] != cfg.light_fmt:
-                    raise ConfigError("no light maps resident for this light_fmt: call upload_light first")
-                host_events["light"] = self._resident_light[1]
+        if light is RESIDENT_LIGHT:
+            if not cfg.texel_light:
+                raise ConfigError(f"{cfg.name} is a frame-light datapath: resident light maps are for vlsi-texel")
+            if self._resident_light is None or self._resident_light[0] != cfg.light_fmt:
+                raise ConfigError("no light maps resident for this light_fmt: call upload_light first")
+            # The per-PTM registers (biases, scale register): the light maps are already on the device.
+            consts = rtl_model.architecture(cfg).prepare(cfg, p.scale, p.bias, 0.0, 0.0, False, (1, 1))
+            host_events["light"] = self._resident_light[1]
+        else:
+            consts = rtl_model.prepare(cfg, p, (lu, lv))
+            if cfg.texel_light:
+                host_events["light"] = self._upload_light_maps(cfg, consts)
             else:
-                host_events["light"] = self.upload_light(cfg, (lu, lv))
+                host_events["weights"] = consts.weight_saturations
+        fp = frame_params(cfg, p, consts)
+        if cfg.texel_light:
             args = (self.coef_buf, self.rgb_buf, self.light_buf, self.out_buf)
         else:
-            if per_texel:
-                raise ConfigError(f"{cfg.name} is a frame-light datapath: give one (lu, lv), or use vlsi-texel")
-            fc = rtl_model.frame_constants(cfg, p.scale, p.bias, lu, lv)
-            host_events["weights"] = fc.weight_saturations
-            fp = frame_params(cfg, p, fc)
             args = (self.coef_buf, self.rgb_buf, self.out_buf)
         long8 = cl.cltypes.long8
         frame_args = tuple(np.ascontiguousarray(fp[k:k + 8]).view(long8)[0] for k in (0, 8, 16))
+        n_ev = event_slots(cfg)
+        if self.ev_buf is None or self.ev_buf.size < 4 * n_ev:
+            self.ev_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_WRITE, 4 * n_ev)
         # Zeroed by a copy, not clEnqueueFillBuffer, which Oclgrind does not count as initialising.
-        cl.enqueue_copy(self.queue, self.ev_buf, np.zeros(len(EV_NAMES), np.int32))
+        cl.enqueue_copy(self.queue, self.ev_buf, np.zeros(n_ev, np.int32))
         grid = ((self.global_size,), (WG_SIZE,)) if count_events else ((self.n,), None)
         kern(self.queue, *grid, *args, *frame_args, np.int32(self.n), self.ev_buf,
              *(() if debug is None else (debug,)))
@@ -166,25 +166,26 @@ class Session:
     def upload_light(self, cfg: DatapathConfig, light) -> int:
         """Quantise per-texel light maps to ``cfg.light_fmt`` and make them resident, so frames can
         launch with `RESIDENT_LIGHT` without sending them again; returns the saturated values."""
+        return self._upload_light_maps(cfg, rtl_model.prepare(cfg, self.ptm, light))
+
+    def _upload_light_maps(self, cfg: DatapathConfig, regs: rtl_model.TexelRegisters) -> int:
         cl = _cl()
-        p = self.ptm
-        lu, lv, _ = ptm.parse_light(p, light)
-        lu_q, lv_q, n_light = rtl_model.quantise_light(cfg, lu, lv, (p.height, p.width))
-        planes = np.ascontiguousarray(np.stack([lu_q.reshape(-1), lv_q.reshape(-1)]).astype(np.int32))
+        planes = np.ascontiguousarray(np.stack([regs.lu.reshape(-1), regs.lv.reshape(-1)]).astype(np.int32))
         if self.light_buf is None:
             self.light_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY, planes.nbytes)
         cl.enqueue_copy(self.queue, self.light_buf, planes)
-        self._resident_light = (cfg.light_fmt, n_light)
-        return n_light
+        self._resident_light = (cfg.light_fmt, regs.light_saturations)
+        return regs.light_saturations
 
     def run(self, light, cfg: DatapathConfig) -> tuple[np.ndarray, dict]:
         """The uint8 (H, W, 3) image and the overflow events per stage."""
         cl = _cl()
         events = self.launch(light, cfg)
-        dev_events = np.empty(len(EV_NAMES), np.int32)
+        names = event_names(cfg)
+        dev_events = np.empty(event_slots(cfg), np.int32)
         cl.enqueue_copy(self.queue, dev_events, self.ev_buf)
         out = self.read_image()
-        events.update({name: int(v) for name, v in zip(EV_NAMES, dev_events) if v})
+        events.update({name: int(v) for name, v in zip(names, dev_events) if v})
         return out, events
 
     def read_image(self) -> np.ndarray:
@@ -254,12 +255,10 @@ class Session:
         frames = np.zeros((len(lights), 24), np.int64)
         for j, (lu, lv) in enumerate(lights):
             ptm.parse_light(p, (lu, lv))
-            if cfg.texel_light:
-                frames[j] = texel_params(cfg, p)
-                lu_q, lv_q, _ = rtl_model.quantise_light(cfg, lu, lv, (1, 1))
-                frames[j, 0], frames[j, 1] = int(lu_q[0, 0]), int(lv_q[0, 0])
-            else:
-                frames[j] = frame_params(cfg, p, rtl_model.frame_constants(cfg, p.scale, p.bias, lu, lv))
+            consts = rtl_model.architecture(cfg).prepare(cfg, p.scale, p.bias, lu, lv, False, (1, 1))
+            frames[j] = frame_params(cfg, p, consts)
+            if cfg.texel_light:  # the study kernel takes the quantised light in fa.s0, fa.s1
+                frames[j, 0], frames[j, 1] = int(consts.lu[0, 0]), int(consts.lv[0, 0])
         sb = np.concatenate([p.scale, p.bias.astype(np.float64)])
         mf = cl.mem_flags
         bufs = [cl.Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(a))
@@ -296,7 +295,7 @@ def compare(session: Session, light, cfg: DatapathConfig) -> str | None:
             return f"{cfg.name}: images equal but overflow events differ: kernel {kernel_events}, model {model_events}"
         return None
     y, x = (int(v) for v in np.argwhere(np.any(img != ev.image, axis=-1))[0])
-    lum_name = "lum8" if cfg.arch in ("mmx", "mmx16") else "lum"
+    lum_name = rtl_model.architecture(cfg).lum_stage
     k_lum = session.luminance(light, cfg)[y, x]
     m_lum = ev.stages[lum_name][y, x]
     if not np.array_equal(k_lum, m_lum):

@@ -1,7 +1,6 @@
 /* Integer evaluation kernel: one work-item per texel, planar inputs and output. */
 #include "ptm_datapath.h"
-
-#define WG_SIZE 256
+/* WG_SIZE (the work-group size when counting events) comes from the host. */
 
 /* coef: NPOLY*6 planes of n bytes (RGB PTMs channel-major); rgb: 3 planes (LRGB);
  * light (texel arch): two planes of quantised lu, lv; out: 3 planes R, G, B.
@@ -14,7 +13,7 @@ __kernel __attribute__((reqd_work_group_size(WG_SIZE, 1, 1)))
 __kernel
 #endif
 void eval_ptm(__global const uchar *coef, __global const uchar *rgb,
-#if ARCH == ARCH_TEXEL
+#if TEXEL_LIGHT
               __global const int *light,
 #endif
               __global uchar *out, FRAME_ARGS, const int n, __global int *events
@@ -33,25 +32,26 @@ void eval_ptm(__global const uchar *coef, __global const uchar *rgb,
      * 20x slower). */
     int ev[EV_LEN] = {0};
     if (i < n) {
-#if ARCH == ARCH_TEXEL
+#if TEXEL_LIGHT
         tw8 terms = texel_terms(light[i], light[n + i], ev);
 #endif
 #if PTM_RGB
         for (int ch = 0; ch < 3; ch++) {
-            long lum = LUMINANCE_AT(coef + ch * 6 * n + i);
+            lum_t lum = LUMINANCE_AT(coef + ch * 6 * n + i);
 #if DEBUG_LUM
             dbg[3 * i + ch] = lum;
 #endif
             out[ch * n + i] = channel_out(lum, ev);
         }
 #else
-        long lum = LUMINANCE_AT(coef + i);
+        lum_t lum = LUMINANCE_AT(coef + i);
 #if DEBUG_LUM
         dbg[i] = lum;
 #endif
-        out[i] = colour(lum, rgb[i], ev);
-        out[n + i] = colour(lum, rgb[n + i], ev);
-        out[2 * n + i] = colour(lum, rgb[2 * n + i], ev);
+        colour_t lc = colour_lum(lum, ev);
+        out[i] = colour(lc, rgb[i], ev);
+        out[n + i] = colour(lc, rgb[n + i], ev);
+        out[2 * n + i] = colour(lc, rgb[2 * n + i], ev);
 #endif
     }
 #if COUNT_EVENTS

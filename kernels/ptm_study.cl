@@ -8,8 +8,8 @@
  * those computed from the numpy images. */
 #include "ptm_datapath.h"
 
-#define BLOCK 256
-#define HIST_HALF 8
+/* BLOCK (texels per work-item) and HIST_HALF (the histogram's half-width, rtl_model.HIST_HALF)
+ * come from the host. */
 #define NBINS (2 * HIST_HALF + 3)
 #define NSTAT (4 + NBINS)
 
@@ -43,7 +43,7 @@ __kernel void study(__global const uchar *coef, __global const uchar *rgb, __glo
     long max_abs = 0, sum = 0, sum_sq = 0, exact = 0;
     long hist[NBINS];
     for (int k = 0; k < NBINS; k++) hist[k] = 0;
-#if ARCH == ARCH_TEXEL
+#if TEXEL_LIGHT
     tw8 terms = texel_terms(fa.s0, fa.s1, ev); /* the light, quantised by the host, in fa.s0, fa.s1 */
 #endif
     int end = min(n, (b + 1) * BLOCK);
@@ -56,11 +56,12 @@ __kernel void study(__global const uchar *coef, __global const uchar *rgb, __glo
             ref[ch] = ref_u8(ref_luminance(p, n, sb, m));
         }
 #else
-        long lum = LUMINANCE_AT(coef + i);
+        lum_t lum = LUMINANCE_AT(coef + i);
+        colour_t lc = colour_lum(lum, ev);
         double L = ref_luminance(coef + i, n, sb, m);
         for (int ch = 0; ch < 3; ch++) {
             uchar r = rgb[ch * n + i];
-            model[ch] = colour(lum, r, ev);
+            model[ch] = colour(lc, r, ev);
             ref[ch] = ref_u8((double)r * L / 255.0);
         }
 #endif

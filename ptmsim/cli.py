@@ -256,11 +256,14 @@ def _cmd_datapath_show(a) -> int:
         raise ptm.PtmError(f"name a preset: {', '.join(rtl_model.PRESETS)}")
     cfg = _config(a.preset, a.settings)
     print(f"datapath {cfg.name} (arch {cfg.arch}, config hash {cfg.config_hash()})")
-    print(f"{'stage':<15} {'when':<6} {'bits':>4}  {'sign':<8} {'format':<20} {'rounding':<34} overflow")
-    for w in rtl_model.wire_table(cfg):
-        lanes = f" x{w.lanes}" if w.lanes > 1 else ""
+    wires = rtl_model.wire_table(cfg)
+    fmt = [w.text + (f" x{w.lanes}" if w.lanes > 1 else "") for w in wires]
+    fw = max(len(t) for t in fmt + ["format"])
+    rw = max(len(w.rounding) for w in wires)
+    print(f"{'stage':<15} {'when':<6} {'bits':>4}  {'sign':<8} {'format':<{fw}} {'rounding':<{rw}} overflow")
+    for w, text in zip(wires, fmt):
         print(f"{w.stage:<15} {w.when:<6} {w.bits:>4}  {'signed' if w.signed else 'unsigned':<8} "
-              f"{(w.text + lanes):<20} {w.rounding:<34} {w.overflow}")
+              f"{text:<{fw}} {w.rounding:<{rw}} {w.overflow}")
     if a.ptm:
         p, source = ptm.read_ptm(a.ptm), a.ptm
     else:

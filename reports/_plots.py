@@ -50,7 +50,9 @@ def heat_maps(heat: dict, axis: np.ndarray, path: Path, title: str) -> str:
 def pareto(rows: list[dict], path: Path) -> str:
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 4), dpi=100)
-    for arch, marker in (("vlsi", "o"), ("vlsi-texel", "s"), ("mmx", "^"), ("mmx16", "v")):
+    markers = "os^v<>Dph*"
+    archs = list(dict.fromkeys(r["arch"] for r in rows))  # every architecture swept, in sweep order
+    for arch, marker in zip(archs, markers):
         pts = [(r["bits"], r["hemisphere"]["max_abs"]) for r in rows if r["arch"] == arch and r["hemisphere"]]
         if pts:
             ax.scatter(*zip(*pts), marker=marker, label=arch, s=22)

@@ -94,7 +94,7 @@ def sweep_configs(quick: bool) -> list[rtl_model.DatapathConfig]:
                                              term_fmt=rtl_model.Format.s(4, tf), coef_fmt=rtl_model.Format.s(13, cf)))
             except ConfigError:
                 pass
-    configs += [rtl_model.preset("mmx"), rtl_model.preset("mmx16")]
+    configs += [rtl_model.preset("mmx"), rtl_model.preset("mmx-wide"), rtl_model.preset("mmx16")]
     unique, seen = [], set()
     for c in configs:  # the grid repeats some one-at-a-time configs: keep the first name
         if c.config_hash() not in seen:
@@ -300,8 +300,7 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
                 cfg = next(c for c in configs if c.name == best["name"])
                 best = {"name": best["name"], "bits": best["bits"], "max_abs": best[part]["max_abs"],
                         "rms": best[part]["rms"], "config": cfg.as_dict(),
-                        "wires": [dataclasses.asdict(w) | {"fmt": str(w.fmt) if w.fmt else None}
-                                  for w in rtl_model.wire_table(cfg)]}
+                        "wires": [w.as_dict() for w in rtl_model.wire_table(cfg)]}
             results["cheapest"][part] = best
         results["pareto_plot"] = _plots.pareto(results["sweep"], tmp / "pareto.png")
         sizes = bench_sizes or ([256, 1024] if quick else [256, 1024, 4096])

@@ -1,22 +1,29 @@
 """rtl_model: the bit-accurate fixed-point PTM evaluation datapaths.
 
-Number formats and requantise, SIMD instruction semantics, `DatapathConfig`
-and presets, the stage-by-stage numpy model, the naive scalar oracle and the
-error bounds (docs/datapath.md is the design). Imports `ptm` and numpy only.
+Number formats and requantise, exact float-to-fixed conversion, SIMD
+instruction semantics, `DatapathConfig` and presets, one module per
+architecture (`rtl_model.arch`), the naive scalar oracle and the error bounds
+(docs/datapath.md is the design). Imports `ptm` and numpy only.
 """
 
 from ._bound import ErrorBound, error_bound
 from ._config import ARCHS, PRESETS, DatapathConfig, apply_settings, preset, preset_names
-from ._datapath import Evaluation, FrameConstants, evaluate, frame_constants, quantise_light, run, scale_register
-from ._stats import HIST_HALF, ErrorStats, error_stats
-from ._wires import Wire, datapath_bits, wire_table
+from ._evaluation import Evaluation, FrameConstants, TexelRegisters
 from ._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise
+from ._run import evaluate, frame_constants, prepare, run
+from ._stats import HIST_HALF, ErrorStats, error_stats
+from ._wires import Wire, datapath_bits, wire_formats, wire_table
+from .arch import ARCHITECTURES, Architecture, architecture
+from .arch.vlsi_texel import quantise_light, scale_register
 
 __all__ = [
     "ErrorBound", "error_bound",
     "ARCHS", "PRESETS", "DatapathConfig", "apply_settings", "preset", "preset_names",
-    "Evaluation", "FrameConstants", "evaluate", "frame_constants", "quantise_light", "run", "scale_register",
-    "HIST_HALF", "ErrorStats", "error_stats",
-    "Wire", "datapath_bits", "wire_table",
+    "Evaluation", "FrameConstants", "TexelRegisters",
     "HOST_BITS", "ConfigError", "Format", "Overflow", "Rounding", "requantise",
+    "evaluate", "frame_constants", "prepare", "run",
+    "HIST_HALF", "ErrorStats", "error_stats",
+    "Wire", "datapath_bits", "wire_formats", "wire_table",
+    "ARCHITECTURES", "Architecture", "architecture",
+    "quantise_light", "scale_register",
 ]

@@ -14,17 +14,13 @@ import enum
 
 import numpy as np
 
-from ptm import PtmError
+from ._errors import ConfigError
 
 __all__ = ["Rounding", "Overflow", "Format", "requantise", "HOST_BITS", "ConfigError"]
 
 #: Widest wire the numpy model carries: products of two such values are not
 #: formed, and sums of up to 8 stay inside int64.
 HOST_BITS = 60
-
-
-class ConfigError(PtmError):
-    """An invalid format or datapath configuration; the message names the bad value."""
 
 
 def _parse_mode(cls, v, what: str):

@@ -19,7 +19,7 @@ import numpy as np
 __all__ = [
     "s8", "s16", "s32", "u16", "sat_s8", "sat_s16", "sat_u8",
     "paddw", "paddsw", "paddusw", "psubw", "psubsw", "paddd", "psubd",
-    "pmullw", "pmulhw", "pmulhuw", "pmulhrsw", "pmaddwd", "pmaddubsw",
+    "pmullw", "pmulhw", "pmulhuw", "pmulhrsw", "pmaddwd", "pmaddubsw", "pmaxsw", "pavgw",
     "psraw", "psrad", "psrlw", "psllw", "packssdw", "packsswb", "packuswb", "punpcklbw", "punpckhbw",
     "words_from_bytes", "bytes_from_words", "to_register", "from_register",
 ]
@@ -126,6 +126,17 @@ def pmaddubsw(a_u8, b_s8):
     """PMADDUBSW: unsigned bytes of a times signed bytes of b, pairs added with s16 saturation."""
     p = _i64(a_u8) * _i64(b_s8)
     return sat_s16(p[..., 0::2] + p[..., 1::2])
+
+
+# -- SSE's integer additions to MMX (Pentium III) -----------------------------------
+def pmaxsw(a, b):
+    """PMAXSW: signed 16-bit maximum."""
+    return np.maximum(s16(a), s16(b))
+
+
+def pavgw(a, b):
+    """PAVGW: unsigned 16-bit average rounded up, (a + b + 1) >> 1 on the u16 patterns."""
+    return s16((u16(a) + u16(b) + 1) >> 1)
 
 
 # -- shifts (count saturates at the lane width, as MMX does) -------------------------

@@ -1,101 +1,95 @@
-"""The wire table of a config: docs/datapath.md's tables, derived from the fields."""
+"""Wires: docs/datapath.md's tables as data, one `Wire` per stage of an architecture.
+
+Every width, signedness and fraction in the model, the fast path, the kernels'
+``-D`` options, the golden manifest and the bound comes from an architecture's
+wire table: nothing types a width twice. A wire whose binary point moves with
+the frame's weight shift F (``shifted``) gets its concrete `Format` per frame
+from `Wire.format`.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 
-from ._config import DatapathConfig
 from ._formats import Format
 
-__all__ = ["Wire", "wire_table", "datapath_bits"]
+__all__ = ["Wire", "wire", "wire_table", "wire_formats", "datapath_bits"]
 
 
 @dataclasses.dataclass(frozen=True)
 class Wire:
-    """One stage's wire. ``fmt`` is None where the fraction depends on the frame's shift F
-    (then ``text`` gives it symbolically); ``lanes`` is how many values per texel."""
+    """One stage's wire (or register): ``bits`` wide, ``signed`` or not.
+
+    ``frac`` is its fraction bits, or with ``shifted`` the offset from the
+    frame's shift F (fraction ``F + frac``). ``when`` says how often it
+    changes: ``"frame"`` (a frame register), ``"ptm"`` (per PTM) or ``"texel"``.
+    ``lanes`` values per texel and polynomial; ``lrgb_only`` marks the colour
+    stages, which RGB PTMs do not have. ``rounding`` and ``overflow`` are the
+    narrowing that produces the wire, in words; ``note`` a range remark.
+    """
 
     stage: str
-    when: str  # "frame", "ptm" or "texel"
+    when: str
     bits: int
     signed: bool
-    text: str
-    rounding: str
-    overflow: str
+    frac: int
+    rounding: str = "-"
+    overflow: str = "-"
     lanes: int = 1
-    fmt: Format | None = None
+    shifted: bool = False
+    lrgb_only: bool = False
+    note: str = ""
+
+    def format(self, shift: int | None = None) -> Format:
+        """The concrete format; a ``shifted`` wire needs the frame's shift."""
+        if not self.shifted:
+            return Format(self.bits, self.frac, self.signed)
+        if shift is None:
+            raise ValueError(f"wire {self.stage}'s binary point moves with the frame's shift: give the shift")
+        return Format(self.bits, shift + self.frac, self.signed)
+
+    def as_dict(self) -> dict:
+        """Machine-readable: every field, and ``text`` (``frac`` is an offset from F when ``shifted``)."""
+        return dict(dataclasses.asdict(self), text=self.text)
+
+    @property
+    def fmt(self) -> Format | None:
+        """The format when it does not depend on the frame, else None."""
+        return None if self.shifted else self.format()
+
+    @property
+    def text(self) -> str:
+        s = "s" if self.signed else "u"
+        if not self.shifted:
+            body = str(self.format())
+        else:
+            f = "F" if self.frac == 0 else f"(F{self.frac:+d})"
+            int_bits = self.bits - self.frac
+            body = f"{s}({int_bits}-F).{f}"
+        return f"{body} {self.note}".strip()
 
 
-def _w(stage, when, fmt_or_bits, signed=None, text=None, rounding="-", overflow="-", lanes=1):
-    if isinstance(fmt_or_bits, Format):
-        f = fmt_or_bits
-        return Wire(stage, when, f.bits, f.signed, text or str(f), rounding, overflow, lanes, f)
-    return Wire(stage, when, fmt_or_bits, signed, text, rounding, overflow, lanes, None)
+def wire(stage: str, when: str, fmt: Format | None = None, *, bits: int | None = None, signed: bool | None = None,
+         frac_from_shift: int | None = None, **kw) -> Wire:
+    """A wire from a concrete `Format`, or (``bits``, ``signed``, ``frac_from_shift``) for one
+    whose fraction is ``F + frac_from_shift``."""
+    if fmt is not None:
+        return Wire(stage, when, fmt.bits, fmt.signed, fmt.frac_bits, **kw)
+    return Wire(stage, when, bits, signed, frac_from_shift, shifted=True, **kw)
 
 
-def wire_table(cfg: DatapathConfig) -> list[Wire]:
-    """Every wire of ``cfg`` in datapath order."""
-    a = cfg.arch
-    if a == "mmx":
-        rnd = "RND (folded into K)" if cfg.lum_round.name == "RND" else "TRN"
-        return [
-            _w("weights", "frame", 16, True, "s(16-F).F", "RND", "SAT", 6),
-            _w("bias_constant", "frame", 32, True, "s32, frac F", "exact", "refused if it does not fit"),
-            _w("coeff_words", "texel", Format.u(16), text="u16 (0..255)", rounding="PUNPCKLBW", lanes=6),
-            _w("madd_pairs", "texel", 32, True, "s32, frac F", "exact (PMADDWD)", "cannot", 3),
-            _w("acc", "texel", 32, True, "s32, frac F", "exact (PADDD)", "cannot"),
-            _w("lum_acc", "texel", 32, True, "s32, frac F", "exact (PSUBD)", "cannot"),
-            _w("lum32", "texel", Format.s(32), text="s32.0", rounding=f"PSRAD F: {rnd}"),
-            _w("lum16", "texel", Format.s(16), rounding="PACKSSDW", overflow="SAT"),
-            _w("lum8", "texel", Format.u(8), rounding="PACKUSWB", overflow="SAT (L > 255 lost)"),
-            _w("color_product", "texel", Format.u(16), rounding="exact (PMULLW)", overflow="cannot", lanes=3),
-            _w("color_shifted", "texel", Format.u(16), rounding="TRN (PSRLW 8: /256)", lanes=3),
-            _w("out", "texel", Format.u(8), rounding="PACKUSWB", overflow="cannot", lanes=3),
-        ]
-    if a == "mmx16":
-        rnd = "RND (+2^(F-10) before the shift)" if cfg.lum_round.name == "RND" else "TRN"
-        return [
-            _w("weights", "frame", 16, True, "s(16-F).F", "RND", "SAT", 6),
-            _w("coeff_words", "texel", Format.u(16), text="u16 (0..255)", rounding="PUNPCKLBW", lanes=6),
-            _w("coeff_centred", "texel", Format.s(16), text="s16 (-255..255)", rounding="exact (PSUBW bias)", lanes=6),
-            _w("coeff_shifted", "texel", Format.s(16), text="s16 (x128)", rounding="exact (PSLLW 7)", lanes=6),
-            _w("terms", "texel", 16, True, "s16, frac F-9", "TRN (PMULHW)", "cannot", 6),
-            _w("acc", "texel", 16, True, "s16, frac F-9", "exact (PADDSW)", "SAT"),
-            _w("lum16", "texel", Format.s(16), text="s16.0", rounding=f"PSRAW F-9: {rnd}"),
-            _w("lum8", "texel", Format.u(8), rounding="PACKUSWB", overflow="SAT (L > 255 lost)"),
-            _w("color_product", "texel", Format.u(16), rounding="exact (PMULLW)", overflow="cannot", lanes=3),
-            _w("color_shifted", "texel", Format.u(16), rounding="TRN (PSRLW 8: /256)", lanes=3),
-            _w("out", "texel", Format.u(8), rounding="PACKUSWB", overflow="cannot", lanes=3),
-        ]
-    out_stage = [
-        _w("lum", "texel", cfg.lum_fmt, rounding=cfg.lum_round.name, overflow=cfg.lum_overflow.name),
-        _w("color_product", "texel", cfg.color_product_fmt, rounding="exact", overflow="cannot", lanes=3),
-        _w("out", "texel", Format.u(8), rounding=f"{cfg.color_norm} {cfg.color_round.name}", overflow="SAT", lanes=3),
-    ]
-    if a == "vlsi":
-        wb, pw = cfg.weight_bits, cfg.product_width
-        drop = wb + 8 - pw
-        frac = "F" if drop == 0 else f"F-{drop}"
-        return [
-            _w("weights", "frame", wb, True, f"s({wb}-F).F", cfg.weight_round.name, "SAT", 6),
-            _w("bias_constant", "frame", wb + 11 - drop, True, f"s{wb + 11 - drop}, frac {frac}",
-               "exact" if drop == 0 else "RND", "cannot"),
-            _w("products", "texel", pw, True, f"s{pw}, frac {frac}",
-               "exact" if drop == 0 else cfg.product_round.name, "cannot", 6),
-            _w("acc", "texel", cfg.acc_width, True, f"s{cfg.acc_width}, frac {frac}", "exact", cfg.acc_overflow.name),
-        ] + out_stage
-    return [
-        _w("light", "texel", cfg.light_fmt, rounding="RND", overflow="SAT", lanes=2),
-        _w("scale", "ptm", cfg.scale_fmt, rounding="RND", overflow="refused if it does not fit", lanes=6),
-        _w("terms", "texel", cfg.term_fmt, rounding=cfg.term_round.name, overflow="SAT", lanes=6),
-        _w("coeff_centred", "texel", Format.s(10), text="s10.0 (-255..255)", rounding="exact", lanes=6),
-        _w("coeffs", "texel", cfg.coef_fmt, rounding=cfg.coef_round.name, overflow="SAT", lanes=6),
-        _w("products", "texel", cfg.product_fmt, rounding=cfg.product_round.name, overflow="SAT", lanes=6),
-        _w("acc", "texel", Format(cfg.acc_width, cfg.product_fmt.frac_bits, True), rounding="exact",
-           overflow=cfg.acc_overflow.name),
-    ] + out_stage
+def wire_table(cfg) -> list[Wire]:
+    """Every wire of ``cfg`` in datapath order (its architecture's table)."""
+    from .arch import architecture
+
+    return architecture(cfg).wires(cfg)
 
 
-def datapath_bits(cfg: DatapathConfig) -> int:
+def wire_formats(cfg, shift: int | None = None) -> dict[str, Format]:
+    """Each stage's concrete format for a frame with weight shift ``shift``."""
+    return {w.stage: w.format(shift) for w in wire_table(cfg) if shift is not None or not w.shifted}
+
+
+def datapath_bits(cfg) -> int:
     """Total width of the per-texel wires (bits x lanes): the hardware cost a sweep trades against error."""
     return sum(w.bits * w.lanes for w in wire_table(cfg) if w.when == "texel")

@@ -7,6 +7,7 @@ import pytest
 from PIL import Image
 
 import ptm
+import rtl_model
 from ptmsim.cli import main
 
 
@@ -127,10 +128,10 @@ def test_report_quick(tmp_path):
 def test_datapath_list_and_show(capsys):
     assert main(["datapath", "list"]) == 0
     out = capsys.readouterr().out
-    assert all(name in out for name in ("mmx", "mmx16", "vlsi", "vlsi-texel"))
+    assert all(name in out for name in rtl_model.PRESETS)
     assert main(["datapath", "show", "vlsi", "--set", "acc_bits=30", "--set", "lum_frac_bits=2"]) == 0
     out = capsys.readouterr().out
-    assert "s30, frac F" in out and "u9.2" in out and "error bound" in out and "LSB" in out
+    assert "s(30-F).F" in out and "u9.2" in out and "error bound" in out and "LSB" in out
 
 
 def test_datapath_show_bad_setting_exits_1(capsys):
@@ -159,7 +160,7 @@ def test_bench_json_has_every_engine_and_size(capsys):
     assert main(["bench", "--sizes", "8", "16", "--seconds", "0.001", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     engines = {f["engine"] for f in doc["figures"]}
-    presets = ("mmx", "mmx16", "vlsi", "vlsi-texel")
+    presets = tuple(rtl_model.PRESETS)
     assert engines == ({"numpy float64 reference", "opencl roofline probe", "opencl roofline probe (light maps)",
                         "opencl mmx with event counters", "opencl float32"}
                        | {f"numpy model {n}" for n in presets} | {f"opencl {n}" for n in presets})

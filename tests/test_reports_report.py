@@ -15,7 +15,7 @@ def test_sweep_configs_are_valid_and_distinct():
     configs = reports.sweep_configs(quick=False)
     hashes = [c.config_hash() for c in configs]
     assert len(hashes) == len(set(hashes)) > 30
-    assert {c.arch for c in configs} == {"vlsi", "vlsi-texel", "mmx", "mmx16"}
+    assert {c.arch for c in configs} == set(rtl_model.ARCHITECTURES)  # every architecture is swept
     assert all(rtl_model.datapath_bits(c) > 0 for c in configs)
 
 

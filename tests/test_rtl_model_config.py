@@ -13,17 +13,19 @@ from tests.helpers import random_ptm
 
 
 def test_presets_and_names():
-    assert set(rtl_model.PRESETS) == {"mmx", "mmx16", "vlsi", "vlsi-texel"}
+    assert set(rtl_model.PRESETS) == {"mmx", "mmx-wide", "mmx16", "vlsi", "vlsi-texel"}
+    assert set(rtl_model.PRESETS) == set(rtl_model.ARCHITECTURES)  # one preset per architecture module
     for name, text in rtl_model.preset_names():
         assert rtl_model.preset(name).name == name and text
-    with pytest.raises(ConfigError, match="mmx, mmx16"):
+    with pytest.raises(ConfigError, match="mmx, mmx-wide, mmx16, vlsi, vlsi-texel"):
         rtl_model.preset("sse")
 
 
 def test_sweep_is_dataclasses_replace():
     base = rtl_model.preset("vlsi")
     cfg = dataclasses.replace(base, acc_bits=30, lum_round=Rounding.RND_CONV)
-    assert cfg.acc_width == 30 and base.acc_width == 28
+    acc = [next(w for w in rtl_model.wire_table(c) if w.stage == "acc").bits for c in (cfg, base)]
+    assert acc == [30, 28]  # the default: 24-bit products + 4
     assert cfg.config_hash() != base.config_hash()
     assert dataclasses.replace(base, name="x").config_hash() == base.config_hash()
 
@@ -38,6 +40,7 @@ def test_sweep_is_dataclasses_replace():
     ("vlsi", ["acc_bits"], "field=value"),
     ("mmx", ["acc_bits=24"], "cannot be changed in the mmx datapath"),
     ("mmx", ["weight_shift=31"], "below its lane width"),
+    ("mmx-wide", ["lum_int_bits=9"], "cannot be changed in the mmx-wide datapath"),
     ("mmx16", ["weight_shift=8"], "9..24"),
     ("mmx", ["lum_round=RND_CONV"], "floors"),
     ("vlsi-texel", ["light_fmt=s1.14"], r"cover \+-1"),
@@ -66,11 +69,9 @@ def test_wire_table_names_and_widths_match_the_trace(name, kind):
                                                                  scale=np.array([2.0, 2, 1.5, 3, 0.25, 2]))
     _, ev = rtl_model.evaluate(p, (0.4, -0.9), cfg, trace=True)
     wires = {w.stage: w for w in rtl_model.wire_table(cfg)}
-    frame = {"weights"} | ({"bias_constant"} if cfg.arch != "mmx16" else set())  # mmx16 subtracts bias per texel
+    frame = {w.stage for w in wires.values() if w.when == "frame"}
     traced = set(ev.stages) | (frame if ev.frame else set())
-    expected = set(wires)
-    if kind == "RGB":
-        expected -= {"color_product", "color_shifted"}
+    expected = set(wires) - ({w.stage for w in wires.values() if w.lrgb_only} if kind == "RGB" else set())
     assert traced == expected
     for stage, value in ev.stages.items():
         fmt = ev.formats[stage]
@@ -78,5 +79,6 @@ def test_wire_table_names_and_widths_match_the_trace(name, kind):
         assert (fmt.bits, fmt.signed) == (w.bits, w.signed), stage
         assert fmt.contains(value), (stage, value.min(), value.max(), fmt)
     if ev.frame:
-        wf = wires["weights"]
-        assert all(-(1 << (wf.bits - 1)) <= v < (1 << (wf.bits - 1)) for v in ev.frame.weights)
+        for stage in frame:  # every frame register fits its wire at this frame's shift
+            values = np.atleast_1d(ev.frame.register(stage))
+            assert wires[stage].format(ev.frame.shift).contains(values), stage

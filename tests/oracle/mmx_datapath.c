@@ -1,12 +1,16 @@
 /* The mmx and mmx16 datapaths of docs/datapath.md, written with the real
  * MMX/SSE intrinsics, for checking rtl_model's per-texel stages bit for bit.
  *
- * Usage: mmx_datapath mmx|mmx16 < input > output
+ * Usage: mmx_datapath mmx|mmx-wide|mmx16 < input > output
  * Input: one header of 16 little-endian int64: W0..W5, K, F, bias0..bias5,
  * half (mmx16's rounding constant), 0. Then one 16-byte record per texel:
  * c0..c5, R, G, B, 7 bytes of padding.
- * Output: per texel 8 int64: acc, lum_acc (mmx) or 0, lum32 (mmx) or lum16,
- * lum16, lum8, out R, out G, out B.
+ * Output: per texel 11 int64: acc, lum_acc (mmx, mmx-wide) or 0, lum32 (mmx,
+ * mmx-wide) or lum16, lum16, lum8 (mmx, mmx16) or lum_pos (mmx-wide), out R,
+ * out G, out B, color_product R, G, B.
+ *
+ * mmx-wide uses SSE's integer additions to MMX (a Pentium III has them):
+ * PMAXSW, PMULHUW, PAVGW.
  */
 #include <mmintrin.h>
 #include <xmmintrin.h>
@@ -22,11 +26,12 @@ static uint64_t words(int64_t a, int64_t b, int64_t c, int64_t d) {
 }
 
 int main(int argc, char **argv) {
-    if (argc != 2 || (strcmp(argv[1], "mmx") && strcmp(argv[1], "mmx16"))) {
-        fprintf(stderr, "usage: mmx_datapath mmx|mmx16\n");
+    if (argc != 2 || (strcmp(argv[1], "mmx") && strcmp(argv[1], "mmx16") && strcmp(argv[1], "mmx-wide"))) {
+        fprintf(stderr, "usage: mmx_datapath mmx|mmx-wide|mmx16\n");
         return 2;
     }
     int is16 = strcmp(argv[1], "mmx16") == 0;
+    int wide = strcmp(argv[1], "mmx-wide") == 0;
     int64_t h[16];
     if (fread(h, sizeof h[0], 16, stdin) != 16) return 3;
     __m64 zero = _mm_setzero_si64();
@@ -43,7 +48,7 @@ int main(int argc, char **argv) {
         for (int i = 0; i < 3; i++) rgb |= (uint64_t)rec[6 + i] << (8 * i);
         __m64 reg = m(cb);
         __m64 lo = _mm_unpacklo_pi8(reg, zero), hi = _mm_unpackhi_pi8(reg, zero);
-        int64_t out[8] = {0};
+        int64_t out[11] = {0};
         __m64 l16;
         if (!is16) {
             __m64 s = _mm_add_pi32(_mm_madd_pi16(lo, wlo), _mm_madd_pi16(hi, whi));
@@ -65,16 +70,31 @@ int main(int argc, char **argv) {
             out[0] = (int16_t)(uint16_t)u(acc);
             out[2] = (int16_t)(uint16_t)u(l16);
         }
-        __m64 lb = _mm_shuffle_pi16(l16, 0);          /* lane 0 to every lane */
-        __m64 l8 = _mm_packs_pu16(lb, lb);            /* L clamped to 0..255 */
-        __m64 lw = _mm_unpacklo_pi8(l8, zero);
-        __m64 prod = _mm_mullo_pi16(_mm_unpacklo_pi8(m(rgb), zero), lw);
-        __m64 px = _mm_packs_pu16(_mm_srli_pi16(prod, 8), zero);
-        uint64_t pv = u(px);
+        /* L to every lane the MMX way: PUNPCKLWD, PUNPCKLDQ. */
+        __m64 l2 = _mm_unpacklo_pi16(l16, l16);
+        __m64 lb = _mm_unpacklo_pi32(l2, l2);
+        __m64 px, prod;
         out[3] = (int16_t)(uint16_t)u(l16);
-        out[4] = (uint8_t)u(l8);
-        for (int i = 0; i < 3; i++) out[5 + i] = (pv >> (8 * i)) & 0xFF;
-        fwrite(out, sizeof out[0], 8, stdout);
+        if (!wide) {
+            __m64 l8 = _mm_packs_pu16(lb, lb);            /* L clamped to 0..255 */
+            __m64 lw = _mm_unpacklo_pi8(l8, zero);
+            prod = _mm_mullo_pi16(_mm_unpacklo_pi8(m(rgb), zero), lw);
+            px = _mm_packs_pu16(_mm_srli_pi16(prod, 8), zero);
+            out[4] = (uint8_t)u(l8);
+        } else {
+            __m64 lpos = _mm_max_pi16(lb, zero);          /* PMAXSW */
+            __m64 lx2 = _mm_slli_pi16(lpos, 1);           /* PSLLW 1 */
+            __m64 rw = _mm_unpacklo_pi8(m(rgb), m(rgb));  /* R x 257 */
+            prod = _mm_mulhi_pu16(rw, lx2);               /* PMULHUW */
+            px = _mm_packs_pu16(_mm_avg_pu16(prod, zero), zero); /* PAVGW, PACKUSWB */
+            out[4] = (int16_t)(uint16_t)u(lpos);
+        }
+        uint64_t pv = u(px), cv = u(prod);
+        for (int i = 0; i < 3; i++) {
+            out[5 + i] = (pv >> (8 * i)) & 0xFF;
+            out[8 + i] = (cv >> (16 * i)) & 0xFFFF;
+        }
+        fwrite(out, sizeof out[0], 11, stdout);
     }
     _mm_empty();
     return 0;

@@ -1,0 +1,28 @@
+/* mmx16 (docs/datapath.md): PSUBW bias, PSLLW 7, PMULHW, PADDSW in MMX register order,
+ * PSRAW; then mmx's clamp and colour stage. */
+#include "mmx_colour.h"
+typedef int lum_t;    /* the luminance wire as luminance() returns it */
+typedef int colour_t; /* what colour() multiplies by */
+#define TEXEL_LIGHT 0
+
+/* PSUBW bias, PSLLW 7: the centred coefficient times 128 as an s16 lane. */
+#define MMX16_LANE(cb, b) ((int)(short)(ushort)(((uint)(ushort)((int)(cb) - (int)(b))) << 7))
+inline int luminance(COEFS, FRAME_ARGS, int *ev) {
+    int t0 = (MMX16_LANE(C(0), fb.s0) * (int)fa.s0) >> 16, t1 = (MMX16_LANE(C(1), fb.s1) * (int)fa.s1) >> 16;
+    int t2 = (MMX16_LANE(C(2), fb.s2) * (int)fa.s2) >> 16, t3 = (MMX16_LANE(C(3), fb.s3) * (int)fa.s3) >> 16;
+    int t4 = (MMX16_LANE(C(4), fb.s4) * (int)fa.s4) >> 16, t5 = (MMX16_LANE(C(5), fb.s5) * (int)fa.s5) >> 16;
+    int a0 = sat16(t0 + t4), a1 = sat16(t1 + t5);
+    int b0 = sat16(a0 + t2), b1 = sat16(a1 + t3);
+    int s = sat16(b0 + b1);
+    int acc = sat16(s + (int)fb.s6);
+    EVENT(EV_ACC, (a0 != t0 + t4) + (a1 != t1 + t5) + (b0 != a0 + t2) + (b1 != a1 + t3) + (s != b0 + b1)
+                  + (acc != s + (int)fb.s6));
+    int lum16 = acc >> ((int)fa.s7 - 9);
+    int lum8 = CLAMP(lum16, 0, 255);
+    EVENT(EV_LUM8, lum8 != lum16);
+    return lum8;
+}
+inline int colour_lum(int lum8, int *ev) { return lum8; }
+inline uchar colour(int lum8, uchar r, int *ev) { return mmx_colour(lum8, r); }
+inline uchar channel_out(int lum8, int *ev) { return (uchar)lum8; }
+#define LUMINANCE_AT(p) luminance((p), n, fa, fb, fc, ev)

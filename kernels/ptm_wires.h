@@ -1,0 +1,90 @@
+/* What every PTM datapath kernel shares: rounding and overflow codes, the frame
+ * arguments, event counting, and the wire operations (requantise and fit).
+ *
+ * A datapath is chosen and sized at build time by -D options that kernels/_build.py
+ * derives from a DatapathConfig through its architecture module (rtl_model.arch):
+ *   ARCH_HEADER     the architecture's header (arch_mmx.h, ...), included by ptm_datapath.h
+ *   PTM_RGB         1 for RGB PTMs (three polynomials, no colour multiply)
+ *   EV_<STAGE>, EV_LEN  overflow event counters
+ *   widths, fraction bits, *_ROUND and *_OVF of each wire (the architecture's kernel_defines)
+ * Frame constants (weights, shift, bias constant) arrive per launch as three
+ * long8 arguments (FRAME_ARGS below).
+ *
+ * Overflow events: built with -DCOUNT_EVENTS=1, each work-item counts its
+ * texel's events privately (EVENT), the work-group adds them in local memory
+ * and one work-item adds the group's total to the global counters. Without
+ * it EVENT expands to nothing: the image path pays nothing for counting.
+ *
+ * clamp(), min() and max() are avoided: PoCL does not inline or vectorise
+ * them, which measured 5x slower than the ternary CLAMP below.
+ *
+ * Shifts: OpenCL takes a shift count modulo the width, so every count here
+ * is kept in 0..62 by the config validation; rq_shift handles s <= 0.
+ */
+#pragma OPENCL FP_CONTRACT OFF
+#ifdef cl_khr_fp64
+#pragma OPENCL EXTENSION cl_khr_fp64 : enable
+#endif
+
+#define TRN 0
+#define TRN_ZERO 1
+#define RND 2
+#define RND_CONV 3
+#define WRAP 0
+#define SAT 1
+
+/* Frame constants arrive as three long8 kernel arguments (measured: reading them
+ * from a __constant array per work-item ran 4x slower):
+ *   fa = W0..W5, K (bias constant), F (weight shift)
+ *   fb = bias0..bias5, mmx16's rounding constant, 0
+ *   fc = the texel datapath's scale register scale_q0..5, 0, 0
+ * A texel's coefficients are read in place, c(k) = p[k * n] (the PTM's planes
+ * at this texel): private arrays defeat PoCL's vectoriser (measured 4x
+ * slower), and so does gathering them into a uchar8. */
+#define COEFS __global const uchar *p, const int n
+#define C(k) ((int)p[(k) * n])
+#define FRAME_ARGS const long8 fa, const long8 fb, const long8 fc
+
+/* Overflow event counters: EV_<STAGE> (one per stage the architecture counts on the
+ * device, named as rtl_model names the stage) and EV_LEN come from the host as -D
+ * options, from the architecture's event_stages. */
+
+#if COUNT_EVENTS
+#define EVENT(stage, count) (ev[stage] += (count))
+#else
+#define EVENT(stage, count) ((void)0)
+#endif
+#define CLAMP(x, lo, hi) ((x) < (lo) ? (lo) : ((x) > (hi) ? (hi) : (x)))
+
+/* x / 2^s rounded by mode; s <= 0 is an exact left shift. Fit x into a
+ * bits-wide wire, wrapping or saturating, and count an overflow. Defined for
+ * long (rq_shift, fit) and for int (rq_shift32, fit32): AVX2 has no 64-bit
+ * arithmetic shift or multiply, so 32-bit wires are used where widths allow
+ * (the colour stage, COLOR_INT). */
+#define DEFINE_WIRE_OPS(T, ONE, RQ, FIT)                                                   \
+    inline T RQ(T x, int s, int mode) {                                                   \
+        if (s <= 0) return x << (-s); /* s and mode are build-time constants */           \
+        T q = x >> s; /* arithmetic: floor */                                             \
+        T r = x - (q << s);                                                               \
+        T halfway = ONE << (s - 1);                                                       \
+        T up = mode == TRN ? 0 : mode == TRN_ZERO ? (x < 0 && r != 0)                     \
+             : mode == RND ? (r >= halfway) : (r > halfway || (r == halfway && (q & 1)));   \
+        return q + up;                                                                    \
+    }                                                                                     \
+    /* Branch-free (selects only): PoCL stops vectorising once a kernel has many         \
+     * early returns (measured 10x slower for vlsi-texel). */                             \
+    inline T FIT(T x, int bits, int is_signed, int ovf, int *ev, int stage) {            \
+        T lo = is_signed ? -(ONE << (bits - 1)) : 0;                                      \
+        T hi = is_signed ? (ONE << (bits - 1)) - 1 : (ONE << bits) - 1;                   \
+        T m = x & ((ONE << bits) - 1);                                                    \
+        T wrapped = (is_signed && m > hi) ? m - (ONE << bits) : m;                        \
+        T sat = x < lo ? lo : (x > hi ? hi : x);                                          \
+        T y = ovf == SAT ? sat : wrapped;                                                 \
+        EVENT(stage, y != x);                                                             \
+        return y;                                                                         \
+    }
+DEFINE_WIRE_OPS(long, 1L, rq_shift, fit)
+DEFINE_WIRE_OPS(int, 1, rq_shift32, fit32)
+
+inline int sat16(int x) { return CLAMP(x, -32768, 32767); }
+

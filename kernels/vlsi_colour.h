@@ -1,0 +1,35 @@
+/* The colour stage vlsi and vlsi-texel share: RGB x L, then /255 exactly (or >> 8), rounded
+ * and saturated to a byte; for RGB PTMs, L itself rounded to a byte. */
+
+/* The colour product and its /255 in 32 bits when they fit (COLOR_INT, set by the host):
+ * a division by the constant 255 << LUM_FRAC then compiles to a vector multiply, where
+ * a 64-bit division runs scalar (measured 12x slower for vlsi-texel). */
+#if COLOR_INT
+typedef int cw;
+#define CRQ rq_shift32
+#define CFIT fit32
+#else
+typedef long cw;
+#define CRQ rq_shift
+#define CFIT fit
+#endif
+inline uchar colour(long lum, uchar r, int *ev) {
+    cw p = (cw)r * (cw)lum;
+#if COLOR_DIV255
+    const cw d = (cw)255 << LUM_FRAC;
+    cw q = p / d, rem = p - q * d;
+#if COLOR_ROUND == RND
+    q += (2 * rem >= d);
+#elif COLOR_ROUND == RND_CONV
+    q += (2 * rem > d || (2 * rem == d && (q & 1)));
+#endif
+    EVENT(EV_OUT, q > 255);
+    q = q > 255 ? 255 : q;
+    return (uchar)q;
+#else
+    return (uchar)CFIT(CRQ(p, LUM_FRAC + 8, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
+#endif
+}
+inline uchar channel_out(long lum, int *ev) {
+    return (uchar)fit(rq_shift(lum, LUM_FRAC, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
+}

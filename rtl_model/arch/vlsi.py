@@ -1,0 +1,286 @@
+"""`vlsi`: a frame-light hardware datapath with every wire a field (docs/datapath.md, "vlsi").
+
+Also holds what `vlsi-texel` shares with it: the luminance and colour wires
+(`output_wires`), the colour stage (`output_stage`, `fast_output`), their
+bound (`output_error`) and their golden thresholds (`output_thresholds`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._errors import ConfigError
+from .._evaluation import Evaluation, FrameConstants
+from .._exact import fits, round_dyadic
+from .._fast import run_tables
+from .._formats import Format, Overflow, Rounding, requantise
+from .._wires import Wire, wire
+from ._base import (OVERFLOW_CODE, ROUND_CODE, FrameArchitecture, OutputError, need, span, step, weight_errors,
+                    weight_targets)
+
+__all__ = ["Vlsi", "VLSI", "output_wires", "output_stage", "fast_output", "output_error", "output_thresholds",
+           "output_defines", "validate_output", "divide_255"]
+
+U8 = Format.u(8)
+COLOR_NORMS = ("div255", "shift8")
+
+
+# ---------------------------------------------------------------------------
+# the luminance and colour wires vlsi and vlsi-texel share
+# ---------------------------------------------------------------------------
+def validate_output(cfg) -> None:
+    need(isinstance(cfg.lum_int_bits, int) and 1 <= cfg.lum_int_bits <= 24,
+         f"lum_int_bits {cfg.lum_int_bits} is outside 1..24")
+    need(isinstance(cfg.lum_frac_bits, int) and 0 <= cfg.lum_frac_bits <= 24,
+         f"lum_frac_bits {cfg.lum_frac_bits} is outside 0..24")
+    need(cfg.color_norm in COLOR_NORMS, f"color_norm {cfg.color_norm!r} is not one of {', '.join(COLOR_NORMS)}")
+    need(cfg.color_product_fmt.bits <= 52,
+         f"colour product u{8 + cfg.lum_int_bits}.{cfg.lum_frac_bits} is wider than 52 bits")
+
+
+def output_wires(cfg) -> list[Wire]:
+    return [
+        wire("lum", "texel", cfg.lum_fmt, rounding=cfg.lum_round.name, overflow=f"{cfg.lum_overflow.name} (counted)"),
+        wire("color_product", "texel", cfg.color_product_fmt, rounding="exact", overflow="cannot", lanes=3,
+             lrgb_only=True),
+        wire("out", "texel", U8, rounding=f"{cfg.color_norm} {cfg.color_round.name}", overflow="SAT (counted)",
+             lanes=3),
+    ]
+
+
+def divide_255(p: np.ndarray, frac: int, rounding: Rounding) -> np.ndarray:
+    """p / (255 * 2^frac) for p >= 0, rounded exactly with ``rounding``."""
+    d = 255 << frac
+    q, r = np.divmod(p, d)
+    if rounding in (Rounding.TRN, Rounding.TRN_ZERO):
+        return q
+    if rounding is Rounding.RND:
+        return q + (2 * r >= d)
+    return q + ((2 * r > d) | ((2 * r == d) & (q % 2 == 1)))
+
+
+def _colour(cfg, prod: np.ndarray) -> tuple[np.ndarray, int]:
+    pf = cfg.color_product_fmt
+    if cfg.color_norm == "shift8":
+        return requantise(prod, Format(pf.bits, pf.frac_bits + 8, False), U8, cfg.color_round, Overflow.SAT)
+    q = divide_255(prod, cfg.lum_frac_bits, cfg.color_round)
+    out = np.minimum(q, 255)
+    return out, int(np.count_nonzero(q > 255))
+
+
+def output_stage(cfg, lum: np.ndarray, rgb: np.ndarray | None, ev: Evaluation, keep: bool) -> np.ndarray:
+    """lum (raw, lum_fmt) to output bytes: RGB x L normalised, or for RGB PTMs L itself as a byte."""
+    if rgb is None:  # RGB PTM: each channel's luminance is its output
+        out, n = requantise(lum, cfg.lum_fmt, U8, cfg.color_round, Overflow.SAT)
+        ev.record("out", out, n, keep=keep)
+        return out
+    prod = rgb * lum[..., None]
+    ev.record("color_product", prod, keep=keep)
+    out, n = _colour(cfg, prod)
+    ev.record("out", out, n, keep=keep)
+    return out
+
+
+def fast_output(cfg, lum: np.ndarray, rgb_chunk: np.ndarray | None) -> tuple[np.ndarray, int]:
+    """The same on a chunk: lum (k,) or (3k,) for RGB PTMs; returns (k, 3) bytes and the saturations."""
+    if rgb_chunk is None:
+        out, n = requantise(lum, cfg.lum_fmt, U8, cfg.color_round, Overflow.SAT)
+        return out.reshape(-1, 3), n
+    return _colour(cfg, rgb_chunk.astype(np.int64) * lum[:, None])
+
+
+def output_error(cfg, lrgb: bool, r_max: int) -> OutputError:
+    lum_max = float(cfg.lum_fmt.real(cfg.lum_fmt.max_raw))
+    wraps = cfg.lum_overflow is Overflow.WRAP
+    if not lrgb:
+        return OutputError(lum_max, 0.0, step(cfg.color_round) if cfg.lum_frac_bits > 0 else 0.0, wraps)
+    norm = 0.0 if cfg.color_norm == "div255" else r_max * lum_max / (255 * 256)
+    return OutputError(lum_max, norm, step(cfg.color_round), wraps)
+
+
+def output_defines(cfg) -> dict[str, int]:
+    lum = cfg.lum_fmt
+    return dict(LUM_FRAC=lum.frac_bits, LUM_BITS=lum.bits, LUM_ROUND=ROUND_CODE[cfg.lum_round.name],
+                LUM_OVF=OVERFLOW_CODE[cfg.lum_overflow.name], COLOR_DIV255=int(cfg.color_norm == "div255"),
+                COLOR_ROUND=ROUND_CODE[cfg.color_round.name],
+                # 32-bit colour arithmetic when it fits (+ 1: twice the remainder in the /255 rounding)
+                COLOR_INT=int(cfg.color_product_fmt.bits + 1 <= 31))
+
+
+def output_thresholds(cfg, ev: Evaluation) -> dict:
+    st, out = ev.stages, {}
+    acc, fmt = st["acc"], ev.formats["acc"]
+    s = fmt.frac_bits - cfg.lum_frac_bits
+    lum_max = cfg.lum_fmt.max_raw
+    if s > 0:
+        r = acc & ((1 << s) - 1)
+        out["lum rounding tie, LSBs from it"] = (r - (1 << (s - 1)), [-1, 0, 1])
+        pre = acc >> s
+    else:
+        pre = acc << (-s)
+    out["lum saturation at 0"] = (pre, [-1, 0, 1])
+    out["lum saturation at max (L above the wire)"] = (pre, [lum_max - 1, lum_max, lum_max + 1])
+    out["acc saturation"] = (acc, [fmt.max_raw, fmt.min_raw])
+    cp = st["color_product"]
+    lf = cfg.lum_frac_bits
+    if cfg.color_norm == "div255":
+        d = 255 << lf
+        out["colour /255 rounding tie, half-LSBs from it"] = (2 * (cp % d) - d, [-2, -1, 0, 1, 2])
+        out["colour saturation at 255"] = (cp // d, [254, 255, 256])
+    else:
+        sh = lf + 8
+        out["colour >> 8 rounding tie, LSBs from it"] = ((cp & ((1 << sh) - 1)) - (1 << (sh - 1)), [-1, 0, 1])
+        out["colour saturation at 255"] = (cp >> sh, [254, 255, 256])
+    return out
+
+
+# ---------------------------------------------------------------------------
+# vlsi
+# ---------------------------------------------------------------------------
+def product_bits(cfg) -> int:
+    """Bits kept of each u8 x weight product (None: all weight_bits + 8, exact)."""
+    return cfg.weight_bits + 8 if cfg.product_bits is None else cfg.product_bits
+
+
+def acc_bits(cfg) -> int:
+    """The accumulator's width (None: product bits + 4, enough for six products and K)."""
+    return product_bits(cfg) + 4 if cfg.acc_bits is None else cfg.acc_bits
+
+
+class Vlsi(FrameArchitecture):
+    name = "vlsi"
+    description = "frame-light hardware datapath, every wire a field (default L up to 511, exact /255)"
+    fixed: dict = {}
+    free = frozenset({"weight_bits", "weight_shift", "weight_round", "product_bits", "product_round", "acc_bits",
+                      "acc_overflow", "lum_int_bits", "lum_frac_bits", "lum_round", "lum_overflow", "color_norm",
+                      "color_round"})
+    shift_range = (0, 40)
+    kernel_header = "arch_vlsi.h"
+    event_stages = ("acc", "lum", "out")
+    lum_stage = "lum"
+    pre_luminance = ("weights", "acc")
+
+    def validate(self, cfg) -> None:
+        validate_output(cfg)
+        wb = cfg.weight_bits
+        need(isinstance(wb, int) and 2 <= wb <= 32, f"weight_bits {wb!r} is outside 2..32")
+        self.validate_shift(cfg)
+        full = wb + 8
+        # At 9 bits or more the largest product, 255 x 2^(product_bits - 9), is an integer
+        # below 2^(product_bits - 1), so dropping LSBs cannot round it out of range.
+        pb = cfg.product_bits
+        need(pb is None or (isinstance(pb, int) and 9 <= pb <= full),
+             f"product_bits {pb} is outside 9..{full} (weight_bits + 8 is the exact u8 x weight product; below 9 "
+             "bits rounding could overflow it)")
+        pw, aw = product_bits(cfg), acc_bits(cfg)
+        need(pw <= aw <= 60, f"acc_bits {aw} must be at least the product width ({pw}) and at most 60")
+        drop = full - pw
+        # With F = 0 the accumulator's LSB weighs 2^drop; moving it to the luminance
+        # wire then shifts left by drop + lum_frac_bits, which the host must hold.
+        need(aw + drop + cfg.lum_frac_bits <= 62,
+             f"acc_bits {aw} + dropped product bits {drop} + lum_frac_bits {cfg.lum_frac_bits} exceed the host's 62 "
+             "bits at weight shift 0")
+
+    def wires(self, cfg) -> list[Wire]:
+        wb, pw, aw = cfg.weight_bits, product_bits(cfg), acc_bits(cfg)
+        drop = wb + 8 - pw
+        return [
+            wire("weight_shift", "frame", Format.u(6), rounding="per frame (rule) or weight_shift", note="(0..40)"),
+            wire("weights", "frame", bits=wb, signed=True, frac_from_shift=0,
+                 rounding=f"{cfg.weight_round.name} (exact)", overflow="SAT (counted); never under the per-frame F",
+                 lanes=6),
+            wire("bias_constant", "frame", bits=pw + 3, signed=True, frac_from_shift=-drop,
+                 rounding="exact" if drop == 0 else "RND (exact, to product units)", overflow="refused if it does not fit"),
+            wire("products", "texel", bits=pw, signed=True, frac_from_shift=-drop,
+                 rounding="exact" if drop == 0 else f"{cfg.product_round.name} (drop {drop})", overflow="cannot",
+                 lanes=6),
+            wire("acc", "texel", bits=aw, signed=True, frac_from_shift=-drop, rounding="exact (sum - K)",
+                 overflow=f"{cfg.acc_overflow.name} (counted)"),
+        ] + output_wires(cfg)
+
+    def _registers(self, cfg, targets, bias, f: int):
+        wb = cfg.weight_bits
+        lo, hi = -(1 << (wb - 1)), (1 << (wb - 1)) - 1
+        raw = [round_dyadic(x, f, cfg.weight_round) for x in targets]
+        w = [min(max(v, lo), hi) for v in raw]
+        k = sum(b * wi for b, wi in zip(bias, w))  # exact, fraction F
+        drop = wb + 8 - product_bits(cfg)
+        k = round_dyadic((k, 0), -drop, Rounding.RND)  # in the units of the narrowed products
+        return raw, w, k
+
+    def frame_constants(self, cfg, scale, bias, lu, lv) -> FrameConstants:
+        targets = weight_targets(scale, lu, lv)
+        bias = [int(b) for b in bias]
+        k_bits = product_bits(cfg) + 3
+
+        def qualifies(f: int) -> bool:
+            raw, w, k = self._registers(cfg, targets, bias, f)
+            return raw == w and fits(k, k_bits)
+
+        f, ok = self.choose_shift(cfg, qualifies)
+        raw, w, k = self._registers(cfg, targets, bias, f)
+        if not fits(k, k_bits):
+            raise ConfigError(f"{cfg.name}: the bias constant K = {k} at weight shift {f} does not fit its s{k_bits} "
+                              f"register (-2^{k_bits - 1}..2^{k_bits - 1}-1); K = sum(bias_i W_i) for biases {bias} "
+                              "(biases in 0..255 always fit)", field="bias")
+        return FrameConstants(f, tuple(w), k, sum(a != b for a, b in zip(raw, w)), Format(cfg.weight_bits, f, True),
+                              0, weight_errors(targets, w, f), ok, tuple(bias))
+
+    def _products(self, cfg, fc: FrameConstants, c, formats):
+        full = Format(cfg.weight_bits + 8, fc.shift, True)
+        return requantise(c * np.array(fc.weights), full, formats["products"], cfg.product_round, Overflow.SAT)[0]
+
+    def stages(self, cfg, c, rgb, fc, ev, keep):
+        products = self._products(cfg, fc, c, ev.formats)
+        ev.record("products", products, keep=keep)
+        acc_fmt = ev.formats["acc"]
+        # The exact sum fits s(product_bits + 4): six products below 255 x 2^(pb-9) each, and |K| < 2^(pb+2).
+        exact_fmt = Format(product_bits(cfg) + 4, acc_fmt.frac_bits, True)
+        acc, n = requantise(products.sum(axis=-1) - fc.bias_constant, exact_fmt, acc_fmt, Rounding.TRN,
+                            cfg.acc_overflow)
+        ev.record("acc", acc, n, keep=keep)
+        lum, n = requantise(acc, acc_fmt, cfg.lum_fmt, cfg.lum_round, cfg.lum_overflow)
+        ev.record("lum", lum, n, keep=keep)
+        return output_stage(cfg, lum, rgb, ev, keep)
+
+    def fast(self, cfg, coeffs, rgb, fc):
+        formats = self.formats(cfg, fc.shift)
+        byte = np.arange(256, dtype=np.int64)
+        full = Format(cfg.weight_bits + 8, fc.shift, True)
+        per_byte = [requantise(byte * w, full, formats["products"], cfg.product_round, Overflow.SAT)[0]
+                    for w in fc.weights]
+        acc_fmt = formats["acc"]
+        exact_fmt = Format(product_bits(cfg) + 4, acc_fmt.frac_bits, True)
+
+        def finish(acc, rgb_chunk):
+            a, n_acc = requantise(acc.astype(np.int64), exact_fmt, acc_fmt, Rounding.TRN, cfg.acc_overflow)
+            lum, n_lum = requantise(a, acc_fmt, cfg.lum_fmt, cfg.lum_round, cfg.lum_overflow)
+            out, n_out = fast_output(cfg, lum, rgb_chunk)
+            return out, {"acc": n_acc, "lum": n_lum, "out": n_out}
+
+        return run_tables(coeffs, rgb, per_byte, -fc.bias_constant, finish)
+
+    def lum_error(self, cfg, p, fc, lu, lv):
+        f = fc.shift
+        drop = cfg.weight_bits + 8 - product_bits(cfg)
+        unit = 2.0 ** (drop - f)
+        shift = f - drop - cfg.lum_frac_bits
+        return {"weights": sum(span(int(b)) * abs(e) for b, e in zip(p.bias, fc.weight_errors)),
+                "products": 6 * step(cfg.product_round) * unit if drop else 0.0,
+                "bias_constant": 0.5 * unit if drop else 0.0,
+                "lum_round": step(cfg.lum_round) * 2.0 ** -cfg.lum_frac_bits if shift > 0 else 0.0}
+
+    def output_error(self, cfg, lrgb, r_max):
+        return output_error(cfg, lrgb, r_max)
+
+    def kernel_defines(self, cfg) -> dict[str, int]:
+        w = {x.stage: x for x in self.wires(cfg)}
+        return dict(output_defines(cfg), ACC_BITS=w["acc"].bits, ACC_OVF=OVERFLOW_CODE[cfg.acc_overflow.name],
+                    PRODUCT_ROUND=ROUND_CODE[cfg.product_round.name],
+                    PRODUCT_DROP=cfg.weight_bits + 8 - w["products"].bits)
+
+    def thresholds(self, cfg, ev):
+        return output_thresholds(cfg, ev)
+
+
+VLSI = Vlsi()
