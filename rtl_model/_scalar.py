@@ -125,7 +125,13 @@ def frame_stages(cfg, scale, bias, lu: float, lv: float) -> dict:
         return raw, w, k, half
 
     def k_fits(k):
-        return _in(k, 32) if arch in ("mmx", "mmx-wide") else _in(k, _product_bits(cfg) + 3) if arch == "vlsi" else True
+        if arch in ("mmx", "mmx-wide"):
+            return _in(k, 32)  # PSUBD's operand
+        if arch == "vlsi":  # one bit narrower than the accumulator, at least product bits + 3
+            pb = _product_bits(cfg)
+            acc = cfg.acc_bits if cfg.acc_bits is not None else pb + 4
+            return _in(k, max(pb + 3, acc - 1))
+        return True
 
     def qualifies(f):
         raw, w, k, half = regs(f)

@@ -38,3 +38,42 @@ def require_real_capture() -> Path:
 def examples(n: int) -> int:
     """Hypothesis examples for a property: n in `make test`, n x PTMSIM_SOAK in `make soak`."""
     return n * int(os.environ.get("PTMSIM_SOAK", "1"))
+
+
+def model_equals_oracle(p: ptm.Ptm, light, cfg):
+    """The numpy model equals the scalar oracle stage by stage on every texel (None if the model refuses)."""
+    import rtl_model
+    from rtl_model import ConfigError, _scalar
+
+    try:
+        img, ev = rtl_model.evaluate(p, light, cfg, trace=True)
+    except ConfigError:
+        # The model refused this PTM or frame (e.g. a scale outside scale_fmt); the oracle must not silently
+        # produce a result the model says is impossible, so there is nothing to compare.
+        return None
+    lrgb = p.kind == "LRGB"
+    for y in range(p.height):
+        for x in range(p.width):
+            coeffs = p.coeffs[y, x].tolist()
+            rgb = p.rgb[y, x].tolist() if lrgb else None
+            o = _scalar.texel_stages(cfg, coeffs, rgb, p.scale.tolist(), p.bias.tolist(), light)
+            where = f"{cfg.name} {p.kind} light {light} texel ({y}, {x})"
+            assert img[y, x].tolist() == o["out"], where
+            if "frame" in o:
+                fr = o["frame"]
+                assert (ev.frame.shift, list(ev.frame.weights), ev.frame.bias_constant, ev.frame.round_offset,
+                        ev.frame.shift_qualified, ev.events["weights"]) == \
+                       (fr["shift"], fr["weights"], fr["bias_constant"], fr["round_offset"], fr["qualified"],
+                        fr["weight_saturations"]), where
+            else:
+                assert ev.stages["light"][y, x].tolist() == o["light"], where
+                assert ev.stages["terms"][y, x].tolist() == o["terms"], where
+                assert ev.stages["scale"].tolist() == o["scale"], where
+            for k, chan in enumerate(o["channels"]):
+                for name, want in chan.items():
+                    got = ev.stages[name][y, x] if lrgb else ev.stages[name][y, x, k]
+                    assert np.asarray(got).tolist() == want, f"{where} channel {k} stage {name}"
+            for name, want in o.items():  # the colour stages, one value per channel
+                if name not in ("frame", "channels", "light", "terms", "scale", "out"):
+                    assert ev.stages[name][y, x].tolist() == want, f"{where} stage {name}"
+    return ev

@@ -55,9 +55,9 @@ def texel_configs(draw):
 
 @st.composite
 def mmx_configs(draw):
-    arch = draw(st.sampled_from(["mmx", "mmx16"]))
+    arch = draw(st.sampled_from(["mmx", "mmx-wide", "mmx16"]))
     base = rtl_model.preset(arch)
-    lo, hi = (0, 30) if arch == "mmx" else (9, 24)
+    lo, hi = rtl_model.architecture(arch).shift_range
     return base.replace(name="drawn", weight_shift=draw(st.one_of(st.none(), st.integers(lo, min(hi, 16)))),
                         lum_round=draw(st.sampled_from([Rounding.TRN, Rounding.RND])))
 
@@ -89,6 +89,33 @@ def small_ptms(draw, kind=None, h=3, w=4):
                      for _ in range(6)])
     scale = np.array([draw(st.sampled_from([0.01, 1.0, 2.0, 3.99, 7.5])) if rng.random() < 0.2
                       else float(rng.uniform(0.05, 4.0)) for _ in range(6)])
+    return ptm.Ptm(coeffs, rgb, scale, bias)
+
+
+#: Biases across the container's whole range, with the edges and the byte range weighted in.
+HOSTILE_BIAS = st.one_of(st.integers(0, 255), st.sampled_from([-1, 256, -131071, 131071, 2**31 - 1, -(2**31 - 1)]),
+                         st.integers(-(2**31 - 1), 2**31 - 1))
+#: Scales from 1e-6 to 1e4 in magnitude, with 0, negatives and the double just below a half LSB.
+HOSTILE_SCALE = st.one_of(st.sampled_from([0.0, 1e-6, -1e-6, 1e4, -1e4, 0.49999999999999994 / 2**14, 2.0, 0.5]),
+                          st.floats(-1e4, 1e4, allow_nan=False),
+                          st.builds(lambda m, e: m * 10.0**e, st.sampled_from([1.0, -1.0, 3.7, -0.61]),
+                                    st.integers(-6, 4)))
+
+
+@st.composite
+def hostile_ptms(draw, kind=None, h=2, w=3):
+    """Small PTMs whose arrays hypothesis draws itself (so failures shrink), with biases across the
+    container's range and scales from 1e-6 to 1e4, zero and negative included."""
+    from hypothesis.extra import numpy as hnp
+
+    kind = kind or draw(st.sampled_from(["LRGB", "RGB"]))
+    shape = (h, w, 6) if kind == "LRGB" else (h, w, 3, 6)
+    coeffs = draw(hnp.arrays(np.uint8, shape, elements=st.one_of(st.sampled_from([0, 255]), st.integers(0, 255))))
+    rgb = draw(hnp.arrays(np.uint8, (h, w, 3), elements=st.integers(0, 255))) if kind == "LRGB" else None
+    # Half the PTMs keep every bias in a byte (what mmx16 and vlsi-texel accept), half roam the container's range.
+    bias = np.array(draw(st.one_of(st.lists(st.integers(0, 255), min_size=6, max_size=6),
+                                   st.lists(HOSTILE_BIAS, min_size=6, max_size=6))))
+    scale = np.array(draw(st.lists(HOSTILE_SCALE, min_size=6, max_size=6)))
     return ptm.Ptm(coeffs, rgb, scale, bias)
 
 

@@ -10,40 +10,7 @@ import ptm
 import rtl_model
 from rtl_model import ConfigError, _scalar
 from tests.strategies import ANY_CONFIG, CORNER_LIGHTS, LIGHTS, small_ptms
-from tests.helpers import examples, random_ptm
-
-
-def _model_and_oracle_agree(p: ptm.Ptm, light, cfg) -> rtl_model.Evaluation:
-    try:
-        img, ev = rtl_model.evaluate(p, light, cfg, trace=True)
-    except ConfigError:
-        # The model refused this PTM or frame (e.g. a scale outside scale_fmt); the oracle must not silently
-        # produce a result the model says is impossible, so there is nothing to compare.
-        return None
-    lrgb = p.kind == "LRGB"
-    for y in range(p.height):
-        for x in range(p.width):
-            coeffs = p.coeffs[y, x].tolist()
-            rgb = p.rgb[y, x].tolist() if lrgb else None
-            o = _scalar.texel_stages(cfg, coeffs, rgb, p.scale.tolist(), p.bias.tolist(), light)
-            where = f"{cfg.name} {p.kind} light {light} texel ({y}, {x})"
-            assert img[y, x].tolist() == o["out"], where
-            if "frame" in o:
-                fr = o["frame"]
-                assert (ev.frame.shift, list(ev.frame.weights), ev.frame.bias_constant) == \
-                       (fr["shift"], fr["weights"], fr["bias_constant"]), where
-            else:
-                assert ev.stages["light"][y, x].tolist() == o["light"], where
-                assert ev.stages["terms"][y, x].tolist() == o["terms"], where
-                assert ev.stages["scale"].tolist() == o["scale"], where
-            for k, chan in enumerate(o["channels"]):
-                for name, want in chan.items():
-                    got = ev.stages[name][y, x] if lrgb else ev.stages[name][y, x, k]
-                    assert np.asarray(got).tolist() == want, f"{where} channel {k} stage {name}"
-            for name in ("color_product", "color_shifted"):
-                if name in o:
-                    assert ev.stages[name][y, x].tolist() == o[name], f"{where} stage {name}"
-    return ev
+from tests.helpers import examples, model_equals_oracle, random_ptm
 
 
 @pytest.mark.parametrize("name", list(rtl_model.PRESETS))
@@ -54,7 +21,7 @@ def test_presets_on_corner_lights(name, kind):
     p = p.replace(bias=np.array([0, 255, 128, 127, 3, 0]), scale=np.array([2.0, 2.0, 1.5, 3.0, 0.25, 2.0]))
     compared = 0
     for light in CORNER_LIGHTS:
-        compared += _model_and_oracle_agree(p, light, rtl_model.preset(name)) is not None
+        compared += model_equals_oracle(p, light, rtl_model.preset(name)) is not None
     assert compared == len(CORNER_LIGHTS)
 
 
@@ -76,5 +43,5 @@ def test_per_texel_light_on_the_texel_datapath():
 @settings(max_examples=examples(150), deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(cfg=ANY_CONFIG, p=small_ptms(), light=LIGHTS)
 def test_drawn_configs_agree_with_the_oracle(cfg, p, light):
-    ev = _model_and_oracle_agree(p, light, cfg)
+    ev = model_equals_oracle(p, light, cfg)
     assume(ev is not None)

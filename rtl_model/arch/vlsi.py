@@ -147,6 +147,18 @@ def acc_bits(cfg) -> int:
     return product_bits(cfg) + 4 if cfg.acc_bits is None else cfg.acc_bits
 
 
+def k_bits(cfg) -> int:
+    """The bias constant register: one bit narrower than the accumulator, and at least product bits + 3
+    (which holds K for every bias in 0..255)."""
+    return max(product_bits(cfg) + 3, acc_bits(cfg) - 1)
+
+
+def exact_sum_bits(cfg) -> int:
+    """Holds sum(products) - K exactly for any K that fits its register: six products are below
+    3 x 2^pb in magnitude and |K| <= 2^(kb-1), so one bit above the wider of pb + 3 and kb."""
+    return max(product_bits(cfg) + 4, k_bits(cfg) + 1)
+
+
 class Vlsi(FrameArchitecture):
     name = "vlsi"
     description = "frame-light hardware datapath, every wire a field (default L up to 511, exact /255)"
@@ -189,7 +201,7 @@ class Vlsi(FrameArchitecture):
             wire("weights", "frame", bits=wb, signed=True, frac_from_shift=0,
                  rounding=f"{cfg.weight_round.name} (exact)", overflow="SAT (counted); never under the per-frame F",
                  lanes=6),
-            wire("bias_constant", "frame", bits=pw + 3, signed=True, frac_from_shift=-drop,
+            wire("bias_constant", "frame", bits=k_bits(cfg), signed=True, frac_from_shift=-drop,
                  rounding="exact" if drop == 0 else "RND (exact, to product units)", overflow="refused if it does not fit"),
             wire("products", "texel", bits=pw, signed=True, frac_from_shift=-drop,
                  rounding="exact" if drop == 0 else f"{cfg.product_round.name} (drop {drop})", overflow="cannot",
@@ -211,18 +223,18 @@ class Vlsi(FrameArchitecture):
     def frame_constants(self, cfg, scale, bias, lu, lv) -> FrameConstants:
         targets = weight_targets(scale, lu, lv)
         bias = [int(b) for b in bias]
-        k_bits = product_bits(cfg) + 3
+        kb = k_bits(cfg)
 
         def qualifies(f: int) -> bool:
             raw, w, k = self._registers(cfg, targets, bias, f)
-            return raw == w and fits(k, k_bits)
+            return raw == w and fits(k, kb)
 
         f, ok = self.choose_shift(cfg, qualifies)
         raw, w, k = self._registers(cfg, targets, bias, f)
-        if not fits(k, k_bits):
-            raise ConfigError(f"{cfg.name}: the bias constant K = {k} at weight shift {f} does not fit its s{k_bits} "
-                              f"register (-2^{k_bits - 1}..2^{k_bits - 1}-1); K = sum(bias_i W_i) for biases {bias} "
-                              "(biases in 0..255 always fit)", field="bias")
+        if not fits(k, kb):
+            raise ConfigError(f"{cfg.name}: the bias constant K = {k} at weight shift {f} does not fit its s{kb} "
+                              f"register (-2^{kb - 1}..2^{kb - 1}-1); K = sum(bias_i W_i) for biases {bias} "
+                              "(biases in 0..255 always fit; a wider acc_bits widens the register)", field="bias")
         return FrameConstants(f, tuple(w), k, sum(a != b for a, b in zip(raw, w)), Format(cfg.weight_bits, f, True),
                               0, weight_errors(targets, w, f), ok, tuple(bias))
 
@@ -234,8 +246,7 @@ class Vlsi(FrameArchitecture):
         products = self._products(cfg, fc, c, ev.formats)
         ev.record("products", products, keep=keep)
         acc_fmt = ev.formats["acc"]
-        # The exact sum fits s(product_bits + 4): six products below 255 x 2^(pb-9) each, and |K| < 2^(pb+2).
-        exact_fmt = Format(product_bits(cfg) + 4, acc_fmt.frac_bits, True)
+        exact_fmt = Format(exact_sum_bits(cfg), acc_fmt.frac_bits, True)
         acc, n = requantise(products.sum(axis=-1) - fc.bias_constant, exact_fmt, acc_fmt, Rounding.TRN,
                             cfg.acc_overflow)
         ev.record("acc", acc, n, keep=keep)
@@ -250,7 +261,7 @@ class Vlsi(FrameArchitecture):
         per_byte = [requantise(byte * w, full, formats["products"], cfg.product_round, Overflow.SAT)[0]
                     for w in fc.weights]
         acc_fmt = formats["acc"]
-        exact_fmt = Format(product_bits(cfg) + 4, acc_fmt.frac_bits, True)
+        exact_fmt = Format(exact_sum_bits(cfg), acc_fmt.frac_bits, True)
 
         def finish(acc, rgb_chunk):
             a, n_acc = requantise(acc.astype(np.int64), exact_fmt, acc_fmt, Rounding.TRN, cfg.acc_overflow)
