@@ -1,8 +1,10 @@
 """kernels: the OpenCL evaluators (PoCL on the CPU), bit-exact with rtl_model.
 
-Sources are ``*.cl`` files beside this module with one shared header
-(``ptm_datapath.h``); integer kernels are specialised by ``-D`` options
-derived from a `DatapathConfig`. Imports rtl_model, ptm and pyopencl.
+Sources are ``*.cl`` files beside this module; ``ptm_datapath.h`` includes the
+shared wire operations and one header per architecture (``arch_*.h``), and
+integer kernels are specialised by ``-D`` options derived from a
+`DatapathConfig` through its architecture module. Imports rtl_model, ptm and
+pyopencl.
 """
 
 from ._build import build_options

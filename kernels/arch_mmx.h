@@ -6,10 +6,15 @@ typedef int colour_t; /* what colour() multiplies by */
 #define TEXEL_LIGHT 0
 
 inline int luminance(COEFS, FRAME_ARGS, int *ev) {
+#if COUNT_EVENTS
     int lum16 = mmx_lum16(p, n, fa, fb, fc, ev);
     int lum8 = CLAMP(lum16, 0, 255); /* PACKUSWB */
     EVENT(EV_LUM8, lum8 != lum16);
     return lum8;
+#else
+    /* PACKSSDW then PACKUSWB give the same value as one clamp (measured faster than two). */
+    return CLAMP(mmx_lum32(p, n, fa, fb, fc, ev), 0, 255);
+#endif
 }
 inline int colour_lum(int lum8, int *ev) { return lum8; }
 inline uchar colour(int lum8, uchar r, int *ev) { return mmx_colour(lum8, r); }

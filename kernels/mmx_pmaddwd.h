@@ -1,13 +1,18 @@
-/* The PMADDWD luminance up to lum16 that mmx and mmx-wide share (docs/datapath.md, "mmx"). */
+/* The PMADDWD luminance that mmx and mmx-wide share (docs/datapath.md, "mmx"). */
 
-/* PMADDWD / PADDD / PSUBD / PSRAD / PACKSSDW on one texel: the s16 luminance. The six
- * products are exact in int (|acc| < 2^26); PSUBD wraps, and a wrap is counted. */
-inline int mmx_lum16(COEFS, FRAME_ARGS, int *ev) {
+/* PMADDWD / PADDD / PSUBD / PSRAD on one texel: lum32. The six products are exact in int
+ * (|acc| < 2^26); PSUBD wraps, and a wrap is counted. */
+inline int mmx_lum32(COEFS, FRAME_ARGS, int *ev) {
     int acc = C(0) * (int)fa.s0 + C(1) * (int)fa.s1 + C(2) * (int)fa.s2 + C(3) * (int)fa.s3
             + C(4) * (int)fa.s4 + C(5) * (int)fa.s5;
     int lum_acc = as_int(as_uint(acc) - as_uint((int)fa.s6));
     EVENT(EV_LUM_ACC, (long)acc - fa.s6 != (long)lum_acc);
-    int lum32 = lum_acc >> (int)fa.s7;
+    return lum_acc >> (int)fa.s7;
+}
+
+/* ... then PACKSSDW: the s16 luminance. */
+inline int mmx_lum16(COEFS, FRAME_ARGS, int *ev) {
+    int lum32 = mmx_lum32(p, n, fa, fb, fc, ev);
     int lum16 = sat16(lum32);
     EVENT(EV_LUM16, lum16 != lum32);
     return lum16;

@@ -180,6 +180,31 @@ def _budget(inp: ReportInput, engine: _Engine, lights, progress) -> dict:
     return out
 
 
+def _mmx_pair(p: ptm.Ptm, lights) -> dict:
+    """mmx against mmx-wide over every texel and light, and on the texel-lights whose reference
+    L exceeds 255.5 (where mmx's PACKUSWB clamp decides), in output LSBs (numpy model, fast path)."""
+    cfg = {name: rtl_model.preset(name) for name in ("mmx", "mmx-wide")}
+    out = {name: {"all": [], "above": []} for name in cfg}
+    above = total = 0
+    for light in lights:
+        ref = ptm.relight(p, light)
+        hi = ref.luminance > 255.5 if ref.luminance.ndim == 2 else (ref.luminance > 255.5).any(axis=-1)
+        above += int(hi.sum())
+        total += hi.size
+        for name, c in cfg.items():
+            err = np.abs(rtl_model.evaluate(p, light, c).astype(np.int64) - ref.image).max(axis=-1)
+            out[name]["all"].append(err.ravel())
+            out[name]["above"].append(err[hi])
+    result = {"lights": len(lights), "texel_lights": total, "above_255": above}
+    for name, parts in out.items():
+        result[name] = {}
+        for part, chunks in parts.items():
+            e = np.concatenate(chunks)
+            result[name][part] = ({"max_abs": int(e.max()), "mean_abs": float(e.mean()),
+                                   "exact": float(np.mean(e == 0))} if e.size else None)
+    return result
+
+
 def _sweep(inputs, engines, configs, lights, progress) -> list[dict]:
     """Per config and input, error statistics over the hemisphere (|l| <= 1) and over all lights
     (with the extrapolated ring); per config, the worst input."""
@@ -282,6 +307,8 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
                 entry["fit"] = fit_section(inp.fit_input, tmp, progress=progress, p=inp.ptm)
                 entry["detail"] = _detail(inp.fit_input, inp.ptm)
             entry["budget"] = _budget(inp, eng, lights, progress)
+            if inp.ptm.kind == "LRGB":
+                entry["mmx_pair"] = _mmx_pair(inp.ptm, lights)
             heat = {}
             for name in rtl_model.PRESETS:
                 cfg = rtl_model.preset(name)
@@ -390,7 +417,24 @@ def render_report(r: dict) -> str:
                            _db(s["psnr_db"]), _hist(s["hist"])]))
         L += ["", f"Over {r['lights']['dense']} lights: a grid in the unit disk and a ring at |l| = 1.5. mmx and "
               "mmx16 clamp L at 255 before the colour multiply, which is most of their error under raking and "
-              "extrapolated lights.", ""]
+              "extrapolated lights; mmx-wide keeps L to 32767 with the same instruction count.", ""]
+    pairs = [inp for inp in r["inputs"] if "mmx_pair" in inp]
+    if pairs:
+        L += ["## mmx against mmx-wide", "",
+              "The seed's MMX datapath clamps L to a byte before PMULLW; mmx-wide (docs/datapath.md) keeps it in a "
+              "16-bit lane with PMAXSW, PMULHUW by R x 257 and PAVGW, Pentium III instructions, and rounds its /255. "
+              "Absolute error in output LSBs against the canonical reference, every texel and light, and on the "
+              "texel-lights whose reference L exceeds 255.5:", "",
+              _row(["input", "datapath", "max", "mean", "exact", "L > 255.5: share", "max", "mean"]),
+              _row(["---", "---"] + ["---:"] * 6)]
+        for inp in pairs:
+            m = inp["mmx_pair"]
+            share = f"{100 * m['above_255'] / m['texel_lights']:.2f}%"
+            for name in ("mmx", "mmx-wide"):
+                a, h = m[name]["all"], m[name]["above"]
+                L.append(_row([inp["name"], name, a["max_abs"], _f(a["mean_abs"]), f"{100 * a['exact']:.2f}%", share,
+                               h["max_abs"] if h else "-", _f(h and h["mean_abs"])]))
+        L.append("")
     L += ["## Precision sweep", "",
           "vlsi with one wire changed at a time, a grid over weight width, luminance fraction and colour "
           "normalisation, vlsi-texel term and coefficient widths, and the MMX presets; worst input per column. "

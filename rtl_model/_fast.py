@@ -44,7 +44,8 @@ def accumulator_dtype(per_byte: list[np.ndarray], offset: int):
 def run_tables(coeffs: np.ndarray, rgb: np.ndarray | None, per_byte: list[np.ndarray], offset: int,
                finish: Callable, dtype=None):
     """``(image uint8 (H, W, 3), events)``: the accumulator ``sum_i per_byte[i][c_i] + offset``
-    per texel and polynomial, then ``finish(acc, rgb_chunk)`` -> ``(out (k, 3) uint8, events)``.
+    per texel and polynomial, then ``finish(acc, rgb_chunk, out_chunk)`` -> events, which writes
+    the k texels' output bytes into ``out_chunk`` (k, 3) uint8 (in place: no copy per chunk).
 
     ``acc`` holds k texels' accumulators (k x 3 for RGB PTMs, channel-minor);
     ``rgb_chunk`` is their (k, 3) colour bytes, or None for RGB PTMs."""
@@ -65,9 +66,7 @@ def run_tables(coeffs: np.ndarray, rgb: np.ndarray | None, per_byte: list[np.nda
         acc = np.take(tables[0], idx[:, 0])
         acc += np.take(tables[1], idx[:, 1])
         acc += np.take(tables[2], idx[:, 2])
-        o, ev = finish(acc, None if rgb_flat is None else rgb_flat[s:e])
-        out[s:e] = o
-        return ev
+        return finish(acc, None if rgb_flat is None else rgb_flat[s:e], out[s:e])
 
     events: dict[str, int] = {}
     for ev in _pool().map(chunk, range(0, n, _CHUNK)):

@@ -56,6 +56,7 @@ def test_per_texel_light_maps(ctx):
 
 @pytest.mark.parametrize("cfg", [
     rtl_model.preset("mmx").replace(weight_shift=0), rtl_model.preset("mmx").replace(weight_shift=30),
+    rtl_model.preset("mmx-wide").replace(weight_shift=0), rtl_model.preset("mmx-wide").replace(weight_shift=30),
     rtl_model.preset("mmx16").replace(weight_shift=9), rtl_model.preset("mmx16").replace(weight_shift=24),
     rtl_model.preset("vlsi").replace(weight_shift=0), rtl_model.preset("vlsi").replace(weight_shift=40),
     rtl_model.preset("vlsi").replace(lum_frac_bits=0), rtl_model.preset("vlsi").replace(lum_frac_bits=24),
@@ -66,11 +67,7 @@ def test_shift_counts_at_their_edges(ctx, cfg):
     p = random_ptm(np.random.default_rng(9), 9, 11).replace(scale=np.array([0.02, 0.5, 1.0, 2.0, 3.0, 3.9]))
     s = kernels.Session(p, ctx)
     for light in [(0.0, 0.0), (1.0, -1.0), (0.003, 0.001)]:
-        try:
-            rtl_model.frame_constants(cfg, p.scale, p.bias, *light) if not cfg.texel_light else None
-        except ConfigError:
-            continue
-        _exact(s, light, cfg)
+        _exact(s, light, cfg)  # every frame here is evaluable: shifts that do not fit saturate, counted
 
 
 @settings(max_examples=examples(40), deadline=None, suppress_health_check=[HealthCheck.too_slow,

@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
-import ptm
 import rtl_model
-from rtl_model import ConfigError, _scalar
+from rtl_model import _scalar
 from tests.strategies import ANY_CONFIG, CORNER_LIGHTS, LIGHTS, small_ptms
 from tests.helpers import examples, model_equals_oracle, random_ptm
 

@@ -39,7 +39,8 @@ def _exhaustive_16(sweep_size=40):
     return np.pad(a, (0, pad)), np.pad(b, (0, pad))
 
 
-WORD_OPS = ["paddw", "paddsw", "paddusw", "psubw", "psubsw", "pmullw", "pmulhw", "pmulhuw", "pmulhrsw"]
+WORD_OPS = ["paddw", "paddsw", "paddusw", "psubw", "psubsw", "pmullw", "pmulhw", "pmulhuw", "pmulhrsw", "pmaxsw",
+            "pavgw"]
 
 
 @pytest.fixture(scope="module")

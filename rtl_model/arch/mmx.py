@@ -90,16 +90,14 @@ def colour(rgb: np.ndarray, lum8: np.ndarray, ev: Evaluation, keep: bool) -> np.
     return out
 
 
-def fast_colour(lum8: np.ndarray, rgb: np.ndarray) -> np.ndarray:
-    """The same colour stage on a chunk: lum8 (k,) in 0..255, rgb (k, 3) uint8."""
+def fast_colour(lum8: np.ndarray, rgb: np.ndarray, out: np.ndarray) -> None:
+    """The same colour stage on a chunk: lum8 (k,) in 0..255, rgb (k, 3) uint8, into out (k, 3) uint8."""
     lum16 = lum8.astype(np.uint16)
-    out = np.empty(rgb.shape, dtype=np.uint8)
     prod = np.empty(lum8.shape[0], dtype=np.uint16)
     for ch in range(3):  # channel by channel: numpy is slow on a length-3 inner axis
         np.multiply(rgb[:, ch], lum16, out=prod)  # PMULLW: exact, below 2^16
         np.right_shift(prod, 8, out=prod)  # PSRLW 8
         out[:, ch] = prod
-    return out
 
 
 class Mmx(FrameArchitecture):
@@ -174,14 +172,15 @@ class Mmx(FrameArchitecture):
         per_byte = [byte * w for w in fc.weights]
         f = fc.shift
 
-        def finish(acc, rgb_chunk):
+        def finish(acc, rgb_chunk, out):
             acc >>= f  # PSRAD (RND folded into K)
             lum16, n16 = clamp_counted(acc, -32768, 32767)  # PACKSSDW
             lum8, n8 = clamp_counted(lum16, 0, 255)  # PACKUSWB
-            ev = {"lum16": n16, "lum8": n8}
             if rgb_chunk is None:
-                return lum8.reshape(-1, 3), ev
-            return fast_colour(lum8, rgb_chunk), ev
+                out[:] = lum8.reshape(-1, 3)
+            else:
+                fast_colour(lum8, rgb_chunk, out)
+            return {"lum16": n16, "lum8": n8}
 
         return run_tables(coeffs, rgb, per_byte, -fc.bias_constant, finish)
 

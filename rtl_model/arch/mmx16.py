@@ -152,12 +152,14 @@ class Mmx16(FrameArchitecture):
         per_byte = [((byte - b) * 128 * w) >> 16 for w, b in zip(fc.weights, bias)]
         s = fc.shift - 9
 
-        def finish(acc, rgb_chunk):
+        def finish(acc, rgb_chunk, out):
             acc >>= s  # PSRAW
             lum8, n8 = clamp_counted(acc, 0, 255)
             if rgb_chunk is None:
-                return lum8.reshape(-1, 3), {"lum8": n8}
-            return fast_colour(lum8, rgb_chunk), {"lum8": n8}
+                out[:] = lum8.reshape(-1, 3)
+            else:
+                fast_colour(lum8, rgb_chunk, out)
+            return {"lum8": n8}
 
         return run_tables(coeffs, rgb, per_byte, fc.round_offset, finish)
 

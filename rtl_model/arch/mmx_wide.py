@@ -84,22 +84,27 @@ class MmxWide(Mmx):
         per_byte = [byte * w for w in fc.weights]
         f = fc.shift
 
-        def finish(acc, rgb_chunk):
+        def finish(acc, rgb_chunk, out):
             acc >>= f  # PSRAD (RND folded into K)
             lum16, n16 = clamp_counted(acc, -32768, 32767)  # PACKSSDW
             if rgb_chunk is None:
-                out, n_out = clamp_counted(lum16, 0, 255)  # PACKUSWB
-                return out.reshape(-1, 3), {"lum16": n16, "out": n_out}
+                o, n_out = clamp_counted(lum16, 0, 255)  # PACKUSWB
+                out[:] = o.reshape(-1, 3)
+                return {"lum16": n16, "out": n_out}
             lum_pos, n_pos = clamp_counted(lum16, 0, 32767)  # PMAXSW with 0 (lum16 <= 32767 already)
             x2 = lum_pos.astype(np.uint32) << 1  # PSLLW 1
-            out = np.empty(rgb_chunk.shape, dtype=np.uint8)
+            prod = np.empty(x2.shape, dtype=np.uint32)
             n_out = 0
             for ch in range(3):
-                prod = (rgb_chunk[:, ch].astype(np.uint32) * 257 * x2) >> 16  # PMULHUW: below 2^32
-                rounded = (prod + 1) >> 1  # PAVGW with 0
-                n_out += int(np.count_nonzero(rounded > 255))
-                out[:, ch] = np.minimum(rounded, 255)  # PACKUSWB
-            return out, {"lum16": n16, "lum_pos": n_pos, "out": n_out}
+                np.multiply(rgb_chunk[:, ch], np.uint32(257), out=prod)  # R x 257
+                prod *= x2  # below 2^32
+                prod >>= 16  # PMULHUW
+                prod += 1
+                prod >>= 1  # PAVGW with 0
+                n_out += int(np.count_nonzero(prod > 255))
+                np.minimum(prod, 255, out=prod)  # PACKUSWB
+                out[:, ch] = prod
+            return {"lum16": n16, "lum_pos": n_pos, "out": n_out}
 
         return run_tables(coeffs, rgb, per_byte, -fc.bias_constant, finish)
 

@@ -81,12 +81,15 @@ def output_stage(cfg, lum: np.ndarray, rgb: np.ndarray | None, ev: Evaluation, k
     return out
 
 
-def fast_output(cfg, lum: np.ndarray, rgb_chunk: np.ndarray | None) -> tuple[np.ndarray, int]:
-    """The same on a chunk: lum (k,) or (3k,) for RGB PTMs; returns (k, 3) bytes and the saturations."""
+def fast_output(cfg, lum: np.ndarray, rgb_chunk: np.ndarray | None, out: np.ndarray) -> int:
+    """The same on a chunk: lum (k,) or (3k,) for RGB PTMs, into out (k, 3) uint8; returns the saturations."""
     if rgb_chunk is None:
-        out, n = requantise(lum, cfg.lum_fmt, U8, cfg.color_round, Overflow.SAT)
-        return out.reshape(-1, 3), n
-    return _colour(cfg, rgb_chunk.astype(np.int64) * lum[:, None])
+        o, n = requantise(lum, cfg.lum_fmt, U8, cfg.color_round, Overflow.SAT)
+        out[:] = o.reshape(-1, 3)
+        return n
+    o, n = _colour(cfg, rgb_chunk.astype(np.int64) * lum[:, None])
+    out[:] = o
+    return n
 
 
 def output_error(cfg, lrgb: bool, r_max: int) -> OutputError:
@@ -263,11 +266,10 @@ class Vlsi(FrameArchitecture):
         acc_fmt = formats["acc"]
         exact_fmt = Format(exact_sum_bits(cfg), acc_fmt.frac_bits, True)
 
-        def finish(acc, rgb_chunk):
+        def finish(acc, rgb_chunk, out):
             a, n_acc = requantise(acc.astype(np.int64), exact_fmt, acc_fmt, Rounding.TRN, cfg.acc_overflow)
             lum, n_lum = requantise(a, acc_fmt, cfg.lum_fmt, cfg.lum_round, cfg.lum_overflow)
-            out, n_out = fast_output(cfg, lum, rgb_chunk)
-            return out, {"acc": n_acc, "lum": n_lum, "out": n_out}
+            return {"acc": n_acc, "lum": n_lum, "out": fast_output(cfg, lum, rgb_chunk, out)}
 
         return run_tables(coeffs, rgb, per_byte, -fc.bias_constant, finish)
 

@@ -25,7 +25,8 @@ static uint64_t u(__m64 x) { return (uint64_t)_mm_cvtm64_si64(x); }
     X(pmaddubsw, _mm_maddubs_pi16(A, B)) X(psraw, _mm_sra_pi16(A, B)) X(psrad, _mm_sra_pi32(A, B)) \
     X(psrlw, _mm_srl_pi16(A, B)) X(packssdw, _mm_packs_pi32(A, B)) X(packsswb, _mm_packs_pi16(A, B)) \
     X(packuswb, _mm_packs_pu16(A, B)) X(punpcklbw, _mm_unpacklo_pi8(A, B)) \
-    X(punpckhbw, _mm_unpackhi_pi8(A, B)) X(psllw, _mm_sll_pi16(A, B))
+    X(punpckhbw, _mm_unpackhi_pi8(A, B)) X(psllw, _mm_sll_pi16(A, B)) X(pmaxsw, _mm_max_pi16(A, B)) \
+    X(pavgw, _mm_avg_pu16(A, B))
 
 #define CASE(name, expr) if (strcmp(op, #name) == 0) { \
         uint64_t rec[2]; \
