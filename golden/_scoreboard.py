@@ -27,7 +27,8 @@ def expected_stages(cfg: DatapathConfig, coeffs, rgb, scale, bias, light) -> dic
         frame_wires = {w.stage for w in wire_table(cfg) if w.when == "frame"}
         fr = o["frame"]
         for stage, value in (("weight_shift", fr["shift"]), ("weights", fr["weights"]),
-                             ("bias_constant", fr["bias_constant"]), ("round_offset", fr["round_offset"])):
+                             ("bias_constant", fr["bias_constant"]), ("round_offset", fr["round_offset"]),
+                             ("bias", [int(b) for b in bias])):
             if stage in frame_wires:
                 _put(out, f"frame_{stage}", value)
     else:

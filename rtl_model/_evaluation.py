@@ -36,9 +36,10 @@ class FrameConstants:
     bias: tuple[int, ...] = ()
 
     def register(self, stage: str):
-        """A frame register by its wire's name: ``weight_shift``, ``weights``, ``bias_constant``, ``round_offset``."""
+        """A frame register by its wire's name: ``weight_shift``, ``weights``, ``bias_constant``, ``round_offset``,
+        ``bias``."""
         return {"weight_shift": self.shift, "weights": self.weights, "bias_constant": self.bias_constant,
-                "round_offset": self.round_offset}[stage]
+                "round_offset": self.round_offset, "bias": self.bias}[stage]
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

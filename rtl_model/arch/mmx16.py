@@ -78,6 +78,7 @@ class Mmx16(FrameArchitecture):
             wire("weight_shift", "frame", Format.u(5), rounding="per frame (rule) or weight_shift", note="(9..24)"),
             wire("weights", "frame", bits=16, signed=True, frac_from_shift=0, rounding="RND (exact)",
                  overflow="SAT (counted); never under the per-frame F", lanes=6),
+            wire("bias", "frame", S16, rounding="the PTM's biases (B_lo, B_hi)", note="(0..255)", lanes=6),
             wire("round_offset", "frame", S16, rounding="2^(F-10) with RND (0 at F = 9)" if rnd else "0 (TRN)"),
             wire("coeff_words", "texel", U16, rounding="PUNPCKLBW/PUNPCKHBW with zero", note="(0..255)", lanes=6),
             wire("coeff_centred", "texel", S16, rounding="exact (PSUBW bias)", note="(-255..255)", lanes=6),

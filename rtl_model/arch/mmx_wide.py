@@ -32,7 +32,8 @@ class MmxWide(Mmx):
     name = "mmx-wide"
     description = ("MMX + SSE integer (Pentium III) datapath keeping L up to 32767: PMAXSW, PMULHUW by R x 257, "
                    "PAVGW, a rounded /255")
-    fixed = dict(weight_bits=16, lum_int_bits=15, lum_frac_bits=0, color_norm="div255", color_round=Rounding.RND)
+    # color_norm names what the colour stage does (R x 257 x 2L >> 16, PAVGW): not div255, which is exact.
+    fixed = dict(weight_bits=16, lum_int_bits=15, lum_frac_bits=0, color_norm="mulhi257", color_round=Rounding.RND)
     kernel_header = "arch_mmx_wide.h"
     event_stages = ("lum_acc", "lum16", "lum_pos", "out")
     lum_stage = "lum16"

@@ -1,0 +1,284 @@
+"""Writing a datapath's SystemVerilog: a pipeline builder and the narrowing functions.
+
+`Pipeline` takes a datapath as inputs, frame registers and stages. Stage k is
+registered k cycles after its texel entered (one stage per register
+boundary); its logic reads the previous cycle's values, and a reference to
+an input or to an earlier stage is aligned automatically, through delay
+registers the builder adds, so every value a stage combines belongs to the
+same texel. Frame registers are loaded by ``frame_load`` and are not delayed:
+they may change only while no texel is in flight.
+
+Every width in the emitted text comes from a `rtl_model.Format` (the wire
+table); the narrowing functions (`requantise`, `requantise_dynamic`) are the
+SystemVerilog form of docs/datapath.md's requantise: round on the exact value,
+then wrap or saturate.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from rtl_model import Format, Overflow, Rounding
+
+__all__ = ["Port", "Pipeline", "sv_type", "requantise", "requantise_dynamic", "clamp_fn"]
+
+
+def sv_type(bits: int, signed: bool) -> str:
+    return f"logic {'signed ' if signed else ''}[{bits - 1}:0]"
+
+
+def lit(value: int, bits: int) -> str:
+    """A signed literal of ``bits`` bits (SystemVerilog has no negative literal, only negation)."""
+    return f"-{bits}'sd{-value}" if value < 0 else f"{bits}'sd{value}"
+
+
+@dataclasses.dataclass(frozen=True)
+class Port:
+    """A port: ``role`` is input (texel inputs), frame (registers), expected (a stage's observation
+    port) or control; ``stage``/``lane`` as the golden files name them; ``latency`` the cycle after the
+    texel's input at which an expected port holds its value (0 for inputs)."""
+
+    name: str
+    direction: str
+    bits: int
+    signed: bool
+    role: str
+    stage: str = ""
+    lane: int = 0
+    latency: int = 0
+    format: str = ""
+
+
+@dataclasses.dataclass
+class _Signal:
+    name: str  # base name in the SV text
+    bits: int
+    signed: bool
+    lanes: int
+    cycle: int  # 0: an input port; k: stage k's register; -1: a frame register (never delayed)
+    delays: int = 0  # how many delayed copies the pipeline needs
+
+
+class Pipeline:
+    """One top module: texel inputs, frame registers, stages, in order."""
+
+    def __init__(self, top: str, doc: str):
+        self.top = top
+        self.doc = doc
+        self.signals: dict[str, _Signal] = {}
+        self.stage_order: list[str] = []
+        self.stage_lines: list[str] = []
+        self.functions: dict[str, str] = {}
+        self.ports: list[Port] = []
+        self._building: int | None = None
+
+    # -- declarations -------------------------------------------------------------
+    def input(self, name: str, fmt: Format, lanes: int = 1, port: str | None = None, stage: str = "") -> None:
+        """A per-texel input (in_coeff, in_rgb, in_light): ports ``port_<lane>`` (or ``port``)."""
+        port = port or name
+        self.signals[name] = _Signal(port, fmt.bits, fmt.signed, lanes, 0)
+        for lane in range(lanes):
+            self.ports.append(Port(_lane_name(port, lane, lanes), "input", fmt.bits, fmt.signed, "input",
+                                   stage or name, lane, 0, str(fmt)))
+
+    def frame(self, name: str, bits: int, signed: bool, lanes: int = 1, port: str | None = None,
+              text: str = "", role: str = "frame") -> None:
+        """A frame (or per-PTM) register, loaded from its port when frame_load is high."""
+        port = port or f"frame_{name}"
+        self.signals[name] = _Signal(f"r_{port}", bits, signed, lanes, -1)
+        for lane in range(lanes):
+            self.ports.append(Port(_lane_name(port, lane, lanes), "input", bits, signed, role, name, lane, 0, text))
+
+    def stage(self, name: str, fmt: Format | tuple[int, bool], lanes: int, body, text: str = "") -> None:
+        """Stage ``name``: ``body(ref)`` returns one SV expression per lane, where ``ref(signal, lane)``
+        names a signal's value for this texel. Its observation ports are ``exp_<name>[_<lane>]``."""
+        bits, signed = (fmt.bits, fmt.signed) if isinstance(fmt, Format) else fmt
+        cycle = len(self.stage_order) + 1
+        self._building = cycle
+        exprs = body(self.ref)
+        self._building = None
+        if isinstance(exprs, str):
+            exprs = [exprs]
+        if len(exprs) != lanes:
+            raise ValueError(f"stage {name}: {len(exprs)} expressions for {lanes} lanes")
+        sig = _Signal(f"s_{name}", bits, signed, lanes, cycle)
+        self.signals[name] = sig
+        self.stage_order.append(name)
+        for lane, e in enumerate(exprs):
+            self.stage_lines.append(f"            {_lane_name(sig.name, lane, lanes)} <= {e};")
+            self.ports.append(Port(_lane_name(f"exp_{name}", lane, lanes), "output", bits, signed, "expected",
+                                   name, lane, cycle, text or (str(fmt) if isinstance(fmt, Format) else "")))
+
+    def function(self, name: str, text: str) -> str:
+        self.functions.setdefault(name, text)
+        return name
+
+    def ref(self, name: str, lane: int | None = None) -> str:
+        """The SV name of ``name`` (lane ``lane``) aligned to the stage being built."""
+        sig = self.signals[name]
+        if lane is None and sig.lanes > 1:
+            raise ValueError(f"{name} has {sig.lanes} lanes: name one")
+        base = _lane_name(sig.name, lane or 0, sig.lanes)
+        if sig.cycle < 0:
+            return base
+        delay = self._building - 1 - sig.cycle
+        if delay < 0:
+            raise ValueError(f"stage {self.stage_order[-1] if self.stage_order else '?'} reads {name}, "
+                             "which is not computed yet")
+        sig.delays = max(sig.delays, delay)
+        return base if delay == 0 else f"{base}_d{delay}"
+
+    # -- output -------------------------------------------------------------------
+    @property
+    def latency(self) -> int:
+        return len(self.stage_order)
+
+    def emit(self) -> str:
+        n = self.latency
+        lines = [f"// {self.top}: generated by ptmsim (hdl/) from a DatapathConfig's wire table; do not edit.",
+                 *(f"// {ln}" if ln else "//" for ln in self.doc.splitlines()),
+                 "//",
+                 f"// Pipeline: {n} stages, one register each; stage k's exp_* ports hold texel t's value k cycles",
+                 "// after t was presented with in_valid. out_valid is in_valid delayed by the latency; stage_valid[k-1]",
+                 "// says stage k holds a texel. Frame registers load from the frame_* (ptm_*) ports while frame_load",
+                 "// is high; change them only while no texel is in flight.",
+                 "`timescale 1ns / 1ps", "", f"module {self.top} ("]
+        decl = ["    input  logic clk", "    input  logic rst_n", "    input  logic in_valid",
+                "    input  logic frame_load"]
+        for p in self.ports:
+            decl.append(f"    {p.direction:<6} {sv_type(p.bits, p.signed)} {p.name}")
+        decl += ["    output logic out_valid", f"    output logic [{n - 1}:0] stage_valid"]
+        lines.append(",\n".join(decl))
+        lines.append(");")
+        lines += ["", *self.functions.values()]
+        body = []
+        # frame registers
+        frame = [s for s in self.signals.values() if s.cycle < 0]
+        for s in frame:
+            for lane in range(s.lanes):
+                body.append(f"    {sv_type(s.bits, s.signed)} {_lane_name(s.name, lane, s.lanes)};")
+        if frame:
+            body.append("    always_ff @(posedge clk) begin")
+            body.append("        if (frame_load) begin")
+            for s in frame:
+                for lane in range(s.lanes):
+                    reg = _lane_name(s.name, lane, s.lanes)
+                    body.append(f"            {reg} <= {reg[2:]};")
+            body += ["        end", "    end", ""]
+        # stage registers, and delay chains for every signal read later
+        for name in self.stage_order:
+            s = self.signals[name]
+            for lane in range(s.lanes):
+                body.append(f"    {sv_type(s.bits, s.signed)} {_lane_name(s.name, lane, s.lanes)};")
+        delay_lines = []
+        for s in self.signals.values():
+            if s.cycle < 0 or s.delays == 0:
+                continue
+            for lane in range(s.lanes):
+                base = _lane_name(s.name, lane, s.lanes)
+                for d in range(1, s.delays + 1):
+                    body.append(f"    {sv_type(s.bits, s.signed)} {base}_d{d};")
+                    prev = base if d == 1 else f"{base}_d{d - 1}"
+                    delay_lines.append(f"        {base}_d{d} <= {prev};")
+        body += ["", "    always_ff @(posedge clk) begin", *self.stage_lines, *delay_lines, "    end", ""]
+        body += [f"    logic [{n - 1}:0] valid_q;",
+                 "    always_ff @(posedge clk) begin",
+                 "        if (!rst_n) valid_q <= '0;",
+                 f"        else valid_q <= {{valid_q[{n - 2}:0], in_valid}};" if n > 1 else
+                 "        else valid_q <= in_valid;",
+                 "    end",
+                 "    assign stage_valid = valid_q;",
+                 f"    assign out_valid = valid_q[{n - 1}];"]
+        for p in self.ports:
+            if p.role == "expected":
+                body.append(f"    assign {p.name} = {_lane_name('s_' + p.stage, p.lane, self.signals[p.stage].lanes)};")
+        lines += body
+        lines.append("endmodule")
+        return "\n".join(lines) + "\n"
+
+
+def _lane_name(base: str, lane: int, lanes: int) -> str:
+    return f"{base}_{lane}" if lanes > 1 else base
+
+
+# ---------------------------------------------------------------------------
+# narrowing functions, specialised per (source, destination, rounding, overflow)
+# ---------------------------------------------------------------------------
+def _round_up(mode: Rounding, x: str, q: str, r: str, half: str, width: int) -> str:
+    if mode is Rounding.TRN:
+        return f"{width}'sd0"
+    if mode is Rounding.TRN_ZERO:
+        return f"{width}'(($signed({x}) < 0 && {r} != 0) ? 1 : 0)"
+    if mode is Rounding.RND:
+        return f"{width}'(({r} >= {half}) ? 1 : 0)"
+    return f"{width}'((({r} > {half}) || ({r} == {half} && {q}[0])) ? 1 : 0)"
+
+
+def _overflow(y: str, dst: Format, overflow: Overflow, width: int) -> list[str]:
+    if overflow is Overflow.WRAP:
+        return [f"        return {y}[{dst.bits - 1}:0];"]
+    return [f"        if ({y} > {lit(dst.max_raw, width)}) {y} = {lit(dst.max_raw, width)};",
+            f"        else if ({y} < {lit(dst.min_raw, width)}) {y} = {lit(dst.min_raw, width)};",
+            f"        return {y}[{dst.bits - 1}:0];"]
+
+
+def requantise(pipe: Pipeline, src: Format, dst: Format, rounding: Rounding, overflow: Overflow) -> str:
+    """A function ``name(x)`` narrowing raw ``src`` values to ``dst``: the binary point moves by
+    ``src.frac - dst.frac`` (rounded), then ``overflow``. Returns its name."""
+    s = src.frac_bits - dst.frac_bits
+    name = (f"rq_{'s' if src.signed else 'u'}{src.bits}f{src.frac_bits}_{'s' if dst.signed else 'u'}{dst.bits}"
+            f"f{dst.frac_bits}_{rounding.name.lower()}_{overflow.name.lower()}").replace("-", "m")
+    w = max(src.bits, dst.bits) + abs(s) + 3  # room for the sign, the rounding carry and a left shift
+    lines = [f"    function automatic {sv_type(dst.bits, dst.signed)} {name}(input {sv_type(src.bits, src.signed)} x);",
+             f"        logic signed [{w - 1}:0] xw, q, r, y;",
+             f"        xw = {w}'({'x' if src.signed else '$signed({1' + chr(39) + 'b0, x})'});"]
+    if s > 0:
+        lines += [f"        q = xw >>> {s};",
+                  f"        r = xw - (q <<< {s});",
+                  f"        y = q + {_round_up(rounding, 'xw', 'q', 'r', lit(1 << (s - 1), w), w)};"]
+    elif s < 0:
+        lines += ["        q = xw;", "        r = '0;", f"        y = xw <<< {-s};"]
+    else:
+        lines += ["        q = xw;", "        r = '0;", "        y = xw;"]
+    lines += _overflow("y", dst, overflow, w)
+    lines.append("    endfunction")
+    return pipe.function(name, "\n".join(lines))
+
+
+def requantise_dynamic(pipe: Pipeline, src: Format, dst_bits: int, dst_signed: bool, dst_frac_of_shift,
+                       shift_bits: int, rounding: Rounding, overflow: Overflow, max_left: int, max_right: int,
+                       name: str) -> str:
+    """A function ``name(x, s)`` moving the binary point right by the signed run-time amount s (a left
+    shift for s < 0, at most ``max_left``), rounded, then narrowed to ``dst_bits`` with ``overflow``."""
+    dst = Format(dst_bits, 0, dst_signed)
+    w = max(src.bits + max_left, dst_bits) + 3
+    lines = [f"    function automatic {sv_type(dst_bits, dst_signed)} {name}(input {sv_type(src.bits, src.signed)} x, "
+             f"input logic signed [{shift_bits - 1}:0] s);",
+             f"        logic signed [{w - 1}:0] xw, q, r, y, half;",
+             f"        xw = {w}'({'x' if src.signed else '$signed({1' + chr(39) + 'b0, x})'});",
+             "        if (s > 0) begin",
+             "            q = xw >>> s;",
+             "            r = xw - (q <<< s);",
+             f"            half = {w}'sd1 <<< (s - 1);",
+             f"            y = q + {_round_up(rounding, 'xw', 'q', 'r', 'half', w)};",
+             "        end else begin",
+             "            q = xw; r = '0; half = '0;",
+             "            y = xw <<< (-s);",
+             "        end"]
+    lines += _overflow("y", dst, overflow, w)
+    lines.append("    endfunction")
+    return pipe.function(name, "\n".join(lines))
+
+
+def clamp_fn(pipe: Pipeline, src_bits: int, src_signed: bool, dst_bits: int, dst_signed: bool, lo: int, hi: int,
+             name: str) -> str:
+    """``name(x)``: x clamped to lo..hi, as ``dst_bits`` bits."""
+    w = max(src_bits, dst_bits) + 2
+    lines = [f"    function automatic {sv_type(dst_bits, dst_signed)} {name}(input {sv_type(src_bits, src_signed)} x);",
+             f"        logic signed [{w - 1}:0] y;",
+             f"        y = {w}'({'x' if src_signed else '$signed({1' + chr(39) + 'b0, x})'});",
+             f"        if (y > {lit(hi, w)}) y = {lit(hi, w)};",
+             f"        else if (y < {lit(lo, w)}) y = {lit(lo, w)};",
+             f"        return y[{dst_bits - 1}:0];",
+             "    endfunction"]
+    return pipe.function(name, "\n".join(lines))
