@@ -35,6 +35,7 @@ def expected_stages(cfg: DatapathConfig, coeffs, rgb, scale, bias, light) -> dic
         _put(out, "exp_terms", o["terms"])
         _put(out, "in_light", o["light"])
         _put(out, "ptm_scale", o["scale"])
+        _put(out, "ptm_bias", [int(b) for b in bias])
     return out
 
 

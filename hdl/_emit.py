@@ -20,11 +20,16 @@ import dataclasses
 
 from rtl_model import Format, Overflow, Rounding
 
-__all__ = ["Port", "Pipeline", "sv_type", "requantise", "requantise_dynamic", "clamp_fn"]
+__all__ = ["Port", "Pipeline", "as_signed", "lit", "sv_type", "requantise", "requantise_dynamic", "clamp_fn"]
 
 
 def sv_type(bits: int, signed: bool) -> str:
     return f"logic {'signed ' if signed else ''}[{bits - 1}:0]"
+
+
+def as_signed(x: str, signed: bool) -> str:
+    """``x`` read as a signed value: itself, or zero-extended by one bit."""
+    return x if signed else f"$signed({{1'b0, {x}}})"
 
 
 def lit(value: int, bits: int) -> str:
@@ -214,12 +219,20 @@ def _round_up(mode: Rounding, x: str, q: str, r: str, half: str, width: int) -> 
     return f"{width}'((({r} > {half}) || ({r} == {half} && {q}[0])) ? 1 : 0)"
 
 
-def _overflow(y: str, dst: Format, overflow: Overflow, width: int) -> list[str]:
+def _overflow(y: str, dst: Format, overflow: Overflow, width: int, fname: str) -> list[str]:
+    # Results are assigned to the function's name, not returned: Yosys 0.23 reads no `return`.
     if overflow is Overflow.WRAP:
-        return [f"        return {y}[{dst.bits - 1}:0];"]
+        return [f"        {fname} = {y}[{dst.bits - 1}:0];"]
     return [f"        if ({y} > {lit(dst.max_raw, width)}) {y} = {lit(dst.max_raw, width)};",
             f"        else if ({y} < {lit(dst.min_raw, width)}) {y} = {lit(dst.min_raw, width)};",
-            f"        return {y}[{dst.bits - 1}:0];"]
+            f"        {fname} = {y}[{dst.bits - 1}:0];"]
+
+
+def _function(name: str, header: str, local_decl: list[str], body: list[str], wraps: bool) -> str:
+    lines = [header, *local_decl, *body, "    endfunction"]
+    if wraps:  # wrapping keeps the low bits of a wider value on purpose: the high ones are discarded
+        lines = ["    /* verilator lint_off UNUSEDSIGNAL */", *lines, "    /* verilator lint_on UNUSEDSIGNAL */"]
+    return "\n".join(lines)
 
 
 def requantise(pipe: Pipeline, src: Format, dst: Format, rounding: Rounding, overflow: Overflow) -> str:
@@ -229,20 +242,23 @@ def requantise(pipe: Pipeline, src: Format, dst: Format, rounding: Rounding, ove
     name = (f"rq_{'s' if src.signed else 'u'}{src.bits}f{src.frac_bits}_{'s' if dst.signed else 'u'}{dst.bits}"
             f"f{dst.frac_bits}_{rounding.name.lower()}_{overflow.name.lower()}").replace("-", "m")
     w = max(src.bits, dst.bits) + abs(s) + 3  # room for the sign, the rounding carry and a left shift
-    lines = [f"    function automatic {sv_type(dst.bits, dst.signed)} {name}(input {sv_type(src.bits, src.signed)} x);",
-             f"        logic signed [{w - 1}:0] xw, q, r, y;",
-             f"        xw = {w}'({'x' if src.signed else '$signed({1' + chr(39) + 'b0, x})'});"]
-    if s > 0:
-        lines += [f"        q = xw >>> {s};",
-                  f"        r = xw - (q <<< {s});",
-                  f"        y = q + {_round_up(rounding, 'xw', 'q', 'r', lit(1 << (s - 1), w), w)};"]
+    header = f"    function automatic {sv_type(dst.bits, dst.signed)} {name}(input {sv_type(src.bits, src.signed)} x);"
+    body = [f"        xw = {w}'({as_signed('x', src.signed)});"]
+    names = ["xw", "y"]
+    if s > 0 and rounding is not Rounding.TRN:
+        names += ["q", "r"]
+        body += [f"        q = xw >>> {s};",
+                 f"        r = xw - (q <<< {s});",
+                 f"        y = q + {_round_up(rounding, 'xw', 'q', 'r', lit(1 << (s - 1), w), w)};"]
+    elif s > 0:
+        body.append(f"        y = xw >>> {s};")
     elif s < 0:
-        lines += ["        q = xw;", "        r = '0;", f"        y = xw <<< {-s};"]
+        body.append(f"        y = xw <<< {-s};")
     else:
-        lines += ["        q = xw;", "        r = '0;", "        y = xw;"]
-    lines += _overflow("y", dst, overflow, w)
-    lines.append("    endfunction")
-    return pipe.function(name, "\n".join(lines))
+        body.append("        y = xw;")
+    body += _overflow("y", dst, overflow, w, name)
+    decl = [f"        logic signed [{w - 1}:0] {', '.join(names)};"]
+    return pipe.function(name, _function(name, header, decl, body, overflow is Overflow.WRAP))
 
 
 def requantise_dynamic(pipe: Pipeline, src: Format, dst_bits: int, dst_signed: bool, dst_frac_of_shift,
@@ -252,22 +268,22 @@ def requantise_dynamic(pipe: Pipeline, src: Format, dst_bits: int, dst_signed: b
     shift for s < 0, at most ``max_left``), rounded, then narrowed to ``dst_bits`` with ``overflow``."""
     dst = Format(dst_bits, 0, dst_signed)
     w = max(src.bits + max_left, dst_bits) + 3
-    lines = [f"    function automatic {sv_type(dst_bits, dst_signed)} {name}(input {sv_type(src.bits, src.signed)} x, "
-             f"input logic signed [{shift_bits - 1}:0] s);",
-             f"        logic signed [{w - 1}:0] xw, q, r, y, half;",
-             f"        xw = {w}'({'x' if src.signed else '$signed({1' + chr(39) + 'b0, x})'});",
-             "        if (s > 0) begin",
-             "            q = xw >>> s;",
-             "            r = xw - (q <<< s);",
-             f"            half = {w}'sd1 <<< (s - 1);",
-             f"            y = q + {_round_up(rounding, 'xw', 'q', 'r', 'half', w)};",
-             "        end else begin",
-             "            q = xw; r = '0; half = '0;",
-             "            y = xw <<< (-s);",
-             "        end"]
-    lines += _overflow("y", dst, overflow, w)
-    lines.append("    endfunction")
-    return pipe.function(name, "\n".join(lines))
+    header = (f"    function automatic {sv_type(dst_bits, dst_signed)} {name}(input {sv_type(src.bits, src.signed)} x, "
+              f"input logic signed [{shift_bits - 1}:0] s);")
+    names = ["xw", "y"]
+    body = [f"        xw = {w}'({as_signed('x', src.signed)});", "        if (s > 0) begin"]
+    if rounding is Rounding.TRN:
+        body.append("            y = xw >>> s;")
+    else:
+        names += ["q", "r", "half"]
+        body += ["            q = xw >>> s;",
+                 "            r = xw - (q <<< s);",
+                 f"            half = {w}'sd1 <<< (s - 1);",
+                 f"            y = q + {_round_up(rounding, 'xw', 'q', 'r', 'half', w)};"]
+    body += ["        end else begin", "            y = xw <<< (-s);", "        end"]
+    body += _overflow("y", dst, overflow, w, name)
+    decl = [f"        logic signed [{w - 1}:0] {', '.join(names)};"]
+    return pipe.function(name, _function(name, header, decl, body, overflow is Overflow.WRAP))
 
 
 def clamp_fn(pipe: Pipeline, src_bits: int, src_signed: bool, dst_bits: int, dst_signed: bool, lo: int, hi: int,
@@ -276,9 +292,9 @@ def clamp_fn(pipe: Pipeline, src_bits: int, src_signed: bool, dst_bits: int, dst
     w = max(src_bits, dst_bits) + 2
     lines = [f"    function automatic {sv_type(dst_bits, dst_signed)} {name}(input {sv_type(src_bits, src_signed)} x);",
              f"        logic signed [{w - 1}:0] y;",
-             f"        y = {w}'({'x' if src_signed else '$signed({1' + chr(39) + 'b0, x})'});",
+             f"        y = {w}'({as_signed('x', src_signed)});",
              f"        if (y > {lit(hi, w)}) y = {lit(hi, w)};",
              f"        else if (y < {lit(lo, w)}) y = {lit(lo, w)};",
-             f"        return y[{dst_bits - 1}:0];",
+             f"        {name} = y[{dst_bits - 1}:0];",
              "    endfunction"]
     return pipe.function(name, "\n".join(lines))

@@ -70,5 +70,6 @@ def error_bound(cfg, p: ptm_mod.Ptm, light) -> ErrorBound:
         total = e_l * r_max / 255 + o.norm + o.quant + 0.5
     else:
         total = e_l + o.quant + 0.5
-    return ErrorBound(int(math.floor(total + 1e-9)), e_l, o.lum_max, dict(parts, total_lsb=total), o.wraps,
-                      arch.pre_luminance)
+    # Outputs and references are bytes, so no error exceeds 255 LSB: the bound never says more.
+    lsb = 255 if not math.isfinite(total) else min(255, int(math.floor(total + 1e-9)))
+    return ErrorBound(lsb, e_l, o.lum_max, dict(parts, total_lsb=total), o.wraps, arch.pre_luminance)

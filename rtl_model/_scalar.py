@@ -144,11 +144,14 @@ def frame_stages(cfg, scale, bias, lu: float, lv: float) -> dict:
         return True
 
     lo, hi = _SHIFTS[arch]
-    f, qualified = cfg.weight_shift, True
-    if f is None:
+    f = cfg.weight_shift
+    if f is not None:
+        qualified = qualifies(f)
+    else:
         f = next((k for k in range(hi, lo - 1, -1) if qualifies(k)), None)
+        qualified = f is not None
         if f is None:
-            f, qualified = lo, False
+            f = lo
     raw, w, k, half = regs(f)
     if not k_fits(k):
         raise ConfigError(f"{arch}: the bias constant {k} does not fit its register", field="bias")

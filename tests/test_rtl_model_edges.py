@@ -236,3 +236,29 @@ def test_hostile_inputs_kernel(ctx, name, fixed, p, light):
     event(f"{name} evaluated")
     report = kernels.compare(kernels.Session(p, ctx), light, cfg)
     assert report is None, report
+
+
+@pytest.mark.parametrize("name", ["mmx", "mmx-wide", "mmx16", "vlsi"])
+@pytest.mark.parametrize("scale0, light, saturates", [(1e308, (2.0, 0.0), True), (1.0, (1.4e154, 0.0), True),
+                                                      (1e-300, (1e-10, 0.0), False)])
+def test_scales_and_lights_near_float64s_range(ctx, name, scale0, light, saturates):
+    """Exact conversion takes any finite input: weights saturate (counted), nothing overflows a float,
+    and the bound, out of its domain, says no more than 255 LSB."""
+    p = _every_texel_of(0, [scale0, 0.5, 0.5, 1.0, 1.0, 1.0], [3, 0, 0, 0, 0, 0])
+    cfg = rtl_model.preset(name)
+    ev = _engines_agree(ctx, p, light, cfg)
+    b = rtl_model.error_bound(cfg, p, light)
+    assert 0 <= b.lsb <= 255
+    assert (ev.events["weights"] >= 1 and not ev.frame.shift_qualified) == saturates
+
+
+@pytest.mark.parametrize("arch", FRAME_ARCHS)
+def test_a_fixed_shift_reports_whether_it_meets_the_rule(arch):
+    cfg = rtl_model.preset(arch)
+    lo, hi = rtl_model.architecture(cfg).shift_range
+    scale = [1e5] * 6
+    fixed = rtl_model.frame_constants(cfg.replace(weight_shift=lo + 1), scale, [0] * 6, 0.0, 0.0)
+    assert fixed.weight_saturations > 0 and not fixed.shift_qualified
+    assert _scalar.frame_stages(cfg.replace(weight_shift=lo + 1), scale, [0] * 6, 0.0, 0.0)["qualified"] is False
+    ok = rtl_model.frame_constants(cfg.replace(weight_shift=lo + 1), [1e-3] * 6, [0] * 6, 0.0, 0.0)
+    assert ok.shift_qualified and ok.weight_saturations == 0

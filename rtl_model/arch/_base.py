@@ -11,6 +11,7 @@ the golden generator) dispatch to it; adding a datapath is adding a module.
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 from typing import TYPE_CHECKING, Callable
 
@@ -54,11 +55,15 @@ def weight_targets(scale, lu: float, lv: float) -> list[Dyadic]:
 
 
 def weight_errors(targets: list[Dyadic], weights, shift: int) -> tuple[float, ...]:
-    """``W_i 2^-F - scale_i m_i`` computed exactly, then rounded to float64 once."""
+    """``W_i 2^-F - scale_i m_i`` computed exactly, then rounded to float64 once (an error beyond
+    float64's range, from a scale or light near it, becomes an infinity)."""
     out = []
     for (n, e), w in zip(targets, weights):
-        exact = Fraction(n) * (Fraction(2) ** e)
-        out.append(float(Fraction(w, 1 << shift) - exact))
+        err = Fraction(w, 1 << shift) - Fraction(n) * (Fraction(2) ** e)
+        try:
+            out.append(float(err))
+        except OverflowError:
+            out.append(math.inf if err > 0 else -math.inf)
     return tuple(out)
 
 
@@ -152,10 +157,11 @@ class FrameArchitecture(Architecture):
 
     def choose_shift(self, cfg: "DatapathConfig", qualifies: Callable[[int], bool]) -> tuple[int, bool]:
         """The configured shift, or the largest in range that ``qualifies`` (docs: "the per-frame
-        shift"); if none does, the lowest, whose saturations are then counted."""
+        shift"); if none does, the lowest, whose saturations are then counted. The flag says whether
+        the shift taken meets the rule (a fixed shift too: whether it does for this frame)."""
         lo, hi = self.shift_range
         if cfg.weight_shift is not None:
-            return cfg.weight_shift, True
+            return cfg.weight_shift, qualifies(cfg.weight_shift)
         for f in range(hi, lo - 1, -1):
             if qualifies(f):
                 return f, True

@@ -1,0 +1,52 @@
+"""Running the cocotb testbench (`hdl.cocotb_tb`) on a generated design, with cocotb's Python runner."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import ptm
+
+from ._design import Design
+from ._tools import require
+
+__all__ = ["run_cocotb"]
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def run_cocotb(design: Design, golden_dir=None, random: int = 0, seed: int = 0, simulator: str = "icarus",
+               build_dir=None, sv_text: str | None = None) -> dict:
+    """Run the scoreboards on ``design`` (``sv_text`` replaces its SystemVerilog, e.g. a mutant);
+    returns the counts per test: ``{"golden_files": {...}, "random_transactions": {...}, "passed": bool}``."""
+    try:
+        from cocotb_tools.runner import get_runner
+    except ImportError:
+        raise ptm.PtmError("cocotb is not installed: pip install 'ptmsim[test]' (or cocotb>=2.1)") from None
+    require("iverilog" if simulator == "icarus" else simulator)
+    work = Path(build_dir or tempfile.mkdtemp(prefix="ptmsim_cocotb_"))
+    work.mkdir(parents=True, exist_ok=True)
+    src = work / f"{design.top}.sv"
+    src.write_text(sv_text if sv_text is not None else design.sv)
+    ports = work / "ports.json"
+    ports.write_text(json.dumps(design.port_map()))
+    summary = work / "summary.json"
+    summary.unlink(missing_ok=True)
+    runner = get_runner(simulator)
+    runner.build(sources=[src], hdl_toplevel=design.top, build_dir=work / "build", always=True,
+                 timescale=("1ns", "1ps"), log_file=work / "build.log")
+    env = {"PTMSIM_PORTS": str(ports), "PTMSIM_RANDOM": str(random), "PTMSIM_SEED": str(seed),
+           "PTMSIM_SUMMARY": str(summary), "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
+    if golden_dir is not None:
+        env["PTMSIM_GOLDEN"] = str(Path(golden_dir).resolve())
+    results = runner.test(hdl_toplevel=design.top, test_module="hdl.cocotb_tb", build_dir=work / "build",
+                          test_dir=work, extra_env=env, log_file=work / "sim.log")
+    out = json.loads(summary.read_text()) if summary.exists() else {}
+    from cocotb_tools.check_results import get_results
+
+    total, failed = get_results(results)
+    out["passed"] = failed == 0 and total > 0
+    out["log"] = str(work / "sim.log")
+    return out

@@ -1,0 +1,51 @@
+"""A generated datapath: its SystemVerilog, ports and latency, written beside a port map."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import ptm
+import rtl_model
+
+from ._emit import Port
+from .arch import builder
+
+__all__ = ["Design", "generate", "write_design"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Design:
+    """``sv``: the top module's SystemVerilog; ``ports``: every port with its role, stage, lane and
+    latency (the cycle after input at which an exp_* port holds its texel's value)."""
+
+    cfg: rtl_model.DatapathConfig
+    top: str
+    sv: str
+    ports: tuple[Port, ...]
+    latency: int
+
+    def port_map(self) -> dict:
+        return {"top": self.top, "latency": self.latency, "datapath": self.cfg.name, "config": self.cfg.as_dict(),
+                "config_hash": self.cfg.config_hash(),
+                "ports": [dataclasses.asdict(p) for p in self.ports]}
+
+
+def generate(cfg: rtl_model.DatapathConfig) -> Design:
+    """The RTL of ``cfg`` (any valid config of any architecture)."""
+    pipe = builder(cfg)(cfg)
+    return Design(cfg, pipe.top, pipe.emit(), tuple(pipe.ports), pipe.latency)
+
+
+def write_design(design: Design, out) -> list[Path]:
+    """``<top>.sv``, ``<top>.json`` (the port map) and ``tb_<top>.sv`` (the plain SystemVerilog
+    testbench that reads a golden set), written atomically into the directory ``out``."""
+    from ._tb_sv import testbench
+
+    files = {f"{design.top}.sv": design.sv, f"{design.top}.json": json.dumps(design.port_map(), indent=1) + "\n",
+             f"tb_{design.top}.sv": testbench(design)}
+    with ptm.atomic_directory(out) as tmp:
+        for name, text in files.items():
+            (tmp / name).write_text(text)
+    return [Path(out) / name for name in files]

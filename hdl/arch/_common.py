@@ -1,0 +1,37 @@
+"""What the RTL builders share: module names, texel inputs and frame registers from the wire table."""
+
+from __future__ import annotations
+
+from rtl_model import Format, wire_table
+
+from .._emit import Pipeline
+
+__all__ = ["U8", "module_name", "wires", "coefficient_inputs", "frame_registers", "doc_header"]
+
+U8 = Format.u(8)
+
+
+def module_name(cfg) -> str:
+    return "ptm_" + cfg.arch.replace("-", "_")
+
+
+def wires(cfg) -> dict:
+    return {w.stage: w for w in wire_table(cfg)}
+
+
+def doc_header(cfg, summary: str) -> str:
+    return (f"{summary}\nConfig {cfg.name} (arch {cfg.arch}, config hash {cfg.config_hash()}): "
+            + ", ".join(f"{k}={v}" for k, v in cfg.as_dict().items() if k not in ("name", "arch"))
+            + "\nSee docs/datapath.md (the wires) and docs/hdl.md (ports, pipeline, frame loading).")
+
+
+def coefficient_inputs(pipe: Pipeline) -> None:
+    pipe.input("coeff", U8, 6, port="in_coeff")
+    pipe.input("rgb", U8, 3, port="in_rgb")
+
+
+def frame_registers(pipe: Pipeline, cfg) -> None:
+    """Every frame register of the wire table, as the golden files name it (frame_<stage>[_<lane>])."""
+    for w in wire_table(cfg):
+        if w.when == "frame":
+            pipe.frame(w.stage, w.bits, w.signed, w.lanes, text=w.text)

@@ -1,0 +1,178 @@
+"""cocotb testbench for a generated datapath (run by `hdl.run_cocotb`; cocotb 2.x API).
+
+Two scoreboards, each comparing every stage's observation port (``exp_*``) at its latency:
+
+- ``random_transactions``: seeded random frames (scale, bias, light) and texels; the expected value
+  of every stage comes from `golden.expected_stages`, the scalar oracle, one transaction at a time.
+- ``golden_files``: the vectors of a `ptmsim golden generate` set, every file.
+
+Configured by environment variables set by the runner: PTMSIM_PORTS (the design's port map JSON),
+PTMSIM_GOLDEN (a golden set's directory), PTMSIM_RANDOM (transactions) and PTMSIM_SEED,
+PTMSIM_SUMMARY (where to write the counts as JSON).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import cocotb
+import numpy as np
+from cocotb.clock import Clock
+from cocotb.triggers import FallingEdge, ReadOnly, RisingEdge
+
+import golden
+from golden import config_from_manifest, decode_hex
+from rtl_model import ConfigError
+
+
+class _Scoreboard:
+    """Drives transactions one per clock and compares every stage at its latency."""
+
+    def __init__(self, dut, port_map: dict):
+        self.dut = dut
+        self.latency = port_map["latency"]
+        self.ports = port_map["ports"]
+        self.expected = [p for p in self.ports if p["role"] == "expected"]
+        self.frame_ports = [p["name"] for p in self.ports if p["role"] in ("frame", "ptm")]
+        self.input_ports = [p["name"] for p in self.ports if p["role"] == "input"]
+        self.mask = {p["name"]: (1 << p["bits"]) - 1 for p in self.ports}  # drive two's complement patterns
+        self.inflight: list = [None] * (self.latency + 1)  # inflight[k]: the expected dict at stage k
+        self.frame: dict | None = None
+        self.checks = 0
+        self.mismatches: list[str] = []
+
+    async def start(self):
+        cocotb.start_soon(Clock(self.dut.clk, 10, unit="ns").start())
+        d = self.dut
+        d.rst_n.value = 0
+        d.in_valid.value = 0
+        d.frame_load.value = 0
+        for name in self.frame_ports + self.input_ports:
+            getattr(d, name).value = 0
+        await RisingEdge(d.clk)
+        await RisingEdge(d.clk)
+        await FallingEdge(d.clk)
+        d.rst_n.value = 1
+
+    async def _cycle(self, transaction):
+        await RisingEdge(self.dut.clk)
+        await ReadOnly()
+        self.inflight = [None, transaction] + self.inflight[1:-1]
+        for p in self.expected:
+            t = self.inflight[p["latency"]]
+            if t is None:
+                continue
+            v = getattr(self.dut, p["name"]).value
+            self.checks += 1
+            got = (v.to_signed() if p["signed"] else v.to_unsigned()) if v.is_resolvable else str(v)
+            if got != t["expected"][p["name"]]:
+                self.mismatches.append(f"transaction {t['id']}: {p['name']} (stage {p['stage']} lane {p['lane']}): "
+                                       f"rtl {got}, expected {t['expected'][p['name']]}")
+        await FallingEdge(self.dut.clk)
+
+    async def send(self, transaction: dict) -> None:
+        """``transaction``: ``frame`` and ``inputs`` (port -> int), ``expected`` (port -> int), ``id``."""
+        d = self.dut
+        if transaction["frame"] != self.frame:
+            d.in_valid.value = 0
+            for _ in range(self.latency):  # drain: frame registers change only with no texel in flight
+                await self._cycle(None)
+            for name, v in transaction["frame"].items():
+                getattr(d, name).value = v & self.mask[name]
+            d.frame_load.value = 1
+            await self._cycle(None)
+            d.frame_load.value = 0
+            self.frame = transaction["frame"]
+        for name, v in transaction["inputs"].items():
+            getattr(d, name).value = v & self.mask[name]
+        d.in_valid.value = 1
+        await self._cycle(transaction)
+
+    async def finish(self) -> None:
+        self.dut.in_valid.value = 0
+        for _ in range(self.latency):
+            await self._cycle(None)
+
+
+def _summary(name: str, sb: _Scoreboard, transactions: int) -> None:
+    path = os.environ.get("PTMSIM_SUMMARY")
+    if path:
+        p = Path(path)
+        data = json.loads(p.read_text()) if p.exists() else {}
+        data[name] = {"transactions": transactions, "comparisons": sb.checks, "mismatches": len(sb.mismatches),
+                      "first": sb.mismatches[:5]}
+        p.write_text(json.dumps(data, indent=1))
+
+
+def _port_map() -> dict:
+    return json.loads(Path(os.environ["PTMSIM_PORTS"]).read_text())
+
+
+@cocotb.test()
+async def random_transactions(dut):
+    """Seeded random frames and texels against the scalar oracle, stage by stage."""
+    n = int(os.environ.get("PTMSIM_RANDOM", "0"))
+    if n <= 0:
+        return
+    pm = _port_map()
+    cfg = config_from_manifest(pm["config"])
+    rng = np.random.default_rng(int(os.environ.get("PTMSIM_SEED", "0")))
+    port_names = {p["name"] for p in pm["ports"]}
+    sb = _Scoreboard(dut, pm)
+    await sb.start()
+    sent = 0
+    while sent < n:
+        scale = rng.uniform(0.05, 3.9, 6)
+        bias = rng.integers(0, 256, 6)
+        radius = rng.uniform(0, 2.0)
+        t = rng.uniform(0, 2 * np.pi)
+        frame_light = (radius * np.cos(t), radius * np.sin(t))
+        for _ in range(int(rng.integers(1, 40))):
+            coeffs = rng.integers(0, 256, 6).tolist()
+            rgb = rng.integers(0, 256, 3).tolist()
+            light = (rng.uniform(-2, 2), rng.uniform(-2, 2)) if cfg.texel_light else frame_light
+            try:
+                exp = golden.expected_stages(cfg, coeffs, rgb, scale.tolist(), bias.tolist(), light)
+            except ConfigError:
+                break  # a frame this config refuses: draw another
+            inputs = {f"in_coeff_{i}": coeffs[i] for i in range(6)} | {f"in_rgb_{i}": rgb[i] for i in range(3)}
+            inputs |= {k: v for k, v in exp.items() if k.startswith("in_")}
+            frame = {k: v for k, v in exp.items() if k in port_names and (k.startswith("frame_") or k.startswith("ptm_"))}
+            expected = {k: v for k, v in exp.items() if k.startswith("exp_")}
+            await sb.send({"id": sent, "frame": frame, "inputs": inputs, "expected": expected})
+            sent += 1
+    await sb.finish()
+    _summary("random_transactions", sb, sent)
+    assert sb.checks > 0
+    assert not sb.mismatches, "\n".join(sb.mismatches[:10])
+
+
+@cocotb.test()
+async def golden_files(dut):
+    """Every vector of a golden set, every stage file."""
+    directory = os.environ.get("PTMSIM_GOLDEN")
+    if not directory:
+        return
+    directory = Path(directory)
+    pm = _port_map()
+    manifest = json.loads((directory / "manifest.json").read_text())
+    files = {name[:-4]: decode_hex((directory / name).read_bytes(), meta["bits"], meta["signed"])
+             for name, meta in manifest["files"].items() if name.endswith(".hex")}
+    frame_ports = [p["name"] for p in pm["ports"] if p["role"] in ("frame", "ptm")]
+    input_ports = [p["name"] for p in pm["ports"] if p["role"] == "input"]
+    exp_ports = [p["name"] for p in pm["ports"] if p["role"] == "expected"]
+    missing = [p for p in frame_ports + input_ports + exp_ports if p not in files]
+    assert not missing, f"ports without a golden file: {missing}"
+    sb = _Scoreboard(dut, pm)
+    await sb.start()
+    n = manifest["vectors"]
+    for i in range(n):
+        await sb.send({"id": i, "frame": {p: int(files[p][i]) for p in frame_ports},
+                       "inputs": {p: int(files[p][i]) for p in input_ports},
+                       "expected": {p: int(files[p][i]) for p in exp_ports}})
+    await sb.finish()
+    _summary("golden_files", sb, n)
+    assert sb.checks > 0
+    assert not sb.mismatches, "\n".join(sb.mismatches[:10])
