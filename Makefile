@@ -18,18 +18,23 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	@touch $@
 
-run: $(STAMP)
+run: $(STAMP) hdl-tools
 	$(BIN)/ptmsim report --out reports/latest
 
 test: $(STAMP) hdl-tools
 	$(BIN)/python -m pytest -q
 
-# The HDL tests run the golden vectors through Icarus Verilog (Debian's iverilog).
+# The HDL tests simulate the generated RTL (Icarus Verilog), lint it (Verilator) and synthesise it (Yosys):
+# Debian's packages, installed when missing.
+HDL_TOOLS := iverilog:iverilog verilator:verilator yosys:yosys
+
 hdl-tools:
-	@command -v iverilog >/dev/null 2>&1 || { \
-	  echo "installing iverilog (Debian package) for the HDL tests"; \
+	@missing=""; for pair in $(HDL_TOOLS); do tool=$${pair%%:*}; pkg=$${pair##*:}; \
+	  command -v $$tool >/dev/null 2>&1 || missing="$$missing $$pkg"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing$$missing (Debian packages) for the HDL tests"; \
 	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
-	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq iverilog >/dev/null; }
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing >/dev/null; fi
 
 clean:
 	rm -rf $(VENV) reports/latest .pytest_cache .hypothesis

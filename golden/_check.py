@@ -14,10 +14,25 @@ from rtl_model import DatapathConfig, Format, Overflow, Rounding
 
 from ._hexfile import decode_hex
 
-__all__ = ["check_golden", "config_from_manifest"]
+__all__ = ["check_golden", "config_from_manifest", "read_manifest"]
+
+
+def read_manifest(directory) -> dict:
+    """A set's manifest.json, or a PtmError naming the file and what is wrong with it."""
+    path = Path(directory) / "manifest.json"
+    try:
+        m = json.loads(path.read_text())
+    except (OSError, ValueError) as e:
+        raise ptm.PtmError(f"cannot read the manifest: {e}", file=str(path)) from None
+    if not isinstance(m, dict) or not isinstance(m.get("config"), dict):
+        raise ptm.PtmError("not a golden-set manifest (no config object)", file=str(path))
+    return m
 
 
 def config_from_manifest(d: dict) -> DatapathConfig:
+    """The DatapathConfig a manifest records: give the whole manifest, or its ``config`` object."""
+    if isinstance(d, dict) and isinstance(d.get("config"), dict):
+        d = d["config"]
     fields = {}
     for k, v in d.items():
         if k.endswith("_round"):
@@ -27,7 +42,10 @@ def config_from_manifest(d: dict) -> DatapathConfig:
         elif k.endswith("_fmt"):
             v = Format.parse(v)
         fields[k] = v
-    return DatapathConfig(**fields)
+    try:
+        return DatapathConfig(**fields)
+    except TypeError as e:
+        raise ptm.PtmError(f"the manifest's config is not a datapath config: {e}", field="config") from None
 
 
 def check_golden(directory: str | Path, use_kernel: bool = True) -> list[str]:

@@ -48,7 +48,7 @@ class VectorSet:
 
             def add(stem, role, stage, lane, fmt, values):
                 if stem not in self.files:  # one preallocated column per file, as narrow as the wire
-                    bits = fmt.bits if isinstance(fmt, Format) else fmt[0]
+                    bits = fmt.bits if isinstance(fmt, Format) else fmt[0]  # (bits, signed, text, offset)
                     dtype = np.int16 if bits < 16 else np.int32 if bits < 32 else np.int64
                     self.files[stem] = (role, stage, lane, fmt, np.empty(self.count, dtype))
                 self.files[stem][4][first:first + k] = values
@@ -61,7 +61,7 @@ class VectorSet:
                 for stem_w in (w for w in wires.values() if w.when == "frame"):
                     value = ev.frame.register(stem_w.stage)
                     fmt = stem_w.format(ev.frame.shift)
-                    fmt = fmt if not stem_w.shifted else (fmt.bits, fmt.signed, stem_w.text)
+                    fmt = fmt if not stem_w.shifted else (fmt.bits, fmt.signed, stem_w.text, stem_w.frac)
                     if stem_w.lanes > 1:
                         for i in range(stem_w.lanes):
                             add(f"frame_{stem_w.stage}_{i}", "frame", stem_w.stage, i, fmt, value[i])
@@ -72,8 +72,8 @@ class VectorSet:
                     add(f"ptm_bias_{i}", "frame", "bias", i, Format.u(8), int(g.bias[i]))
             for stage, value in ev.stages.items():
                 fmt = ev.formats[stage]
-                if wires[stage].shifted:
-                    fmt = (fmt.bits, fmt.signed, wires[stage].text)  # fraction set by the frame's shift
+                if wires[stage].shifted:  # fraction set by the frame's shift
+                    fmt = (fmt.bits, fmt.signed, wires[stage].text, wires[stage].frac)
                 v = value.reshape(k, -1) if stage != "scale" else np.broadcast_to(value, (k, 6))
                 prefix = _INPUT_STAGES.get(stage, f"exp_{stage}")
                 role = "input" if stage in _INPUT_STAGES else "expected"
@@ -98,11 +98,15 @@ def build_vectors(cfg: DatapathConfig, seed: int, count: int, p: ptm.Ptm | None)
 
 
 def _fmt_fields(fmt) -> dict:
+    """Machine-readable format: bits, signed, and either int_bits/frac_bits, or for a wire whose binary
+    point moves with the frame's weight shift F, ``frac_bits_from_shift`` (fraction = F + that, F per
+    vector in frame_weight_shift.hex)."""
     if isinstance(fmt, Format):
         return {"bits": fmt.bits, "signed": fmt.signed, "format": str(fmt), "int_bits": fmt.int_bits,
-                "frac_bits": fmt.frac_bits}
-    bits, signed, text = fmt
-    return {"bits": bits, "signed": signed, "format": text}
+                "frac_bits": fmt.frac_bits, "shifted": False}
+    bits, signed, text, offset = fmt
+    return {"bits": bits, "signed": signed, "format": text, "shifted": True, "frac_bits_from_shift": offset,
+            "shift_file": "frame_weight_shift.hex"}
 
 
 def write_golden(vs: VectorSet, out: str | Path, seed: int, command: str, thresholds: dict,

@@ -5,6 +5,10 @@
 Imports rtl_model and golden.
 """
 
+from ._cocotb import run_cocotb
 from ._design import Design, generate, write_design
+from ._lint import lint
+from ._synth import FLOWS, synthesise, synthesise_many, yosys_version
 
-__all__ = ["Design", "generate", "write_design"]
+__all__ = ["Design", "FLOWS", "generate", "lint", "run_cocotb", "synthesise", "synthesise_many", "write_design",
+           "yosys_version"]

@@ -41,12 +41,20 @@ def run_cocotb(design: Design, golden_dir=None, random: int = 0, seed: int = 0, 
            "PTMSIM_SUMMARY": str(summary), "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
     if golden_dir is not None:
         env["PTMSIM_GOLDEN"] = str(Path(golden_dir).resolve())
-    results = runner.test(hdl_toplevel=design.top, test_module="hdl.cocotb_tb", build_dir=work / "build",
-                          test_dir=work, extra_env=env, log_file=work / "sim.log")
+    results = work / "results.xml"
+    results.unlink(missing_ok=True)
+    try:
+        runner.test(hdl_toplevel=design.top, test_module="hdl.cocotb_tb", build_dir=work / "build", test_dir=work,
+                    extra_env=env, log_file=work / "sim.log", results_xml=results)
+    except SystemExit:
+        pass  # under pytest the runner exits when a test fails; the results file still says which
     out = json.loads(summary.read_text()) if summary.exists() else {}
     from cocotb_tools.check_results import get_results
 
-    total, failed = get_results(results)
+    try:
+        total, failed = get_results(results)
+    except RuntimeError:  # the simulation ended before writing results
+        total, failed = 0, 1
     out["passed"] = failed == 0 and total > 0
     out["log"] = str(work / "sim.log")
     return out

@@ -72,7 +72,8 @@ class Pipeline:
         self.doc = doc
         self.signals: dict[str, _Signal] = {}
         self.stage_order: list[str] = []
-        self.stage_lines: list[str] = []
+        self.stage_logic: dict[str, tuple[dict, list[str]]] = {}  # stage -> (signals read, lane expressions)
+        self._reads: dict = {}
         self.functions: dict[str, str] = {}
         self.ports: list[Port] = []
         self._building: int | None = None
@@ -96,10 +97,13 @@ class Pipeline:
 
     def stage(self, name: str, fmt: Format | tuple[int, bool], lanes: int, body, text: str = "") -> None:
         """Stage ``name``: ``body(ref)`` returns one SV expression per lane, where ``ref(signal, lane)``
-        names a signal's value for this texel. Its observation ports are ``exp_<name>[_<lane>]``."""
+        names a signal's value for this texel. Its logic becomes the module ``<top>__<name>`` (so
+        synthesis reports its area), its register lives in the top, and its observation ports are
+        ``exp_<name>[_<lane>]``."""
         bits, signed = (fmt.bits, fmt.signed) if isinstance(fmt, Format) else fmt
         cycle = len(self.stage_order) + 1
         self._building = cycle
+        self._reads = {}
         exprs = body(self.ref)
         self._building = None
         if isinstance(exprs, str):
@@ -109,8 +113,8 @@ class Pipeline:
         sig = _Signal(f"s_{name}", bits, signed, lanes, cycle)
         self.signals[name] = sig
         self.stage_order.append(name)
-        for lane, e in enumerate(exprs):
-            self.stage_lines.append(f"            {_lane_name(sig.name, lane, lanes)} <= {e};")
+        self.stage_logic[name] = (dict(self._reads), exprs)
+        for lane in range(lanes):
             self.ports.append(Port(_lane_name(f"exp_{name}", lane, lanes), "output", bits, signed, "expected",
                                    name, lane, cycle, text or (str(fmt) if isinstance(fmt, Format) else "")))
 
@@ -125,18 +129,35 @@ class Pipeline:
             raise ValueError(f"{name} has {sig.lanes} lanes: name one")
         base = _lane_name(sig.name, lane or 0, sig.lanes)
         if sig.cycle < 0:
-            return base
-        delay = self._building - 1 - sig.cycle
-        if delay < 0:
-            raise ValueError(f"stage {self.stage_order[-1] if self.stage_order else '?'} reads {name}, "
-                             "which is not computed yet")
-        sig.delays = max(sig.delays, delay)
-        return base if delay == 0 else f"{base}_d{delay}"
+            aligned = base
+        else:
+            delay = self._building - 1 - sig.cycle
+            if delay < 0:
+                raise ValueError(f"stage {self.stage_order[-1] if self.stage_order else '?'} reads {name}, "
+                                 "which is not computed yet")
+            sig.delays = max(sig.delays, delay)
+            aligned = base if delay == 0 else f"{base}_d{delay}"
+        self._reads[aligned] = (sig.bits, sig.signed)
+        return aligned
 
     # -- output -------------------------------------------------------------------
     @property
     def latency(self) -> int:
         return len(self.stage_order)
+
+    def _stage_module(self, name: str) -> list[str]:
+        reads, exprs = self.stage_logic[name]
+        sig = self.signals[name]
+        ports = [f"    input  {sv_type(b, sg)} {r}" for r, (b, sg) in reads.items()]
+        ports += [f"    output {sv_type(sig.bits, sig.signed)} {_lane_name('result', lane, sig.lanes)}"
+                  for lane in range(sig.lanes)]
+        text = " ".join(exprs)
+        used = [f for fname, f in self.functions.items() if fname + "(" in text]
+        lines = [f"// Stage {name} of {self.top}: combinational; the top registers its output.",
+                 f"module {self.top}__{name} (", ",\n".join(ports), ");", *used]
+        lines += [f"    assign {_lane_name('result', lane, sig.lanes)} = {e};" for lane, e in enumerate(exprs)]
+        lines += ["endmodule", ""]
+        return lines
 
     def emit(self) -> str:
         n = self.latency
@@ -146,7 +167,8 @@ class Pipeline:
                  f"// Pipeline: {n} stages, one register each; stage k's exp_* ports hold texel t's value k cycles",
                  "// after t was presented with in_valid. out_valid is in_valid delayed by the latency; stage_valid[k-1]",
                  "// says stage k holds a texel. Frame registers load from the frame_* (ptm_*) ports while frame_load",
-                 "// is high; change them only while no texel is in flight.",
+                 "// is high; change them only while no texel is in flight. Each stage's logic is a module of its",
+                 f"// own ({self.top}__<stage>), so synthesis reports the area of each.",
                  "`timescale 1ns / 1ps", "", f"module {self.top} ("]
         decl = ["    input  logic clk", "    input  logic rst_n", "    input  logic in_valid",
                 "    input  logic frame_load"]
@@ -155,7 +177,6 @@ class Pipeline:
         decl += ["    output logic out_valid", f"    output logic [{n - 1}:0] stage_valid"]
         lines.append(",\n".join(decl))
         lines.append(");")
-        lines += ["", *self.functions.values()]
         body = []
         # frame registers
         frame = [s for s in self.signals.values() if s.cycle < 0]
@@ -170,11 +191,18 @@ class Pipeline:
                     reg = _lane_name(s.name, lane, s.lanes)
                     body.append(f"            {reg} <= {reg[2:]};")
             body += ["        end", "    end", ""]
-        # stage registers, and delay chains for every signal read later
+        # stage logic (a module each), stage registers, and delay chains for every signal read later
+        reg_lines = []
         for name in self.stage_order:
             s = self.signals[name]
+            reads, _ = self.stage_logic[name]
+            conn = [f".{r}({r})" for r in reads]
             for lane in range(s.lanes):
                 body.append(f"    {sv_type(s.bits, s.signed)} {_lane_name(s.name, lane, s.lanes)};")
+                body.append(f"    {sv_type(s.bits, s.signed)} {_lane_name('c_' + name, lane, s.lanes)};")
+                conn.append(f".{_lane_name('result', lane, s.lanes)}({_lane_name('c_' + name, lane, s.lanes)})")
+                reg_lines.append(f"        {_lane_name(s.name, lane, s.lanes)} <= {_lane_name('c_' + name, lane, s.lanes)};")
+            body.append(f"    {self.top}__{name} u_{name} ({', '.join(conn)});")
         delay_lines = []
         for s in self.signals.values():
             if s.cycle < 0 or s.delays == 0:
@@ -185,7 +213,7 @@ class Pipeline:
                     body.append(f"    {sv_type(s.bits, s.signed)} {base}_d{d};")
                     prev = base if d == 1 else f"{base}_d{d - 1}"
                     delay_lines.append(f"        {base}_d{d} <= {prev};")
-        body += ["", "    always_ff @(posedge clk) begin", *self.stage_lines, *delay_lines, "    end", ""]
+        body += ["", "    always_ff @(posedge clk) begin", *reg_lines, *delay_lines, "    end", ""]
         body += [f"    logic [{n - 1}:0] valid_q;",
                  "    always_ff @(posedge clk) begin",
                  "        if (!rst_n) valid_q <= '0;",
@@ -198,7 +226,12 @@ class Pipeline:
             if p.role == "expected":
                 body.append(f"    assign {p.name} = {_lane_name('s_' + p.stage, p.lane, self.signals[p.stage].lanes)};")
         lines += body
-        lines.append("endmodule")
+        lines += ["endmodule", "",
+                  "// The stages' logic. Kept in the top's file, so that one file is the design.",
+                  "/* verilator lint_off DECLFILENAME */"]
+        for name in self.stage_order:
+            lines += self._stage_module(name)
+        lines.append("/* verilator lint_on DECLFILENAME */")
         return "\n".join(lines) + "\n"
 
 
@@ -261,9 +294,8 @@ def requantise(pipe: Pipeline, src: Format, dst: Format, rounding: Rounding, ove
     return pipe.function(name, _function(name, header, decl, body, overflow is Overflow.WRAP))
 
 
-def requantise_dynamic(pipe: Pipeline, src: Format, dst_bits: int, dst_signed: bool, dst_frac_of_shift,
-                       shift_bits: int, rounding: Rounding, overflow: Overflow, max_left: int, max_right: int,
-                       name: str) -> str:
+def requantise_dynamic(pipe: Pipeline, src: Format, dst_bits: int, dst_signed: bool, shift_bits: int,
+                       rounding: Rounding, overflow: Overflow, max_left: int, name: str) -> str:
     """A function ``name(x, s)`` moving the binary point right by the signed run-time amount s (a left
     shift for s < 0, at most ``max_left``), rounded, then narrowed to ``dst_bits`` with ``overflow``."""
     dst = Format(dst_bits, 0, dst_signed)

@@ -7,6 +7,7 @@ problem, no traceback) and 2 on a usage error.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -26,6 +27,8 @@ examples:
   ptmsim relight tablet.ptm --light 0.5 0.5 --engine model --datapath vlsi --set acc_bits=24 -o hw.png
   ptmsim datapath list                          the datapath presets
   ptmsim datapath show mmx                      its wire table and error bound
+  ptmsim hdl generate --datapath vlsi -o rtl/   its SystemVerilog, port map and testbench
+  ptmsim hdl cost --datapath mmx-wide           its synthesised area, stage by stage (Yosys)
   ptmsim report --out reports/latest            the main job (what `make run` runs)
 
 Light (lu, lv) is the projection of the unit light vector onto the image:
@@ -145,6 +148,41 @@ def _build_parser() -> argparse.ArgumentParser:
     g.add_argument("--no-opencl", action="store_true", help="re-evaluate with rtl_model only")
     g.set_defaults(func=_cmd_golden_check)
 
+    s = sub.add_parser("hdl", help="SystemVerilog of a datapath: generate it, lint it, test it, cost it",
+                       description="RTL for any valid datapath config, generated from the same wire table the model "
+                                   "uses (docs/hdl.md): one top module with a valid-in/valid-out pipeline (one "
+                                   "register per stage), frame registers, and an observation port per stage named "
+                                   "as the golden files name it.")
+    hsub = s.add_subparsers(dest="hdl_command", metavar="ACTION", required=True)
+    h = hsub.add_parser("generate", help="write <top>.sv, its port map <top>.json and tb_<top>.sv",
+                        description="Write the design, its port map (each port's role, stage, lane and latency) and "
+                                    "a plain SystemVerilog testbench that checks a golden set with $readmemh (run it "
+                                    "in the set's directory with -Ptb_<top>.N=<vectors>). Atomic: the directory "
+                                    "appears whole or not at all.")
+    _datapath_args(h)
+    h.add_argument("-o", "--out", required=True, metavar="DIR")
+    h.set_defaults(func=_cmd_hdl_generate)
+    h = hsub.add_parser("lint", help="Verilator --lint-only -Wall on the generated design")
+    _datapath_args(h)
+    h.set_defaults(func=_cmd_hdl_lint)
+    h = hsub.add_parser("test", help="run the cocotb scoreboards on the generated design (Icarus Verilog)",
+                        description="Random transactions against the scalar oracle (golden.expected_stages), and, "
+                                    "with --golden, every vector of a golden set: every stage compared at its "
+                                    "latency. Exit status 0 only if nothing differs.")
+    _datapath_args(h)
+    h.add_argument("--golden", metavar="DIR", help="a set written by `ptmsim golden generate` for the same config")
+    h.add_argument("--random", type=int, default=2000, metavar="N", help="random transactions (default 2000)")
+    h.add_argument("--seed", type=int, default=0)
+    h.set_defaults(func=_cmd_hdl_test)
+    h = hsub.add_parser("cost", help="synthesised area with Yosys, per stage",
+                        description="Yosys `synth` and `stat -tech cmos` (transistors; a gate equivalent is a NAND2, "
+                                    "4 transistors), split into each stage's logic and the registers; with --fpga, "
+                                    "`synth_ice40 -dsp` (LUT4s, carries, flip-flops, DSPs). Cached by the RTL's hash.")
+    _datapath_args(h)
+    h.add_argument("--fpga", action="store_true", help="also the iCE40 flow")
+    h.add_argument("--json", action="store_true", help="print the result as JSON")
+    h.set_defaults(func=_cmd_hdl_cost)
+
     s = sub.add_parser("bench", help="throughput of every engine, measured in one run on this machine",
                        description="Time the float64 reference, the numpy model and the OpenCL kernels of each "
                                    "datapath, the float32 kernel and a roofline probe (an OpenCL copy of the bytes "
@@ -175,6 +213,11 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0, help="seed of the synthetic capture")
     s.add_argument("--quick", action="store_true", help="smaller capture, light sets, sweep and benchmark (< 1 min)")
     s.add_argument("--no-synthetic", action="store_true", help="leave out the synthetic capture")
+    area = s.add_mutually_exclusive_group()
+    area.add_argument("--area", dest="area", action="store_true", default=None,
+                      help="synthesise every swept config with Yosys (the default without --quick, when Yosys is "
+                           "installed; cached, so only the first report pays for it: about 5 minutes here)")
+    area.add_argument("--no-area", dest="area", action="store_false", help="skip synthesis")
     s.set_defaults(func=_cmd_report)
     return p
 
@@ -328,6 +371,79 @@ def _cmd_golden_check(a) -> int:
     return EXIT_OK
 
 
+def _cmd_hdl_generate(a) -> int:
+    import hdl
+
+    design = hdl.generate(_config(a.datapath, a.settings))
+    files = hdl.write_design(design, a.out)
+    print(f"wrote {', '.join(str(f) for f in files)}: {design.top}, {design.latency} pipeline stages, "
+          f"{sum(p.role == 'expected' for p in design.ports)} observation ports")
+    return EXIT_OK
+
+
+def _cmd_hdl_lint(a) -> int:
+    import hdl
+
+    design = hdl.generate(_config(a.datapath, a.settings))
+    problems = hdl.lint(design)
+    for line in problems:
+        print(line)
+    if problems:
+        return EXIT_BAD_INPUT
+    print(f"{design.top}: verilator --lint-only -Wall is clean")
+    return EXIT_OK
+
+
+def _cmd_hdl_test(a) -> int:
+    import hdl
+
+    cfg = _config(a.datapath, a.settings)
+    if a.golden:
+        import golden
+
+        m = golden.read_manifest(a.golden)
+        if golden.config_from_manifest(m).config_hash() != cfg.config_hash():
+            raise ptm.PtmError(f"{a.golden} holds vectors for config {m.get('datapath')} "
+                               f"({m.get('config_hash')}), not {cfg.name} ({cfg.config_hash()})")
+    result = hdl.run_cocotb(hdl.generate(cfg), golden_dir=a.golden, random=a.random, seed=a.seed)
+    for name in ("random_transactions", "golden_files"):
+        if name in result:
+            r = result[name]
+            print(f"{name}: {r['transactions']} transactions, {r['comparisons']} stage comparisons, "
+                  f"{r['mismatches']} mismatches")
+            for line in r["first"]:
+                print(f"  {line}")
+    if not result["passed"]:
+        print(f"FAIL (simulator log: {result['log']})")
+        return EXIT_BAD_INPUT
+    print("PASS")
+    return EXIT_OK
+
+
+def _cmd_hdl_cost(a) -> int:
+    import hdl
+
+    design = hdl.generate(_config(a.datapath, a.settings))
+    results = [hdl.synthesise(design)] + ([hdl.synthesise(design, "ice40")] if a.fpga else [])
+    if a.json:
+        print(json.dumps(results if a.fpga else results[0], indent=2))
+        return EXIT_OK
+    g = results[0]
+    print(f"{design.top} ({design.cfg.name}, config hash {design.cfg.config_hash()}), {g['yosys']}")
+    print(f"generic flow ({g['script']}): {g['transistors']} transistors = {g['gate_equivalents']:.0f} gate "
+          f"equivalents (NAND2), {g['cells']} cells, {g['flip_flops']} flip-flops")
+    print(f"{'stage':<16} {'transistors':>12} {'GE':>9} {'share':>7}")
+    rows = list(g["stages"].items()) + [("(registers)", g["registers"])]
+    for name, st in rows:
+        t = st["transistors"] or 0
+        print(f"{name:<16} {t:>12} {t / 4:>9.0f} {100 * t / max(1, g['transistors']):>6.1f}%")
+    if a.fpga:
+        f = results[1]
+        print(f"iCE40 flow ({f['script']}): {f['luts']} LUT4, {f['carries']} carries, {f['flip_flops']} flip-flops, "
+              f"{f['dsps']} SB_MAC16")
+    return EXIT_OK
+
+
 def _verify_lights(n: int) -> list[tuple[float, float]]:
     """0, the rim of the unit disk and an extrapolated ring, interleaved, n in all."""
     import math
@@ -444,7 +560,7 @@ def _cmd_report(a) -> int:
         inputs.append(reports.ReportInput(Path(f).stem, ptm.read_ptm(f)))
     if not inputs:
         raise ptm.PtmError("nothing to report on: give --capture or --ptm, or drop --no-synthetic")
-    results = reports.build_report(inputs, a.out, quick=a.quick, progress=True)
+    results = reports.build_report(inputs, a.out, quick=a.quick, progress=True, area=a.area)
     for inp in results["inputs"]:
         line = f"{inp['name']}: {inp['kind']} {inp['width']}x{inp['height']}"
         if "fit" in inp:
@@ -455,6 +571,9 @@ def _cmd_report(a) -> int:
     if c:
         print(f"cheapest config with max <= 1 LSB and RMS <= 0.5 LSB inside the unit disk: {c['name']} "
               f"({c['bits']} bits)")
+    c = results["cheapest"].get("hemisphere by area")
+    if c:
+        print(f"  by synthesised area: {c['name']} ({c['area']['gate_equivalents']:.0f} gate equivalents)")
     print(f"wrote {Path(a.out) / 'index.md'}")
     return EXIT_OK
 

@@ -48,28 +48,36 @@ def heat_maps(heat: dict, axis: np.ndarray, path: Path, title: str) -> str:
 
 
 def pareto(rows: list[dict], path: Path) -> str:
+    """Worst error against cost, with its Pareto front: synthesised area (gate equivalents) where the
+    sweep has it, beside the total bits of the per-texel wires."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.5, 4), dpi=100)
+    axes_by = [("bits", "total bits of the per-texel wires", lambda r: r["bits"])]
+    if any(r.get("area") for r in rows):
+        axes_by.insert(0, ("area", "synthesised area (gate equivalents, Yosys)",
+                           lambda r: r["area"]["gate_equivalents"] if r.get("area") else None))
+    fig, axes = plt.subplots(1, len(axes_by), figsize=(6.5 * len(axes_by), 4), dpi=100, squeeze=False)
     markers = "os^v<>Dph*"
     archs = list(dict.fromkeys(r["arch"] for r in rows))  # every architecture swept, in sweep order
-    for arch, marker in zip(archs, markers):
-        pts = [(r["bits"], r["hemisphere"]["max_abs"]) for r in rows if r["arch"] == arch and r["hemisphere"]]
-        if pts:
-            ax.scatter(*zip(*pts), marker=marker, label=arch, s=22)
-    good = sorted((r["bits"], r["hemisphere"]["max_abs"]) for r in rows if r["hemisphere"])
-    front, best = [], None
-    for b, e in good:
-        if best is None or e < best:
-            front.append((b, e))
-            best = e
-    if front:
-        ax.step(*zip(*front), where="post", color="grey", lw=0.8, label="Pareto front")
-    ax.set_yscale("symlog", linthresh=1)
-    ax.set_xlabel("total bits of the per-texel wires")
-    ax.set_ylabel("max |error| (LSB), |l| <= 1, worst input")
-    ax.axhline(1, color="green", lw=0.6, ls="--")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    for ax, (_, label, cost) in zip(axes[0], axes_by):
+        for arch, marker in zip(archs, markers):
+            pts = [(cost(r), r["hemisphere"]["max_abs"]) for r in rows
+                   if r["arch"] == arch and r["hemisphere"] and cost(r) is not None]
+            if pts:
+                ax.scatter(*zip(*pts), marker=marker, label=arch, s=22)
+        good = sorted((cost(r), r["hemisphere"]["max_abs"]) for r in rows if r["hemisphere"] and cost(r) is not None)
+        front, best = [], None
+        for c, e in good:
+            if best is None or e < best:
+                front.append((c, e))
+                best = e
+        if front:
+            ax.step(*zip(*front), where="post", color="grey", lw=0.8, label="Pareto front")
+        ax.set_yscale("symlog", linthresh=1)
+        ax.set_xlabel(label)
+        ax.set_ylabel("max |error| (LSB), |l| <= 1, worst input")
+        ax.axhline(1, color="green", lw=0.6, ls="--")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
     fig.tight_layout()
     return _save(fig, path)
 

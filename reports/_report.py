@@ -234,10 +234,38 @@ def _sweep(inputs, engines, configs, lights, progress) -> list[dict]:
     return rows
 
 
-def _cheapest(rows, part: str) -> dict | None:
-    """The fewest-bit config with max error <= 1 LSB and RMS (>= mean |error|) <= 0.5 LSB on every input."""
-    good = [r for r in rows if r[part] is not None and r[part]["max_abs"] <= 1 and r[part]["rms"] <= 0.5]
-    return min(good, key=lambda r: (r["bits"], r[part]["max_abs"], r[part]["rms"])) if good else None
+def _cheapest(rows, part: str, by: str = "bits") -> dict | None:
+    """The cheapest config (fewest bits, or smallest synthesised area) with max error <= 1 LSB and RMS
+    (>= mean |error|) <= 0.5 LSB on every input."""
+    good = [r for r in rows if r[part] is not None and r[part]["max_abs"] <= 1 and r[part]["rms"] <= 0.5
+            and (by == "bits" or r.get("area"))]
+    cost = (lambda r: r["bits"]) if by == "bits" else (lambda r: r["area"]["gate_equivalents"])
+    return min(good, key=lambda r: (cost(r), r[part]["max_abs"], r[part]["rms"])) if good else None
+
+
+def _areas(configs, rows, progress) -> dict | None:
+    """Synthesised area of every swept config (Yosys, cached by the RTL's hash), into each row."""
+    import hdl
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(configs), desc="synthesis", unit="config", leave=False)
+    import time
+
+    t0 = time.perf_counter()
+    results = hdl.synthesise_many([hdl.generate(c) for c in configs], progress=bar.update if bar else None)
+    if bar is not None:
+        bar.close()
+    for row, r in zip(rows, results):
+        row["area"] = {"gate_equivalents": r["gate_equivalents"], "transistors": r["transistors"],
+                       "cells": r["cells"], "flip_flops": r["flip_flops"],
+                       "stages": {k: v["transistors"] for k, v in r["stages"].items()},
+                       "registers": r["registers"]["transistors"]}
+    return {"tool": results[0]["yosys"], "flow": results[0]["script"].replace(results[0]["top"], "TOP"),
+            "unit": "gate equivalents = transistors (stat -tech cmos) / 4", "configs": len(results),
+            "seconds": time.perf_counter() - t0}
 
 
 def _claims(results: dict) -> list[dict]:
@@ -290,8 +318,11 @@ def _box(img: np.ndarray, r: int = 2) -> np.ndarray:
 
 
 def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False, progress: bool = False,
-                 bench_sizes: list[int] | None = None) -> dict:
-    """Measure everything, write results.json, index.md and the plots into ``out`` (atomically)."""
+                 bench_sizes: list[int] | None = None, area: bool | None = None) -> dict:
+    """Measure everything, write results.json, index.md and the plots into ``out`` (atomically).
+
+    ``area``: synthesise every swept config with Yosys (default: when Yosys is installed and not
+    ``quick``; results are cached, so only a config's first report pays for it)."""
     configs = sweep_configs(quick)
     lights = dense_lights(quick)
     axis, grid = heat_lights(quick)
@@ -320,15 +351,21 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
             entry["heat_plot"] = _plots.heat_maps(heat, axis, tmp / f"heat_{inp.name}.png", inp.name)
             results["inputs"].append(entry)
         results["sweep"] = _sweep(inputs, engines, configs, lights, progress)
+        if area is None:
+            import shutil
+
+            area = not quick and shutil.which("yosys") is not None
+        results["synthesis"] = _areas(configs, results["sweep"], progress) if area else None
         results["cheapest"] = {}
-        for part in ("hemisphere", "all"):
-            best = _cheapest(results["sweep"], part)
-            if best:
-                cfg = next(c for c in configs if c.name == best["name"])
-                best = {"name": best["name"], "bits": best["bits"], "max_abs": best[part]["max_abs"],
-                        "rms": best[part]["rms"], "config": cfg.as_dict(),
-                        "wires": [w.as_dict() for w in rtl_model.wire_table(cfg)]}
-            results["cheapest"][part] = best
+        for by in ("bits", "area") if area else ("bits",):
+            for part in ("hemisphere", "all"):
+                best = _cheapest(results["sweep"], part, by)
+                if best:
+                    cfg = next(c for c in configs if c.name == best["name"])
+                    best = {"name": best["name"], "bits": best["bits"], "max_abs": best[part]["max_abs"],
+                            "rms": best[part]["rms"], "config": cfg.as_dict(), "area": best.get("area"),
+                            "wires": [w.as_dict() for w in rtl_model.wire_table(cfg)]}
+                results["cheapest"][part if by == "bits" else f"{part} by area"] = best
         results["pareto_plot"] = _plots.pareto(results["sweep"], tmp / "pareto.png")
         sizes = bench_sizes or ([256, 1024] if quick else [256, 1024, 4096])
         bar = None
@@ -439,13 +476,18 @@ def render_report(r: dict) -> str:
           "vlsi with one wire changed at a time, a grid over weight width, luminance fraction and colour "
           "normalisation, vlsi-texel term and coefficient widths, and the MMX presets; worst input per column. "
           "Bits: total width of the per-texel wires.", "", f"![Pareto]({r['pareto_plot']})", "",
-          _row(["config", "arch", "bits", "max (|l| <= 1)", "RMS (|l| <= 1)", "max (with |l| = 1.5)",
-                "RMS (with |l| = 1.5)"]), _row(["---", "---"] + ["---:"] * 5)]
+          _row(["config", "arch", "bits", "area (GE)", "max (|l| <= 1)", "RMS (|l| <= 1)", "max (with |l| = 1.5)",
+                "RMS (with |l| = 1.5)"]), _row(["---", "---"] + ["---:"] * 6)]
     for row in sorted(r["sweep"], key=lambda x: (x["bits"], x["name"])):
         h, a = row["hemisphere"], row["all"]
-        L.append(_row([row["name"], row["arch"], row["bits"], h["max_abs"] if h else "-", _f(h and h["rms"]),
+        ge = f"{row['area']['gate_equivalents']:.0f}" if row.get("area") else "-"
+        L.append(_row([row["name"], row["arch"], row["bits"], ge, h["max_abs"] if h else "-", _f(h and h["rms"]),
                        a["max_abs"] if a else "-", _f(a and a["rms"])]))
     L += [""]
+    syn = r.get("synthesis")
+    if syn:
+        L += [f"Area: {syn['tool']}, `{syn['flow']}` on the generated RTL of each config ({syn['unit']}); "
+              "every stage's logic and the pipeline, delay and frame registers (docs/hdl.md).", ""]
     for part, where in (("hemisphere", "inside the unit disk"), ("all", "including the extrapolated ring")):
         c = r["cheapest"].get(part)
         if not c:
@@ -458,6 +500,17 @@ def render_report(r: dict) -> str:
         for w in c["wires"]:
             L.append(_row([w["stage"], w["when"], w["bits"], "yes" if w["signed"] else "no",
                            w["text"] + (f" x{w['lanes']}" if w["lanes"] > 1 else ""), w["rounding"], w["overflow"]]))
+        L.append("")
+    for part, where in (("hemisphere", "inside the unit disk"), ("all", "including the extrapolated ring")):
+        c = r["cheapest"].get(f"{part} by area")
+        if not c or not c.get("area"):
+            continue
+        a = c["area"]
+        L += [f"Cheapest by synthesised area with the same accuracy {where}: **{c['name']}** "
+              f"({a['gate_equivalents']:.0f} GE, {c['bits']} bits; max {c['max_abs']}, RMS {c['rms']:.3f}). Per stage:",
+              "", _row(["stage", "transistors", "GE", "share"]), _row(["---", "---:", "---:", "---:"])]
+        for name, t in list(a["stages"].items()) + [("(registers)", a["registers"])]:
+            L.append(_row([name, t, f"{t / 4:.0f}", f"{100 * t / a['transistors']:.1f}%"]))
         L.append("")
     L += ["", "## Error against light direction", ""]
     for inp in r["inputs"]:

@@ -98,7 +98,8 @@ def test_report_quick(tmp_path):
             assert f"{name} `{h}`" in index
     for row in results["sweep"]:
         h = row["hemisphere"]
-        assert f"| {row['name']} | {row['arch']} | {row['bits']} | {h['max_abs']} | {h['rms']:.3f} |" in index
+        ge = f"{row['area']['gate_equivalents']:.0f}" if row.get("area") else "-"
+        assert f"| {row['name']} | {row['arch']} | {row['bits']} | {ge} | {h['max_abs']} | {h['rms']:.3f} |" in index
     for c in results["cheapest"].values():
         if c:
             assert f"**{c['name']}** ({c['bits']} bits" in index
@@ -205,3 +206,31 @@ def test_relight_with_the_opencl_engine(tmp_path, rng):
     cfg = rtl_model.apply_settings(rtl_model.preset("vlsi"), ["acc_bits=26"])
     assert np.array_equal(np.asarray(Image.open(png)), rtl_model.evaluate(ptm.read_ptm(tmp_path / "p.ptm"),
                                                                           (0.3, -0.2), cfg))
+
+
+def test_hdl_generate_lint_and_test(tmp_path, capsys):
+    assert main(["hdl", "generate", "--datapath", "vlsi", "--set", "lum_frac_bits=2", "-o", str(tmp_path / "rtl")]) == 0
+    out = capsys.readouterr().out
+    assert "ptm_vlsi, 5 pipeline stages" in out
+    assert {p.name for p in (tmp_path / "rtl").iterdir()} == {"ptm_vlsi.sv", "ptm_vlsi.json", "tb_ptm_vlsi.sv"}
+    assert "lum_frac_bits=2" in (tmp_path / "rtl" / "ptm_vlsi.sv").read_text()
+    assert main(["hdl", "lint", "--datapath", "mmx16"]) == 0
+    assert "lint-only -Wall is clean" in capsys.readouterr().out
+    assert main(["golden", "generate", "--datapath", "mmx", "--count", "200", "--out", str(tmp_path / "g")]) == 0
+    capsys.readouterr()
+    assert main(["hdl", "test", "--datapath", "mmx", "--random", "200", "--golden", str(tmp_path / "g")]) == 0
+    out = capsys.readouterr().out
+    assert "golden_files:" in out and "0 mismatches" in out and out.strip().endswith("PASS")
+    # a set made for another config is refused, naming both
+    assert main(["hdl", "test", "--datapath", "mmx-wide", "--golden", str(tmp_path / "g")]) == 1
+    assert "holds vectors for config mmx" in capsys.readouterr().err
+
+
+def test_hdl_cost_json(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("PTMSIM_CACHE", str(tmp_path / "cache"))
+    assert main(["hdl", "cost", "--datapath", "vlsi", "--set", "weight_bits=8", "--set", "color_norm=shift8",
+                 "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["gate_equivalents"] > 0 and set(doc["stages"]) == {"products", "acc", "lum", "color_product", "out"}
+    assert main(["hdl", "cost", "--datapath", "vlsi", "--set", "weight_bits=99"]) == 1
+    assert "weight_bits 99 is outside 2..32" in capsys.readouterr().err

@@ -40,3 +40,22 @@ def test_report_on_a_ptm_without_opencl(tmp_path, monkeypatch):
     assert "float32 kernel (vs canonical)" not in saved["inputs"][0]["budget"]
     index = (tmp_path / "r" / "index.md").read_text()
     assert "rtl_model (no OpenCL device)" in index and "## Precision sweep" in index
+
+
+def test_report_with_synthesised_area(tmp_path, monkeypatch):
+    """Every swept config synthesised: areas in results.json, the Pareto plot on area, the cheapest by area."""
+    monkeypatch.setenv("PTMSIM_CACHE", str(tmp_path / "cache"))
+    p = random_ptm(np.random.default_rng(0), 12, 16).replace(bias=np.array([160, 160, 160, 127, 127, 0]),
+                                                              scale=np.full(6, 2.0))
+    configs = [rtl_model.preset("vlsi"), rtl_model.preset("vlsi").replace(name="shift8", color_norm="shift8"),
+               rtl_model.preset("mmx")]
+    monkeypatch.setattr(reports._report, "sweep_configs", lambda quick: configs)
+    res = reports.build_report([reports.ReportInput("random", p)], tmp_path / "r", quick=True, bench_sizes=[16],
+                               area=True)
+    areas = {row["name"]: row["area"]["gate_equivalents"] for row in res["sweep"]}
+    assert areas["shift8"] < areas["vlsi"]  # an exact /255 costs more than >> 8
+    best = res["cheapest"].get("hemisphere by area")
+    if best is not None:
+        assert best["area"]["gate_equivalents"] == min(a for n, a in areas.items() if n in ("vlsi", "shift8"))
+    index = (tmp_path / "r" / "index.md").read_text()
+    assert "area (GE)" in index and res["synthesis"]["configs"] == 3

@@ -70,7 +70,7 @@ def build_mmx_wide(cfg) -> Pipeline:
     pmaxsw = clamp_fn(pipe, 16, True, lp.bits, True, 0, 32767, "pmaxsw_zero")
     pipe.stage("lum_pos", lp, 1, lambda r: f"{pmaxsw}({r('lum16')})")
     x2 = w["lum_x2"].format()
-    pipe.stage("lum_x2", x2, 1, lambda r: f"{{{r('lum_pos')}[{lp.bits - 2}:0], 1'b0}}")
+    pipe.stage("lum_x2", x2, 1, lambda r: f"$unsigned({r('lum_pos')}) << 1")  # PSLLW 1: lum_pos <= 32767
     rw = w["rgb_words"].format()
     pipe.stage("rgb_words", rw, 3, lambda r: [f"{{{r('rgb', i)}, {r('rgb', i)}}}" for i in range(3)])
     cp = w["color_product"].format()

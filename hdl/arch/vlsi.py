@@ -7,22 +7,39 @@ from rtl_model import Format, Overflow, Rounding
 from .._emit import Pipeline, requantise, requantise_dynamic
 from ._common import coefficient_inputs, doc_header, frame_registers, module_name, wires
 
-__all__ = ["build_vlsi", "colour_stages"]
+__all__ = ["build_vlsi", "colour_stages", "reciprocal_255"]
+
+
+def reciprocal_255(bits: int) -> tuple[int, int]:
+    """(M, k) with floor(p / 255) = (p M) >> k for every p below 2^bits: M = ceil(2^k / 255), k = bits + 8.
+
+    With M 255 = 2^k + e (0 <= e < 255), p M / 2^k = p / 255 + p e / (255 2^k), and p e < 2^k, so the
+    excess stays below 1/255, the smallest distance from p / 255 up to the next integer."""
+    k = bits + 8
+    return -(-(1 << k) // 255), k
 
 
 def _norm255(pipe: Pipeline, cp: Format, frac: int, rounding: Rounding) -> str:
-    """p / (255 x 2^frac), rounded exactly by ``rounding``, saturated to a byte."""
+    """p / (255 x 2^frac), rounded exactly by ``rounding``, saturated to a byte. floor(p / (255 x 2^frac))
+    = floor(floor(p / 2^frac) / 255), and the division by 255 is a multiply by its reciprocal (no divider)."""
+    hb = cp.bits - frac  # p >> frac
+    m, k = reciprocal_255(hb)
+    mb = m.bit_length()
     b = cp.bits + 2
     name = f"div255_u{cp.bits}f{frac}_{rounding.name.lower()}"
+    high = f"{hb}'(p >> {frac})" if frac > 0 else "p"  # the shift reads all of p (no unused bits to lint)
     up = {Rounding.TRN: "1'b0", Rounding.TRN_ZERO: "1'b0", Rounding.RND: "(2 * r >= d)",
           Rounding.RND_CONV: "(2 * r > d) || (2 * r == d && q[0])"}[rounding]
+    rounds = rounding in (Rounding.RND, Rounding.RND_CONV)  # only these need the remainder
     pipe.function(name, "\n".join([
         f"    function automatic logic [7:0] {name}(input logic [{cp.bits - 1}:0] p);",
-        f"        logic [{b - 1}:0] q, r, d;",
-        f"        d = {b}'(255) << {frac};",
-        f"        q = {b}'(p) / d;",
-        f"        r = {b}'(p) - q * d;",
-        f"        q = q + {b}'({up});",
+        f"        logic [{hb + mb - 1}:0] prod;",
+        f"        logic [{b - 1}:0] q" + (", r, d;" if rounds else ";"),
+        f"        prod = {hb + mb}'({high}) * {hb + mb}'({m});  // floor(p / 2^{frac}) x ceil(2^{k} / 255)",
+        f"        q = {b}'(prod >> {k});",
+        *([f"        d = {b}'(255) << {frac};",
+           f"        r = {b}'(p) - q * d;",
+           f"        q = q + {b}'({up});"] if rounds else []),
         f"        if (q > {b}'d255) q = {b}'d255;",
         f"        {name} = q[7:0];",
         "    endfunction"]))
@@ -66,9 +83,9 @@ def build_vlsi(cfg) -> Pipeline:
     fw = w["weight_shift"].bits
     left = drop + lum.frac_bits  # the largest left shift, at F = 0
     sb = max(fw, (left + 1).bit_length()) + 2
-    rq_l = requantise_dynamic(pipe, Format(acc.bits, 0, True), lum.bits, False, None, sb, cfg.lum_round,
-                              cfg.lum_overflow, left, 40, f"shift_lum_{cfg.lum_round.name.lower()}_"
-                                                          f"{cfg.lum_overflow.name.lower()}")
+    rq_l = requantise_dynamic(pipe, Format(acc.bits, 0, True), lum.bits, False, sb, cfg.lum_round,
+                              cfg.lum_overflow, left, f"shift_lum_{cfg.lum_round.name.lower()}_"
+                                                      f"{cfg.lum_overflow.name.lower()}")
     pipe.stage("lum", lum, 1, lambda r: f"{rq_l}({r('acc')}, $signed({{{sb - fw}'b0, {r('weight_shift')}}}) - "
                                         f"{sb}'sd{left})")
     colour_stages(pipe, cfg, w)

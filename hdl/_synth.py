@@ -1,0 +1,143 @@
+"""Synthesised cost of a generated datapath, with Yosys.
+
+The generic flow is ``synth -top TOP`` (Yosys's internal gate library: $_AND_, $_XOR_, $_MUX_,
+flip-flops ...) and ``stat -tech cmos``, whose transistor estimate is the area figure; a gate
+equivalent (GE) is a 2-input NAND, 4 transistors. Each stage is a module of its own, so the figure
+splits into the stages' logic and the top's registers (pipeline, delay lines, frame registers). The
+FPGA flow is ``synth_ice40 -dsp``: LUT4s, carries, flip-flops and SB_MAC16 DSPs.
+
+Results are cached by the sha256 of (the SystemVerilog, the flow, Yosys's version, this module's result
+version) under
+``$PTMSIM_CACHE`` (default ``~/.cache/ptmsim``)/synth, so a sweep never synthesises a design twice.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import subprocess
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import ptm
+
+from ._design import Design
+from ._tools import require
+
+__all__ = ["synthesise", "synthesise_many", "yosys_version", "FLOWS"]
+
+FLOWS = {
+    "generic": "synth -top {top}; tee -o {stat} stat -tech cmos",
+    "ice40": "synth_ice40 -dsp -top {top}; tee -o {stat} stat",
+}
+_TRANSISTORS_PER_GE = 4
+#: Part of the cache key: bump it whenever what is parsed or stored changes.
+_RESULT_VERSION = 2
+
+
+def yosys_version() -> str:
+    out = subprocess.run([require("yosys"), "-V"], capture_output=True, text=True, check=True).stdout
+    return out.strip()
+
+
+def _cache_dir() -> Path:
+    return Path(os.environ.get("PTMSIM_CACHE", Path.home() / ".cache" / "ptmsim")) / "synth"
+
+
+def _parse(text: str) -> dict:
+    """Per-module sections of Yosys's stat: cells by type and the transistor estimate."""
+    modules, cur = {}, None
+    for line in text.splitlines():
+        if line.startswith("=== design hierarchy ==="):
+            cur = None  # the totals that follow are recomputed from the modules
+            continue
+        m = re.match(r"^=== (\S+) ===", line)
+        if m:
+            cur = modules.setdefault(m.group(1), {"cells": 0, "cells_by_type": {}, "transistors": None})
+            continue
+        if cur is None:
+            continue
+        m = re.match(r"^\s+Number of cells:\s+(\d+)", line)
+        if m:
+            cur["cells"] = int(m.group(1))
+            continue
+        m = re.match(r"^\s+Estimated number of transistors:\s+(\d+)", line)
+        if m:
+            cur["transistors"] = int(m.group(1))
+            continue
+        m = re.match(r"^\s+(\$?[A-Za-z_][\w$]*)\s+(\d+)$", line)
+        if m:
+            cur["cells_by_type"][m.group(1)] = int(m.group(2))
+    return modules
+
+
+def _flip_flops(cells: dict) -> int:
+    return sum(n for t, n in cells.items() if "DFF" in t.upper())
+
+
+def synthesise(design: Design, flow: str = "generic", cache: bool = True) -> dict:
+    """The synthesised cost of ``design``: totals, and per stage (logic) plus the top's registers."""
+    if flow not in FLOWS:
+        raise ptm.PtmError(f"unknown synthesis flow {flow!r}; choose one of {', '.join(FLOWS)}")
+    yosys = require("yosys")
+    version = yosys_version()
+    key = hashlib.sha256("\0".join([design.sv, FLOWS[flow], version, str(_RESULT_VERSION)]).encode()).hexdigest()
+    path = _cache_dir() / f"{key}.json"
+    if cache and path.exists():
+        try:
+            return json.loads(path.read_text())
+        except ValueError:
+            pass  # a damaged cache entry is recomputed
+    with tempfile.TemporaryDirectory(prefix="ptmsim_yosys_") as tmp:
+        src = Path(tmp) / f"{design.top}.sv"
+        src.write_text(design.sv)
+        stat = Path(tmp) / "stat.txt"
+        script = f"read_verilog -sv {src}; " + FLOWS[flow].format(top=design.top, stat=stat)
+        t0 = time.perf_counter()
+        r = subprocess.run([yosys, "-q", "-p", script], capture_output=True, text=True)
+        seconds = time.perf_counter() - t0
+        if r.returncode != 0:
+            raise ptm.PtmError(f"yosys failed on {design.top} ({flow} flow): {(r.stderr or r.stdout).strip()[-400:]}")
+        modules = _parse(stat.read_text())
+    top = modules.get(design.top, {"cells": 0, "cells_by_type": {}, "transistors": 0})
+    prefix = design.top + "__"
+    stages = {name[len(prefix):]: m for name, m in modules.items() if name.startswith(prefix)}
+    total_cells = dict(top["cells_by_type"])
+    for m in stages.values():
+        for t, n in m["cells_by_type"].items():
+            total_cells[t] = total_cells.get(t, 0) + n
+    result = {"flow": flow, "script": FLOWS[flow].format(top=design.top, stat="stat.txt"), "yosys": version,
+              "seconds": seconds, "top": design.top, "config_hash": design.cfg.config_hash(),
+              "cells": sum(total_cells.values()), "cells_by_type": total_cells,
+              "flip_flops": _flip_flops(total_cells),
+              "registers": {"cells": top["cells"], "flip_flops": _flip_flops(top["cells_by_type"]),
+                            "transistors": top["transistors"]},
+              "stages": {name: {"cells": m["cells"], "transistors": m["transistors"]} for name, m in stages.items()}}
+    if flow == "generic":
+        transistors = (top["transistors"] or 0) + sum(m["transistors"] or 0 for m in stages.values())
+        result.update(transistors=transistors, gate_equivalents=transistors / _TRANSISTORS_PER_GE)
+    else:
+        c = total_cells
+        result.update(luts=c.get("SB_LUT4", 0), carries=c.get("SB_CARRY", 0), dsps=c.get("SB_MAC16", 0))
+    if cache:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp_path = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp_path.write_text(json.dumps(result))
+        os.replace(tmp_path, path)
+    return result
+
+
+def synthesise_many(designs: list[Design], flow: str = "generic", progress=None) -> list[dict]:
+    """`synthesise` on every design, one Yosys process per core; ``progress()`` after each."""
+    def one(d):
+        r = synthesise(d, flow)
+        if progress:
+            progress()
+        return r
+
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        return list(pool.map(one, designs))

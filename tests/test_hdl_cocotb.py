@@ -1,0 +1,36 @@
+"""cocotb (2.x) under Icarus Verilog: the scoreboard on the scalar oracle and the golden-file scoreboard
+pass on every preset's RTL and fail on its mutant."""
+
+from __future__ import annotations
+
+import pytest
+
+import golden
+import hdl
+import rtl_model
+from tests.test_hdl_rtl import mutant
+
+
+@pytest.mark.parametrize("name", list(rtl_model.PRESETS))
+def test_both_scoreboards_pass(tmp_path, name):
+    cfg = rtl_model.preset(name)
+    golden.generate(cfg, tmp_path / "set", seed=8, count=300)
+    r = hdl.run_cocotb(hdl.generate(cfg), golden_dir=tmp_path / "set", random=300, seed=2, build_dir=tmp_path / "sim")
+    assert r["passed"], r
+    for board in ("random_transactions", "golden_files"):
+        assert r[board]["mismatches"] == 0 and r[board]["transactions"] >= 300, r[board]
+        stages = sum(p.role == "expected" for p in hdl.generate(cfg).ports)
+        assert r[board]["comparisons"] >= stages * 300  # every stage of every transaction
+
+
+@pytest.mark.parametrize("board", ["random", "golden"])
+@pytest.mark.parametrize("name", ["mmx-wide", "vlsi"])
+def test_each_scoreboard_catches_a_mutant(tmp_path, name, board):
+    cfg = rtl_model.preset(name)
+    kw = {"random": 300} if board == "random" else {}
+    if board == "golden":
+        golden.generate(cfg, tmp_path / "set", seed=8, count=300)
+        kw["golden_dir"] = tmp_path / "set"
+    r = hdl.run_cocotb(hdl.generate(cfg), sv_text=mutant(name), build_dir=tmp_path / "sim", **kw)
+    key = "random_transactions" if board == "random" else "golden_files"
+    assert not r["passed"] and r[key]["mismatches"] > 0, r

@@ -1,0 +1,124 @@
+"""The generated RTL: lint-clean, named as the golden files, and every vector passes in Icarus Verilog
+through the plain SystemVerilog testbench, which fails on wrong counts, X or Z, wrong values and mutants."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+import golden
+import hdl
+import rtl_model
+from tests.helpers import examples
+from tests.strategies import mmx_configs, texel_configs, vlsi_configs
+
+
+@pytest.fixture(scope="module")
+def sets(tmp_path_factory):
+    out = {}
+    for name in rtl_model.PRESETS:
+        d = tmp_path_factory.mktemp(name.replace("-", "_")) / "set"
+        golden.generate(rtl_model.preset(name), d, seed=5, count=400)
+        out[name] = d
+    return out
+
+
+def _tool(name):
+    path = shutil.which(name)
+    if path is None:  # `make test` installs them (Debian's packages): a missing tool is a failure, not a skip
+        pytest.fail(f"{name} is not installed: run `make test`, which installs it")
+    return path
+
+
+def _simulate(design, set_dir, tmp_path, n=None, sv=None) -> str:
+    """Compile the design (or a mutant of it) with its testbench and run it in the set's directory."""
+    files = hdl.write_design(design, tmp_path / "rtl")
+    if sv is not None:
+        files[0].write_text(sv)
+    n = n if n is not None else json.loads((set_dir / "manifest.json").read_text())["vectors"]
+    exe = tmp_path / "tb.vvp"
+    subprocess.run([_tool("iverilog"), "-g2012", "-o", str(exe), f"-Ptb_{design.top}.N={n}", str(files[0]),
+                    str(files[2])], check=True, capture_output=True, text=True)
+    r = subprocess.run([_tool("vvp"), "-n", str(exe)], cwd=set_dir, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+@pytest.mark.parametrize("name", list(rtl_model.PRESETS))
+def test_every_preset_is_lint_clean_and_named_as_its_golden_files(sets, name):
+    design = hdl.generate(rtl_model.preset(name))
+    assert hdl.lint(design) == []
+    manifest = json.loads((sets[name] / "manifest.json").read_text())
+    driven = {p.name for p in design.ports if p.role != "expected"}
+    observed = {p.name for p in design.ports if p.role == "expected"}
+    files = {f[:-4]: meta for f, meta in manifest["files"].items() if f.endswith(".hex")}
+    assert observed == {f for f, m in files.items() if m["role"] == "expected"}
+    assert driven == {f for f, m in files.items() if m["role"] != "expected"}
+    for p in design.ports:  # the same widths and signedness as the files
+        assert (p.bits, p.signed) == (files[p.name]["bits"], files[p.name]["signed"]), p.name
+    # one register per stage: the latency of a stage is its place among the texel wires
+    texel = [w.stage for w in rtl_model.wire_table(rtl_model.preset(name)) if w.when == "texel" and w.stage != "light"]
+    assert [p.stage for p in design.ports if p.role == "expected" and p.lane == 0] == texel
+    assert {p.stage: p.latency for p in design.ports if p.role == "expected"} == {s: i + 1 for i, s in enumerate(texel)}
+    assert design.latency == len(texel)
+
+
+@pytest.mark.parametrize("name", list(rtl_model.PRESETS))
+def test_every_vector_passes_in_icarus(sets, tmp_path, name):
+    out = _simulate(hdl.generate(rtl_model.preset(name)), sets[name], tmp_path)
+    n = json.loads((sets[name] / "manifest.json").read_text())["vectors"]
+    assert f"PASS {n} vectors" in out and "MISMATCH" not in out, out[-2000:]
+
+
+@pytest.mark.parametrize("delta", [-1, 1])
+def test_the_testbench_fails_when_the_count_differs(sets, tmp_path, delta):
+    d = sets["vlsi"]
+    n = json.loads((d / "manifest.json").read_text())["vectors"]
+    out = _simulate(hdl.generate(rtl_model.preset("vlsi")), d, tmp_path, n=n + delta)
+    assert "PASS" not in out and f"not N = {n + delta}" in out
+
+
+def test_the_testbench_fails_on_x_and_on_a_wrong_value(sets, tmp_path):
+    design = hdl.generate(rtl_model.preset("mmx"))
+    for edit, expect in (("xx", "is X or Z"), ("+1", "MISMATCH vector 3")):
+        d = tmp_path / edit.replace("+", "p") / "set"
+        shutil.copytree(sets["mmx"], d)
+        lines = (d / "exp_out_1.hex").read_text().splitlines(keepends=True)
+        i = next(k for k, ln in enumerate(lines) if not ln.startswith("//")) + 3
+        lines[i] = "xx\n" if edit == "xx" else f"{(int(lines[i], 16) + 1) & 0xFF:02x}\n"
+        (d / "exp_out_1.hex").write_text("".join(lines))
+        out = _simulate(design, d, d.parent)
+        assert "PASS" not in out and expect in out, out[-1500:]
+
+
+#: Mutants: one operator or constant changed in the generated text, each a plausible RTL bug.
+MUTANTS = {"mmx": ("- r_frame_bias_constant", "+ r_frame_bias_constant"),
+           "mmx-wide": ("17'd1", "17'd0"),
+           "mmx16": (">>> 16", ">>> 15"),
+           "vlsi": ("(2 * r >= d)", "(2 * r > d)"),
+           "vlsi-texel": ("$signed({2'b0, r_ptm_bias_5})", "$signed({2'b1, r_ptm_bias_5})")}
+
+
+def mutant(name: str) -> str:
+    sv = hdl.generate(rtl_model.preset(name)).sv
+    old, new = MUTANTS[name]
+    assert old in sv, (name, old)
+    return sv.replace(old, new, 1)
+
+
+@pytest.mark.parametrize("name", list(rtl_model.PRESETS))
+def test_the_testbench_catches_a_mutant(sets, tmp_path, name):
+    out = _simulate(hdl.generate(rtl_model.preset(name)), sets[name], tmp_path, sv=mutant(name))
+    assert "PASS" not in out and "MISMATCH" in out, out[-1500:]
+
+
+@settings(max_examples=examples(12), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(cfg=mmx_configs() | vlsi_configs() | texel_configs())
+def test_drawn_configs_generate_lint_clean_rtl(cfg):
+    """Any valid config, not just the presets, gives synthesisable RTL with every width explicit."""
+    design = hdl.generate(cfg)
+    assert hdl.lint(design) == []
