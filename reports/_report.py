@@ -260,12 +260,21 @@ def _areas(configs, rows, progress) -> dict | None:
         bar.close()
     for row, r in zip(rows, results):
         row["area"] = {"gate_equivalents": r["gate_equivalents"], "transistors": r["transistors"],
-                       "cells": r["cells"], "flip_flops": r["flip_flops"],
+                       "cells": r["cells"], "flip_flops": r["flip_flops"], "cells_by_type": r["cells_by_type"],
                        "stages": {k: v["transistors"] for k, v in r["stages"].items()},
                        "registers": r["registers"]["transistors"]}
+    # The presets on the FPGA flow too (iCE40: LUT4s, carries, flip-flops, DSPs).
+    presets = {}
+    for name in rtl_model.PRESETS:
+        design = hdl.generate(rtl_model.preset(name))
+        g, f = hdl.synthesise(design), hdl.synthesise(design, "ice40")
+        presets[name] = {"gate_equivalents": g["gate_equivalents"], "flip_flops": g["flip_flops"],
+                         "cells": g["cells"], "latency": design.latency,
+                         "ice40": {k: f[k] for k in ("luts", "carries", "flip_flops", "dsps")},
+                         "ice40_flow": f["script"].replace(f["top"], "TOP")}
     return {"tool": results[0]["yosys"], "flow": results[0]["script"].replace(results[0]["top"], "TOP"),
             "unit": "gate equivalents = transistors (stat -tech cmos) / 4", "configs": len(results),
-            "seconds": time.perf_counter() - t0}
+            "seconds": time.perf_counter() - t0, "presets": presets}
 
 
 def _claims(results: dict) -> list[dict]:
@@ -487,7 +496,15 @@ def render_report(r: dict) -> str:
     syn = r.get("synthesis")
     if syn:
         L += [f"Area: {syn['tool']}, `{syn['flow']}` on the generated RTL of each config ({syn['unit']}); "
-              "every stage's logic and the pipeline, delay and frame registers (docs/hdl.md).", ""]
+              "every stage's logic and the pipeline, delay and frame registers (docs/hdl.md). The presets, and "
+              f"on an FPGA (`{next(iter(syn['presets'].values()))['ice40_flow']}`):", "",
+              _row(["preset", "latency (cycles)", "GE", "flip-flops", "iCE40 LUT4", "carries", "flip-flops", "SB_MAC16"]),
+              _row(["---"] + ["---:"] * 7)]
+        for name, pr in syn["presets"].items():
+            f = pr["ice40"]
+            L.append(_row([name, pr["latency"], f"{pr['gate_equivalents']:.0f}", pr["flip_flops"], f["luts"],
+                           f["carries"], f["flip_flops"], f["dsps"]]))
+        L.append("")
     for part, where in (("hemisphere", "inside the unit disk"), ("all", "including the extrapolated ring")):
         c = r["cheapest"].get(part)
         if not c:

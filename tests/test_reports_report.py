@@ -59,3 +59,5 @@ def test_report_with_synthesised_area(tmp_path, monkeypatch):
         assert best["area"]["gate_equivalents"] == min(a for n, a in areas.items() if n in ("vlsi", "shift8"))
     index = (tmp_path / "r" / "index.md").read_text()
     assert "area (GE)" in index and res["synthesis"]["configs"] == 3
+    assert set(res["synthesis"]["presets"]) == set(rtl_model.PRESETS)
+    assert all(p["ice40"]["luts"] > 0 for p in res["synthesis"]["presets"].values())
