@@ -57,7 +57,7 @@ def check_golden(directory: str | Path, use_kernel: bool = True) -> list[str]:
         raise ptm.PtmError(f"cannot read manifest.json: {e}", file=str(directory)) from None
     problems = []
     listed = set(manifest["files"])
-    present = {p.name for p in directory.iterdir() if p.is_file()} - {"manifest.json"}
+    present = {p.name for p in directory.iterdir() if p.is_file()} - {"manifest.json", ptm.OUTPUT_MARKER}
     for name in sorted(listed - present):
         problems.append(f"missing file: {name}")
     for name in sorted(present - listed):

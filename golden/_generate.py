@@ -110,7 +110,7 @@ def _fmt_fields(fmt) -> dict:
 
 
 def write_golden(vs: VectorSet, out: str | Path, seed: int, command: str, thresholds: dict,
-                 npz: bool = False) -> dict:
+                 npz: bool = False, force: bool = False) -> dict:
     """Write the set into ``out`` atomically; return the manifest.
 
     ``source.npz`` keeps what the hex files cannot: each group's float64 scale and
@@ -118,7 +118,7 @@ def write_golden(vs: VectorSet, out: str | Path, seed: int, command: str, thresh
     ``stages.npz`` holds every file's values for Python consumers too."""
     cfg = vs.cfg
     files_meta = {}
-    with ptm.atomic_directory(out) as tmp:
+    with ptm.atomic_directory(out, "golden", force) as tmp:
         def put(name, data: bytes, meta: dict) -> None:
             (tmp / name).write_bytes(data)
             files_meta[name] = dict(meta, sha256=hashlib.sha256(data).hexdigest())
@@ -175,10 +175,11 @@ def _npz_bytes(arrays: dict) -> bytes:
 
 
 def generate(cfg: DatapathConfig, out, seed: int = 0, count: int = 1000, p: ptm.Ptm | None = None,
-             command: str = "", npz: bool = False) -> tuple[dict, float]:
-    """Build and write a set; return the manifest and the seconds it took."""
+             command: str = "", npz: bool = False, force: bool = False) -> tuple[dict, float]:
+    """Build and write a set; return the manifest and the seconds it took. An existing ``out`` is
+    replaced only if empty or a previous set, or with ``force``."""
     t0 = time.perf_counter()
     vs, found = build_vectors(cfg, seed, count, p)
     manifest = write_golden(vs, out, seed, command or f"golden.generate(datapath={cfg.name}, seed={seed})", found,
-                            npz)
+                            npz, force)
     return manifest, time.perf_counter() - t0

@@ -38,14 +38,14 @@ def generate(cfg: rtl_model.DatapathConfig) -> Design:
     return Design(cfg, pipe.top, pipe.emit(), tuple(pipe.ports), pipe.latency)
 
 
-def write_design(design: Design, out) -> list[Path]:
+def write_design(design: Design, out, force: bool = False) -> list[Path]:
     """``<top>.sv``, ``<top>.json`` (the port map) and ``tb_<top>.sv`` (the plain SystemVerilog
     testbench that reads a golden set), written atomically into the directory ``out``."""
     from ._tb_sv import testbench
 
     files = {f"{design.top}.sv": design.sv, f"{design.top}.json": json.dumps(design.port_map(), indent=1) + "\n",
              f"tb_{design.top}.sv": testbench(design)}
-    with ptm.atomic_directory(out) as tmp:
+    with ptm.atomic_directory(out, "hdl", force) as tmp:
         for name, text in files.items():
             (tmp / name).write_text(text)
     return [Path(out) / name for name in files]

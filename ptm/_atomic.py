@@ -1,40 +1,122 @@
-"""Atomic output: a file (or directory) appears whole or not at all.
+"""Atomic output: a file (or directory) appears whole or not at all, and never destroys what
+ptmsim did not write.
 
-Every writer in ptmsim goes through here, so that a crash, a full disk or a
-refused input never leaves half a file where a user expects a result.
+Every writer in ptmsim goes through here, so that a crash, a full disk or a refused input never
+leaves half a file where a user expects a result:
+
+- the new content is built in a temporary beside the target and renamed over it at the end;
+- temporaries are named ``.<target>.ptmsim-<pid>-<random>.tmp``, so a later run removes those left
+  by a killed process (the pid is dead) and never touches another live run's;
+- outputs get the permissions a plain write would give: a new file 0666 and a new directory 0777
+  less the umask, an overwritten file keeps its mode;
+- a directory output replaces an existing directory only if it is empty or a previous output of
+  the same command (its ``.ptmsim-output.json`` says so), or with ``force``; never a regular file;
+- an OSError (a full disk, a read-only directory) becomes a `PtmError` naming the user's path.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
+import json
 import os
+import secrets
 import shutil
-import tempfile
 from pathlib import Path
 from typing import Iterator
 
-__all__ = ["atomic_write_bytes", "atomic_path", "atomic_directory", "write_png"]
+from ._errors import PtmError
+
+__all__ = ["atomic_write_bytes", "atomic_path", "atomic_directory", "write_png", "OUTPUT_MARKER",
+           "clean_stale_temporaries"]
+
+#: Written into every output directory: which command made it.
+OUTPUT_MARKER = ".ptmsim-output.json"
+_TAG = "ptmsim-"
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def clean_stale_temporaries(target: Path) -> None:
+    """Remove temporaries for ``target`` left by ptmsim processes that no longer run."""
+    prefix = f".{target.name}.{_TAG}"
+    try:
+        entries = list(target.parent.iterdir())
+    except OSError:
+        return
+    for p in entries:
+        if not p.name.startswith(prefix):
+            continue
+        pid = p.name[len(prefix):].split("-", 1)[0]
+        if not pid.isdigit() or _pid_alive(int(pid)) or int(pid) == os.getpid():
+            continue
+        with contextlib.suppress(OSError):
+            shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
+
+
+def _temp_name(target: Path, suffix: str) -> Path:
+    return target.parent / f".{target.name}.{_TAG}{os.getpid()}-{secrets.token_hex(4)}{suffix}"
+
+
+def _ours(e: OSError, tmp: Path) -> bool:
+    """Whether an OSError came from writing the output: no file named, or a file in the temporary."""
+    names = [n for n in (e.filename, getattr(e, "filename2", None)) if n is not None]
+    return not names or any(str(n) == str(tmp) or str(n).startswith(str(tmp) + os.sep) for n in names)
+
+
+def _os_error(target: Path, e: OSError) -> PtmError:
+    reason = e.strerror or str(e)
+    if e.errno == errno.ENOSPC:
+        reason = "no space left on the device"
+    return PtmError(f"cannot write it: {reason}", file=str(target))
 
 
 @contextlib.contextmanager
 def atomic_path(target: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside `target`; rename it over `target` on success.
 
-    The temporary file is in the same directory so the final rename is atomic
-    on POSIX file systems. On any exception the temporary file is removed and
-    `target` is untouched.
+    The temporary file is in the same directory so the final rename is atomic on POSIX file
+    systems. On any exception the temporary is removed and `target` is untouched.
     """
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
+    if target.is_dir():
+        raise PtmError("is a directory; give a file name", file=str(target))
     try:
-        yield tmp_path
-        os.replace(tmp_path, target)
+        target.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise _os_error(target, e) from None
+    clean_stale_temporaries(target)
+    tmp = _temp_name(target, ".tmp")
+    mode = (target.stat().st_mode & 0o7777) if target.exists() else (0o666 & ~_umask())
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        os.close(fd)
+        yield tmp
+        os.chmod(tmp, mode)
+        os.replace(tmp, target)
+    except OSError as e:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        if _ours(e, tmp):
+            raise _os_error(target, e) from None
+        raise
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
-            tmp_path.unlink()
+            tmp.unlink()
         raise
 
 
@@ -58,26 +140,55 @@ def write_png(img, target: str | os.PathLike) -> None:
     atomic_write_bytes(target, buf.getvalue())
 
 
+def _previous_output(target: Path, kind: str) -> bool:
+    try:
+        marker = json.loads((target / OUTPUT_MARKER).read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(marker, dict) and marker.get("command") == kind
+
+
 @contextlib.contextmanager
-def atomic_directory(target: str | os.PathLike) -> Iterator[Path]:
+def atomic_directory(target: str | os.PathLike, kind: str, force: bool = False) -> Iterator[Path]:
     """Yield an empty temporary directory beside `target`; swap it in on success.
 
-    An existing `target` is replaced only after the new one is complete, so a
-    failed run leaves the previous result in place.
+    ``kind`` names the command (``report``, ``golden``, ``synth``, ``hdl``), recorded in the
+    directory's `OUTPUT_MARKER`. An existing `target` is replaced, only after the new one is
+    complete, if it is an empty directory or a previous ``kind`` output, or with ``force``;
+    otherwise nothing is written and a PtmError says why.
     """
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+    if target.exists() or target.is_symlink():
+        if not target.is_dir() or target.is_symlink():
+            raise PtmError("exists and is not a directory; choose a directory name", file=str(target))
+        entries = [p.name for p in target.iterdir()]
+        if entries and not force and not _previous_output(target, kind):
+            shown = ", ".join(sorted(entries)[:3]) + (", ..." if len(entries) > 3 else "")
+            raise PtmError(f"exists and is not an output of ptmsim {kind} (it holds {len(entries)} entries: "
+                           f"{shown}); choose an empty or new directory, or pass --force to replace it",
+                           file=str(target))
     try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise _os_error(target, e) from None
+    clean_stale_temporaries(target)
+    tmp = _temp_name(target, ".tmp")
+    try:
+        tmp.mkdir(mode=0o777)  # the umask applies, as for any new directory
+        (tmp / OUTPUT_MARKER).write_text(json.dumps({"command": kind, "tool": "ptmsim"}) + "\n")
         yield tmp
         if target.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent))
-            os.rmdir(old)
+            old = _temp_name(target, ".old")
             os.replace(target, old)
             os.replace(tmp, target)
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.replace(tmp, target)
+    except OSError as e:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if _ours(e, tmp):
+            raise _os_error(target, e) from None
+        raise
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

@@ -187,11 +187,14 @@ def synth_capture(width: int = 256, height: int = 192, n_lights: int = 50, seed:
     return Capture(render_capture(surface, lights, seed), lights), surface
 
 
-def write_capture(capture: Capture, directory: str | Path, stem: str = "synth") -> Path:
-    """Write PNG images and ``capture.lp`` into ``directory`` (atomically); return the `.lp` path."""
+def write_capture(capture: Capture, directory: str | Path, stem: str = "synth", force: bool = False) -> Path:
+    """Write PNG images and ``capture.lp`` into ``directory`` (atomically); return the `.lp` path.
+
+    An existing ``directory`` is replaced only if it is empty or a previous ``synth`` output, or
+    with ``force`` (see `atomic_directory`)."""
     directory = Path(directory)
     names = tuple(f"images/{stem}_{i:03d}.png" for i in range(len(capture.lights)))
-    with atomic_directory(directory) as tmp:
+    with atomic_directory(directory, "synth", force) as tmp:
         (tmp / "images").mkdir()
         for name, img in zip(names, capture.images):
             write_png(img, tmp / name)

@@ -108,6 +108,7 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--size", nargs=2, type=int, default=(256, 192), metavar=("W", "H"))
     s.add_argument("--lights", type=int, default=50, help="number of lights (default 50, at least 6)")
+    _force_arg(s)
     s.set_defaults(func=_cmd_synth)
 
     s = sub.add_parser("verify", help="float reference, model and OpenCL kernel side by side, per preset",
@@ -139,6 +140,7 @@ def _build_parser() -> argparse.ArgumentParser:
     g.add_argument("--ptm", metavar="FILE.ptm", help="texels for the third case kind (default: the synthetic PTM)")
     g.add_argument("--count", type=int, default=10000, help="random vectors (the PTM case adds a quarter as many)")
     g.add_argument("--npz", action="store_true", help="also write stages.npz with every file's values")
+    _force_arg(g)
     g.set_defaults(func=_cmd_golden_generate)
     g = gsub.add_parser("check", help="verify a set's hashes and re-evaluate every vector",
                         description="Report changed, missing or extra files by name, then re-evaluate every "
@@ -161,6 +163,7 @@ def _build_parser() -> argparse.ArgumentParser:
                                     "appears whole or not at all.")
     _datapath_args(h)
     h.add_argument("-o", "--out", required=True, metavar="DIR")
+    _force_arg(h)
     h.set_defaults(func=_cmd_hdl_generate)
     h = hsub.add_parser("lint", help="Verilator --lint-only -Wall on the generated design")
     _datapath_args(h)
@@ -218,8 +221,15 @@ def _build_parser() -> argparse.ArgumentParser:
                       help="synthesise every swept config with Yosys (the default without --quick, when Yosys is "
                            "installed; cached, so only the first report pays for it: about 5 minutes here)")
     area.add_argument("--no-area", dest="area", action="store_false", help="skip synthesis")
+    _force_arg(s)
     s.set_defaults(func=_cmd_report)
     return p
+
+
+def _force_arg(s) -> None:
+    s.add_argument("--force", action="store_true",
+                   help="replace the output directory even if it is not empty and not an earlier output of this "
+                        "command (what it holds is deleted); without it such a directory is refused")
 
 
 def _datapath_args(s, preset_flag: bool = True) -> None:
@@ -254,7 +264,10 @@ def _cmd_info(a) -> int:
 def _cmd_fit(a) -> int:
     capture = ptm.load_capture(a.capture, progress=True)
     kind = "RGB" if a.format in ("RGB", "JPEG_RGB") else "LRGB"
-    p = ptm.fit_ptm(capture, kind, pow2_scale=a.pow2_scale, progress=True)
+    try:
+        p = ptm.fit_ptm(capture, kind, pow2_scale=a.pow2_scale, progress=True)
+    except ptm.PtmError as e:  # a problem of the capture: name its file
+        raise (e if e.file else e.with_file(a.capture)) from None
     options = {}
     if a.format.startswith("JPEG"):
         options = {"quality": a.quality, "max_error": a.max_error, "predict": not a.no_predict}
@@ -326,7 +339,7 @@ def _cmd_datapath_show(a) -> int:
 
 def _cmd_synth(a) -> int:
     capture, _ = ptm.synth_capture(a.size[0], a.size[1], a.lights, a.seed)
-    lp = ptm.write_capture(capture, a.output)
+    lp = ptm.write_capture(capture, a.output, force=a.force)
     print(f"wrote {lp} and {len(capture.lights)} images of {a.size[0]}x{a.size[1]}")
     return EXIT_OK
 
@@ -345,7 +358,7 @@ def _cmd_golden_generate(a) -> int:
     parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
     parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", a.ptm] if a.ptm else [])
     command = " ".join(shlex.quote(x) for x in parts)
-    manifest, seconds = golden.generate(cfg, a.out, a.seed, a.count, p, command, a.npz)
+    manifest, seconds = golden.generate(cfg, a.out, a.seed, a.count, p, command, a.npz, a.force)
     counts = ", ".join(f"{k} {v}" for k, v in manifest["counts"].items())
     print(f"wrote {manifest['vectors']} vectors ({counts}) in {len(manifest['files'])} files to {a.out}")
     missing = [k for k, v in manifest["thresholds_found"].items() if v == 0]
@@ -375,7 +388,7 @@ def _cmd_hdl_generate(a) -> int:
     import hdl
 
     design = hdl.generate(_config(a.datapath, a.settings))
-    files = hdl.write_design(design, a.out)
+    files = hdl.write_design(design, a.out, a.force)
     print(f"wrote {', '.join(str(f) for f in files)}: {design.top}, {design.latency} pipeline stages, "
           f"{sum(p.role == 'expected' for p in design.ports)} observation ports")
     return EXIT_OK
@@ -560,7 +573,7 @@ def _cmd_report(a) -> int:
         inputs.append(reports.ReportInput(Path(f).stem, ptm.read_ptm(f)))
     if not inputs:
         raise ptm.PtmError("nothing to report on: give --capture or --ptm, or drop --no-synthetic")
-    results = reports.build_report(inputs, a.out, quick=a.quick, progress=True, area=a.area)
+    results = reports.build_report(inputs, a.out, quick=a.quick, progress=True, area=a.area, force=a.force)
     for inp in results["inputs"]:
         line = f"{inp['name']}: {inp['kind']} {inp['width']}x{inp['height']}"
         if "fit" in inp:

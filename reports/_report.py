@@ -327,7 +327,7 @@ def _box(img: np.ndarray, r: int = 2) -> np.ndarray:
 
 
 def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False, progress: bool = False,
-                 bench_sizes: list[int] | None = None, area: bool | None = None) -> dict:
+                 bench_sizes: list[int] | None = None, area: bool | None = None, force: bool = False) -> dict:
     """Measure everything, write results.json, index.md and the plots into ``out`` (atomically).
 
     ``area``: synthesise every swept config with Yosys (default: when Yosys is installed and not
@@ -337,7 +337,7 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
     axis, grid = heat_lights(quick)
     results = {"environment": _environment(configs + [rtl_model.preset(n) for n in rtl_model.PRESETS]),
                "quick": quick, "lights": {"dense": len(lights), "heat_axis": axis.tolist()}, "inputs": []}
-    with ptm.atomic_directory(out) as tmp:
+    with ptm.atomic_directory(out, "report", force) as tmp:
         engines = [_Engine(inp.ptm) for inp in inputs]
         results["study_engine"] = engines[0].name
         for inp, eng in zip(inputs, engines):

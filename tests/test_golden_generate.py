@@ -39,7 +39,7 @@ def test_manifest_and_files(sets, name):
     assert m["cases"][0]["first"] == 0
     for a, b in zip(m["cases"], m["cases"][1:]):
         assert b["first"] == a["first"] + a["count"]
-    names = {p.name for p in d.iterdir()} - {"manifest.json"}
+    names = {p.name for p in d.iterdir()} - {"manifest.json", ptm.OUTPUT_MARKER}
     assert names == set(m["files"])
     for fname, meta in m["files"].items():
         data = (d / fname).read_bytes()

@@ -17,7 +17,8 @@ def test_same_seed_same_bytes_other_seed_differs(tmp_path):
     c = ptm.write_capture(ptm.synth_capture(48, 32, 20, seed=5)[0], tmp_path / "c").parent
     assert _digest(a) == _digest(b)
     assert _digest(a) != _digest(c)
-    assert len(_digest(a)) == 21  # 20 images and the .lp
+    assert len(_digest(a)) == 22  # 20 images, the .lp and the output marker
+    assert (a / ptm.OUTPUT_MARKER).exists()
 
 
 def test_dome_has_rings_down_to_grazing():

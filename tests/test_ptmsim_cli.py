@@ -212,7 +212,8 @@ def test_hdl_generate_lint_and_test(tmp_path, capsys):
     assert main(["hdl", "generate", "--datapath", "vlsi", "--set", "lum_frac_bits=2", "-o", str(tmp_path / "rtl")]) == 0
     out = capsys.readouterr().out
     assert "ptm_vlsi, 5 pipeline stages" in out
-    assert {p.name for p in (tmp_path / "rtl").iterdir()} == {"ptm_vlsi.sv", "ptm_vlsi.json", "tb_ptm_vlsi.sv"}
+    assert {p.name for p in (tmp_path / "rtl").iterdir()} == {"ptm_vlsi.sv", "ptm_vlsi.json", "tb_ptm_vlsi.sv",
+                                                          ptm.OUTPUT_MARKER}
     assert "lum_frac_bits=2" in (tmp_path / "rtl" / "ptm_vlsi.sv").read_text()
     assert main(["hdl", "lint", "--datapath", "mmx16"]) == 0
     assert "lint-only -Wall is clean" in capsys.readouterr().out
