@@ -10,6 +10,7 @@ from ._errors import PtmError
 from ._fit import MAX_CONDITION, Capture, FloatPtm, LightSolver, fit, fit_ptm, light_terms, load_capture, quantise
 from ._lp import LightSet, parse_lp, read_lp, write_lp
 from ._ptmfile import (
+    DEFAULT_MAX_TEXELS,
     READABLE_FORMATS,
     VERSIONS,
     WRITABLE_FORMATS,
@@ -19,6 +20,7 @@ from ._ptmfile import (
     encode_ptm,
     parse_ptm,
     read_ptm,
+    max_texels,
     read_ptm_header,
     write_ptm,
 )
@@ -30,7 +32,7 @@ __all__ = [
     "OUTPUT_MARKER", "atomic_directory", "atomic_path", "atomic_write_bytes", "write_png",
     "Capture", "FloatPtm", "LightSolver", "MAX_CONDITION", "fit", "fit_ptm", "light_terms", "load_capture", "quantise",
     "LightSet", "parse_lp", "read_lp", "write_lp",
-    "READABLE_FORMATS", "VERSIONS", "WRITABLE_FORMATS", "JpegHeader", "PtmHeader", "canonical_format",
+    "DEFAULT_MAX_TEXELS", "max_texels", "READABLE_FORMATS", "VERSIONS", "WRITABLE_FORMATS", "JpegHeader", "PtmHeader", "canonical_format",
     "encode_ptm", "parse_ptm", "read_ptm", "read_ptm_header", "write_ptm",
     "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight",
     "SYNTH_EXPOSURE", "Surface", "dome_lights", "render_capture", "shadow_mask", "specular_term", "synth_capture", "synth_surface", "write_capture",

@@ -55,6 +55,9 @@ def parse_lp(text: str, name: str = "<lp>") -> LightSet:
         raise PtmError("no light directions found", file=name)
     count = None
     if _COUNT_RE.match(lines[0][1]):
+        if len(lines[0][1]) > 9:
+            raise PtmError(f"a count of {len(lines[0][1])} digits is beyond any light set (at most 9 digits)",
+                           file=name, line=lines[0][0], field="count")
         count = int(lines[0][1])
         lines = lines[1:]
     dirs, paths = [], []

@@ -26,6 +26,8 @@ __all__ = [
     "JpegHeader",
     "read_ptm",
     "parse_ptm",
+    "max_texels",
+    "DEFAULT_MAX_TEXELS",
     "read_ptm_header",
     "write_ptm",
     "encode_ptm",
@@ -51,6 +53,14 @@ _PLANES = {JPEG_LRGB: 9, JPEG_RGB: 18}
 # Guards against absurd headers before any payload is touched.
 _MAX_DIM = 1 << 20
 _MAX_HEADER_LINE = 1 << 16
+#: Header lines a reader looks at before it trusts the file's size (a JPEG header is nine lines).
+_MAX_HEADER_BYTES = 16 * _MAX_HEADER_LINE
+#: Digits an integer field may have: every field fits 64 bits (Python's int() itself stops at 4300).
+_MAX_INT_DIGITS = 19
+#: The largest PTM read by default, in texels (width x height): 2^27, 134 million texels, a 1.2 GB
+#: LRGB or 2.4 GB RGB PTM in memory. `read_ptm(max_texels=...)`, `ptmsim --max-texels N` or the
+#: environment variable PTMSIM_MAX_TEXELS raise it.
+DEFAULT_MAX_TEXELS = 1 << 27
 _INT_RE = re.compile(r"^[+-]?[0-9]+$")
 _FLOAT_RE = re.compile(r"^[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?$")
 
@@ -160,6 +170,9 @@ def _parse_ints(tokens, count, field, offset, line) -> tuple[int, ...]:
                        field=field, offset=offset, line=line)
     out = []
     for t in tokens:
+        if len(t.lstrip("+-")) > _MAX_INT_DIGITS:
+            raise PtmError(f"{t[:20]}... has {len(t.lstrip('+-'))} digits; this field's values fit 64 bits",
+                           field=field, offset=offset, line=line)
         if _INT_RE.match(t):
             out.append(int(t))
         elif _FLOAT_RE.match(t) and float(t).is_integer():
@@ -183,7 +196,15 @@ def _parse_floats(tokens, count, field, offset, line) -> tuple[float, ...]:
     return tuple(out)
 
 
-def _parse_header(data: bytes) -> PtmHeader:
+def max_texels() -> int:
+    """The texel limit in force: PTMSIM_MAX_TEXELS, else `DEFAULT_MAX_TEXELS`."""
+    import os
+
+    v = os.environ.get("PTMSIM_MAX_TEXELS", "")
+    return int(v) if v.isdigit() and 0 < len(v) <= _MAX_INT_DIGITS else DEFAULT_MAX_TEXELS
+
+
+def _parse_header(data: bytes, file_size: int | None = None, limit: int | None = None) -> PtmHeader:
     lines = _Lines(data)
     toks, off = lines.next("version")
     if len(toks) != 1 or toks[0] not in VERSIONS:
@@ -209,6 +230,11 @@ def _parse_header(data: bytes) -> PtmHeader:
     for name, v in (("width", width), ("height", height)):
         if not 1 <= v <= _MAX_DIM:
             raise PtmError(f"{v} is outside the allowed range 1..{_MAX_DIM}", field=name, offset=off)
+    limit = max_texels() if limit is None else limit
+    if width * height > limit:
+        raise PtmError(f"{width}x{height} = {width * height} texels is above the limit of {limit} (a guard against "
+                       "files that claim more than memory holds); raise it with --max-texels N or PTMSIM_MAX_TEXELS",
+                       field="width height", offset=off)
 
     toks, off = lines.next("scale")
     if len(toks) == 2 * N_COEFFS:  # some writers put scales and biases on one line
@@ -235,7 +261,7 @@ def _parse_header(data: bytes) -> PtmHeader:
         jpeg = _check_jpeg_header(fields, n)
 
     header = PtmHeader(version=version, format=fmt, width=width, height=height, scale=scale, bias=bias,
-                       payload_offset=lines.pos, file_size=len(data), jpeg=jpeg)
+                       payload_offset=lines.pos, file_size=len(data) if file_size is None else file_size, jpeg=jpeg)
     _check_payload_size(header)
     return header
 
@@ -306,34 +332,52 @@ def _check_payload_size(hd: PtmHeader) -> None:
         off += s + hd.jpeg.side_sizes[k]
 
 
-def read_ptm_header(path: str | Path) -> PtmHeader:
-    """Parse and check only the header of a `.ptm` file."""
-    data = _read_file(path)
+def read_ptm_header(path: str | Path, max_texels: int | None = None) -> PtmHeader:
+    """Parse and check only the header of a `.ptm` file (and that the file's size is what it says)."""
+    return _read_file(path, max_texels, whole=False)[0]
+
+
+def read_ptm(path: str | Path, max_texels: int | None = None) -> Ptm:
+    """Read a `.ptm` file into a top-down `Ptm`; any malformation raises `PtmError`. PTMs above
+    ``max_texels`` (default `max_texels()`) are refused before anything is decoded."""
+    hd, data = _read_file(path, max_texels, whole=True)
     try:
-        return _parse_header(data)
+        return parse_ptm(data, hd)
     except PtmError as e:
         raise e.with_file(str(path)) from None
 
 
-def read_ptm(path: str | Path) -> Ptm:
-    """Read a `.ptm` file into a top-down `Ptm`; any malformation raises `PtmError`."""
-    data = _read_file(path)
-    try:
-        return parse_ptm(data)
-    except PtmError as e:
-        raise e.with_file(str(path)) from None
+def _read_file(path, limit: int | None, whole: bool) -> tuple[PtmHeader, bytes | None]:
+    """The header, checked against the file's size, and (``whole``) the file's bytes: a file that is
+    not a regular file, or whose size its header does not account for, is refused before it is read."""
+    import os
+    import stat
 
-
-def _read_file(path) -> bytes:
     try:
-        return Path(path).read_bytes()
+        with open(path, "rb") as f:
+            st = os.fstat(f.fileno())
+            if not stat.S_ISREG(st.st_mode):
+                raise PtmError("is not a regular file (a device, a pipe or a directory); give a .ptm file",
+                               file=str(path))
+            head = f.read(min(st.st_size, _MAX_HEADER_BYTES))
+            try:
+                hd = _parse_header(head, st.st_size, limit)
+            except PtmError as e:
+                raise e.with_file(str(path)) from None
+            if not whole:
+                return hd, None
+            f.seek(0)
+            data = f.read(st.st_size + 1)
     except OSError as e:
         raise PtmError(f"cannot read: {e.strerror or e}", file=str(path)) from None
+    if len(data) != st.st_size:
+        raise PtmError(f"changed while being read ({st.st_size} bytes, then {len(data)})", file=str(path))
+    return hd, data
 
 
-def parse_ptm(data: bytes) -> Ptm:
+def parse_ptm(data: bytes, header: PtmHeader | None = None, max_texels: int | None = None) -> Ptm:
     """Decode the bytes of a `.ptm` file."""
-    hd = _parse_header(data)
+    hd = header if header is not None else _parse_header(data, None, max_texels)
     w, h, off = hd.width, hd.height, hd.payload_offset
     payload = np.frombuffer(data, dtype=np.uint8, offset=off)
     n = w * h
@@ -347,13 +391,7 @@ def parse_ptm(data: bytes) -> Ptm:
         coeffs = payload[: 18 * n].reshape(3, h, w, 6)[:, ::-1].transpose(1, 2, 0, 3)
         rgb = None
     else:
-        planes = _decode_jpeg_planes(data, hd)  # (n, h, w), top-down
-        if hd.format == JPEG_LRGB:
-            coeffs = planes[:6].transpose(1, 2, 0)
-            rgb = planes[6:].transpose(1, 2, 0)
-        else:
-            coeffs = planes.reshape(3, 6, h, w).transpose(2, 3, 0, 1)
-            rgb = None
+        coeffs, rgb = _decode_jpeg_planes(data, hd)  # the final arrays, filled plane by plane
     return Ptm(
         coeffs=np.ascontiguousarray(coeffs),
         rgb=None if rgb is None else np.ascontiguousarray(rgb),
@@ -364,41 +402,81 @@ def parse_ptm(data: bytes) -> Ptm:
     )
 
 
-def _decode_jpeg_stream(stream: bytes, w: int, h: int, k: int, offset: int) -> np.ndarray:
+#: Pillow warnings a plane may raise while decoding, judged one by one. Harmless: an MPF (APP2)
+#: segment some cameras' encoders add, which Pillow reads as a malformed MPO; and Pillow's own
+#: pixel-count guard, which ptmsim replaces by its texel limit (checked before any decoding).
+_HARMLESS_WARNINGS = ("malformed mpo", "decompressionbomb", "exceeds limit")
+
+
+_BAND_ROWS = 256  # rows copied out of the decoder at a time
+
+
+def _decode_jpeg_stream(stream: bytes, w: int, h: int, k: int, offset: int, dst: np.ndarray) -> None:
+    """Decode one plane's JPEG stream into ``dst`` (h, w), flipping its stored bottom-up rows to
+    top-down. Copied out of the decoder a band of rows at a time: Pillow's ``tobytes`` of a whole
+    plane would hold it twice."""
+    import warnings
+
     from PIL import Image
 
-    try:
-        with Image.open(io.BytesIO(stream), formats=["JPEG"]) as im:
-            # Checked from the stream's own header, before any pixel is decoded.
-            if im.size != (w, h) or im.mode != "L":
-                raise PtmError(f"plane {k}: JPEG stream is {im.mode} {im.size[0]}x{im.size[1]}, "
-                               f"expected one-component (L) {w}x{h}", field="plane", offset=offset)
-            im.load()
-            return np.array(im, dtype=np.uint8)
-    except PtmError:
-        raise
-    except Exception as e:  # Pillow reports corrupt streams with many exception types
-        raise PtmError(f"plane {k}: JPEG stream does not decode ({type(e).__name__}: {e})",
-                       field="plane", offset=offset) from None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        saved = Image.MAX_IMAGE_PIXELS
+        try:
+            Image.MAX_IMAGE_PIXELS = None  # the texel limit was checked from the header
+            with Image.open(io.BytesIO(stream), formats=["JPEG"]) as im:
+                # Checked from the stream's own header, before any pixel is decoded.
+                if im.size != (w, h) or im.mode != "L":
+                    raise PtmError(f"plane {k}: JPEG stream is {im.mode} {im.size[0]}x{im.size[1]}, "
+                                   f"expected one-component (L) {w}x{h}", field="plane", offset=offset)
+                im.load()
+                for y0 in range(0, h, _BAND_ROWS):
+                    y1 = min(h, y0 + _BAND_ROWS)
+                    band = np.frombuffer(im.crop((0, y0, w, y1)).tobytes(), dtype=np.uint8).reshape(y1 - y0, w)
+                    dst[h - y1: h - y0] = band[::-1]
+        except PtmError:
+            raise
+        except Exception as e:  # Pillow reports corrupt streams with many exception types
+            raise PtmError(f"plane {k}: JPEG stream does not decode ({type(e).__name__}: {e})",
+                           field="plane", offset=offset) from None
+        finally:
+            Image.MAX_IMAGE_PIXELS = saved
+    for wmsg in caught:
+        text = f"{wmsg.category.__name__}: {wmsg.message}"
+        if not any(h in text.lower() for h in _HARMLESS_WARNINGS):
+            raise PtmError(f"plane {k}: the JPEG decoder warned ({text}); refusing a plane it may have "
+                           "decoded wrongly", field="plane", offset=offset)
 
 
-def _decode_jpeg_planes(data: bytes, hd: PtmHeader) -> np.ndarray:
+def _decode_jpeg_planes(data: bytes, hd: PtmHeader) -> tuple[np.ndarray, np.ndarray | None]:
+    """The PTM's (coeffs, rgb) arrays, top-down, decoded one plane at a time straight into them, so the
+    peak memory is the decoded PTM plus one plane (and the decoder's own)."""
     jp, w, h = hd.jpeg, hd.width, hd.height
     n = len(jp.sizes)
+    if hd.format == JPEG_LRGB:
+        coeffs, rgb = np.empty((h, w, 6), np.uint8), np.empty((h, w, 3), np.uint8)
+        planes = [coeffs[..., k] for k in range(6)] + [rgb[..., k] for k in range(3)]
+    else:  # 18 planes: channel-major, six coefficients each
+        coeffs, rgb = np.empty((h, w, 3, 6), np.uint8), None
+        planes = [coeffs[..., c, i] for c in range(3) for i in range(6)]
     offsets = []
     off = hd.payload_offset
     for k in range(n):
         offsets.append(off)
         off += jp.sizes[k] + jp.side_sizes[k]
-    planes: list[np.ndarray | None] = [None] * n
     for k in sorted(range(n), key=lambda k: jp.order[k]):
         start = offsets[k]
-        p = _decode_jpeg_stream(data[start: start + jp.sizes[k]], w, h, k, start).reshape(-1)
+        dst = planes[k]  # a strided view of the final array, top-down
+        _decode_jpeg_stream(data[start: start + jp.sizes[k]], w, h, k, start, dst)
         if jp.refs[k] >= 0:
-            r = planes[jp.refs[k]].astype(np.int16)
+            # (ref + p - 128) mod 256, or with inversion (255 - ref + p - 128): byte arithmetic wraps mod 256.
+            ref = planes[jp.refs[k]]
             if jp.transforms[k] == 1:
-                r = 255 - r
-            p = ((r + p.astype(np.int16) - 128) % 256).astype(np.uint8)
+                np.subtract(dst, ref, out=dst)
+                np.add(dst, np.uint8(127), out=dst)
+            else:
+                np.add(dst, ref, out=dst)
+                np.subtract(dst, np.uint8(128), out=dst)
         side_off = start + jp.sizes[k]
         if jp.side_sizes[k]:
             side = np.frombuffer(data, dtype=np.uint8, count=jp.side_sizes[k], offset=side_off).reshape(-1, 5)
@@ -408,11 +486,9 @@ def _decode_jpeg_planes(data: bytes, hd: PtmHeader) -> np.ndarray:
             if bad.size:
                 raise PtmError(f"plane {k}: side record {bad[0]} indexes texel {idx[bad[0]]}, beyond {w * h} texels",
                                field="side information", offset=side_off + 5 * int(bad[0]))
-            p = p.copy()
-            p[idx] = side[:, 4]
-        planes[k] = p
-    # Stored bottom-up, like every payload.
-    return np.stack(planes).reshape(n, h, w)[:, ::-1]
+            # Texel indices count in stored (bottom-up) order.
+            dst[h - 1 - idx // w, idx % w] = side[:, 4]
+    return coeffs, rgb
 
 
 # ---------------------------------------------------------------------------
@@ -485,15 +561,22 @@ def _jpeg_bytes(plane: np.ndarray, quality: int) -> bytes:
     return buf.getvalue()
 
 
+def _decoded_stored_plane(stream: bytes, w: int, h: int) -> np.ndarray:
+    """A stream decoded as the reader decodes it, in stored (bottom-up) row order."""
+    dst = np.empty((h, w), np.uint8)
+    _decode_jpeg_stream(stream, w, h, -1, 0, dst)
+    return dst[::-1]
+
+
 def _code_plane(target: np.ndarray, ref: np.ndarray | None, quality: int, max_error: int):
     """Code one bottom-up plane; return (stream, side records, decoded plane)."""
     if ref is None:
         stream = _jpeg_bytes(target, quality)
-        decoded = _decode_jpeg_stream(stream, target.shape[1], target.shape[0], -1, 0)
+        decoded = _decoded_stored_plane(stream, target.shape[1], target.shape[0])
     else:
         residual = ((target.astype(np.int16) - ref + 128) % 256).astype(np.uint8)
         stream = _jpeg_bytes(residual, quality)
-        dec = _decode_jpeg_stream(stream, target.shape[1], target.shape[0], -1, 0)
+        dec = _decoded_stored_plane(stream, target.shape[1], target.shape[0])
         decoded = ((ref.astype(np.int16) + dec - 128) % 256).astype(np.uint8)
     flat_t, flat_d = target.reshape(-1), decoded.reshape(-1).copy()
     fix = np.flatnonzero(np.abs(flat_t.astype(np.int16) - flat_d) > max_error)

@@ -45,6 +45,9 @@ def _build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--version", action="version", version=f"ptmsim {__version__}")
+    p.add_argument("--max-texels", type=_bounded_int("--max-texels", 1, 1 << 40), default=None, metavar="N",
+                   help=f"refuse .ptm files above N texels before decoding them (default "
+                        f"{ptm.DEFAULT_MAX_TEXELS}, or PTMSIM_MAX_TEXELS)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     s = sub.add_parser("info", help="describe a .ptm file: format, size, scale, bias, byte layout",
@@ -224,6 +227,21 @@ def _build_parser() -> argparse.ArgumentParser:
     _force_arg(s)
     s.set_defaults(func=_cmd_report)
     return p
+
+
+def _bounded_int(name: str, lo: int, hi: int):
+    """An argparse type: an integer in lo..hi, refused with the option's name and range."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text) if len(text) <= 20 else None
+        except ValueError:
+            v = None
+        if v is None or not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{text[:30]!r} is not an integer in {lo}..{hi}")
+        return v
+
+    parse.__name__ = name
+    return parse
 
 
 def _force_arg(s) -> None:
@@ -594,6 +612,10 @@ def _cmd_report(a) -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = _build_parser()
     args = parser.parse_args(argv)
+    if args.max_texels is not None:  # read by every .ptm reader of this process
+        import os
+
+        os.environ["PTMSIM_MAX_TEXELS"] = str(args.max_texels)
     try:
         return args.func(args)
     except ptm.PtmError as e:  # rtl_model's ConfigError is one

@@ -211,7 +211,9 @@ def _jpeg_header(transforms="0 0 0 0 0 0 0 0 0", mvx="0 0 0 0 0 0 0 0 0", size=8
         (_lrgb_file().replace(b"PTM_1.2", b"PTM_2.0"), "version", "PTM_1"),
         (_lrgb_file()[:-1], "payload", "truncated"),
         (_lrgb_file() + b"x", "payload", "unexpected"),
-        (_lrgb_file(head=HEAD.format(w=100000, h=100000)), "payload", "truncated"),
+        (_lrgb_file(head=HEAD.format(w=1000, h=1000)), "payload", "truncated"),
+        (_lrgb_file(head=HEAD.format(w=100000, h=100000)), "width height", "above the limit"),
+        (_lrgb_file(head=HEAD.format(w="9" * 5000, h=2)), "width", "5000 digits"),
         (_lrgb_file(head=HEAD.format(w=0, h=2)), "width", "range"),
         (_lrgb_file(head=HEAD.format(w="x", h=2)), "width", "integer"),
         (_lrgb_file(head=HEAD.format(w=2, h=2).replace("2.000000 2.000000\n", "2.000000 nan\n")), "scale", "finite"),
@@ -221,7 +223,7 @@ def _jpeg_header(transforms="0 0 0 0 0 0 0 0 0", mvx="0 0 0 0 0 0 0 0 0", size=8
         (b"PTM_1.2\nPTM_FORMAT_LRGB\n2\n", "height", "truncated"),
         (_jpeg_header(transforms="0 0 2 0 0 0 0 0 0"), "transforms", "motion compensation"),
         (_jpeg_header(mvx="0 0 0 0 0 0 0 3 0"), "motion x", "motion"),
-        (_jpeg_header(size=60000), "sizes", "cannot hold"),
+        (_jpeg_header(size=6000), "sizes", "cannot hold"),
     ],
 )
 def test_refusals_name_field_and_offset(data, field, text):

@@ -1,0 +1,107 @@
+"""Hostile .ptm and .lp files: one clear refusal each, bounded work, bounded memory, no warning printed."""
+
+from __future__ import annotations
+
+import io
+import time
+import tracemalloc
+import warnings
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import ptm
+from ptmsim.cli import main
+from tests.helpers import random_ptm
+
+
+def _cli(capsys, *argv):
+    code = main(list(argv))
+    cap = capsys.readouterr()
+    return code, cap.out, cap.err
+
+
+def test_an_integer_field_of_thousands_of_digits_is_one_line(tmp_path, capsys):
+    f = tmp_path / "digits.ptm"
+    f.write_bytes(b"PTM_1.2\nPTM_FORMAT_LRGB\n" + b"9" * 5000 + b"\n2\n1 1 1 1 1 1\n0 0 0 0 0 0\n")
+    for argv in (["info", str(f)], ["relight", str(f), "--light", "0", "0", "-o", str(tmp_path / "x.png")],
+                 ["report", "--ptm", str(f), "--quick", "--no-synthetic", "--out", str(tmp_path / "r")]):
+        code, _, err = _cli(capsys, *argv)
+        assert code == 1 and err.count("\n") == 1 and "5000 digits" in err and "Traceback" not in err
+
+
+def test_an_lp_count_of_thousands_of_digits_is_one_line(tmp_path):
+    f = tmp_path / "c.lp"
+    f.write_text("9" * 5000 + "\n0 0 1\n")
+    with pytest.raises(ptm.PtmError, match="digits") as e:
+        ptm.read_lp(f)
+    assert e.value.line == 1 and e.value.file == str(f)
+
+
+def test_a_device_is_refused_without_reading_it(capsys):
+    t0 = time.perf_counter()
+    code, _, err = _cli(capsys, "info", "/dev/zero")
+    assert code == 1 and "not a regular file" in err and time.perf_counter() - t0 < 5
+
+
+def test_a_file_larger_than_its_header_says_is_refused_before_it_is_read(tmp_path):
+    p = random_ptm(np.random.default_rng(0), 2, 2)
+    f = tmp_path / "sparse.ptm"
+    ptm.write_ptm(p, f, "LRGB")
+    with open(f, "r+b") as fh:
+        fh.truncate(10**10)  # sparse: 10 GB the header cannot account for
+    t0 = time.perf_counter()
+    with pytest.raises(ptm.PtmError, match="unexpected bytes") as e:
+        ptm.read_ptm(f)
+    assert time.perf_counter() - t0 < 5 and e.value.file == str(f)
+
+
+def _jpeg_lrgb(w: int, h: int, app2: bytes = b"") -> bytes:
+    """A JPEG_LRGB file of constant planes (tiny streams however large the image)."""
+    buf = io.BytesIO()
+    Image.fromarray(np.full((h, w), 100, np.uint8), mode="L").save(buf, format="JPEG", quality=50)
+    stream = buf.getvalue()
+    stream = stream[:2] + app2 + stream[2:]
+    head = ["PTM_1.2", "PTM_FORMAT_JPEG_LRGB", str(w), str(h), "1 1 1 1 1 1", "0 0 0 0 0 0", "50",
+            " ".join(["0"] * 9), " ".join(["0"] * 9), " ".join(["0"] * 9), " ".join(map(str, range(9))),
+            " ".join(["-1"] * 9), " ".join([str(len(stream))] * 9), " ".join(["0"] * 9)]
+    return ("\n".join(head) + "\n").encode() + stream * 9
+
+
+def test_a_decompression_bomb_is_refused_by_the_texel_limit(tmp_path, capsys, monkeypatch):
+    f = tmp_path / "bomb.ptm"
+    f.write_bytes(_jpeg_lrgb(4000, 4000))  # small on disk, 16 million texels decoded
+    monkeypatch.setenv("PTMSIM_MAX_TEXELS", str(10**6))
+    t0 = time.perf_counter()
+    code, _, err = _cli(capsys, "info", str(f))
+    assert code == 1 and "above the limit of 1000000" in err and "--max-texels" in err
+    assert time.perf_counter() - t0 < 5
+    assert _cli(capsys, "--max-texels", str(20 * 10**6), "info", str(f))[0] == 0  # the option raises it
+
+
+def test_jpeg_planes_decode_into_the_final_arrays(tmp_path):
+    """Peak memory (tracemalloc) at most the decoded PTM plus one plane, and no Pillow warning on stderr."""
+    w = h = 1500
+    data = _jpeg_lrgb(w, h)
+    hd = ptm._ptmfile._parse_header(data)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any warning reaching Python would fail here
+        tracemalloc.start()
+        p = ptm.parse_ptm(data, hd)
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+    texels = w * h
+    assert p.coeffs.shape == (h, w, 6) and int(p.coeffs[0, 0, 0]) == 100
+    assert peak <= 9 * texels + texels, peak  # the PTM and at most one plane more
+
+
+def test_a_plane_with_an_mpf_segment_reads_without_a_printed_warning(tmp_path, capsys):
+    seg = b"MPF\x00II*\x00\x08\x00\x00\x00" + bytes(8)
+    app2 = b"\xff\xe2" + (len(seg) + 2).to_bytes(2, "big") + seg
+    f = tmp_path / "mpf.ptm"
+    f.write_bytes(_jpeg_lrgb(16, 16, app2))
+    code, out, err = _cli(capsys, "info", str(f))
+    assert code == 0 and err == ""
+    p = ptm.read_ptm(f)
+    assert int(p.coeffs.min()) == int(p.coeffs.max()) == 100
