@@ -24,7 +24,7 @@ from ._ptmfile import (
     read_ptm_header,
     write_ptm,
 )
-from ._relight import PROFILES, Relighting, evaluate_polynomial, parse_light, relight
+from ._relight import MAX_LIGHT, PROFILES, Relighting, evaluate_polynomial, parse_light, relight
 from ._synth import SYNTH_EXPOSURE, Surface, dome_lights, render_capture, shadow_mask, specular_term, synth_capture, synth_surface, write_capture
 
 __all__ = [
@@ -34,6 +34,6 @@ __all__ = [
     "LightSet", "parse_lp", "read_lp", "write_lp",
     "DEFAULT_MAX_TEXELS", "max_texels", "READABLE_FORMATS", "VERSIONS", "WRITABLE_FORMATS", "JpegHeader", "PtmHeader", "canonical_format",
     "encode_ptm", "parse_ptm", "read_ptm", "read_ptm_header", "write_ptm",
-    "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight",
+    "MAX_LIGHT", "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight",
     "SYNTH_EXPOSURE", "Surface", "dome_lights", "render_capture", "shadow_mask", "specular_term", "synth_capture", "synth_surface", "write_capture",
 ]

@@ -30,11 +30,17 @@ class Relighting:
     luminance: np.ndarray
 
 
+#: The largest |lu| or |lv| any engine accepts. The seed extrapolates outside the unit disk on purpose,
+#: to a few units; a thousand keeps every float64 term (lu^2 up to 1e6) and every fixed-point wire
+#: meaningful, where 1e154 squared overflows to inf.
+MAX_LIGHT = 1000.0
+
+
 def parse_light(ptm: Ptm, light) -> tuple[np.ndarray | float, np.ndarray | float, bool]:
     """Validate ``light``: ``(lu, lv)`` numbers, or a pair of (H, W) arrays.
 
-    Returns (lu, lv, per_texel). Any finite value is accepted: the seed
-    evaluates outside the unit disk on purpose.
+    Returns (lu, lv, per_texel). Any finite value with |lu|, |lv| <= `MAX_LIGHT`
+    is accepted: the seed evaluates outside the unit disk on purpose.
     """
     try:
         lu, lv = light
@@ -54,6 +60,10 @@ def parse_light(ptm: Ptm, light) -> tuple[np.ndarray | float, np.ndarray | float
                        f"got shapes {lu.shape} and {lv.shape}", field="light")
     if not (np.all(np.isfinite(lu)) and np.all(np.isfinite(lv))):
         raise PtmError("lu and lv must be finite", field="light")
+    worst = max(float(np.max(np.abs(lu))), float(np.max(np.abs(lv))))
+    if worst > MAX_LIGHT:
+        raise PtmError(f"|lu| and |lv| must be at most {MAX_LIGHT:g} (the seed extrapolates to a few units; "
+                       f"beyond this the float64 terms lose meaning), got {worst:g}", field="light")
     if per_texel:
         return lu, lv, True
     return float(lu), float(lv), False

@@ -37,7 +37,7 @@ lu toward the right edge, lv toward the top edge.
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="ptmsim",
         description="Polynomial texture maps: read, write, fit and relight HP .ptm files, "
                     "and report on their accuracy.",
@@ -48,7 +48,7 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-texels", type=_bounded_int("--max-texels", 1, 1 << 40), default=None, metavar="N",
                    help=f"refuse .ptm files above N texels before decoding them (default "
                         f"{ptm.DEFAULT_MAX_TEXELS}, or PTMSIM_MAX_TEXELS)")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=_Parser)
 
     s = sub.add_parser("info", help="describe a .ptm file: format, size, scale, bias, byte layout",
                        description="Print a .ptm file's header and where each part of its payload lies.")
@@ -66,8 +66,9 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--version-tag", default="PTM_1.2", choices=list(ptm.VERSIONS),
                    help="file version (PTM_1.1 and 1.0 interleave LRGB texels; default PTM_1.2)")
     s.add_argument("--pow2-scale", action="store_true", help="round scales up to powers of two, as HP's files do")
-    s.add_argument("--quality", type=int, default=95, help="JPEG quality for the JPEG formats (default 95)")
-    s.add_argument("--max-error", type=int, default=8,
+    s.add_argument("--quality", type=_bounded_int("--quality", 1, 100), default=95,
+                   help="JPEG quality for the JPEG formats, 1..100 (default 95)")
+    s.add_argument("--max-error", type=_bounded_int("--max-error", 0, 255), default=8,
                    help="JPEG formats: texels decoded more than this many LSB off are stored exactly (default 8)")
     s.add_argument("--no-predict", action="store_true", help="JPEG formats: do not code planes against each other")
     s.set_defaults(func=_cmd_fit)
@@ -76,8 +77,9 @@ def _build_parser() -> argparse.ArgumentParser:
                        description="Evaluate the PTM under light (lu, lv) with the float64 reference or a "
                                    "viewer's compatibility profile, and write an 8-bit RGB PNG.")
     s.add_argument("file", metavar="FILE.ptm")
-    s.add_argument("--light", nargs=2, type=float, required=True, metavar=("LU", "LV"),
-                   help="light projection; any finite value (outside the unit disk extrapolates)")
+    s.add_argument("--light", nargs=2, type=_bounded_float("--light", -ptm.MAX_LIGHT, ptm.MAX_LIGHT), required=True,
+                   metavar=("LU", "LV"), help=f"light projection, each within +-{ptm.MAX_LIGHT:g} (outside the unit "
+                                              "disk extrapolates); any float spelling, -1e-3 included")
     s.add_argument("-o", "--output", required=True, metavar="OUT.png")
     s.add_argument("--profile", default="canonical", choices=list(ptm.PROFILES),
                    help="reference engine: canonical float64, rounded (default); rtiviewer / jpview: those "
@@ -90,7 +92,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("datapath", help="list the datapath presets, or show one's wire table and error bound",
                        description="The fixed-point datapaths rtl_model simulates (docs/datapath.md).")
-    dsub = s.add_subparsers(dest="datapath_command", metavar="ACTION", required=True)
+    dsub = s.add_subparsers(dest="datapath_command", metavar="ACTION", required=True, parser_class=_Parser)
     d = dsub.add_parser("list", help="the presets by name")
     d.set_defaults(func=_cmd_datapath_list)
     d = dsub.add_parser("show", help="a config's wire table (width, signedness, rounding, overflow of every wire) "
@@ -108,9 +110,11 @@ def _build_parser() -> argparse.ArgumentParser:
                                    "shadows and a little specular, under a dome of lights in rings down to "
                                    "grazing. The same seed gives the same bytes.")
     s.add_argument("-o", "--output", required=True, metavar="DIR")
-    s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--size", nargs=2, type=int, default=(256, 192), metavar=("W", "H"))
-    s.add_argument("--lights", type=int, default=50, help="number of lights (default 50, at least 6)")
+    s.add_argument("--seed", type=_bounded_int("--seed", 0, 2**63 - 1), default=0, help="0..2^63-1 (default 0)")
+    s.add_argument("--size", nargs=2, type=_bounded_int("--size", 2, 8192), default=(256, 192), metavar=("W", "H"),
+                   help="image size, each side 2..8192 (default 256 192)")
+    s.add_argument("--lights", type=_bounded_int("--lights", 6, 1000), default=50,
+                   help="number of lights, 6..1000 (default 50)")
     _force_arg(s)
     s.set_defaults(func=_cmd_synth)
 
@@ -124,13 +128,14 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--datapath", nargs="+", default=list(rtl_model.PRESETS), metavar="PRESET",
                    help=f"presets to verify (default all: {' '.join(rtl_model.PRESETS)})")
     _datapath_args(s, preset_flag=False)
-    s.add_argument("--lights", type=int, default=12, metavar="N", help="number of lights (default 12)")
+    s.add_argument("--lights", type=_bounded_int("--lights", 1, 1000), default=12, metavar="N",
+                   help="number of lights, 1..1000 (default 12)")
     s.set_defaults(func=_cmd_verify)
 
     s = sub.add_parser("golden", help="golden vectors for RTL testbenches: generate a set, or check one",
                        description="Golden vectors: every stage of a datapath, exact to the bit, as $readmemh "
                                    "files (one fixed-width hex word per line) with a manifest.")
-    gsub = s.add_subparsers(dest="golden_command", metavar="ACTION", required=True)
+    gsub = s.add_subparsers(dest="golden_command", metavar="ACTION", required=True, parser_class=_Parser)
     g = gsub.add_parser("generate", help="write a vector set",
                         description="Directed corners (with values one LSB either side of each rounding tie and "
                                     "saturation threshold), seeded random texels and lights, then texels of a PTM; "
@@ -138,10 +143,11 @@ def _build_parser() -> argparse.ArgumentParser:
                                     "files, manifest.json with widths, counts and sha256. The same seed and config "
                                     "give byte-identical files; the directory appears whole or not at all.")
     _datapath_args(g)
-    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--seed", type=_bounded_int("--seed", 0, 2**63 - 1), default=0, help="0..2^63-1 (default 0)")
     g.add_argument("--out", required=True, metavar="DIR")
     g.add_argument("--ptm", metavar="FILE.ptm", help="texels for the third case kind (default: the synthetic PTM)")
-    g.add_argument("--count", type=int, default=10000, help="random vectors (the PTM case adds a quarter as many)")
+    g.add_argument("--count", type=_bounded_int("--count", 1, 10**7), default=10000,
+                   help="random vectors, 1..10^7 (the PTM case adds a quarter as many; default 10000)")
     g.add_argument("--npz", action="store_true", help="also write stages.npz with every file's values")
     _force_arg(g)
     g.set_defaults(func=_cmd_golden_generate)
@@ -158,7 +164,7 @@ def _build_parser() -> argparse.ArgumentParser:
                                    "uses (docs/hdl.md): one top module with a valid-in/valid-out pipeline (one "
                                    "register per stage), frame registers, and an observation port per stage named "
                                    "as the golden files name it.")
-    hsub = s.add_subparsers(dest="hdl_command", metavar="ACTION", required=True)
+    hsub = s.add_subparsers(dest="hdl_command", metavar="ACTION", required=True, parser_class=_Parser)
     h = hsub.add_parser("generate", help="write <top>.sv, its port map <top>.json and tb_<top>.sv",
                         description="Write the design, its port map (each port's role, stage, lane and latency) and "
                                     "a plain SystemVerilog testbench that checks a golden set with $readmemh (run it "
@@ -177,8 +183,9 @@ def _build_parser() -> argparse.ArgumentParser:
                                     "latency. Exit status 0 only if nothing differs.")
     _datapath_args(h)
     h.add_argument("--golden", metavar="DIR", help="a set written by `ptmsim golden generate` for the same config")
-    h.add_argument("--random", type=int, default=2000, metavar="N", help="random transactions (default 2000)")
-    h.add_argument("--seed", type=int, default=0)
+    h.add_argument("--random", type=_bounded_int("--random", 0, 10**6), default=2000, metavar="N",
+                   help="random transactions, 0..10^6 (default 2000)")
+    h.add_argument("--seed", type=_bounded_int("--seed", 0, 2**63 - 1), default=0, help="0..2^63-1 (default 0)")
     h.set_defaults(func=_cmd_hdl_test)
     h = hsub.add_parser("cost", help="synthesised area with Yosys, per stage",
                         description="Yosys `synth` and `stat -tech cmos` (transistors; a gate equivalent is a NAND2, "
@@ -197,9 +204,10 @@ def _build_parser() -> argparse.ArgumentParser:
                                    "median time per frame, over at least --seconds. Prints Mpixel/s, GB/s, the "
                                    "fraction of the roofline and the ratio to the seed's 6.5 Mpixel/s (MMX, "
                                    "1 GHz CPU).")
-    s.add_argument("--sizes", nargs="+", type=int, default=[256, 1024, 4096], metavar="N",
-                   help="PTM side lengths in texels (default 256 1024 4096)")
-    s.add_argument("--seconds", type=float, default=0.3, help="minimum time per figure (default 0.3)")
+    s.add_argument("--sizes", nargs="+", type=_bounded_int("--sizes", 8, 8192), default=[256, 1024, 4096], metavar="N",
+                   help="PTM side lengths in texels, 8..8192 each (default 256 1024 4096)")
+    s.add_argument("--seconds", type=_bounded_float("--seconds", 0.001, 60.0), default=0.3,
+                   help="minimum time per figure, 0.001..60 (default 0.3)")
     s.add_argument("--quick", action="store_true", help="sizes 256 and 1024 only")
     s.add_argument("--no-opencl", action="store_true", help="numpy engines only")
     s.add_argument("--json", action="store_true", help="print the figures as one JSON document instead")
@@ -216,7 +224,7 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="a capture to fit and include (repeatable)")
     s.add_argument("--ptm", action="append", default=[], metavar="FILE.ptm", help="a PTM to include (repeatable)")
     s.add_argument("--out", default="reports/latest", metavar="DIR", help="output folder (default reports/latest)")
-    s.add_argument("--seed", type=int, default=0, help="seed of the synthetic capture")
+    s.add_argument("--seed", type=_bounded_int("--seed", 0, 2**63 - 1), default=0, help="seed of the synthetic capture, 0..2^63-1")
     s.add_argument("--quick", action="store_true", help="smaller capture, light sets, sweep and benchmark (< 1 min)")
     s.add_argument("--no-synthetic", action="store_true", help="leave out the synthetic capture")
     area = s.add_mutually_exclusive_group()
@@ -244,6 +252,34 @@ def _bounded_int(name: str, lo: int, hi: int):
     return parse
 
 
+def _bounded_float(name: str, lo: float, hi: float):
+    """An argparse type: a finite float in lo..hi (nan, inf and out-of-range values refused by name)."""
+    import math
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise argparse.ArgumentTypeError(f"{text[:30]!r} is not a number in {lo:g}..{hi:g}")
+        return v
+
+    parse.__name__ = name
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, reading every float spelling after an option as a value: ``-1e-3`` as well as ``-0.001``
+    (argparse's own test takes only ``-N`` and ``-N.N`` for negative numbers)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        import re
+
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
+
+
 def _force_arg(s) -> None:
     s.add_argument("--force", action="store_true",
                    help="replace the output directory even if it is not empty and not an earlier output of this "
@@ -252,14 +288,15 @@ def _force_arg(s) -> None:
 
 def _datapath_args(s, preset_flag: bool = True) -> None:
     if preset_flag:
-        s.add_argument("--datapath", default="mmx", metavar="PRESET",
+        # None until resolved, so that a command can tell a --datapath given from the default
+        s.add_argument("--datapath", default=None, metavar="PRESET",
                        help=f"datapath preset ({', '.join(rtl_model.PRESETS)}; default mmx)")
     s.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", dest="settings",
                    help="change one config field, e.g. acc_bits=24 or lum_round=RND_CONV (repeatable)")
 
 
-def _config(name: str, settings: list[str]) -> rtl_model.DatapathConfig:
-    return rtl_model.apply_settings(rtl_model.preset(name), settings)
+def _config(name: str | None, settings: list[str]) -> rtl_model.DatapathConfig:
+    return rtl_model.apply_settings(rtl_model.preset(name or "mmx"), settings)
 
 
 def _cmd_info(a) -> int:
@@ -297,8 +334,9 @@ def _cmd_fit(a) -> int:
 def _cmd_relight(a) -> int:
     p = ptm.read_ptm(a.file)
     if a.engine == "reference":
-        if a.settings:
-            raise ptm.PtmError("--set configures the model engine; add --engine model")
+        if a.settings or a.datapath:
+            raise ptm.PtmError(f"{'--set' if a.settings else '--datapath'} configures a datapath engine; the "
+                               "reference engine has none: add --engine model (or opencl), or leave it out")
         image = ptm.relight(p, tuple(a.light), a.profile).image
         how = f"profile {a.profile}"
     else:
@@ -373,7 +411,8 @@ def _cmd_golden_generate(a) -> int:
     p = ptm.read_ptm(a.ptm) if a.ptm else None
     # The command that makes these vectors, without --out: the same set regenerated
     # anywhere has the same bytes.
-    parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
+    parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath or "mmx", "--seed", str(a.seed), "--count",
+             str(a.count)]
     parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", a.ptm] if a.ptm else [])
     command = " ".join(shlex.quote(x) for x in parts)
     manifest, seconds = golden.generate(cfg, a.out, a.seed, a.count, p, command, a.npz, a.force)
@@ -616,14 +655,24 @@ def main(argv: list[str] | None = None) -> int:
         import os
 
         os.environ["PTMSIM_MAX_TEXELS"] = str(args.max_texels)
-    try:
-        return args.func(args)
-    except ptm.PtmError as e:  # rtl_model's ConfigError is one
-        print(f"ptmsim: error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as e:
-        print(f"ptmsim: error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("ptmsim: interrupted", file=sys.stderr)
-        return 130
+    import warnings
+
+    # A library's warning is never printed raw (file, line, source): each becomes one line of ours.
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        try:
+            code = args.func(args)
+        except ptm.PtmError as e:  # rtl_model's ConfigError is one
+            print(f"ptmsim: error: {e}", file=sys.stderr)
+            code = EXIT_BAD_INPUT
+        except OSError as e:
+            where = f"{e.filename}: " if e.filename else ""
+            print(f"ptmsim: error: {where}{e.strerror or e}", file=sys.stderr)
+            code = EXIT_BAD_INPUT
+        except KeyboardInterrupt:
+            print("ptmsim: interrupted", file=sys.stderr)
+            code = 130
+    for w in caught:
+        print(f"ptmsim: warning: {w.category.__name__}: {str(w.message).splitlines()[0] if str(w.message) else ''}",
+              file=sys.stderr)
+    return code

@@ -62,16 +62,18 @@ def test_bad_input_is_one_line_no_traceback(tmp_path):
 def test_missing_files_and_bad_values_exit_1(tmp_path, capsys):
     assert main(["fit", str(tmp_path / "none.lp"), "-o", str(tmp_path / "x.ptm")]) == 1
     assert main(["relight", str(tmp_path / "none.ptm"), "--light", "0", "0", "-o", str(tmp_path / "x.png")]) == 1
-    assert main(["synth", "-o", str(tmp_path / "s"), "--lights", "3"]) == 1
+    (tmp_path / "text.ptm").write_text("not a ptm\n")
+    assert main(["info", str(tmp_path / "text.ptm")]) == 1
     err = capsys.readouterr().err
-    assert err.count("ptmsim: error:") == 3
+    assert err.count("ptmsim: error:") == 3 and err.count("\n") == 3
     assert not (tmp_path / "x.ptm").exists() and not (tmp_path / "x.png").exists()
 
 
 def test_usage_errors_exit_2():
-    with pytest.raises(SystemExit) as e:
-        main(["relight", "x.ptm", "--light", "0"])
-    assert e.value.code == 2
+    for argv in (["relight", "x.ptm", "--light", "0"], ["synth", "-o", "s", "--lights", "3"]):
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        assert e.value.code == 2
 
 
 def test_report_quick(tmp_path):

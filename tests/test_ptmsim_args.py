@@ -1,0 +1,84 @@
+"""Every numeric argument has a documented finite range, every float spelling is a number, contradictory
+options are refused, and no library warning is printed raw."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ptm
+from ptmsim.cli import main
+from tests.helpers import random_ptm
+
+
+@pytest.fixture
+def ptm_file(tmp_path):
+    f = tmp_path / "p.ptm"
+    ptm.write_ptm(random_ptm(np.random.default_rng(0), 4, 5), f, "LRGB")
+    return f
+
+
+def _cli(capsys, *argv):
+    try:
+        code = main(list(argv))
+    except SystemExit as e:  # argparse's refusals
+        code = e.code
+    cap = capsys.readouterr()
+    return code, cap.out, cap.err
+
+
+@pytest.mark.parametrize("argv, text", [
+    (["bench", "--seconds", "nan"], "--seconds"), (["bench", "--seconds", "inf"], "--seconds"),
+    (["bench", "--seconds", "1e308"], "0.001..60"), (["bench", "--sizes", "0"], "8..8192"),
+    (["synth", "-o", "x", "--lights", "1000000"], "6..1000"), (["synth", "-o", "x", "--seed", "-1"], "0..9223"),
+    (["synth", "-o", "x", "--size", "100000", "10"], "2..8192"),
+    (["golden", "generate", "--out", "x", "--count", str(10**12)], "1..10000000"),
+    (["golden", "generate", "--out", "x", "--seed", "-1"], "--seed"),
+    (["report", "--seed", "-1"], "--seed"), (["verify", "--lights", "0"], "1..1000"),
+    (["fit", "c.lp", "-o", "x.ptm", "--quality", "0"], "1..100"),
+    (["--max-texels", "0", "info", "x.ptm"], "--max-texels"),
+])
+def test_out_of_range_arguments_are_refused_with_their_range(capsys, argv, text):
+    code, out, err = _cli(capsys, *argv)
+    assert code == 2 and text in err and "Traceback" not in err
+
+
+def test_every_float_spelling_is_a_number(ptm_file, tmp_path, capsys):
+    for spelling in ("-1e-3", "-0.001", "-.001", "-1E-03", "1e-3"):
+        code, out, err = _cli(capsys, "relight", str(ptm_file), "--light", spelling, "0", "-o", str(tmp_path / "x.png"))
+        assert code == 0, (spelling, err)
+        assert "(-0.001, 0)" in out or "(0.001, 0)" in out
+
+
+def test_lights_beyond_the_accepted_range_are_refused_everywhere(ptm_file, tmp_path, capsys):
+    for engine in ("reference", "model", "opencl"):
+        extra = [] if engine == "reference" else ["--datapath", "mmx16"]
+        code, _, err = _cli(capsys, "relight", str(ptm_file), "--light", "1e153", "0", "--engine", engine, *extra,
+                            "-o", str(tmp_path / "x.png"))
+        assert code == 2 and "--light" in err
+    with pytest.raises(ptm.PtmError, match="at most 1000"):
+        ptm.relight(random_ptm(np.random.default_rng(0), 2, 2), (1e154, 0.0))
+    # the seed's extrapolation, |l| up to 10 and beyond, is accepted, without a warning
+    code, _, err = _cli(capsys, "relight", str(ptm_file), "--light", "10", "-10", "-o", str(tmp_path / "x.png"))
+    assert code == 0 and err == ""
+
+
+def test_the_reference_engine_refuses_datapath_options(ptm_file, tmp_path, capsys):
+    code, _, err = _cli(capsys, "relight", str(ptm_file), "--light", "0", "0", "--datapath", "mmx",
+                        "-o", str(tmp_path / "x.png"))
+    assert code == 1 and "--datapath configures a datapath engine" in err
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_a_library_warning_is_one_line_of_ours(capsys, monkeypatch):
+    import warnings
+
+    import ptmsim.cli as cli
+
+    def warns(a):
+        warnings.warn("something\ndeep inside", RuntimeWarning)
+        return 0
+
+    monkeypatch.setattr(cli, "_cmd_datapath_list", warns)
+    code, _, err = _cli(capsys, "datapath", "list")
+    assert code == 0 and err == "ptmsim: warning: RuntimeWarning: something\n"
