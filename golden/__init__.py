@@ -3,10 +3,11 @@
 Imports rtl_model and ptm (kernels for the checker's second engine).
 """
 
-from ._check import check_golden, config_from_manifest, read_manifest
-from ._generate import TOOL, VectorSet, build_vectors, generate, write_golden
+from ._check import check_golden, config_from_manifest, read_manifest, validate_manifest
+from ._generate import TOOL, VectorSet, build_vectors, default_ptm, generate, ptm_digest, write_golden
 from ._hexfile import decode_hex, encode_hex, hex_digits
 from ._scoreboard import expected_stages
 
 __all__ = ["TOOL", "VectorSet", "build_vectors", "check_golden", "config_from_manifest", "decode_hex", "encode_hex",
-           "expected_stages", "generate", "hex_digits", "read_manifest", "write_golden"]
+           "expected_stages", "generate", "hex_digits", "read_manifest", "write_golden", "default_ptm", "ptm_digest",
+           "validate_manifest"]

@@ -1,4 +1,5 @@
-"""Checking a golden-vector set: hashes, then every vector re-evaluated by rtl_model and the kernel."""
+"""Checking a golden-vector set: its manifest's schema, its tree and hashes, the set regenerated and
+compared byte for byte, then every output re-evaluated by the OpenCL kernel."""
 
 from __future__ import annotations
 
@@ -9,12 +10,11 @@ from pathlib import Path
 import numpy as np
 
 import ptm
-import rtl_model
 from rtl_model import DatapathConfig, Format, Overflow, Rounding
 
 from ._hexfile import decode_hex
 
-__all__ = ["check_golden", "config_from_manifest", "read_manifest"]
+__all__ = ["check_golden", "config_from_manifest", "read_manifest", "validate_manifest"]
 
 
 def read_manifest(directory) -> dict:
@@ -48,16 +48,89 @@ def config_from_manifest(d: dict) -> DatapathConfig:
         raise ptm.PtmError(f"the manifest's config is not a datapath config: {e}", field="config") from None
 
 
-def check_golden(directory: str | Path, use_kernel: bool = True) -> list[str]:
-    """Problems found (empty: the set is intact and every vector re-evaluates to its files)."""
+_HEX_META = {"role": str, "stage": str, "lane": int, "bits": int, "signed": bool, "format": str, "sha256": str}
+
+
+def validate_manifest(m) -> list[str]:
+    """The manifest's violations of its schema, each naming the field (empty: valid)."""
+    if not isinstance(m, dict):
+        return ["manifest.json: not a JSON object"]
+    out = []
+
+    def need(key, kind, check=None, what=""):
+        v = m.get(key)
+        if not isinstance(v, kind) or isinstance(v, bool) and kind is int:
+            out.append(f"manifest field {key!r}: missing or not {what or kind.__name__}")
+            return None
+        if check is not None and not check(v):
+            out.append(f"manifest field {key!r}: {what}, got {str(v)[:60]!r}")
+            return None
+        return v
+
+    need("tool", str, lambda v: v.startswith("ptmsim"), "a ptmsim tool name")
+    need("command", str)
+    need("seed", int, lambda v: v >= 0, "a non-negative integer")
+    need("count", int, lambda v: v >= 1, "a positive integer")
+    n = need("vectors", int, lambda v: v >= 1, "a positive integer")
+    need("datapath", str)
+    need("config_hash", str)
+    need("counts", dict)
+    need("thresholds_found", dict)
+    src = need("ptm", dict)
+    if src is not None and not (isinstance(src.get("sha256"), str) and isinstance(src.get("name"), str)
+                                and isinstance(src.get("synthetic"), bool)):
+        out.append("manifest field 'ptm': needs name, sha256 and synthetic")
+    cfg = need("config", dict)
+    if cfg is not None:
+        try:
+            c = config_from_manifest(cfg)
+            if m.get("config_hash") != c.config_hash():
+                out.append(f"manifest field 'config_hash': {m.get('config_hash')!r} is not the config's "
+                           f"{c.config_hash()!r}")
+        except ptm.PtmError as e:
+            out.append(f"manifest field 'config': {e}")
+    cases = need("cases", list)
+    if cases is not None and n is not None:
+        first = 0
+        for i, c in enumerate(cases):
+            if not (isinstance(c, dict) and c.get("first") == first and isinstance(c.get("count"), int)
+                    and c["count"] > 0 and isinstance(c.get("kind"), str)):
+                out.append(f"manifest field 'cases'[{i}]: needs kind, first = {first} and a positive count")
+                break
+            first += c["count"]
+        else:
+            if first != n:
+                out.append(f"manifest field 'cases': the cases hold {first} vectors, 'vectors' says {n}")
+    files = need("files", dict)
+    if files is not None:
+        for name, meta in files.items():
+            if not isinstance(meta, dict) or not isinstance(meta.get("sha256"), str):
+                out.append(f"manifest field 'files'[{name!r}]: needs an object with a sha256")
+                continue
+            if name.endswith(".hex"):
+                for key, kind in _HEX_META.items():
+                    v = meta.get(key)
+                    if not isinstance(v, kind) or (kind is int and isinstance(v, bool)):
+                        out.append(f"manifest field 'files'[{name!r}][{key!r}]: missing or not {kind.__name__}")
+    return out
+
+
+def check_golden(directory: str | Path, use_kernel: bool = True, ptm_file: str | Path | None = None) -> list[str]:
+    """Problems found (empty: the set is intact and regenerates to the same bytes).
+
+    In order: the manifest against its schema; the tree (no file missing, none extra anywhere, every
+    sha256); then the set regenerated from what the manifest records (config, seed, count, and the
+    PTM by its content hash: ``ptm_file`` when the set was made from one) and compared file by file,
+    byte for byte, manifest included; then, with ``use_kernel``, every vector's output re-evaluated by
+    the OpenCL kernel, an engine independent of the one that made the set."""
     directory = Path(directory)
-    try:
-        manifest = json.loads((directory / "manifest.json").read_text())
-    except (OSError, ValueError) as e:
-        raise ptm.PtmError(f"cannot read manifest.json: {e}", file=str(directory)) from None
-    problems = []
+    manifest = read_manifest(directory)
+    problems = validate_manifest(manifest)
+    if problems:
+        return problems
     listed = set(manifest["files"])
-    present = {p.name for p in directory.iterdir() if p.is_file()} - {"manifest.json", ptm.OUTPUT_MARKER}
+    present = {p.relative_to(directory).as_posix() for p in directory.rglob("*")
+               if not p.is_dir() or not any(p.iterdir())} - {"manifest.json", ptm.OUTPUT_MARKER}
     for name in sorted(listed - present):
         problems.append(f"missing file: {name}")
     for name in sorted(present - listed):
@@ -67,41 +140,122 @@ def check_golden(directory: str | Path, use_kernel: bool = True) -> list[str]:
             problems.append(f"changed file (sha256 differs): {name}")
     if problems:
         return problems
+    problems = _headers_agree(directory, manifest)
+    if problems:
+        return problems
+    problems = _regenerate_and_compare(directory, manifest, ptm_file)
+    if problems or not use_kernel:
+        return problems
+    return _kernel_outputs(directory, manifest)
+
+
+def _headers_agree(directory: Path, manifest: dict) -> list[str]:
+    """Each hex file's header records the command, seed, datapath, config hash and vector count that
+    made it; a manifest field that disagrees with them is named."""
+    import re
+
+    want = {"command": manifest["command"], "seed": str(manifest["seed"]), "datapath": manifest["datapath"],
+            "config_hash": manifest["config_hash"], "vectors": str(manifest["vectors"])}
+    for name in sorted(n for n in manifest["files"] if n.endswith(".hex")):
+        head = (directory / name).read_bytes()[:4096].decode("utf-8", "replace").splitlines()[:3]
+        got = {}
+        if len(head) == 3 and head[1].startswith("// command: "):
+            got["command"] = head[1][len("// command: "):]
+            m = re.match(r"^// seed (\S+), datapath (\S+), config hash (\S+), (\S+) vectors$", head[2])
+            if m:
+                got.update(seed=m.group(1), datapath=m.group(2), config_hash=m.group(3), vectors=m.group(4))
+        for key, value in want.items():
+            if key in got and got[key] != value:
+                return [f"manifest field {key!r} says {value[:80]!r}, but {name} (and its header) was made with "
+                        f"{got[key][:80]!r}"]
+            if key not in got:
+                return [f"file {name}: its header does not record the {key} that made it"]
+    return []
+
+
+def _regenerate_and_compare(directory: Path, manifest: dict, ptm_file) -> list[str]:
+    import tempfile
+
+    from ._generate import build_vectors, ptm_digest, write_golden
+
+    src = manifest["ptm"]
+    if src["synthetic"]:
+        p = None
+    elif ptm_file is None:
+        return [f"the set was made from the PTM {src['name']!r} (content sha256 {src['sha256'][:16]}...): give it "
+                "with --ptm to regenerate the set and check it"]
+    else:
+        p = ptm.read_ptm(ptm_file)
+        if ptm_digest(p) != src["sha256"]:
+            return [f"{ptm_file} is not the PTM the set was made from ({src['name']!r}, content sha256 "
+                    f"{src['sha256'][:16]}...)"]
+    cfg = config_from_manifest(manifest["config"])
+    vs, found = build_vectors(cfg, manifest["seed"], manifest["count"], p)
+    with tempfile.TemporaryDirectory(prefix="ptmsim_golden_check_") as tmp:
+        again = Path(tmp) / "set"
+        write_golden(vs, again, manifest["seed"], manifest["command"], found, "stages.npz" in manifest["files"],
+                     count=manifest["count"], source_ptm=src)
+        fresh = json.loads((again / "manifest.json").read_text())
+        problems = []
+        for key in sorted(set(fresh) | set(manifest)):
+            if key == "files":
+                continue
+            if fresh.get(key) != manifest.get(key):
+                problems.append(f"manifest field {key!r}: the set's {str(manifest.get(key))[:80]!r} is not what its "
+                                f"config, seed and count make ({str(fresh.get(key))[:80]!r})")
+        differing = []
+        for name in sorted(set(fresh["files"]) | set(manifest["files"])):
+            a, b = manifest["files"].get(name), fresh["files"].get(name)
+            if a is None or b is None:
+                problems.append(f"file {name}: {'not made' if b is None else 'missing from the set'} when regenerated")
+                continue
+            for key in sorted(set(a) | set(b)):
+                if key != "sha256" and a.get(key) != b.get(key):
+                    problems.append(f"manifest field 'files'[{name!r}][{key!r}]: the set says {a.get(key)!r}, "
+                                    f"regenerated {b.get(key)!r}")
+            if (directory / name).read_bytes() != (again / name).read_bytes():
+                differing.append(f"file {name}: its bytes differ from the regenerated set's"
+                                 f"{_first_line_diff(directory / name, again / name)}")
+        problems += differing[:5]
+        if len(differing) > 5:
+            problems.append(f"... and {len(differing) - 5} more files differ")
+        return problems
+
+
+def _first_line_diff(a: Path, b: Path) -> str:
+    if a.suffix != ".hex":
+        return ""
+    la, lb = a.read_bytes().splitlines(), b.read_bytes().splitlines()
+    for i, (x, y) in enumerate(zip(la, lb)):
+        if x != y:
+            return f" (first at line {i + 1}: {x[:60].decode(errors='replace')!r}, regenerated " \
+                   f"{y[:60].decode(errors='replace')!r})"
+    return f" ({len(la)} lines against {len(lb)})"
+
+
+def _kernel_outputs(directory: Path, manifest: dict) -> list[str]:
+    """Every vector's output from the OpenCL kernel against the exp_out files."""
+    import kernels
+
     cfg = config_from_manifest(manifest["config"])
     src = np.load(directory / "source.npz")
     n = manifest["vectors"]
-    files = {name[:-4]: (meta, decode_hex((directory / name).read_bytes(), meta["bits"], meta["signed"]))
-             for name, meta in manifest["files"].items() if name.endswith(".hex")}
-    coeffs = np.stack([files[f"in_coeff_{i}"][1] for i in range(6)], axis=1).astype(np.uint8)
-    rgb = np.stack([files[f"in_rgb_{i}"][1] for i in range(3)], axis=1).astype(np.uint8)
+    files = {name[:-4]: decode_hex((directory / name).read_bytes(), meta["bits"], meta["signed"])
+             for name, meta in manifest["files"].items() if name.endswith(".hex")
+             and (name.startswith("in_") or name.startswith("exp_out"))}
+    coeffs = np.stack([files[f"in_coeff_{i}"] for i in range(6)], axis=1).astype(np.uint8)
+    rgb = np.stack([files[f"in_rgb_{i}"] for i in range(3)], axis=1).astype(np.uint8)
     starts = list(src["group_starts"]) + [n]
-    session_cache = None
     for gi, (a, b) in enumerate(zip(starts[:-1], starts[1:])):
         k = b - a
         p = ptm.Ptm(coeffs[a:b].reshape(1, k, 6), rgb[a:b].reshape(1, k, 3), src["scale"][gi], src["bias"][gi])
         light = ((src["lu"][a:b].reshape(1, k), src["lv"][a:b].reshape(1, k)) if cfg.texel_light
                  else (float(src["lu"][gi]), float(src["lv"][gi])))
-        img, ev = rtl_model.evaluate(p, light, cfg, trace=True)
-        expected_out = np.stack([files[f"exp_out_{i}"][1][a:b] for i in range(3)], axis=1)
-        for stem, (meta, values) in sorted(files.items()):
-            if meta["role"] != "expected":
-                continue
-            stage, lane = meta["stage"], meta["lane"]
-            model = ev.stages[stage].reshape(k, -1)[:, lane]
-            bad = np.flatnonzero(model != values[a:b])
-            if bad.size:
-                i = int(bad[0])
-                problems.append(f"vector {a + i}: stage {stage} lane {lane}: file {stem}.hex has "
-                                f"{int(values[a + i])}, rtl_model gives {int(model[i])}")
-                return problems
-        if use_kernel:
-            import kernels
-
-            kimg = kernels.Session(p, session_cache).evaluate(light, cfg)
-            bad = np.flatnonzero(np.any(kimg.reshape(k, 3) != expected_out, axis=1))
-            if bad.size:
-                i = int(bad[0])
-                problems.append(f"vector {a + i}: stage out: files have {expected_out[i].tolist()}, the OpenCL kernel "
-                                f"gives {kimg.reshape(k, 3)[i].tolist()}")
-                return problems
-    return problems
+        expected_out = np.stack([files[f"exp_out_{i}"][a:b] for i in range(3)], axis=1)
+        kimg = kernels.Session(p).evaluate(light, cfg)
+        bad = np.flatnonzero(np.any(kimg.reshape(k, 3) != expected_out, axis=1))
+        if bad.size:
+            i = int(bad[0])
+            return [f"vector {a + i}: stage out: files have {expected_out[i].tolist()}, the OpenCL kernel gives "
+                    f"{kimg.reshape(k, 3)[i].tolist()}"]
+    return []

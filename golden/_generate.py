@@ -18,7 +18,7 @@ from rtl_model import DatapathConfig, Format
 from ._cases import Group, corner_groups, ptm_groups, random_groups, threshold_groups
 from ._hexfile import encode_hex_parts
 
-__all__ = ["TOOL", "VectorSet", "build_vectors", "write_golden", "generate"]
+__all__ = ["TOOL", "VectorSet", "build_vectors", "default_ptm", "ptm_digest", "write_golden", "generate"]
 
 TOOL = "ptmsim 0.1.0"
 # Traced stages that are datapath inputs or registers rather than expected values.
@@ -84,16 +84,28 @@ class VectorSet:
                         add(f"{prefix}_{lane}", role, stage, lane, fmt, v[:, lane])
 
 
+def default_ptm(seed: int) -> ptm.Ptm:
+    """The PTM whose texels make the ``ptm`` case when none is given: the synthetic capture's, fitted."""
+    capture, _ = ptm.synth_capture(64, 48, 50, seed)
+    return ptm.fit_ptm(capture)
+
+
+def ptm_digest(p: ptm.Ptm) -> str:
+    """sha256 of a PTM's content (kind, size, coefficients, colour, scale, bias), whatever file it came from."""
+    h = hashlib.sha256(f"{p.kind} {p.width}x{p.height}\n".encode())
+    for a in (p.coeffs, p.rgb, np.asarray(p.scale, "<f8"), np.asarray(p.bias, "<i8")):
+        if a is not None:
+            h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
 def build_vectors(cfg: DatapathConfig, seed: int, count: int, p: ptm.Ptm | None) -> tuple[VectorSet, dict]:
     """The corner, threshold, random and PTM vectors of ``cfg`` for ``seed``."""
     rng = np.random.default_rng(seed)
     corners = corner_groups(cfg)
     thresholds, found = threshold_groups(cfg, rng, corners)
     randoms = random_groups(cfg, rng, count)
-    if p is None:
-        capture, _ = ptm.synth_capture(64, 48, 50, seed)
-        p = ptm.fit_ptm(capture)
-    ptms = ptm_groups(cfg, p, rng, max(1, count // 4))
+    ptms = ptm_groups(cfg, default_ptm(seed) if p is None else p, rng, max(1, count // 4))
     return VectorSet(cfg, corners + thresholds + randoms + ptms), found
 
 
@@ -110,7 +122,7 @@ def _fmt_fields(fmt) -> dict:
 
 
 def write_golden(vs: VectorSet, out: str | Path, seed: int, command: str, thresholds: dict,
-                 npz: bool = False, force: bool = False) -> dict:
+                 npz: bool = False, force: bool = False, count: int | None = None, source_ptm: dict | None = None) -> dict:
     """Write the set into ``out`` atomically; return the manifest.
 
     ``source.npz`` keeps what the hex files cannot: each group's float64 scale and
@@ -155,7 +167,8 @@ def write_golden(vs: VectorSet, out: str | Path, seed: int, command: str, thresh
         if npz:
             put("stages.npz", _npz_bytes(stages), {"role": "python"})
         manifest = {
-            "tool": TOOL, "command": command, "seed": seed, "vectors": vs.count,
+            "tool": TOOL, "command": command, "seed": seed, "count": count, "vectors": vs.count,
+            "ptm": source_ptm,
             "datapath": cfg.name, "config": cfg.as_dict(), "config_hash": cfg.config_hash(),
             "cases": [{"kind": k, "first": a, "count": n} for k, a, n in vs.kinds],
             "counts": {k: sum(n for kk, _, n in vs.kinds if kk == k) for k in ("corner", "threshold", "random", "ptm")},
@@ -175,11 +188,15 @@ def _npz_bytes(arrays: dict) -> bytes:
 
 
 def generate(cfg: DatapathConfig, out, seed: int = 0, count: int = 1000, p: ptm.Ptm | None = None,
-             command: str = "", npz: bool = False, force: bool = False) -> tuple[dict, float]:
+             command: str = "", npz: bool = False, force: bool = False, ptm_name: str | None = None) -> tuple[dict, float]:
     """Build and write a set; return the manifest and the seconds it took. An existing ``out`` is
-    replaced only if empty or a previous set, or with ``force``."""
+    replaced only if empty or a previous set, or with ``force``. The manifest records the PTM of the
+    ``ptm`` case by its content (`ptm_digest`) and ``ptm_name``, never by a path, so the same PTM gives
+    the same set wherever it lies."""
     t0 = time.perf_counter()
     vs, found = build_vectors(cfg, seed, count, p)
+    source = {"synthetic": p is None, "name": "synthetic" if p is None else (ptm_name or "in-memory PTM"),
+              "sha256": ptm_digest(default_ptm(seed) if p is None else p)}
     manifest = write_golden(vs, out, seed, command or f"golden.generate(datapath={cfg.name}, seed={seed})", found,
-                            npz, force)
+                            npz, force, count, source)
     return manifest, time.perf_counter() - t0

@@ -151,12 +151,16 @@ def _build_parser() -> argparse.ArgumentParser:
     g.add_argument("--npz", action="store_true", help="also write stages.npz with every file's values")
     _force_arg(g)
     g.set_defaults(func=_cmd_golden_generate)
-    g = gsub.add_parser("check", help="verify a set's hashes and re-evaluate every vector",
-                        description="Report changed, missing or extra files by name, then re-evaluate every "
-                                    "vector with rtl_model and the OpenCL kernel and report the first mismatching "
-                                    "vector and stage. Exit status 0 only if everything agrees.")
+    g = gsub.add_parser("check", help="verify a set: manifest, files, regeneration, the kernel's outputs",
+                        description="Validate the manifest (every violation named), report changed, missing or "
+                                    "extra files anywhere in the tree, regenerate the set from what the manifest "
+                                    "records (config, seed, count, the PTM by its content hash) and compare every "
+                                    "file byte for byte, then re-evaluate every output with the OpenCL kernel. "
+                                    "Exit status 0 only if everything agrees.")
     g.add_argument("dir", metavar="DIR")
-    g.add_argument("--no-opencl", action="store_true", help="re-evaluate with rtl_model only")
+    g.add_argument("--ptm", metavar="FILE.ptm", help="the PTM the set was made from, when it was (checked by content)")
+    g.add_argument("--no-opencl", action="store_true", help="skip the OpenCL kernel's re-evaluation")
+    g.add_argument("--json", action="store_true", help="print the verdict and problems as JSON")
     g.set_defaults(func=_cmd_golden_check)
 
     s = sub.add_parser("hdl", help="SystemVerilog of a datapath: generate it, lint it, test it, cost it",
@@ -413,9 +417,13 @@ def _cmd_golden_generate(a) -> int:
     # anywhere has the same bytes.
     parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath or "mmx", "--seed", str(a.seed), "--count",
              str(a.count)]
-    parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", a.ptm] if a.ptm else [])
+    # The PTM by its file name, not the path as typed: the same PTM anywhere gives the same bytes
+    # (the manifest records its content hash).
+    name = Path(a.ptm).name if a.ptm else None
+    parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", name] if a.ptm else [])
+    parts += ["--npz"] if a.npz else []
     command = " ".join(shlex.quote(x) for x in parts)
-    manifest, seconds = golden.generate(cfg, a.out, a.seed, a.count, p, command, a.npz, a.force)
+    manifest, seconds = golden.generate(cfg, a.out, a.seed, a.count, p, command, a.npz, a.force, name)
     counts = ", ".join(f"{k} {v}" for k, v in manifest["counts"].items())
     print(f"wrote {manifest['vectors']} vectors ({counts}) in {len(manifest['files'])} files to {a.out}")
     missing = [k for k, v in manifest["thresholds_found"].items() if v == 0]
@@ -428,16 +436,19 @@ def _cmd_golden_generate(a) -> int:
 def _cmd_golden_check(a) -> int:
     import golden
 
-    problems = golden.check_golden(a.dir, use_kernel=not a.no_opencl)
+    problems = golden.check_golden(a.dir, use_kernel=not a.no_opencl, ptm_file=a.ptm)
+    n = golden.read_manifest(a.dir).get("vectors")
+    if a.json:
+        print(json.dumps({"directory": str(a.dir), "ok": not problems, "vectors": n, "problems": problems,
+                          "kernel": not a.no_opencl}, indent=2))
+        return EXIT_BAD_INPUT if problems else EXIT_OK
     if problems:
         for p in problems:
             print(f"FAIL {p}")
         return EXIT_BAD_INPUT
-    import json
-
-    n = json.loads((Path(a.dir) / "manifest.json").read_text())["vectors"]
-    engines = "rtl_model" if a.no_opencl else "rtl_model and the OpenCL kernel"
-    print(f"OK {a.dir}: every hash matches, {n} vectors re-evaluated by {engines} agree")
+    extra = "" if a.no_opencl else ", every output re-evaluated by the OpenCL kernel agrees"
+    print(f"OK {a.dir}: the manifest is valid, every hash matches, the set regenerates byte for byte "
+          f"({n} vectors){extra}")
     return EXIT_OK
 
 
