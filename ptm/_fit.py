@@ -61,7 +61,7 @@ class Capture:
             raise PtmError(f"{im.shape[0]} images but {len(self.lights)} lights", field="images")
 
 
-def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress: bool = False) -> Capture:
+def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress=None) -> Capture:
     """Load the images an `.lp` file names (paths relative to its folder).
 
     Images are held as uint8; when they would take more than ``memmap_above``
@@ -76,12 +76,9 @@ def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress: 
         raise PtmError("a bare 'x y z' list names no images; a capture needs 'path x y z' lines", file=str(lp_path))
     files = [lp_path.parent / p for p in lights.paths]
     images = None
-    it = range(len(files))
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(it, desc="loading images", unit="img", leave=False)
-    for i in it:
+    for i in range(len(files)):
+        if progress:  # a callback (stage, done, total): only the command line draws bars
+            progress("loading images", i, len(files))
         try:
             with Image.open(files[i]) as im:
                 arr = np.asarray(im.convert("RGB"), dtype=np.uint8)
@@ -153,7 +150,7 @@ def fit(
     kind: str = "LRGB",
     *,
     band_rows: int | None = None,
-    progress: bool = False,
+    progress=None,
 ) -> FloatPtm:
     """Fit a PTM to ``images`` ((N, H, W, 3), uint8 photographs or float
     values on the same 0..255 scale) taken under ``lights``.
@@ -191,11 +188,9 @@ def fit(
     else:
         coeffs, rgb = np.empty((h, w, N_COEFFS)), np.empty((h, w, 3))
     bands = range(0, h, band_rows)
-    if progress:
-        from tqdm import tqdm
-
-        bands = tqdm(bands, desc="fitting", unit="band", leave=False)
-    for r0 in bands:
+    for k, r0 in enumerate(bands):
+        if progress:  # a callback (stage, done, total)
+            progress("fitting", k, len(bands))
         r1 = min(h, r0 + band_rows)
         x = np.asarray(images[:, r0:r1], dtype=np.float64).reshape(n, -1)
         chan = (solver.pinv @ x).T.reshape(r1 - r0, w, 3, N_COEFFS)
@@ -271,7 +266,7 @@ def quantise(f: FloatPtm, *, pow2_scale: bool = False, include_zero: bool = True
 
 
 def fit_ptm(capture: Capture, kind: str = "LRGB", *, pow2_scale: bool = False, include_zero: bool = True,
-            progress: bool = False) -> Ptm:
+            progress=None) -> Ptm:
     """Fit and quantise in one step."""
     return quantise(fit(capture.images, capture.lights, kind, progress=progress), pow2_scale=pow2_scale,
                     include_zero=include_zero)

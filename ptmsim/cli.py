@@ -256,6 +256,40 @@ def _bounded_int(name: str, lo: int, hi: int):
     return parse
 
 
+class _Bars:
+    """The progress callback the domain rooms call, ``(stage, done, total)``: one tqdm bar per stage,
+    on stderr, and only when stderr is a terminal (a log gets no carriage-return frames)."""
+
+    def __init__(self):
+        self.enabled = sys.stderr.isatty()
+        self.stage, self.bar = None, None
+
+    def __call__(self, stage: str, done: int, total: int | None) -> None:
+        if not self.enabled:
+            return
+        if stage != self.stage:
+            self.close()
+            from tqdm import tqdm
+
+            self.stage, self.bar = stage, tqdm(total=total, desc=stage, leave=False, file=sys.stderr)
+        self.bar.n = done
+        self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+        self.stage, self.bar = None, None
+
+
+_BARS = _Bars()
+
+
+def _warn(text: str) -> None:
+    """A warning of ours: stderr, one line (figures go to stdout)."""
+    _BARS.close()
+    print(f"ptmsim: warning: {text}", file=sys.stderr)
+
+
 def _bounded_float(name: str, lo: float, hi: float):
     """An argparse type: a finite float in lo..hi (nan, inf and out-of-range values refused by name)."""
     import math
@@ -321,10 +355,10 @@ def _cmd_info(a) -> int:
 
 
 def _cmd_fit(a) -> int:
-    capture = ptm.load_capture(a.capture, progress=True)
+    capture = ptm.load_capture(a.capture, progress=_BARS)
     kind = "RGB" if a.format in ("RGB", "JPEG_RGB") else "LRGB"
     try:
-        p = ptm.fit_ptm(capture, kind, pow2_scale=a.pow2_scale, progress=True)
+        p = ptm.fit_ptm(capture, kind, pow2_scale=a.pow2_scale, progress=_BARS)
     except ptm.PtmError as e:  # a problem of the capture: name its file
         raise (e if e.file else e.with_file(a.capture)) from None
     options = {}
@@ -428,7 +462,7 @@ def _cmd_golden_generate(a) -> int:
     print(f"wrote {manifest['vectors']} vectors ({counts}) in {len(manifest['files'])} files to {a.out}")
     missing = [k for k, v in manifest["thresholds_found"].items() if v == 0]
     if missing:
-        print(f"thresholds not reachable in the search pool: {'; '.join(missing)}")
+        _warn(f"thresholds not reachable in the search pool: {'; '.join(missing)}")
     print(f"{manifest['vectors'] / seconds:,.0f} vectors/s ({seconds:.2f} s)")
     return EXIT_OK
 
@@ -624,7 +658,7 @@ def _cmd_report(a) -> int:
     import reports
 
     def from_capture(name, capture, surface=None):
-        fitted = ptm.fit(capture.images, capture.lights, "LRGB", progress=True)
+        fitted = ptm.fit(capture.images, capture.lights, "LRGB", progress=_BARS)
         return reports.ReportInput(name, ptm.quantise(fitted), fitted, reports.FitInput(name, capture, surface))
 
     inputs = []
@@ -636,12 +670,12 @@ def _cmd_report(a) -> int:
         capture, surface = ptm.synth_capture(128, 96, 50, a.seed)
         inputs.append(from_capture("synthetic", capture, surface))
     for lp in a.capture:
-        inputs.append(from_capture(Path(lp).parent.name or Path(lp).stem, ptm.load_capture(lp, progress=True)))
+        inputs.append(from_capture(Path(lp).parent.name or Path(lp).stem, ptm.load_capture(lp, progress=_BARS)))
     for f in a.ptm:
         inputs.append(reports.ReportInput(Path(f).stem, ptm.read_ptm(f)))
     if not inputs:
         raise ptm.PtmError("nothing to report on: give --capture or --ptm, or drop --no-synthetic")
-    results = reports.build_report(inputs, a.out, quick=a.quick, progress=True, area=a.area, force=a.force)
+    results = reports.build_report(inputs, a.out, quick=a.quick, progress=_BARS, area=a.area, force=a.force)
     for inp in results["inputs"]:
         line = f"{inp['name']}: {inp['kind']} {inp['width']}x{inp['height']}"
         if "fit" in inp:
@@ -668,19 +702,25 @@ def main(argv: list[str] | None = None) -> int:
         os.environ["PTMSIM_MAX_TEXELS"] = str(args.max_texels)
     import warnings
 
+    global _BARS
+    _BARS = _Bars()
     # A library's warning is never printed raw (file, line, source): each becomes one line of ours.
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("default")
         try:
             code = args.func(args)
+            _BARS.close()
         except ptm.PtmError as e:  # rtl_model's ConfigError is one
+            _BARS.close()
             print(f"ptmsim: error: {e}", file=sys.stderr)
             code = EXIT_BAD_INPUT
         except OSError as e:
+            _BARS.close()
             where = f"{e.filename}: " if e.filename else ""
             print(f"ptmsim: error: {where}{e.strerror or e}", file=sys.stderr)
             code = EXIT_BAD_INPUT
         except KeyboardInterrupt:
+            _BARS.close()
             print("ptmsim: interrupted", file=sys.stderr)
             code = 130
     for w in caught:

@@ -33,7 +33,7 @@ def _db(x: float | None) -> str:
     return "exact" if x is None else f"{x:.2f}"
 
 
-def fit_section(inp: FitInput, out_dir: Path, relights=DEFAULT_RELIGHTS, progress: bool = False,
+def fit_section(inp: FitInput, out_dir: Path, relights=DEFAULT_RELIGHTS, progress=None,
                 p: ptm.Ptm | None = None) -> dict:
     """Compare the quantised PTM ``p`` (fitted here if not given) with every photograph;
     write images into ``out_dir``; return the JSON section."""

@@ -209,12 +209,9 @@ def _sweep(inputs, engines, configs, lights, progress) -> list[dict]:
     """Per config and input, error statistics over the hemisphere (|l| <= 1) and over all lights
     (with the extrapolated ring); per config, the worst input."""
     rows = []
-    it = configs
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(configs, desc="precision sweep", unit="config", leave=False)
-    for cfg in it:
+    for k, cfg in enumerate(configs):
+        if progress:  # a callback (stage, done, total): only the command line draws bars
+            progress("precision sweep", k, len(configs))
         row = {"name": cfg.name, "arch": cfg.arch, "bits": rtl_model.datapath_bits(cfg), "hash": cfg.config_hash(),
                "inputs": {}}
         usable = [l for l in lights if not (cfg.texel_light and max(map(abs, l)) >= 2)]
@@ -247,17 +244,19 @@ def _areas(configs, rows, progress) -> dict | None:
     """Synthesised area of every swept config (Yosys, cached by the RTL's hash), into each row."""
     import hdl
 
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(configs), desc="synthesis", unit="config", leave=False)
+    import itertools
+    import threading
     import time
 
+    done, lock = itertools.count(1), threading.Lock()
+
+    def one_done():
+        if progress:
+            with lock:
+                progress("synthesis", next(done), len(configs))
+
     t0 = time.perf_counter()
-    results = hdl.synthesise_many([hdl.generate(c) for c in configs], progress=bar.update if bar else None)
-    if bar is not None:
-        bar.close()
+    results = hdl.synthesise_many([hdl.generate(c) for c in configs], progress=one_done)
     for row, r in zip(rows, results):
         row["area"] = {"gate_equivalents": r["gate_equivalents"], "transistors": r["transistors"],
                        "cells": r["cells"], "flip_flops": r["flip_flops"], "cells_by_type": r["cells_by_type"],
@@ -326,7 +325,7 @@ def _box(img: np.ndarray, r: int = 2) -> np.ndarray:
     return (c[k:, k:] - c[:-k, k:] - c[k:, :-k] + c[:-k, :-k]) / (k * k)
 
 
-def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False, progress: bool = False,
+def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False, progress=None,
                  bench_sizes: list[int] | None = None, area: bool | None = None, force: bool = False) -> dict:
     """Measure everything, write results.json, index.md and the plots into ``out`` (atomically).
 
@@ -377,15 +376,9 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
                 results["cheapest"][part if by == "bits" else f"{part} by area"] = best
         results["pareto_plot"] = _plots.pareto(results["sweep"], tmp / "pareto.png")
         sizes = bench_sizes or ([256, 1024] if quick else [256, 1024, 4096])
-        bar = None
-        if progress:
-            from tqdm import tqdm
-
-            bar = tqdm(desc="throughput", unit="figure", leave=False)
+        figures = iter(range(1, 1 << 30))
         bench = run_bench(sizes, 0.05 if quick else 0.3, opencl=engines[0].session is not None,
-                          progress=(lambda fig: bar.update()) if bar is not None else None)
-        if bar is not None:
-            bar.close()
+                          progress=(lambda fig: progress("throughput", next(figures), None)) if progress else None)
         results["throughput"] = {"machine": bench["machine"], "seed_mpixels_per_s": SEED_MPIXELS,
                                  "figures": [f.as_dict() for f in bench["figures"]],
                                  "upload_seconds": {str(k): v for k, v in bench["upload_seconds"].items()},

@@ -82,3 +82,29 @@ def test_a_library_warning_is_one_line_of_ours(capsys, monkeypatch):
     monkeypatch.setattr(cli, "_cmd_datapath_list", warns)
     code, _, err = _cli(capsys, "datapath", "list")
     assert code == 0 and err == "ptmsim: warning: RuntimeWarning: something\n"
+
+
+def test_no_domain_room_draws_progress(tmp_path):
+    from tests.helpers import REPO
+
+    for room in ("ptm", "rtl_model", "kernels", "golden", "hdl", "reports"):
+        for f in (REPO / room).rglob("*.py"):
+            assert "tqdm" not in f.read_text(), f"{f} imports tqdm: rooms take a progress callback"
+
+
+def test_progress_only_on_a_terminal_and_warnings_on_stderr(tmp_path):
+    import subprocess
+    import sys
+
+    from tests.helpers import REPO
+
+    env = {"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"}
+    r = subprocess.run([sys.executable, "-m", "ptmsim", "synth", "--size", "32", "24", "--lights", "8", "-o",
+                        str(tmp_path / "cap")], capture_output=True, text=True, env=env)
+    r = subprocess.run([sys.executable, "-m", "ptmsim", "fit", str(tmp_path / "cap" / "capture.lp"), "-o",
+                        str(tmp_path / "x.ptm")], capture_output=True, text=True, env=env)
+    assert r.returncode == 0 and "\r" not in r.stderr and r.stderr == "" and r.stdout.startswith("wrote ")
+    r = subprocess.run([sys.executable, "-m", "ptmsim", "golden", "generate", "--datapath", "mmx", "--count", "50",
+                        "--out", str(tmp_path / "g")], capture_output=True, text=True, env=env)
+    assert r.returncode == 0 and "vectors/s" in r.stdout and "thresholds not reachable" not in r.stdout
+    assert r.stderr.startswith("ptmsim: warning: thresholds not reachable") and "\r" not in r.stderr
