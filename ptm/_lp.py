@@ -52,7 +52,7 @@ def parse_lp(text: str, name: str = "<lp>") -> LightSet:
     lines = [(i + 1, ln.strip()) for i, ln in enumerate(text.splitlines())]
     lines = [(n, ln) for n, ln in lines if ln]
     if not lines:
-        raise PtmError("no light directions found", file=name)
+        raise PtmError("no light directions found", file=name, field="light")
     count = None
     if _COUNT_RE.match(lines[0][1]):
         if len(lines[0][1]) > 9:
@@ -70,22 +70,23 @@ def parse_lp(text: str, name: str = "<lp>") -> LightSet:
             m = _XYZ_RE.match(" ".join(parts[1:])) if len(parts) == 4 else None
             if not m:
                 raise PtmError(f"cannot parse {ln[:60]!r}: expected 'path x y z' or 'x y z' with '.' as the "
-                               "decimal point", file=name, line=n)
+                               "decimal point", file=name, line=n, field="light")
             path = parts[0]
         v = np.array([float(g) for g in m.groups()])
         norm = float(np.sqrt(np.sum(v * v)))
         if not np.all(np.isfinite(v)) or not np.isfinite(norm) or norm == 0.0:
-            raise PtmError(f"light vector {v.tolist()} cannot be normalised", file=name, line=n)
+            raise PtmError(f"light vector {v.tolist()} cannot be normalised", file=name, line=n, field="light")
         dirs.append(v / norm)
         paths.append(path)
     if not dirs:
-        raise PtmError("no light directions found after the count line", file=name)
+        raise PtmError("no light directions found after the count line", file=name, field="light")
     has_path = [p is not None for p in paths]
     if any(has_path) and not all(has_path):
         n = lines[has_path.index(not has_path[0])][0]
-        raise PtmError("mixes 'path x y z' and bare 'x y z' lines", file=name, line=n)
+        raise PtmError("mixes 'path x y z' and bare 'x y z' lines", file=name, line=n, field="light")
     if count is not None and count != len(dirs):
-        raise PtmError(f"count line says {count} lights, the file lists {len(dirs)}", file=name, line=1)
+        raise PtmError(f"count line says {count} lights, the file lists {len(dirs)}", file=name, line=1,
+                       field="count")
     return LightSet(np.array(dirs, dtype=np.float64), tuple(paths) if all(has_path) else None)
 
 
@@ -96,7 +97,7 @@ def read_lp(path: str | Path) -> LightSet:
     except OSError as e:
         raise PtmError(f"cannot read: {e.strerror or e}", file=str(path)) from None
     try:
-        text = data.decode("utf-8")
+        text = data.decode("utf-8-sig")  # a byte-order mark (some Windows editors write one) is not text
     except UnicodeDecodeError as e:
         raise PtmError(f"not UTF-8 text (byte {e.start})", file=str(path), offset=e.start) from None
     return parse_lp(text, name=str(path))

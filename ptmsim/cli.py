@@ -7,6 +7,7 @@ problem, no traceback) and 2 on a usage error.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -53,6 +54,7 @@ def _build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("info", help="describe a .ptm file: format, size, scale, bias, byte layout",
                        description="Print a .ptm file's header and where each part of its payload lies.")
     s.add_argument("file", metavar="FILE.ptm")
+    s.add_argument("--json", action="store_true", help="print the result as one JSON document")
     s.set_defaults(func=_cmd_info)
 
     s = sub.add_parser("fit", help="fit a PTM to a capture (images + .lp light file) by SVD",
@@ -103,6 +105,7 @@ def _build_parser() -> argparse.ArgumentParser:
     d.add_argument("preset", metavar="PRESET", nargs="?", default=None)
     _datapath_args(d, preset_flag=False)
     d.add_argument("--ptm", metavar="FILE.ptm", help="PTM for the error bound (default: the synthetic capture's)")
+    d.add_argument("--json", action="store_true", help="print the config, wire table and bound as one JSON document")
     d.set_defaults(func=_cmd_datapath_show)
 
     s = sub.add_parser("synth", help="write the deterministic synthetic capture (PNG images + .lp)",
@@ -130,6 +133,7 @@ def _build_parser() -> argparse.ArgumentParser:
     _datapath_args(s, preset_flag=False)
     s.add_argument("--lights", type=_bounded_int("--lights", 1, 1000), default=12, metavar="N",
                    help="number of lights, 1..1000 (default 12)")
+    s.add_argument("--json", action="store_true", help="print the result as one JSON document")
     s.set_defaults(func=_cmd_verify)
 
     s = sub.add_parser("golden", help="golden vectors for RTL testbenches: generate a set, or check one",
@@ -339,6 +343,15 @@ def _config(name: str | None, settings: list[str]) -> rtl_model.DatapathConfig:
 
 def _cmd_info(a) -> int:
     hd = ptm.read_ptm_header(a.file)
+    if a.json:
+        doc = {"file": str(a.file), "version": hd.version, "format": hd.format, "kind": hd.kind, "width": hd.width,
+               "height": hd.height, "scale": list(hd.scale), "bias": list(hd.bias),
+               "header_bytes": hd.payload_offset, "file_bytes": hd.file_size,
+               "layout": [{"part": n, "offset": o, "bytes": b} for n, o, b in hd.layout()],
+               "jpeg": None if hd.jpeg is None else {k: (list(v) if isinstance(v, tuple) else v)
+                                                     for k, v in dataclasses.asdict(hd.jpeg).items()}}
+        print(json.dumps(doc, indent=2))
+        return EXIT_OK
     print(f"file:     {a.file}")
     print(f"version:  {hd.version}")
     print(f"format:   {hd.format} ({hd.kind})")
@@ -405,15 +418,7 @@ def _cmd_datapath_show(a) -> int:
     if a.preset is None:
         raise ptm.PtmError(f"name a preset: {', '.join(rtl_model.PRESETS)}")
     cfg = _config(a.preset, a.settings)
-    print(f"datapath {cfg.name} (arch {cfg.arch}, config hash {cfg.config_hash()})")
     wires = rtl_model.wire_table(cfg)
-    fmt = [w.text + (f" x{w.lanes}" if w.lanes > 1 else "") for w in wires]
-    fw = max(len(t) for t in fmt + ["format"])
-    rw = max(len(w.rounding) for w in wires)
-    print(f"{'stage':<15} {'when':<6} {'bits':>4}  {'sign':<8} {'format':<{fw}} {'rounding':<{rw}} overflow")
-    for w, text in zip(wires, fmt):
-        print(f"{w.stage:<15} {w.when:<6} {w.bits:>4}  {'signed' if w.signed else 'unsigned':<8} "
-              f"{text:<{fw}} {w.rounding:<{rw}} {w.overflow}")
     if a.ptm:
         p, source = ptm.read_ptm(a.ptm), a.ptm
     else:
@@ -425,6 +430,21 @@ def _cmd_datapath_show(a) -> int:
     bounds = [rtl_model.error_bound(cfg, p, light) for light in lights]
     worst = max(range(len(bounds)), key=lambda i: bounds[i].lsb)
     b = bounds[worst]
+    if a.json:
+        print(json.dumps({"datapath": cfg.name, "arch": cfg.arch, "config": cfg.as_dict(),
+                          "config_hash": cfg.config_hash(), "wires": [w.as_dict() for w in wires],
+                          "bound": {"lsb": b.lsb, "lum_error": b.lum_error, "lum_max": b.lum_max,
+                                    "parts": b.parts, "light": list(lights[worst]), "lights": len(lights),
+                                    "on": source}}, indent=2))
+        return EXIT_OK
+    print(f"datapath {cfg.name} (arch {cfg.arch}, config hash {cfg.config_hash()})")
+    fmt = [w.text + (f" x{w.lanes}" if w.lanes > 1 else "") for w in wires]
+    fw = max(len(t) for t in fmt + ["format"])
+    rw = max(len(w.rounding) for w in wires)
+    print(f"{'stage':<15} {'when':<6} {'bits':>4}  {'sign':<8} {'format':<{fw}} {'rounding':<{rw}} overflow")
+    for w, text in zip(wires, fmt):
+        print(f"{w.stage:<15} {w.when:<6} {w.bits:>4}  {'signed' if w.signed else 'unsigned':<8} "
+              f"{text:<{fw}} {w.rounding:<{rw}} {w.overflow}")
     print(f"error bound on {source}: {b.lsb} output LSB (worst of {len(lights)} lights, at "
           f"({lights[worst][0]:+.2f}, {lights[worst][1]:+.2f}); luminance error {b.lum_error:.4g}), for texels "
           f"with reference L <= {b.lum_max:g}")
@@ -587,10 +607,12 @@ def _cmd_verify(a) -> int:
         p, source = ptm.fit_ptm(capture), "the embedded synthetic PTM"
     lights = _verify_lights(a.lights)
     session = kernels.Session(p)
-    print(f"verifying on {source} ({p.kind} {p.width}x{p.height}), {len(lights)} lights")
-    print(f"{'datapath':<12} {'model = kernel':<16} {'max err':>8} {'mean err':>9} {'exact':>8} {'in domain':>10} "
-          f"{'bound':>6}")
+    say = (lambda *x, **k: None) if a.json else print
+    say(f"verifying on {source} ({p.kind} {p.width}x{p.height}), {len(lights)} lights")
+    say(f"{'datapath':<12} {'model = kernel':<16} {'max err':>8} {'mean err':>9} {'exact':>8} {'in domain':>10} "
+        f"{'bound':>6}")
     failed = False
+    rows = []
     for name in a.datapath:
         cfg = _config(name, a.settings)
         usable = [l for l in lights if not (cfg.texel_light and max(map(abs, l)) >= 2)]
@@ -609,13 +631,20 @@ def _cmd_verify(a) -> int:
                 err = np.abs(ev.image.astype(np.int64) - ref.image)[mask]
                 worst_in_domain = max(worst_in_domain, int(err.max()))
         agree = "bit-exact" if not mismatches else f"{len(mismatches)} of {len(usable)} differ"
-        print(f"{cfg.name:<12} {agree:<16} {stats.max_abs:>8} {stats.mean:>+9.3f} "
-              f"{100 * stats.exact_fraction:>7.2f}% {worst_in_domain:>10} {worst_bound:>6}")
+        say(f"{cfg.name:<12} {agree:<16} {stats.max_abs:>8} {stats.mean:>+9.3f} "
+            f"{100 * stats.exact_fraction:>7.2f}% {worst_in_domain:>10} {worst_bound:>6}")
         for r in mismatches[:1]:
-            print(f"  {r}")
+            say(f"  {r}")
         failed |= bool(mismatches)
-    print("errors: output - float64 reference in LSBs, over all texels; 'in domain' is the worst error where "
-          "the bound applies (reference L within the luminance wire, no overflow before it)")
+        rows.append({"datapath": cfg.name, "config_hash": cfg.config_hash(), "lights": len(usable),
+                     "bit_exact": not mismatches, "mismatches": mismatches, "errors": stats.as_dict(),
+                     "worst_in_domain": worst_in_domain, "bound_lsb": worst_bound})
+    if a.json:
+        print(json.dumps({"ptm": source, "kind": p.kind, "width": p.width, "height": p.height,
+                          "lights": [list(l) for l in lights], "datapaths": rows}, indent=2))
+    else:
+        say("errors: output - float64 reference in LSBs, over all texels; 'in domain' is the worst error where "
+            "the bound applies (reference L within the luminance wire, no overflow before it)")
     return EXIT_BAD_INPUT if failed else EXIT_OK
 
 

@@ -108,3 +108,32 @@ def test_progress_only_on_a_terminal_and_warnings_on_stderr(tmp_path):
                         "--out", str(tmp_path / "g")], capture_output=True, text=True, env=env)
     assert r.returncode == 0 and "vectors/s" in r.stdout and "thresholds not reachable" not in r.stdout
     assert r.stderr.startswith("ptmsim: warning: thresholds not reachable") and "\r" not in r.stderr
+
+
+def test_json_on_info_datapath_show_and_verify(ptm_file, capsys):
+    import json
+
+    code, out, _ = _cli(capsys, "info", str(ptm_file), "--json")
+    doc = json.loads(out)
+    assert code == 0 and doc["format"] == "PTM_FORMAT_LRGB" and (doc["width"], doc["height"]) == (5, 4)
+    assert sum(part["bytes"] for part in doc["layout"]) == doc["file_bytes"] - doc["header_bytes"]
+    code, out, _ = _cli(capsys, "datapath", "show", "mmx-wide", "--json", "--ptm", str(ptm_file))
+    doc = json.loads(out)
+    assert code == 0 and doc["arch"] == "mmx-wide" and doc["wires"][0]["stage"] == "weight_shift"
+    assert doc["bound"]["lsb"] >= 1
+    code, out, _ = _cli(capsys, "verify", "--ptm", str(ptm_file), "--lights", "3", "--datapath", "vlsi", "mmx",
+                        "--json")
+    doc = json.loads(out)
+    assert code == 0 and [r["datapath"] for r in doc["datapaths"]] == ["vlsi", "mmx"]
+    assert all(r["bit_exact"] and r["errors"]["count"] == 3 * 4 * 5 * 3 for r in doc["datapaths"])
+
+
+def test_an_lp_file_with_a_byte_order_mark_reads(tmp_path):
+    f = tmp_path / "bom.lp"
+    f.write_bytes("\ufeff2\nimg0.png 0 0 1\nimg1.png 0.5 0 0.8\n".encode("utf-8"))
+    ls = ptm.read_lp(f)
+    assert len(ls) == 2 and ls.paths == ("img0.png", "img1.png")
+    f.write_bytes("\ufeff2\nimg0.png 0 0 1\nimg1.png 0,5 0 0.8\n".encode("utf-8"))
+    with pytest.raises(ptm.PtmError) as e:
+        ptm.read_lp(f)
+    assert (e.value.file, e.value.line, e.value.field) == (str(f), 3, "light")
