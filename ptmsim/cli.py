@@ -59,7 +59,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("fit", help="fit a PTM to a capture (images + .lp light file) by SVD",
                        description="Least-squares fit of the biquadratic PTM to every texel of a capture "
-                                   "(pseudo-inverse computed once per light set), quantised to 8 bits "
+                                   "(SVD pseudo-inverse computed once per light set), quantised to 8 bits "
                                    "with per-coefficient scale and bias.")
     s.add_argument("capture", metavar="CAPTURE.lp", help="light file; image paths are relative to its folder")
     s.add_argument("-o", "--output", required=True, metavar="OUT.ptm")

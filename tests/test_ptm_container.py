@@ -5,10 +5,11 @@ import ptm
 from tests.helpers import random_ptm
 
 
-def test_lrgb_and_rgb_kinds(rng):
-    assert random_ptm(rng, kind="LRGB").kind == "LRGB"
-    p = random_ptm(rng, 3, 4, kind="RGB")
-    assert p.kind == "RGB" and (p.height, p.width) == (3, 4)
+def test_the_kind_and_size_come_from_the_arrays():
+    lrgb = ptm.Ptm(np.zeros((2, 5, 6), np.uint8), np.zeros((2, 5, 3), np.uint8), np.ones(6), np.zeros(6, int))
+    rgb = ptm.Ptm(np.zeros((3, 4, 3, 6), np.uint8), None, np.ones(6), np.zeros(6, int))
+    assert (lrgb.kind, lrgb.height, lrgb.width) == ("LRGB", 2, 5)
+    assert (rgb.kind, rgb.height, rgb.width) == ("RGB", 3, 4)
 
 
 def test_dequantised_is_raw_minus_bias_times_scale(rng):

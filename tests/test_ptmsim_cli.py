@@ -11,13 +11,26 @@ import rtl_model
 from ptmsim.cli import main
 
 
-@pytest.mark.parametrize("command", ["info", "fit", "relight", "synth", "report"])
-def test_help_explains_each_command(command, capsys):
+@pytest.mark.parametrize("command, says", [
+    (["info"], ["FILE.ptm", "--json", "payload"]),
+    (["fit"], ["CAPTURE.lp", "--format", "1..100", "--pow2-scale", "SVD"]),
+    (["relight"], ["--light", "+-1000", "--engine", "--datapath", "--profile"]),
+    (["synth"], ["--seed", "0..2^63-1", "6..1000", "2..8192", "--force"]),
+    (["report"], ["--quick", "--area", "--no-area", "--force", "synthesise"]),
+    (["golden", "generate"], ["--count", "1..10^7", "--ptm", "byte-identical"]),
+    (["golden", "check"], ["--ptm", "regenerate", "--json"]),
+    (["hdl", "generate"], ["--datapath", "--set", "port map"]),
+    (["hdl", "cost"], ["Yosys", "--fpga", "gate equivalent"]),
+    (["bench"], ["--seconds", "0.001..60", "roofline"]),
+])
+def test_help_explains_each_command(command, says, capsys):
     with pytest.raises(SystemExit) as e:
-        main([command, "--help"])
+        main(command + ["--help"])
     assert e.value.code == 0
-    out = capsys.readouterr().out
-    assert "usage: ptmsim " + command in out and len(out.splitlines()) > 4
+    out = " ".join(capsys.readouterr().out.split())  # argparse wraps lines
+    assert "usage: ptmsim " + " ".join(command) in out
+    for text in says:
+        assert text in out, (command, text)
 
 
 def test_top_level_help_lists_commands(capsys):
@@ -170,7 +183,13 @@ def test_bench_json_has_every_engine_and_size(capsys):
     for f in doc["figures"]:
         assert (f["roofline_fraction"] is None) == (not f["engine"].startswith("opencl") or "probe" in f["engine"])
     assert {f["size"] for f in doc["figures"]} == {8, 16}
-    assert all(f["mpixels_per_s"] > 0 and f["repeats"] >= 1 for f in doc["figures"])
+    probes = {(f["engine"], f["size"]): f for f in doc["figures"] if "probe" in f["engine"]}
+    for f in doc["figures"]:  # every figure consistent with the time it was measured in
+        assert f["texels"] == f["size"] ** 2 and f["repeats"] >= 1 and f["seconds_per_frame"] > 0
+        assert f["mpixels_per_s"] == pytest.approx(f["texels"] / f["seconds_per_frame"] / 1e6, rel=1e-12)
+        if f["roofline_probe"] is not None:
+            probe = probes[(f["roofline_probe"], f["size"])]
+            assert f["roofline_fraction"] == pytest.approx(f["gb_per_s"] / probe["gb_per_s"], rel=1e-12)
     assert doc["seed_mpixels_per_s"] == 6.5 and "cores" in doc["machine"]
 
 

@@ -67,12 +67,16 @@ def test_ties():
     assert requantise(xs, src, dst, Rounding.RND_CONV, Overflow.SAT)[0].tolist() == [-2, -2, 0, 0, 2, 2]
 
 
-@pytest.mark.parametrize("bad", [dict(bits=0, frac_bits=0, signed=False), dict(bits=61, frac_bits=0, signed=True),
-                                 dict(bits=1, frac_bits=0, signed=True), dict(bits=8, frac_bits=1.5, signed=True)])
-def test_format_validation_names_the_value(bad):
+@pytest.mark.parametrize("bad, text", [
+    (dict(bits=0, frac_bits=0, signed=False), "format width 0 is outside 1..60"),
+    (dict(bits=61, frac_bits=0, signed=True), "format width 61 is outside 1..60"),
+    (dict(bits=1, frac_bits=0, signed=True), "a signed format needs at least 2 bits"),
+    (dict(bits=8, frac_bits=1.5, signed=True), "frac_bits 1.5 is not an integer"),
+])
+def test_format_validation_names_the_value(bad, text):
     with pytest.raises(ConfigError) as e:
         Format(**bad)
-    assert str(bad["bits"]) in str(e.value) or str(bad["frac_bits"]) in str(e.value) or "signed" in str(e.value)
+    assert text in str(e.value)
 
 
 def test_format_parse_and_str():
