@@ -307,11 +307,13 @@ def requantise_dynamic(pipe: Pipeline, src: Format, dst_bits: int, dst_signed: b
     if rounding is Rounding.TRN:
         body.append("            y = xw >>> s;")
     else:
-        names += ["q", "r", "half"]
+        names += ["q", "r"]
         body += ["            q = xw >>> s;",
-                 "            r = xw - (q <<< s);",
-                 f"            half = {w}'sd1 <<< (s - 1);",
-                 f"            y = q + {_round_up(rounding, 'xw', 'q', 'r', 'half', w)};"]
+                 "            r = xw - (q <<< s);"]
+        if rounding is not Rounding.TRN_ZERO:  # toward zero looks at the sign and r only, not the half
+            names.append("half")
+            body.append(f"            half = {w}'sd1 <<< (s - 1);")
+        body.append(f"            y = q + {_round_up(rounding, 'xw', 'q', 'r', 'half', w)};")
     body += ["        end else begin", "            y = xw <<< (-s);", "        end"]
     body += _overflow("y", dst, overflow, w, name)
     decl = [f"        logic signed [{w - 1}:0] {', '.join(names)};"]

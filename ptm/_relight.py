@@ -14,6 +14,7 @@ import numpy as np
 from ._container import Ptm
 from ._errors import PtmError
 from ._fit import light_terms
+from ._rtiviewer import rtiviewer_relight
 
 __all__ = ["PROFILES", "Relighting", "relight", "parse_light", "evaluate_polynomial"]
 
@@ -24,7 +25,7 @@ PROFILES = ("canonical", "rtiviewer", "jpview")
 class Relighting:
     """``image`` uint8 (H, W, 3); ``luminance`` the unclamped L before the
     colour stage: (H, W) for LRGB, (H, W, 3) per channel for RGB PTMs (float64
-    for canonical and rtiviewer, the integer L as float64 for jpview)."""
+    for canonical, rtiviewer's float32 L as float64, the integer L as float64 for jpview)."""
 
     image: np.ndarray
     luminance: np.ndarray
@@ -101,9 +102,10 @@ def relight(ptm: Ptm, light, profile: str = "canonical") -> Relighting:
     - ``canonical``: L from ``(raw - bias) * scale`` in float64, never clamped;
       LRGB output ``clip(round(RGB * L / 255), 0, 255)``, RGB PTMs
       ``clip(round(L_c), 0, 255)``; round is half up.
-    - ``rtiviewer``: coefficients truncated toward zero to integers after
-      dequantisation, L in float, then ``clamp(trunc(RGB * L / 255))``
-      (``clamp(trunc(L_c))`` for RGB PTMs).
+    - ``rtiviewer``: RTIViewer's default rendering byte for byte, in float32
+      (see `ptm._rtiviewer`): int coefficients ``trunc((c - bias) * scale)``,
+      the light clamped to the unit disk and normalised with its z, L summed
+      from a5, then ``tobyte(RGB * (L / 255))`` (``tobyte(L_c)`` for RGB PTMs).
     - ``jpview``: integer arithmetic: coefficients truncated toward zero, light
       in Q8 (``trunc(l * 256)``), each term product ``>> 8`` (floor), so L is
       an integer; colour ``(RGB * L * 256) >> 16`` then clamped, i.e. divide by
@@ -119,10 +121,7 @@ def relight(ptm: Ptm, light, profile: str = "canonical") -> Relighting:
             return Relighting(_to_u8(_round_half_up(ptm.rgb * lum[..., None] / 255.0)), lum)
         return Relighting(_to_u8(_round_half_up(lum)), lum)
     if profile == "rtiviewer":
-        lum = evaluate_polynomial(np.trunc(coeffs), lu, lv)
-        if ptm.kind == "LRGB":
-            return Relighting(_to_u8(np.trunc(ptm.rgb * lum[..., None] / 255.0)), lum)
-        return Relighting(_to_u8(np.trunc(lum)), lum)
+        return Relighting(*rtiviewer_relight(ptm, lu, lv))
     # jpview: exact integers. With |a| < 2^31 and |l| <= 64 (Q8 below 2^15),
     # every product stays below 2^51 and RGB * L * 256 below 2^62: int64 holds it.
     if np.max(np.abs(coeffs)) >= 2**31:

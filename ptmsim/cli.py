@@ -84,8 +84,9 @@ def _build_parser() -> argparse.ArgumentParser:
                                               "disk extrapolates); any float spelling, -1e-3 included")
     s.add_argument("-o", "--output", required=True, metavar="OUT.png")
     s.add_argument("--profile", default="canonical", choices=list(ptm.PROFILES),
-                   help="reference engine: canonical float64, rounded (default); rtiviewer / jpview: those "
-                        "viewers' arithmetic")
+                   help="reference engine: canonical float64, rounded (default); rtiviewer: RTIViewer's float32 "
+                        "rendering byte for byte (it clamps the light to the unit disk); jpview: the HP Java "
+                        "viewer's integer arithmetic")
     s.add_argument("--engine", default="reference", choices=["reference", "model", "opencl"],
                    help="reference: the float64 reference (default); model: the bit-accurate datapath model; "
                         "opencl: the same datapath as an OpenCL kernel (PoCL)")

@@ -174,9 +174,12 @@ def _budget(inp: ReportInput, engine: _Engine, lights, progress) -> dict:
     if engine.session is not None:
         out["float32 kernel (vs canonical)"] = _image_stats(
             (engine.session.evaluate_float(l), ptm.relight(p, l).image) for l in lights)
+    # Viewers are compared where they evaluate the same light: RTIViewer clamps a light outside
+    # the unit disk onto its edge, so outside it the row would measure the clamp, not the arithmetic.
+    in_disk = [l for l in lights if l[0] * l[0] + l[1] * l[1] <= 1.0]
     for profile in ("rtiviewer", "jpview"):
-        out[f"viewer {profile} (vs canonical)"] = _image_stats(
-            (ptm.relight(p, l, profile).image, ptm.relight(p, l).image) for l in lights)
+        out[f"viewer {profile} (vs canonical, lights in the unit disk)"] = _image_stats(
+            (ptm.relight(p, l, profile).image, ptm.relight(p, l).image) for l in in_disk)
     return out
 
 
@@ -540,7 +543,8 @@ def render_report(r: dict) -> str:
               _row(["---:", "---:"])]
         L += [_row([x["lights"], f"{x['mtexel_lights_per_s']:.1f}"]) for x in t["lights_per_pass"]]
     L += ["", "## Viewer compatibility", "", "How far the viewers' arithmetic sits from the canonical reference "
-          "(rows `viewer ...` of each error budget):", "", _row(["input", "profile", "max", "mean", "exact"]),
+          "over the study lights inside the unit disk (rows `viewer ...` of each error budget; RTIViewer "
+          "clamps any other light onto the disk's edge):", "", _row(["input", "profile", "max", "mean", "exact"]),
           _row(["---", "---", "---:", "---:", "---:"])]
     for inp in r["inputs"]:
         for name, s in inp["budget"].items():

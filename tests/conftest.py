@@ -1,10 +1,15 @@
-"""Shared fixtures: small PTMs, the synthetic capture, the real capture in ../shared."""
+"""Shared fixtures: the OpenCL context, the synthetic capture and its fitted
+PTMs, the real capture in ../shared and its fitted PTM.
+
+Fitted PTMs are shared across the session, so their arrays are made
+read-only: a test that modifies one fails instead of corrupting the others."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+import kernels
 import ptm
 from tests.helpers import require_real_capture
 
@@ -24,3 +29,28 @@ def synthetic():
 def real_capture():
     return ptm.load_capture(require_real_capture())
 
+
+
+def _read_only(p: ptm.Ptm) -> ptm.Ptm:
+    for a in (p.coeffs, p.rgb, p.scale, p.bias):
+        if a is not None:
+            a.flags.writeable = False
+    return p
+
+
+@pytest.fixture(scope="session")
+def ctx():
+    # pyopencl[pocl] is a dependency: a machine without a device fails here, it does not skip.
+    return kernels.get_context()
+
+
+@pytest.fixture(scope="session")
+def fitted(synthetic):
+    """The synthetic capture fitted both ways: {"LRGB": Ptm, "RGB": Ptm}."""
+    return {kind: _read_only(ptm.fit_ptm(synthetic[0], kind)) for kind in ("LRGB", "RGB")}
+
+
+@pytest.fixture(scope="session")
+def real_fitted(real_capture):
+    """The real capture fitted as LRGB."""
+    return _read_only(ptm.fit_ptm(real_capture))

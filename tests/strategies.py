@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 import ptm
 import rtl_model
@@ -71,24 +72,31 @@ LIGHTS = st.one_of(st.sampled_from(CORNER_LIGHTS),
                    st.tuples(st.floats(-2, 2, allow_nan=False), st.floats(-2, 2, allow_nan=False)))
 
 
+#: Bytes with the edges weighted in: hypothesis shrinks towards 0, and 255 and the midpoints are where
+#: datapaths saturate or round, so they are drawn often rather than hoped for.
+BYTES = st.one_of(st.sampled_from([0, 255, 127, 128, 1, 254]), st.integers(0, 255))
+
+
 @st.composite
 def small_ptms(draw, kind=None, h=3, w=4):
+    """A PTM whose every byte, bias and scale hypothesis draws (and shrinks) itself. The first
+    texels are the corners: all coefficients 0, all 255, with white and black colour."""
     kind = kind or draw(st.sampled_from(["LRGB", "RGB"]))
-    seed = draw(st.integers(0, 2**32 - 1))
-    rng = np.random.default_rng(seed)
     shape = (h, w, 6) if kind == "LRGB" else (h, w, 3, 6)
-    coeffs = rng.integers(0, 256, shape, dtype=np.uint8)
-    # Corner texels: all 0 and all 255 coefficients.
+    coeffs = draw(hnp.arrays(np.uint8, shape, elements=BYTES))
     coeffs[0, 0] = 0
-    coeffs[0, 1] = 255
-    rgb = rng.integers(0, 256, (h, w, 3), dtype=np.uint8) if kind == "LRGB" else None
-    if rgb is not None:
-        rgb[0, 0], rgb[0, 1] = 255, 255
-        rgb[0, 2] = 0
-    bias = np.array([draw(st.sampled_from([0, 255, 127, 128])) if rng.random() < 0.3 else int(rng.integers(0, 256))
-                     for _ in range(6)])
-    scale = np.array([draw(st.sampled_from([0.01, 1.0, 2.0, 3.99, 7.5])) if rng.random() < 0.2
-                      else float(rng.uniform(0.05, 4.0)) for _ in range(6)])
+    if w > 1:
+        coeffs[0, 1] = 255
+    rgb = None
+    if kind == "LRGB":
+        rgb = draw(hnp.arrays(np.uint8, (h, w, 3), elements=BYTES))
+        rgb[0, :2] = 255
+        if w > 2:
+            rgb[0, 2] = 0
+    bias = np.array(draw(st.lists(BYTES, min_size=6, max_size=6)))
+    scale = np.array(draw(st.lists(st.one_of(st.sampled_from([0.01, 1.0, 2.0, 3.99, 7.5]),
+                                             st.floats(0.05, 4.0, allow_nan=False)),
+                                   min_size=6, max_size=6)))
     return ptm.Ptm(coeffs, rgb, scale, bias)
 
 

@@ -122,3 +122,16 @@ def test_drawn_configs_generate_lint_clean_rtl(cfg):
     """Any valid config, not just the presets, gives synthesisable RTL with every width explicit."""
     design = hdl.generate(cfg)
     assert hdl.lint(design) == []
+
+
+@settings(max_examples=examples(6), deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                         HealthCheck.function_scoped_fixture])
+@given(cfg=mmx_configs() | vlsi_configs() | texel_configs())
+def test_drawn_configs_pass_their_golden_vectors_in_icarus(cfg, tmp_path_factory):
+    """The presets are not the only datapaths: drawn widths, roundings (toward zero with a run-time
+    shift included) and overflows simulate bit-exact against the model's vectors."""
+    d = tmp_path_factory.mktemp("drawn") / "set"
+    golden.generate(cfg, d, seed=9, count=120)
+    out = _simulate(hdl.generate(cfg), d, tmp_path_factory.mktemp("sim"))
+    n = json.loads((d / "manifest.json").read_text())["vectors"]  # the 120 drawn and the corner vectors
+    assert f"PASS {n} vectors" in out and "MISMATCH" not in out, out[-2000:]

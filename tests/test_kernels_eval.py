@@ -15,11 +15,6 @@ from tests.helpers import examples, random_ptm
 from tests.strategies import CORNER_LIGHTS, LIGHTS, mmx_configs, small_ptms, texel_configs, vlsi_configs
 
 
-@pytest.fixture(scope="module")
-def ctx():
-    # pyopencl[pocl] is a dependency: a machine without a device fails here, it does not skip.
-    return kernels.get_context()
-
 
 def _exact(session, light, cfg):
     report = kernels.compare(session, light, cfg)
@@ -98,9 +93,9 @@ def test_mismatch_report_names_texel_and_stage(ctx, monkeypatch):
     assert "row 2, column 1" in report and "stage out" in report
 
 
-def test_float_kernel_is_close_to_the_reference(ctx, synthetic):
+def test_float_kernel_is_close_to_the_reference(ctx, fitted):
     """float32 with 8-bit textures: within one LSB of the float64 reference almost everywhere."""
-    p = ptm.fit_ptm(synthetic[0])
+    p = fitted["LRGB"]
     s = kernels.Session(p, ctx)
     for light in [(0.0, 0.0), (0.4, -0.3), (1.5, 0.5)]:
         d = np.abs(s.evaluate_float(light).astype(int) - ptm.relight(p, light).image)

@@ -13,18 +13,14 @@ from tests.helpers import random_ptm
 LIGHTS = [(0.0, 0.0), (0.5, -0.3), (-0.9, 0.2), (1.5, 0.9), (0.1, 0.95), (-2.0, 0.0), (1.0, 1.0)]
 
 
-@pytest.fixture(scope="module")
-def ctx():
-    return kernels.get_context()
-
 
 def _numpy_stats(p, light, cfg):
     return rtl_model.error_stats(rtl_model.evaluate(p, light, cfg), ptm.relight(p, light).image)
 
 
 @pytest.mark.parametrize("kind", ["LRGB", "RGB"])
-def test_study_equals_numpy_on_fitted_and_random_ptms(ctx, synthetic, kind):
-    for p in (ptm.fit_ptm(synthetic[0], kind), random_ptm(np.random.default_rng(4), 37, 300, kind)):
+def test_study_equals_numpy_on_fitted_and_random_ptms(ctx, kind, fitted):
+    for p in (fitted[kind], random_ptm(np.random.default_rng(4), 37, 300, kind)):
         s = kernels.Session(p, ctx)
         for name in rtl_model.PRESETS:
             cfg = rtl_model.preset(name)
@@ -32,8 +28,8 @@ def test_study_equals_numpy_on_fitted_and_random_ptms(ctx, synthetic, kind):
             assert got == [_numpy_stats(p, light, cfg) for light in LIGHTS], name
 
 
-def test_study_of_swept_configs(ctx, real_capture):
-    p = ptm.fit_ptm(real_capture)
+def test_study_of_swept_configs(ctx, real_fitted):
+    p = real_fitted
     s = kernels.Session(p, ctx)
     base = rtl_model.preset("vlsi")
     for cfg in (base.replace(product_bits=18, acc_bits=20), base.replace(weight_bits=10, product_bits=12, lum_frac_bits=1),

@@ -108,18 +108,32 @@ def test_rank_deficient_lights_name_the_condition_number():
     assert e.value.field == "lights"
 
 
-def test_real_capture_fits_with_measured_psnr(real_capture):
-    """loewenkopf_klein, 240 lights: measured overall PSNR 27.2 dB (LRGB) and 27.3 dB (RGB), worst light 23.1 dB."""
-    for kind, floor in (("LRGB", 26.7), ("RGB", 26.8)):
-        p = ptm.fit_ptm(real_capture, kind)
-        mse = []
-        for i, d in enumerate(real_capture.lights.directions):
-            diff = ptm.relight(p, (d[0], d[1])).image.astype(np.float64) - real_capture.images[i]
-            mse.append(np.mean(diff * diff))
-        psnr_all = 10 * np.log10(255**2 / np.mean(mse))
-        psnr_worst = 10 * np.log10(255**2 / np.max(mse))
-        assert psnr_all >= floor, (kind, psnr_all)
-        assert psnr_worst >= 22.5, (kind, psnr_worst)
+def test_real_capture_fit_is_the_least_squares_optimum(real_capture):
+    """loewenkopf_klein, 240 lights, properties instead of a measured PSNR: on 300 drawn texels the
+    RGB fit equals numpy's lstsq solution of the same 240 equations (an independent solver), its
+    residual is orthogonal to the six light terms, and it explains the data no worse than the
+    per-texel mean (the constant model nested in the biquadratic); the 8-bit PTM then stays within
+    the half-step bound of the float fit under every capture light."""
+    images, lights = real_capture.images, real_capture.lights
+    f = ptm.fit(images, lights, "RGB")
+    a = ptm.light_terms(lights.lu, lights.lv)  # (240, 6)
+    rng = np.random.default_rng(11)
+    h, w = images.shape[1:3]
+    ys, xs = rng.integers(0, h, 300), rng.integers(0, w, 300)
+    obs = np.asarray(images[:, ys, xs, :], dtype=np.float64)  # (240, 300, 3)
+    for c in range(3):
+        want, *_ = np.linalg.lstsq(a, obs[:, :, c], rcond=None)  # (6, 300)
+        got = f.coeffs[ys, xs, c, :].T
+        assert np.allclose(got, want, rtol=1e-9, atol=1e-7)
+        residual = obs[:, :, c] - a @ got
+        assert np.max(np.abs(a.T @ residual)) < 1e-6 * np.max(np.abs(a.T @ obs[:, :, c]))
+        flat = obs[:, :, c] - obs[:, :, c].mean(axis=0)
+        assert np.all((residual ** 2).sum(axis=0) <= (flat ** 2).sum(axis=0) * (1 + 1e-12))
+    p = ptm.quantise(f)
+    for lu, lv in zip(lights.lu[::24], lights.lv[::24]):
+        bound = (p.scale / 2 * np.abs(ptm.light_terms(lu, lv))).sum() * (1 + 1e-9)
+        l8 = ptm.relight(p, (lu, lv)).luminance
+        assert np.max(np.abs(l8 - ptm.evaluate_polynomial(f.coeffs, lu, lv))) <= bound
 
 
 def test_fit_memory_is_bounded_by_a_band_not_the_capture():

@@ -153,34 +153,58 @@ def test_jpeg_lrgb_decoding_by_hand(rng):
 
 @pytest.mark.parametrize("kind", ["LRGB", "RGB"])
 @pytest.mark.parametrize("predict", [True, False])
-def test_jpeg_round_trip_within_measured_loss(synthetic, kind, predict):
-    capture, _ = synthetic
-    p = ptm.fit_ptm(capture, kind)
+def test_jpeg_round_trip_honours_max_error_and_quality(fitted, kind, predict):
+    """Properties, not a measured mean: no coefficient or colour is further off than max_error (the
+    side records correct the rest), max_error 0 is lossless, scale and bias travel exactly; and
+    with no side records (max_error 255) a higher quality loses less and costs more bytes. (With
+    side records the mean is not monotone: a low quality sends more texels exactly.)"""
+    p = fitted[kind]
     fmt = f"JPEG_{kind}"
-    data = ptm.encode_ptm(p, fmt, quality=95, predict=predict, max_error=6)
-    q = ptm.parse_ptm(data)
-    err = np.abs(q.coeffs.astype(int) - p.coeffs)
-    assert err.max() <= 6  # side records correct everything beyond max_error
-    # Measured on this capture at quality 95: mean coefficient error 1.22 LSB
-    # (LRGB) and 1.47 LSB (RGB), with or without prediction.
-    assert err.mean() < 1.6
-    if kind == "LRGB":
-        assert np.abs(q.rgb.astype(int) - p.rgb).max() <= 6
-    assert np.array_equal(q.scale, p.scale) and np.array_equal(q.bias, p.bias)
+
+    def coded(quality, max_error):
+        data = ptm.encode_ptm(p, fmt, quality=quality, predict=predict, max_error=max_error)
+        q = ptm.parse_ptm(data)
+        assert np.array_equal(q.scale, p.scale) and np.array_equal(q.bias, p.bias)
+        err = [np.abs(q.coeffs.astype(int) - p.coeffs)]
+        if kind == "LRGB":
+            err.append(np.abs(q.rgb.astype(int) - p.rgb))
+        return data, err
+
+    for quality in (50, 95):
+        _, err = coded(quality, 6)
+        assert max(e.max() for e in err) <= 6
+        _, err = coded(quality, 0)
+        assert max(e.max() for e in err) == 0
+    mean_err, sizes = [], []
+    for quality in (50, 75, 95):
+        data, err = coded(quality, 255)
+        mean_err.append(err[0].mean())
+        sizes.append(len(data))
+    assert mean_err[0] > mean_err[1] > mean_err[2] > 0, mean_err
+    assert sizes[0] < sizes[1] < sizes[2], sizes
 
 
-def test_jpeg_prediction_never_grows_the_file(synthetic):
-    p = ptm.fit_ptm(synthetic[0], "RGB")
-    with_pred = ptm.encode_ptm(p, "JPEG_RGB", predict=True)
-    without = ptm.encode_ptm(p, "JPEG_RGB", predict=False)
-    assert len(with_pred) <= len(without)
-    hd = ptm._ptmfile._parse_header(with_pred)
-    # RGB colour planes of one coefficient are strongly correlated: prediction is chosen somewhere.
-    assert any(r >= 0 for r in hd.jpeg.refs)
+def test_jpeg_prediction_finds_identical_channels(fitted):
+    """An RGB PTM whose three channels are the same: each G and B plane equals the R plane of its
+    coefficient, so predicting it leaves a constant residual of 128 that costs almost nothing.
+    The encoder must find that (a reference to the same coefficient in another channel for every
+    plane of channels 1 and 2), the file must lose most of those two thirds (under 60% of the
+    unpredicted size), and decoding must still honour max_error."""
+    c = fitted["RGB"].coeffs.copy()
+    c[..., 1, :] = c[..., 0, :]
+    c[..., 2, :] = c[..., 0, :]
+    p = ptm.Ptm(c, None, fitted["RGB"].scale, fitted["RGB"].bias)
+    with_pred = ptm.encode_ptm(p, "JPEG_RGB", predict=True, max_error=4)
+    without = ptm.encode_ptm(p, "JPEG_RGB", predict=False, max_error=4)
+    refs = ptm._ptmfile._parse_header(with_pred).jpeg.refs
+    assert all(refs[plane] >= 0 and refs[plane] % 6 == plane % 6 for plane in range(6, 18)), refs
+    assert all(r == -1 for r in ptm._ptmfile._parse_header(without).jpeg.refs)
+    assert len(with_pred) < 0.6 * len(without), (len(with_pred), len(without))
+    assert np.abs(ptm.parse_ptm(with_pred).coeffs.astype(int) - c).max() <= 4
 
 
-def test_jpeg_sizes_must_add_up(synthetic):
-    data = ptm.encode_ptm(ptm.fit_ptm(synthetic[0]), "JPEG_LRGB")
+def test_jpeg_sizes_must_add_up(fitted):
+    data = ptm.encode_ptm(fitted["LRGB"], "JPEG_LRGB")
     with pytest.raises(ptm.PtmError, match="add|bytes") as e:
         ptm.parse_ptm(data + b"\0")
     assert e.value.field == "sizes"

@@ -1,10 +1,17 @@
 """The float reference and the viewer profiles, pinned on texels computed by hand."""
 
+from fractions import Fraction
+
 import numpy as np
 import pytest
 
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 import ptm
-from tests.helpers import random_ptm
+from tests.helpers import examples, random_ptm
+from tests.oracle import rtiviewer as rtiviewer_oracle
+from tests.strategies import small_ptms
 
 RAW = [200, 100, 128, 150, 90, 255]
 BIAS = [128, 128, 128, 128, 128, 0]
@@ -36,11 +43,96 @@ def test_canonical_scale_07_by_hand():
     assert r.image[0, 0].tolist() == [80, 160, 204]
 
 
-def test_rtiviewer_by_hand():
-    # a truncated: 50, -19, 0, 15, -26, 178 -> L = 203.3125; R 79.73 -> 79, G 159.46 -> 159, B 203
-    r = ptm.relight(_texel(0.7), (0.5, -0.25), "rtiviewer")
-    assert r.luminance[0, 0] == 203.3125
-    assert r.image[0, 0].tolist() == [79, 159, 203]
+def _one(raw, bias, scale, rgb=(255, 255, 255)):
+    return ptm.Ptm(np.array(raw, np.uint8).reshape(1, 1, 6), np.array(rgb, np.uint8).reshape(1, 1, 3),
+                   np.array(scale, float), np.array(bias))
+
+
+def test_rtiviewer_coefficients_are_float32_products_truncated():
+    # scale 0.7 is stored as float32 11744051 / 2^24 = 0.699999988...; (218 - 128) * that = 62.99999952
+    # rounds to the float32 63.0 (half an ulp at 63 is 1.9e-6), truncated 63, where float64 gives
+    # 62.99999999999999 -> 62. At light (0, 0) the light is (0, 0, 1) and L = a5 = 63; colour 255 * 63/255.
+    p = _one([0, 0, 0, 0, 0, 218], [0, 0, 0, 0, 0, 128], [0.7] * 6)
+    assert np.trunc((218 - 128) * 0.7) == 62
+    r = ptm.relight(p, (0.0, 0.0), "rtiviewer")
+    assert r.luminance[0, 0] == 63.0
+    assert r.image[0, 0].tolist() == [63, 63, 63]
+
+
+def test_rtiviewer_coefficients_for_every_byte_and_bias_at_scale_07():
+    """All 65,536 (c, bias) pairs at scale 0.7 against the rational oracle; 656 of them truncate
+    differently from float64, the count the issue measured against RTIViewer's own build."""
+    c = np.arange(256, dtype=np.uint8).reshape(1, 256, 1).repeat(6, axis=2)
+    differ = 0
+    for bias in range(256):
+        got = ptm._rtiviewer.rtiviewer_coefficients(ptm.Ptm(c, np.zeros((1, 256, 3), np.uint8),
+                                                             np.full(6, 0.7), np.full(6, bias)))[0, :, 0]
+        want = [rtiviewer_oracle.coefficient(v, bias, 0.7) for v in range(256)]
+        assert got.tolist() == want, bias
+        differ += int(np.sum(got != np.trunc((np.arange(256) - bias) * 0.7)))
+    assert differ == 656
+
+
+def test_rtiviewer_colour_is_rgb_times_float32_l_over_255():
+    # L = (119 - 0) * 5 = 595 at light (0, 0); L / 255 = 7/3 rounds down to the float32 2.33333325;
+    # 51 * that = 118.99999595 rounds to 118.99999237 (ulp 2^-17 at 119), truncated 118, though
+    # 51 * 595 / 255 is exactly 119. 27 * 7/3 = 63 likewise lands on 62; 255 saturates.
+    p = _one([0, 0, 0, 0, 0, 119], [0] * 6, [5.0] * 6, rgb=(51, 27, 255))
+    assert 51 * 595 // 255 == 119
+    assert ptm.relight(p, (0.0, 0.0), "rtiviewer").image[0, 0].tolist() == [118, 62, 255]
+
+
+def test_rtiviewer_clamps_the_light_to_the_unit_disk():
+    # a = 1, 2, 4, 8, 16, 32 (bias 0, scale 1). At (2, 0) the control clamps to (1, 0, 0):
+    # L = a0 + a3 + a5 = 41, where the canonical polynomial at (2, 0) is 4 + 16 + 32 = 52.
+    # At (0, -3): (0, -1): L = a1 - a4 + a5 = 18.
+    p = _one([1, 2, 4, 8, 16, 32], [0] * 6, [1.0] * 6)
+    assert ptm.relight(p, (2.0, 0.0), "rtiviewer").luminance[0, 0] == 41
+    assert ptm.relight(p, (2.0, 0.0)).luminance[0, 0] == 52
+    assert ptm.relight(p, (0.0, -3.0), "rtiviewer").luminance[0, 0] == 18
+    # the colour: 255 * (41 / 255) -> 41 exactly? 41/255 in float32 times 255 rounds back to 41.0
+    assert ptm.relight(p, (2.0, 0.0), "rtiviewer").image[0, 0].tolist() == [41, 41, 41]
+
+
+def test_rtiviewer_light_keeps_a_direction_inside_the_disk():
+    # (0.6, 0): z = sqrt(1 - 0.36) = 0.8 in float32, the norm rounds to 1 and x stays float32(0.6).
+    x, y = ptm._rtiviewer.rtiviewer_light(0.6, 0.0)
+    assert (x, y) == (np.float32(0.6), 0.0)
+    x, y = ptm._rtiviewer.rtiviewer_light(3.0, -4.0)  # outside: onto the circle, (0.6, -0.8)
+    assert abs(float(x) - 0.6) < 1e-7 and abs(float(y) + 0.8) < 1e-7 and float(x * x + y * y) <= 1.0000002
+
+
+@settings(max_examples=examples(300), deadline=None)
+@given(lu=st.one_of(st.floats(-3, 3, allow_nan=False), st.sampled_from([0.6, 0.8, 1.0, -1.0, 0.7071067811865476])),
+       lv=st.one_of(st.floats(-3, 3, allow_nan=False), st.sampled_from([0.6, 0.8, 0.0, -0.7071067811865476])))
+def test_rtiviewer_light_is_its_source_in_float32(lu, lv):
+    """Every bit of the light: small ulp differences in the clamp or the normalisation rarely change a byte."""
+    x, y = ptm._rtiviewer.rtiviewer_light(lu, lv)
+    assert (Fraction(float(x)), Fraction(float(y))) == rtiviewer_oracle.light(lu, lv)
+
+
+@settings(max_examples=examples(60), deadline=None)
+@given(p=small_ptms(h=2, w=3), lu=st.floats(-3, 3, allow_nan=False), lv=st.floats(-3, 3, allow_nan=False),
+       scale_pick=st.sampled_from([None, 0.7, 0.1, 1 / 3, 2.9]))
+def test_rtiviewer_matches_an_exact_rational_reading_of_its_source(p, lu, lv, scale_pick):
+    """numpy float32 against Fractions rounded to float32 by hand (tests/oracle/rtiviewer.py)."""
+    if scale_pick is not None:
+        p = ptm.Ptm(p.coeffs, p.rgb, np.full(6, scale_pick), p.bias)
+    got = ptm.relight(p, (lu, lv), "rtiviewer").image
+    for y in range(p.height):
+        for x in range(p.width):
+            if p.kind == "LRGB":
+                want = rtiviewer_oracle.texel_lrgb(p.coeffs[y, x], p.rgb[y, x], p.scale, p.bias, lu, lv)
+            else:
+                want = rtiviewer_oracle.texel_rgb(p.coeffs[y, x], p.scale, p.bias, lu, lv)
+            assert got[y, x].tolist() == want, (y, x)
+
+
+def test_rtiviewer_refuses_what_its_int_arithmetic_cannot_hold():
+    p = _one([255] * 6, [0] * 6, [1e9] * 6)  # 255e9 does not fit static_cast<int>
+    with pytest.raises(ptm.PtmError, match="2\\^31") as e:
+        ptm.relight(p, (0, 0), "rtiviewer")
+    assert e.value.field == "scale"
 
 
 def test_jpview_by_hand():
@@ -51,14 +143,25 @@ def test_jpview_by_hand():
     assert r.image[0, 0].tolist() == [78, 157, 201]
 
 
-def test_rgb_ptm_profiles(rng):
-    p = random_ptm(rng, 4, 3, "RGB")
-    lum = ptm.evaluate_polynomial(p.dequantised(), 0.2, -0.4)
-    r = ptm.relight(p, (0.2, -0.4))
-    assert r.luminance.shape == (4, 3, 3)
-    assert np.array_equal(r.image, np.clip(np.floor(lum + 0.5), 0, 255).astype(np.uint8))
-    assert np.array_equal(ptm.relight(p, (0.2, -0.4), "rtiviewer").image,
-                          np.clip(np.trunc(ptm.evaluate_polynomial(np.trunc(p.dequantised()), 0.2, -0.4)), 0, 255))
+def test_rgb_ptm_profiles_by_hand():
+    # Per channel a = (raw - bias) * scale, bias 0: R (10, 0, 0, 20, 0, 100) * 1.5 = 15, 0, 0, 30, 0, 150;
+    # G (0, 40, 0, 0, 10, 50) * 1.5 = 0, 60, 0, 0, 15, 75; B all 200 * 1.5 = 300 each.
+    # Light (0.5, -0.5): m = .25, .25, -.25, .5, -.5, 1.
+    # canonical: R 3.75 + 15 + 150 = 168.75 -> 169; G 15 - 7.5 + 75 = 82.5 -> 83 (half up);
+    #            B 300 * (.25 + .25 - .25 + .5 - .5 + 1) = 375 -> 255.
+    # rtiviewer: (0.5, -0.5) is inside the disk; z = sqrt(0.5), the norm is 1 within an ulp and x, y stay
+    #            +-0.5 or move by an ulp, which the oracle test covers; here L_c truncates: 168, 82, 255.
+    coeffs = np.array([[10, 0, 0, 20, 0, 100], [0, 40, 0, 0, 10, 50], [200] * 6], np.uint8).reshape(1, 1, 3, 6)
+    p = ptm.Ptm(coeffs, None, np.full(6, 1.5), np.zeros(6, int))
+    r = ptm.relight(p, (0.5, -0.5))
+    assert r.luminance.shape == (1, 1, 3)
+    assert r.luminance[0, 0].tolist() == [168.75, 82.5, 375.0]
+    assert r.image[0, 0].tolist() == [169, 83, 255]
+    assert ptm.relight(p, (0.5, -0.5), "rtiviewer").image[0, 0].tolist() == [168, 82, 255]
+    # jpview: lu8 = 128, lv8 = -128; terms 64, 64, -64, 128, -128, 256;
+    # R (15*64 >> 8) + (30*128 >> 8) + (150*256 >> 8) = 3 + 15 + 150 = 168;
+    # G (60*64 >> 8) + (15*-128 >> 8) + 75 = 15 - 8 + 75 = 82; B 300 * 320 / 256 -> 375 -> 255.
+    assert ptm.relight(p, (0.5, -0.5), "jpview").image[0, 0].tolist() == [168, 82, 255]
 
 
 @pytest.mark.parametrize("profile", ptm.PROFILES)

@@ -199,8 +199,8 @@ def test_bench_table(capsys):
     assert "machine:" in out and "roofline" in out and "opencl mmx" in out and "upload" in out
 
 
-def test_verify_reports_bit_exact_and_errors(tmp_path, capsys, synthetic):
-    p = ptm.fit_ptm(synthetic[0])
+def test_verify_reports_bit_exact_and_errors(tmp_path, capsys, fitted):
+    p = fitted["LRGB"]
     ptm.write_ptm(p, tmp_path / "s.ptm")
     assert main(["verify", "--ptm", str(tmp_path / "s.ptm"), "--lights", "4", "--datapath", "mmx", "vlsi"]) == 0
     out = capsys.readouterr().out

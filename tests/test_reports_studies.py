@@ -2,8 +2,8 @@ import ptm
 import reports
 
 
-def test_weight_shift_study_per_frame_is_never_worse(synthetic):
-    rows = reports.weight_shift_study(ptm.fit_ptm(synthetic[0]), lights=reports.study_lights()[::4])
+def test_weight_shift_study_per_frame_is_never_worse(fitted):
+    rows = reports.weight_shift_study(fitted["LRGB"], lights=reports.study_lights()[::4])
     by = {(r["arch"], r["shift"].split()[0]): r for r in rows}
     for arch in ("mmx", "vlsi"):
         frame, fixed = by[(arch, "per")], by[(arch, "fixed")]

@@ -50,9 +50,9 @@ def test_bound_holds_for_per_texel_lights(p, lu, lv):
 
 @pytest.mark.parametrize("name", list(rtl_model.PRESETS))
 @pytest.mark.parametrize("kind", ["LRGB", "RGB"])
-def test_bound_is_not_vacuous(synthetic, name, kind):
+def test_bound_is_not_vacuous(name, kind, fitted):
     """On a fitted PTM the measured worst case reaches the bound within one LSB (bounds are 1..3 LSB)."""
-    p = ptm.fit_ptm(synthetic[0], kind)
+    p = fitted[kind]
     cfg = rtl_model.preset(name)
     worst, bound_max = 0, 0
     for light in [(0, 0), (0.5, -0.3), (-0.9, 0.2), (0.1, 0.95), (-2, 0), (0.33, 0.61)]:
@@ -64,9 +64,9 @@ def test_bound_is_not_vacuous(synthetic, name, kind):
     assert worst >= bound_max - 1 and worst >= 1, (worst, bound_max)
 
 
-def test_clamping_is_outside_the_domain_and_shows(synthetic):
+def test_clamping_is_outside_the_domain_and_shows(fitted):
     """mmx clamps L at 255: those texels are excluded from the bound, and there the error is large."""
-    p = ptm.fit_ptm(synthetic[0])
+    p = fitted["LRGB"]
     cfg = rtl_model.preset("mmx")
     err, mask, bound = _measured(cfg, p, (0.5, -0.3))
     assert (~mask).any() and err[~mask].max() > bound.lsb

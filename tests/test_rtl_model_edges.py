@@ -22,10 +22,6 @@ NEAR_HALF = 0.49999999999999994  # the largest double below 1/2: x + 0.5 rounds 
 FRAME_ARCHS = ["mmx", "mmx-wide", "mmx16", "vlsi"]
 
 
-@pytest.fixture(scope="module")
-def ctx():
-    return kernels.get_context()
-
 
 def _one_texel(scale, bias=(0, 0, 0, 0, 0, 0), coeffs=(255, 255, 255, 255, 255, 255), rgb=(255, 255, 255)):
     return ptm.Ptm(np.array(coeffs, np.uint8).reshape(1, 1, 6), np.array(rgb, np.uint8).reshape(1, 1, 3),
@@ -239,7 +235,7 @@ def test_hostile_inputs_kernel(ctx, name, fixed, p, light):
 
 
 @pytest.mark.parametrize("name", ["mmx", "mmx-wide", "mmx16", "vlsi"])
-@pytest.mark.parametrize("scale0, light, saturates", [(1e308, (2.0, 0.0), True), (1.0, (1.4e154, 0.0), True),
+@pytest.mark.parametrize("scale0, light, saturates", [(1e308, (2.0, 0.0), True), (1.0, (ptm.MAX_LIGHT, 0.0), True),
                                                       (1e-300, (1e-10, 0.0), False)])
 def test_scales_and_lights_near_float64s_range(ctx, name, scale0, light, saturates):
     """Exact conversion takes any finite input: weights saturate (counted), nothing overflows a float,
@@ -250,6 +246,17 @@ def test_scales_and_lights_near_float64s_range(ctx, name, scale0, light, saturat
     b = rtl_model.error_bound(cfg, p, light)
     assert 0 <= b.lsb <= 255
     assert (ev.events["weights"] >= 1 and not ev.frame.shift_qualified) == saturates
+
+
+@pytest.mark.parametrize("name", list(rtl_model.PRESETS))
+def test_a_light_beyond_the_limit_is_refused_by_every_engine(ctx, name):
+    p = _every_texel_of(0, [1.0] * 6, [0] * 6)
+    beyond = float(np.nextafter(ptm.MAX_LIGHT, np.inf))
+    for engine in (lambda: rtl_model.run(p, (0.0, -beyond), rtl_model.preset(name)),
+                   lambda: rtl_model.run(p, (0.0, -beyond), rtl_model.preset(name), trace=True),
+                   lambda: kernels.Session(p, ctx).run((0.0, -beyond), rtl_model.preset(name))):
+        with pytest.raises(ptm.PtmError, match=r"light: \|lu\| and \|lv\| must be at most 1000"):
+            engine()
 
 
 @pytest.mark.parametrize("arch", FRAME_ARCHS)

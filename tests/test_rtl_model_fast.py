@@ -33,9 +33,9 @@ def test_presets(name, kind, size):
         _same(p, light, rtl_model.preset(name))
 
 
-def test_fitted_ptms_take_the_fast_path(synthetic):
+def test_fitted_ptms_take_the_fast_path(fitted):
     for kind in ("LRGB", "RGB"):
-        p = ptm.fit_ptm(synthetic[0], kind)
+        p = fitted[kind]
         for name in ("mmx", "mmx16", "vlsi"):
             for light in [(0, 0), (0.5, -0.3), (1.5, 0.9), (-2, 0)]:
                 _same(p, light, rtl_model.preset(name))

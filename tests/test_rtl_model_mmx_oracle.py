@@ -68,15 +68,15 @@ def test_random_ptms(oracle, arch):
 
 
 @pytest.mark.parametrize("arch", ARCHS)
-def test_fitted_synthetic_ptm(oracle, synthetic, arch):
-    p = ptm.fit_ptm(synthetic[0])
+def test_fitted_synthetic_ptm(oracle, arch, fitted):
+    p = fitted["LRGB"]
     for light in LIGHTS:
         _check(oracle, arch, p, light)
 
 
 @pytest.mark.parametrize("arch", ARCHS)
-def test_fitted_real_capture(oracle, real_capture, arch):
-    p = ptm.fit_ptm(real_capture)
+def test_fitted_real_capture(oracle, real_capture, arch, real_fitted):
+    p = real_fitted
     for light in LIGHTS + [tuple(real_capture.lights.directions[i, :2]) for i in range(0, 240, 30)]:
         _check(oracle, arch, p, light)
 
