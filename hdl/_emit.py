@@ -249,15 +249,23 @@ def _round_up(mode: Rounding, x: str, q: str, r: str, half: str, width: int) -> 
         return f"{width}'(($signed({x}) < 0 && {r} != 0) ? 1 : 0)"
     if mode is Rounding.RND:
         return f"{width}'(({r} >= {half}) ? 1 : 0)"
-    return f"{width}'((({r} > {half}) || ({r} == {half} && {q}[0])) ? 1 : 0)"
+    if mode is Rounding.RND_ZERO:
+        return f"{width}'((({r} > {half}) || ({r} == {half} && $signed({x}) < 0)) ? 1 : 0)"
+    if mode is Rounding.RND_INF:
+        return f"{width}'((({r} > {half}) || ({r} == {half} && $signed({x}) >= 0)) ? 1 : 0)"
+    if mode is Rounding.RND_MIN_INF:
+        return f"{width}'(({r} > {half}) ? 1 : 0)"
+    return f"{width}'((({r} > {half}) || ({r} == {half} && {q}[0])) ? 1 : 0)"  # RND_CONV
 
 
 def _overflow(y: str, dst: Format, overflow: Overflow, width: int, fname: str) -> list[str]:
     # Results are assigned to the function's name, not returned: Yosys 0.23 reads no `return`.
     if overflow is Overflow.WRAP:
         return [f"        {fname} = {y}[{dst.bits - 1}:0];"]
+    # SAT_SYM: a signed wire saturates to -max..max, so its most negative value is never produced
+    lo = dst.min_raw + 1 if (overflow is Overflow.SAT_SYM and dst.signed) else dst.min_raw
     return [f"        if ({y} > {lit(dst.max_raw, width)}) {y} = {lit(dst.max_raw, width)};",
-            f"        else if ({y} < {lit(dst.min_raw, width)}) {y} = {lit(dst.min_raw, width)};",
+            f"        else if ({y} < {lit(lo, width)}) {y} = {lit(lo, width)};",
             f"        {fname} = {y}[{dst.bits - 1}:0];"]
 
 

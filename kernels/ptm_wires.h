@@ -26,12 +26,17 @@
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 #endif
 
+/* Mode codes: rtl_model.arch._base.ROUND_CODE and OVERFLOW_CODE give the host the same numbers. */
 #define TRN 0
 #define TRN_ZERO 1
 #define RND 2
 #define RND_CONV 3
+#define RND_ZERO 4
+#define RND_INF 5
+#define RND_MIN_INF 6
 #define WRAP 0
 #define SAT 1
+#define SAT_SYM 2
 
 /* Frame constants arrive as three long8 kernel arguments (measured: reading them
  * from a __constant array per work-item ran 4x slower):
@@ -67,19 +72,25 @@
         T q = x >> s; /* arithmetic: floor */                                             \
         T r = x - (q << s);                                                               \
         T halfway = ONE << (s - 1);                                                       \
+        T tie = r == halfway;                                                             \
         T up = mode == TRN ? 0 : mode == TRN_ZERO ? (x < 0 && r != 0)                     \
-             : mode == RND ? (r >= halfway) : (r > halfway || (r == halfway && (q & 1)));   \
+             : mode == RND ? (r >= halfway)                                               \
+             : mode == RND_ZERO ? (r > halfway || (tie && x < 0))                         \
+             : mode == RND_INF ? (r > halfway || (tie && x >= 0))                         \
+             : mode == RND_MIN_INF ? (r > halfway)                                        \
+             : (r > halfway || (tie && (q & 1))); /* RND_CONV */                          \
         return q + up;                                                                    \
     }                                                                                     \
     /* Branch-free (selects only): PoCL stops vectorising once a kernel has many         \
      * early returns (measured 10x slower for vlsi-texel). */                             \
     inline T FIT(T x, int bits, int is_signed, int ovf, int *ev, int stage) {            \
-        T lo = is_signed ? -(ONE << (bits - 1)) : 0;                                      \
+        /* SAT_SYM: a signed wire saturates to -max..max, its most negative value too */  \
+        T lo = is_signed ? -(ONE << (bits - 1)) + (ovf == SAT_SYM) : 0;                   \
         T hi = is_signed ? (ONE << (bits - 1)) - 1 : (ONE << bits) - 1;                   \
         T m = x & ((ONE << bits) - 1);                                                    \
         T wrapped = (is_signed && m > hi) ? m - (ONE << bits) : m;                        \
         T sat = x < lo ? lo : (x > hi ? hi : x);                                          \
-        T y = ovf == SAT ? sat : wrapped;                                                 \
+        T y = ovf == WRAP ? wrapped : sat;                                                \
         EVENT(stage, y != x);                                                             \
         return y;                                                                         \
     }

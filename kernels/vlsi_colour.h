@@ -18,8 +18,12 @@ inline uchar colour(long lum, uchar r, int *ev) {
 #if COLOR_DIV255
     const cw d = (cw)255 << LUM_FRAC;
     cw q = p / d, rem = p - q * d;
-#if COLOR_ROUND == RND
+    /* p >= 0: TRN and TRN_ZERO floor; ties (2 rem == d) go up for RND and RND_INF (away from
+     * zero is up here), stay for RND_ZERO and RND_MIN_INF, go to even for RND_CONV. */
+#if COLOR_ROUND == RND || COLOR_ROUND == RND_INF
     q += (2 * rem >= d);
+#elif COLOR_ROUND == RND_ZERO || COLOR_ROUND == RND_MIN_INF
+    q += (2 * rem > d);
 #elif COLOR_ROUND == RND_CONV
     q += (2 * rem > d || (2 * rem == d && (q & 1)));
 #endif

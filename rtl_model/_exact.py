@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ._formats import Format, Rounding
+from ._formats import Format, Rounding, round_up
 
 __all__ = ["Dyadic", "dyadic", "product", "round_dyadic", "light_terms", "fits", "quantise_real"]
 
@@ -46,16 +46,7 @@ def round_dyadic(x: Dyadic, shift: int, mode: Rounding) -> int:
     s = -e
     q = n >> s  # floor (Python's >> on int is floor for negatives too)
     r = n - (q << s)  # remainder in [0, 2^s)
-    half = 1 << (s - 1)
-    if mode is Rounding.TRN:
-        return q
-    if mode is Rounding.TRN_ZERO:
-        return q + (1 if (n < 0 and r) else 0)
-    if mode is Rounding.RND:
-        return q + (1 if r >= half else 0)
-    if mode is Rounding.RND_CONV:
-        return q + (1 if (r > half or (r == half and q & 1)) else 0)
-    raise ValueError(f"unknown rounding {mode!r}")
+    return q + (1 if round_up(mode, n < 0, q, r, 1 << (s - 1)) else 0)
 
 
 def light_terms(lu: float, lv: float) -> list[Dyadic]:

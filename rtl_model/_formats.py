@@ -16,34 +16,66 @@ import numpy as np
 
 from ._errors import ConfigError
 
-__all__ = ["Rounding", "Overflow", "Format", "requantise", "HOST_BITS", "ConfigError"]
+__all__ = ["Rounding", "Overflow", "Format", "requantise", "round_up", "HOST_BITS", "ConfigError"]
 
 #: Widest wire the numpy model carries: products of two such values are not
 #: formed, and sums of up to 8 stay inside int64.
 HOST_BITS = 60
 
 
+#: Other tools' names for the same modes: ac_fixed's and ap_fixed's (AC_/AP_ prefixes, handled by
+#: stripping the prefix) and apytypes' descriptive names.
+_ALIASES = {
+    "TO_NEG": "TRN", "TO_ZERO": "TRN_ZERO", "TIES_POS": "RND", "TIES_ZERO": "RND_ZERO",
+    "TIES_AWAY": "RND_INF", "TIES_NEG": "RND_MIN_INF", "TIES_EVEN": "RND_CONV",
+}
+#: Modes of those tools ptmsim does not model, refused by name rather than as unknown.
+_NOT_MODELLED = {"SAT_ZERO": "saturation to zero", "WRAP_SM": "sign-magnitude wrapping",
+                 "TRN_INF": "truncation toward plus infinity", "TO_POS": "truncation toward plus infinity",
+                 "TO_AWAY": "truncation away from zero", "TRN_AWAY": "truncation away from zero",
+                 "TRN_MAG": "magnitude truncation", "TIES_ODD": "ties to odd", "RND_CONV_ODD": "ties to odd",
+                 "JAM": "jamming", "JAM_UNBIASED": "unbiased jamming", "STOCH_EQUAL": "stochastic rounding",
+                 "STOCH_WEIGHTED": "stochastic rounding", "NUMERIC_STD": "numeric_std resizing"}
+
+
 def _parse_mode(cls, v, what: str):
-    """A member of the enum ``cls`` from itself or its name (any case)."""
+    """A member of the enum ``cls`` from itself, its name or an alias (any case): ac_fixed's
+    ``AC_RND_CONV``, ap_fixed's ``AP_SAT``, apytypes' ``TIES_EVEN``."""
     if isinstance(v, cls):
         return v
+    key = str(v).strip().upper()
+    if key.startswith(("AC_", "AP_")):
+        key = key[3:]
+    key = _ALIASES.get(key, key)
     try:
-        return cls[str(v).upper()]
+        return cls[key]
     except KeyError:
-        raise ConfigError(f"unknown {what} {v!r}; choose one of {', '.join(m.name for m in cls)}") from None
+        pass
+    choices = ", ".join(m.name for m in cls)
+    if key in _NOT_MODELLED:
+        raise ConfigError(f"{what} {v!r} ({_NOT_MODELLED[key]}) is not modelled; choose one of {choices}")
+    raise ConfigError(f"unknown {what} {v!r}; choose one of {choices} (AC_/AP_ prefixes accepted)")
 
 
 class Rounding(enum.Enum):
-    """How dropped LSBs are resolved (apytypes' names)."""
+    """How dropped LSBs are resolved (ac_fixed's names, which apytypes also takes)."""
 
     TRN = "TRN"  # floor: toward minus infinity (an arithmetic right shift)
     TRN_ZERO = "TRN_ZERO"  # toward zero (truncation of sign-magnitude)
     RND = "RND"  # nearest, ties toward plus infinity (add half, then floor)
+    RND_ZERO = "RND_ZERO"  # nearest, ties toward zero
+    RND_INF = "RND_INF"  # nearest, ties away from zero
+    RND_MIN_INF = "RND_MIN_INF"  # nearest, ties toward minus infinity
     RND_CONV = "RND_CONV"  # nearest, ties to even (convergent rounding)
 
     @classmethod
     def parse(cls, v) -> "Rounding":
         return _parse_mode(cls, v, "rounding")
+
+    @property
+    def nearest(self) -> bool:
+        """Rounds to the nearest value (error at most half an LSB), as opposed to truncating."""
+        return self.name.startswith("RND")
 
 
 class Overflow(enum.Enum):
@@ -51,10 +83,31 @@ class Overflow(enum.Enum):
 
     WRAP = "WRAP"  # two's complement wrap: keep the low bits
     SAT = "SAT"  # clamp to the nearest representable value
+    SAT_SYM = "SAT_SYM"  # clamp to -max..max: a signed wire never holds its most negative value
 
     @classmethod
     def parse(cls, v) -> "Overflow":
         return _parse_mode(cls, v, "overflow mode")
+
+
+def round_up(mode: Rounding, negative, q, r, half):
+    """Whether ``x = q 2^s + r`` (q = floor(x / 2^s), 0 <= r < 2^s, half = 2^(s-1)) rounds to q + 1.
+    Written with ``&`` and ``|`` so that it works elementwise on numpy arrays and on Python ints."""
+    if mode is Rounding.TRN:
+        return False  # floor keeps q
+    if mode is Rounding.TRN_ZERO:
+        return negative & (r != 0)
+    if mode is Rounding.RND:
+        return r >= half
+    if mode is Rounding.RND_ZERO:
+        return (r > half) | ((r == half) & negative)
+    if mode is Rounding.RND_INF:
+        return (r > half) | ((r == half) & (negative ^ True))  # ^ True: not, for arrays and bools alike
+    if mode is Rounding.RND_MIN_INF:
+        return r > half
+    if mode is Rounding.RND_CONV:
+        return (r > half) | ((r == half) & ((q & 1) == 1))
+    raise ValueError(f"unknown rounding {mode!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -136,12 +189,7 @@ def _shift_right(x: np.ndarray, s: int, rounding: Rounding) -> np.ndarray:
     if rounding is Rounding.TRN:
         return q
     r = x - (q << s)  # remainder in [0, 2^s)
-    half = 1 << (s - 1)
-    if rounding is Rounding.TRN_ZERO:
-        return q + ((x < 0) & (r != 0))
-    if rounding is Rounding.RND:
-        return q + (r >= half)
-    return q + ((r > half) | ((r == half) & ((q & 1) == 1)))  # RND_CONV
+    return q + round_up(rounding, x < 0, q, r, 1 << (s - 1))
 
 
 def requantise(x, src: Format, dst: Format, rounding: Rounding, overflow: Overflow):
@@ -149,8 +197,9 @@ def requantise(x, src: Format, dst: Format, rounding: Rounding, overflow: Overfl
 
     First the binary point moves (dropping ``src.frac_bits - dst.frac_bits``
     LSBs with ``rounding``, or appending zeros), then a value outside ``dst``
-    wraps (keeps the low ``dst.bits`` bits) or saturates. ``overflow_events``
-    counts the values that overflowed, whichever the mode.
+    wraps (keeps the low ``dst.bits`` bits) or saturates; SAT_SYM saturates a
+    signed wire to -max..max, so its most negative value counts as an overflow
+    too. ``overflow_events`` counts the values that overflowed, whichever the mode.
     """
     x = np.asarray(x, dtype=np.int64)
     if not src.contains(x):
@@ -168,11 +217,12 @@ def requantise(x, src: Format, dst: Format, rounding: Rounding, overflow: Overfl
         y = x << (-shift)
     else:
         y = x.copy()
-    over = (y < dst.min_raw) | (y > dst.max_raw)
+    lo = dst.min_raw + 1 if (overflow is Overflow.SAT_SYM and dst.signed) else dst.min_raw
+    over = (y < lo) | (y > dst.max_raw)
     events = int(np.count_nonzero(over))
     if events:
-        if overflow is Overflow.SAT:
-            y = np.clip(y, dst.min_raw, dst.max_raw)
+        if overflow is not Overflow.WRAP:
+            y = np.clip(y, lo, dst.max_raw)
         else:
             mask = (1 << dst.bits) - 1
             y = y & mask

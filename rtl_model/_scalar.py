@@ -38,9 +38,14 @@ def _round(q: Fraction, mode: str) -> int:
         return fl + 1 if (q < 0 and rem != 0) else fl
     if mode == "RND":
         return fl + 1 if rem >= Fraction(1, 2) else fl
-    if rem > Fraction(1, 2) or (rem == Fraction(1, 2) and fl % 2 == 1):  # RND_CONV
-        return fl + 1
-    return fl
+    if rem != Fraction(1, 2):  # every other mode rounds to the nearest; they differ on ties only
+        return fl + 1 if rem > Fraction(1, 2) else fl
+    tie_up = {"RND_ZERO": q < 0,        # toward zero: up only from below zero
+              "RND_INF": q > 0,         # away from zero
+              "RND_MIN_INF": False,     # toward minus infinity
+              "RND_CONV": fl % 2 == 1,  # to even
+              }[mode]
+    return fl + 1 if tie_up else fl
 
 
 def _round_shift(x: int, s: int, mode: str) -> int:
@@ -61,9 +66,11 @@ def _in(x: int, bits: int, signed: bool = True) -> bool:
 
 def _fit(x: int, bits: int, signed: bool, ovf: str) -> int:
     lo, hi = _range(bits, signed)
+    if ovf == "SAT_SYM" and signed:  # -max..max: the most negative value saturates too
+        lo += 1
     if lo <= x <= hi:
         return x
-    if ovf == "SAT":
+    if ovf in ("SAT", "SAT_SYM"):
         return lo if x < lo else hi
     x %= 1 << bits
     return x - (1 << bits) if signed and x > hi else x

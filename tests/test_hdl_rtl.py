@@ -135,3 +135,22 @@ def test_drawn_configs_pass_their_golden_vectors_in_icarus(cfg, tmp_path_factory
     out = _simulate(hdl.generate(cfg), d, tmp_path_factory.mktemp("sim"))
     n = json.loads((d / "manifest.json").read_text())["vectors"]  # the 120 drawn and the corner vectors
     assert f"PASS {n} vectors" in out and "MISMATCH" not in out, out[-2000:]
+
+
+@pytest.mark.parametrize("mode", list(rtl_model.Rounding))
+@pytest.mark.parametrize("arch", ["vlsi", "vlsi-texel"])
+def test_every_rounding_and_symmetric_saturation_simulate_bit_exact(tmp_path, arch, mode):
+    """Each rounding on every rounded wire of the architecture, SAT_SYM on the accumulator: the
+    golden set's threshold vectors sit on the ties (and one LSB either side), so each tie rule is
+    exercised in the RTL against the model."""
+    fields = dict(lum_round=mode, color_round=mode, product_round=mode, acc_overflow=rtl_model.Overflow.SAT_SYM)
+    fields.update(weight_round=mode, weight_shift=None) if arch == "vlsi" else fields.update(term_round=mode,
+                                                                                            coef_round=mode)
+    cfg = rtl_model.preset(arch).replace(name=f"{arch}-{mode.name}", **fields)
+    d = tmp_path / "set"
+    golden.generate(cfg, d, seed=3, count=150)
+    design = hdl.generate(cfg)
+    assert hdl.lint(design) == []
+    out = _simulate(design, d, tmp_path / "sim")
+    n = json.loads((d / "manifest.json").read_text())["vectors"]
+    assert f"PASS {n} vectors" in out and "MISMATCH" not in out, out[-2000:]

@@ -23,16 +23,24 @@ def _round_rational(q: Fraction, mode: Rounding) -> int:
         return fl + (frac >= Fraction(1, 2))
     if frac != Fraction(1, 2):
         return fl + (frac > Fraction(1, 2))
-    return fl + (fl % 2)  # ties to even
+    # a tie: q = fl + 1/2 exactly
+    if mode is Rounding.RND_ZERO:
+        return fl + 1 if q < 0 else fl
+    if mode is Rounding.RND_INF:
+        return fl if q < 0 else fl + 1
+    if mode is Rounding.RND_MIN_INF:
+        return fl
+    return fl + (fl % 2)  # RND_CONV: ties to even
 
 
 def _oracle(raw: int, src: Format, dst: Format, mode: Rounding, ovf: Overflow) -> int:
     value = Fraction(raw, 1) * Fraction(2) ** -src.frac_bits
     y = _round_rational(value * Fraction(2) ** dst.frac_bits, mode)
-    if dst.min_raw <= y <= dst.max_raw:
+    lo = -dst.max_raw if (ovf is Overflow.SAT_SYM and dst.signed) else dst.min_raw
+    if lo <= y <= dst.max_raw:
         return y
-    if ovf is Overflow.SAT:
-        return max(dst.min_raw, min(dst.max_raw, y))
+    if ovf in (Overflow.SAT, Overflow.SAT_SYM):
+        return max(lo, min(dst.max_raw, y))
     y &= (1 << dst.bits) - 1
     return y - (1 << dst.bits) if dst.signed and y > dst.max_raw else y
 
@@ -99,7 +107,8 @@ def test_shifts_beyond_the_host_are_refused():
 
 # -- apytypes, pinned ----------------------------------------------------------
 apytypes = pytest.importorskip("apytypes", reason="apytypes is a test dependency (pip install -e .[test])")
-_APY_Q = {Rounding.TRN: "TRN", Rounding.TRN_ZERO: "TRN_ZERO", Rounding.RND: "RND", Rounding.RND_CONV: "RND_CONV"}
+#: apytypes takes ac_fixed's names for every rounding ptmsim models.
+_APY_Q = {m: m.name for m in Rounding}
 
 
 @settings(max_examples=examples(400), deadline=None)
@@ -116,8 +125,52 @@ def test_signed_requantise_matches_apytypes(src_bits, src_frac, dst_bits, dst_fr
     got, _ = requantise(np.array(xs), src, dst, mode, ovf)
     mask = (1 << src.bits) - 1
     arr = apytypes.APyFixedArray([x & mask for x in xs], int_bits=src.int_bits, frac_bits=src.frac_bits)
+    # apytypes has no symmetric saturation: SAT_SYM is its SAT followed by raising the most negative
+    # value to -max (clip(clip(y, min, max), -max, max) = clip(y, -max, max) as -max > min).
+    apy_ovf = "SAT" if ovf is Overflow.SAT_SYM else ovf.name
     out = arr.cast(int_bits=dst.int_bits, frac_bits=dst.frac_bits,
                    quantization=getattr(apytypes.QuantizationMode, _APY_Q[mode]),
-                   overflow=getattr(apytypes.OverflowMode, ovf.name))
+                   overflow=getattr(apytypes.OverflowMode, apy_ovf))
     want = [b - (1 << dst.bits) if b > dst.max_raw else b for b in (int(v) for v in out.to_bits())]
+    if ovf is Overflow.SAT_SYM:
+        want = [max(w, -dst.max_raw) for w in want]
     assert got.tolist() == want
+
+
+@pytest.mark.parametrize("text, want", [
+    ("AC_RND_CONV", Rounding.RND_CONV), ("ap_rnd_inf", Rounding.RND_INF), ("AP_RND_MIN_INF", Rounding.RND_MIN_INF),
+    ("AC_RND_ZERO", Rounding.RND_ZERO), ("AC_TRN", Rounding.TRN), ("AP_TRN_ZERO", Rounding.TRN_ZERO),
+    ("TIES_EVEN", Rounding.RND_CONV), ("ties_away", Rounding.RND_INF), ("TO_ZERO", Rounding.TRN_ZERO),
+])
+def test_roundings_take_ac_fixed_ap_fixed_and_apytypes_names(text, want):
+    assert Rounding.parse(text) is want
+
+
+@pytest.mark.parametrize("text, want", [("AP_SAT", Overflow.SAT), ("AC_SAT_SYM", Overflow.SAT_SYM),
+                                        ("ac_wrap", Overflow.WRAP), ("sat_sym", Overflow.SAT_SYM)])
+def test_overflows_take_ac_fixed_and_ap_fixed_names(text, want):
+    assert Overflow.parse(text) is want
+
+
+@pytest.mark.parametrize("text, says", [("AC_SAT_ZERO", "saturation to zero"), ("AP_WRAP_SM", "sign-magnitude"),
+                                        ("JAM", "jamming")])
+def test_modes_ptmsim_does_not_model_are_refused_by_name(text, says):
+    with pytest.raises(ConfigError, match=f"{says}.*is not modelled; choose one of"):
+        Rounding.parse(text) if text == "JAM" else Overflow.parse(text)
+
+
+def test_sat_sym_never_produces_the_most_negative_value():
+    y, n = requantise(np.array([-9, -8, -7, 0, 7, 8]), Format.s(8, 0), Format.s(4, 0), Rounding.TRN, Overflow.SAT_SYM)
+    assert y.tolist() == [-7, -7, -7, 0, 7, 7] and n == 3  # -8 fits the wire but not -7..7: it counts
+    y, n = requantise(np.array([-3, 0, 20]), Format.s(8, 0), Format.u(4, 0), Rounding.TRN, Overflow.SAT_SYM)
+    assert y.tolist() == [0, 0, 15] and n == 2  # unsigned: the same as SAT
+
+
+def test_ties_in_each_nearest_mode_by_hand():
+    xs = np.array([-6, -5, -3, -2, -1, 1, 2, 3, 5, 6])  # s.1 values -3, -2.5, -1.5, -1, -0.5, 0.5, 1, 1.5, 2.5, 3
+    src, dst = Format(8, 1, True), Format(8, 0, True)
+    rows = {Rounding.RND: [-3, -2, -1, -1, 0, 1, 1, 2, 3, 3], Rounding.RND_ZERO: [-3, -2, -1, -1, 0, 0, 1, 1, 2, 3],
+            Rounding.RND_INF: [-3, -3, -2, -1, -1, 1, 1, 2, 3, 3], Rounding.RND_MIN_INF: [-3, -3, -2, -1, -1, 0, 1, 1, 2, 3],
+            Rounding.RND_CONV: [-3, -2, -2, -1, 0, 0, 1, 2, 2, 3]}
+    for mode, want in rows.items():
+        assert requantise(xs, src, dst, mode, Overflow.SAT)[0].tolist() == want, mode

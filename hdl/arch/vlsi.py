@@ -28,9 +28,11 @@ def _norm255(pipe: Pipeline, cp: Format, frac: int, rounding: Rounding) -> str:
     b = cp.bits + 2
     name = f"div255_u{cp.bits}f{frac}_{rounding.name.lower()}"
     high = f"{hb}'(p >> {frac})" if frac > 0 else "p"  # the shift reads all of p (no unused bits to lint)
-    up = {Rounding.TRN: "1'b0", Rounding.TRN_ZERO: "1'b0", Rounding.RND: "(2 * r >= d)",
-          Rounding.RND_CONV: "(2 * r > d) || (2 * r == d && q[0])"}[rounding]
-    rounds = rounding in (Rounding.RND, Rounding.RND_CONV)  # only these need the remainder
+    # p >= 0: a tie (2r = d) goes up for RND and RND_INF (away from zero is up), stays for RND_ZERO and
+    # RND_MIN_INF, goes to even for RND_CONV; the truncations floor.
+    up = {Rounding.RND: "(2 * r >= d)", Rounding.RND_INF: "(2 * r >= d)", Rounding.RND_ZERO: "(2 * r > d)",
+          Rounding.RND_MIN_INF: "(2 * r > d)", Rounding.RND_CONV: "(2 * r > d) || (2 * r == d && q[0])"}.get(rounding)
+    rounds = rounding.nearest  # only these need the remainder
     pipe.function(name, "\n".join([
         f"    function automatic logic [7:0] {name}(input logic [{cp.bits - 1}:0] p);",
         f"        logic [{hb + mb - 1}:0] prod;",

@@ -29,8 +29,9 @@ if TYPE_CHECKING:
 __all__ = ["Architecture", "FrameArchitecture", "OutputError", "need", "step", "span", "weight_targets",
            "weight_errors"]
 
-ROUND_CODE = {"TRN": 0, "TRN_ZERO": 1, "RND": 2, "RND_CONV": 3}
-OVERFLOW_CODE = {"WRAP": 0, "SAT": 1}
+#: The kernels' codes for the modes (kernels/ptm_wires.h defines the same names).
+ROUND_CODE = {"TRN": 0, "TRN_ZERO": 1, "RND": 2, "RND_CONV": 3, "RND_ZERO": 4, "RND_INF": 5, "RND_MIN_INF": 6}
+OVERFLOW_CODE = {"WRAP": 0, "SAT": 1, "SAT_SYM": 2}
 
 
 def need(cond: bool, msg: str) -> None:
@@ -40,7 +41,7 @@ def need(cond: bool, msg: str) -> None:
 
 def step(rounding: Rounding) -> float:
     """Largest error of one rounding, in units of the destination LSB."""
-    return 0.5 if rounding in (Rounding.RND, Rounding.RND_CONV) else 1.0
+    return 0.5 if rounding.nearest else 1.0
 
 
 def span(b: int) -> int:

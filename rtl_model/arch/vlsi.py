@@ -13,7 +13,7 @@ from .._errors import ConfigError
 from .._evaluation import Evaluation, FrameConstants
 from .._exact import fits, round_dyadic
 from .._fast import run_tables
-from .._formats import Format, Overflow, Rounding, requantise
+from .._formats import Format, Overflow, Rounding, requantise, round_up
 from .._wires import Wire, wire
 from ._base import (OVERFLOW_CODE, ROUND_CODE, FrameArchitecture, OutputError, need, span, step, weight_errors,
                     weight_targets)
@@ -52,11 +52,10 @@ def divide_255(p: np.ndarray, frac: int, rounding: Rounding) -> np.ndarray:
     """p / (255 * 2^frac) for p >= 0, rounded exactly with ``rounding``."""
     d = 255 << frac
     q, r = np.divmod(p, d)
-    if rounding in (Rounding.TRN, Rounding.TRN_ZERO):
+    if not rounding.nearest:  # p >= 0: floor and toward zero agree
         return q
-    if rounding is Rounding.RND:
-        return q + (2 * r >= d)
-    return q + ((2 * r > d) | ((2 * r == d) & (q % 2 == 1)))
+    # Ties (2r = d) compare as r = half of the divisor; p >= 0, so never "negative".
+    return q + round_up(rounding, np.zeros_like(q, dtype=bool), q, 2 * r, d)
 
 
 def _colour(cfg, prod: np.ndarray) -> tuple[np.ndarray, int]:
@@ -123,7 +122,8 @@ def output_thresholds(cfg, ev: Evaluation) -> dict:
         pre = acc << (-s)
     out["lum saturation at 0"] = (pre, [-1, 0, 1])
     out["lum saturation at max (L above the wire)"] = (pre, [lum_max - 1, lum_max, lum_max + 1])
-    out["acc saturation"] = (acc, [fmt.max_raw, fmt.min_raw])
+    sym = [fmt.min_raw + 1] if cfg.acc_overflow is Overflow.SAT_SYM else []  # where SAT_SYM starts
+    out["acc saturation"] = (acc, [fmt.max_raw, fmt.min_raw, *sym])
     cp = st["color_product"]
     lf = cfg.lum_frac_bits
     if cfg.color_norm == "div255":
