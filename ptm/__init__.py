@@ -4,7 +4,7 @@ float64 reference relighting, synthetic captures.
 Knows nothing of fixed point; imports only numpy and Pillow.
 """
 
-from ._atomic import OUTPUT_MARKER, atomic_directory, atomic_path, atomic_write_bytes, write_png
+from ._atomic import OUTPUT_MARKER, atomic_directory, atomic_path, claim_directory, atomic_write_bytes, write_png
 from ._container import N_COEFFS, TERM_NAMES, Ptm
 from ._errors import PtmError
 from ._fit import MAX_CONDITION, Capture, FloatPtm, LightSolver, fit, fit_ptm, light_terms, load_capture, quantise
@@ -29,7 +29,7 @@ from ._synth import SYNTH_EXPOSURE, Surface, dome_lights, render_capture, shadow
 
 __all__ = [
     "N_COEFFS", "TERM_NAMES", "Ptm", "PtmError",
-    "OUTPUT_MARKER", "atomic_directory", "atomic_path", "atomic_write_bytes", "write_png",
+    "OUTPUT_MARKER", "atomic_directory", "atomic_path", "claim_directory", "atomic_write_bytes", "write_png",
     "Capture", "FloatPtm", "LightSolver", "MAX_CONDITION", "fit", "fit_ptm", "light_terms", "load_capture", "quantise",
     "LightSet", "parse_lp", "read_lp", "write_lp",
     "DEFAULT_MAX_TEXELS", "max_texels", "READABLE_FORMATS", "VERSIONS", "WRITABLE_FORMATS", "JpegHeader", "PtmHeader", "canonical_format",

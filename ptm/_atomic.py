@@ -27,7 +27,7 @@ from typing import Iterator
 
 from ._errors import PtmError
 
-__all__ = ["atomic_write_bytes", "atomic_path", "atomic_directory", "write_png", "OUTPUT_MARKER",
+__all__ = ["atomic_write_bytes", "atomic_path", "atomic_directory", "claim_directory", "write_png", "OUTPUT_MARKER",
            "clean_stale_temporaries"]
 
 #: Written into every output directory: which command made it.
@@ -192,3 +192,47 @@ def atomic_directory(target: str | os.PathLike, kind: str, force: bool = False) 
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def claim_directory(target: str | os.PathLike, kind: str, identity: dict, force: bool = False) -> bool:
+    """Make `target` the home of an output written piece by piece (each piece atomically), which a
+    later run of the same job resumes. ``identity`` (JSON) says what job it holds.
+
+    Returns True when `target` already holds this job (resume), False when it starts empty. An
+    existing directory is taken only if empty or a previous ``kind`` output of the same identity;
+    a ``kind`` output of another identity, or anything else, is refused unless ``force``, which
+    empties it first (as other outputs replace a directory with ``--force``)."""
+    target = Path(target)
+    marker = {"command": kind, "tool": "ptmsim", "identity": identity}
+    if target.exists() or target.is_symlink():
+        if not target.is_dir() or target.is_symlink():
+            raise PtmError("exists and is not a directory; choose a directory name", file=str(target))
+        entries = [p.name for p in target.iterdir()]
+        if entries:
+            try:
+                old = json.loads((target / OUTPUT_MARKER).read_text())
+            except (OSError, ValueError):
+                old = None
+            ours = isinstance(old, dict) and old.get("command") == kind
+            if ours and old.get("identity") == identity and not force:
+                return True
+            if not force:
+                if ours:
+                    raise PtmError(f"holds a ptmsim {kind} of another job ({json.dumps(old.get('identity'))}); "
+                                   "choose another directory, or pass --force to start it over", file=str(target))
+                shown = ", ".join(sorted(entries)[:3]) + (", ..." if len(entries) > 3 else "")
+                raise PtmError(f"exists and is not an output of ptmsim {kind} (it holds {len(entries)} entries: "
+                               f"{shown}); choose an empty or new directory, or pass --force to replace it",
+                               file=str(target))
+            try:
+                for name in entries:
+                    p = target / name
+                    shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
+            except OSError as e:
+                raise _os_error(target, e) from None
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise _os_error(target, e) from None
+    atomic_write_bytes(target / OUTPUT_MARKER, (json.dumps(marker, sort_keys=True) + "\n").encode())
+    return False

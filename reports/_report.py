@@ -17,6 +17,7 @@ import numpy as np
 
 import ptm
 import rtl_model
+import sweep
 from rtl_model import ConfigError, Overflow, Rounding
 
 from . import _plots
@@ -118,10 +119,11 @@ class _Engine:
             self.name = "rtl_model (no OpenCL device)"
 
     def stats(self, cfg, lights) -> list[rtl_model.ErrorStats]:
-        if self.session is not None:
-            return self.session.study(cfg, lights)
-        return [rtl_model.error_stats(rtl_model.evaluate(self.p, light, cfg), ptm.relight(self.p, light).image)
-                for light in lights]
+        """Per light; raises the config's ConfigError. The same function as `ptmsim sweep`'s tasks."""
+        (result,) = sweep.study_configs(self.p, [cfg], lights, self.session)
+        if isinstance(result, str):
+            raise ConfigError(result)
+        return result
 
 
 def _summary(stats: list[rtl_model.ErrorStats]) -> dict:

@@ -6,15 +6,9 @@ import numpy as np
 
 import ptm
 import rtl_model
+from sweep import study_lights  # one definition: the sweep's light set "study"
 
 __all__ = ["study_lights", "weight_shift_study"]
-
-
-def study_lights(radius: float = 2.0) -> list[tuple[float, float]]:
-    """A 9 x 9 grid inside the unit disk and a ring of 12 at ``radius`` (extrapolation)."""
-    grid = [(float(u), float(v)) for u in np.linspace(-1, 1, 9) for v in np.linspace(-1, 1, 9) if u * u + v * v <= 1]
-    ring = [(radius * float(np.cos(t)), radius * float(np.sin(t))) for t in np.linspace(0, 2 * np.pi, 12, endpoint=False)]
-    return grid + ring
 
 
 def weight_shift_study(p: ptm.Ptm, archs=("mmx", "vlsi"), lights=None) -> list[dict]:

@@ -7,7 +7,7 @@ architecture (`rtl_model.arch`), the naive scalar oracle and the error bounds
 """
 
 from ._bound import ErrorBound, error_bound
-from ._config import ARCHS, PRESETS, DatapathConfig, apply_settings, preset, preset_names
+from ._config import ARCHS, PRESETS, DatapathConfig, apply_settings, parse_setting, preset, preset_names
 from ._evaluation import Evaluation, FrameConstants, TexelRegisters
 from ._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise
 from ._run import evaluate, frame_constants, prepare, run
@@ -18,7 +18,7 @@ from .arch.vlsi_texel import quantise_light, scale_register
 
 __all__ = [
     "ErrorBound", "error_bound",
-    "ARCHS", "PRESETS", "DatapathConfig", "apply_settings", "preset", "preset_names",
+    "ARCHS", "PRESETS", "DatapathConfig", "apply_settings", "parse_setting", "preset", "preset_names",
     "Evaluation", "FrameConstants", "TexelRegisters",
     "HOST_BITS", "ConfigError", "Format", "Overflow", "Rounding", "requantise",
     "evaluate", "frame_constants", "prepare", "run",

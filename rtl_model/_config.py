@@ -16,7 +16,7 @@ import typing
 from ._formats import ConfigError, Format, Overflow, Rounding
 from .arch import ARCHITECTURES, architecture
 
-__all__ = ["DatapathConfig", "ARCHS", "PRESETS", "preset", "preset_names", "apply_settings"]
+__all__ = ["DatapathConfig", "ARCHS", "PRESETS", "preset", "preset_names", "apply_settings", "parse_setting"]
 
 ARCHS = tuple(ARCHITECTURES)
 
@@ -172,6 +172,15 @@ def _int(name: str, t: str) -> int:
         return int(t)
     except ValueError:
         raise ConfigError(f"{name}={t!r} is not an integer") from None
+
+
+def parse_setting(key: str, text: str):
+    """The value ``text`` means for field ``key`` (a Rounding, Format, int, None...); ConfigError if
+    it cannot be one. Whether it makes a valid datapath is judged when the config is built."""
+    fields = {f.name: f for f in dataclasses.fields(DatapathConfig)}
+    if key not in fields or key == "arch":
+        raise ConfigError(f"{key!r}: no such field; fields: {', '.join(n for n in fields if n != 'arch')}")
+    return _convert(fields[key], text)
 
 
 def apply_settings(cfg: DatapathConfig, settings: list[str]) -> DatapathConfig:

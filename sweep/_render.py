@@ -1,0 +1,119 @@
+"""A sweep's index.md and Pareto plot, rendered only from its rows.json data."""
+
+from __future__ import annotations
+
+import io
+
+__all__ = ["pareto_front", "pareto_png", "render_index"]
+
+
+def _cost_key(data: dict) -> str:
+    """Synthesised area when the sweep measured it for every row, else the datapath's wire bits."""
+    rows = [r for r in data["rows"] if r.get("refused") is None]
+    return "area_ge" if rows and all(r.get("area_ge") is not None for r in rows) else "bits"
+
+
+def pareto_front(rows: list[dict], cost: str, error: str = "rms") -> list[dict]:
+    """The rows no other row beats on both cost and error (ties on both keep the first), by cost."""
+    ok = sorted((r for r in rows if r.get("refused") is None and r.get(error) is not None),
+                key=lambda r: (r[cost], r[error]))
+    front, best = [], None
+    for r in ok:
+        if best is None or r[error] < best:
+            front.append(r)
+            best = r[error]
+    return front
+
+
+def pareto_png(data: dict) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cost = _cost_key(data)
+    error = "rms" if "rms" in data["spec"]["metrics"] else "max_abs"
+    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
+    plotted = False
+    for name in data["inputs"]:
+        rows = [r for r in data["rows"] if r["input"] == name and r.get("refused") is None]
+        if not rows:
+            continue
+        plotted = True
+        pts = ax.scatter([r[cost] for r in rows], [r[error] for r in rows], s=14, alpha=0.5, label=name)
+        front = pareto_front(rows, cost, error)
+        ax.step([r[cost] for r in front], [r[error] for r in front], where="post", color=pts.get_facecolor()[0])
+    ax.set_xlabel("synthesised area (gate equivalents)" if cost == "area_ge" else "datapath wire bits")
+    ax.set_ylabel(f"{error} error (output LSB)")
+    values = [r[error] for r in data["rows"] if r.get("refused") is None and r.get(error) is not None]
+    if values and min(values) > 0 and max(values) / min(values) > 3:  # errors span decades: log, labelled
+        from matplotlib.ticker import FormatStrFormatter
+
+        ax.set_yscale("log")
+        ax.yaxis.set_major_formatter(FormatStrFormatter("%.3g"))
+        ax.yaxis.set_minor_formatter(FormatStrFormatter("%.2g"))
+    ax.set_title(f"sweep {data['spec_digest']}: {data['configs']} configs, Pareto front per input")
+    ax.grid(True, alpha=0.3)
+    if plotted:
+        ax.legend(fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "every config was refused on every input", ha="center", transform=ax.transAxes)
+    buf = io.BytesIO()
+    fig.tight_layout()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _f(v, fmt: str) -> str:
+    return "-" if v is None else format(v, fmt)
+
+
+def render_index(data: dict) -> str:
+    spec = data["spec"]
+    cost = _cost_key(data)
+    metrics = [m for m in ("max_abs", "mean", "rms", "exact", "psnr_db") if m in spec["metrics"]]
+    fmt = {"max_abs": "d", "mean": "+.3f", "rms": ".3f", "exact": ".2%", "psnr_db": ".2f"}
+    lines = ["# ptmsim sweep", "",
+             f"{data['tool']}. Spec `{spec_name(data)}` (digest `{data['spec_digest']}`): base `{spec['base']}`, "
+             f"{spec['mode']} over {', '.join(f'`{k}`' for k in spec['fields']) or 'no field'}; "
+             f"{data['configs']} configs x {len(data['inputs'])} inputs x {data['lights']} lights "
+             f"({spec['lights']['kind']}), {data['tasks']} tasks.", "",
+             "Errors are output minus the canonical float64 reference in 8-bit output LSBs over every channel of "
+             "every texel and light. Every figure here is read from `rows.json` (also `rows.parquet`, `rows.csv`).",
+             "", "![Pareto front](pareto.png)", ""]
+    error = "rms" if "rms" in metrics else "max_abs"
+    for name in data["inputs"]:
+        rows = [r for r in data["rows"] if r["input"] == name]
+        refused = [r for r in rows if r.get("refused")]
+        front = pareto_front(rows, cost, error)
+        lines += [f"## {name}", "", f"Pareto front on {cost.replace('_ge', ' (GE)')} and {error} "
+                  f"({len(front)} of {len(rows) - len(refused)} configs):", "",
+                  "| config | " + cost + " | " + " | ".join(metrics) + " |",
+                  "|---|---:|" + "---:|" * len(metrics)]
+        for r in front:
+            lines.append(f"| {r['config']} | {_f(r[cost], '.0f' if cost == 'area_ge' else 'd')} | "
+                         + " | ".join(_f(r.get(m), fmt[m]) for m in metrics) + " |")
+        good = [r for r in front if r.get("max_abs") is not None and r["max_abs"] <= 1
+                and (r.get("rms") is None or r["rms"] <= 0.5)]
+        if "max_abs" in metrics:
+            lines += ["", ("Cheapest within 1 LSB (max) and 0.5 LSB (RMS): "
+                           f"`{good[0]['config']}` ({cost} {good[0][cost]:g})." if good
+                           else "No config is within 1 LSB (max) and 0.5 LSB (RMS).")]
+        if refused:
+            lines += ["", f"Refused on this input ({len(refused)}):", ""]
+            lines += [f"- `{r['config']}`: {r['refused']}" for r in refused[:20]]
+            if len(refused) > 20:
+                lines.append(f"- ... and {len(refused) - 20} more (rows.json)")
+        lines.append("")
+    if data["skipped"]:
+        lines += ["## Points that make no datapath", "", f"{len(data['skipped'])} points of the spec were skipped:", ""]
+        lines += [f"- `{s['config']}`: {s['reason']}" for s in data["skipped"][:30]]
+        if len(data["skipped"]) > 30:
+            lines.append(f"- ... and {len(data['skipped']) - 30} more (rows.json)")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def spec_name(data: dict) -> str:
+    return data.get("spec_file", "spec")
