@@ -196,8 +196,14 @@ class Session:
         self.queue.finish()
         return np.ascontiguousarray(planar.transpose(1, 2, 0))
 
-    def evaluate(self, light, cfg: DatapathConfig) -> np.ndarray:
-        return self.run(light, cfg)[0]
+    def evaluate(self, light, cfg: DatapathConfig, count_events: bool = True) -> np.ndarray:
+        """The uint8 (H, W, 3) image, from the counting build or (``count_events=False``) from
+        the image-only build that the benchmark times: two programs, both checked against
+        rtl_model in the tests."""
+        if count_events:
+            return self.run(light, cfg)[0]
+        self.launch(light, cfg, count_events=False)
+        return self.read_image()
 
     def luminance(self, light, cfg: DatapathConfig) -> np.ndarray:
         """The kernel's luminance wire: (H, W) for LRGB, (H, W, 3) for RGB PTMs (debug build)."""
@@ -213,28 +219,36 @@ class Session:
 
     # -- float32 shader path and roofline probe --------------------------------------
     def launch_float(self, light) -> None:
-        """The float32 shader path: light terms formed in float32, as a shader would."""
+        """The float32 shader path. The frame's uniforms are set up as a viewer sets them on the
+        CPU: the light terms in float64 from the float32 light, w_k = scale_k * m_k and
+        k = sum bias_k w_k, each rounded once to float32."""
         cl = _cl()
         lu, lv, per_texel = ptm.parse_light(self.ptm, light)
         if per_texel:
             raise ConfigError("the float32 kernel takes a frame light")
-        lu32, lv32 = np.float32(lu), np.float32(lv)
-        terms = np.array([lu32 * lu32, lv32 * lv32, lu32 * lv32, lu32, lv32, 1, 0, 0], np.float32)
-        f8 = cl.cltypes.float8
-        vecs = [np.pad(self.ptm.scale.astype(np.float32), (0, 2)), np.pad(self.ptm.bias.astype(np.float32), (0, 2)),
-                terms]
+        lu64, lv64 = float(np.float32(lu)), float(np.float32(lv))
+        terms = np.array([lu64 * lu64, lv64 * lv64, lu64 * lv64, lu64, lv64, 1.0])
+        weights = self.ptm.scale * terms
+        uniforms = np.zeros(8, np.float32)
+        uniforms[:6] = weights
+        uniforms[6] = float(np.dot(self.ptm.bias.astype(np.float64), weights))
         kern = _kernel(self.ctx, "ptm_float.cl", "eval_float",
                        (f"-DPTM_RGB={int(self.ptm.kind == 'RGB')}",) + self.extra_options)
         kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.out_buf,
-             *(np.ascontiguousarray(v).view(f8)[0] for v in vecs), np.int32(self.n))
+             uniforms.view(cl.cltypes.float8)[0], np.int32(self.n))
 
     def evaluate_float(self, light) -> np.ndarray:
         self.launch_float(light)
         return self.read_image()
 
     def launch_copy(self, with_light: bool = False) -> None:
-        """The roofline probe: the bytes of one frame (and of the light maps) moved, no arithmetic."""
+        """The roofline probe: the bytes of one frame (and of the light maps) moved, no arithmetic.
+        For an RGB PTM the frame is its 18 coefficient planes read and 3 written."""
         cl = _cl()
+        if self.ptm.kind == "RGB" and not with_light:
+            kern = _kernel(self.ctx, "ptm_copy.cl", "copy_frame_rgb", self.extra_options)
+            kern(self.queue, (self.n,), None, self.coef_buf, self.out_buf, np.int32(self.n))
+            return
         if not with_light:
             kern = _kernel(self.ctx, "ptm_copy.cl", "copy_frame", self.extra_options)
             kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.out_buf, np.int32(self.n))

@@ -22,3 +22,13 @@ __kernel void copy_frame_texel(__global const uchar *coef, __global const uchar 
     out[n + i] = b ^ rgb[n + i];
     out[2 * n + i] = a ^ b ^ rgb[2 * n + i] ^ l;
 }
+
+/* An RGB PTM's frame: 18 coefficient planes read (three polynomials), 3 written. */
+__kernel void copy_frame_rgb(__global const uchar *coef, __global uchar *out, const int n) {
+    int i = get_global_id(0);
+    if (i >= n) return;
+    __global const uchar *r = coef + i, *g = coef + 6 * n + i, *b = coef + 12 * n + i;
+    out[i] = r[0] ^ r[n] ^ r[2 * n] ^ r[3 * n] ^ r[4 * n] ^ r[5 * n];
+    out[n + i] = g[0] ^ g[n] ^ g[2 * n] ^ g[3 * n] ^ g[4 * n] ^ g[5 * n];
+    out[2 * n + i] = b[0] ^ b[n] ^ b[2 * n] ^ b[3 * n] ^ b[4 * n] ^ b[5 * n];
+}

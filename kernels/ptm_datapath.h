@@ -8,7 +8,7 @@
  *   colour(lc, r, ev)                   one output channel of an LRGB texel
  *   channel_out(lum, ev)                one output channel of an RGB PTM
  *   lum_t, colour_t                     the types of those two values
- *   TEXEL_LIGHT                         1 where the light arrives per texel (then texel_terms)
+ *   TEXEL_LIGHT                         1 where the light arrives per texel (then TEXEL_TERMS)
  */
 #include "ptm_wires.h"
 #define PTM_STR(x) #x

@@ -33,16 +33,23 @@ void eval_ptm(__global const uchar *coef, __global const uchar *rgb,
     int ev[EV_LEN] = {0};
     if (i < n) {
 #if TEXEL_LIGHT
-        tw8 terms = texel_terms(light[i], light[n + i], ev);
+        TEXEL_TERMS(light[i], light[n + i])
 #endif
 #if PTM_RGB
-        for (int ch = 0; ch < 3; ch++) {
-            lum_t lum = LUMINANCE_AT(coef + ch * 6 * n + i);
+        /* Written out, not a loop over ch: PoCL does not vectorise the work-item loop around
+         * an inner loop (measured 10x slower, docs/kernels.md). */
 #if DEBUG_LUM
-            dbg[3 * i + ch] = lum;
+#define PTM_DEBUG_LUM(ch) dbg[3 * i + (ch)] = lum##ch;
+#else
+#define PTM_DEBUG_LUM(ch)
 #endif
-            out[ch * n + i] = channel_out(lum, ev);
-        }
+#define PTM_CHANNEL(ch)                                        \
+        lum_t lum##ch = LUMINANCE_AT(coef + (ch) * 6 * n + i); \
+        PTM_DEBUG_LUM(ch)                                      \
+        out[(ch) * n + i] = channel_out(lum##ch, ev);
+        PTM_CHANNEL(0)
+        PTM_CHANNEL(1)
+        PTM_CHANNEL(2)
 #else
         lum_t lum = LUMINANCE_AT(coef + i);
 #if DEBUG_LUM

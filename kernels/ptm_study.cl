@@ -44,7 +44,7 @@ __kernel void study(__global const uchar *coef, __global const uchar *rgb, __glo
     long hist[NBINS];
     for (int k = 0; k < NBINS; k++) hist[k] = 0;
 #if TEXEL_LIGHT
-    tw8 terms = texel_terms(fa.s0, fa.s1, ev); /* the light, quantised by the host, in fa.s0, fa.s1 */
+    TEXEL_TERMS(fa.s0, fa.s1) /* the light, quantised by the host, in fa.s0, fa.s1 */
 #endif
     int end = min(n, (b + 1) * BLOCK);
     for (int i = b * BLOCK; i < end; i++) {

@@ -26,9 +26,11 @@ __all__ = ["SEED_MPIXELS", "Engine", "Figure", "bench_ptm", "machine_name", "eng
 #: The seed's MMX figure: 6.5 Mpixel/s on a 1 GHz CPU (software only).
 SEED_MPIXELS = 6.5
 #: Bytes one LRGB frame moves per texel (six coefficients and RGB read, RGB written);
-#: the per-texel light datapath also reads two int32 light planes.
+#: the per-texel light datapath also reads two int32 light planes; an RGB PTM's frame
+#: reads 18 coefficients and writes RGB.
 FRAME_BYTES = 12
 TEXEL_BYTES = 20
+RGB_FRAME_BYTES = 21
 ROUNDS = 5
 
 
@@ -83,9 +85,12 @@ def machine_name() -> str:
     return f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.machine()}"
 
 
-def bench_ptm(size: int, seed: int = 0) -> ptm.Ptm:
-    """A random LRGB PTM with HP's tablet scale and bias (every texel different, no cache luck)."""
+def bench_ptm(size: int, seed: int = 0, kind: str = "LRGB") -> ptm.Ptm:
+    """A random PTM with HP's tablet scale and bias (every texel different, no cache luck)."""
     rng = np.random.default_rng(seed)
+    if kind == "RGB":
+        return ptm.Ptm(rng.integers(0, 256, (size, size, 3, 6), dtype=np.uint8), None,
+                       np.full(6, 2.0), np.array([160, 160, 160, 127, 127, 0]))
     return ptm.Ptm(rng.integers(0, 256, (size, size, 6), dtype=np.uint8),
                    rng.integers(0, 256, (size, size, 3), dtype=np.uint8),
                    np.full(6, 2.0), np.array([160, 160, 160, 127, 127, 0]))
@@ -133,6 +138,18 @@ def engines_for(p: ptm.Ptm, opencl: bool = True, numpy_texel_limit: int = 1024) 
                               s.finish))
         engines.append(Engine("opencl float32", FRAME_BYTES, lambda i: s.launch_float(_light(i)),
                               "opencl roofline probe", s.finish))
+        # RGB PTMs: three polynomials per texel and no colour multiply, against their own probe.
+        r = kernels.Session(bench_ptm(size, seed=1, kind="RGB"))
+        probe = "opencl roofline probe (RGB PTM)"
+        engines.append(Engine(probe, RGB_FRAME_BYTES, lambda i: r.launch_copy(), sync=r.finish))
+        for name in rtl_model.PRESETS:
+            cfg = rtl_model.preset(name)
+            if not cfg.texel_light:
+                engines.append(Engine(f"opencl {name} RGB PTM", RGB_FRAME_BYTES,
+                                      (lambda c: lambda i: r.launch(_light(i), c, count_events=False))(cfg), probe,
+                                      r.finish))
+        engines.append(Engine("opencl float32 RGB PTM", RGB_FRAME_BYTES, lambda i: r.launch_float(_light(i)), probe,
+                              r.finish))
     return engines, facts
 
 

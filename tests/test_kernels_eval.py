@@ -19,6 +19,8 @@ from tests.strategies import CORNER_LIGHTS, LIGHTS, mmx_configs, small_ptms, tex
 def _exact(session, light, cfg):
     report = kernels.compare(session, light, cfg)
     assert report is None, report
+    # The image-only build (no event counters) is a separate program, the one `ptmsim bench` times.
+    assert np.array_equal(session.evaluate(light, cfg, count_events=False), rtl_model.evaluate(session.ptm, light, cfg))
 
 
 @pytest.mark.parametrize("kind", ["LRGB", "RGB"])
@@ -93,9 +95,10 @@ def test_mismatch_report_names_texel_and_stage(ctx, monkeypatch):
     assert "row 2, column 1" in report and "stage out" in report
 
 
-def test_float_kernel_is_close_to_the_reference(ctx, fitted):
+@pytest.mark.parametrize("kind", ["LRGB", "RGB"])
+def test_float_kernel_is_close_to_the_reference(ctx, fitted, kind):
     """float32 with 8-bit textures: within one LSB of the float64 reference almost everywhere."""
-    p = fitted["LRGB"]
+    p = fitted[kind]
     s = kernels.Session(p, ctx)
     for light in [(0.0, 0.0), (0.4, -0.3), (1.5, 0.5)]:
         d = np.abs(s.evaluate_float(light).astype(int) - ptm.relight(p, light).image)

@@ -177,9 +177,15 @@ def test_bench_json_has_every_engine_and_size(capsys):
     doc = json.loads(capsys.readouterr().out)
     engines = {f["engine"] for f in doc["figures"]}
     presets = tuple(rtl_model.PRESETS)
+    frame_presets = [n for n in presets if not rtl_model.preset(n).texel_light]
     assert engines == ({"numpy float64 reference", "opencl roofline probe", "opencl roofline probe (light maps)",
-                        "opencl mmx with event counters", "opencl float32"}
-                       | {f"numpy model {n}" for n in presets} | {f"opencl {n}" for n in presets})
+                        "opencl roofline probe (RGB PTM)", "opencl mmx with event counters", "opencl float32",
+                        "opencl float32 RGB PTM"}
+                       | {f"numpy model {n}" for n in presets} | {f"opencl {n}" for n in presets}
+                       | {f"opencl {n} RGB PTM" for n in frame_presets})
+    rgb = [f for f in doc["figures"] if f["engine"].endswith("RGB PTM")]
+    assert rgb and all(f["roofline_probe"] == "opencl roofline probe (RGB PTM)" for f in rgb)
+    assert all(f["gb_per_s"] == pytest.approx(21 * f["texels"] / f["seconds_per_frame"] / 1e9) for f in rgb)
     for f in doc["figures"]:
         assert (f["roofline_fraction"] is None) == (not f["engine"].startswith("opencl") or "probe" in f["engine"])
     assert {f["size"] for f in doc["figures"]} == {8, 16}
