@@ -8,6 +8,8 @@ pyopencl.
 """
 
 from ._build import build_options
+from ._explain import ENGINES, Explanation, explain
 from ._host import KERNEL_DIR, RESIDENT_LIGHT, KernelError, Session, compare, evaluate, get_context
 
-__all__ = ["KERNEL_DIR", "RESIDENT_LIGHT", "KernelError", "Session", "build_options", "compare", "evaluate", "get_context"]
+__all__ = ["ENGINES", "KERNEL_DIR", "RESIDENT_LIGHT", "Explanation", "KernelError", "Session", "build_options", "compare",
+           "evaluate", "explain", "get_context"]

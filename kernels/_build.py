@@ -40,12 +40,20 @@ def event_slots(cfg: DatapathConfig) -> int:
     return max(4, -(-len(event_names(cfg)) // 4) * 4)
 
 
-def build_options(cfg: DatapathConfig, rgb_ptm: bool) -> tuple[str, ...]:
-    """``-D`` options selecting and sizing the datapath (ptm_datapath.h and the architecture's header)."""
+def build_options(cfg: DatapathConfig, rgb_ptm: bool, frames=()) -> tuple[str, ...]:
+    """``-D`` options selecting and sizing the datapath (ptm_datapath.h and the architecture's header).
+
+    ``frames``: the constants of the frames one launch evaluates; the architecture's per-frame
+    defines (a lane width) take, for each key, the least value any frame needs (0 if no frames)."""
     arch = rtl_model.architecture(cfg)
     d = dict(arch.kernel_defines(cfg), PTM_RGB=int(rgb_ptm), WG_SIZE=WG_SIZE, BLOCK=STUDY_BLOCK,
              HIST_HALF=rtl_model.HIST_HALF, EV_LEN=event_slots(cfg))
     d.update({f"EV_{stage.upper()}": k for k, stage in enumerate(arch.event_stages)})
+    per_frame: dict[str, int] = {}
+    for consts in frames:
+        for k, v in arch.kernel_frame_defines(cfg, consts).items():
+            per_frame[k] = min(v, per_frame.get(k, v))
+    d.update(per_frame)
     return (f"-DARCH_HEADER={arch.kernel_header}",) + tuple(f"-D{k}={v}" for k, v in sorted(d.items()))
 
 

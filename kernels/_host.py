@@ -128,9 +128,6 @@ class Session:
         cl = _cl()
         p = self.ptm
         lu, lv, per_texel = (None, None, True) if light is RESIDENT_LIGHT else ptm.parse_light(p, light)
-        options = build_options(cfg, p.kind == "RGB") + (("-DCOUNT_EVENTS=1",) if count_events else ()) \
-            + (("-DDEBUG_LUM=1",) if debug is not None else ())
-        kern = _kernel(self.ctx, "ptm_eval.cl", "eval_ptm", options + self.extra_options)
         host_events = {}
         if light is RESIDENT_LIGHT:
             if not cfg.texel_light:
@@ -146,6 +143,12 @@ class Session:
                 host_events["light"] = self._upload_light_maps(cfg, consts)
             else:
                 host_events["weights"] = consts.weight_saturations
+        # Several texels per work-item where the header evaluates them as vectors (image-only LRGB builds).
+        vt = rtl_model.architecture(cfg).image_vector_texels
+        vt = vt if not count_events and debug is None and p.kind != "RGB" else 1
+        options = build_options(cfg, p.kind == "RGB", [consts]) + (("-DCOUNT_EVENTS=1",) if count_events else ()) \
+            + (("-DDEBUG_LUM=1",) if debug is not None else ()) + ((f"-DVECTOR_TEXELS={vt}",) if vt > 1 else ())
+        kern = _kernel(self.ctx, "ptm_eval.cl", "eval_ptm", options + self.extra_options)
         fp = frame_params(cfg, p, consts)
         if cfg.texel_light:
             args = (self.coef_buf, self.rgb_buf, self.light_buf, self.out_buf)
@@ -158,7 +161,7 @@ class Session:
             self.ev_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_WRITE, 4 * n_ev)
         # Zeroed by a copy, not clEnqueueFillBuffer, which Oclgrind does not count as initialising.
         cl.enqueue_copy(self.queue, self.ev_buf, np.zeros(n_ev, np.int32))
-        grid = ((self.global_size,), (WG_SIZE,)) if count_events else ((self.n,), None)
+        grid = ((self.global_size,), (WG_SIZE,)) if count_events else ((-(-self.n // vt),), None)
         kern(self.queue, *grid, *args, *frame_args, np.int32(self.n), self.ev_buf,
              *(() if debug is None else (debug,)))
         return host_events
@@ -267,9 +270,11 @@ class Session:
         p = self.ptm
         lights = [tuple(float(v) for v in light) for light in lights]
         frames = np.zeros((len(lights), 24), np.int64)
+        all_consts = []
         for j, (lu, lv) in enumerate(lights):
             ptm.parse_light(p, (lu, lv))
             consts = rtl_model.architecture(cfg).prepare(cfg, p.scale, p.bias, lu, lv, False, (1, 1))
+            all_consts.append(consts)
             frames[j] = frame_params(cfg, p, consts)
             if cfg.texel_light:  # the study kernel takes the quantised light in fa.s0, fa.s1
                 frames[j, 0], frames[j, 1] = int(consts.lu[0, 0]), int(consts.lv[0, 0])
@@ -280,7 +285,7 @@ class Session:
         nblocks = -(-self.n // STUDY_BLOCK)
         partial = np.empty((len(lights), nblocks, STUDY_NSTAT), np.int64)
         part_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, partial.nbytes)
-        options = build_options(cfg, p.kind == "RGB") + self.extra_options
+        options = build_options(cfg, p.kind == "RGB", all_consts) + self.extra_options
         kern = _kernel(self.ctx, "ptm_study.cl", "study", options)
         kern(self.queue, (nblocks, len(lights)), None, self.coef_buf, self.rgb_buf, *bufs, np.int32(self.n), part_buf)
         cl.enqueue_copy(self.queue, partial, part_buf)

@@ -1,18 +1,29 @@
 /* vlsi (docs/datapath.md): six u8 x weight products with PRODUCT_DROP LSBs dropped, their sum
  * minus the bias constant narrowed to ACC_BITS, the luminance wire, the shared colour stage. */
 #include "vlsi_colour.h"
-typedef long lum_t;    /* the luminance wire as luminance() returns it */
-typedef long colour_t; /* what colour() multiplies by */
+/* The luminance path in 32-bit lanes when this frame's values fit (LUM_INT, chosen by the host
+ * per frame from the wire widths and the weight shift: rtl_model.arch.vlsi), else 64-bit. */
+#if LUM_INT
+typedef int lw;
+#define LRQ rq_shift32
+#define LFIT fit32
+#else
+typedef long lw;
+#define LRQ rq_shift
+#define LFIT fit
+#endif
+typedef lw lum_t;    /* the luminance wire as luminance() returns it */
+typedef lw colour_t; /* what colour() multiplies by */
 #define TEXEL_LIGHT 0
 
-inline long luminance(COEFS, FRAME_ARGS, int *ev) {
+#define VLSI_PRODUCT(k, w) LRQ((lw)C(k) * (lw)(w), PRODUCT_DROP, PRODUCT_ROUND)
+inline lw luminance(COEFS, FRAME_ARGS, int *ev) {
     int f = (int)fa.s7;
-    long sum = rq_shift((long)C(0) * fa.s0, PRODUCT_DROP, PRODUCT_ROUND) + rq_shift((long)C(1) * fa.s1, PRODUCT_DROP, PRODUCT_ROUND)
-             + rq_shift((long)C(2) * fa.s2, PRODUCT_DROP, PRODUCT_ROUND) + rq_shift((long)C(3) * fa.s3, PRODUCT_DROP, PRODUCT_ROUND)
-             + rq_shift((long)C(4) * fa.s4, PRODUCT_DROP, PRODUCT_ROUND) + rq_shift((long)C(5) * fa.s5, PRODUCT_DROP, PRODUCT_ROUND);
-    long acc = fit(sum - fa.s6, ACC_BITS, 1, ACC_OVF, ev, EV_ACC); /* the exact sum fits s(product bits + 4) */
+    lw sum = VLSI_PRODUCT(0, fa.s0) + VLSI_PRODUCT(1, fa.s1) + VLSI_PRODUCT(2, fa.s2) + VLSI_PRODUCT(3, fa.s3)
+           + VLSI_PRODUCT(4, fa.s4) + VLSI_PRODUCT(5, fa.s5);
+    lw acc = LFIT(sum - (lw)fa.s6, ACC_BITS, 1, ACC_OVF, ev, EV_ACC); /* the exact sum fits s(product bits + 4) */
     /* The shifter: F - drop - lum_frac, a right shift that rounds, or a left shift. */
-    return fit(rq_shift(acc, f - PRODUCT_DROP - LUM_FRAC, LUM_ROUND), LUM_BITS, 0, LUM_OVF, ev, EV_LUM);
+    return LFIT(LRQ(acc, f - PRODUCT_DROP - LUM_FRAC, LUM_ROUND), LUM_BITS, 0, LUM_OVF, ev, EV_LUM);
 }
-inline long colour_lum(long lum, int *ev) { return lum; }
+inline lw colour_lum(lw lum, int *ev) { return lum; }
 #define LUMINANCE_AT(p) luminance((p), n, fa, fb, fc, ev)

@@ -47,3 +47,84 @@ inline tw term_wire(tw x, int frac, int *ev) {
 
 inline long colour_lum(long lum, int *ev) { return lum; }
 #define LUMINANCE_AT(p) luminance((p), n, term0, term1, term2, term3, term4, fa, fb, fc, ev)
+
+#if VECTOR_TEXELS == 8
+/* The image-only LRGB build (the host passes -DVECTOR_TEXELS=8: rtl_model.arch's
+ * image_vector_texels) evaluates 8 texels per work-item in long8 values: the scalar
+ * kernel's work-item loop was never vectorised (its luminance was too costly to inline, and
+ * inlined by force, SLP packed four products into <4 x i64> values the loop vectoriser does
+ * not widen; docs/kernels.md), so the vectors are written here. The same operations as the
+ * scalar functions above, lane by lane; the host launches n / 8 work-items, and the last one
+ * takes a partial vector through the scalar path. */
+typedef long8 tv;
+#define RQV rq_shift_v8
+#define FITV fit_v8
+
+inline tv term_wire_v(tv x, int frac) { return FITV(RQV(x, frac - TERM_FRAC, TERM_ROUND), TERM_BITS, 1, SAT, 0, 0); }
+
+inline tv texel_product_v(tv cb, long bias, long scale_q, tv term) {
+    tv a = FITV(RQV((cb - bias) * scale_q, SCALE_FRAC - COEF_FRAC, COEF_ROUND), COEF_BITS, 1, SAT, 0, 0);
+    return FITV(RQV(a * term, COEF_FRAC + TERM_FRAC - PROD_FRAC, PRODUCT_ROUND), PROD_BITS, 1, SAT, 0, 0);
+}
+
+/* Eight consecutive elements, gathered from scalars (LLVM merges them into one vector load or
+ * store): PoCL's vload8 and vstore8 are library calls it does not inline. */
+#define LOAD8(q) ((q)[0], (q)[1], (q)[2], (q)[3], (q)[4], (q)[5], (q)[6], (q)[7])
+#define UCHAR8_AT(q) ((uchar8)LOAD8(q))
+#define INT8_AT(q) ((int8)LOAD8(q))
+#define STORE8(q, v) \
+    ((q)[0] = (v).s0, (q)[1] = (v).s1, (q)[2] = (v).s2, (q)[3] = (v).s3, (q)[4] = (v).s4, (q)[5] = (v).s5, \
+     (q)[6] = (v).s6, (q)[7] = (v).s7)
+#define PLANE_V(p, k) convert_long8(UCHAR8_AT((p) + (k) * n))
+/* The colour stage of vlsi_colour.h on 8 lanes. */
+#if COLOR_INT
+typedef int8 cwv;
+#define CONVERT_CW convert_int8
+#define CRQV rq_shift32_v8
+#define CFITV fit32_v8
+#else
+typedef long8 cwv;
+#define CONVERT_CW convert_long8
+#define CRQV rq_shift_v8
+#define CFITV fit_v8
+#endif
+inline uchar8 colour_v(tv lum, uchar8 r) {
+    cwv p = CONVERT_CW(r) * CONVERT_CW(lum);
+#if COLOR_DIV255
+    const cwv d = (cwv)((cwv)255 << LUM_FRAC);
+    cwv q = p / d, rem = p - q * d;
+#if COLOR_ROUND == RND || COLOR_ROUND == RND_INF
+    q += (2 * rem >= d) ? (cwv)1 : (cwv)0;
+#elif COLOR_ROUND == RND_ZERO || COLOR_ROUND == RND_MIN_INF
+    q += (2 * rem > d) ? (cwv)1 : (cwv)0;
+#elif COLOR_ROUND == RND_CONV
+    q += (2 * rem > d || (2 * rem == d && (q & 1) != 0)) ? (cwv)1 : (cwv)0;
+#endif
+    q = q > 255 ? (cwv)255 : q;
+    return convert_uchar8(q);
+#else
+    return convert_uchar8(CFITV(CRQV(p, LUM_FRAC + 8, COLOR_ROUND), 8, 0, SAT, 0, 0));
+#endif
+}
+
+/* Texels i0 .. i0 + 7 (all below n). */
+__attribute__((always_inline)) inline void eval_vector(__global const uchar *coef, __global const uchar *rgb, __global const int *light,
+                        __global uchar *out, FRAME_ARGS, const int n, const int i0) {
+    const tv lq = convert_long8(INT8_AT(light + i0)), vq = convert_long8(INT8_AT(light + n + i0));
+    const tv t0 = term_wire_v(lq * lq, 2 * LIGHT_FRAC), t1 = term_wire_v(vq * vq, 2 * LIGHT_FRAC);
+    const tv t2 = term_wire_v(lq * vq, 2 * LIGHT_FRAC), t3 = term_wire_v(lq, LIGHT_FRAC);
+    const tv t4 = term_wire_v(vq, LIGHT_FRAC);
+    __global const uchar *p = coef + i0;
+    tv sum = texel_product_v(PLANE_V(p, 0), fb.s0, fc.s0, t0) + texel_product_v(PLANE_V(p, 1), fb.s1, fc.s1, t1)
+           + texel_product_v(PLANE_V(p, 2), fb.s2, fc.s2, t2) + texel_product_v(PLANE_V(p, 3), fb.s3, fc.s3, t3)
+           + texel_product_v(PLANE_V(p, 4), fb.s4, fc.s4, t4)
+           + texel_product_v(PLANE_V(p, 5), fb.s5, fc.s5, (tv)((long)1 << TERM_FRAC));
+    tv acc = FITV(sum, ACC_BITS, 1, ACC_OVF, 0, 0);
+    tv lum = FITV(RQV(acc, PROD_FRAC - LUM_FRAC, LUM_ROUND), LUM_BITS, 0, LUM_OVF, 0, 0);
+    const uchar8 r = colour_v(lum, UCHAR8_AT(rgb + i0)), g = colour_v(lum, UCHAR8_AT(rgb + n + i0));
+    const uchar8 b = colour_v(lum, UCHAR8_AT(rgb + 2 * n + i0));
+    STORE8(out + i0, r);
+    STORE8(out + n + i0, g);
+    STORE8(out + 2 * n + i0, b);
+}
+#endif

@@ -63,9 +63,10 @@
 
 /* x / 2^s rounded by mode; s <= 0 is an exact left shift. Fit x into a
  * bits-wide wire, wrapping or saturating, and count an overflow. Defined for
- * long (rq_shift, fit) and for int (rq_shift32, fit32): AVX2 has no 64-bit
- * arithmetic shift or multiply, so 32-bit wires are used where widths allow
- * (the colour stage, COLOR_INT). */
+ * long (rq_shift, fit) and for int (rq_shift32, fit32): 32-bit lanes put 16
+ * values in an AVX-512 vector instead of 8 and multiply with vpmulld instead of
+ * the slower vpmullq, so the headers use them where the widths allow (the colour
+ * stage, COLOR_INT; vlsi's luminance path, LUM_INT). */
 #define DEFINE_WIRE_OPS(T, ONE, RQ, FIT)                                                   \
     inline T RQ(T x, int s, int mode) {                                                   \
         if (s <= 0) return x << (-s); /* s and mode are build-time constants */           \
@@ -79,7 +80,7 @@
              : mode == RND_INF ? (r > halfway || (tie && x >= 0))                         \
              : mode == RND_MIN_INF ? (r > halfway)                                        \
              : (r > halfway || (tie && (q & 1))); /* RND_CONV */                          \
-        return q + up;                                                                    \
+        return q + (up ? (T)1 : (T)0); /* 0/1 from a scalar test, 0/-1 from a vector one */ \
     }                                                                                     \
     /* Branch-free (selects only): PoCL stops vectorising once a kernel has many         \
      * early returns (measured 10x slower for vlsi-texel). */                             \
@@ -96,6 +97,12 @@
     }
 DEFINE_WIRE_OPS(long, 1L, rq_shift, fit)
 DEFINE_WIRE_OPS(int, 1, rq_shift32, fit32)
+#if VECTOR_TEXELS > 1
+/* The same operations on 8 lanes, for a header that evaluates several texels per work-item
+ * (VECTOR_TEXELS, only in image-only builds, where EVENT is empty). */
+DEFINE_WIRE_OPS(long8, (long8)(1L), rq_shift_v8, fit_v8)
+DEFINE_WIRE_OPS(int8, (int8)(1), rq_shift32_v8, fit32_v8)
+#endif
 
 inline int sat16(int x) { return CLAMP(x, -32768, 32767); }
 

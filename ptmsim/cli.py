@@ -38,6 +38,8 @@ lu toward the right edge, lv toward the top edge.
 
 
 def _build_parser() -> argparse.ArgumentParser:
+    import kernels  # its ENGINES; pyopencl is imported only when a kernel runs
+
     p = _Parser(
         prog="ptmsim",
         description="Polynomial texture maps: read, write, fit and relight HP .ptm files, "
@@ -220,6 +222,13 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quick", action="store_true", help="sizes 256 and 1024 only")
     s.add_argument("--no-opencl", action="store_true", help="numpy engines only")
     s.add_argument("--json", action="store_true", help="print the figures as one JSON document instead")
+    s.add_argument("--explain", metavar="ENGINE", choices=kernels.ENGINES,
+                   help="instead of the table: build and time one OpenCL engine (%(choices)s) at the last "
+                        "--sizes value (default 4096), disassemble the work-item loop PoCL compiled, count its "
+                        "instructions per texel by vector width, show the vectoriser's remarks and set the "
+                        "measured rate against its roofline probe and the core's issue rate")
+    s.add_argument("--rgb", action="store_true", help="with --explain: the RGB-PTM kernel")
+    s.add_argument("--listing", action="store_true", help="with --explain: print the work-item loop's instructions")
     s.set_defaults(func=_cmd_bench)
 
     s = sub.add_parser("sweep", help="a precision study you define (TOML spec), resumable, on Dask distributed",
@@ -675,10 +684,62 @@ def _cmd_verify(a) -> int:
     return EXIT_BAD_INPUT if failed else EXIT_OK
 
 
+def _cmd_explain(a) -> int:
+    import kernels
+    import reports
+
+    size = a.sizes[-1] if a.sizes != [256, 1024, 4096] else 4096
+    e = kernels.explain(a.explain, size, rgb_ptm=a.rgb)
+    if a.json:
+        print(json.dumps(dict(e.as_dict(), machine=reports.machine_name()), indent=2, default=str))
+        return EXIT_OK
+    code = e.engine_code
+    loop = code.work_item_loop
+    sm = e.summary()
+    print(f"machine: {reports.machine_name()}")
+    print(f"{a.explain} at {size}^2 texels ({'RGB' if a.rgb else 'LRGB'} PTM): kernel {code.kernel}, PoCL "
+          f"specialisation {code.specialisation}")
+    for text, count in sorted(e.remarks.items(), key=lambda kv: -kv[1]):
+        print(f"  remark ({count}x): {text}")
+    if loop is None:
+        print("no loop found in the work-group function")
+        return EXIT_OK
+    widths = ", ".join(f"{w} {loop.by_width[w]}" for w in ("zmm", "ymm", "xmm", "gpr") if loop.by_width.get(w))
+    print(f"work-item loop: {loop.instructions} instructions per iteration, {sm['texels_per_iteration']} texels per "
+          f"iteration ({'vectorised, ' + sm['width'] if sm['vectorised'] else 'NOT vectorised'})")
+    print(f"  {sm['instructions_per_texel']:.2f} instructions per texel, {sm['vector_per_texel']:.2f} of them vector; "
+          f"by register: {widths}; {loop.memory} with a memory operand")
+    print(f"  {loop.shuffles / sm['texels_per_iteration']:.2f} shuffles per texel (widen, narrow, insert, extract, "
+          f"permute: port 5 only, one per cycle)")
+    if loop.calls:
+        print(f"  {loop.calls} calls to functions PoCL did not inline (see the remarks): their instructions are "
+              "not counted, and a call keeps the loop scalar")
+    print(f"measured: {e.mpixels_per_s:.1f} Mpixel/s, {100 * sm['roofline_fraction']:.1f}% of its roofline probe "
+          f"({e.probe_mpixels_per_s:.1f} Mpixel/s, interleaved in the same run)")
+    if "cycles_per_iteration" in sm:
+        print(f"at the nominal {e.ghz:.2f} GHz on {e.cores} cores: {sm['cycles_per_iteration']:.1f} cycles per "
+              f"iteration, {sm['vector_per_cycle']:.2f} vector, {sm['shuffles_per_cycle']:.2f} shuffle and "
+              f"{sm['instructions_per_cycle']:.2f} instructions per cycle per core")
+        print(f"  issue bounds per iteration: {sm['bound_cycles']['vector']:.1f} cycles for the vector instructions "
+              f"(2 per cycle at 512 bits, ports 0 and 5; 3 narrower), {sm['bound_cycles']['shuffle']:.1f} for the "
+              f"shuffles (port 5), {sm['bound_cycles']['front end']:.1f} for all instructions (5 per cycle); the "
+              f"measured {sm['cycles_per_iteration']:.1f} is {sm['cycles_per_iteration'] / sm['bound_cycles']['max']:.2f}x "
+              "the largest (near 1: bound by that stream; well above: by memory or latency; the nominal clock "
+              "understates the true cycle count under turbo)")
+    if a.listing:
+        print("\n".join("  " + line for line in code.listing))
+    return EXIT_OK
+
+
 def _cmd_bench(a) -> int:
     import json
 
     import reports
+
+    if a.explain:
+        return _cmd_explain(a)
+    if a.rgb or a.listing:
+        raise ptm.PtmError("--rgb and --listing go with --explain ENGINE")
 
     sizes = [256, 1024] if a.quick else a.sizes
     if any(n < 1 or n > 8192 for n in sizes):

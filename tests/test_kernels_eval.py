@@ -126,3 +126,24 @@ def test_light_maps_are_sent_every_frame_unless_made_resident(ctx):
     assert np.array_equal(s.evaluate(kernels.RESIDENT_LIGHT, cfg), rtl_model.evaluate(p, (lu, lv), cfg))
     with pytest.raises(ConfigError, match="upload_light"):
         s.evaluate(kernels.RESIDENT_LIGHT, cfg.replace(light_fmt=rtl_model.Format.s(3, 12)))
+
+
+def test_vlsi_lane_width_follows_the_frame(ctx):
+    """vlsi runs its luminance path in 32-bit lanes when a frame's values fit (LUM_INT): exact on
+    both sides of that choice, left shifts and right shifts up to the 30-bit limit included."""
+    from kernels._build import build_options
+    from rtl_model.arch.vlsi import product_bits
+
+    p = random_ptm(np.random.default_rng(12), 7, 9).replace(scale=np.array([0.02, 0.5, 1.0, 2.0, 3.0, 3.9]))
+    s = kernels.Session(p, ctx)
+    seen = set()
+    base = rtl_model.preset("vlsi").replace(weight_bits=10, acc_bits=20, lum_frac_bits=2)
+    for shift in range(0, 41, 3):
+        cfg = base.replace(weight_shift=shift)
+        for light in [(0.0, 0.0), (0.7, -0.4)]:
+            consts = rtl_model.prepare(cfg, p, light)
+            lum_int = [o for o in build_options(cfg, False, [consts]) if o.startswith("-DLUM_INT=")]
+            right = consts.shift - (cfg.weight_bits + 8 - product_bits(cfg)) - cfg.lum_frac_bits
+            seen.add((lum_int[0], right < 0))
+            _exact(s, light, cfg)
+    assert {("-DLUM_INT=1", True), ("-DLUM_INT=1", False), ("-DLUM_INT=0", False)} <= seen

@@ -92,6 +92,9 @@ class Architecture:
     free: frozenset = frozenset()
     #: The OpenCL header in kernels/ implementing it.
     kernel_header: str = ""
+    #: Texels one work-item of the image-only LRGB kernel evaluates (the header's VECTOR_TEXELS):
+    #: 1 where PoCL vectorises the per-texel code across work-items itself.
+    image_vector_texels: int = 1
     #: Stages whose overflow events the kernel counts, in the order of its counters.
     event_stages: tuple[str, ...] = ()
     #: The stage holding the luminance wire (mismatch reports, the debug kernel).
@@ -135,6 +138,12 @@ class Architecture:
     # -- other rooms -------------------------------------------------------------
     def kernel_defines(self, cfg: "DatapathConfig") -> dict[str, int]:
         """``-D`` values the kernel header needs, from the wire table."""
+        return {}
+
+    def kernel_frame_defines(self, cfg: "DatapathConfig", consts) -> dict[str, int]:
+        """``-D`` values that depend on a frame's constants (a kernel launched over several frames
+        takes, for each key, the least value any of them needs): the kernel's choice of lane
+        width, never a value it computes with."""
         return {}
 
     def thresholds(self, cfg: "DatapathConfig", ev: Evaluation) -> dict[str, tuple[np.ndarray, list[int]]]:

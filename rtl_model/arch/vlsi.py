@@ -292,6 +292,18 @@ class Vlsi(FrameArchitecture):
                     PRODUCT_ROUND=ROUND_CODE[cfg.product_round.name],
                     PRODUCT_DROP=cfg.weight_bits + 8 - w["products"].bits)
 
+    def kernel_frame_defines(self, cfg, consts) -> dict[str, int]:
+        """LUM_INT = 1 when every value of the luminance path of this frame fits a 32-bit lane
+        with a bit to spare (<= 30 bits: the wire operations form 1 << bits): the raw products,
+        the exact sum minus K, the accumulator, the shifter's output (a left shift adds its count)
+        and the luminance wire; and the shifter's right shift stays below 31 (OpenCL takes shift
+        counts modulo the lane width). 16 lanes to a vector instead of 8, and vpmulld instead of
+        vpmullq: measured 1.6x faster (docs/kernels.md)."""
+        s = consts.shift - (cfg.weight_bits + 8 - product_bits(cfg)) - cfg.lum_frac_bits
+        fits = (cfg.weight_bits + 8 <= 30 and exact_sum_bits(cfg) <= 30 and acc_bits(cfg) - min(s, 0) <= 30
+                and cfg.lum_fmt.bits <= 30 and s <= 30)
+        return {"LUM_INT": int(fits)}
+
     def thresholds(self, cfg, ev):
         return output_thresholds(cfg, ev)
 

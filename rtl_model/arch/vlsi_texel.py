@@ -55,6 +55,7 @@ class VlsiTexel(Architecture):
                       "product_round", "acc_bits", "acc_overflow", "lum_int_bits", "lum_frac_bits", "lum_round",
                       "lum_overflow", "color_norm", "color_round"})
     kernel_header = "arch_vlsi_texel.h"
+    image_vector_texels = 8  # long8 lanes written in the header: PoCL left the per-texel loop scalar
     event_stages = ("terms", "coeffs", "products", "acc", "lum", "out")
     lum_stage = "lum"
     pre_luminance = ("light", "terms", "coeffs", "products", "acc")

@@ -1,0 +1,250 @@
+"""What PoCL made of a kernel: its work-item loop disassembled, counted, and set against its speed.
+
+`explain` builds and times one engine in a child process whose PoCL keeps its
+compiled kernels (``POCL_CACHE_DIR`` in a fresh temporary folder,
+``POCL_LEAVE_KERNEL_COMPILER_TEMP_FILES=1``) and prints its vectoriser's
+remarks (``POCL_VECTORIZER_REMARKS=1``); a child, because PoCL reads those
+variables once per process. Then it disassembles each compiled work-group
+function (``_pocl_kernel_<name>`` in the kernel's ``.so``, with pyelftools and
+capstone, so no binutils are needed), finds its loops (backward branches),
+takes the one holding the most vector instructions as the work-item loop, and
+counts its instructions by register width. Texels per iteration come from the
+loop's induction step. With the engine's measured rate (timed in the child,
+interleaved with its roofline probe) that gives vector instructions per cycle
+per core at the nominal clock, to compare with what the core can issue.
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from ._host import KernelError
+
+__all__ = ["ENGINES", "LoopCount", "KernelCode", "Explanation", "explain", "issue_bounds", "nominal_ghz"]
+
+#: Engines `explain` knows: every preset, the float32 kernel and the roofline probe.
+ENGINES = ("mmx", "mmx-wide", "mmx16", "vlsi", "vlsi-texel", "float32", "probe")
+
+
+@dataclasses.dataclass(frozen=True)
+class LoopCount:
+    """One loop of a compiled work-group function."""
+
+    start: int  # address of the first instruction
+    instructions: int
+    by_width: dict  # "zmm", "ymm", "xmm" (packed or scalar SIMD), "gpr": instructions per iteration
+    memory: int  # instructions with a memory operand
+    texels_per_iteration: int | None  # the induction step, if found
+    calls: int = 0  # calls to functions PoCL did not inline (their instructions are not counted here)
+    shuffles: int = 0  # vector shuffles, widenings and narrowings: on Intel cores they issue on port 5 only
+
+    @property
+    def vector(self) -> int:
+        return sum(v for k, v in self.by_width.items() if k != "gpr")
+
+    @property
+    def widest(self) -> str:
+        for w in ("zmm", "ymm", "xmm"):
+            if self.by_width.get(w):
+                return w
+        return "gpr"
+
+
+@dataclasses.dataclass(frozen=True)
+class KernelCode:
+    kernel: str
+    specialisation: str  # PoCL's folder name: local size, offset and grid variant
+    loops: tuple[LoopCount, ...]
+    listing: tuple[str, ...]  # the work-item loop, one instruction per line
+
+    @property
+    def work_item_loop(self) -> LoopCount | None:
+        return max(self.loops, key=lambda l: (l.vector, l.instructions)) if self.loops else None
+
+
+@dataclasses.dataclass(frozen=True)
+class Explanation:
+    engine: str
+    rgb_ptm: bool
+    size: int
+    code: tuple[KernelCode, ...]
+    remarks: dict  # remark text -> count (the vectoriser's "loop not vectorized: ..." and "vectorized loop ...")
+    mpixels_per_s: float
+    probe_mpixels_per_s: float
+    cores: int
+    ghz: float | None
+
+    @property
+    def engine_code(self) -> KernelCode:
+        """The engine's kernel (the child also builds the probe's), at the benchmark's specialisation."""
+        want = "copy_frame" if self.engine == "probe" else None
+        cands = [c for c in self.code if (c.kernel.startswith("copy_frame") if want else not c.kernel.startswith("copy"))]
+        return max(cands, key=lambda c: c.work_item_loop.instructions if c.work_item_loop else 0)
+
+    def as_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        loop = self.engine_code.work_item_loop
+        d["summary"] = self.summary(loop)
+        return d
+
+    def summary(self, loop: LoopCount | None = None) -> dict:
+        loop = loop or self.engine_code.work_item_loop
+        if loop is None:
+            return {}
+        step = loop.texels_per_iteration or 1
+        out = {"vectorised": loop.widest != "gpr" and step > 1, "width": loop.widest, "texels_per_iteration": step,
+               "instructions_per_texel": loop.instructions / step, "vector_per_texel": loop.vector / step,
+               "roofline_fraction": self.mpixels_per_s / self.probe_mpixels_per_s}
+        if self.ghz:
+            iterations_per_s = self.mpixels_per_s * 1e6 / step
+            cycles = self.cores * self.ghz * 1e9 / iterations_per_s  # per iteration, on one core
+            out["cycles_per_iteration"] = cycles
+            out["vector_per_cycle"] = loop.vector / cycles
+            out["shuffles_per_cycle"] = loop.shuffles / cycles
+            out["instructions_per_cycle"] = loop.instructions / cycles
+        out["bound_cycles"] = issue_bounds(loop)
+        return out
+
+
+def issue_bounds(loop: LoopCount) -> dict:
+    """Lower bounds on cycles per iteration from issue width alone, for an Ice Lake / Rocket Lake
+    core: 512-bit vector instructions issue on ports 0 and 5 (two per cycle), narrower ones on
+    0, 1 and 5 (three, when no 512-bit instruction shares the loop); shuffles on port 5 only
+    (one); five instructions per cycle in all. Memory
+    and dependency chains are not modelled: a loop far above every bound waits on them."""
+    zmm = loop.by_width.get("zmm", 0)
+    narrow = loop.by_width.get("ymm", 0) + loop.by_width.get("xmm", 0)
+    # While 512-bit instructions are in flight, port 1's vector unit is off: two ports for all.
+    vector = (zmm + narrow) / 2 if zmm else narrow / 3
+    b = {"vector": vector, "shuffle": float(loop.shuffles), "front end": loop.instructions / 5}
+    b["max"] = max(b.values())
+    return b
+
+
+def nominal_ghz() -> float | None:
+    """The clock /proc/cpuinfo reports (nominal under a hypervisor; turbo is not visible)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("cpu MHz"):
+                return float(line.split(":", 1)[1]) / 1e3
+    except (OSError, ValueError):
+        pass
+    return None
+
+
+_JUMP_TARGET = re.compile(r"0x[0-9a-f]+")
+#: Instructions that issue on port 5 alone on Ice Lake / Rocket Lake cores (shuffles, lane moves,
+#: widening and narrowing moves between registers; a widening move from memory is a load and a
+#: port-5 shuffle too), from Intel's optimisation manual and uops.info; broadcasts from memory are
+#: loads and are not counted.
+_SHUFFLE = re.compile(r"v(pmov[sz]x\w+|pmov(us|s)?[qdw][dwb]|inserti\w+|extracti\w+|insertf\w+|extractf\w+|perm\w+"
+                      r"|pshuf\w+|punpck\w+|pack\w+|palignr|shuf\w+|pbroadcast\w|broadcast\w+)$")
+_STEP = re.compile(r"(r\w+), (-?0x[0-9a-f]+|-?\d+)")
+
+
+def _disassemble(so: Path, symbol: str) -> list[tuple[int, str, str]]:
+    import capstone
+    from elftools.elf.elffile import ELFFile
+
+    with open(so, "rb") as f:
+        elf = ELFFile(f)
+        text = elf.get_section_by_name(".text")
+        syms = [s for s in elf.get_section_by_name(".symtab").iter_symbols() if s.name == symbol]
+        if not syms:
+            return []
+        sym = syms[0]
+        start = sym["st_value"] - text["sh_addr"]
+        code = text.data()[start:start + sym["st_size"]]
+    md = capstone.Cs(capstone.CS_ARCH_X86, capstone.CS_MODE_64)
+    return [(i.address, i.mnemonic, i.op_str) for i in md.disasm(code, sym["st_value"])]
+
+
+def _width(op: str) -> str:
+    for w in ("zmm", "ymm", "xmm"):
+        if w in op:
+            return w
+    return "gpr"
+
+
+def _loops(ins: list[tuple[int, str, str]]) -> list[LoopCount]:
+    index = {a: k for k, (a, _, _) in enumerate(ins)}
+    out = []
+    for k, (addr, mnem, op) in enumerate(ins):
+        if not (mnem.startswith("j") and _JUMP_TARGET.fullmatch(op)):
+            continue
+        target = int(op, 16)
+        if target > addr or target not in index:
+            continue
+        body = ins[index[target]:k + 1]
+        widths = collections.Counter(_width(o) for _, _, o in body)
+        step = None
+        for _, m, o in reversed(body):  # the induction variable's increment, nearest the branch
+            s = _STEP.fullmatch(o)
+            if m in ("add", "sub") and s:
+                step = abs(int(s.group(2), 0))
+                break
+            if m in ("inc", "dec") and _width(o) == "gpr":
+                step = 1
+                break
+        shuffles = sum(1 for _, m, o in body if _SHUFFLE.match(m) and _width(o) != "gpr"
+                       and not ("broadcast" in m and "ptr" in o))
+        out.append(LoopCount(target, len(body), dict(widths), sum("ptr" in o for _, _, o in body), step,
+                             sum(m == "call" for _, m, _ in body), shuffles))
+    return out
+
+
+def analyse_cache(cache: Path) -> list[KernelCode]:
+    """Every compiled work-group function in a PoCL cache folder."""
+    found = []
+    for so in sorted(cache.glob("**/*.so")):
+        kernel = so.stem
+        ins = _disassemble(so, f"_pocl_kernel_{kernel}")
+        loops = _loops(ins)
+        listing = ()
+        if loops:
+            hot = max(loops, key=lambda l: (l.vector, l.instructions))
+            first = next(k for k, (a, _, _) in enumerate(ins) if a == hot.start)
+            listing = tuple(f"{m} {o}" for _, m, o in ins[first:first + hot.instructions])
+        found.append(KernelCode(kernel, so.parent.name, tuple(loops), listing))
+    return found
+
+
+_REMARK = re.compile(r"(loop not vectorized[^<\n]*|vectorized loop \([^)]*\)|'\w+' not inlined into '\w+' because [^<\n(]*)")
+
+
+def explain(engine: str, size: int = 4096, rgb_ptm: bool = False, seconds: float = 1.0) -> Explanation:
+    """Build, time and disassemble ``engine`` at ``size``^2 texels (see the module docstring)."""
+    if engine not in ENGINES:
+        raise KernelError(f"--explain takes one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "vlsi-texel" and rgb_ptm:
+        raise KernelError("the RGB-PTM benchmark has no vlsi-texel engine: explain vlsi-texel without --rgb")
+    with tempfile.TemporaryDirectory(prefix="ptmsim-pocl-") as cache:
+        env = dict(os.environ, POCL_CACHE_DIR=cache, POCL_LEAVE_KERNEL_COMPILER_TEMP_FILES="1",
+                   POCL_VECTORIZER_REMARKS="1", PYTHONWARNINGS="ignore")
+        result = Path(cache) / "timing.json"
+        cmd = [sys.executable, "-m", "kernels._explain_child", engine, str(size), str(int(rgb_ptm)), str(seconds),
+               str(result)]
+        root = str(Path(__file__).resolve().parent.parent)
+        env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+        proc = subprocess.run(cmd, env=env, capture_output=True, text=True, errors="replace")
+        if proc.returncode != 0 or not result.exists():
+            tail = (proc.stderr.strip().splitlines() or ["no output"])[-1][-300:]
+            raise KernelError(f"timing {engine} in a child process failed: {tail}")
+        timing = json.loads(result.read_text())
+        # The engine's own remarks: between the child's markers (the probe is built after it).
+        text = proc.stdout + proc.stderr
+        own = "".join(part.split("@@probe", 1)[0] for part in text.split("@@engine")[1:])
+        remarks = collections.Counter(m.group(1).strip() for m in _REMARK.finditer(own))
+        code = tuple(analyse_cache(Path(cache)))
+    if not code:
+        raise KernelError("PoCL left no compiled kernel in its cache folder: is the device PoCL's CPU driver?")
+    return Explanation(engine, rgb_ptm, size, code, dict(remarks), timing["engine"], timing["probe"],
+                       os.cpu_count() or 1, nominal_ghz())

@@ -1,0 +1,66 @@
+"""The child process of `kernels.explain`: build, warm and time one engine and its roofline
+probe in a process whose PoCL keeps its compiled kernels (the parent sets the environment).
+
+argv: ENGINE SIZE RGB_PTM SECONDS OUT. Writes {"engine": Mpixel/s, "probe": Mpixel/s} to the file
+OUT (PoCL prints its remarks on stdout and stderr); writes "@@engine" and "@@probe" to both
+before each is first built, so the parent can tell whose remarks follow."""
+
+from __future__ import annotations
+
+import json
+import statistics
+import sys
+import time
+
+import numpy as np
+
+
+def main(argv: list[str]) -> int:
+    import ptm
+    import rtl_model
+    from kernels import RESIDENT_LIGHT, Session
+
+    engine, size, rgb_ptm, seconds, out = argv[0], int(argv[1]), bool(int(argv[2])), float(argv[3]), argv[4]
+    rng = np.random.default_rng(0)  # the benchmark's PTM: random bytes, HP's tablet scale and bias
+    shape = (size, size, 3, 6) if rgb_ptm else (size, size, 6)
+    p = ptm.Ptm(rng.integers(0, 256, shape, dtype=np.uint8),
+                None if rgb_ptm else rng.integers(0, 256, (size, size, 3), dtype=np.uint8),
+                np.full(6, 2.0), np.array([160, 160, 160, 127, 127, 0]))
+    s = Session(p)
+    lights = [(0.6 * float(np.cos(0.7 * i)), 0.6 * float(np.sin(0.7 * i))) for i in range(64)]
+    texel = engine in rtl_model.PRESETS and rtl_model.preset(engine).texel_light
+    if engine == "float32":
+        frame = lambda i: s.launch_float(lights[i % 64])  # noqa: E731
+    elif engine == "probe":
+        frame = lambda i: s.launch_copy()  # noqa: E731
+    elif texel:
+        cfg = rtl_model.preset(engine)
+        s.upload_light(cfg, (np.full((size, size), 0.31), np.full((size, size), -0.27)))
+        frame = lambda i: s.launch(RESIDENT_LIGHT, cfg, count_events=False)  # noqa: E731
+    else:
+        cfg = rtl_model.preset(engine)
+        frame = lambda i: s.launch(lights[i % 64], cfg, count_events=False)  # noqa: E731
+    probe = lambda i: s.launch_copy(with_light=texel)  # noqa: E731
+    for marker, f in (("@@engine", frame), ("@@probe", probe)):
+        print(marker, file=sys.stderr, flush=True)
+        print(marker, flush=True)
+        f(0)
+        s.finish()
+    times = {"engine": [], "probe": []}
+    for r in range(7):  # interleaved rounds, medians: a burst of noise hits both alike
+        for name, f in (("engine", frame), ("probe", probe)):
+            n, t0 = 0, time.perf_counter()
+            while True:
+                f(n)
+                s.finish()
+                n += 1
+                if time.perf_counter() - t0 >= seconds / 14:
+                    break
+            times[name].append((time.perf_counter() - t0) / n)
+    with open(out, "w") as f:
+        json.dump({k: size * size / statistics.median(v) / 1e6 for k, v in times.items()}, f)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

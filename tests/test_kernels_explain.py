@@ -1,0 +1,46 @@
+"""`kernels.explain`: the work-item loop PoCL compiled, found, counted and timed."""
+
+from __future__ import annotations
+
+import pytest
+
+import kernels
+from kernels._explain import _loops
+from ptmsim.cli import main
+
+
+def test_loop_finder_reads_the_induction_step():
+    ins = [(0x10, "vmovdqu8", "ymm1, ymmword ptr [rdi + rax]"), (0x16, "vpaddb", "zmm1, zmm1, zmm2"),
+           (0x1c, "vpaddb", "xmm1, xmm1, xmm2"), (0x20, "add", "rax, 0x20"), (0x24, "cmp", "rax, 0x1000"),
+           (0x28, "jne", "0x10"), (0x2a, "inc", "r14"), (0x2d, "jmp", "0x2a"), (0x30, "ret", "")]
+    loops = _loops(ins)
+    assert [(l.start, l.instructions, l.texels_per_iteration) for l in loops] == [(0x10, 6, 32), (0x2a, 2, 1)]
+    first = loops[0]
+    assert first.by_width == {"ymm": 1, "zmm": 1, "xmm": 1, "gpr": 3} and first.memory == 1
+    assert first.vector == 3 and first.widest == "zmm"
+
+
+@pytest.mark.parametrize("engine", ["mmx", "float32"])
+def test_vectorised_engines_show_a_vector_work_item_loop(engine):
+    e = kernels.explain(engine, 128, seconds=0.05)
+    loop = e.engine_code.work_item_loop
+    assert e.engine_code.kernel == ("eval_float" if engine == "float32" else "eval_ptm")
+    assert loop.texels_per_iteration >= 8 and loop.widest in ("ymm", "zmm")
+    assert any(r.startswith("vectorized loop") for r in e.remarks)
+    sm = e.summary()
+    assert sm["vectorised"] and sm["instructions_per_texel"] == loop.instructions / loop.texels_per_iteration
+    assert e.mpixels_per_s > 0 and e.probe_mpixels_per_s > 0
+
+
+def test_explain_command(capsys):
+    assert main(["bench", "--explain", "mmx16", "--sizes", "64", "--listing"]) == 0
+    out = capsys.readouterr().out
+    assert "work-item loop:" in out and "vectorised" in out and "of its roofline probe" in out
+    assert "vpmulhw" in out  # mmx16's PMULHW as the 16-bit multiply-high, not a 32-bit multiply and shift
+
+
+def test_explain_refuses_what_it_cannot_explain(capsys):
+    assert main(["bench", "--explain", "vlsi-texel", "--rgb", "--sizes", "64"]) == 1
+    assert "vlsi-texel" in capsys.readouterr().err
+    assert main(["bench", "--rgb", "--sizes", "8"]) == 1
+    assert "--explain" in capsys.readouterr().err
