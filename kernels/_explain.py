@@ -79,6 +79,7 @@ class Explanation:
     remarks: dict  # remark text -> count (the vectoriser's "loop not vectorized: ..." and "vectorized loop ...")
     mpixels_per_s: float
     probe_mpixels_per_s: float
+    roofline_fraction: float  # per round probe time / engine time, median over the rounds
     cores: int
     ghz: float | None
 
@@ -102,7 +103,7 @@ class Explanation:
         step = loop.texels_per_iteration or 1
         out = {"vectorised": loop.widest != "gpr" and step > 1, "width": loop.widest, "texels_per_iteration": step,
                "instructions_per_texel": loop.instructions / step, "vector_per_texel": loop.vector / step,
-               "roofline_fraction": self.mpixels_per_s / self.probe_mpixels_per_s}
+               "roofline_fraction": self.roofline_fraction}
         if self.ghz:
             iterations_per_s = self.mpixels_per_s * 1e6 / step
             cycles = self.cores * self.ghz * 1e9 / iterations_per_s  # per iteration, on one core
@@ -220,7 +221,7 @@ def analyse_cache(cache: Path) -> list[KernelCode]:
 _REMARK = re.compile(r"(loop not vectorized[^<\n]*|vectorized loop \([^)]*\)|'\w+' not inlined into '\w+' because [^<\n(]*)")
 
 
-def explain(engine: str, size: int = 4096, rgb_ptm: bool = False, seconds: float = 1.0) -> Explanation:
+def explain(engine: str, size: int = 4096, rgb_ptm: bool = False, seconds: float = 3.0) -> Explanation:
     """Build, time and disassemble ``engine`` at ``size``^2 texels (see the module docstring)."""
     if engine not in ENGINES:
         raise KernelError(f"--explain takes one of {', '.join(ENGINES)}, got {engine!r}")
@@ -247,4 +248,4 @@ def explain(engine: str, size: int = 4096, rgb_ptm: bool = False, seconds: float
     if not code:
         raise KernelError("PoCL left no compiled kernel in its cache folder: is the device PoCL's CPU driver?")
     return Explanation(engine, rgb_ptm, size, code, dict(remarks), timing["engine"], timing["probe"],
-                       os.cpu_count() or 1, nominal_ghz())
+                       timing["fraction"], os.cpu_count() or 1, nominal_ghz())

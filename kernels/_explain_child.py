@@ -1,7 +1,8 @@
 """The child process of `kernels.explain`: build, warm and time one engine and its roofline
 probe in a process whose PoCL keeps its compiled kernels (the parent sets the environment).
 
-argv: ENGINE SIZE RGB_PTM SECONDS OUT. Writes {"engine": Mpixel/s, "probe": Mpixel/s} to the file
+argv: ENGINE SIZE RGB_PTM SECONDS OUT. Writes {"engine": Mpixel/s, "probe": Mpixel/s, "fraction":
+the median over rounds of probe time / engine time} to the file
 OUT (PoCL prints its remarks on stdout and stderr); writes "@@engine" and "@@probe" to both
 before each is first built, so the parent can tell whose remarks follow."""
 
@@ -57,8 +58,11 @@ def main(argv: list[str]) -> int:
                 if time.perf_counter() - t0 >= seconds / 14:
                     break
             times[name].append((time.perf_counter() - t0) / n)
+    doc = {k: size * size / statistics.median(v) / 1e6 for k, v in times.items()}
+    # The fraction of the roofline per round (probe and engine moments apart), then the median.
+    doc["fraction"] = statistics.median(p / t for p, t in zip(times["probe"], times["engine"]))
     with open(out, "w") as f:
-        json.dump({k: size * size / statistics.median(v) / 1e6 for k, v in times.items()}, f)
+        json.dump(doc, f)
     return 0
 
 

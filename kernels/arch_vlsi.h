@@ -16,7 +16,13 @@ typedef lw lum_t;    /* the luminance wire as luminance() returns it */
 typedef lw colour_t; /* what colour() multiplies by */
 #define TEXEL_LIGHT 0
 
-#define VLSI_PRODUCT(k, w) LRQ((lw)C(k) * (lw)(w), PRODUCT_DROP, PRODUCT_ROUND)
+#if LUM_INT && WEIGHT16
+/* s16 weights written as shorts: LLVM then knows each product is 16 x 16 bits (vpmaddwd). */
+#define VLSI_WEIGHT(w) ((lw)(short)(w))
+#else
+#define VLSI_WEIGHT(w) ((lw)(w))
+#endif
+#define VLSI_PRODUCT(k, w) LRQ((lw)C(k) * VLSI_WEIGHT(w), PRODUCT_DROP, PRODUCT_ROUND)
 inline lw luminance(COEFS, FRAME_ARGS, int *ev) {
     int f = (int)fa.s7;
     lw sum = VLSI_PRODUCT(0, fa.s0) + VLSI_PRODUCT(1, fa.s1) + VLSI_PRODUCT(2, fa.s2) + VLSI_PRODUCT(3, fa.s3)

@@ -3,8 +3,10 @@
 /* PMADDWD / PADDD / PSUBD / PSRAD on one texel: lum32. The six products are exact in int
  * (|acc| < 2^26); PSUBD wraps, and a wrap is counted. */
 inline int mmx_lum32(COEFS, FRAME_ARGS, int *ev) {
-    int acc = C(0) * (int)fa.s0 + C(1) * (int)fa.s1 + C(2) * (int)fa.s2 + C(3) * (int)fa.s3
-            + C(4) * (int)fa.s4 + C(5) * (int)fa.s5;
+    /* The weights are s16 registers: written as shorts so that LLVM knows each product is a
+     * 16 x 16-bit one and uses vpmaddwd (one uop) rather than vpmulld (two, ten cycles). */
+    int acc = C(0) * (int)(short)fa.s0 + C(1) * (int)(short)fa.s1 + C(2) * (int)(short)fa.s2
+            + C(3) * (int)(short)fa.s3 + C(4) * (int)(short)fa.s4 + C(5) * (int)(short)fa.s5;
     int lum_acc = as_int(as_uint(acc) - as_uint((int)fa.s6));
     EVENT(EV_LUM_ACC, (long)acc - fa.s6 != (long)lum_acc);
     return lum_acc >> (int)fa.s7;

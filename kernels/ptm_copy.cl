@@ -1,9 +1,10 @@
 /* Roofline probes: move the bytes one frame moves, in eval_ptm's planar layout, with
  * next to no arithmetic. copy_frame: an LRGB frame (9 bytes read, 3 written per
- * texel); copy_frame_texel: the same plus the two int32 light planes (17 read). */
+ * texel); copy_frame_texel: the same plus the two int32 light planes (17 read). Launched
+ * with exactly n work-items, like the image-only kernels they are measured against, so
+ * neither tests a bound. */
 __kernel void copy_frame(__global const uchar *coef, __global const uchar *rgb, __global uchar *out, const int n) {
     int i = get_global_id(0);
-    if (i >= n) return;
     uchar a = coef[i] ^ coef[n + i] ^ coef[2 * n + i];
     uchar b = coef[3 * n + i] ^ coef[4 * n + i] ^ coef[5 * n + i];
     out[i] = a ^ rgb[i];
@@ -14,7 +15,6 @@ __kernel void copy_frame(__global const uchar *coef, __global const uchar *rgb, 
 __kernel void copy_frame_texel(__global const uchar *coef, __global const uchar *rgb, __global const int *light,
                                __global uchar *out, const int n) {
     int i = get_global_id(0);
-    if (i >= n) return;
     uchar l = (uchar)(light[i] ^ light[n + i]);
     uchar a = coef[i] ^ coef[n + i] ^ coef[2 * n + i];
     uchar b = coef[3 * n + i] ^ coef[4 * n + i] ^ coef[5 * n + i];
@@ -26,7 +26,6 @@ __kernel void copy_frame_texel(__global const uchar *coef, __global const uchar 
 /* An RGB PTM's frame: 18 coefficient planes read (three polynomials), 3 written. */
 __kernel void copy_frame_rgb(__global const uchar *coef, __global uchar *out, const int n) {
     int i = get_global_id(0);
-    if (i >= n) return;
     __global const uchar *r = coef + i, *g = coef + 6 * n + i, *b = coef + 12 * n + i;
     out[i] = r[0] ^ r[n] ^ r[2 * n] ^ r[3 * n] ^ r[4 * n] ^ r[5 * n];
     out[n + i] = g[0] ^ g[n] ^ g[2 * n] ^ g[3 * n] ^ g[4 * n] ^ g[5 * n];

@@ -96,7 +96,12 @@ void eval_ptm(__global const uchar *coef, __global const uchar *rgb,
      * variable that lives across a barrier in memory, one copy per work-item (measured
      * 20x slower). */
     int ev[EV_LEN] = {0};
-    if (i < n) eval_texel(TEXEL_ARGS, i, ev DEBUG_ARG);
+#if COUNT_EVENTS
+    if (i < n) /* the global size was rounded up to a whole work-group */
+#endif
+        /* The image-only build is launched with exactly n work-items: no bound test (it made every
+         * load and store masked, about 10% of the instructions, docs/kernels.md). */
+        eval_texel(TEXEL_ARGS, i, ev DEBUG_ARG);
 #endif
 #if COUNT_EVENTS
     for (int k = 0; k < EV_LEN; k++)

@@ -23,8 +23,7 @@ inline uchar to_u8(float x) {
 /* w: the weights w0..w5, the bias constant k, 0 (float32). */
 __kernel void eval_float(__global const uchar *coef, __global const uchar *rgb, __global uchar *out,
                          const float8 w, const int n) {
-    int i = get_global_id(0);
-    if (i >= n) return;
+    int i = get_global_id(0); /* launched with exactly n work-items: no bound test */
 #if PTM_RGB
     /* Three statements, not a loop over the channels: PoCL leaves the work-item loop scalar
      * around an inner loop. */

@@ -31,7 +31,7 @@ SEED_MPIXELS = 6.5
 FRAME_BYTES = 12
 TEXEL_BYTES = 20
 RGB_FRAME_BYTES = 21
-ROUNDS = 5
+ROUNDS = 7
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,6 +52,7 @@ class Figure:
     bytes_per_texel: int
     probe: str | None = None
     roofline_fraction: float | None = None
+    round_seconds: tuple = ()  # seconds per frame in each interleaved round
 
     @property
     def texels(self) -> int:
@@ -69,7 +70,8 @@ class Figure:
         return {"engine": self.engine, "size": self.size, "texels": self.texels,
                 "seconds_per_frame": self.seconds_per_frame, "repeats": self.repeats,
                 "mpixels_per_s": self.mpixels_per_s, "gb_per_s": self.gb_per_s,
-                "roofline_probe": self.probe, "roofline_fraction": self.roofline_fraction}
+                "roofline_probe": self.probe, "roofline_fraction": self.roofline_fraction,
+                "round_seconds": list(self.round_seconds)}
 
 
 def machine_name() -> str:
@@ -186,8 +188,12 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
         for e in engines:
             fraction = None
             if e.probe:
-                fraction = median[e.probe] / median[e.name]  # same bytes: the time ratio is the GB/s ratio
-            fig = Figure(e.name, size, median[e.name], repeats[e.name], e.bytes_per_texel, e.probe, fraction)
+                # Per round, the probe's time over the engine's (moments apart: this machine's memory
+                # bandwidth drifts between runs by 2x and more), then the median over rounds. The
+                # same bytes move, so the time ratio is the GB/s ratio.
+                fraction = statistics.median(p / t for p, t in zip(times[e.probe], times[e.name]))
+            fig = Figure(e.name, size, median[e.name], repeats[e.name], e.bytes_per_texel, e.probe, fraction,
+                         tuple(times[e.name]))
             figures.append(fig)
             if progress:
                 progress(fig)

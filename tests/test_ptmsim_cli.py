@@ -193,9 +193,12 @@ def test_bench_json_has_every_engine_and_size(capsys):
     for f in doc["figures"]:  # every figure consistent with the time it was measured in
         assert f["texels"] == f["size"] ** 2 and f["repeats"] >= 1 and f["seconds_per_frame"] > 0
         assert f["mpixels_per_s"] == pytest.approx(f["texels"] / f["seconds_per_frame"] / 1e6, rel=1e-12)
+        assert f["seconds_per_frame"] == sorted(f["round_seconds"])[len(f["round_seconds"]) // 2]
         if f["roofline_probe"] is not None:
             probe = probes[(f["roofline_probe"], f["size"])]
-            assert f["roofline_fraction"] == pytest.approx(f["gb_per_s"] / probe["gb_per_s"], rel=1e-12)
+            # per round the probe's time over the engine's, the median over the rounds
+            ratios = sorted(p / t for p, t in zip(probe["round_seconds"], f["round_seconds"]))
+            assert len(ratios) == doc["rounds"] and f["roofline_fraction"] == pytest.approx(ratios[len(ratios) // 2])
     assert doc["seed_mpixels_per_s"] == 6.5 and "cores" in doc["machine"]
 
 

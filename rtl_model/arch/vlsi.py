@@ -290,7 +290,9 @@ class Vlsi(FrameArchitecture):
         w = {x.stage: x for x in self.wires(cfg)}
         return dict(output_defines(cfg), ACC_BITS=w["acc"].bits, ACC_OVF=OVERFLOW_CODE[cfg.acc_overflow.name],
                     PRODUCT_ROUND=ROUND_CODE[cfg.product_round.name],
-                    PRODUCT_DROP=cfg.weight_bits + 8 - w["products"].bits)
+                    PRODUCT_DROP=cfg.weight_bits + 8 - w["products"].bits,
+                    # weights that fit s16: the kernel says so, and LLVM multiplies with vpmaddwd
+                    WEIGHT16=int(cfg.weight_bits <= 16))
 
     def kernel_frame_defines(self, cfg, consts) -> dict[str, int]:
         """LUM_INT = 1 when every value of the luminance path of this frame fits a 32-bit lane
