@@ -81,7 +81,8 @@ class Explanation:
     probe_mpixels_per_s: float
     roofline_fraction: float  # per round probe time / engine time, median over the rounds
     cores: int
-    ghz: float | None
+    ghz: float | None  # the nominal clock /proc/cpuinfo reports
+    measured_ghz: float | None = None  # the clock probe's: a chain of one-cycle operations, timed
 
     @property
     def engine_code(self) -> KernelCode:
@@ -104,9 +105,11 @@ class Explanation:
         out = {"vectorised": loop.widest != "gpr" and step > 1, "width": loop.widest, "texels_per_iteration": step,
                "instructions_per_texel": loop.instructions / step, "vector_per_texel": loop.vector / step,
                "roofline_fraction": self.roofline_fraction}
-        if self.ghz:
+        ghz = self.measured_ghz or self.ghz
+        if ghz:
             iterations_per_s = self.mpixels_per_s * 1e6 / step
-            cycles = self.cores * self.ghz * 1e9 / iterations_per_s  # per iteration, on one core
+            cycles = self.cores * ghz * 1e9 / iterations_per_s  # per iteration, on one core
+            out["ghz"] = ghz
             out["cycles_per_iteration"] = cycles
             out["vector_per_cycle"] = loop.vector / cycles
             out["shuffles_per_cycle"] = loop.shuffles / cycles
@@ -248,4 +251,4 @@ def explain(engine: str, size: int = 4096, rgb_ptm: bool = False, seconds: float
     if not code:
         raise KernelError("PoCL left no compiled kernel in its cache folder: is the device PoCL's CPU driver?")
     return Explanation(engine, rgb_ptm, size, code, dict(remarks), timing["engine"], timing["probe"],
-                       timing["fraction"], os.cpu_count() or 1, nominal_ghz())
+                       timing["fraction"], os.cpu_count() or 1, nominal_ghz(), timing["ghz"])

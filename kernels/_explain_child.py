@@ -16,6 +16,27 @@ import time
 import numpy as np
 
 
+def clock_ghz(s) -> float:
+    """The clock of the core running the clock probe (3 cycles per step of its chain), the
+    fastest of 5 runs of 2^26 steps."""
+    import pyopencl as cl
+
+    from kernels._host import _kernel
+
+    buf = cl.Buffer(s.ctx, cl.mem_flags.READ_WRITE | cl.mem_flags.COPY_HOST_PTR, hostbuf=np.ones(1, np.uint32))
+    kern = _kernel(s.ctx, "ptm_copy.cl", "clock_chain", ())
+    steps = 1 << 26
+    kern(s.queue, (1,), (1,), buf, np.uint32(1 << 10))
+    s.finish()
+    best = float("inf")
+    for _ in range(5):
+        t0 = time.perf_counter()
+        kern(s.queue, (1,), (1,), buf, np.uint32(steps))
+        s.finish()
+        best = min(best, time.perf_counter() - t0)
+    return 3 * steps / best / 1e9
+
+
 def main(argv: list[str]) -> int:
     import ptm
     import rtl_model
@@ -59,6 +80,7 @@ def main(argv: list[str]) -> int:
                     break
             times[name].append((time.perf_counter() - t0) / n)
     doc = {k: size * size / statistics.median(v) / 1e6 for k, v in times.items()}
+    doc["ghz"] = clock_ghz(s)
     # The fraction of the roofline per round (probe and engine moments apart), then the median.
     doc["fraction"] = statistics.median(p / t for p, t in zip(times["probe"], times["engine"]))
     with open(out, "w") as f:

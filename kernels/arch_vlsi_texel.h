@@ -60,11 +60,30 @@ typedef long8 tv;
 #define RQV rq_shift_v8
 #define FITV fit_v8
 
+/* The product of two long8 whose lanes fit 32 bits (known from their wire widths): written as
+ * 32 x 32 -> 64-bit multiplies, vpmuldq, one uop, where a 64 x 64-bit one is vpmullq, three. */
+#define MUL32(a, b) (convert_long8(convert_int8(a)) * convert_long8(convert_int8(b)))
+#if LIGHT_BITS <= 32
+#define LIGHT_MUL MUL32
+#else
+#define LIGHT_MUL(a, b) ((a) * (b))
+#endif
+#if SCALE_BITS <= 32 && BIAS32
+#define DECODE_MUL MUL32
+#else
+#define DECODE_MUL(a, b) ((a) * (b))
+#endif
+#if COEF_BITS <= 32 && TERM_BITS <= 32
+#define PRODUCT_MUL MUL32
+#else
+#define PRODUCT_MUL(a, b) ((a) * (b))
+#endif
+
 inline tv term_wire_v(tv x, int frac) { return FITV(RQV(x, frac - TERM_FRAC, TERM_ROUND), TERM_BITS, 1, SAT, 0, 0); }
 
 inline tv texel_product_v(tv cb, long bias, long scale_q, tv term) {
-    tv a = FITV(RQV((cb - bias) * scale_q, SCALE_FRAC - COEF_FRAC, COEF_ROUND), COEF_BITS, 1, SAT, 0, 0);
-    return FITV(RQV(a * term, COEF_FRAC + TERM_FRAC - PROD_FRAC, PRODUCT_ROUND), PROD_BITS, 1, SAT, 0, 0);
+    tv a = FITV(RQV(DECODE_MUL(cb - bias, (tv)scale_q), SCALE_FRAC - COEF_FRAC, COEF_ROUND), COEF_BITS, 1, SAT, 0, 0);
+    return FITV(RQV(PRODUCT_MUL(a, term), COEF_FRAC + TERM_FRAC - PROD_FRAC, PRODUCT_ROUND), PROD_BITS, 1, SAT, 0, 0);
 }
 
 /* Eight consecutive elements, gathered from scalars (LLVM merges them into one vector load or
@@ -72,9 +91,10 @@ inline tv texel_product_v(tv cb, long bias, long scale_q, tv term) {
 #define LOAD8(q) ((q)[0], (q)[1], (q)[2], (q)[3], (q)[4], (q)[5], (q)[6], (q)[7])
 #define UCHAR8_AT(q) ((uchar8)LOAD8(q))
 #define INT8_AT(q) ((int8)LOAD8(q))
-#define STORE8(q, v) \
-    ((q)[0] = (v).s0, (q)[1] = (v).s1, (q)[2] = (v).s2, (q)[3] = (v).s3, (q)[4] = (v).s4, (q)[5] = (v).s5, \
-     (q)[6] = (v).s6, (q)[7] = (v).s7)
+/* Stores are not merged that way (LLVM made eight vpextrb of each vector): a uchar8 with
+ * alignment 1 is stored whole, wherever the plane starts. */
+typedef uchar8 __attribute__((aligned(1))) uchar8_unaligned;
+#define STORE8(q, v) (*(__global uchar8_unaligned *)(q) = (v))
 #define PLANE_V(p, k) convert_long8(UCHAR8_AT((p) + (k) * n))
 /* The colour stage of vlsi_colour.h on 8 lanes. */
 #if COLOR_INT
@@ -111,8 +131,8 @@ inline uchar8 colour_v(tv lum, uchar8 r) {
 __attribute__((always_inline)) inline void eval_vector(__global const uchar *coef, __global const uchar *rgb, __global const int *light,
                         __global uchar *out, FRAME_ARGS, const int n, const int i0) {
     const tv lq = convert_long8(INT8_AT(light + i0)), vq = convert_long8(INT8_AT(light + n + i0));
-    const tv t0 = term_wire_v(lq * lq, 2 * LIGHT_FRAC), t1 = term_wire_v(vq * vq, 2 * LIGHT_FRAC);
-    const tv t2 = term_wire_v(lq * vq, 2 * LIGHT_FRAC), t3 = term_wire_v(lq, LIGHT_FRAC);
+    const tv t0 = term_wire_v(LIGHT_MUL(lq, lq), 2 * LIGHT_FRAC), t1 = term_wire_v(LIGHT_MUL(vq, vq), 2 * LIGHT_FRAC);
+    const tv t2 = term_wire_v(LIGHT_MUL(lq, vq), 2 * LIGHT_FRAC), t3 = term_wire_v(lq, LIGHT_FRAC);
     const tv t4 = term_wire_v(vq, LIGHT_FRAC);
     __global const uchar *p = coef + i0;
     tv sum = texel_product_v(PLANE_V(p, 0), fb.s0, fc.s0, t0) + texel_product_v(PLANE_V(p, 1), fb.s1, fc.s1, t1)

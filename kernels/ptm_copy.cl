@@ -31,3 +31,12 @@ __kernel void copy_frame_rgb(__global const uchar *coef, __global uchar *out, co
     out[n + i] = g[0] ^ g[n] ^ g[2 * n] ^ g[3 * n] ^ g[4 * n] ^ g[5 * n];
     out[2 * n + i] = b[0] ^ b[n] ^ b[2 * n] ^ b[3 * n] ^ b[4 * n] ^ b[5 * n];
 }
+
+/* Clock probe (one work-item): `iterations` steps of a dependency chain of three one-cycle
+ * integer operations (shift, xor, add) that no compiler can fold or overlap, so the time per
+ * step is three cycles of the core that runs it; `kernels.explain` derives the clock from it. */
+__kernel void clock_chain(__global uint *out, const uint iterations) {
+    uint x = out[0];
+    for (uint k = 0; k < iterations; k++) x = (x ^ (x >> 3)) + k;
+    out[0] = x;
+}

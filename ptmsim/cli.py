@@ -717,15 +717,16 @@ def _cmd_explain(a) -> int:
     print(f"measured: {e.mpixels_per_s:.1f} Mpixel/s, {100 * sm['roofline_fraction']:.1f}% of its roofline probe "
           f"({e.probe_mpixels_per_s:.1f} Mpixel/s, interleaved in the same run)")
     if "cycles_per_iteration" in sm:
-        print(f"at the nominal {e.ghz:.2f} GHz on {e.cores} cores: {sm['cycles_per_iteration']:.1f} cycles per "
+        clock = (f"the measured {sm['ghz']:.2f} GHz (a chain of one-cycle operations timed; "
+                 f"{e.ghz:.2f} nominal)" if e.measured_ghz else f"the nominal {sm['ghz']:.2f} GHz")
+        print(f"at {clock} on {e.cores} cores: {sm['cycles_per_iteration']:.1f} cycles per "
               f"iteration, {sm['vector_per_cycle']:.2f} vector, {sm['shuffles_per_cycle']:.2f} shuffle and "
               f"{sm['instructions_per_cycle']:.2f} instructions per cycle per core")
         print(f"  issue bounds per iteration: {sm['bound_cycles']['vector']:.1f} cycles for the vector instructions "
               f"(2 per cycle at 512 bits, ports 0 and 5; 3 narrower), {sm['bound_cycles']['shuffle']:.1f} for the "
               f"shuffles (port 5), {sm['bound_cycles']['front end']:.1f} for all instructions (5 per cycle); the "
               f"measured {sm['cycles_per_iteration']:.1f} is {sm['cycles_per_iteration'] / sm['bound_cycles']['max']:.2f}x "
-              "the largest (near 1: bound by that stream; well above: by memory or latency; the nominal clock "
-              "understates the true cycle count under turbo)")
+              "the largest (near 1: bound by that stream; well above: by memory or latency)")
     if a.listing:
         print("\n".join("  " + line for line in code.listing))
     return EXIT_OK

@@ -168,7 +168,14 @@ class VlsiTexel(Architecture):
                     PRODUCT_ROUND=ROUND_CODE[cfg.product_round.name], LIGHT_FRAC=lf.frac_bits,
                     TERM_FRAC=tf.frac_bits, TERM_BITS=tf.bits, TERM_ROUND=ROUND_CODE[cfg.term_round.name],
                     SCALE_FRAC=sf.frac_bits, COEF_FRAC=cf.frac_bits, COEF_BITS=cf.bits,
-                    COEF_ROUND=ROUND_CODE[cfg.coef_round.name], PROD_FRAC=pf.frac_bits, PROD_BITS=pf.bits)
+                    COEF_ROUND=ROUND_CODE[cfg.coef_round.name], PROD_FRAC=pf.frac_bits, PROD_BITS=pf.bits,
+                    LIGHT_BITS=lf.bits, SCALE_BITS=sf.bits)
+
+    def kernel_frame_defines(self, cfg, consts) -> dict[str, int]:
+        """BIAS32 = 1 when every c - bias fits 32 bits, so that the kernel's vector path can form
+        (c - bias) x scale as a 32 x 32-bit product (vpmuldq, one uop, instead of vpmullq's three)."""
+        bias = [int(b) for b in consts.bias]
+        return {"BIAS32": int(all(-(1 << 30) < b < (1 << 30) for b in bias))}
 
     def thresholds(self, cfg, ev):
         return output_thresholds(cfg, ev)
