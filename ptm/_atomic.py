@@ -129,14 +129,15 @@ def atomic_write_bytes(target: str | os.PathLike, data: bytes) -> None:
             os.fsync(f.fileno())
 
 
-def write_png(img, target: str | os.PathLike) -> None:
-    """An 8-bit image (H, W) or (H, W, 3) as a PNG file, written atomically."""
+def write_png(img, target: str | os.PathLike, compress_level: int = 6) -> None:
+    """An 8-bit image (H, W) or (H, W, 3) as a PNG file, written atomically (zlib level
+    ``compress_level``, 0..9; Pillow's default is 6)."""
     import io
 
     from PIL import Image
 
     buf = io.BytesIO()
-    Image.fromarray(img).save(buf, format="PNG")
+    Image.fromarray(img).save(buf, format="PNG", compress_level=compress_level)
     atomic_write_bytes(target, buf.getvalue())
 
 

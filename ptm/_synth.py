@@ -8,7 +8,9 @@ seeded; the same seed gives the same bytes.
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
+import os
 from pathlib import Path
 
 import numpy as np
@@ -84,6 +86,28 @@ def _smooth_noise(rng, h, w, cells) -> np.ndarray:
     return top + (bot - top) * sy[:, None]
 
 
+def _stamp_wedge(depth_map: np.ndarray, x: float, py: float, d: np.ndarray, length: float, half_width: float,
+                 depth: float) -> None:
+    """One wedge into ``depth_map`` (in place): a triangle deepest at its head (x, py), pointing
+    along d. Its profile is zero outside 0 <= s <= length, |t| <= half_width, so it is evaluated
+    on a window around that rectangle only (the arithmetic per texel is unchanged: the same
+    bytes as over the whole image, at a cost that no longer grows with the image)."""
+    h, w = depth_map.shape
+    reach = length + half_width + 2
+    r0, r1 = max(0, int(np.floor(py - reach))), min(h, int(np.ceil(py + reach)) + 1)
+    c0, c1 = max(0, int(np.floor(x - reach))), min(w, int(np.ceil(x + reach)) + 1)
+    if r0 >= r1 or c0 >= c1:
+        return
+    yy = np.arange(r0, r1, dtype=np.float64)[:, None]
+    xx = np.arange(c0, c1, dtype=np.float64)[None, :]
+    s = (xx - x) * d[0] + (yy - py) * d[1]
+    t = -(xx - x) * d[1] + (yy - py) * d[0]
+    frac = np.clip(1 - s / length, 0, 1) * (s >= 0)
+    profile = np.clip(1 - np.abs(t) / (half_width * frac + 1e-9), 0, 1) * frac
+    window = depth_map[r0:r1, c0:c1]
+    np.maximum(window, depth * profile, out=window)
+
+
 def synth_surface(width: int = 256, height: int = 192, seed: int = 0) -> Surface:
     """A clay tablet: gentle curvature, rows of wedge impressions, mottled colour."""
     if not (8 <= width <= 8192 and 8 <= height <= 8192):
@@ -107,12 +131,7 @@ def synth_surface(width: int = 256, height: int = 192, seed: int = 0) -> Surface
             angle = rng.choice([0.0, 0.0, np.pi / 2, np.pi / 4, -np.pi / 4, np.pi]) + rng.normal(0, 0.08)
             depth = rng.uniform(3.0, 5.0) * scale
             py = row_y + rng.uniform(-3, 3) * scale
-            d = np.array([np.cos(angle), np.sin(angle)])
-            s = (xx - x) * d[0] + (yy - py) * d[1]
-            t = -(xx - x) * d[1] + (yy - py) * d[0]
-            frac = np.clip(1 - s / length, 0, 1) * (s >= 0)
-            profile = np.clip(1 - np.abs(t) / (half_width * frac + 1e-9), 0, 1) * frac
-            depth_map = np.maximum(depth_map, depth * profile)
+            _stamp_wedge(depth_map, x, py, np.array([np.cos(angle), np.sin(angle)]), length, half_width, depth)
             x += rng.uniform(9, 16) * scale
     hmap = body - depth_map
     # Normals: x right, y up (row index grows downward, hence the sign).
@@ -131,8 +150,73 @@ def synth_surface(width: int = 256, height: int = 192, seed: int = 0) -> Surface
     return Surface(hmap, n, albedo, gloss)
 
 
+def _dilate1(a: np.ndarray) -> np.ndarray:
+    """The maximum over each texel's 3 x 3 neighbourhood (edges clamped)."""
+    t = a.copy()
+    np.maximum(t[1:], a[:-1], out=t[1:])
+    np.maximum(t[:-1], a[1:], out=t[:-1])
+    u = t.copy()
+    np.maximum(u[:, 1:], t[:, :-1], out=u[:, 1:])
+    np.maximum(u[:, :-1], t[:, 1:], out=u[:, :-1])
+    return u
+
+
+def _shift_clamped(a: np.ndarray, dr: int, dc: int) -> np.ndarray:
+    """out[r, c] = a[clip(r + dr), clip(c + dc)]."""
+    h, w = a.shape
+    dr, dc = max(-h, min(h, dr)), max(-w, min(w, dc))
+    out = np.empty_like(a)
+    if dr >= 0:
+        out[:h - dr], out[h - dr:] = a[dr:], a[h - 1]
+    else:
+        out[-dr:], out[:-dr] = a[:h + dr], a[0]
+    if dc > 0:
+        out[:, :w - dc] = out[:, dc:].copy()
+        out[:, w - dc:] = out[:, w - 1:w]
+    elif dc < 0:
+        out[:, -dc:] = out[:, :w + dc].copy()
+        out[:, :-dc] = out[:, 0:1]
+    return out
+
+
+def _horizon_bound(hmap: np.ndarray, dy: float, dx: float, steps: int, rise: float) -> np.ndarray:
+    """F with F(s) >= hmap(sample i) - i * rise for every march that is at texel s now and every
+    i >= 0 further steps (a ray's samples clip(rint(p + j d)) stay within 3 texels per axis of
+    s + rint(i d), and rint(a + b) is within 1 of rint(a) + rint(b)): the 7 x 7 maximum, then
+    doubling spans 1, 2, 4, ... each with one more texel of slack, each lowered by its climb."""
+    # In float32 (half the memory traffic), rounded up from the heights; each level's subtraction
+    # may round down by half an ulp, which the caller's margin (_BOUND_MARGIN) covers many times.
+    h32 = hmap.astype(np.float32)
+    h32 = np.where(h32 < hmap, np.nextafter(h32, np.float32(np.inf)), h32)
+    f = _dilate1(_dilate1(_dilate1(h32)))
+    relief = float(hmap.max() - hmap.min())
+    span = 1
+    while span <= steps and span * rise < relief:  # past the relief no span can raise F
+        g = _shift_clamped(_dilate1(f), int(np.rint(span * dy)), int(np.rint(span * dx)))
+        g -= np.float32(span * rise)
+        np.maximum(f, g, out=f)
+        span *= 2
+    return f
+
+
+#: The bound's safety margin, relative to the largest height and climb.
+_BOUND_MARGIN = 1e-5
+#: zlib level of the capture's PNGs (see `write_capture`).
+_PNG_LEVEL = 1
+#: Steps of every march taken for the whole image at once (shifts, not gathers) before the
+#: bound is consulted.
+_WHOLE_IMAGE_STEPS = 8
+
+
 def shadow_mask(hmap: np.ndarray, light: np.ndarray) -> np.ndarray:
-    """1 where the texel sees the light, 0 where the height field blocks it."""
+    """1 where the texel sees the light, 0 where the height field blocks it.
+
+    The test is a march toward the light: texel p is lit when, at every step k = 1 .. K, the
+    height at clip(rint(p + k d)) is at most hmap(p) + k rise (d the light's horizontal
+    direction in texels, rise its climb per texel, K enough steps to clear the relief). Each
+    march stops as soon as it fails, or as soon as a bound on everything still ahead of it
+    (`_horizon_bound`, with a margin far above float rounding) shows that no later step can
+    fail: the same result as every step taken, in about linear time per light."""
     h, w = hmap.shape
     lx, ly, lz = light
     horiz = float(np.hypot(lx, ly))
@@ -140,15 +224,50 @@ def shadow_mask(hmap: np.ndarray, light: np.ndarray) -> np.ndarray:
         return np.ones_like(hmap)
     dx, dy = lx / horiz, -ly / horiz  # toward the light, in (column, row) steps
     rise = lz / horiz
-    lit = np.ones((h, w), dtype=bool)
-    rows, cols = np.mgrid[0:h, 0:w]
     relief = float(hmap.max() - hmap.min())
     steps = int(min(max(h, w), np.ceil(relief / max(rise, 1e-3)))) + 1
-    for k in range(1, steps + 1):
+    bound = _horizon_bound(hmap, dy, dx, steps, rise).reshape(-1)
+    # Far above the bound's float32 rounding (an ulp of 2^-14 per level at heights below 256,
+    # a few levels) and the float64 rounding of the thresholds: only prunes no march that
+    # could still fail.
+    margin = _BOUND_MARGIN * (float(np.abs(hmap).max()) + steps * rise + 1)
+    flat = hmap.reshape(-1)
+    # The first steps for every texel at once, as whole-image shifts: exact while each step's
+    # sample row (column) is the texel's row (column) plus one offset for the whole image,
+    # which holds unless r + k dy lands on a rounding tie; checked per step.
+    lit2 = np.ones((h, w), dtype=bool)
+    k0 = 0
+    ar_h, ar_w = np.arange(h), np.arange(w)
+    while k0 < min(steps, _WHOLE_IMAGE_STEPS):
+        k = k0 + 1
+        a, b = int(np.rint(k * dy)), int(np.rint(k * dx))
+        if not (np.array_equal(np.rint(ar_h + k * dy).astype(int), ar_h + a)
+                and np.array_equal(np.rint(ar_w + k * dx).astype(int), ar_w + b)):
+            break
+        lit2 &= _shift_clamped(hmap, a, b) <= hmap + k * rise
+        k0 = k
+    lit = lit2.reshape(-1)
+    # Marches that need not go on: everything after step k0 is below the texel's threshold,
+    # by the bound at step k0's position (the texel itself when k0 = 0).
+    ahead = _shift_clamped(bound.reshape(h, w), int(np.rint(k0 * dy)), int(np.rint(k0 * dx))).reshape(-1)
+    # The marches still running: texel index, row, column, own height.
+    idx = np.flatnonzero(lit & (ahead + margin >= flat + k0 * rise))
+    rows, cols = np.divmod(idx, w)
+    base = flat[idx]
+    for k in range(k0 + 1, steps + 1):
+        if idx.size == 0:
+            break
         r = np.clip(np.rint(rows + k * dy).astype(int), 0, h - 1)
         c = np.clip(np.rint(cols + k * dx).astype(int), 0, w - 1)
-        lit &= hmap[r, c] <= hmap + k * rise
-    return lit.astype(np.float64)
+        at = r * w + c
+        thr = base + k * rise
+        ok = flat[at] <= thr
+        if not ok.all():
+            lit[idx[~ok]] = False
+        going = ok & (bound[at] + margin >= thr)
+        if not going.all():
+            idx, rows, cols, base = idx[going], rows[going], cols[going], base[going]
+    return lit.reshape(h, w).astype(np.float64)
 
 
 def specular_term(surface: Surface, light: np.ndarray) -> np.ndarray:
@@ -160,43 +279,80 @@ def specular_term(surface: Surface, light: np.ndarray) -> np.ndarray:
     return 0.25 * surface.gloss * np.clip(surface.normals @ half, 0, None) ** 40 * (ndotl > 0)
 
 
-def render_capture(surface: Surface, lights: LightSet, seed: int = 0, noise: float = 0.8) -> np.ndarray:
+def _exposed(surface: Surface, light: np.ndarray) -> np.ndarray:
+    """The noiseless image (H, W, 3) of ``surface`` under one light, in grey levels, unrounded."""
+    ndotl = np.clip(surface.normals @ light, 0, None)
+    shadow = shadow_mask(surface.height, light)
+    spec = specular_term(surface, light)
+    radiance = surface.albedo * (0.06 + 0.94 * ndotl * shadow)[..., None] + (spec * shadow)[..., None]
+    return 255.0 * SYNTH_EXPOSURE * radiance
+
+
+def _develop(out: np.ndarray, exposed: np.ndarray, noise: np.ndarray) -> None:
+    """Add the sensor noise and round to bytes, into ``out``."""
+    out[...] = np.clip(np.floor(exposed + noise + 0.5), 0, 255).astype(np.uint8)
+
+
+def render_capture(surface: Surface, lights: LightSet, seed: int = 0, noise: float = 0.8, progress=None) -> np.ndarray:
     """Photograph ``surface`` under each light: uint8 (N, H, W, 3).
 
     Lambert diffuse with cast shadows, Blinn-Phong specular (exponent 40) on
     the glossy parts, a little ambient light, and Gaussian sensor noise of
     ``noise`` grey levels; the exposure puts lit clay at about 150..200.
+    The images are computed on every core (threads: numpy works outside the
+    GIL) and only the noise is drawn here, in light order from one seeded
+    generator, so the bytes do not depend on the number of cores.
+    ``progress(stage, done, total)`` is called as each image is finished.
     """
     rng = np.random.default_rng(seed + 7919)
-    n = surface.normals
-    out = np.empty((len(lights),) + surface.height.shape + (3,), dtype=np.uint8)
-    for i, l in enumerate(lights.directions):
-        ndotl = np.clip(n @ l, 0, None)
-        shadow = shadow_mask(surface.height, l)
-        spec = specular_term(surface, l)
-        radiance = surface.albedo * (0.06 + 0.94 * ndotl * shadow)[..., None] + (spec * shadow)[..., None]
-        img = 255.0 * SYNTH_EXPOSURE * radiance + rng.normal(0, noise, radiance.shape)
-        out[i] = np.clip(np.floor(img + 0.5), 0, 255).astype(np.uint8)
+    dirs = lights.directions
+    out = np.empty((len(dirs),) + surface.height.shape + (3,), dtype=np.uint8)
+    workers = max(1, os.cpu_count() or 1)
+    with concurrent.futures.ThreadPoolExecutor(workers) as pool:
+        exposing: dict[int, concurrent.futures.Future] = {}
+        developing = []
+        ahead = 0
+        for i in range(len(dirs)):
+            while ahead < len(dirs) and ahead < i + 2 * workers:  # a bounded number of images in flight
+                exposing[ahead] = pool.submit(_exposed, surface, dirs[ahead])
+                ahead += 1
+            grain = rng.normal(0, noise, out.shape[1:])  # in light order, whatever finishes first
+            developing.append(pool.submit(_develop, out[i], exposing.pop(i).result(), grain))
+            for f in [f for f in developing if f.done()]:
+                f.result()  # raises what the thread raised
+            developing = [f for f in developing if not f.done()]
+            if progress:
+                progress("rendering the synthetic capture", i + 1, len(dirs))
+        for f in developing:
+            f.result()
     return out
 
 
-def synth_capture(width: int = 256, height: int = 192, n_lights: int = 50, seed: int = 0) -> tuple[Capture, Surface]:
+def synth_capture(width: int = 256, height: int = 192, n_lights: int = 50, seed: int = 0,
+                  progress=None) -> tuple[Capture, Surface]:
     """The embedded default capture and its ground truth."""
     surface = synth_surface(width, height, seed)
     lights = dome_lights(n_lights, seed)
-    return Capture(render_capture(surface, lights, seed), lights), surface
+    return Capture(render_capture(surface, lights, seed, progress=progress), lights), surface
 
 
-def write_capture(capture: Capture, directory: str | Path, stem: str = "synth", force: bool = False) -> Path:
+def write_capture(capture: Capture, directory: str | Path, stem: str = "synth", force: bool = False,
+                  progress=None) -> Path:
     """Write PNG images and ``capture.lp`` into ``directory`` (atomically); return the `.lp` path.
 
     An existing ``directory`` is replaced only if it is empty or a previous ``synth`` output, or
-    with ``force`` (see `atomic_directory`)."""
+    with ``force`` (see `atomic_directory`). The PNGs are encoded on every core (Pillow's zlib
+    runs outside the GIL) at zlib level 1: a 2048^2 capture image took 2.9 s at Pillow's
+    default level 6 and 0.6 s at level 1, for a file 15% larger; the pixels are the same."""
     directory = Path(directory)
     names = tuple(f"images/{stem}_{i:03d}.png" for i in range(len(capture.lights)))
     with atomic_directory(directory, "synth", force) as tmp:
         (tmp / "images").mkdir()
-        for name, img in zip(names, capture.images):
-            write_png(img, tmp / name)
+        with concurrent.futures.ThreadPoolExecutor(max(1, os.cpu_count() or 1)) as pool:
+            jobs = [pool.submit(write_png, img, tmp / name, _PNG_LEVEL) for name, img in zip(names, capture.images)]
+            for done, job in enumerate(jobs, 1):
+                job.result()  # in order: the first failure is raised, the directory is not kept
+                if progress:
+                    progress("writing images", done, len(jobs))
         write_lp(LightSet(capture.lights.directions, names), tmp / "capture.lp")
     return directory / "capture.lp"

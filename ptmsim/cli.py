@@ -488,8 +488,8 @@ def _cmd_datapath_show(a) -> int:
 
 
 def _cmd_synth(a) -> int:
-    capture, _ = ptm.synth_capture(a.size[0], a.size[1], a.lights, a.seed)
-    lp = ptm.write_capture(capture, a.output, force=a.force)
+    capture, _ = ptm.synth_capture(a.size[0], a.size[1], a.lights, a.seed, progress=_BARS)
+    lp = ptm.write_capture(capture, a.output, force=a.force, progress=_BARS)
     print(f"wrote {lp} and {len(capture.lights)} images of {a.size[0]}x{a.size[1]}")
     return EXIT_OK
 

@@ -45,3 +45,51 @@ def test_written_capture_loads_back(tmp_path, synthetic):
     back = ptm.load_capture(lp)
     assert np.array_equal(back.images, capture.images)
     assert np.allclose(back.lights.directions, capture.lights.directions, atol=1e-8)
+
+
+def _lights_with_ties():
+    """Directions whose steps land on rounding ties (k d_x = 0.5, 1.5, ...), axis-aligned and
+    diagonal ones, grazing and steep, and the zenith."""
+    out = []
+    for dxy in [(0.5, np.sqrt(3) / 2), (1.0, 0.0), (0.0, -1.0), (np.sqrt(0.5), np.sqrt(0.5)), (-0.5, -np.sqrt(3) / 2),
+                (0.6, 0.8), (-0.28, 0.96)]:
+        for elev in (3.0, 9.0, 40.0):
+            z = np.sin(np.radians(elev))
+            out.append(np.array([dxy[0] * np.cos(np.radians(elev)), dxy[1] * np.cos(np.radians(elev)), z]))
+    out.append(np.array([0.0, 0.0, 1.0]))
+    return out
+
+
+@pytest.mark.parametrize("size,seed", [((256, 192), 0), ((61, 37), 3), ((40, 90), 8)])
+def test_shadow_mask_equals_every_step_of_every_march(size, seed):
+    from tests.oracle.shadow_march import shadow_mask_every_step
+
+    surface = ptm.synth_surface(*size, seed=seed)
+    lights = list(ptm.dome_lights(50, seed).directions) + _lights_with_ties()
+    rng = np.random.default_rng(seed)
+    rough = rng.normal(0, 3, surface.height.shape)  # a rougher field: more shadow edges
+    for hmap in (surface.height, rough, np.zeros_like(rough)):
+        for light in lights:
+            assert np.array_equal(ptm.shadow_mask(hmap, light), shadow_mask_every_step(hmap, light)), light
+
+
+def test_default_capture_bytes_unchanged():
+    """The pixels of the embedded default capture, and of the report's quick one, as the first
+    implementation (full-image wedges, every march step, one core) made them: digests recorded
+    from it before the shadow test was pruned and the rendering spread over the cores."""
+    import hashlib
+
+    for (w, h), digest in [((256, 192), "89e05426b5a3270ce99b3c2c3dbf8342016766f22af48b2e7ce4b802600cfa0a"),
+                           ((128, 96), "777ec095a11fc500dc259ad31f4eee760939080feec418a3b266f0b69b077b8c")]:
+        capture, _ = ptm.synth_capture(w, h, 50, 0)
+        assert hashlib.sha256(capture.images.tobytes()).hexdigest() == digest
+
+
+def test_rendering_does_not_depend_on_the_number_of_cores(monkeypatch):
+    lights = ptm.dome_lights(12, 2)
+    surface = ptm.synth_surface(70, 50, 2)
+    many = ptm.render_capture(surface, lights, 2)
+    monkeypatch.setattr("os.cpu_count", lambda: 1)
+    assert np.array_equal(ptm.render_capture(surface, lights, 2), many)
+    monkeypatch.setattr("os.cpu_count", lambda: 7)
+    assert np.array_equal(ptm.render_capture(surface, lights, 2), many)
