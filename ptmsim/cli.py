@@ -217,8 +217,9 @@ def _build_parser() -> argparse.ArgumentParser:
                                    "1 GHz CPU).")
     s.add_argument("--sizes", nargs="+", type=_bounded_int("--sizes", 8, 8192), default=[256, 1024, 4096], metavar="N",
                    help="PTM side lengths in texels, 8..8192 each (default 256 1024 4096)")
-    s.add_argument("--seconds", type=_bounded_float("--seconds", 0.001, 60.0), default=0.3,
-                   help="minimum time per figure, 0.001..60 (default 0.3)")
+    s.add_argument("--seconds", type=_bounded_float("--seconds", 0.001, 60.0), default=None,
+                   help="minimum time per figure, 0.001..60 (default 0.3; with --explain, the time the engine "
+                        "and its probe are timed for, default 3)")
     s.add_argument("--quick", action="store_true", help="sizes 256 and 1024 only")
     s.add_argument("--no-opencl", action="store_true", help="numpy engines only")
     s.add_argument("--json", action="store_true", help="print the figures as one JSON document instead")
@@ -688,8 +689,8 @@ def _cmd_explain(a) -> int:
     import kernels
     import reports
 
-    size = a.sizes[-1] if a.sizes != [256, 1024, 4096] else 4096
-    e = kernels.explain(a.explain, size, rgb_ptm=a.rgb)
+    size = a.sizes[-1]  # the default sizes end at 4096
+    e = kernels.explain(a.explain, size, rgb_ptm=a.rgb, seconds=3.0 if a.seconds is None else a.seconds)
     if a.json:
         print(json.dumps(dict(e.as_dict(), machine=reports.machine_name()), indent=2, default=str))
         return EXIT_OK
@@ -761,7 +762,7 @@ def _cmd_bench(a) -> int:
         print(f"machine: {reports.machine_name()}")
         print(f"{'engine':<36} {'size':>7} {'Mpixel/s':>10} {'GB/s':>7} {'roofline':>9} {'x ref':>8} "
               f"{'x seed':>9}")
-    result = reports.run_bench(sizes, a.seconds, opencl=not a.no_opencl, progress=show)
+    result = reports.run_bench(sizes, 0.3 if a.seconds is None else a.seconds, opencl=not a.no_opencl, progress=show)
     if a.json:
         doc = dict(result, figures=[f.as_dict() for f in result["figures"]])
         print(json.dumps(doc, indent=2))

@@ -33,7 +33,7 @@ def test_vectorised_engines_show_a_vector_work_item_loop(engine):
 
 
 def test_explain_command(capsys):
-    assert main(["bench", "--explain", "mmx16", "--sizes", "64", "--listing"]) == 0
+    assert main(["bench", "--explain", "mmx16", "--sizes", "64", "--seconds", "0.1", "--listing"]) == 0
     out = capsys.readouterr().out
     assert "work-item loop:" in out and "vectorised" in out and "of its roofline probe" in out
     assert "vpmulhw" in out  # mmx16's PMULHW as the 16-bit multiply-high, not a 32-bit multiply and shift
