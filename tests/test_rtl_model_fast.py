@@ -56,3 +56,25 @@ def test_drawn_configs(cfg, p, light):
         _same(p, light, cfg)
     except ConfigError:
         assume(False)
+
+
+@pytest.mark.parametrize("norm", ["div255", "shift8"])
+@pytest.mark.parametrize("rounding", ["TRN", "TRN_ZERO", "RND", "RND_CONV", "RND_ZERO", "RND_INF", "RND_MIN_INF"])
+@pytest.mark.parametrize("lum", [(9, 0), (9, 4), (10, 3)])
+def test_vlsi_colour_table_is_the_colour_stage(norm, rounding, lum):
+    """Every (L, R) pair through the table equals the colour stage's arithmetic, saturations counted alike."""
+    from rtl_model.arch import vlsi
+
+    cfg = rtl_model.preset("vlsi").replace(color_norm=norm, color_round=rtl_model.Rounding[rounding],
+                                          lum_int_bits=lum[0], lum_frac_bits=lum[1])
+    assert vlsi.colour_table(cfg) is not None
+    n_lum = cfg.lum_fmt.max_raw + 1
+    lum_raw = np.repeat(np.arange(n_lum, dtype=np.int64), 256)
+    rgb = np.tile(np.arange(256, dtype=np.uint8), n_lum)[:, None].repeat(3, axis=1)
+    rgb[:, 1] = rgb[::-1, 1]  # other channels other orders
+    rgb[:, 2] = (rgb[:, 2].astype(int) * 7 % 256).astype(np.uint8)
+    table_out = np.empty((lum_raw.size, 3), np.uint8)
+    n_table = vlsi.fast_output(cfg, lum_raw, rgb, table_out)
+    direct, n_direct = vlsi._colour(cfg, rgb.astype(np.int64) * lum_raw[:, None])
+    assert np.array_equal(table_out, direct) and n_table == n_direct
+    assert n_direct > 0  # L reaches 2^9 - 1 > 255: the sweep includes saturating pairs
