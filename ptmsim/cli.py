@@ -209,12 +209,14 @@ def _build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("bench", help="throughput of every engine, measured in one run on this machine",
                        description="Time the float64 reference, the numpy model and the OpenCL kernels of each "
-                                   "datapath, the float32 kernel and a roofline probe (an OpenCL copy of the bytes "
-                                   "one frame moves) on random LRGB PTMs, a different light every frame. Engines "
-                                   "of a size are timed in interleaved rounds after a warm-up; a figure is the "
-                                   "median time per frame, over at least --seconds. Prints Mpixel/s, GB/s, the "
-                                   "fraction of the roofline and the ratio to the seed's 6.5 Mpixel/s (MMX, "
-                                   "1 GHz CPU).")
+                                   "datapath, the float32 kernel and roofline probes (OpenCL copies of the bytes "
+                                   "one frame moves) on random LRGB PTMs, and the OpenCL kernels on random RGB "
+                                   "PTMs against their own probe, a different light every frame. Engines of a size "
+                                   "are timed in 7 interleaved rounds after a warm-up; a figure is the median time "
+                                   "per frame, over at least --seconds, and the roofline fraction the median over "
+                                   "the rounds of probe time / engine time. Prints Mpixel/s, GB/s, the fraction of "
+                                   "the roofline and the ratio to the seed's 6.5 Mpixel/s (MMX, 1 GHz CPU). With "
+                                   "--explain ENGINE: what PoCL compiled for one engine, counted (docs/kernels.md).")
     s.add_argument("--sizes", nargs="+", type=_bounded_int("--sizes", 8, 8192), default=[256, 1024, 4096], metavar="N",
                    help="PTM side lengths in texels, 8..8192 each (default 256 1024 4096)")
     s.add_argument("--seconds", type=_bounded_float("--seconds", 0.001, 60.0), default=None,
