@@ -87,8 +87,10 @@ class Explanation:
     @property
     def engine_code(self) -> KernelCode:
         """The engine's kernel (the child also builds the probe's), at the benchmark's specialisation."""
-        want = "copy_frame" if self.engine == "probe" else None
-        cands = [c for c in self.code if (c.kernel.startswith("copy_frame") if want else not c.kernel.startswith("copy"))]
+        if self.engine == "probe":
+            cands = [c for c in self.code if c.kernel.startswith("copy_frame")]
+        else:  # not the probe's kernels, not the clock probe's
+            cands = [c for c in self.code if not c.kernel.startswith("copy") and c.kernel != "clock_chain"]
         return max(cands, key=lambda c: c.work_item_loop.instructions if c.work_item_loop else 0)
 
     def as_dict(self) -> dict:
