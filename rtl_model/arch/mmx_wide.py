@@ -98,10 +98,11 @@ class MmxWide(Mmx):
             n_out = 0
             for ch in range(3):
                 np.multiply(rgb_chunk[:, ch], np.uint32(257), out=prod)  # R x 257
-                prod *= x2  # below 2^32
-                prod >>= 16  # PMULHUW
-                prod += 1
-                prod >>= 1  # PAVGW with 0
+                prod *= x2  # P = (R x 257) x 2L <= 255 x 257 x 65534, below 2^32 - 2^16
+                # PMULHUW then PAVGW with 0: (floor(P / 2^16) + 1) >> 1, which is (P + 2^16) >> 17
+                # (the half the first floor drops cannot carry into the second), in two passes
+                prod += np.uint32(1 << 16)
+                prod >>= 17
                 n_out += int(np.count_nonzero(prod > 255))
                 np.minimum(prod, 255, out=prod)  # PACKUSWB
                 out[:, ch] = prod
