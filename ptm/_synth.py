@@ -180,10 +180,12 @@ def _shift_clamped(a: np.ndarray, dr: int, dc: int) -> np.ndarray:
 
 
 def _horizon_bound(hmap: np.ndarray, dy: float, dx: float, steps: int, rise: float) -> np.ndarray:
-    """F with F(s) >= hmap(sample i) - i * rise for every march that is at texel s now and every
-    i >= 0 further steps (a ray's samples clip(rint(p + j d)) stay within 3 texels per axis of
-    s + rint(i d), and rint(a + b) is within 1 of rint(a) + rint(b)): the 7 x 7 maximum, then
-    doubling spans 1, 2, 4, ... each with one more texel of slack, each lowered by its climb."""
+    """F with F(s) >= hmap(sample i) - i * rise for every march whose current sample is s and
+    every i >= 0 further steps. By induction over spans S = 1, 2, 4, ...: if F covers i < S from
+    any march position, then the 3 x 3 maximum of F at clip(s + rint(S d)) covers S <= i < 2S,
+    because a march's sample S steps on, clip(rint(x + S d)), is within one texel per axis of
+    clip(rint(x) + rint(S d)) and clip moves no point further than its input (each axis moves
+    one way). The start needs only F = hmap (i = 0); the 7 x 7 maximum there is extra slack."""
     # In float32 (half the memory traffic), rounded up from the heights; each level's subtraction
     # may round down by half an ulp, which the caller's margin (_BOUND_MARGIN) covers many times.
     h32 = hmap.astype(np.float32)
@@ -218,19 +220,25 @@ def shadow_mask(hmap: np.ndarray, light: np.ndarray) -> np.ndarray:
     (`_horizon_bound`, with a margin far above float rounding) shows that no later step can
     fail: the same result as every step taken, in about linear time per light."""
     h, w = hmap.shape
+    if not np.isfinite(hmap).all():
+        raise PtmError("the height field has non-finite values (NaN or infinity): shadows are undefined there",
+                       field="height")
+    if not np.isfinite(np.asarray(light, dtype=np.float64)).all():
+        raise PtmError(f"light direction {tuple(light)} has non-finite components", field="light")
     lx, ly, lz = light
     horiz = float(np.hypot(lx, ly))
     if horiz < 1e-6:
         return np.ones_like(hmap)
     dx, dy = lx / horiz, -ly / horiz  # toward the light, in (column, row) steps
-    rise = lz / horiz
+    rise = lz / horiz  # negative for a light below the horizon: the same test
     relief = float(hmap.max() - hmap.min())
     steps = int(min(max(h, w), np.ceil(relief / max(rise, 1e-3)))) + 1
     bound = _horizon_bound(hmap, dy, dx, steps, rise).reshape(-1)
-    # Far above the bound's float32 rounding (an ulp of 2^-14 per level at heights below 256,
-    # a few levels) and the float64 rounding of the thresholds: only prunes no march that
-    # could still fail.
-    margin = _BOUND_MARGIN * (float(np.abs(hmap).max()) + steps * rise + 1)
+    # Far above the bound's float32 rounding (half an ulp of |h| + steps |rise| per level, at most
+    # 14 levels) and the float64 rounding of the thresholds, whatever the sign of the climb: it
+    # prunes no march that could still fail (found by review: with steps x rise, a light below
+    # the horizon made it negative).
+    margin = _BOUND_MARGIN * (float(np.abs(hmap).max()) + steps * abs(rise) + 1)
     flat = hmap.reshape(-1)
     # The first steps for every texel at once, as whole-image shifts: exact while each step's
     # sample row (column) is the texel's row (column) plus one offset for the whole image,

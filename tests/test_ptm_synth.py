@@ -93,3 +93,22 @@ def test_rendering_does_not_depend_on_the_number_of_cores(monkeypatch):
     assert np.array_equal(ptm.render_capture(surface, lights, 2), many)
     monkeypatch.setattr("os.cpu_count", lambda: 7)
     assert np.array_equal(ptm.render_capture(surface, lights, 2), many)
+
+
+def test_shadow_mask_lights_below_the_horizon_and_bad_heights():
+    """Lights below the horizon (an .lp file may hold z < 0) take the same test; heights or
+    lights that are not finite are refused by name (a NaN made every bound test false)."""
+    from tests.oracle.shadow_march import shadow_mask_every_step
+
+    rng = np.random.default_rng(21)
+    for _ in range(40):
+        h = rng.normal(0, 4, (int(rng.integers(1, 30)), int(rng.integers(1, 30))))
+        az, elev = rng.uniform(0, 2 * np.pi), np.radians(rng.uniform(-30, -0.5))
+        light = np.array([np.cos(az) * np.cos(elev), np.sin(az) * np.cos(elev), np.sin(elev)])
+        assert np.array_equal(ptm.shadow_mask(h, light), shadow_mask_every_step(h, light))
+    bad = np.zeros((4, 10))
+    bad[0, 9] = np.nan
+    with pytest.raises(ptm.PtmError, match="non-finite"):
+        ptm.shadow_mask(bad, np.array([1.0, 0.0, 0.01]))
+    with pytest.raises(ptm.PtmError, match="non-finite"):
+        ptm.shadow_mask(np.zeros((4, 4)), np.array([np.inf, 0.0, 0.5]))
