@@ -60,20 +60,21 @@ typedef long8 tv;
 #define RQV rq_shift_v8
 #define FITV fit_v8
 
-/* The product of two long8 whose lanes fit 32 bits (known from their wire widths): written as
+/* The product of two long8 whose lanes fit int32 (known from their wire formats: LIGHT32 etc.,
+ * from the host): written as
  * 32 x 32 -> 64-bit multiplies, vpmuldq, one uop, where a 64 x 64-bit one is vpmullq, three. */
 #define MUL32(a, b) (convert_long8(convert_int8(a)) * convert_long8(convert_int8(b)))
-#if LIGHT_BITS <= 32
+#if LIGHT32
 #define LIGHT_MUL MUL32
 #else
 #define LIGHT_MUL(a, b) ((a) * (b))
 #endif
-#if SCALE_BITS <= 32 && BIAS32
+#if SCALE32 && BIAS32
 #define DECODE_MUL MUL32
 #else
 #define DECODE_MUL(a, b) ((a) * (b))
 #endif
-#if COEF_BITS <= 32 && TERM_BITS <= 32
+#if COEF32 && TERM32
 #define PRODUCT_MUL MUL32
 #else
 #define PRODUCT_MUL(a, b) ((a) * (b))

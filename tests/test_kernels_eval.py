@@ -147,3 +147,20 @@ def test_vlsi_lane_width_follows_the_frame(ctx):
             seen.add((lum_int[0], right < 0))
             _exact(s, light, cfg)
     assert {("-DLUM_INT=1", True), ("-DLUM_INT=1", False), ("-DLUM_INT=0", False)} <= seen
+
+
+@pytest.mark.parametrize("scale_fmt", [rtl_model.Format.u(19, 12), rtl_model.Format.u(20, 12)],
+                         ids=["u31-fits-int32", "u32-needs-int64"])
+def test_vlsi_texel_vector_path_multiplies_32_bit_only_where_values_fit(ctx, scale_fmt):
+    """The vector path multiplies 32 x 32 bits only for wires whose every value is an int32: a
+    32-bit unsigned scale register (values up to 2^32 - 1) takes the 64-bit multiply."""
+    from kernels._build import build_options
+
+    cfg = rtl_model.preset("vlsi-texel").replace(scale_fmt=scale_fmt)
+    assert ("-DSCALE32=1" in build_options(cfg, False)) == (scale_fmt.bits == 31)
+    top = 5.2e5 if scale_fmt.bits == 31 else 9.9e5  # the u32 case holds raw values above 2^31
+    p = random_ptm(np.random.default_rng(14), 9, 13).replace(scale=np.array([top, 1e5, 3.0, 2.0e4, 0.7 * top, 1.0]))
+    s = kernels.Session(p, ctx)
+    rng = np.random.default_rng(15)
+    light = (rng.uniform(-1.2, 1.2, (9, 13)), rng.uniform(-1.2, 1.2, (9, 13)))
+    _exact(s, light, cfg)

@@ -46,6 +46,11 @@ def quantise_light(cfg, lu, lv, shape: tuple[int, int]) -> tuple[np.ndarray, np.
     return lu_q, lv_q, n1 + n2
 
 
+def _fits_int32(fmt: Format) -> bool:
+    """Every raw value of ``fmt`` is an int32."""
+    return fmt.bits <= 32 if fmt.signed else fmt.bits <= 31
+
+
 class VlsiTexel(Architecture):
     name = "vlsi-texel"
     description = "per-texel light hardware datapath: term generation, coefficient decode, adder tree"
@@ -169,7 +174,9 @@ class VlsiTexel(Architecture):
                     TERM_FRAC=tf.frac_bits, TERM_BITS=tf.bits, TERM_ROUND=ROUND_CODE[cfg.term_round.name],
                     SCALE_FRAC=sf.frac_bits, COEF_FRAC=cf.frac_bits, COEF_BITS=cf.bits,
                     COEF_ROUND=ROUND_CODE[cfg.coef_round.name], PROD_FRAC=pf.frac_bits, PROD_BITS=pf.bits,
-                    LIGHT_BITS=lf.bits, SCALE_BITS=sf.bits)
+                    # each wire whose values fit an int32 (the vector path multiplies those 32 x 32 bits)
+                    LIGHT32=int(_fits_int32(lf)), SCALE32=int(_fits_int32(sf)), COEF32=int(_fits_int32(cf)),
+                    TERM32=int(_fits_int32(tf)))
 
     def kernel_frame_defines(self, cfg, consts) -> dict[str, int]:
         """BIAS32 = 1 when every c - bias fits 32 bits, so that the kernel's vector path can form
