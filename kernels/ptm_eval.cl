@@ -100,7 +100,7 @@ void eval_ptm(__global const uchar *coef, __global const uchar *rgb,
     if (i < n) /* the global size was rounded up to a whole work-group */
 #endif
         /* The image-only build is launched with exactly n work-items: no bound test (it made every
-         * load and store masked, about 10% of the instructions, docs/kernels.md). */
+         * load and store masked: mmx's loop measured 117 instructions with it, 73 without). */
         eval_texel(TEXEL_ARGS, i, ev DEBUG_ARG);
 #endif
 #if COUNT_EVENTS

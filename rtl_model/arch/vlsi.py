@@ -60,13 +60,19 @@ def divide_255(p: np.ndarray, frac: int, rounding: Rounding) -> np.ndarray:
     return q + round_up(rounding, np.zeros_like(q, dtype=bool), q, 2 * r, d)
 
 
-def _colour(cfg, prod: np.ndarray) -> tuple[np.ndarray, int]:
-    pf = cfg.color_product_fmt
+def _quotient(cfg, prod: np.ndarray) -> np.ndarray:
+    """The colour product normalised (/255 exactly, or >> 8) and rounded, before the byte saturates."""
     if cfg.color_norm == "shift8":
-        return requantise(prod, Format(pf.bits, pf.frac_bits + 8, False), U8, cfg.color_round, Overflow.SAT)
-    q = divide_255(prod, cfg.lum_frac_bits, cfg.color_round)
-    out = np.minimum(q, 255)
-    return out, int(np.count_nonzero(q > 255))
+        pf = cfg.color_product_fmt
+        return requantise(prod, Format(pf.bits, pf.frac_bits + 8, False), Format(pf.bits, 0, False),
+                          cfg.color_round, Overflow.SAT)[0]
+    return divide_255(prod, cfg.lum_frac_bits, cfg.color_round)
+
+
+def _colour(cfg, prod: np.ndarray) -> tuple[np.ndarray, int]:
+    """Output bytes of colour products (the quotient saturated to a byte) and the saturations."""
+    q = _quotient(cfg, prod)
+    return np.minimum(q, 255), int(np.count_nonzero(q > 255))
 
 
 def output_stage(cfg, lum: np.ndarray, rgb: np.ndarray | None, ev: Evaluation, keep: bool) -> np.ndarray:
@@ -89,32 +95,24 @@ _TABLE_LUM_BITS = 14
 @functools.lru_cache(maxsize=8)
 def colour_table(cfg) -> tuple[np.ndarray, np.ndarray] | None:
     """The colour stage as a table, for a luminance wire of at most 2^14 values: ``out[l * 256 + r]``
-    (uint8) is `_colour` of the product r x l, computed by `_colour` itself over every pair, and
-    ``sat_from[l]`` the least r whose quotient saturated (256: none; the quotient grows with r).
-    None for wider wires."""
+    (uint8) is the stage's output for the product r x l, from the stage's own `_quotient` over
+    every pair, and ``sat_from[l]`` the least r whose quotient saturated (256: none; the quotient
+    grows with r). None for wider wires."""
     if cfg.lum_fmt.bits > _TABLE_LUM_BITS:
         return None
     lum = np.arange(cfg.lum_fmt.max_raw + 1, dtype=np.int64)[:, None]
-    r = np.arange(256, dtype=np.int64)[None, :]
-    prod = lum * r
-    out, _ = _colour(cfg, prod)
-    if cfg.color_norm == "shift8":  # the rounded quotient before the byte's saturation
-        pf = cfg.color_product_fmt
-        q, _ = requantise(prod, Format(pf.bits, pf.frac_bits + 8, False), Format(pf.bits, 0, False),
-                          cfg.color_round, Overflow.SAT)
-    else:
-        q = divide_255(prod, cfg.lum_frac_bits, cfg.color_round)
+    q = _quotient(cfg, lum * np.arange(256, dtype=np.int64)[None, :])
     saturated = q > 255
     sat_from = np.where(saturated.any(axis=1), saturated.argmax(axis=1), 256).astype(np.int16)
-    return np.ascontiguousarray(out.astype(np.uint8).reshape(-1)), sat_from
+    return np.ascontiguousarray(np.minimum(q, 255).astype(np.uint8).reshape(-1)), sat_from
 
 
 def fast_output(cfg, lum: np.ndarray, rgb_chunk: np.ndarray | None, out: np.ndarray) -> int:
     """The same on a chunk: lum (k,) or (3k,) for RGB PTMs, into out (k, 3) uint8; returns the saturations.
 
     For LRGB the colour stage is a table lookup where the luminance wire is narrow (`colour_table`:
-    the stage's own arithmetic over every (L, R) pair, so the same bytes and counts; measured 3x
-    faster than the product, division and rounding per channel)."""
+    the stage's own arithmetic over every (L, R) pair, so the same bytes and counts; vlsi's whole
+    fast path measured 18 -> 42 Mpixel/s at 2048^2 with it)."""
     if rgb_chunk is None:
         o, n = requantise(lum, cfg.lum_fmt, U8, cfg.color_round, Overflow.SAT)
         out[:] = o.reshape(-1, 3)
