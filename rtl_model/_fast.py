@@ -19,7 +19,7 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["accumulator_dtype", "run_tables"]
+__all__ = ["accumulator_dtype", "run_tables", "clamp_counted", "index_counter"]
 
 _CHUNK = 1 << 18  # texels per chunk: measured best on the 2-core dev machine (163 vs 125 Mpixel/s at 1 << 16)
 _POOL: ThreadPoolExecutor | None = None
@@ -81,3 +81,18 @@ def clamp_counted(x: np.ndarray, lo: int, hi: int) -> tuple[np.ndarray, int]:
     if lo <= mn and mx <= hi:
         return x, 0
     return np.clip(x, lo, hi), int(np.count_nonzero((x < lo) | (x > hi)))
+
+
+def index_counter(flagged: np.ndarray) -> Callable[[np.ndarray], int]:
+    """A function counting the indices (into a table) whose entry is ``flagged`` (bool per entry):
+    nothing when no entry is, two comparisons when the flagged entries are the two ends
+    (``j < a`` or ``j > b``: an overflow of a value that grows with j), else a lookup."""
+    ok = np.flatnonzero(~flagged)
+    if ok.size == 0:
+        return lambda idx: int(idx.size)
+    a, b = int(ok[0]), int(ok[-1])
+    if not flagged.any():
+        return lambda idx: 0
+    if ok.size == b - a + 1:  # flagged exactly outside a..b
+        return lambda idx: int(np.count_nonzero(idx < a)) + int(np.count_nonzero(idx > b))
+    return lambda idx: int(np.count_nonzero(np.take(flagged, idx)))

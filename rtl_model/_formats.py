@@ -16,7 +16,7 @@ import numpy as np
 
 from ._errors import ConfigError
 
-__all__ = ["Rounding", "Overflow", "Format", "requantise", "round_up", "HOST_BITS", "ConfigError"]
+__all__ = ["Rounding", "Overflow", "Format", "requantise", "requantise_mask", "round_up", "HOST_BITS", "ConfigError"]
 
 #: Widest wire the numpy model carries: products of two such values are not
 #: formed, and sums of up to 8 stay inside int64.
@@ -201,6 +201,13 @@ def requantise(x, src: Format, dst: Format, rounding: Rounding, overflow: Overfl
     signed wire to -max..max, so its most negative value counts as an overflow
     too. ``overflow_events`` counts the values that overflowed, whichever the mode.
     """
+    y, over = requantise_mask(x, src, dst, rounding, overflow)
+    return y, int(np.count_nonzero(over))
+
+
+def requantise_mask(x, src: Format, dst: Format, rounding: Rounding, overflow: Overflow):
+    """`requantise` with the overflow events as a mask: ``(raw, overflowed)``, bool like ``x``
+    (for tables whose entries are counted per lookup)."""
     x = np.asarray(x, dtype=np.int64)
     if not src.contains(x):
         raise ConfigError(f"value {int(x.min())}..{int(x.max())} is outside its own format {src} "
@@ -219,8 +226,7 @@ def requantise(x, src: Format, dst: Format, rounding: Rounding, overflow: Overfl
         y = x.copy()
     lo = dst.min_raw + 1 if (overflow is Overflow.SAT_SYM and dst.signed) else dst.min_raw
     over = (y < lo) | (y > dst.max_raw)
-    events = int(np.count_nonzero(over))
-    if events:
+    if over.any():
         if overflow is not Overflow.WRAP:
             y = np.clip(y, lo, dst.max_raw)
         else:
@@ -228,4 +234,4 @@ def requantise(x, src: Format, dst: Format, rounding: Rounding, overflow: Overfl
             y = y & mask
             if dst.signed:
                 y = np.where(y > dst.max_raw, y - (1 << dst.bits), y)
-    return y, events
+    return y, over

@@ -78,3 +78,58 @@ def test_vlsi_colour_table_is_the_colour_stage(norm, rounding, lum):
     direct, n_direct = vlsi._colour(cfg, rgb.astype(np.int64) * lum_raw[:, None])
     assert np.array_equal(table_out, direct) and n_table == n_direct
     assert n_direct > 0  # L reaches 2^9 - 1 > 255: the sweep includes saturating pairs
+
+
+def test_index_counter_counts_flagged_lookups():
+    """Each of its three forms (none flagged, both ends flagged, anything else) against a plain lookup."""
+    from rtl_model._fast import index_counter
+
+    rng = np.random.default_rng(5)
+    n = 1000
+    j = np.arange(n)
+    shapes = [np.zeros(n, bool), np.ones(n, bool), (j < 17) | (j > 900), j > 500, j < 3, rng.random(n) < 0.3,
+              (j > 100) & (j < 200)]
+    for flagged in shapes:
+        idx = rng.integers(0, n, 5000)
+        assert index_counter(flagged)(idx) == int(np.count_nonzero(flagged[idx]))
+
+
+@pytest.mark.parametrize("changes, classes, kind", [
+    ({}, True, "LRGB"),  # the preset: class tables and the colour table
+    ({}, True, "RGB"),
+    ({"lum_int_bits": 8, "lum_frac_bits": 0, "lum_overflow": "WRAP"}, True, "RGB"),  # output flags by lookup
+    ({"lum_int_bits": 11, "lum_frac_bits": 5}, True, "LRGB"),  # 16-bit L: no colour table
+    ({"lum_round": "RND_CONV"}, False, "LRGB"),  # ties to even need the dropped bits
+    ({"lum_round": "TRN"}, True, "LRGB"),
+    ({"product_bits": 16, "acc_bits": 16, "acc_overflow": "WRAP"}, "acc", "LRGB"),  # where it can wrap: general
+    ({"lum_frac_bits": 0, "weight_shift": 0, "weight_bits": 12}, None, "LRGB"),  # few classes or none
+])
+def test_vlsi_luminance_classes_are_the_stage_model(monkeypatch, changes, classes, kind):
+    """The class tables where they apply (and the general path where not) equal the stage model."""
+    from rtl_model.arch import vlsi
+
+    taken = []
+    real = vlsi.lum_classes
+    monkeypatch.setattr(vlsi, "lum_classes", lambda *a: taken.append(real(*a)) or taken[-1])
+    fields = {k: (rtl_model.Rounding[v] if k.endswith("round") else rtl_model.Overflow[v] if k.endswith("overflow")
+                  else v) for k, v in changes.items()}
+    cfg = rtl_model.preset("vlsi").replace(**fields)
+    rng = np.random.default_rng(7)
+    p = random_ptm(rng, 40, 37, kind).replace(scale=np.full(6, 3.0))
+    events, took = {}, {}
+    for light in CORNER_LIGHTS:  # lights far outside the disk have too many classes: the general path
+        try:
+            ev = _same(p, light, cfg)
+        except ConfigError:
+            continue
+        took[light] = taken[-1] is not None
+        for k, v in ev.events.items():
+            events[k] = events.get(k, 0) + v
+    in_disk = [t for light, t in took.items() if np.hypot(*light) <= 1.0]
+    assert in_disk, "no frame ran"
+    if classes == "acc":  # the accumulator wrapped in some frames, which took the general path
+        assert events.get("acc", 0) > 0 and not all(in_disk)
+    elif classes is not None:
+        assert all(t == classes for t in in_disk)
+    if changes.get("lum_overflow") == "WRAP":
+        assert events.get("lum", 0) > 0  # the wrapped luminance was exercised

@@ -14,8 +14,8 @@ import numpy as np
 from .._errors import ConfigError
 from .._evaluation import Evaluation, FrameConstants
 from .._exact import fits, round_dyadic
-from .._fast import run_tables
-from .._formats import Format, Overflow, Rounding, requantise, round_up
+from .._fast import index_counter, run_tables
+from .._formats import Format, Overflow, Rounding, requantise, requantise_mask, round_up
 from .._wires import Wire, wire
 from ._base import (OVERFLOW_CODE, ROUND_CODE, FrameArchitecture, OutputError, need, span, step, weight_errors,
                     weight_targets)
@@ -183,6 +183,74 @@ def output_thresholds(cfg, ev: Evaluation) -> dict:
 # ---------------------------------------------------------------------------
 # vlsi
 # ---------------------------------------------------------------------------
+#: Most luminance classes `lum_classes` tabulates per frame (2^17 entries: a few ms to build).
+_MAX_LUM_CLASSES = 1 << 17
+
+
+class LumClasses:
+    """vlsi's fast path from the accumulator on, as tables over the luminance's rounding classes.
+
+    Where the accumulator cannot overflow (the sum's range, from the product tables, lies inside
+    its wire) and lum_round floors after adding a constant (TRN: 0, RND: half an LSB), the
+    luminance of an accumulator x depends only on its class (x + r) >> s (s: the LSBs the
+    luminance drops). The table path adds ``r - m 2^s`` to the bias constant's offset (m: the
+    frame's lowest class), so the accumulator it sums, shifted right by s, is the class minus m:
+    an index from 0 into tables built from one accumulator per class by the stage's own
+    `requantise`. Events are counted by index (`index_counter`); the acc stage counts none
+    because no sum of this frame can overflow it. Measured 55 -> 70-82 Mpixel/s at 2048^2."""
+
+    def __init__(self, cfg, s: int, offset: int, lum: np.ndarray, lum_over: np.ndarray):
+        self.cfg, self.s, self.offset, self.lum = cfg, s, offset, lum
+        self.count_lum = index_counter(lum_over)
+        out, over = requantise_mask(lum, cfg.lum_fmt, U8, cfg.color_round, Overflow.SAT)
+        self.out8, self.count_out8 = out.astype(np.uint8), index_counter(over)  # RGB PTMs: L is the output
+        table = colour_table(cfg)
+        self.row = None
+        if table is not None:
+            self.flat, sat_from = table
+            self.row = (lum * 256).astype(np.int32)  # each class's row of the colour table
+            self.sat_from = np.take(sat_from, lum)  # each class's least R whose colour saturates
+
+    def finish(self, acc, rgb_chunk, out):
+        acc >>= self.s
+        idx = acc  # the class index, j - m
+        ev = {"acc": 0, "lum": self.count_lum(idx)}
+        if rgb_chunk is None:
+            out[:] = np.take(self.out8, idx).reshape(-1, 3)
+            ev["out"] = self.count_out8(idx)
+        elif self.row is None:
+            ev["out"] = fast_output(self.cfg, np.take(self.lum, idx), rgb_chunk, out)
+        else:
+            row, thr, n = np.take(self.row, idx), np.take(self.sat_from, idx), 0
+            for ch in range(3):
+                r = rgb_chunk[:, ch]
+                out[:, ch] = np.take(self.flat, row + r)
+                n += int(np.count_nonzero(r >= thr))
+            ev["out"] = n
+        return ev
+
+
+def lum_classes(cfg, per_byte: list[np.ndarray], k: int, acc_fmt: Format, exact_fmt: Format) -> LumClasses | None:
+    """The class tables for one frame (see `LumClasses`), or None where they do not apply."""
+    lo = sum(int(t.min()) for t in per_byte) - k
+    hi = sum(int(t.max()) for t in per_byte) - k
+    s = acc_fmt.frac_bits - cfg.lum_frac_bits
+    if (exact_fmt.frac_bits != acc_fmt.frac_bits or not (acc_fmt.min_raw <= lo and hi <= acc_fmt.max_raw)
+            or cfg.acc_overflow is Overflow.SAT_SYM and lo == acc_fmt.min_raw  # SAT_SYM's own event
+            or cfg.lum_round not in (Rounding.TRN, Rounding.RND) or s <= 0):
+        return None
+    r = (1 << (s - 1)) if cfg.lum_round is Rounding.RND else 0
+    m = (lo + r) >> s
+    n = ((hi + r) >> s) - m + 1
+    if n > _MAX_LUM_CLASSES:
+        return None
+    j = np.arange(n, dtype=np.int64)
+    rep = np.clip(((j + m) << s) - r, lo, hi)  # a sum in class j (the first class starts at lo)
+    assert np.array_equal(((rep + r) >> s) - m, j)
+    lum, over = requantise_mask(rep, acc_fmt, cfg.lum_fmt, cfg.lum_round, cfg.lum_overflow)
+    return LumClasses(cfg, s, -k + r - (m << s), lum, over)
+
+
 def product_bits(cfg) -> int:
     """Bits kept of each u8 x weight product (None: all weight_bits + 8, exact)."""
     return cfg.weight_bits + 8 if cfg.product_bits is None else cfg.product_bits
@@ -308,6 +376,9 @@ class Vlsi(FrameArchitecture):
                     for w in fc.weights]
         acc_fmt = formats["acc"]
         exact_fmt = Format(exact_sum_bits(cfg), acc_fmt.frac_bits, True)
+        classes = lum_classes(cfg, per_byte, fc.bias_constant, acc_fmt, exact_fmt)
+        if classes is not None:
+            return run_tables(coeffs, rgb, per_byte, classes.offset, classes.finish)
 
         def finish(acc, rgb_chunk, out):
             a, n_acc = requantise(acc.astype(np.int64), exact_fmt, acc_fmt, Rounding.TRN, cfg.acc_overflow)
