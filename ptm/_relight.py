@@ -59,9 +59,12 @@ def parse_light(ptm: Ptm, light) -> tuple[np.ndarray | float, np.ndarray | float
     else:
         raise PtmError(f"lu and lv must both be numbers or both ({ptm.height}, {ptm.width}) arrays, "
                        f"got shapes {lu.shape} and {lv.shape}", field="light")
-    if not (np.all(np.isfinite(lu)) and np.all(np.isfinite(lv))):
+    # Four reductions and no temporaries (light maps are frame-sized): a NaN anywhere makes the
+    # minimum and maximum NaN, an infinity makes one of them infinite.
+    ends = [float(lu.min()), float(lu.max()), float(lv.min()), float(lv.max())]
+    if not all(np.isfinite(ends)):
         raise PtmError("lu and lv must be finite", field="light")
-    worst = max(float(np.max(np.abs(lu))), float(np.max(np.abs(lv))))
+    worst = max(abs(x) for x in ends)
     if worst > MAX_LIGHT:
         raise PtmError(f"|lu| and |lv| must be at most {MAX_LIGHT:g} (the seed extrapolates to a few units; "
                        f"beyond this the float64 terms lose meaning), got {worst:g}", field="light")

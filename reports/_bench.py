@@ -103,15 +103,26 @@ def _light(i: int) -> tuple[float, float]:
     return (0.6 * float(np.cos(t)), 0.6 * float(np.sin(t)))
 
 
-def engines_for(p: ptm.Ptm, opencl: bool = True, numpy_texel_limit: int = 1024) -> tuple[list[Engine], dict]:
+def light_maps(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-texel lights as a scan converter leaves them for a point light near the surface: every
+    texel its own (lu, lv), all inside the unit disk."""
+    yy, xx = np.mgrid[0:h, 0:w]
+    dx, dy, dz = (xx - 0.3 * w) / max(w, 1), (0.4 * h - yy) / max(h, 1), 0.8
+    r = np.sqrt(dx * dx + dy * dy + dz * dz)
+    return dx / r, dy / r
+
+
+def engines_for(p: ptm.Ptm, opencl: bool = True) -> tuple[list[Engine], dict]:
     """The engines of the benchmark on ``p``, and facts about them (upload time)."""
     size = p.width
     engines = [Engine("numpy float64 reference", FRAME_BYTES, lambda i: ptm.relight(p, _light(i)))]
+    maps = light_maps(p.height, p.width)
     for name in rtl_model.PRESETS:
         cfg = rtl_model.preset(name)
-        if name == "vlsi-texel" and size > numpy_texel_limit:
-            continue  # about 10 s per 4096^2 frame: measured at the smaller sizes only
-        engines.append(Engine(f"numpy model {name}", TEXEL_BYTES if cfg.texel_light else FRAME_BYTES,
+        if cfg.texel_light:  # its own light at every texel, quantised at the datapath's edge each frame
+            engines.append(Engine(f"numpy model {name} (light maps)", TEXEL_BYTES,
+                                  (lambda c: lambda i: rtl_model.evaluate(p, maps, c))(cfg)))
+        engines.append(Engine(f"numpy model {name}", FRAME_BYTES,  # vlsi-texel: the frame's light at every texel
                               (lambda c: lambda i: rtl_model.evaluate(p, _light(i), c))(cfg)))
     facts = {}
     if opencl:

@@ -74,8 +74,13 @@ def quantise_real(x, fmt: Format) -> tuple[np.ndarray, int]:
         raise ValueError(f"quantise_real holds formats of up to 53 bits (float64's integers), not {fmt}")
     x = np.asarray(x, dtype=np.float64)
     lim = math.ldexp(1.0, fmt.bits - fmt.frac_bits + 1)  # beyond either end of the format: saturates anyway
-    y = np.clip(x, -lim, lim) * math.ldexp(1.0, fmt.frac_bits)
-    q = np.floor(y)
-    raw = q + ((y - q) >= 0.5)
-    clipped = np.clip(raw, fmt.min_raw, fmt.max_raw)
-    return clipped.astype(np.int64), int(np.count_nonzero(raw != clipped))
+    y = np.clip(x, -lim, lim)  # a new array: the steps below work in place (light maps are frame-sized)
+    y *= math.ldexp(1.0, fmt.frac_bits)
+    raw = np.floor(y)
+    y -= raw  # the fraction, exactly
+    raw += y >= 0.5  # round half up: an integer plus 0 or 1, exact
+    saturated = 0
+    if raw.size and not (fmt.min_raw <= raw.min() and raw.max() <= fmt.max_raw):
+        saturated = int(np.count_nonzero((raw < fmt.min_raw) | (raw > fmt.max_raw)))
+        np.clip(raw, fmt.min_raw, fmt.max_raw, out=raw)
+    return raw.astype(np.int64), saturated

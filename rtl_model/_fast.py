@@ -19,7 +19,7 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["accumulator_dtype", "run_tables", "clamp_counted", "index_counter"]
+__all__ = ["accumulator_dtype", "run_tables", "map_chunks", "clamp_counted", "index_counter"]
 
 _CHUNK = 1 << 18  # texels per chunk: measured best on the 2-core dev machine (163 vs 125 Mpixel/s at 1 << 16)
 _POOL: ThreadPoolExecutor | None = None
@@ -59,8 +59,7 @@ def run_tables(coeffs: np.ndarray, rgb: np.ndarray | None, per_byte: list[np.nda
     out = np.empty((n, 3), dtype=np.uint8)
     rgb_flat = rgb.reshape(-1, 3) if rgb is not None else None
 
-    def chunk(s: int) -> dict:
-        e = min(n, s + _CHUNK)
+    def chunk(s: int, e: int) -> dict:
         idx = pairs[s * polys: e * polys]
         # np.take is several times faster than fancy indexing for a gather.
         acc = np.take(tables[0], idx[:, 0])
@@ -68,11 +67,17 @@ def run_tables(coeffs: np.ndarray, rgb: np.ndarray | None, per_byte: list[np.nda
         acc += np.take(tables[2], idx[:, 2])
         return finish(acc, None if rgb_flat is None else rgb_flat[s:e], out[s:e])
 
+    return out.reshape(h, w, 3), map_chunks(n, chunk, _CHUNK)
+
+
+def map_chunks(n: int, chunk: Callable[[int, int], dict], size: int) -> dict[str, int]:
+    """Run ``chunk(start, stop)`` over 0..n in pieces of ``size`` on every core; the events they
+    return, summed."""
     events: dict[str, int] = {}
-    for ev in _pool().map(chunk, range(0, n, _CHUNK)):
+    for ev in _pool().map(lambda s: chunk(s, min(n, s + size)), range(0, n, size)):
         for k, v in ev.items():
             events[k] = events.get(k, 0) + int(v)
-    return out.reshape(h, w, 3), events
+    return events
 
 
 def clamp_counted(x: np.ndarray, lo: int, hi: int) -> tuple[np.ndarray, int]:
@@ -94,5 +99,9 @@ def index_counter(flagged: np.ndarray) -> Callable[[np.ndarray], int]:
     if not flagged.any():
         return lambda idx: 0
     if ok.size == b - a + 1:  # flagged exactly outside a..b
-        return lambda idx: int(np.count_nonzero(idx < a)) + int(np.count_nonzero(idx > b))
+        def ends(idx):
+            if idx.size == 0 or (a <= idx.min() and idx.max() <= b):  # two reductions, no temporaries
+                return 0
+            return int(np.count_nonzero(idx < a)) + int(np.count_nonzero(idx > b))
+        return ends
     return lambda idx: int(np.count_nonzero(np.take(flagged, idx)))

@@ -185,6 +185,8 @@ class Format:
 
 def _shift_right(x: np.ndarray, s: int, rounding: Rounding) -> np.ndarray:
     """``x / 2**s`` rounded as ``rounding``, exact on int64 for 0 < s < 63."""
+    if rounding is Rounding.RND:  # ties up: floor(x / 2^s + 1/2), one add and one shift
+        return (x + (1 << (s - 1))) >> s
     q = x >> s  # floor
     if rounding is Rounding.TRN:
         return q
@@ -192,7 +194,7 @@ def _shift_right(x: np.ndarray, s: int, rounding: Rounding) -> np.ndarray:
     return q + round_up(rounding, x < 0, q, r, 1 << (s - 1))
 
 
-def requantise(x, src: Format, dst: Format, rounding: Rounding, overflow: Overflow):
+def requantise(x, src: Format, dst: Format, rounding: Rounding, overflow: Overflow, check: bool = True):
     """Narrow raw values ``x`` in ``src`` to ``dst``; return ``(raw, overflow_events)``.
 
     First the binary point moves (dropping ``src.frac_bits - dst.frac_bits``
@@ -200,16 +202,25 @@ def requantise(x, src: Format, dst: Format, rounding: Rounding, overflow: Overfl
     wraps (keeps the low ``dst.bits`` bits) or saturates; SAT_SYM saturates a
     signed wire to -max..max, so its most negative value counts as an overflow
     too. ``overflow_events`` counts the values that overflowed, whichever the mode.
+
+    ``check=False`` skips testing that ``x`` lies in ``src`` (two passes): for fast paths whose
+    ``x`` is in ``src`` by construction (a product or sum of values in their formats).
     """
-    y, over = requantise_mask(x, src, dst, rounding, overflow)
-    return y, int(np.count_nonzero(over))
+    y, over = _requantise(x, src, dst, rounding, overflow, check)
+    return y, 0 if over is None else int(np.count_nonzero(over))
 
 
 def requantise_mask(x, src: Format, dst: Format, rounding: Rounding, overflow: Overflow):
     """`requantise` with the overflow events as a mask: ``(raw, overflowed)``, bool like ``x``
     (for tables whose entries are counted per lookup)."""
+    y, over = _requantise(x, src, dst, rounding, overflow)
+    return y, np.zeros(y.shape, dtype=bool) if over is None else over
+
+
+def _requantise(x, src: Format, dst: Format, rounding: Rounding, overflow: Overflow, check: bool = True):
+    """The two above: ``(raw, overflow mask or None where nothing overflowed)``."""
     x = np.asarray(x, dtype=np.int64)
-    if not src.contains(x):
+    if check and not src.contains(x):
         raise ConfigError(f"value {int(x.min())}..{int(x.max())} is outside its own format {src} "
                           f"({src.min_raw}..{src.max_raw})")
     shift = src.frac_bits - dst.frac_bits
@@ -225,13 +236,14 @@ def requantise_mask(x, src: Format, dst: Format, rounding: Rounding, overflow: O
     else:
         y = x.copy()
     lo = dst.min_raw + 1 if (overflow is Overflow.SAT_SYM and dst.signed) else dst.min_raw
+    if y.size == 0 or (lo <= y.min() and y.max() <= dst.max_raw):  # two reductions, no temporaries
+        return y, None
     over = (y < lo) | (y > dst.max_raw)
-    if over.any():
-        if overflow is not Overflow.WRAP:
-            y = np.clip(y, lo, dst.max_raw)
-        else:
-            mask = (1 << dst.bits) - 1
-            y = y & mask
-            if dst.signed:
-                y = np.where(y > dst.max_raw, y - (1 << dst.bits), y)
+    if overflow is not Overflow.WRAP:
+        y = np.clip(y, lo, dst.max_raw)
+    else:
+        mask = (1 << dst.bits) - 1
+        y = y & mask
+        if dst.signed:
+            y = np.where(y > dst.max_raw, y - (1 << dst.bits), y)
     return y, over

@@ -190,6 +190,18 @@ def test_bad_lights(rng, light):
     assert e.value.field == "light"
 
 
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, 1001.0])
+def test_bad_light_maps(rng, bad):
+    """One bad texel anywhere in a light map is refused, the map's last texel included."""
+    p = random_ptm(rng)
+    for where in [(0, 0), (p.height // 2, p.width // 2), (p.height - 1, p.width - 1)]:
+        lu, lv = np.full((p.height, p.width), 0.2), np.full((p.height, p.width), -0.3)
+        (lu if where[0] % 2 else lv)[where] = bad
+        with pytest.raises(ptm.PtmError, match="finite" if np.isnan(bad) or np.isinf(bad) else "at most") as e:
+            ptm.relight(p, (lu, lv))
+        assert e.value.field == "light"
+
+
 def test_unknown_profile(rng):
     with pytest.raises(ptm.PtmError, match="profile"):
         ptm.relight(random_ptm(rng), (0, 0), "webgl")

@@ -182,6 +182,7 @@ def test_bench_json_has_every_engine_and_size(capsys):
                         "opencl roofline probe (RGB PTM)", "opencl mmx with event counters", "opencl float32",
                         "opencl float32 RGB PTM"}
                        | {f"numpy model {n}" for n in presets} | {f"opencl {n}" for n in presets}
+                       | {f"numpy model {n} (light maps)" for n in presets if n not in frame_presets}
                        | {f"opencl {n} RGB PTM" for n in frame_presets})
     rgb = [f for f in doc["figures"] if f["engine"].endswith("RGB PTM")]
     assert rgb and all(f["roofline_probe"] == "opencl roofline probe (RGB PTM)" for f in rgb)

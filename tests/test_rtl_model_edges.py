@@ -89,6 +89,34 @@ def test_a_light_just_below_half_an_lsb_rounds_down(ctx):
     assert [_scalar._edge(float(x), cfg.light_fmt) for x in lu[0]] == lu_q[0].tolist()
 
 
+@pytest.mark.parametrize("frac", [4, 13, 20])
+def test_light_maps_and_frame_lights_quantise_like_the_oracle(frac):
+    """Light maps in chunks (more texels than one chunk) and frame lights broadcast: every value as
+    the scalar oracle's edge rounding, saturations (both ends) counted per texel."""
+    cfg = rtl_model.preset("vlsi-texel").replace(light_fmt=rtl_model.Format.s(3, frac))
+    lsb = 2.0 ** -frac
+    rng = np.random.default_rng(frac)
+    h, w = 300, 257  # 77,100 texels: two chunks
+    edges = np.array([NEAR_HALF * lsb, 0.5 * lsb, -NEAR_HALF * lsb, -0.5 * lsb, 1.5 * lsb, -2.5 * lsb, 7.0, -7.0,
+                      4.0 - 0.5 * lsb, -4.0 - 0.5 * lsb, -4.0 - NEAR_HALF * lsb])
+    lu = rng.uniform(-4.5, 4.5, (h, w))
+    lu.flat[::997][:edges.size] = edges
+    lu.flat[-edges.size:] = edges
+    lu_q, lv_q, n = rtl_model.quantise_light(cfg, lu, -lu, (h, w))
+    sample = np.r_[np.arange(0, h * w, 97), h * w - edges.size + np.arange(edges.size)]
+    for i in sample:
+        assert lu_q.flat[i] == _scalar._edge(float(lu.flat[i]), cfg.light_fmt)
+        assert lv_q.flat[i] == _scalar._edge(float(-lu.flat[i]), cfg.light_fmt)
+    fmt = cfg.light_fmt
+    exact = lambda x: np.floor(x * 2.0 ** frac) + (x * 2.0 ** frac - np.floor(x * 2.0 ** frac) >= 0.5)  # in range
+    assert n == int(np.count_nonzero((exact(lu) > fmt.max_raw) | (exact(lu) < fmt.min_raw))
+                    + np.count_nonzero((exact(-lu) > fmt.max_raw) | (exact(-lu) < fmt.min_raw)))
+    for x in [0.3, -7.0, 4.0 - 0.5 * lsb, NEAR_HALF * lsb]:  # frame lights: one value for every texel
+        u, v, m = rtl_model.quantise_light(cfg, x, 0.0, (h, w))
+        assert u.shape == (h, w) and np.all(u == _scalar._edge(x, fmt)) and np.all(v == 0)
+        assert m == (h * w if not fmt.min_raw <= exact(np.float64(x)) <= fmt.max_raw else 0)
+
+
 def test_a_scale_just_below_half_an_lsb_rounds_down():
     cfg = rtl_model.preset("vlsi-texel")
     lsb = 2.0 ** -cfg.scale_fmt.frac_bits

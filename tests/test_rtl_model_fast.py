@@ -11,7 +11,7 @@ import ptm
 import rtl_model
 from rtl_model import ConfigError
 from tests.helpers import examples, random_ptm
-from tests.strategies import CORNER_LIGHTS, LIGHTS, mmx_configs, small_ptms, vlsi_configs
+from tests.strategies import CORNER_LIGHTS, LIGHTS, mmx_configs, small_ptms, texel_configs, vlsi_configs
 
 
 def _same(p, light, cfg):
@@ -133,3 +133,38 @@ def test_vlsi_luminance_classes_are_the_stage_model(monkeypatch, changes, classe
         assert all(t == classes for t in in_disk)
     if changes.get("lum_overflow") == "WRAP":
         assert events.get("lum", 0) > 0  # the wrapped luminance was exercised
+
+
+def _light_maps(rng, h, w, reach=2.0):
+    """Per-texel lights across the range the datapath takes, the edges of its wire included."""
+    lu = rng.uniform(-reach, reach, (h, w))
+    lv = rng.uniform(-reach, reach, (h, w))
+    lu.flat[:4] = [-4.0, 5.0, 0.0, 1.0]  # -4: the wire's least value (s3.x); 5: beyond it, saturates
+    lv.flat[:4] = [5.0, -4.0, 1.0, 0.0]
+    return lu, lv
+
+
+@pytest.mark.parametrize("kind", ["LRGB", "RGB"])
+@pytest.mark.parametrize("size", [(1, 1), (7, 3), (130, 131)])  # 130 x 131 spans two chunks
+def test_vlsi_texel_preset(kind, size):
+    rng = np.random.default_rng(size[0] + 3)
+    p = random_ptm(rng, size[0], size[1], kind)
+    cfg = rtl_model.preset("vlsi-texel")
+    ev = _same(p, _light_maps(rng, *size), cfg)
+    for light in [(0.3, -0.2), (1.5, 1.5)]:  # frame lights, broadcast per texel
+        _same(p, light, cfg)
+    if size[0] > 1:
+        assert ev.events.get("light", 0) > 0 and ev.events.get("lum", 0) > 0
+
+
+@settings(max_examples=examples(100), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(cfg=texel_configs(), p=small_ptms(h=5, w=9), seed=st.integers(0, 2**31))
+def test_vlsi_texel_drawn_configs(cfg, p, seed):
+    """Drawn formats, the light wire wider than the tables take (19..) included."""
+    rng = np.random.default_rng(seed)
+    try:
+        _same(p, _light_maps(rng, p.height, p.width, reach=float(rng.uniform(0.5, 4))), cfg)
+        wide = cfg.replace(light_fmt=rtl_model.Format.s(3, 17))  # 20 bits: the terms computed per chunk
+        _same(p, _light_maps(rng, p.height, p.width), wide)
+    except ConfigError:
+        assume(False)

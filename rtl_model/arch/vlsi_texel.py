@@ -12,14 +12,17 @@ import numpy as np
 from .._errors import ConfigError
 from .._evaluation import TexelRegisters
 from .._exact import dyadic, quantise_real, round_dyadic
-from .._formats import Format, Overflow, Rounding, requantise
+from .._fast import index_counter, map_chunks
+from .._formats import Format, Overflow, Rounding, requantise, requantise_mask
 from .._wires import Wire, wire
 from ._base import OVERFLOW_CODE, ROUND_CODE, Architecture, need, span, step
-from .vlsi import output_defines, output_error, output_stage, output_thresholds, output_wires, validate_output
+from .vlsi import (fast_output, output_defines, output_error, output_stage, output_thresholds, output_wires,
+                   validate_output)
 
 __all__ = ["VlsiTexel", "VLSI_TEXEL", "scale_register", "quantise_light"]
 
 S10 = Format.s(10)
+_CHUNK = 1 << 16  # texels per chunk: measured best of 2^14..2^17 (the chunk's int64 arrays near L2's size)
 
 
 def acc_bits(cfg) -> int:
@@ -40,10 +43,24 @@ def scale_register(cfg, scale) -> tuple[int, ...]:
 
 def quantise_light(cfg, lu, lv, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, int]:
     """The light at the datapath's edge: (lu_q, lv_q) raw in ``light_fmt`` (RND exactly, SAT) over
-    ``shape``, and how many values saturated."""
-    lu_q, n1 = quantise_real(np.broadcast_to(np.asarray(lu, dtype=np.float64), shape), cfg.light_fmt)
-    lv_q, n2 = quantise_real(np.broadcast_to(np.asarray(lv, dtype=np.float64), shape), cfg.light_fmt)
-    return lu_q, lv_q, n1 + n2
+    ``shape``, and how many values saturated. A frame light is quantised once and broadcast (a
+    read-only view: every texel holds the same raw value); light maps in chunks on every core."""
+    lu, lv = np.asarray(lu, dtype=np.float64), np.asarray(lv, dtype=np.float64)
+    if lu.ndim == 0 and lv.ndim == 0:
+        (u,), n1 = quantise_real(lu.reshape(1), cfg.light_fmt)
+        (v,), n2 = quantise_real(lv.reshape(1), cfg.light_fmt)
+        texels = shape[0] * shape[1]
+        return (np.broadcast_to(np.int64(u), shape), np.broadcast_to(np.int64(v), shape), (n1 + n2) * texels)
+    lu, lv = np.broadcast_to(lu, shape).reshape(-1), np.broadcast_to(lv, shape).reshape(-1)
+    lu_q, lv_q = np.empty(lu.shape, np.int64), np.empty(lv.shape, np.int64)
+
+    def chunk(s, e):
+        lu_q[s:e], n1 = quantise_real(lu[s:e], cfg.light_fmt)
+        lv_q[s:e], n2 = quantise_real(lv[s:e], cfg.light_fmt)
+        return {"saturated": n1 + n2}
+
+    n = map_chunks(lu.size, chunk, _CHUNK).get("saturated", 0)
+    return lu_q.reshape(shape), lv_q.reshape(shape), n
 
 
 def _fits_int32(fmt: Format) -> bool:
@@ -138,6 +155,81 @@ class VlsiTexel(Architecture):
         lum, n = requantise(acc, acc_fmt, cfg.lum_fmt, cfg.lum_round, cfg.lum_overflow)
         ev.record("lum", lum, n, keep=keep)
         return output_stage(cfg, lum, rgb, ev, keep)
+
+    def fast(self, cfg, coeffs, rgb, regs: TexelRegisters):
+        """The stage model's integer operations in cache-sized chunks on every core, with the stages
+        that are functions of one small value read from tables built by the same `requantise`:
+        the light's square and its term (t0, t1 and t3, t4: one table each, indexed by the light's
+        raw value, where the light wire has at most 18 bits), each coefficient's decode and its
+        product with the constant term t5 (indexed by the byte). Events counted by index
+        (`index_counter`). Tested against the stage model, image and events."""
+        lf, tf, sf, cf, pf = cfg.light_fmt, cfg.term_fmt, cfg.scale_fmt, cfg.coef_fmt, cfg.product_fmt
+        sq_fmt = Format(2 * lf.bits, 2 * lf.frac_bits, True)
+        prod_src = Format(cf.bits + tf.bits, cf.frac_bits + tf.frac_bits, True)
+        acc_fmt = self.formats(cfg, None)["acc"]
+        sum_fmt = Format(pf.bits + 3, pf.frac_bits, True)
+        # the adder tree's wire holds every sum of six products without an event (SAT_SYM's least value
+        # excluded): its requantise would be a copy
+        acc_holds_sums = (acc_fmt.frac_bits == pf.frac_bits and acc_fmt.min_raw < 6 * pf.min_raw
+                          and 6 * pf.max_raw <= acc_fmt.max_raw)
+        byte = np.arange(256, dtype=np.int64)
+        decode, decode_count, const_product, const_count = [], [], [], []
+        for b, sc in zip(regs.bias, regs.scale):
+            d, over = requantise_mask((byte - b) * sc, Format(10 + sf.bits, sf.frac_bits, True), cf, cfg.coef_round,
+                                      Overflow.SAT)
+            decode.append(d)
+            decode_count.append(index_counter(over))
+        d5, over5 = requantise_mask(decode[5] << tf.frac_bits, prod_src, pf, cfg.product_round, Overflow.SAT)
+        const_product, const_count = d5, index_counter(over5)  # a5 x t5, t5 = 1.0
+        light_tables = lf.bits <= 18
+        if light_tables:
+            dom = np.arange(lf.min_raw, lf.max_raw + 1, dtype=np.int64)
+            sq, sq_over = requantise_mask(dom * dom, sq_fmt, tf, cfg.term_round, Overflow.SAT)
+            lin, lin_over = requantise_mask(dom, lf, tf, cfg.term_round, Overflow.SAT)
+            sq_count, lin_count = index_counter(sq_over), index_counter(lin_over)
+        h, w = coeffs.shape[:2]
+        n = h * w
+        lrgb = rgb is not None
+        c_flat = coeffs.reshape(n, 6) if lrgb else coeffs.reshape(n, 3, 6)
+        rgb_flat = rgb.reshape(n, 3) if lrgb else None
+        lu_flat, lv_flat = regs.lu.reshape(n), regs.lv.reshape(n)
+        out = np.empty((n, 3), dtype=np.uint8)
+
+        def chunk(s, e):
+            lu, lv = lu_flat[s:e], lv_flat[s:e]
+            t2, n_terms = requantise(lu * lv, sq_fmt, tf, cfg.term_round, Overflow.SAT, check=False)
+            if light_tables:
+                u, v = lu - lf.min_raw, lv - lf.min_raw
+                terms = [np.take(sq, u), np.take(sq, v), t2, np.take(lin, u), np.take(lin, v)]
+                n_terms += sq_count(u) + sq_count(v) + lin_count(u) + lin_count(v)
+            else:
+                terms = []
+                for x, src in [(lu * lu, sq_fmt), (lv * lv, sq_fmt), (lu, lf), (lv, lf)]:
+                    t, k = requantise(x, src, tf, cfg.term_round, Overflow.SAT, check=False)
+                    terms.append(t)
+                    n_terms += k
+                terms.insert(2, t2)
+            c = c_flat[s:e]
+            c5 = c[..., 5]
+            acc = np.take(const_product, c5)
+            n_coef, n_prod = decode_count[5](c5), const_count(c5)
+            for i in range(5):
+                ci = c[..., i]
+                n_coef += decode_count[i](ci)
+                t = terms[i] if lrgb else terms[i][:, None]  # RGB PTMs: one term for three channels
+                p, k = requantise(np.take(decode[i], ci) * t, prod_src, pf, cfg.product_round, Overflow.SAT,
+                                  check=False)
+                n_prod += k
+                acc += p
+            a, n_acc = (acc, 0) if acc_holds_sums else requantise(acc, sum_fmt, acc_fmt, Rounding.TRN,
+                                                                   cfg.acc_overflow, check=False)
+            lum, n_lum = requantise(a, acc_fmt, cfg.lum_fmt, cfg.lum_round, cfg.lum_overflow, check=False)
+            n_out = fast_output(cfg, lum.reshape(-1), None if rgb_flat is None else rgb_flat[s:e], out[s:e])
+            return {"terms": n_terms, "coeffs": n_coef, "products": n_prod, "acc": n_acc, "lum": n_lum,
+                    "out": n_out}
+
+        events = map_chunks(n, chunk, _CHUNK)
+        return out.reshape(h, w, 3), events
 
     def lum_error(self, cfg, p, regs: TexelRegisters, lu, lv):
         lf, tf, sf, cf, pf = cfg.light_fmt, cfg.term_fmt, cfg.scale_fmt, cfg.coef_fmt, cfg.product_fmt
