@@ -23,7 +23,7 @@ def _same(p, light, cfg):
     return fast
 
 
-@pytest.mark.parametrize("name", ["mmx", "mmx16", "vlsi"])
+@pytest.mark.parametrize("name", ["mmx", "mmx-wide", "mmx16", "vlsi"])
 @pytest.mark.parametrize("kind", ["LRGB", "RGB"])
 @pytest.mark.parametrize("size", [(1, 1), (7, 3), (300, 301)])  # 300 x 301 spans two chunks for RGB PTMs
 def test_presets(name, kind, size):
@@ -36,7 +36,7 @@ def test_presets(name, kind, size):
 def test_fitted_ptms_take_the_fast_path(fitted):
     for kind in ("LRGB", "RGB"):
         p = fitted[kind]
-        for name in ("mmx", "mmx16", "vlsi"):
+        for name in ("mmx", "mmx-wide", "mmx16", "vlsi"):
             for light in [(0, 0), (0.5, -0.3), (1.5, 0.9), (-2, 0)]:
                 _same(p, light, rtl_model.preset(name))
 
@@ -78,6 +78,22 @@ def test_vlsi_colour_table_is_the_colour_stage(norm, rounding, lum):
     direct, n_direct = vlsi._colour(cfg, rgb.astype(np.int64) * lum_raw[:, None])
     assert np.array_equal(table_out, direct) and n_table == n_direct
     assert n_direct > 0  # L reaches 2^9 - 1 > 255: the sweep includes saturating pairs
+    # TRN and RND take the float32 form (its own exhaustive check passed for each of these), others the table
+    assert (vlsi.colour_float(cfg) is not None) == (rounding in ("TRN", "RND"))
+
+
+def test_the_float_colour_check_finds_a_wrong_scale():
+    """The exhaustive check behind `colour_float` fails for float32 scales one step off, and for the
+    wrong rounding offset: it is a check, not a formality."""
+    from rtl_model.arch import vlsi
+
+    cfg = rtl_model.preset("vlsi")
+    scale, half = vlsi.colour_float(cfg)
+    flat, sat_from = vlsi.colour_table(cfg)
+    assert vlsi.float_colour_is_exact(scale, half, flat, sat_from)
+    assert not vlsi.float_colour_is_exact(np.nextafter(scale, np.float32(0)), half, flat, sat_from)
+    assert not vlsi.float_colour_is_exact(np.nextafter(scale, np.float32(1)), half, flat, sat_from)
+    assert not vlsi.float_colour_is_exact(scale, np.float32(0.0), flat, sat_from)
 
 
 def test_index_counter_counts_flagged_lookups():

@@ -94,11 +94,11 @@ class MmxWide(Mmx):
                 return {"lum16": n16, "out": n_out}
             lum_pos, n_pos = clamp_counted(lum16, 0, 32767)  # PMAXSW with 0 (lum16 <= 32767 already)
             x2 = lum_pos.astype(np.uint32) << 1  # PSLLW 1
+            x2 *= np.uint32(257)  # 257 x 2L, once per texel: (R x 257) x 2L = R x (257 x 2L), exact in uint32
             prod = np.empty(x2.shape, dtype=np.uint32)
             n_out = 0
             for ch in range(3):
-                np.multiply(rgb_chunk[:, ch], np.uint32(257), out=prod)  # R x 257
-                prod *= x2  # P = (R x 257) x 2L <= 255 x 257 x 65534, below 2^32 - 2^16
+                np.multiply(rgb_chunk[:, ch], x2, out=prod)  # P = R x 257 x 2L <= 255 x 257 x 65534 < 2^32 - 2^16
                 # PMULHUW then PAVGW with 0: (floor(P / 2^16) + 1) >> 1, which is (P + 2^16) >> 17
                 # (the half the first floor drops cannot carry into the second), in two passes
                 prod += np.uint32(1 << 16)

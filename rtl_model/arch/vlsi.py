@@ -107,6 +107,56 @@ def colour_table(cfg) -> tuple[np.ndarray, np.ndarray] | None:
     return np.ascontiguousarray(np.minimum(q, 255).astype(np.uint8).reshape(-1)), sat_from
 
 
+@functools.lru_cache(maxsize=8)
+def colour_float(cfg) -> tuple[np.ndarray, np.float32] | None:
+    """The colour stage as float32 arithmetic, for the configs where it is exact, else None:
+    ``x = R * scale[L] + half`` (``scale[L] = float32(L) * float32(1 / d)``, d = 255 * 2^lum_frac
+    or 2^(lum_frac + 8); half 0.5 for RND, 0 for TRN), saturated where ``x >= 256``, else the
+    byte ``trunc(x)``. Exact is not argued but checked: every (L, R) pair is run through these
+    float32 operations, as numpy runs them in `fast_output` (each correctly rounded, no fused
+    multiply-add), and compared with `colour_table`, the stage's own integer arithmetic, bytes
+    and saturations; one difference and the table is used instead. 2-3x faster than the
+    table's 2 MB gather."""
+    table = colour_table(cfg)
+    if table is None or cfg.color_round not in (Rounding.TRN, Rounding.RND):
+        return None
+    flat, sat_from = table
+    lf = cfg.lum_frac_bits
+    d = (255 << lf) if cfg.color_norm == "div255" else (1 << (lf + 8))
+    n_lum = cfg.lum_fmt.max_raw + 1
+    scale = np.arange(n_lum).astype(np.float32) * np.float32(1.0 / d)
+    half = np.float32(0.5 if cfg.color_round is Rounding.RND else 0.0)
+    return (scale, half) if float_colour_is_exact(scale, half, flat, sat_from) else None
+
+
+def float_colour_is_exact(scale: np.ndarray, half: np.float32, flat: np.ndarray, sat_from: np.ndarray) -> bool:
+    """Every (L, R) pair through `float_colour`'s operations (the same ufuncs on the same dtypes,
+    each correctly rounded) gives `colour_table`'s byte and saturation."""
+    r = np.arange(256, dtype=np.uint8)
+    x = np.empty((scale.size, 256), np.float32)
+    np.multiply(r[None, :], scale[:, None], out=x)
+    x += half
+    saturated = x >= 256
+    np.minimum(x, 255, out=x)
+    got = np.empty(x.shape, np.uint8)
+    got[...] = x  # numpy's float-to-integer conversion truncates, as `float_colour`'s store does
+    return bool(np.array_equal(got.reshape(-1), flat) and np.array_equal(saturated, r[None, :] >= sat_from[:, None]))
+
+
+def float_colour(scale_per_texel: np.ndarray, half: np.float32, rgb_chunk: np.ndarray, out: np.ndarray) -> int:
+    """`colour_float`'s arithmetic on a chunk: scale (k,) float32 per texel, rgb (k, 3) uint8, into
+    out (k, 3); returns the saturations."""
+    x = np.empty(scale_per_texel.shape, np.float32)
+    n = 0
+    for ch in range(3):
+        np.multiply(rgb_chunk[:, ch], scale_per_texel, out=x)
+        x += half
+        n += int(np.count_nonzero(x >= 256))
+        np.minimum(x, 255, out=x)
+        out[:, ch] = x
+    return n
+
+
 def fast_output(cfg, lum: np.ndarray, rgb_chunk: np.ndarray | None, out: np.ndarray) -> int:
     """The same on a chunk: lum (k,) or (3k,) for RGB PTMs, into out (k, 3) uint8; returns the saturations.
 
@@ -117,6 +167,9 @@ def fast_output(cfg, lum: np.ndarray, rgb_chunk: np.ndarray | None, out: np.ndar
         o, n = requantise(lum, cfg.lum_fmt, U8, cfg.color_round, Overflow.SAT)
         out[:] = o.reshape(-1, 3)
         return n
+    fl = colour_float(cfg)
+    if fl is not None:
+        return float_colour(np.take(fl[0], lum), fl[1], rgb_chunk, out)
     table = colour_table(cfg)
     if table is None:
         o, n = _colour(cfg, rgb_chunk.astype(np.int64) * lum[:, None])
@@ -204,9 +257,11 @@ class LumClasses:
         self.count_lum = index_counter(lum_over)
         out, over = requantise_mask(lum, cfg.lum_fmt, U8, cfg.color_round, Overflow.SAT)
         self.out8, self.count_out8 = out.astype(np.uint8), index_counter(over)  # RGB PTMs: L is the output
-        table = colour_table(cfg)
-        self.row = None
-        if table is not None:
+        fl, table = colour_float(cfg), colour_table(cfg)
+        self.row = self.scale = None
+        if fl is not None:
+            self.scale, self.half = np.take(fl[0], lum), fl[1]  # each class's float32 colour scale
+        elif table is not None:
             self.flat, sat_from = table
             self.row = (lum * 256).astype(np.int32)  # each class's row of the colour table
             self.sat_from = np.take(sat_from, lum)  # each class's least R whose colour saturates
@@ -218,6 +273,8 @@ class LumClasses:
         if rgb_chunk is None:
             out[:] = np.take(self.out8, idx).reshape(-1, 3)
             ev["out"] = self.count_out8(idx)
+        elif self.scale is not None:
+            ev["out"] = float_colour(np.take(self.scale, idx), self.half, rgb_chunk, out)
         elif self.row is None:
             ev["out"] = fast_output(self.cfg, np.take(self.lum, idx), rgb_chunk, out)
         else:
