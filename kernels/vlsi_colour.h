@@ -35,5 +35,12 @@ inline uchar colour(long lum, uchar r, int *ev) {
 #endif
 }
 inline uchar channel_out(long lum, int *ev) {
+#if COLOR_INT
+    /* L has at most 22 bits here (COLOR_INT: 8 + its bits + 1 <= 31), so its rounding to a byte
+     * fits 32-bit lanes: in 64-bit ones vlsi's RGB-PTM loop spent 60 of its 252 instructions per
+     * 32 texels widening and narrowing (vpmovzxdq, vpsrlq, vpaddq, vpandq). */
+    return (uchar)fit32(rq_shift32((int)lum, LUM_FRAC, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
+#else
     return (uchar)fit(rq_shift(lum, LUM_FRAC, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
+#endif
 }
