@@ -25,6 +25,8 @@ import shutil
 from pathlib import Path
 from typing import Iterator
 
+import numpy as np
+
 from ._errors import PtmError
 
 __all__ = ["atomic_write_bytes", "atomic_path", "atomic_directory", "claim_directory", "write_png", "OUTPUT_MARKER",
@@ -130,12 +132,18 @@ def atomic_write_bytes(target: str | os.PathLike, data: bytes) -> None:
 
 
 def write_png(img, target: str | os.PathLike, compress_level: int = 6) -> None:
-    """An 8-bit image (H, W) or (H, W, 3) as a PNG file, written atomically (zlib level
-    ``compress_level``, 0..9; Pillow's default is 6)."""
+    """An 8- or 16-bit image (H, W) or (H, W, 3) as a PNG file, written atomically (zlib level
+    ``compress_level``, 0..9; Pillow's default is 6). 16-bit RGB through imagecodecs' PNG codec
+    (libpng), which Pillow cannot write."""
     import io
 
     from PIL import Image
 
+    if np.asarray(img).dtype == np.uint16:
+        import imagecodecs
+
+        atomic_write_bytes(target, imagecodecs.png_encode(np.ascontiguousarray(img), level=compress_level))
+        return
     buf = io.BytesIO()
     Image.fromarray(img).save(buf, format="PNG", compress_level=compress_level)
     atomic_write_bytes(target, buf.getvalue())

@@ -345,8 +345,10 @@ def synth_capture(width: int = 256, height: int = 192, n_lights: int = 50, seed:
 
 
 def write_capture(capture: Capture, directory: str | Path, stem: str = "synth", force: bool = False,
-                  progress=None) -> Path:
+                  progress=None, normals: np.ndarray | None = None) -> Path:
     """Write PNG images and ``capture.lp`` into ``directory`` (atomically); return the `.lp` path.
+    With ``normals`` (the surface's ground truth, (H, W, 3)), also ``normals.npy`` (float32) and
+    ``normals.png`` (the common 8-bit normal-map encoding, docs/reflectance.md).
 
     An existing ``directory`` is replaced only if it is empty or a previous ``synth`` output, or
     with ``force`` (see `atomic_directory`). The PNGs are encoded on every core (Pillow's zlib
@@ -363,4 +365,9 @@ def write_capture(capture: Capture, directory: str | Path, stem: str = "synth", 
                 if progress:
                     progress("writing images", done, len(jobs))
         write_lp(LightSet(capture.lights.directions, names), tmp / "capture.lp")
+        if normals is not None:
+            from ._reflectance import normal_map_bytes
+
+            np.save(tmp / "normals.npy", np.asarray(normals, dtype=np.float32))
+            write_png(normal_map_bytes(normals), tmp / "normals.png")
     return directory / "capture.lp"

@@ -12,6 +12,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 import ptm
 import rtl_model
 from ptmsim import __version__
@@ -92,8 +94,34 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--engine", default="reference", choices=["reference", "model", "opencl"],
                    help="reference: the float64 reference (default); model: the bit-accurate datapath model; "
                         "opencl: the same datapath as an OpenCL kernel (PoCL)")
+    s.add_argument("--diffuse-gain", type=float, metavar="G",
+                   help=f"the seed's diffuse gain, 0 < G <= {ptm.MAX_DIFFUSE_GAIN:g}: curvature scaled by G about "
+                        "each texel's normal (docs/reflectance.md); the reference evaluates it in float64, "
+                        "the datapath engines on the coefficients re-quantised to 8 bits")
+    s.add_argument("--specular", nargs=3, type=float, metavar=("KD", "KS", "N"),
+                   help="specular enhancement: KD x the relit colour + 255 KS (N.H)^N, RTIViewer's parameters "
+                        "(KD, KS in 0..100, 0 < N <= 10000); reference engine only")
     _datapath_args(s)
     s.set_defaults(func=_cmd_relight)
+
+    s = sub.add_parser("normals", help="surface normals of a PTM (or by photometric stereo) as a normal map",
+                       description="Each texel's normal: where the PTM's polynomial is largest over the unit disk "
+                                   "(--method ptm: the seed's stationary point where it is a maximum inside the "
+                                   "disk, else the maximum on its rim), or least-squares photometric stereo from "
+                                   "the capture's photographs (--method ps). Written as a normal map (x toward "
+                                   "image right, y toward image top, z toward the viewer; RGB = round(m (N + 1) "
+                                   "/ 2)), optionally as float32 .npy; prints how many texels took each path.")
+    s.add_argument("file", metavar="FILE.ptm")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.png")
+    s.add_argument("--method", default="ptm", choices=["ptm", "ps"],
+                   help="ptm: from the PTM's polynomials (default); ps: photometric stereo from --capture")
+    s.add_argument("--capture", metavar="CAPTURE.lp", help="the capture's light file (--method ps); its images "
+                                                         "must be the PTM's size")
+    s.add_argument("--npy", metavar="FILE.npy", help="also write the normals as float32 (H, W, 3), top-down")
+    s.add_argument("--bits", type=int, choices=[8, 16], default=8, help="PNG bits per channel (default 8)")
+    s.add_argument("--truth", metavar="NORMALS.npy",
+                   help="ground-truth normals (ptmsim synth writes normals.npy): print the angular error")
+    s.set_defaults(func=_cmd_normals)
 
     s = sub.add_parser("datapath", help="list the datapath presets, or show one's wire table and error bound",
                        description="The fixed-point datapaths rtl_model simulates (docs/datapath.md).")
@@ -423,13 +451,30 @@ def _cmd_fit(a) -> int:
 
 def _cmd_relight(a) -> int:
     p = ptm.read_ptm(a.file)
+    if a.diffuse_gain is not None and a.specular:
+        raise ptm.PtmError("choose one of --diffuse-gain and --specular")
+    if (a.diffuse_gain is not None or a.specular) and a.profile != "canonical":
+        raise ptm.PtmError(f"--{'specular' if a.specular else 'diffuse-gain'} renders with the canonical float64 "
+                           f"reference, not the {a.profile} profile")
+    if a.specular and a.engine != "reference":
+        raise ptm.PtmError("--specular has no fixed-point datapath yet (docs/reflectance.md): use the reference "
+                           "engine")
     if a.engine == "reference":
         if a.settings or a.datapath:
             raise ptm.PtmError(f"{'--set' if a.settings else '--datapath'} configures a datapath engine; the "
                                "reference engine has none: add --engine model (or opencl), or leave it out")
-        image = ptm.relight(p, tuple(a.light), a.profile).image
-        how = f"profile {a.profile}"
+        if a.specular:
+            image = ptm.specular(p, tuple(a.light), *a.specular)
+            how = "specular enhancement kd {:g}, ks {:g}, n {:g}".format(*a.specular)
+        elif a.diffuse_gain is not None:
+            image = _float_relight(ptm.diffuse_gain(p, a.diffuse_gain), tuple(a.light))
+            how = f"diffuse gain {a.diffuse_gain:g}, float64"
+        else:
+            image = ptm.relight(p, tuple(a.light), a.profile).image
+            how = f"profile {a.profile}"
     else:
+        if a.diffuse_gain is not None:
+            p = ptm.diffuse_gain_ptm(p, a.diffuse_gain)  # re-quantised: any datapath runs it
         if a.profile != "canonical":
             raise ptm.PtmError(f"--profile selects a reference profile; the {a.engine} engine takes --datapath")
         cfg = _config(a.datapath, a.settings)
@@ -442,8 +487,59 @@ def _cmd_relight(a) -> int:
             image, events = kernels.Session(p).run(tuple(a.light), cfg)
         sat = {k: v for k, v in events.items() if v}
         how = f"{a.engine} datapath {cfg.name} ({cfg.config_hash()})" + (f", overflow events {sat}" if sat else "")
+        if a.diffuse_gain is not None:
+            how += f", diffuse gain {a.diffuse_gain:g} (coefficients re-quantised)"
     ptm.write_png(image, a.output)
     print(f"wrote {a.output}: {p.width}x{p.height}, light ({a.light[0]:g}, {a.light[1]:g}), {how}")
+    return EXIT_OK
+
+
+def _float_relight(f, light) -> np.ndarray:
+    """The canonical reference's output bytes for float64 coefficients (a transformed PTM)."""
+    lu, lv = light
+    lum = ptm.evaluate_polynomial(f.coeffs, lu, lv)
+    x = f.rgb * lum[..., None] / 255.0 if f.rgb is not None else lum
+    return np.clip(np.floor(x + 0.5), 0, 255).astype(np.uint8)
+
+
+def _cmd_normals(a) -> int:
+    p = ptm.read_ptm(a.file)
+    if a.method == "ps":
+        if not a.capture:
+            raise ptm.PtmError("--method ps needs the capture: --capture CAPTURE.lp")
+        capture = ptm.load_capture(a.capture, progress=_BARS)
+        shape = capture.images.shape[1:3]
+        if shape != (p.height, p.width):
+            raise ptm.PtmError(f"the capture's images are {shape[1]}x{shape[0]}, the PTM {p.width}x{p.height}",
+                               field="capture")
+        n = ptm.photometric_stereo(capture)
+        how = f"photometric stereo from {len(capture.lights)} images"
+    else:
+        if a.capture:
+            raise ptm.PtmError("--capture is for --method ps; --method ptm reads the PTM only")
+        nrm = ptm.normals(p, progress=_BARS)
+        n = nrm.normals
+        how = "from the PTM: " + ", ".join(f"{k} {v}" for k, v in nrm.counts.items())
+    truth = None
+    if a.truth:
+        try:
+            truth = np.load(a.truth)
+        except (OSError, ValueError) as e:
+            raise ptm.PtmError(f"cannot read {a.truth}: {e}", field="truth") from None
+        if truth.shape != n.shape:
+            raise ptm.PtmError(f"{a.truth} holds {truth.shape}, the normals are {n.shape}", field="truth")
+    ptm.write_png(ptm.normal_map_bytes(n, a.bits), a.output)
+    if a.npy:
+        import io
+
+        buf = io.BytesIO()
+        np.save(buf, n.astype(np.float32))
+        ptm.atomic_write_bytes(a.npy, buf.getvalue())
+    print(f"wrote {a.output}{' and ' + a.npy if a.npy else ''}: {p.width}x{p.height} normals, {how}")
+    if truth is not None:
+        err = ptm.angular_error(n, truth)
+        print(f"angular error against {a.truth}: mean {err.mean():.2f}, median {np.median(err):.2f}, "
+              f"95th percentile {np.percentile(err, 95):.2f} degrees")
     return EXIT_OK
 
 
@@ -491,9 +587,10 @@ def _cmd_datapath_show(a) -> int:
 
 
 def _cmd_synth(a) -> int:
-    capture, _ = ptm.synth_capture(a.size[0], a.size[1], a.lights, a.seed, progress=_BARS)
-    lp = ptm.write_capture(capture, a.output, force=a.force, progress=_BARS)
-    print(f"wrote {lp} and {len(capture.lights)} images of {a.size[0]}x{a.size[1]}")
+    capture, surface = ptm.synth_capture(a.size[0], a.size[1], a.lights, a.seed, progress=_BARS)
+    lp = ptm.write_capture(capture, a.output, force=a.force, progress=_BARS, normals=surface.normals)
+    print(f"wrote {lp}, {len(capture.lights)} images of {a.size[0]}x{a.size[1]} and the surface's normals "
+          "(normals.npy, normals.png)")
     return EXIT_OK
 
 

@@ -22,6 +22,7 @@ from ptmsim.cli import main
     (["hdl", "generate"], ["--datapath", "--set", "port map"]),
     (["hdl", "cost"], ["Yosys", "--fpga", "gate equivalent"]),
     (["bench"], ["--seconds", "0.001..60", "roofline"]),
+    (["normals"], ["--method", "photometric stereo", "--capture", "--npy", "--bits", "--truth", "rim"]),
 ])
 def test_help_explains_each_command(command, says, capsys):
     with pytest.raises(SystemExit) as e:
@@ -266,3 +267,91 @@ def test_hdl_cost_json(tmp_path, capsys, monkeypatch):
     assert doc["gate_equivalents"] > 0 and set(doc["stages"]) == {"products", "acc", "lum", "color_product", "out"}
     assert main(["hdl", "cost", "--datapath", "vlsi", "--set", "weight_bits=99"]) == 1
     assert "weight_bits 99 is outside 2..32" in capsys.readouterr().err
+
+
+# -- normals, diffuse gain, specular (docs/reflectance.md) ---------------------------------
+
+
+@pytest.fixture(scope="module")
+def synth_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("refl")
+    assert main(["synth", "-o", str(d / "cap"), "--size", "64", "48", "--lights", "30"]) == 0
+    assert main(["fit", str(d / "cap" / "capture.lp"), "-o", str(d / "p.ptm")]) == 0
+    return d
+
+
+def test_synth_writes_its_ground_truth_normals(synth_dir):
+    truth = np.load(synth_dir / "cap" / "normals.npy")
+    assert truth.shape == (48, 64, 3) and truth.dtype == np.float32
+    assert np.allclose(np.linalg.norm(truth, axis=-1), 1, atol=1e-6)
+    png = np.asarray(Image.open(synth_dir / "cap" / "normals.png"))
+    assert np.array_equal(png, ptm.normal_map_bytes(truth.astype(np.float64)))
+
+
+@pytest.mark.parametrize("method", ["ptm", "ps"])
+def test_normals_command(synth_dir, method, capsys):
+    d = synth_dir
+    extra = ["--method", "ps", "--capture", str(d / "cap" / "capture.lp")] if method == "ps" else []
+    out_png, out_npy = d / f"n_{method}.png", d / f"n_{method}.npy"
+    assert main(["normals", str(d / "p.ptm"), "-o", str(out_png), "--npy", str(out_npy),
+                 "--truth", str(d / "cap" / "normals.npy")] + extra) == 0
+    said = capsys.readouterr().out
+    assert "angular error" in said and ("interior" in said) == (method == "ptm")
+    n = np.load(out_npy)
+    want = (ptm.normals(ptm.read_ptm(d / "p.ptm")).normals if method == "ptm"
+            else ptm.photometric_stereo(ptm.load_capture(d / "cap" / "capture.lp")))
+    assert np.array_equal(n, want.astype(np.float32))
+    assert np.array_equal(np.asarray(Image.open(out_png)), ptm.normal_map_bytes(want))
+    assert main(["normals", str(d / "p.ptm"), "-o", str(d / "n16.png"), "--bits", "16"] + extra) == 0
+    import imagecodecs
+    assert np.array_equal(imagecodecs.png_decode((d / "n16.png").read_bytes()), ptm.normal_map_bytes(want, 16))
+
+
+def test_normals_command_refusals(synth_dir, tmp_path, capsys):
+    d = synth_dir
+    small = tmp_path / "small.ptm"
+    ptm.write_ptm(ptm.Ptm(np.zeros((4, 4, 6), np.uint8), np.zeros((4, 4, 3), np.uint8), np.ones(6),
+                          np.zeros(6, int)), small)
+    cases = [
+        (["normals", str(d / "p.ptm"), "-o", str(tmp_path / "x.png"), "--method", "ps"], "needs the capture"),
+        (["normals", str(small), "-o", str(tmp_path / "x.png"), "--method", "ps", "--capture",
+          str(d / "cap" / "capture.lp")], "64x48, the PTM 4x4"),
+        (["normals", str(d / "p.ptm"), "-o", str(tmp_path / "x.png"), "--capture", str(d / "cap" / "capture.lp")],
+         "--capture is for --method ps"),
+        (["normals", str(small), "-o", str(tmp_path / "x.png"), "--truth", str(d / "cap" / "normals.npy")],
+         "holds (48, 64, 3)"),
+    ]
+    for argv, says in cases:
+        assert main(argv) == 1
+        err = capsys.readouterr().err
+        assert says in err and "Traceback" not in err
+    assert not (tmp_path / "x.png").exists()  # nothing written on a refusal
+
+
+def test_relight_with_diffuse_gain_and_specular(synth_dir, tmp_path, capsys):
+    d = synth_dir
+    p = ptm.read_ptm(d / "p.ptm")
+    run = lambda *extra: main(["relight", str(d / "p.ptm"), "--light", "0.4", "-0.2", "-o", str(tmp_path / "o.png"),
+                               *extra])
+    assert run("--diffuse-gain", "1") == 0  # g = 1: the plain reference, byte for byte
+    assert np.array_equal(np.asarray(Image.open(tmp_path / "o.png")), ptm.relight(p, (0.4, -0.2)).image)
+    assert run("--diffuse-gain", "2.5") == 0
+    f = ptm.diffuse_gain(p, 2.5)
+    lum = ptm.evaluate_polynomial(f.coeffs, 0.4, -0.2)
+    want = np.clip(np.floor(p.rgb * lum[..., None] / 255 + 0.5), 0, 255).astype(np.uint8)
+    assert np.array_equal(np.asarray(Image.open(tmp_path / "o.png")), want)
+    assert run("--diffuse-gain", "2.5", "--engine", "model", "--datapath", "vlsi") == 0
+    q = ptm.diffuse_gain_ptm(p, 2.5)
+    assert np.array_equal(np.asarray(Image.open(tmp_path / "o.png")),
+                          rtl_model.evaluate(q, (0.4, -0.2), rtl_model.preset("vlsi")))
+    assert run("--specular", "0.7", "0.5", "20") == 0
+    assert np.array_equal(np.asarray(Image.open(tmp_path / "o.png")), ptm.specular(p, (0.4, -0.2), 0.7, 0.5, 20))
+    capsys.readouterr()
+    for extra, says in [(["--diffuse-gain", "0"], "0 < g <= 100"), (["--diffuse-gain", "1e9"], "0 < g <= 100"),
+                        (["--specular", "1", "1", "0"], "0 < n <= 10000"),
+                        (["--specular", "1", "1", "5", "--engine", "model"], "no fixed-point datapath yet"),
+                        (["--diffuse-gain", "2", "--specular", "1", "1", "5"], "choose one"),
+                        (["--diffuse-gain", "2", "--profile", "rtiviewer"], "canonical")]:
+        assert run(*extra) == 1, extra
+        err = capsys.readouterr().err
+        assert says in err and "Traceback" not in err, (extra, err)
