@@ -109,3 +109,22 @@ def throughput(t: dict, out: Path) -> dict:
     ax.grid(alpha=0.3)
     fig.tight_layout()
     return {"roofline": roofline, "scaling": _save(fig, out / "scaling.png")}
+
+
+def picture_strip(pictures: list[tuple[str, np.ndarray]], path: Path, title: str) -> str:
+    """Images side by side (two rows when there are more than three), each with its caption."""
+    plt = _plt()
+    cols = min(3, len(pictures))
+    rows = (len(pictures) + cols - 1) // cols
+    h, w = pictures[0][1].shape[:2]
+    scale = 3.4 / max(w, h)
+    fig, axes = plt.subplots(rows, cols, figsize=(cols * w * scale + 0.2, rows * (h * scale + 0.35)), dpi=110,
+                             squeeze=False)
+    for ax in axes.ravel():
+        ax.axis("off")
+    for ax, (caption, img) in zip(axes.ravel(), pictures):
+        ax.imshow(img, interpolation="nearest")
+        ax.set_title(caption, fontsize=8)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)

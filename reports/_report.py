@@ -23,6 +23,7 @@ from rtl_model import ConfigError, Overflow, Rounding
 from . import _plots
 from ._bench import SEED_MPIXELS, machine_name, run_bench
 from ._fit_report import FitInput, _db, _psnr, fit_section, render_fit
+from ._reflectance_report import reflectance_section, render_reflectance
 
 __all__ = ["ReportInput", "build_report", "render_report", "sweep_configs", "dense_lights", "heat_lights"]
 
@@ -350,6 +351,7 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
             if inp.fit_input is not None:
                 entry["fit"] = fit_section(inp.fit_input, tmp, progress=progress, p=inp.ptm)
                 entry["detail"] = _detail(inp.fit_input, inp.ptm)
+            entry["reflectance"] = reflectance_section(inp.name, inp.ptm, inp.fit_input, tmp, progress)
             entry["budget"] = _budget(inp, eng, lights, progress)
             if inp.ptm.kind == "LRGB":
                 entry["mmx_pair"] = _mmx_pair(inp.ptm, lights)
@@ -566,6 +568,7 @@ def render_report(r: dict) -> str:
                    f"photographs' (low-pass {c['lowpass_correlation']:.3f}), mean over lights")
         L.append(f"- **{c['claim']}** ({c['input']}): {c['verdict']}: {why}.")
     L.append("")
+    L += render_reflectance(r["inputs"])
     fits = [inp["fit"] for inp in r["inputs"] if "fit" in inp]
     if fits:
         L += ["## Fit error per light", ""]

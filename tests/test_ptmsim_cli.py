@@ -97,9 +97,17 @@ def test_report_quick(tmp_path):
     results = json.loads((out / "results.json").read_text())
     index = (out / "index.md").read_text()
     for heading in ("## Error budget", "## Precision sweep", "## Error against light direction", "## Throughput",
-                    "## Viewer compatibility", "## The seed's claims, measured", "## Fit error per light"):
+                    "## Viewer compatibility", "## The seed's claims, measured", "## Fit error per light",
+                    "## Reflectance operations (float64)"):
         assert heading in index
     (inp,) = results["inputs"]
+    refl = inp["reflectance"]
+    assert sum(refl["counts"].values()) == inp["width"] * inp["height"]
+    assert (out / refl["plot"]).stat().st_size > 0 and f"]({refl['plot']})" in index
+    for key in ("ptm_against_truth", "ps_against_truth", "ptm_against_ps"):
+        e = refl[key]
+        assert 0 <= e["median"] <= e["p95"] and f"{e['mean']:.2f} / {e['median']:.2f} / {e['p95']:.2f}" in index
+    assert refl["ps_against_truth"]["median"] < refl["ptm_against_truth"]["median"]
     fit = inp["fit"]
     assert inp["name"] == "synthetic" and len(fit["fit"]["per_light"]) == 50
     # Every figure in index.md is rendered from results.json.
