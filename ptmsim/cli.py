@@ -121,6 +121,16 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--bits", type=int, choices=[8, 16], default=8, help="PNG bits per channel (default 8)")
     s.add_argument("--truth", metavar="NORMALS.npy",
                    help="ground-truth normals (ptmsim synth writes normals.npy): print the angular error")
+    s.add_argument("--engine", default="reference", choices=["reference", "model"],
+                   help="--method ptm: reference, float64 (default); model: the fixed-point normals datapath "
+                        "(rtl_model.normals, LRGB PTMs), its rim texels (out of the hardware's scope) from the "
+                        "float64 rim maximum")
+    s.add_argument("--datapath", metavar="NAME", help="normals datapath preset for --engine model: "
+                                                      + ", ".join(rtl_model.normals.NORMALS_PRESETS)
+                                                      + " (default normals)")
+    s.add_argument("--set", dest="settings", action="append", default=[], metavar="FIELD=VALUE",
+                   help="change one field of the normals datapath (scale_fmt, quot_frac, div_round, sqrt, "
+                        "sqrt_round, sqrt_table_bits); repeatable")
     s.set_defaults(func=_cmd_normals)
 
     s = sub.add_parser("datapath", help="list the datapath presets, or show one's wire table and error bound",
@@ -520,6 +530,30 @@ def _cmd_normals(a) -> int:
         nrm = ptm.normals(p, progress=_BARS)
         n = nrm.normals
         how = "from the PTM: " + ", ".join(f"{k} {v}" for k, v in nrm.counts.items())
+    if (a.datapath or a.settings) and a.engine != "model":
+        raise ptm.PtmError("--datapath and --set configure the normals datapath: add --engine model")
+    image = None
+    if a.engine == "model":
+        if a.method != "ptm":
+            raise ptm.PtmError("--engine model is the PTM's normals datapath; photometric stereo has none")
+        if p.kind != "LRGB":
+            raise ptm.PtmError("the normals datapath takes an LRGB PTM's luminance coefficients; for an RGB PTM "
+                               "use the reference engine", field="format")
+        if a.bits == 16:
+            raise ptm.PtmError("the normals datapath writes 8-bit normal-map bytes; leave out --bits 16")
+        fixed = rtl_model.normals
+        cfg = fixed.apply_normals_settings(fixed.normals_preset(a.datapath or "normals"), a.settings)
+        r = fixed.run_normals(cfg, p.coeffs, p.scale, p.bias, trace=True)
+        # rim maxima are out of the datapath's scope: those texels take the float64 normals
+        valid = r.valid[..., None]
+        image = np.where(valid, r.out, ptm.normal_map_bytes(n, 8))
+        q = r.stages["quot"].reshape(p.height, p.width, 2)
+        raw = np.concatenate([q, r.stages["z"].reshape(p.height, p.width, 1)], axis=-1)
+        fixed_n = raw / np.maximum(np.linalg.norm(raw, axis=-1, keepdims=True), 1e-300)
+        n = np.where(valid, fixed_n, n)  # the datapath's (lu, lv, z) where valid, as a unit vector
+        how = (f"normals datapath {cfg.name}: {int(r.valid.sum())} texels in fixed point, "
+               f"{int((~r.valid).sum())} from the float64 rim maximum"
+               + (f", {r.events['quot']} quotients saturated" if r.events["quot"] else ""))
     truth = None
     if a.truth:
         try:
@@ -528,7 +562,7 @@ def _cmd_normals(a) -> int:
             raise ptm.PtmError(f"cannot read {a.truth}: {e}", field="truth") from None
         if truth.shape != n.shape:
             raise ptm.PtmError(f"{a.truth} holds {truth.shape}, the normals are {n.shape}", field="truth")
-    ptm.write_png(ptm.normal_map_bytes(n, a.bits), a.output)
+    ptm.write_png(ptm.normal_map_bytes(n, a.bits) if image is None else image, a.output)
     if a.npy:
         import io
 

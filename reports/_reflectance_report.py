@@ -49,7 +49,58 @@ def reflectance_section(name: str, p: ptm.Ptm, fit_input: FitInput | None, tmp: 
             out["ptm_against_truth"] = _errors(nrm.normals, truth)
             out["ps_against_truth"] = _errors(ps, truth)
     out["plot"] = picture_strip(pictures, tmp / f"reflectance_{name}.png", name)
+    if p.kind == "LRGB":
+        out["normals_study"] = normals_study(p, nrm)
     return out
+
+
+def study_configs() -> list:
+    """The normals datapath's precision study: quotient fraction bits x square root x division rounding."""
+    from rtl_model import Rounding
+    from rtl_model.normals import NormalsConfig
+
+    configs = []
+    for f in (4, 6, 8, 10, 12):  # 12 is the most a u4.12 scale register leaves room for (51 + F <= 63 bits)
+        for sqrt, k in (("exact", 0), ("table", 6), ("table", 8), ("table", 10)):
+            if sqrt == "table" and k > 2 * f:
+                continue
+            for rnd in (Rounding.RND, Rounding.TRN):
+                name = f"F{f} {'exact' if sqrt == 'exact' else f'table{k}'} {rnd.name}"
+                configs.append(NormalsConfig(name=name, quot_frac=f, div_round=rnd, sqrt=sqrt,
+                                             sqrt_table_bits=k if k else 8))
+    return configs
+
+
+def normals_study(p: ptm.Ptm, nrm: ptm.Normals) -> dict:
+    """Each study config on ``p`` against the float64 normals: per texel wire bits, texels in fixed
+    point, the largest byte difference from the float normal map (lu, lv and z), the share equal,
+    the mean angular error; and the cheapest config within one byte of the float map everywhere
+    (the map's own 8-bit quantisation is half a byte either way)."""
+    from rtl_model import ConfigError
+    from rtl_model import normals as fixed
+
+    want = ptm.normal_map_bytes(nrm.normals).astype(np.int64)
+    rows, refused = [], []
+    for cfg in study_configs():
+        try:
+            r = fixed.run_normals(cfg, p.coeffs, p.scale, p.bias, trace=True)
+        except ConfigError as e:
+            refused.append({"name": cfg.name, "reason": str(e)})
+            continue
+        v = r.valid
+        if not v.any():
+            continue
+        diff = np.abs(r.out.astype(np.int64) - want)[v]
+        raw = np.concatenate([r.stages["quot"], r.stages["z"][:, None]], axis=1).astype(np.float64)
+        raw /= np.linalg.norm(raw, axis=1, keepdims=True)
+        ang = ptm.angular_error(raw, nrm.normals.reshape(-1, 3))[v.reshape(-1)]
+        rom = ((1 << cfg.sqrt_table_bits) + 1) * (cfg.quot_frac + 1) if cfg.sqrt == "table" else 0
+        rows.append({"name": cfg.name, "bits": fixed.normals_bits(cfg), "rom_bits": rom, "valid": int(v.sum()),
+                     "max_byte_diff": [int(x) for x in diff.max(axis=0)], "exact": float((diff == 0).all(axis=1).mean()),
+                     "mean_angle": float(ang.mean()), "max_angle": float(ang.max())})
+    within = [r for r in rows if max(r["max_byte_diff"]) <= 1]
+    best = min(within, key=lambda r: (r["bits"] + r["rom_bits"], r["mean_angle"])) if within else None
+    return {"rows": rows, "refused": refused, "cheapest_within_a_byte": best["name"] if best else None}
 
 
 def _gain_image(p: ptm.Ptm, nrm: ptm.Normals) -> np.ndarray:
@@ -67,8 +118,8 @@ def render_reflectance(inputs: list[dict]) -> list[str]:
          "Normals where each texel's polynomial is largest over the unit disk (the seed's stationary point where "
          "it is a maximum inside the disk, else the maximum on the rim), photometric stereo from the capture where "
          "there is one, and the seed's diffuse gain and specular enhancement, all in float64 "
-         "(docs/reflectance.md). Angular errors in degrees; the fixed-point datapaths for these operations are "
-         "not built yet.", "",
+         "(docs/reflectance.md). Angular errors in degrees. The fixed-point normals datapath's precision follows; "
+         "gain and specular have no datapath yet.", "",
          "| input | interior | rim: point outside | rim: no maximum | flat | normals Mtexel/s | PTM vs truth "
          "(mean / median / 95%) | photometric stereo vs truth | PTM vs photometric stereo |",
          "|---|---:|---:|---:|---:|---:|---|---|---|"]
@@ -85,4 +136,24 @@ def render_reflectance(inputs: list[dict]) -> list[str]:
         L += [f"![reflectance operations on {inp['name']}]({r['plot']})", "",
               f"Light ({r['light'][0]:g}, {r['light'][1]:g}); diffuse gain {r['gain']:g}; specular kd, ks, n = "
               + ", ".join(f"{x:g}" for x in r["specular"]) + ".", ""]
+    for inp in rows:
+        st = inp["reflectance"].get("normals_study")
+        if not st:
+            continue
+        L += [f"### {inp['name']}: the normals datapath's precision", "",
+              "rtl_model.normals (docs/reflectance.md) against the float64 normals, over the texels it computes "
+              "(interior maxima; rim maxima are left to software): F quotient fraction bits, the square root "
+              "exact (digit recurrence, rounded) or a table of 2^k + 1 entries, the divisions rounded (RND) or "
+              "floored (TRN). Bytes are the normal map's (lu, lv, z); cost is the per-texel wire bits (the "
+              "table's ROM counted apart; the recurrence's own stages are not in either).", "",
+              "| config | wire bits | ROM bits | texels | max byte diff (lu, lv, z) | all three equal | mean angle | "
+              "max angle |",
+              "|---|---:|---:|---:|---|---:|---:|---:|"]
+        for row in st["rows"]:
+            L.append(f"| {row['name']} | {row['bits']} | {row['rom_bits']} | {row['valid']} | "
+                     f"{', '.join(str(x) for x in row['max_byte_diff'])} | {100 * row['exact']:.1f}% | "
+                     f"{row['mean_angle']:.3f} | {row['max_angle']:.2f} |")
+        L += ["", f"Cheapest within one byte of the float normal map everywhere: "
+                  f"**{st['cheapest_within_a_byte'] or 'none'}**."
+              + (f" Refused: {', '.join(x['name'] for x in st['refused'])}." if st["refused"] else ""), ""]
     return L

@@ -23,7 +23,8 @@ from ._formats import ConfigError, Format, Rounding, round_up
 from ._wires import Wire, wire
 
 __all__ = ["NormalsConfig", "NORMALS_PRESETS", "normals_preset", "NormalsResult", "run_normals", "oracle_texel",
-           "normals_wires", "scale_registers", "sqrt_table", "coef_bits", "numerator_bits",
+           "normals_wires", "scale_registers", "sqrt_table", "coef_bits", "numerator_bits", "normals_bits",
+           "apply_normals_settings",
            "det_bits"]
 
 SQRT_MODES = ("exact", "table")
@@ -278,3 +279,38 @@ def oracle_texel(cfg: NormalsConfig, c: list[int], scale, bias) -> tuple[tuple[i
         z = s + 1 if (2 * s + 1) ** 2 <= 4 * y else s
     byte = lambda x: min(255, max(0, _round_fraction(Fraction(255 * (x + 2 ** f), 2 ** (f + 1)), Rounding.RND)))
     return (byte(lu), byte(lv), byte(z)), True
+
+
+def normals_bits(cfg: NormalsConfig) -> int:
+    """Total width of the per-texel wires (bits x lanes): the cost a precision study trades against error."""
+    return sum(w.bits * w.lanes for w in normals_wires(cfg) if w.when == "texel")
+
+
+def apply_normals_settings(cfg: NormalsConfig, settings: list[str]) -> NormalsConfig:
+    """``--set field=value`` strings applied to a normals config (validated as a whole)."""
+    def convert(key: str, t: str):
+        if key.endswith("_round"):
+            return Rounding.parse(t)
+        if key.endswith("_fmt"):
+            return Format.parse(t)
+        if key == "sqrt":
+            return t
+        try:
+            return int(t)
+        except ValueError:
+            raise ConfigError(f"{key}={t!r} is not an integer", field=key) from None
+
+    fields = {f.name: f for f in dataclasses.fields(NormalsConfig)}
+    changes = {}
+    for s in settings:
+        key, sep, value = s.partition("=")
+        key = key.strip()
+        if not sep:
+            raise ConfigError(f"--set {s!r}: write it as field=value")
+        if key not in fields or key == "name":
+            raise ConfigError(f"--set {key!r}: no such field of a normals datapath; fields: "
+                              f"{', '.join(n for n in fields if n != 'name')}")
+        changes[key] = convert(key, value.strip())
+    if changes:
+        changes["name"] = cfg.name + "+" + ",".join(settings)
+    return dataclasses.replace(cfg, **changes)

@@ -108,6 +108,14 @@ def test_report_quick(tmp_path):
         e = refl[key]
         assert 0 <= e["median"] <= e["p95"] and f"{e['mean']:.2f} / {e['median']:.2f} / {e['p95']:.2f}" in index
     assert refl["ps_against_truth"]["median"] < refl["ptm_against_truth"]["median"]
+    study = refl["normals_study"]
+    assert study["rows"] and f"**{study['cheapest_within_a_byte']}**" in index
+    for row in study["rows"]:
+        assert f"| {row['name']} | {row['bits']} | {row['rom_bits']} | {row['valid']} |" in index
+    best = next(r for r in study["rows"] if r["name"] == study["cheapest_within_a_byte"])
+    assert max(best["max_byte_diff"]) <= 1
+    assert all(r["bits"] + r["rom_bits"] >= best["bits"] + best["rom_bits"] for r in study["rows"]
+               if max(r["max_byte_diff"]) <= 1)
     fit = inp["fit"]
     assert inp["name"] == "synthetic" and len(fit["fit"]["per_light"]) == 50
     # Every figure in index.md is rendered from results.json.
@@ -363,3 +371,31 @@ def test_relight_with_diffuse_gain_and_specular(synth_dir, tmp_path, capsys):
         assert run(*extra) == 1, extra
         err = capsys.readouterr().err
         assert says in err and "Traceback" not in err, (extra, err)
+
+
+def test_normals_command_on_the_fixed_point_datapath(synth_dir, capsys):
+    d = synth_dir
+    p = ptm.read_ptm(d / "p.ptm")
+    out = d / "nm.png"
+    assert main(["normals", str(d / "p.ptm"), "-o", str(out), "--engine", "model", "--datapath", "normals-table",
+                 "--set", "quot_frac=8", "--npy", str(d / "nm.npy")]) == 0
+    said = capsys.readouterr().out
+    cfg = rtl_model.normals.NormalsConfig(name="x", quot_frac=8, sqrt="table", sqrt_table_bits=8)
+    r = rtl_model.normals.run_normals(cfg, p.coeffs, p.scale, p.bias)
+    img = np.asarray(Image.open(out))
+    assert np.array_equal(img[r.valid], r.out[r.valid])  # bit for bit where the datapath answers
+    fl = ptm.normal_map_bytes(ptm.normals(p).normals)
+    assert np.array_equal(img[~r.valid], fl[~r.valid])  # the float rim maximum elsewhere
+    assert f"{int(r.valid.sum())} texels in fixed point" in said
+    n = np.load(d / "nm.npy")
+    assert np.allclose(np.linalg.norm(n, axis=-1), 1, atol=1e-6)
+    for argv, says in [(["--set", "quot_frac=8"], "add --engine model"),
+                       (["--engine", "model", "--set", "sqrt=newton"], "sqrt 'newton'"),
+                       (["--engine", "model", "--datapath", "vlsi"], "unknown normals datapath"),
+                       (["--engine", "model", "--bits", "16"], "8-bit"),
+                       (["--engine", "model", "--method", "ps", "--capture", str(d / "cap" / "capture.lp")],
+                        "photometric stereo has none")]:
+        assert main(["normals", str(d / "p.ptm"), "-o", str(d / "bad.png")] + argv) == 1
+        err = capsys.readouterr().err
+        assert says in err and "Traceback" not in err, (argv, err)
+    assert not (d / "bad.png").exists()
