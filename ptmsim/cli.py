@@ -121,10 +121,10 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--bits", type=int, choices=[8, 16], default=8, help="PNG bits per channel (default 8)")
     s.add_argument("--truth", metavar="NORMALS.npy",
                    help="ground-truth normals (ptmsim synth writes normals.npy): print the angular error")
-    s.add_argument("--engine", default="reference", choices=["reference", "model"],
+    s.add_argument("--engine", default="reference", choices=["reference", "model", "opencl"],
                    help="--method ptm: reference, float64 (default); model: the fixed-point normals datapath "
                         "(rtl_model.normals, LRGB PTMs), its rim texels (out of the hardware's scope) from the "
-                        "float64 rim maximum")
+                        "float64 rim maximum; opencl: the same datapath as an OpenCL kernel (bit-exact)")
     s.add_argument("--datapath", metavar="NAME", help="normals datapath preset for --engine model: "
                                                       + ", ".join(rtl_model.normals.NORMALS_PRESETS)
                                                       + " (default normals)")
@@ -186,7 +186,9 @@ def _build_parser() -> argparse.ArgumentParser:
                                     "saturation threshold), seeded random texels and lights, then texels of a PTM; "
                                     "per stage an input or expected-value file, frame constants in their own "
                                     "files, manifest.json with widths, counts and sha256. The same seed and config "
-                                    "give byte-identical files; the directory appears whole or not at all.")
+                                    "give byte-identical files; the directory appears whole or not at all. "
+                                    "--datapath normals or normals-table: the normals datapath's set (every wire "
+                                    "of docs/reflectance.md, --set on its fields).")
     _datapath_args(g)
     g.add_argument("--seed", type=_bounded_int("--seed", 0, 2**63 - 1), default=0, help="0..2^63-1 (default 0)")
     g.add_argument("--out", required=True, metavar="DIR")
@@ -530,10 +532,10 @@ def _cmd_normals(a) -> int:
         nrm = ptm.normals(p, progress=_BARS)
         n = nrm.normals
         how = "from the PTM: " + ", ".join(f"{k} {v}" for k, v in nrm.counts.items())
-    if (a.datapath or a.settings) and a.engine != "model":
+    if (a.datapath or a.settings) and a.engine == "reference":
         raise ptm.PtmError("--datapath and --set configure the normals datapath: add --engine model")
     image = None
-    if a.engine == "model":
+    if a.engine != "reference":
         if a.method != "ptm":
             raise ptm.PtmError("--engine model is the PTM's normals datapath; photometric stereo has none")
         if p.kind != "LRGB":
@@ -543,15 +545,21 @@ def _cmd_normals(a) -> int:
             raise ptm.PtmError("the normals datapath writes 8-bit normal-map bytes; leave out --bits 16")
         fixed = rtl_model.normals
         cfg = fixed.apply_normals_settings(fixed.normals_preset(a.datapath or "normals"), a.settings)
-        r = fixed.run_normals(cfg, p.coeffs, p.scale, p.bias, trace=True)
+        if a.engine == "model":
+            r = fixed.run_normals(cfg, p.coeffs, p.scale, p.bias, trace=True)
+            q = r.stages["quot"].reshape(p.height, p.width, 2)
+            raw = np.concatenate([q, r.stages["z"].reshape(p.height, p.width, 1)], axis=-1)
+        else:
+            import kernels
+
+            r = kernels.run_normals(p, cfg)
+            raw = r.out.astype(np.float64) / 127.5 - 1.0  # the kernel returns the bytes only
         # rim maxima are out of the datapath's scope: those texels take the float64 normals
         valid = r.valid[..., None]
         image = np.where(valid, r.out, ptm.normal_map_bytes(n, 8))
-        q = r.stages["quot"].reshape(p.height, p.width, 2)
-        raw = np.concatenate([q, r.stages["z"].reshape(p.height, p.width, 1)], axis=-1)
         fixed_n = raw / np.maximum(np.linalg.norm(raw, axis=-1, keepdims=True), 1e-300)
         n = np.where(valid, fixed_n, n)  # the datapath's (lu, lv, z) where valid, as a unit vector
-        how = (f"normals datapath {cfg.name}: {int(r.valid.sum())} texels in fixed point, "
+        how = (f"normals datapath {cfg.name} ({a.engine}): {int(r.valid.sum())} texels in fixed point, "
                f"{int((~r.valid).sum())} from the float64 rim maximum"
                + (f", {r.events['quot']} quotients saturated" if r.events["quot"] else ""))
     truth = None
@@ -635,8 +643,10 @@ def _cmd_golden_generate(a) -> int:
 
     if a.count < 1:
         raise ptm.PtmError(f"--count must be at least 1, got {a.count}")
-    cfg = _config(a.datapath, a.settings)
     p = ptm.read_ptm(a.ptm) if a.ptm else None
+    if a.datapath in rtl_model.normals.NORMALS_PRESETS:
+        return _golden_normals(a, p)
+    cfg = _config(a.datapath, a.settings)
     # The command that makes these vectors, without --out: the same set regenerated
     # anywhere has the same bytes.
     parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath or "mmx", "--seed", str(a.seed), "--count",
@@ -657,10 +667,32 @@ def _cmd_golden_generate(a) -> int:
     return EXIT_OK
 
 
+def _golden_normals(a, p) -> int:
+    """golden generate for the normals datapath (docs/reflectance.md)."""
+    import shlex
+
+    import golden
+
+    if a.npz:
+        raise ptm.PtmError("--npz is for the evaluation datapaths' sets; a normals set is its hex files")
+    fixed = rtl_model.normals
+    cfg = fixed.apply_normals_settings(fixed.normals_preset(a.datapath), a.settings)
+    parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
+    parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", Path(a.ptm).name] if a.ptm else [])
+    m = golden.generate_normals(cfg, a.out, a.seed, a.count, p, " ".join(shlex.quote(x) for x in parts), a.force)
+    counts = ", ".join(f"{k} {v}" for k, v in m["counts"].items())
+    print(f"wrote {m['vectors']} vectors ({counts}; {m['valid']} valid) in {len(m['files'])} files to {a.out}")
+    return EXIT_OK
+
+
 def _cmd_golden_check(a) -> int:
     import golden
 
-    problems = golden.check_golden(a.dir, use_kernel=not a.no_opencl, ptm_file=a.ptm)
+    manifest = golden.read_manifest(a.dir)
+    if manifest.get("kind") == "normals":
+        problems = golden.check_normals_golden(a.dir, manifest, use_kernel=not a.no_opencl, ptm_file=a.ptm)
+    else:
+        problems = golden.check_golden(a.dir, use_kernel=not a.no_opencl, ptm_file=a.ptm)
     n = golden.read_manifest(a.dir).get("vectors")
     if a.json:
         print(json.dumps({"directory": str(a.dir), "ok": not problems, "vectors": n, "problems": problems,

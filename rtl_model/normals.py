@@ -23,11 +23,13 @@ from ._formats import ConfigError, Format, Rounding, round_up
 from ._wires import Wire, wire
 
 __all__ = ["NormalsConfig", "NORMALS_PRESETS", "normals_preset", "NormalsResult", "run_normals", "oracle_texel",
-           "normals_wires", "scale_registers", "sqrt_table", "coef_bits", "numerator_bits", "normals_bits",
+           "normals_wires", "scale_registers", "registers", "sqrt_table", "coef_bits", "numerator_bits", "normals_bits",
            "apply_normals_settings",
            "det_bits"]
 
 SQRT_MODES = ("exact", "table")
+#: The largest root table (2^20 + 1 entries): beyond it the table is no cheaper than the recurrence.
+MAX_TABLE_BITS = 20
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,8 +62,10 @@ class NormalsConfig:
         if self.sqrt_round not in (Rounding.TRN, Rounding.RND):
             raise ConfigError(f"{self.name}: sqrt_round {self.sqrt_round.name}: the recurrence floors (TRN) or "
                               "rounds to nearest (RND; a tie cannot occur)", field="sqrt_round")
-        if not (isinstance(self.sqrt_table_bits, int) and 1 <= self.sqrt_table_bits <= 2 * f):
-            raise ConfigError(f"{self.name}: sqrt_table_bits {self.sqrt_table_bits!r} is outside 1..{2 * f}",
+        k_max = min(2 * f, MAX_TABLE_BITS)
+        if not (isinstance(self.sqrt_table_bits, int) and 1 <= self.sqrt_table_bits <= k_max):
+            raise ConfigError(f"{self.name}: sqrt_table_bits {self.sqrt_table_bits!r} is outside 1..{k_max} (at most "
+                              f"2 quot_frac, and a ROM of 2^{MAX_TABLE_BITS} + 1 entries at most)",
                               field="sqrt_table_bits")
 
     def replace(self, **changes) -> "NormalsConfig":
@@ -139,6 +143,17 @@ def scale_registers(cfg: NormalsConfig, scale) -> tuple[int, ...]:
     return tuple(raw)
 
 
+def registers(cfg: NormalsConfig, scale, bias) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """The per-PTM registers (scale S_0..S_4 raw, biases b_0..b_4); ConfigError where the datapath
+    cannot take this PTM (any engine refuses alike)."""
+    b = tuple(int(x) for x in list(bias)[:5])
+    bad = [i for i, x in enumerate(b) if not 0 <= x <= 255]
+    if bad:
+        raise ConfigError(f"{cfg.name} centres c - b in s9 and needs every bias in 0..255; bias[{bad[0]}] = "
+                          f"{b[bad[0]]}", field="bias")
+    return scale_registers(cfg, scale), b
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class NormalsResult:
     """``out`` uint8 (H, W, 3) normal-map bytes (valid texels; (128, 128, 255) elsewhere), ``valid``
@@ -195,12 +210,7 @@ def _out_bytes(x: np.ndarray, f: int) -> np.ndarray:
 def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool = False) -> NormalsResult:
     """The datapath on coefficient bytes (H, W, 6) (an LRGB PTM's; five are used) with the PTM's
     scale and bias."""
-    b = [int(x) for x in list(bias)[:5]]
-    bad = [i for i, x in enumerate(b) if not 0 <= x <= 255]
-    if bad:
-        raise ConfigError(f"{cfg.name} centres c - b in s9 and needs every bias in 0..255; bias[{bad[0]}] = "
-                          f"{b[bad[0]]}", field="bias")
-    S = scale_registers(cfg, scale)
+    S, b = registers(cfg, scale, bias)
     f = cfg.quot_frac
     h, w = coeffs.shape[:2]
     c = coeffs.reshape(-1, 6)[:, :5].astype(np.int64)

@@ -389,6 +389,10 @@ def test_normals_command_on_the_fixed_point_datapath(synth_dir, capsys):
     assert f"{int(r.valid.sum())} texels in fixed point" in said
     n = np.load(d / "nm.npy")
     assert np.allclose(np.linalg.norm(n, axis=-1), 1, atol=1e-6)
+    assert main(["normals", str(d / "p.ptm"), "-o", str(d / "nk.png"), "--engine", "opencl", "--datapath",
+                 "normals-table", "--set", "quot_frac=8"]) == 0
+    assert np.array_equal(np.asarray(Image.open(d / "nk.png")), img)  # the kernel: the same bytes
+    capsys.readouterr()
     for argv, says in [(["--set", "quot_frac=8"], "add --engine model"),
                        (["--engine", "model", "--set", "sqrt=newton"], "sqrt 'newton'"),
                        (["--engine", "model", "--datapath", "vlsi"], "unknown normals datapath"),

@@ -25,7 +25,7 @@ def normals_configs(draw):
     return N.NormalsConfig(name="drawn", scale_fmt=Format(sb, draw(st.integers(0, sb)), False),
                            quot_frac=f, div_round=draw(ROUNDINGS), sqrt=sqrt,
                            sqrt_round=draw(st.sampled_from([Rounding.TRN, Rounding.RND])),
-                           sqrt_table_bits=draw(st.integers(1, 2 * f)))
+                           sqrt_table_bits=draw(st.integers(1, min(2 * f, 16))))
 
 
 def _check_against_oracle(cfg, coeffs, scale, bias):
@@ -107,6 +107,7 @@ def test_saturating_quotients_are_counted_and_not_valid():
     ({"scale_fmt": Format.s(4, 12)}, "scale_fmt"), ({"scale_fmt": Format.u(9, 12)}, "scale_fmt"),
     ({"quot_frac": 0}, "quot_frac"), ({"quot_frac": 21}, "quot_frac"), ({"sqrt": "newton"}, "sqrt"),
     ({"sqrt_round": Rounding.RND_CONV}, "sqrt_round"), ({"sqrt_table_bits": 25}, "sqrt_table_bits"),
+    ({"quot_frac": 12, "sqrt_table_bits": 21}, "sqrt_table_bits"),  # below 2F, above the ROM limit
     ({"scale_fmt": Format.u(8, 12), "quot_frac": 10}, "quot_frac"),  # 20-bit scales: 59 + 10 bits beyond the host
 ])
 def test_bad_configs_are_refused_by_field(changes, field):

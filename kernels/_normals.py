@@ -1,0 +1,79 @@
+"""The normals datapath's OpenCL kernel (ptm_normals.cl): build options from a NormalsConfig, launch,
+read back; bit-exact with rtl_model.normals.run_normals."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import ptm
+from rtl_model import normals as fixed
+from rtl_model.arch._base import ROUND_CODE
+
+from ._host import _cl, _kernel, get_context
+
+__all__ = ["normals_options", "NormalsSession", "run_normals"]
+
+
+def normals_options(cfg: fixed.NormalsConfig) -> tuple[str, ...]:
+    d = dict(QUOT_FRAC=cfg.quot_frac, DIV_ROUND=ROUND_CODE[cfg.div_round.name], SQRT_TABLE=int(cfg.sqrt == "table"),
+             SQRT_RND=int(cfg.sqrt_round.name == "RND"), SQRT_TABLE_BITS=cfg.sqrt_table_bits)
+    return tuple(f"-D{k}={v}" for k, v in sorted(d.items()))
+
+
+class NormalsSession:
+    """An LRGB PTM's coefficient planes resident on the device, its normals computed by any config."""
+
+    def __init__(self, p: ptm.Ptm, context=None):
+        if p.kind != "LRGB":
+            raise ptm.PtmError("the normals datapath takes an LRGB PTM's luminance coefficients", field="format")
+        cl = _cl()
+        self.ptm, self.ctx = p, context or get_context()
+        self.queue = cl.CommandQueue(self.ctx)
+        self.n = n = p.height * p.width
+        mf = cl.mem_flags
+        self.coef_buf = cl.Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR,
+                                  hostbuf=np.ascontiguousarray(p.coeffs.reshape(n, 6).T))
+        self.out_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, 3 * n)
+        self.valid_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, n)
+        self.sat_buf = cl.Buffer(self.ctx, mf.READ_WRITE, 4)
+        self._tables: dict = {}
+
+    def launch(self, cfg: fixed.NormalsConfig) -> None:
+        """Enqueue the kernel (the registers refused as the model refuses them)."""
+        cl = _cl()
+        S, b = fixed.registers(cfg, self.ptm.scale, self.ptm.bias)
+        key = (cfg.quot_frac, cfg.sqrt, cfg.sqrt_table_bits)
+        if key not in self._tables:
+            table = fixed.sqrt_table(cfg).astype(np.int64) if cfg.sqrt == "table" else np.zeros(1, np.int64)
+            self._tables[key] = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=table)
+        s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
+        s8[:5], b8[:5] = S, b
+        cl.enqueue_fill_buffer(self.queue, self.sat_buf, np.int32(0), 0, 4)
+        k = _kernel(self.ctx, "ptm_normals.cl", "normals", normals_options(cfg))
+        k(self.queue, (self.n,), None, self.coef_buf, s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0],
+          self._tables[key], self.out_buf, self.valid_buf, self.sat_buf, np.int32(self.n))
+
+    def finish(self) -> None:
+        self.queue.finish()
+
+    def run(self, cfg: fixed.NormalsConfig) -> fixed.NormalsResult:
+        """out (H, W, 3) uint8, valid (H, W) bool, events {"quot", "invalid"}."""
+        cl = _cl()
+        self.launch(cfg)
+        out, valid, sat = np.empty((3, self.n), np.uint8), np.empty(self.n, np.uint8), np.zeros(1, np.int32)
+        cl.enqueue_copy(self.queue, out, self.out_buf)
+        cl.enqueue_copy(self.queue, valid, self.valid_buf)
+        cl.enqueue_copy(self.queue, sat, self.sat_buf)
+        self.queue.finish()
+        h, w = self.ptm.height, self.ptm.width
+        v = valid.reshape(h, w).astype(bool)
+        return fixed.NormalsResult(out.T.reshape(h, w, 3).copy(), v, {},
+                                   {"quot": int(sat[0]), "invalid": int(np.count_nonzero(~v))})
+
+
+def run_normals(p: ptm.Ptm, cfg: fixed.NormalsConfig, context=None) -> fixed.NormalsResult:
+    """One PTM, one config: `NormalsSession(p).run(cfg)`."""
+    if p.kind != "LRGB":
+        raise ptm.PtmError("the normals datapath takes an LRGB PTM's luminance coefficients", field="format")
+    fixed.registers(cfg, p.scale, p.bias)  # refused before anything is uploaded
+    return NormalsSession(p, context).run(cfg)
