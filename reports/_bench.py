@@ -31,6 +31,13 @@ SEED_MPIXELS = 6.5
 FRAME_BYTES = 12
 TEXEL_BYTES = 20
 RGB_FRAME_BYTES = 21
+#: The normals datapath reads five coefficient planes and writes three bytes and a valid flag; the
+#: float64 normals read five and write three float64s (counted as the map's three bytes).
+NORMALS_BYTES = 9
+#: Normals in numpy are slow (measured on the random bench PTM, most of whose texels take the rim
+#: search: float64 0.2 Mtexel/s, the model 1.3-3.6): measured up to these sizes only.
+FLOAT_NORMALS_LIMIT = 256
+MODEL_NORMALS_LIMIT = 1024
 ROUNDS = 7
 
 
@@ -124,6 +131,12 @@ def engines_for(p: ptm.Ptm, opencl: bool = True) -> tuple[list[Engine], dict]:
                                   (lambda c: lambda i: rtl_model.evaluate(p, maps, c))(cfg)))
         engines.append(Engine(f"numpy model {name}", FRAME_BYTES,  # vlsi-texel: the frame's light at every texel
                               (lambda c: lambda i: rtl_model.evaluate(p, _light(i), c))(cfg)))
+    if size <= FLOAT_NORMALS_LIMIT:
+        engines.append(Engine("numpy float64 normals", NORMALS_BYTES - 1, lambda i: ptm.normals(p)))
+    ncfg = rtl_model.normals.normals_preset("normals")
+    if size <= MODEL_NORMALS_LIMIT:
+        engines.append(Engine("numpy model normals", NORMALS_BYTES,
+                              lambda i: rtl_model.normals.run_normals(ncfg, p.coeffs, p.scale, p.bias)))
     facts = {}
     if opencl:
         import kernels
@@ -163,6 +176,8 @@ def engines_for(p: ptm.Ptm, opencl: bool = True) -> tuple[list[Engine], dict]:
                                       r.finish))
         engines.append(Engine("opencl float32 RGB PTM", RGB_FRAME_BYTES, lambda i: r.launch_float(_light(i)), probe,
                               r.finish))
+        ns = kernels.NormalsSession(p)  # no probe moves its 9 bytes per texel: no roofline figure
+        engines.append(Engine("opencl normals", NORMALS_BYTES, lambda i: ns.launch(ncfg), sync=ns.finish))
     return engines, facts
 
 

@@ -200,12 +200,14 @@ def test_bench_json_has_every_engine_and_size(capsys):
                         "opencl float32 RGB PTM"}
                        | {f"numpy model {n}" for n in presets} | {f"opencl {n}" for n in presets}
                        | {f"numpy model {n} (light maps)" for n in presets if n not in frame_presets}
-                       | {f"opencl {n} RGB PTM" for n in frame_presets})
+                       | {f"opencl {n} RGB PTM" for n in frame_presets}
+                       | {"numpy float64 normals", "numpy model normals", "opencl normals"})
     rgb = [f for f in doc["figures"] if f["engine"].endswith("RGB PTM")]
     assert rgb and all(f["roofline_probe"] == "opencl roofline probe (RGB PTM)" for f in rgb)
     assert all(f["gb_per_s"] == pytest.approx(21 * f["texels"] / f["seconds_per_frame"] / 1e9) for f in rgb)
-    for f in doc["figures"]:
-        assert (f["roofline_fraction"] is None) == (not f["engine"].startswith("opencl") or "probe" in f["engine"])
+    for f in doc["figures"]:  # every OpenCL engine against its probe (none moves the normals' 9 bytes)
+        assert (f["roofline_fraction"] is None) == (not f["engine"].startswith("opencl") or "probe" in f["engine"]
+                                                    or f["engine"] == "opencl normals")
     assert {f["size"] for f in doc["figures"]} == {8, 16}
     probes = {(f["engine"], f["size"]): f for f in doc["figures"] if "probe" in f["engine"]}
     for f in doc["figures"]:  # every figure consistent with the time it was measured in
