@@ -156,7 +156,9 @@ def fit(
     values on the same 0..255 scale) taken under ``lights``.
 
     Every channel of every texel gets its least-squares polynomial
-    ``c_c = pinv @ I_c``. RGB PTMs keep these. LRGB PTMs are derived from
+    ``c_c = pinv @ I_c``. RGB PTMs keep these; LUM PTMs (one polynomial, no colour) are the
+    grey level's, ``y = mean_c c_c`` (the least-squares fit of the mean), with white colour so
+    that every engine renders y. LRGB PTMs are derived from
     them by ptmsim's convention (docs/fitting.md):
 
     - luminance per image ``Y = (R + G + B) / 3``, fitted ``y = mean_c c_c``;
@@ -173,8 +175,8 @@ def fit(
     0..255 (then L(0, 0) > 255, as in HP's files).
     """
     kind = kind.upper()
-    if kind not in ("LRGB", "RGB"):
-        raise PtmError(f"kind must be LRGB or RGB, got {kind!r}", field="kind")
+    if kind not in ("LRGB", "RGB", "LUM"):
+        raise PtmError(f"kind must be LRGB, RGB or LUM, got {kind!r}", field="kind")
     if images.dtype.kind not in "uif" or images.ndim != 4 or images.shape[3] != 3:
         raise PtmError(f"images must be real (N, H, W, 3), got {images.dtype} {images.shape}", field="images")
     n, h, w, _ = images.shape
@@ -185,6 +187,8 @@ def fit(
         band_rows = max(1, _BAND_BYTES // max(1, n * w * 3 * 8))
     if kind == "RGB":
         coeffs, rgb = np.empty((h, w, 3, N_COEFFS)), None
+    elif kind == "LUM":  # the grey level's polynomial itself, y = mean_c c_c; colour white
+        coeffs, rgb = np.empty((h, w, N_COEFFS)), np.full((h, w, 3), 255.0)
     else:
         coeffs, rgb = np.empty((h, w, N_COEFFS)), np.empty((h, w, 3))
     bands = range(0, h, band_rows)
@@ -196,6 +200,9 @@ def fit(
         chan = (solver.pinv @ x).T.reshape(r1 - r0, w, 3, N_COEFFS)
         if kind == "RGB":
             coeffs[r0:r1] = chan
+            continue
+        if kind == "LUM":
+            coeffs[r0:r1] = chan.mean(axis=2)
             continue
         sums = x.sum(axis=0).reshape(r1 - r0, w, 3)
         y = chan.mean(axis=2)

@@ -39,11 +39,14 @@ LRGB = "PTM_FORMAT_LRGB"
 RGB = "PTM_FORMAT_RGB"
 JPEG_LRGB = "PTM_FORMAT_JPEG_LRGB"
 JPEG_RGB = "PTM_FORMAT_JPEG_RGB"
-READABLE_FORMATS = (LRGB, RGB, JPEG_LRGB, JPEG_RGB)
+#: One polynomial and no colour. Its layout is ptmsim's reading of the note (no public reader or
+#: sample): a0..a5 per texel, rows bottom-up, the LRGB 1.2 coefficient block alone (docs/formats.md).
+#: In memory it is an LRGB PTM with white colour (255, 255, 255), so every engine renders L itself.
+LUM = "PTM_FORMAT_LUM"
+READABLE_FORMATS = (LRGB, RGB, LUM, JPEG_LRGB, JPEG_RGB)
 WRITABLE_FORMATS = READABLE_FORMATS
 # Named by HPL-2001-104 but with no public byte layout, decoder or sample.
 _UNSUPPORTED = {
-    "PTM_FORMAT_LUM": "no public reader decodes it and its layout is unverified",
     "PTM_FORMAT_PTM_LUT": "its palette layout is not public",
     "PTM_FORMAT_PTM_C_LUT": "its palette layout is not public",
     "PTM_FORMAT_JPEGLS_RGB": "JPEG-LS decoding is not supported",
@@ -103,6 +106,8 @@ class PtmHeader:
         n = w * h
         if self.format == LRGB and self.version == "PTM_1.2":
             return [("coefficients a0..a5 (6 bytes/texel)", off, 6 * n), ("R,G,B (3 bytes/texel)", off + 6 * n, 3 * n)]
+        if self.format == LUM:
+            return [("coefficients a0..a5 (6 bytes/texel), no colour", off, 6 * n)]
         if self.format == LRGB:
             return [("a0..a5,R,G,B interleaved (9 bytes/texel)", off, 9 * n)]
         if self.format == RGB:
@@ -301,7 +306,7 @@ def _check_jpeg_header(f: dict, n: int) -> JpegHeader:
 
 
 def _raw_payload_bytes(fmt: str, w: int, h: int) -> int:
-    return (9 if fmt == LRGB else 18) * w * h
+    return {LRGB: 9, LUM: 6}.get(fmt, 18) * w * h
 
 
 def _check_payload_size(hd: PtmHeader) -> None:
@@ -384,6 +389,9 @@ def parse_ptm(data: bytes, header: PtmHeader | None = None, max_texels: int | No
     if hd.format == LRGB and hd.version == "PTM_1.2":
         coeffs = payload[: 6 * n].reshape(h, w, 6)[::-1]
         rgb = payload[6 * n: 9 * n].reshape(h, w, 3)[::-1]
+    elif hd.format == LUM:  # one polynomial: white colour, so that L itself is the image
+        coeffs = payload[: 6 * n].reshape(h, w, 6)[::-1]
+        rgb = np.full((h, w, 3), 255, np.uint8)
     elif hd.format == LRGB:  # 1.0 / 1.1: a0..a5, R, G, B interleaved per texel
         texels = payload[: 9 * n].reshape(h, w, 9)[::-1]
         coeffs, rgb = texels[..., :6], texels[..., 6:]
@@ -530,10 +538,15 @@ def encode_ptm(
     want_kind = "RGB" if fmt in (RGB, JPEG_RGB) else "LRGB"
     if want_kind != ptm.kind:
         raise PtmError(f"cannot write an {ptm.kind} PTM as {fmt}", field="format")
+    if fmt == LUM and not np.all(ptm.rgb == 255):
+        raise PtmError(f"{LUM} stores no colour, and this PTM's is not white (255, 255, 255) everywhere: writing it "
+                       "would lose the colour; write it as LRGB, or set its colour to white first", field="rgb")
     head = _header_text(version, fmt, ptm.width, ptm.height, ptm.scale, ptm.bias).encode("ascii")
     up = slice(None, None, -1)  # bottom-up rows in the file
     if fmt == LRGB and version == "PTM_1.2":
         body = ptm.coeffs[up].tobytes() + ptm.rgb[up].tobytes()
+    elif fmt == LUM:
+        body = ptm.coeffs[up].tobytes()
     elif fmt == LRGB:
         body = np.concatenate([ptm.coeffs, ptm.rgb], axis=2)[up].tobytes()
     elif fmt == RGB:

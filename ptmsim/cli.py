@@ -67,8 +67,9 @@ def _build_parser() -> argparse.ArgumentParser:
                                    "with per-coefficient scale and bias.")
     s.add_argument("capture", metavar="CAPTURE.lp", help="light file; image paths are relative to its folder")
     s.add_argument("-o", "--output", required=True, metavar="OUT.ptm")
-    s.add_argument("--format", default="LRGB", choices=["LRGB", "RGB", "JPEG_LRGB", "JPEG_RGB"],
-                   help="file format (default LRGB: luminance polynomial plus colour)")
+    s.add_argument("--format", default="LRGB", choices=["LRGB", "RGB", "LUM", "JPEG_LRGB", "JPEG_RGB"],
+                   help="file format (default LRGB: luminance polynomial plus colour; LUM: the grey level's "
+                        "polynomial alone, no colour)")
     s.add_argument("--version-tag", default="PTM_1.2", choices=list(ptm.VERSIONS),
                    help="file version (PTM_1.1 and 1.0 interleave LRGB texels; default PTM_1.2)")
     s.add_argument("--pow2-scale", action="store_true", help="round scales up to powers of two, as HP's files do")
@@ -433,7 +434,9 @@ def _cmd_info(a) -> int:
         return EXIT_OK
     print(f"file:     {a.file}")
     print(f"version:  {hd.version}")
-    print(f"format:   {hd.format} ({hd.kind})")
+    kind = ("one polynomial, no colour: held as LRGB with white colour" if hd.format == "PTM_FORMAT_LUM"
+            else hd.kind)
+    print(f"format:   {hd.format} ({kind})")
     print(f"size:     {hd.width} x {hd.height} texels")
     print(f"scale:    {' '.join(f'{s:g}' for s in hd.scale)}")
     print(f"bias:     {' '.join(str(b) for b in hd.bias)}")
@@ -448,7 +451,7 @@ def _cmd_info(a) -> int:
 
 def _cmd_fit(a) -> int:
     capture = ptm.load_capture(a.capture, progress=_BARS)
-    kind = "RGB" if a.format in ("RGB", "JPEG_RGB") else "LRGB"
+    kind = "RGB" if a.format in ("RGB", "JPEG_RGB") else "LUM" if a.format == "LUM" else "LRGB"
     try:
         p = ptm.fit_ptm(capture, kind, pow2_scale=a.pow2_scale, progress=_BARS)
     except ptm.PtmError as e:  # a problem of the capture: name its file

@@ -82,6 +82,35 @@ def test_raw_round_trip_is_byte_identical(rng, tmp_path, fmt, version):
     assert ptm.encode_ptm(q, fmt, version) == path.read_bytes()
 
 
+def test_lum_layout_and_round_trip(rng, tmp_path):
+    """PTM_FORMAT_LUM (ptmsim's layout, docs/formats.md): the LRGB 1.2 coefficient block alone; in memory an
+    LRGB PTM with white colour, written back byte for byte, in every version."""
+    c = rng.integers(0, 256, (3, 4, 6), dtype=np.uint8)
+    white = np.full((3, 4, 3), 255, np.uint8)
+    data = HEAD.format(w=4, h=3).replace("LRGB", "LUM").encode() + _lrgb_12_bytes(c, white)[:6 * 12]
+    p = ptm.parse_ptm(data)
+    assert np.array_equal(p.coeffs, c) and np.array_equal(p.rgb, white) and p.format == "PTM_FORMAT_LUM"
+    assert ptm.encode_ptm(p, "LUM") == data
+    for version in ptm.VERSIONS:
+        path = tmp_path / f"{version}.ptm"
+        ptm.write_ptm(p, path, "LUM", version)
+        assert ptm.read_ptm(path).equal(p)
+    hd = ptm.read_ptm_header(tmp_path / "PTM_1.2.ptm")
+    assert hd.layout() == [("coefficients a0..a5 (6 bytes/texel), no colour", hd.payload_offset, 72)]
+    # every engine renders L itself: the reference's image is L rounded, on all three channels
+    r = ptm.relight(p, (0.3, -0.2))
+    assert np.array_equal(r.image[..., 0], np.clip(np.floor(r.luminance + 0.5), 0, 255).astype(np.uint8))
+
+
+def test_fit_lum_is_the_grey_levels_polynomial(synthetic):
+    capture, _ = synthetic
+    f = ptm.fit(capture.images, capture.lights, "LUM")
+    rgb = ptm.fit(capture.images, capture.lights, "RGB")
+    assert np.allclose(f.coeffs, rgb.coeffs.mean(axis=2)) and np.all(f.rgb == 255)
+    p = ptm.fit_ptm(capture, "LUM")
+    assert ptm.parse_ptm(ptm.encode_ptm(p, "LUM")).equal(p)
+
+
 def test_non_dyadic_scale_survives_exactly(rng):
     p = random_ptm(rng).replace(scale=np.array([1 / 75, 0.1, 1e-7, 3.0, 2.5e5, 2.0]))
     assert ptm.parse_ptm(ptm.encode_ptm(p)).equal(p)
@@ -227,7 +256,8 @@ def _jpeg_header(transforms="0 0 0 0 0 0 0 0 0", mvx="0 0 0 0 0 0 0 0 0", size=8
 @pytest.mark.parametrize(
     "data, field, text",
     [
-        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_LUM"), "format", "not supported"),
+        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_LUM"), "payload", "unexpected"),  # 6 bytes/texel
+        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_LUM")[:-13], "payload", "truncated"),
         (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_PTM_LUT"), "format", "not supported"),
         (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_PTM_C_LUT"), "format", "not supported"),
         (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_JPEGLS_RGB"), "format", "JPEG-LS"),
@@ -270,8 +300,11 @@ def test_read_names_the_file(tmp_path):
 def test_writer_refuses_kind_mismatch(rng):
     with pytest.raises(ptm.PtmError, match="format"):
         ptm.encode_ptm(random_ptm(rng), "RGB")
-    with pytest.raises(ptm.PtmError, match="LUM"):
-        ptm.encode_ptm(random_ptm(rng), "LUM")
+    with pytest.raises(ptm.PtmError, match="LUM stores no colour") as e:
+        ptm.encode_ptm(random_ptm(rng), "LUM")  # coloured: writing LUM would lose it
+    assert e.value.field == "rgb"
+    with pytest.raises(ptm.PtmError, match="format"):
+        ptm.encode_ptm(random_ptm(rng, kind="RGB"), "LUM")
 
 
 def test_failed_write_leaves_nothing(rng, tmp_path):
@@ -288,6 +321,8 @@ _SEEDS = {
     "lrgb": ptm.encode_ptm(random_ptm(np.random.default_rng(5), 3, 4)),
     "rgb": ptm.encode_ptm(random_ptm(np.random.default_rng(6), 3, 4, "RGB")),
     "jpeg": ptm.encode_ptm(random_ptm(np.random.default_rng(7), 8, 8), "JPEG_LRGB", max_error=4),
+    "lum": ptm.encode_ptm(random_ptm(np.random.default_rng(8), 3, 4).replace(rgb=np.full((3, 4, 3), 255, np.uint8)),
+                          "LUM"),
 }
 
 

@@ -405,3 +405,15 @@ def test_normals_command_on_the_fixed_point_datapath(synth_dir, capsys):
         err = capsys.readouterr().err
         assert says in err and "Traceback" not in err, (argv, err)
     assert not (d / "bad.png").exists()
+
+
+def test_fit_and_info_of_a_lum_ptm(synth_dir, capsys):
+    d = synth_dir
+    assert main(["fit", str(d / "cap" / "capture.lp"), "-o", str(d / "lum.ptm"), "--format", "LUM"]) == 0
+    p = ptm.read_ptm(d / "lum.ptm")
+    assert p.format == "PTM_FORMAT_LUM" and np.all(p.rgb == 255)
+    assert p.equal(ptm.fit_ptm(ptm.load_capture(d / "cap" / "capture.lp"), "LUM").replace(format="PTM_FORMAT_LUM",
+                                                                                            version="PTM_1.2"))
+    capsys.readouterr()
+    assert main(["info", str(d / "lum.ptm")]) == 0
+    assert "PTM_FORMAT_LUM (one polynomial, no colour" in capsys.readouterr().out
