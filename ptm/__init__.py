@@ -1,6 +1,6 @@
 """ptm: the domain. The `Ptm` container, `.ptm` / `.lp` I/O, fitting, the
 float64 reference relighting, the seed's reflectance operations (normals,
-diffuse gain, specular enhancement), synthetic captures.
+diffuse gain, specular enhancement), mip-maps, synthetic captures.
 
 Knows nothing of fixed point; imports only numpy and Pillow.
 """
@@ -25,6 +25,7 @@ from ._ptmfile import (
     read_ptm_header,
     write_ptm,
 )
+from ._mip import MIP_METHODS, box_mean, box_sum, mip_level, mip_levels
 from ._reflectance import (MAX_DIFFUSE_GAIN, NORMAL_PATHS, Normals, angular_error, diffuse_gain, diffuse_gain_ptm,
                           light_vector, luminance_coefficients, normal_map_bytes, normals, photometric_stereo, specular)
 from ._relight import MAX_LIGHT, PROFILES, Relighting, evaluate_polynomial, parse_light, relight
@@ -38,6 +39,7 @@ __all__ = [
     "DEFAULT_MAX_TEXELS", "max_texels", "READABLE_FORMATS", "VERSIONS", "WRITABLE_FORMATS", "JpegHeader", "PtmHeader", "canonical_format",
     "encode_ptm", "parse_ptm", "read_ptm", "read_ptm_header", "write_ptm",
     "MAX_LIGHT", "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight",
+    "MIP_METHODS", "box_mean", "box_sum", "mip_level", "mip_levels",
     "MAX_DIFFUSE_GAIN", "NORMAL_PATHS", "Normals", "angular_error", "diffuse_gain", "diffuse_gain_ptm", "light_vector",
     "luminance_coefficients", "normal_map_bytes", "normals", "photometric_stereo", "specular",
     "SYNTH_EXPOSURE", "Surface", "dome_lights", "render_capture", "shadow_mask", "specular_term", "synth_capture", "synth_surface", "write_capture",

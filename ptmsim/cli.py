@@ -105,6 +105,20 @@ def _build_parser() -> argparse.ArgumentParser:
     _datapath_args(s)
     s.set_defaults(func=_cmd_relight)
 
+    s = sub.add_parser("mip", help="every mip-map level of a PTM down to 1x1, as .ptm files",
+                       description="A 2x2 box filter level by level (odd sides repeat their last row or column; "
+                                   "docs/mipmaps.md): --method float averages the dequantised coefficients and "
+                                   "quantises each level with its own scale and bias; --method bytes sums the four "
+                                   "bytes and rounds (the hardware way, scale and bias kept). Writes "
+                                   "DIR/level_00.ptm (the input) .. level_NN.ptm (1x1), atomically.")
+    s.add_argument("file", metavar="FILE.ptm")
+    s.add_argument("-o", "--output", required=True, metavar="DIR")
+    s.add_argument("--method", default="float", choices=["float", "bytes"], help="default float")
+    s.add_argument("--rounding", default="RND", choices=["RND", "TRN"],
+                   help="--method bytes: (s + 2) >> 2 (RND, default) or s >> 2 (TRN)")
+    _force_arg(s)
+    s.set_defaults(func=_cmd_mip)
+
     s = sub.add_parser("normals", help="surface normals of a PTM (or by photometric stereo) as a normal map",
                        description="Each texel's normal: where the PTM's polynomial is largest over the unit disk "
                                    "(--method ptm: the seed's stationary point where it is a maximum inside the "
@@ -506,6 +520,20 @@ def _cmd_relight(a) -> int:
             how += f", diffuse gain {a.diffuse_gain:g} (coefficients re-quantised)"
     ptm.write_png(image, a.output)
     print(f"wrote {a.output}: {p.width}x{p.height}, light ({a.light[0]:g}, {a.light[1]:g}), {how}")
+    return EXIT_OK
+
+
+def _cmd_mip(a) -> int:
+    p = ptm.read_ptm(a.file)
+    if a.rounding != "RND" and a.method != "bytes":
+        raise ptm.PtmError("--rounding is for --method bytes; the float method quantises with its own rule")
+    levels = ptm.mip_levels(p, a.method, a.rounding, progress=_BARS)
+    fmt = p.format if p.format in ("PTM_FORMAT_LRGB", "PTM_FORMAT_RGB", "PTM_FORMAT_LUM") else None
+    with ptm.atomic_directory(a.output, "mip", a.force) as tmp:
+        for k, q in enumerate(levels):
+            ptm.write_ptm(q, tmp / f"level_{k:02d}.ptm", fmt)
+    print(f"wrote {len(levels)} levels to {a.output}: " + ", ".join(f"{q.width}x{q.height}" for q in levels)
+          + f" ({a.method}" + (f", {a.rounding}" if a.method == "bytes" else "") + ")")
     return EXIT_OK
 
 

@@ -23,6 +23,7 @@ from rtl_model import ConfigError, Overflow, Rounding
 from . import _plots
 from ._bench import SEED_MPIXELS, machine_name, run_bench
 from ._fit_report import FitInput, _db, _psnr, fit_section, render_fit
+from ._mip_report import mip_section, render_mip
 from ._reflectance_report import reflectance_section, render_reflectance
 
 __all__ = ["ReportInput", "build_report", "render_report", "sweep_configs", "dense_lights", "heat_lights"]
@@ -352,6 +353,7 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
                 entry["fit"] = fit_section(inp.fit_input, tmp, progress=progress, p=inp.ptm)
                 entry["detail"] = _detail(inp.fit_input, inp.ptm)
             entry["reflectance"] = reflectance_section(inp.name, inp.ptm, inp.fit_input, tmp, progress)
+            entry["mip"] = mip_section(inp.name, inp.ptm)
             entry["budget"] = _budget(inp, eng, lights, progress)
             if inp.ptm.kind == "LRGB":
                 entry["mmx_pair"] = _mmx_pair(inp.ptm, lights)
@@ -569,6 +571,7 @@ def render_report(r: dict) -> str:
         L.append(f"- **{c['claim']}** ({c['input']}): {c['verdict']}: {why}.")
     L.append("")
     L += render_reflectance(r["inputs"])
+    L += render_mip(r["inputs"])
     fits = [inp["fit"] for inp in r["inputs"] if "fit" in inp]
     if fits:
         L += ["## Fit error per light", ""]

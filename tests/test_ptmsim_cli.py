@@ -98,7 +98,7 @@ def test_report_quick(tmp_path):
     index = (out / "index.md").read_text()
     for heading in ("## Error budget", "## Precision sweep", "## Error against light direction", "## Throughput",
                     "## Viewer compatibility", "## The seed's claims, measured", "## Fit error per light",
-                    "## Reflectance operations (float64)"):
+                    "## Reflectance operations (float64)", "## Mip-maps: the seed's claim, measured"):
         assert heading in index
     (inp,) = results["inputs"]
     refl = inp["reflectance"]
@@ -108,6 +108,9 @@ def test_report_quick(tmp_path):
         e = refl[key]
         assert 0 <= e["median"] <= e["p95"] and f"{e['mean']:.2f} / {e['median']:.2f} / {e['p95']:.2f}" in index
     assert refl["ps_against_truth"]["median"] < refl["ptm_against_truth"]["median"]
+    for row in inp["mip"]["rows"]:
+        assert row["unquantised_lum"]["max"] < 1e-9
+        assert f"| {row['level']} | {row['width']}x{row['height']} |" in index
     study = refl["normals_study"]
     assert study["rows"] and f"**{study['cheapest_within_a_byte']}**" in index
     for row in study["rows"]:
@@ -417,3 +420,19 @@ def test_fit_and_info_of_a_lum_ptm(synth_dir, capsys):
     capsys.readouterr()
     assert main(["info", str(d / "lum.ptm")]) == 0
     assert "PTM_FORMAT_LUM (one polynomial, no colour" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("method", ["float", "bytes"])
+def test_mip_command(synth_dir, method, capsys, tmp_path):
+    d = synth_dir
+    out = tmp_path / f"mip_{method}"
+    assert main(["mip", str(d / "p.ptm"), "-o", str(out), "--method", method]) == 0
+    p = ptm.read_ptm(d / "p.ptm")
+    want = ptm.mip_levels(p, method)
+    files = sorted(out.glob("level_*.ptm"))
+    assert [f.name for f in files] == [f"level_{k:02d}.ptm" for k in range(len(want))]
+    for f, q in zip(files, want):
+        assert ptm.read_ptm(f).equal(q.replace(format="PTM_FORMAT_LRGB", version="PTM_1.2"))
+    assert "64x48, 32x24" in capsys.readouterr().out
+    assert main(["mip", str(d / "p.ptm"), "-o", str(out), "--method", "float", "--rounding", "TRN"]) == 1
+    assert "--rounding is for --method bytes" in capsys.readouterr().err
