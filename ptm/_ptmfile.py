@@ -39,20 +39,24 @@ LRGB = "PTM_FORMAT_LRGB"
 RGB = "PTM_FORMAT_RGB"
 JPEG_LRGB = "PTM_FORMAT_JPEG_LRGB"
 JPEG_RGB = "PTM_FORMAT_JPEG_RGB"
+#: The JPEG formats' structure (plane order, reference planes, side information) with JPEG-LS
+#: streams (CharLS through imagecodecs); the compression parameter line holds NEAR, the largest
+#: error JPEG-LS allows per byte (0: lossless). docs/formats.md.
+JPEGLS_LRGB = "PTM_FORMAT_JPEGLS_LRGB"
+JPEGLS_RGB = "PTM_FORMAT_JPEGLS_RGB"
 #: One polynomial and no colour. Its layout is ptmsim's reading of the note (no public reader or
 #: sample): a0..a5 per texel, rows bottom-up, the LRGB 1.2 coefficient block alone (docs/formats.md).
 #: In memory it is an LRGB PTM with white colour (255, 255, 255), so every engine renders L itself.
 LUM = "PTM_FORMAT_LUM"
-READABLE_FORMATS = (LRGB, RGB, LUM, JPEG_LRGB, JPEG_RGB)
+READABLE_FORMATS = (LRGB, RGB, LUM, JPEG_LRGB, JPEG_RGB, JPEGLS_LRGB, JPEGLS_RGB)
 WRITABLE_FORMATS = READABLE_FORMATS
 # Named by HPL-2001-104 but with no public byte layout, decoder or sample.
 _UNSUPPORTED = {
     "PTM_FORMAT_PTM_LUT": "its palette layout is not public",
     "PTM_FORMAT_PTM_C_LUT": "its palette layout is not public",
-    "PTM_FORMAT_JPEGLS_RGB": "JPEG-LS decoding is not supported",
-    "PTM_FORMAT_JPEGLS_LRGB": "JPEG-LS decoding is not supported",
 }
-_PLANES = {JPEG_LRGB: 9, JPEG_RGB: 18}
+_PLANES = {JPEG_LRGB: 9, JPEG_RGB: 18, JPEGLS_LRGB: 9, JPEGLS_RGB: 18}
+_JPEGLS = (JPEGLS_LRGB, JPEGLS_RGB)
 # Guards against absurd headers before any payload is touched.
 _MAX_DIM = 1 << 20
 _MAX_HEADER_LINE = 1 << 16
@@ -98,7 +102,7 @@ class PtmHeader:
 
     @property
     def kind(self) -> str:
-        return "RGB" if self.format in (RGB, JPEG_RGB) else "LRGB"
+        return "RGB" if self.format in (RGB, JPEG_RGB, JPEGLS_RGB) else "LRGB"
 
     def layout(self) -> list[tuple[str, int, int]]:
         """(part name, byte offset, byte length) for every part of the payload."""
@@ -115,7 +119,8 @@ class PtmHeader:
         parts = []
         names = _plane_names(self.format)
         for k, name in enumerate(names):
-            parts.append((f"plane {k} {name} JPEG", off, self.jpeg.sizes[k]))
+            parts.append((f"plane {k} {name} {'JPEG-LS' if self.format in _JPEGLS else 'JPEG'}", off,
+                          self.jpeg.sizes[k]))
             off += self.jpeg.sizes[k]
             if self.jpeg.side_sizes[k]:
                 parts.append((f"plane {k} {name} side records", off, self.jpeg.side_sizes[k]))
@@ -125,7 +130,7 @@ class PtmHeader:
 
 def _plane_names(fmt: str) -> list[str]:
     coeffs = [f"a{i}" for i in range(N_COEFFS)]
-    if fmt == JPEG_LRGB:
+    if fmt in (JPEG_LRGB, JPEGLS_LRGB):
         return coeffs + ["R", "G", "B"]
     return [f"{c}.{a}" for c in "RGB" for a in coeffs]
 
@@ -328,11 +333,14 @@ def _check_payload_size(hd: PtmHeader) -> None:
                        field="sizes", offset=min(total, hd.file_size))
     # A baseline JPEG spends at least two bits (DC difference and end of block)
     # on every 8x8 block, so a stream shorter than that cannot hold the plane.
-    min_stream = -(-((-(-hd.width // 8)) * (-(-hd.height // 8)) * 2) // 8)
+    # JPEG-LS codes a constant plane in run mode in a few bytes: only its markers
+    # (SOI, SOF55, SOS, EOI) bound it, each stream's header is checked when decoded.
+    min_stream = (-(-((-(-hd.width // 8)) * (-(-hd.height // 8)) * 2) // 8) if hd.format not in _JPEGLS
+                  else _MIN_JPEGLS_STREAM)
     off = hd.payload_offset
     for k, s in enumerate(hd.jpeg.sizes):
         if s < min_stream:
-            raise PtmError(f"plane {k}: a {s}-byte JPEG stream cannot hold a {hd.width}x{hd.height} plane "
+            raise PtmError(f"plane {k}: a {s}-byte stream cannot hold a {hd.width}x{hd.height} plane "
                            f"(at least {min_stream} bytes)", field="sizes", offset=off)
         off += s + hd.jpeg.side_sizes[k]
 
@@ -456,12 +464,65 @@ def _decode_jpeg_stream(stream: bytes, w: int, h: int, k: int, offset: int, dst:
                            "decoded wrongly", field="plane", offset=offset)
 
 
+#: JPEG-LS's NEAR parameter: 0 (lossless) up to this (the report's study stops far below it).
+_MAX_NEAR = 32
+#: The shortest JPEG-LS stream: SOI (2) + SOF55 (13) + SOS (10) + EOI (2) bytes.
+_MIN_JPEGLS_STREAM = 27
+
+
+def _jpegls_frame(stream: bytes) -> tuple[int, int, int, int] | None:
+    """(precision, height, width, components) from a JPEG-LS stream's SOF55 segment, read by walking
+    its marker segments from SOI (so that nothing is decoded before the size is known), or None."""
+    if stream[:2] != b"\xff\xd8":
+        return None
+    i = 2
+    while i + 4 <= len(stream):
+        if stream[i] != 0xFF:
+            return None
+        marker = stream[i + 1]
+        if marker == 0xFF:  # fill byte
+            i += 1
+            continue
+        length = int.from_bytes(stream[i + 2:i + 4], "big")
+        if marker == 0xF7:
+            seg = stream[i + 4:i + 2 + length]
+            if len(seg) < 6:
+                return None
+            return seg[0], int.from_bytes(seg[1:3], "big"), int.from_bytes(seg[3:5], "big"), seg[5]
+        if marker in (0xDA, 0xD9) or length < 2:  # a scan or the end before any frame header
+            return None
+        i += 2 + length
+    return None
+
+
+def _decode_jpegls_stream(stream: bytes, w: int, h: int, k: int, offset: int, dst: np.ndarray) -> None:
+    """Decode one plane's JPEG-LS stream into ``dst`` (h, w), rows flipped to top-down; its frame
+    header is checked (8 bits, one component, the PTM's size) before anything is decoded."""
+    frame = _jpegls_frame(bytes(stream[:4096]))
+    if frame != (8, h, w, 1):
+        what = "has no JPEG-LS frame header" if frame is None else (
+            f"is {frame[3]}-component {frame[0]}-bit {frame[2]}x{frame[1]}")
+        raise PtmError(f"plane {k}: the JPEG-LS stream {what}; expected one 8-bit component of {w}x{h}",
+                       field="plane", offset=offset)
+    import imagecodecs
+
+    try:
+        plane = imagecodecs.jpegls_decode(stream)
+    except Exception as e:  # CharLS reports corrupt streams as its own error types
+        raise PtmError(f"plane {k}: JPEG-LS stream does not decode ({type(e).__name__}: {e})",
+                       field="plane", offset=offset) from None
+    if plane.shape != (h, w) or plane.dtype != np.uint8:
+        raise PtmError(f"plane {k}: the JPEG-LS stream decoded to {plane.dtype} {plane.shape}, expected uint8 "
+                       f"({h}, {w})", field="plane", offset=offset)
+    dst[:] = plane[::-1]
+
+
 def _decode_jpeg_planes(data: bytes, hd: PtmHeader) -> tuple[np.ndarray, np.ndarray | None]:
     """The PTM's (coeffs, rgb) arrays, top-down, decoded one plane at a time straight into them, so the
     peak memory is the decoded PTM plus one plane (and the decoder's own)."""
     jp, w, h = hd.jpeg, hd.width, hd.height
     n = len(jp.sizes)
-    if hd.format == JPEG_LRGB:
+    if hd.format in (JPEG_LRGB, JPEGLS_LRGB):
         coeffs, rgb = np.empty((h, w, 6), np.uint8), np.empty((h, w, 3), np.uint8)
         planes = [coeffs[..., k] for k in range(6)] + [rgb[..., k] for k in range(3)]
     else:  # 18 planes: channel-major, six coefficients each
@@ -475,7 +536,8 @@ def _decode_jpeg_planes(data: bytes, hd: PtmHeader) -> tuple[np.ndarray, np.ndar
     for k in sorted(range(n), key=lambda k: jp.order[k]):
         start = offsets[k]
         dst = planes[k]  # a strided view of the final array, top-down
-        _decode_jpeg_stream(data[start: start + jp.sizes[k]], w, h, k, start, dst)
+        decode = _decode_jpegls_stream if hd.format in _JPEGLS else _decode_jpeg_stream
+        decode(data[start: start + jp.sizes[k]], w, h, k, start, dst)
         if jp.refs[k] >= 0:
             # (ref + p - 128) mod 256, or with inversion (255 - ref + p - 128): byte arithmetic wraps mod 256.
             ref = planes[jp.refs[k]]
@@ -522,6 +584,7 @@ def encode_ptm(
     quality: int = 95,
     predict: bool = True,
     max_error: int = 8,
+    near: int = 0,
 ) -> bytes:
     """The bytes of a `.ptm` file for `ptm`.
 
@@ -530,12 +593,15 @@ def encode_ptm(
     coded as a residual against an earlier plane (optionally inverted) when
     that is smaller, and every texel whose decoded value is off by more than
     ``max_error`` (0..255) is corrected exactly by a side-information record,
-    so the decoded error never exceeds it.
+    so the decoded error never exceeds it. For the JPEG-LS formats ``near``
+    (0..32) is JPEG-LS's NEAR, and every decoded byte is within min(``near``,
+    ``max_error``) of its value (0: lossless; a predicted plane's residual that
+    wraps mod 256 is corrected by a side record); ``quality`` is not used.
     """
     fmt = canonical_format(format or ptm.kind)
     if version not in VERSIONS:
         raise PtmError(f"unknown version {version!r}; choose one of {', '.join(VERSIONS)}", field="version")
-    want_kind = "RGB" if fmt in (RGB, JPEG_RGB) else "LRGB"
+    want_kind = "RGB" if fmt in (RGB, JPEG_RGB, JPEGLS_RGB) else "LRGB"
     if want_kind != ptm.kind:
         raise PtmError(f"cannot write an {ptm.kind} PTM as {fmt}", field="format")
     if fmt == LUM and not np.all(ptm.rgb == 255):
@@ -552,44 +618,58 @@ def encode_ptm(
     elif fmt == RGB:
         body = np.ascontiguousarray(ptm.coeffs[up].transpose(2, 0, 1, 3)).tobytes()
     else:
-        if not 1 <= int(quality) <= 100:
+        jpegls = fmt in _JPEGLS
+        if jpegls and not 0 <= int(near) <= _MAX_NEAR:
+            raise PtmError(f"{near} is outside 0..{_MAX_NEAR}", field="near")
+        if not jpegls and not 1 <= int(quality) <= 100:
             raise PtmError(f"{quality} is outside 1..100", field="quality")
         if not 0 <= int(max_error) <= 255:
             raise PtmError(f"{max_error} is outside 0..255", field="max_error")
-        if fmt == JPEG_LRGB:
+        if fmt in (JPEG_LRGB, JPEGLS_LRGB):
             planes = [ptm.coeffs[..., i] for i in range(6)] + [ptm.rgb[..., c] for c in range(3)]
         else:
             planes = [ptm.coeffs[:, :, c, i] for c in range(3) for i in range(6)]
         planes = [np.ascontiguousarray(p[up]) for p in planes]
-        extra, body = _encode_jpeg_planes(planes, int(quality), predict, int(max_error))
+        codec = ("jpegls", int(near)) if jpegls else ("jpeg", int(quality))
+        # JPEG-LS keeps each stream's bytes within NEAR; a residual against a reference plane wraps
+        # mod 256, so a residual near 0 or 255 can decode to the other end: side records correct
+        # every byte off by more than NEAR (and by more than max_error, where that is smaller).
+        bound = min(int(max_error), int(near)) if jpegls else int(max_error)
+        extra, body = _encode_jpeg_planes(planes, codec, predict, bound)
         head = head + extra
     return head + body
 
 
-def _jpeg_bytes(plane: np.ndarray, quality: int) -> bytes:
+def _jpeg_bytes(plane: np.ndarray, codec: tuple[str, int]) -> bytes:
+    """One plane's stream: baseline JPEG at a quality (Pillow) or JPEG-LS at a NEAR (CharLS)."""
+    name, param = codec
+    if name == "jpegls":
+        import imagecodecs
+
+        return bytes(imagecodecs.jpegls_encode(np.ascontiguousarray(plane), level=param))
     from PIL import Image
 
     buf = io.BytesIO()
-    Image.fromarray(plane, mode="L").save(buf, format="JPEG", quality=quality)
+    Image.fromarray(plane, mode="L").save(buf, format="JPEG", quality=param)
     return buf.getvalue()
 
 
-def _decoded_stored_plane(stream: bytes, w: int, h: int) -> np.ndarray:
+def _decoded_stored_plane(stream: bytes, w: int, h: int, codec: tuple[str, int]) -> np.ndarray:
     """A stream decoded as the reader decodes it, in stored (bottom-up) row order."""
     dst = np.empty((h, w), np.uint8)
-    _decode_jpeg_stream(stream, w, h, -1, 0, dst)
+    (_decode_jpegls_stream if codec[0] == "jpegls" else _decode_jpeg_stream)(stream, w, h, -1, 0, dst)
     return dst[::-1]
 
 
-def _code_plane(target: np.ndarray, ref: np.ndarray | None, quality: int, max_error: int):
+def _code_plane(target: np.ndarray, ref: np.ndarray | None, codec: tuple[str, int], max_error: int):
     """Code one bottom-up plane; return (stream, side records, decoded plane)."""
     if ref is None:
-        stream = _jpeg_bytes(target, quality)
-        decoded = _decoded_stored_plane(stream, target.shape[1], target.shape[0])
+        stream = _jpeg_bytes(target, codec)
+        decoded = _decoded_stored_plane(stream, target.shape[1], target.shape[0], codec)
     else:
         residual = ((target.astype(np.int16) - ref + 128) % 256).astype(np.uint8)
-        stream = _jpeg_bytes(residual, quality)
-        dec = _decoded_stored_plane(stream, target.shape[1], target.shape[0])
+        stream = _jpeg_bytes(residual, codec)
+        dec = _decoded_stored_plane(stream, target.shape[1], target.shape[0], codec)
         decoded = ((ref.astype(np.int16) + dec - 128) % 256).astype(np.uint8)
     flat_t, flat_d = target.reshape(-1), decoded.reshape(-1).copy()
     fix = np.flatnonzero(np.abs(flat_t.astype(np.int16) - flat_d) > max_error)
@@ -601,7 +681,7 @@ def _code_plane(target: np.ndarray, ref: np.ndarray | None, quality: int, max_er
     return stream, side.tobytes(), flat_d.reshape(target.shape)
 
 
-def _encode_jpeg_planes(planes, quality, predict, max_error):
+def _encode_jpeg_planes(planes, codec, predict, max_error):
     n = len(planes)
     streams, sides, refs, transforms, decoded = [], [], [], [], []
     for k, target in enumerate(planes):
@@ -609,7 +689,7 @@ def _encode_jpeg_planes(planes, quality, predict, max_error):
         candidates = [(-1, 0)] + ([(j, t) for j in range(k) for t in (0, 1)] if predict else [])
         for j, t in candidates:
             ref = None if j < 0 else (255 - decoded[j].astype(np.int16) if t else decoded[j].astype(np.int16))
-            stream, side, dec = _code_plane(target, ref, quality, max_error)
+            stream, side, dec = _code_plane(target, ref, codec, max_error)
             cost = len(stream) + len(side)
             if best is None or cost < best[0]:
                 best = (cost, j, t, stream, side, dec)
@@ -623,7 +703,7 @@ def _encode_jpeg_planes(planes, quality, predict, max_error):
     def line(vals):
         return " ".join(str(v) for v in vals) + "\n"
 
-    extra = (f"{quality}\n" + line(transforms) + line([0] * n) + line([0] * n) + line(range(n)) + line(refs)
+    extra = (f"{codec[1]}\n" + line(transforms) + line([0] * n) + line([0] * n) + line(range(n)) + line(refs)
              + line(len(s) for s in streams) + line(len(s) for s in sides)).encode("ascii")
     body = b"".join(s + side for s, side in zip(streams, sides))
     return extra, body

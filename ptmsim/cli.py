@@ -67,7 +67,8 @@ def _build_parser() -> argparse.ArgumentParser:
                                    "with per-coefficient scale and bias.")
     s.add_argument("capture", metavar="CAPTURE.lp", help="light file; image paths are relative to its folder")
     s.add_argument("-o", "--output", required=True, metavar="OUT.ptm")
-    s.add_argument("--format", default="LRGB", choices=["LRGB", "RGB", "LUM", "JPEG_LRGB", "JPEG_RGB"],
+    s.add_argument("--format", default="LRGB", choices=["LRGB", "RGB", "LUM", "JPEG_LRGB", "JPEG_RGB", "JPEGLS_LRGB",
+                                                        "JPEGLS_RGB"],
                    help="file format (default LRGB: luminance polynomial plus colour; LUM: the grey level's "
                         "polynomial alone, no colour)")
     s.add_argument("--version-tag", default="PTM_1.2", choices=list(ptm.VERSIONS),
@@ -75,6 +76,8 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--pow2-scale", action="store_true", help="round scales up to powers of two, as HP's files do")
     s.add_argument("--quality", type=_bounded_int("--quality", 1, 100), default=95,
                    help="JPEG quality for the JPEG formats, 1..100 (default 95)")
+    s.add_argument("--near", type=_bounded_int("--near", 0, 32), default=0,
+                   help="JPEG-LS formats: NEAR, the largest error per byte, 0..32 (default 0: lossless)")
     s.add_argument("--max-error", type=_bounded_int("--max-error", 0, 255), default=8,
                    help="JPEG formats: texels decoded more than this many LSB off are stored exactly (default 8)")
     s.add_argument("--no-predict", action="store_true", help="JPEG formats: do not code planes against each other")
@@ -465,13 +468,15 @@ def _cmd_info(a) -> int:
 
 def _cmd_fit(a) -> int:
     capture = ptm.load_capture(a.capture, progress=_BARS)
-    kind = "RGB" if a.format in ("RGB", "JPEG_RGB") else "LUM" if a.format == "LUM" else "LRGB"
+    kind = "RGB" if a.format in ("RGB", "JPEG_RGB", "JPEGLS_RGB") else "LUM" if a.format == "LUM" else "LRGB"
     try:
         p = ptm.fit_ptm(capture, kind, pow2_scale=a.pow2_scale, progress=_BARS)
     except ptm.PtmError as e:  # a problem of the capture: name its file
         raise (e if e.file else e.with_file(a.capture)) from None
     options = {}
-    if a.format.startswith("JPEG"):
+    if a.format.startswith("JPEGLS"):
+        options = {"near": a.near, "max_error": a.max_error, "predict": not a.no_predict}
+    elif a.format.startswith("JPEG"):
         options = {"quality": a.quality, "max_error": a.max_error, "predict": not a.no_predict}
     ptm.write_ptm(p, a.output, a.format, a.version_tag, **options)
     print(f"wrote {a.output}: {a.format} {p.width}x{p.height} from {len(capture.lights)} lights")

@@ -181,6 +181,48 @@ def test_jpeg_lrgb_decoding_by_hand(rng):
 
 
 @pytest.mark.parametrize("kind", ["LRGB", "RGB"])
+@pytest.mark.parametrize("near", [0, 1, 3])
+def test_jpegls_round_trip_is_within_near(fitted, kind, near):
+    """JPEG-LS (CharLS through imagecodecs) in the JPEG formats' structure: NEAR 0 is lossless, NEAR k
+    keeps every byte within k (with no side records at all: max_error 255), and side records bring it
+    to max_error; the stream itself decodes with imagecodecs to what the reader decoded."""
+    p = fitted[kind]
+    fmt = f"JPEGLS_{kind}"
+    data = ptm.encode_ptm(p, fmt, near=near, max_error=255)
+    q = ptm.parse_ptm(data)
+    assert q.format == f"PTM_FORMAT_JPEGLS_{kind}" and q.scale.tolist() == p.scale.tolist()
+    err = np.abs(q.coeffs.astype(int) - p.coeffs).max()
+    if kind == "LRGB":
+        err = max(err, np.abs(q.rgb.astype(int) - p.rgb).max())
+    assert err <= near and (near > 0 or q.equal(p.replace(format=q.format, version=q.version)))
+    exact = ptm.parse_ptm(ptm.encode_ptm(p, fmt, near=near, max_error=0))
+    assert np.array_equal(exact.coeffs, p.coeffs)
+    if near:
+        assert len(ptm.encode_ptm(p, fmt, near=near)) < len(ptm.encode_ptm(p, fmt, near=0))
+
+
+def _jpegls_file(w=6, h=5, seed=0) -> bytes:
+    return ptm.encode_ptm(random_ptm(np.random.default_rng(seed), h, w), "JPEGLS_LRGB", near=0, predict=False)
+
+
+def test_jpegls_streams_are_checked_before_decoding():
+    data = _jpegls_file()
+    hd_len = data.index(b"\xff\xd8")  # the first plane's stream starts the payload
+    i = data.index(b"\xff\xf7", hd_len)
+    bigger = data[:i + 5] + (60000).to_bytes(2, "big") + data[i + 7:]  # the frame claims 60000 rows
+    with pytest.raises(ptm.PtmError, match="expected one 8-bit component of 6x5") as e:
+        ptm.parse_ptm(bigger)
+    assert e.value.field == "plane" and e.value.offset == hd_len
+    broken = data[:hd_len + 30] + bytes(8) + data[hd_len + 38:]
+    with pytest.raises(ptm.PtmError, match="plane 0") as e:
+        ptm.parse_ptm(broken)
+    assert e.value.field == "plane"
+    with pytest.raises(ptm.PtmError, match="near") as e:
+        ptm.encode_ptm(random_ptm(np.random.default_rng(0)), "JPEGLS_LRGB", near=33)
+    assert e.value.field == "near"
+
+
+@pytest.mark.parametrize("kind", ["LRGB", "RGB"])
 @pytest.mark.parametrize("predict", [True, False])
 def test_jpeg_round_trip_honours_max_error_and_quality(fitted, kind, predict):
     """Properties, not a measured mean: no coefficient or colour is further off than max_error (the
@@ -260,7 +302,7 @@ def _jpeg_header(transforms="0 0 0 0 0 0 0 0 0", mvx="0 0 0 0 0 0 0 0 0", size=8
         (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_LUM")[:-13], "payload", "truncated"),
         (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_PTM_LUT"), "format", "not supported"),
         (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_PTM_C_LUT"), "format", "not supported"),
-        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_JPEGLS_RGB"), "format", "JPEG-LS"),
+        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_JPEGLS_RGB"), "compression parameter", "truncated"),
         (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_BOGUS"), "format", "unknown"),
         (_lrgb_file().replace(b"PTM_1.2", b"PTM_2.0"), "version", "PTM_1"),
         (_lrgb_file()[:-1], "payload", "truncated"),
@@ -321,6 +363,7 @@ _SEEDS = {
     "lrgb": ptm.encode_ptm(random_ptm(np.random.default_rng(5), 3, 4)),
     "rgb": ptm.encode_ptm(random_ptm(np.random.default_rng(6), 3, 4, "RGB")),
     "jpeg": ptm.encode_ptm(random_ptm(np.random.default_rng(7), 8, 8), "JPEG_LRGB", max_error=4),
+    "jpegls": ptm.encode_ptm(random_ptm(np.random.default_rng(9), 8, 8), "JPEGLS_LRGB", near=1, max_error=0),
     "lum": ptm.encode_ptm(random_ptm(np.random.default_rng(8), 3, 4).replace(rgb=np.full((3, 4, 3), 255, np.uint8)),
                           "LUM"),
 }

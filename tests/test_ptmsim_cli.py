@@ -436,3 +436,20 @@ def test_mip_command(synth_dir, method, capsys, tmp_path):
     assert "64x48, 32x24" in capsys.readouterr().out
     assert main(["mip", str(d / "p.ptm"), "-o", str(out), "--method", "float", "--rounding", "TRN"]) == 1
     assert "--rounding is for --method bytes" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("near", [0, 2])
+def test_fit_writes_jpegls(synth_dir, near, capsys):
+    d = synth_dir
+    out = d / f"jls{near}.ptm"
+    assert main(["fit", str(d / "cap" / "capture.lp"), "-o", str(out), "--format", "JPEGLS_LRGB", "--near",
+                 str(near), "--max-error", "255"]) == 0
+    q, p = ptm.read_ptm(out), ptm.read_ptm(d / "p.ptm")
+    err = max(np.abs(q.coeffs.astype(int) - p.coeffs).max(), np.abs(q.rgb.astype(int) - p.rgb).max())
+    assert err <= near and q.format == "PTM_FORMAT_JPEGLS_LRGB"
+    capsys.readouterr()
+    assert main(["info", str(out)]) == 0
+    assert "a0 JPEG-LS" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as e:  # argparse's refusal of a value outside 0..32
+        main(["fit", str(d / "cap" / "capture.lp"), "-o", str(out), "--format", "JPEGLS_LRGB", "--near", "40"])
+    assert e.value.code == 2 and "0..32" in capsys.readouterr().err
