@@ -207,13 +207,9 @@ def _out_bytes(x: np.ndarray, f: int) -> np.ndarray:
     return np.clip(v, 0, 255)
 
 
-def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool = False) -> NormalsResult:
-    """The datapath on coefficient bytes (H, W, 6) (an LRGB PTM's; five are used) with the PTM's
-    scale and bias."""
-    S, b = registers(cfg, scale, bias)
+def _stages(cfg: NormalsConfig, c: np.ndarray, S, b) -> dict:
+    """Every wire for coefficient bytes c (k, 5) int64: the document's stages in order."""
     f = cfg.quot_frac
-    h, w = coeffs.shape[:2]
-    c = coeffs.reshape(-1, 6)[:, :5].astype(np.int64)
     centred = c - np.array(b, dtype=np.int64)
     a = centred * np.array(S, dtype=np.int64)
     a0, a1, a2, a3, a4 = (a[:, i] for i in range(5))
@@ -233,14 +229,42 @@ def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool
     z = _sqrt_stage(cfg, t)
     flat = np.array([128, 128, 255], dtype=np.int64)
     out = np.stack([_out_bytes(qu, f), _out_bytes(qv, f), _out_bytes(z, f)], axis=1)
-    out = np.where(valid[:, None], out, flat).astype(np.uint8)
-    stages = {}
+    out = np.where(valid[:, None], out, flat)
+    return {"centred": centred, "coeffs": a, "det": det, "num": np.stack([nu, nv], axis=1),
+            "concave": concave.astype(np.int64), "quot": np.stack([qu, qv], axis=1), "r2": r2,
+            "valid": valid.astype(np.int64), "z": z, "out": out, "_saturated": sat}
+
+
+#: Texels per chunk of the untraced model (its int64 temporaries stay in L2), on every core.
+_CHUNK = 1 << 15
+
+
+def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool = False) -> NormalsResult:
+    """The datapath on coefficient bytes (H, W, 6) (an LRGB PTM's; five are used) with the PTM's
+    scale and bias. Without ``trace`` it runs in chunks on every core (the same operations)."""
+    from ._fast import map_chunks
+
+    S, b = registers(cfg, scale, bias)
+    h, w = coeffs.shape[:2]
+    c = coeffs.reshape(-1, 6)[:, :5]
     if trace:
-        stages = {"centred": centred, "coeffs": a, "det": det, "num": np.stack([nu, nv], axis=1),
-                  "concave": concave.astype(np.int64), "quot": np.stack([qu, qv], axis=1), "r2": r2,
-                  "valid": valid.astype(np.int64), "z": z, "out": out.astype(np.int64)}
-    return NormalsResult(out.reshape(h, w, 3), valid.reshape(h, w), stages,
-                         {"quot": int(np.count_nonzero(sat)), "invalid": int(np.count_nonzero(~valid))})
+        st = _stages(cfg, c.astype(np.int64), S, b)
+        sat = st.pop("_saturated")
+        out, valid = st["out"].astype(np.uint8), st["valid"].astype(bool)
+        return NormalsResult(out.reshape(h, w, 3), valid.reshape(h, w), st,
+                             {"quot": int(np.count_nonzero(sat)), "invalid": int(np.count_nonzero(~valid))})
+    n = h * w
+    out, valid = np.empty((n, 3), np.uint8), np.empty(n, bool)
+
+    def chunk(s0, s1):
+        st = _stages(cfg, c[s0:s1].astype(np.int64), S, b)
+        out[s0:s1] = st["out"]
+        valid[s0:s1] = st["valid"].astype(bool)
+        return {"quot": int(np.count_nonzero(st["_saturated"]))}
+
+    events = map_chunks(n, chunk, _CHUNK)
+    return NormalsResult(out.reshape(h, w, 3), valid.reshape(h, w), {},
+                         {"quot": events.get("quot", 0), "invalid": int(np.count_nonzero(~valid))})
 
 
 # ---------------------------------------------------------------------------

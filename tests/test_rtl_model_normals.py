@@ -141,3 +141,13 @@ def test_drawn_configs_on_concave_texels_equal_the_oracle(cfg):
         assert e.field == "scale"
         assume(False)
     assume(r.valid.any())
+
+
+def test_chunked_and_traced_runs_agree():
+    """The untraced model runs in chunks of 2^15 texels on every core: the same bytes and events."""
+    p = _dome(200, 210)  # 42,000 texels: two chunks
+    cfg = N.NormalsConfig(quot_frac=9)
+    a = N.run_normals(cfg, p.coeffs, p.scale, p.bias)
+    b = N.run_normals(cfg, p.coeffs, p.scale, p.bias, trace=True)
+    assert np.array_equal(a.out, b.out) and np.array_equal(a.valid, b.valid) and a.events == b.events
+    assert 0 < a.valid.sum() < a.valid.size

@@ -93,8 +93,8 @@ class MmxWide(Mmx):
                 out[:] = o.reshape(-1, 3)
                 return {"lum16": n16, "out": n_out}
             lum_pos, n_pos = clamp_counted(lum16, 0, 32767)  # PMAXSW with 0 (lum16 <= 32767 already)
-            x2 = lum_pos.astype(np.uint32) << 1  # PSLLW 1
-            x2 *= np.uint32(257)  # 257 x 2L, once per texel: (R x 257) x 2L = R x (257 x 2L), exact in uint32
+            x2 = lum_pos.astype(np.uint32)
+            x2 *= np.uint32(514)  # PSLLW 1 and R's 257, once per texel: (R x 257) x 2L = R x 514 L, exact in uint32
             prod = np.empty(x2.shape, dtype=np.uint32)
             n_out = 0
             for ch in range(3):
