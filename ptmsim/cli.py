@@ -273,7 +273,9 @@ def _build_parser() -> argparse.ArgumentParser:
                                    "are timed in 7 interleaved rounds after a warm-up; a figure is the median time "
                                    "per frame, over at least --seconds, and the roofline fraction the median over "
                                    "the rounds of probe time / engine time. Prints Mpixel/s, GB/s, the fraction of "
-                                   "the roofline and the ratio to the seed's 6.5 Mpixel/s (MMX, 1 GHz CPU). With "
+                                   "the roofline with its lowest and highest round (how far this run's rounds "
+                                   "disagree: on a shared machine, more --seconds narrows it) and the ratio to the "
+                                   "seed's 6.5 Mpixel/s (MMX, 1 GHz CPU). With "
                                    "--explain ENGINE: what PoCL compiled for one engine, counted (docs/kernels.md).")
     s.add_argument("--sizes", nargs="+", type=_bounded_int("--sizes", 8, 8192), default=[256, 1024, 4096], metavar="N",
                    help="PTM side lengths in texels, 8..8192 each (default 256 1024 4096)")
@@ -956,13 +958,15 @@ def _cmd_bench(a) -> int:
             return
         ratio = fig.mpixels_per_s / reference[fig.size] if fig.size in reference else float("nan")
         roof = f"{100 * fig.roofline_fraction:6.1f}%" if fig.roofline_fraction is not None else "      -"
+        spread = fig.fraction_range
+        spread = f"{100 * spread[0]:.0f}-{100 * spread[1]:.0f}%" if spread else "-"
         print(f"{fig.engine:<36} {fig.size:>5}^2 {fig.mpixels_per_s:>10.1f} {fig.gb_per_s:>7.2f} {roof:>9} "
-              f"{ratio:>8.1f} {fig.mpixels_per_s / reports.SEED_MPIXELS:>9.1f}", flush=True)
+              f"{spread:>10} {ratio:>8.1f} {fig.mpixels_per_s / reports.SEED_MPIXELS:>9.1f}", flush=True)
 
     if not a.json:
         print(f"machine: {reports.machine_name()}")
-        print(f"{'engine':<36} {'size':>7} {'Mpixel/s':>10} {'GB/s':>7} {'roofline':>9} {'x ref':>8} "
-              f"{'x seed':>9}")
+        print(f"{'engine':<36} {'size':>7} {'Mpixel/s':>10} {'GB/s':>7} {'roofline':>9} {'rounds':>10} "
+              f"{'x ref':>8} {'x seed':>9}")
     result = reports.run_bench(sizes, 0.3 if a.seconds is None else a.seconds, opencl=not a.no_opencl, progress=show)
     if a.json:
         doc = dict(result, figures=[f.as_dict() for f in result["figures"]])

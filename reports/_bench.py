@@ -60,6 +60,7 @@ class Figure:
     probe: str | None = None
     roofline_fraction: float | None = None
     round_seconds: tuple = ()  # seconds per frame in each interleaved round
+    round_fractions: tuple = ()  # the probe's time over the engine's in each round (the fraction is their median)
 
     @property
     def texels(self) -> int:
@@ -78,7 +79,12 @@ class Figure:
                 "seconds_per_frame": self.seconds_per_frame, "repeats": self.repeats,
                 "mpixels_per_s": self.mpixels_per_s, "gb_per_s": self.gb_per_s,
                 "roofline_probe": self.probe, "roofline_fraction": self.roofline_fraction,
-                "round_seconds": list(self.round_seconds)}
+                "round_seconds": list(self.round_seconds), "round_fractions": list(self.round_fractions)}
+
+    @property
+    def fraction_range(self) -> tuple[float, float] | None:
+        """The lowest and highest per-round fraction: how far one run's rounds disagree."""
+        return (min(self.round_fractions), max(self.round_fractions)) if self.round_fractions else None
 
 
 def machine_name() -> str:
@@ -212,14 +218,15 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
                 repeats[e.name] += n
         median = {name: statistics.median(v) for name, v in times.items()}
         for e in engines:
-            fraction = None
+            fraction, rounds = None, ()
             if e.probe:
                 # Per round, the probe's time over the engine's (moments apart: this machine's memory
                 # bandwidth drifts between runs by 2x and more), then the median over rounds. The
                 # same bytes move, so the time ratio is the GB/s ratio.
-                fraction = statistics.median(p / t for p, t in zip(times[e.probe], times[e.name]))
+                rounds = tuple(p / t for p, t in zip(times[e.probe], times[e.name]))
+                fraction = statistics.median(rounds)
             fig = Figure(e.name, size, median[e.name], repeats[e.name], e.bytes_per_texel, e.probe, fraction,
-                         tuple(times[e.name]))
+                         tuple(times[e.name]), rounds)
             figures.append(fig)
             if progress:
                 progress(fig)

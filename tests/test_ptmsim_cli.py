@@ -208,6 +208,14 @@ def test_bench_json_has_every_engine_and_size(capsys):
     rgb = [f for f in doc["figures"] if f["engine"].endswith("RGB PTM")]
     assert rgb and all(f["roofline_probe"] == "opencl roofline probe (RGB PTM)" for f in rgb)
     assert all(f["gb_per_s"] == pytest.approx(21 * f["texels"] / f["seconds_per_frame"] / 1e9) for f in rgb)
+    for f in doc["figures"]:  # the fraction is the median of the rounds' fractions, each probe / engine time
+        if f["roofline_fraction"] is not None:
+            probe = next(g for g in doc["figures"] if g["engine"] == f["roofline_probe"] and g["size"] == f["size"])
+            want = [p / t for p, t in zip(probe["round_seconds"], f["round_seconds"])]
+            assert f["round_fractions"] == pytest.approx(want, rel=1e-12) and len(want) == doc["rounds"]
+            assert min(want) <= f["roofline_fraction"] <= max(want)
+        else:
+            assert f["round_fractions"] == []
     for f in doc["figures"]:  # every OpenCL engine against its probe (none moves the normals' 9 bytes)
         assert (f["roofline_fraction"] is None) == (not f["engine"].startswith("opencl") or "probe" in f["engine"]
                                                     or f["engine"] == "opencl normals")
