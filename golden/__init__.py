@@ -1,5 +1,5 @@
 """golden: golden-vector generation, files, manifest and checking for RTL testbenches (the evaluation
-datapaths, and the normals datapath in `_normals`).
+datapaths, the normals datapath in `_normals`, the byte mip in `_mip`).
 
 Imports rtl_model and ptm (kernels for the checker's second engine).
 """
@@ -7,9 +7,10 @@ Imports rtl_model and ptm (kernels for the checker's second engine).
 from ._check import check_golden, config_from_manifest, read_manifest, validate_manifest
 from ._generate import TOOL, VectorSet, build_vectors, default_ptm, generate, ptm_digest, write_golden
 from ._hexfile import decode_hex, encode_hex, hex_digits
+from ._mip import check_mip_golden, generate_mip
 from ._normals import check_normals_golden, generate_normals
 from ._scoreboard import expected_stages
 
 __all__ = ["TOOL", "VectorSet", "build_vectors", "check_golden", "config_from_manifest", "decode_hex", "encode_hex",
            "expected_stages", "generate", "hex_digits", "read_manifest", "write_golden", "default_ptm", "ptm_digest",
-           "validate_manifest", "check_normals_golden", "generate_normals"]
+           "validate_manifest", "check_normals_golden", "generate_normals", "check_mip_golden", "generate_mip"]

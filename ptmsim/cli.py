@@ -206,7 +206,8 @@ def _build_parser() -> argparse.ArgumentParser:
                                     "files, manifest.json with widths, counts and sha256. The same seed and config "
                                     "give byte-identical files; the directory appears whole or not at all. "
                                     "--datapath normals or normals-table: the normals datapath's set (every wire "
-                                    "of docs/reflectance.md, --set on its fields).")
+                                    "of docs/reflectance.md, --set on its fields); --datapath mip or mip-trn: the "
+                                    "byte mip-map datapath's (docs/mipmaps.md, --set rounding=MODE).")
     _datapath_args(g)
     g.add_argument("--seed", type=_bounded_int("--seed", 0, 2**63 - 1), default=0, help="0..2^63-1 (default 0)")
     g.add_argument("--out", required=True, metavar="DIR")
@@ -684,6 +685,8 @@ def _cmd_golden_generate(a) -> int:
     p = ptm.read_ptm(a.ptm) if a.ptm else None
     if a.datapath in rtl_model.normals.NORMALS_PRESETS:
         return _golden_normals(a, p)
+    if a.datapath in rtl_model.mip.MIP_PRESETS:
+        return _golden_mip(a)
     cfg = _config(a.datapath, a.settings)
     # The command that makes these vectors, without --out: the same set regenerated
     # anywhere has the same bytes.
@@ -723,24 +726,44 @@ def _golden_normals(a, p) -> int:
     return EXIT_OK
 
 
+def _golden_mip(a) -> int:
+    """golden generate for the byte mip datapath (docs/mipmaps.md)."""
+    import shlex
+
+    import golden
+
+    if a.npz or a.ptm:
+        raise ptm.PtmError("--npz and --ptm are for the evaluation datapaths' sets; a mip set is its hex files")
+    cfg = rtl_model.mip.apply_mip_settings(rtl_model.mip.mip_preset(a.datapath), a.settings)
+    parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
+    parts += [x for setting in a.settings for x in ("--set", setting)]
+    m = golden.generate_mip(cfg, a.out, a.seed, a.count, " ".join(shlex.quote(x) for x in parts), a.force)
+    print(f"wrote {m['vectors']} vectors (every sum 0..1020, corners, {a.count} random) in {len(m['files'])} files "
+          f"to {a.out}")
+    return EXIT_OK
+
+
 def _cmd_golden_check(a) -> int:
     import golden
 
     manifest = golden.read_manifest(a.dir)
     if manifest.get("kind") == "normals":
         problems = golden.check_normals_golden(a.dir, manifest, use_kernel=not a.no_opencl, ptm_file=a.ptm)
+    elif manifest.get("kind") == "mip":
+        problems = golden.check_mip_golden(a.dir, manifest)
     else:
         problems = golden.check_golden(a.dir, use_kernel=not a.no_opencl, ptm_file=a.ptm)
     n = golden.read_manifest(a.dir).get("vectors")
     if a.json:
         print(json.dumps({"directory": str(a.dir), "ok": not problems, "vectors": n, "problems": problems,
-                          "kernel": not a.no_opencl}, indent=2))
+                          "kernel": not a.no_opencl and manifest.get("kind") != "mip"}, indent=2))
         return EXIT_BAD_INPUT if problems else EXIT_OK
     if problems:
         for p in problems:
             print(f"FAIL {p}")
         return EXIT_BAD_INPUT
-    extra = "" if a.no_opencl else ", every output re-evaluated by the OpenCL kernel agrees"
+    kernel = not a.no_opencl and manifest.get("kind") != "mip"  # the byte mip has no kernel
+    extra = ", every output re-evaluated by the OpenCL kernel agrees" if kernel else ""
     print(f"OK {a.dir}: the manifest is valid, every hash matches, the set regenerates byte for byte "
           f"({n} vectors){extra}")
     return EXIT_OK
