@@ -1,6 +1,6 @@
 """ptm: the domain. The `Ptm` container, `.ptm` / `.lp` I/O, fitting, the
 float64 reference relighting, the seed's reflectance operations (normals,
-diffuse gain, specular enhancement), mip-maps, synthetic captures.
+diffuse gain, specular enhancement), mip-maps, bump maps as PTMs, synthetic captures.
 
 Knows nothing of fixed point; imports only numpy and Pillow.
 """
@@ -25,6 +25,7 @@ from ._ptmfile import (
     read_ptm_header,
     write_ptm,
 )
+from ._bump import bump_lights, bump_ptm, bump_table, normals_from_bytes, normals_from_height, shade
 from ._mip import MIP_METHODS, box_mean, box_sum, mip_level, mip_levels
 from ._reflectance import (MAX_DIFFUSE_GAIN, NORMAL_PATHS, Normals, angular_error, diffuse_gain, diffuse_gain_ptm,
                           light_vector, luminance_coefficients, normal_map_bytes, normals, photometric_stereo, specular)
@@ -39,6 +40,7 @@ __all__ = [
     "DEFAULT_MAX_TEXELS", "max_texels", "READABLE_FORMATS", "VERSIONS", "WRITABLE_FORMATS", "JpegHeader", "PtmHeader", "canonical_format",
     "encode_ptm", "parse_ptm", "read_ptm", "read_ptm_header", "write_ptm",
     "MAX_LIGHT", "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight",
+    "bump_lights", "bump_ptm", "bump_table", "normals_from_bytes", "normals_from_height", "shade",
     "MIP_METHODS", "box_mean", "box_sum", "mip_level", "mip_levels",
     "MAX_DIFFUSE_GAIN", "NORMAL_PATHS", "Normals", "angular_error", "diffuse_gain", "diffuse_gain_ptm", "light_vector",
     "luminance_coefficients", "normal_map_bytes", "normals", "photometric_stereo", "specular",

@@ -108,6 +108,21 @@ def _build_parser() -> argparse.ArgumentParser:
     _datapath_args(s)
     s.set_defaults(func=_cmd_relight)
 
+    s = sub.add_parser("bump2ptm", help="a bump map (normal map or height map) as a PTM",
+                       description="The seed's bump maps as PTMs (docs/bumpmaps.md): for every quantised normal "
+                                   "the biquadratic that best fits max(N.L, 0) (plus (N.H)^N with --specular) over a "
+                                   "dense hemisphere of lights, built once as a table over the normal map's x and y "
+                                   "bytes, then looked up per texel. An RGB image is read as a normal map (N = 2 b / "
+                                   "255 - 1; x right, y up), a grey one as a height map (normals by central "
+                                   "differences). Prints the fit error against direct shading.")
+    s.add_argument("file", metavar="NORMALS.png|HEIGHT.png")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.ptm")
+    s.add_argument("--specular", type=_bounded_float("--specular", 1e-3, 1000.0), default=None, metavar="N",
+                   help="add a Blinn highlight (N.H)^N, 0 < N <= 1000")
+    s.add_argument("--height-scale", type=_bounded_float("--height-scale", 1e-6, 1e6), default=1.0, metavar="S",
+                   help="a height map's units per grey level, relative to a pixel (default 1)")
+    s.set_defaults(func=_cmd_bump2ptm)
+
     s = sub.add_parser("mip", help="every mip-map level of a PTM down to 1x1, as .ptm files",
                        description="A 2x2 box filter level by level (odd sides repeat their last row or column; "
                                    "docs/mipmaps.md): --method float averages the dequantised coefficients and "
@@ -528,6 +543,38 @@ def _cmd_relight(a) -> int:
             how += f", diffuse gain {a.diffuse_gain:g} (coefficients re-quantised)"
     ptm.write_png(image, a.output)
     print(f"wrote {a.output}: {p.width}x{p.height}, light ({a.light[0]:g}, {a.light[1]:g}), {how}")
+    return EXIT_OK
+
+
+def _cmd_bump2ptm(a) -> int:
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(a.file) as im:
+            im.load()
+            mode = im.mode
+            img = np.asarray(im.convert("RGB") if mode in ("RGB", "RGBA", "P") else im)
+    except (OSError, UnidentifiedImageError) as e:
+        raise ptm.PtmError(f"cannot read the image: {e}", file=str(a.file)) from None
+    if img.ndim == 3:
+        nb = img[..., :3].astype(np.uint8)
+        what = "normal map"
+    else:
+        nb = ptm.normal_map_bytes(ptm.normals_from_height(img, a.height_scale))
+        what = f"height map ({mode}, scale {a.height_scale:g})"
+    p = ptm.bump_ptm(nb, a.specular)
+    ptm.write_ptm(p, a.output)
+    n = ptm.normals_from_bytes(nb)
+    err, err_high = [], []
+    for l in ptm.bump_lights():
+        e = np.abs(ptm.relight(p, (l[0], l[1])).luminance - ptm.shade(n, l, a.specular))
+        err.append(e)
+        if l[2] >= 0.5:  # 30 degrees and higher
+            err_high.append(e)
+    e, eh = np.concatenate([x.ravel() for x in err]), np.concatenate([x.ravel() for x in err_high])
+    print(f"wrote {a.output}: {p.width}x{p.height} from a {what}; fit error against direct shading over "
+          f"{len(err)} lights: mean {e.mean():.2f}, max {e.max():.2f} grey levels (lights 30 degrees and higher: "
+          f"mean {eh.mean():.2f}, max {eh.max():.2f})")
     return EXIT_OK
 
 

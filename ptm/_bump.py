@@ -1,0 +1,99 @@
+"""Bump maps as PTMs (the seed: "precompute N.V PTM LUT; convert normals to PTM using LUT; render
+PTM"): for every quantised normal, the biquadratic that best fits its diffuse shading max(N.L, 0)
+(optionally plus a Blinn highlight (N.H)^n) over a dense hemisphere of lights, built once as a
+table over the normal-map bytes, then looked up per texel (docs/bumpmaps.md)."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from ._container import Ptm
+from ._errors import PtmError
+from ._fit import FloatPtm, LightSolver, quantise
+
+__all__ = ["bump_lights", "normals_from_bytes", "normals_from_height", "bump_table", "bump_ptm", "shade"]
+
+#: Lights the table is fitted over: rings of the hemisphere down to this elevation (degrees).
+_MIN_ELEVATION = 5.0
+
+
+@functools.lru_cache(maxsize=1)
+def bump_lights(n_rings: int = 18) -> np.ndarray:
+    """A dense hemisphere of unit lights (k, 3): rings of equal elevation steps, each with points
+    in proportion to its circumference, and the zenith."""
+    out = [(0.0, 0.0, 1.0)]
+    for i in range(1, n_rings + 1):
+        elev = math.radians(90.0 - i * (90.0 - _MIN_ELEVATION) / n_rings)
+        r = math.cos(elev)
+        k = max(6, int(round(6 * i)))
+        for j in range(k):
+            t = 2 * math.pi * (j + 0.5 * (i % 2)) / k
+            out.append((r * math.cos(t), r * math.sin(t), math.sin(elev)))
+    return np.array(out)
+
+
+def normals_from_bytes(img: np.ndarray) -> np.ndarray:
+    """Unit normals (H, W, 3) from a normal map's bytes (the common encoding: N = 2 b / 255 - 1; x right,
+    y up, z toward the viewer); z below 0 is taken as 0 and each normal renormalised."""
+    if img.ndim != 3 or img.shape[2] < 3 or img.dtype != np.uint8:
+        raise PtmError(f"a normal map is an 8-bit RGB image, got {img.dtype} {img.shape}", field="normal map")
+    n = img[..., :3].astype(np.float64) * (2.0 / 255.0) - 1.0
+    n[..., 2] = np.clip(n[..., 2], 0.0, None)
+    norm = np.linalg.norm(n, axis=-1, keepdims=True)
+    return np.where(norm > 0, n / np.maximum(norm, 1e-300), np.array([0.0, 0.0, 1.0]))
+
+
+def normals_from_height(height: np.ndarray, scale: float = 1.0) -> np.ndarray:
+    """Unit normals (H, W, 3) of a height map (rows top-down, values in pixel units times ``scale``):
+    central differences, one-sided at the edges; x right, y up (the image's top)."""
+    h = np.asarray(height, dtype=np.float64) * scale
+    if h.ndim != 2 or min(h.shape) < 2:
+        raise PtmError(f"a height map is a 2-D image of at least 2x2, got {h.shape}", field="height map")
+    dzdx = np.gradient(h, axis=1)
+    dzdy = -np.gradient(h, axis=0)  # rows go down the image; y goes up
+    n = np.stack([-dzdx, -dzdy, np.ones_like(h)], axis=-1)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def shade(n: np.ndarray, light: np.ndarray, specular: float | None = None) -> np.ndarray:
+    """255 max(N.L, 0) (plus 255 (N.H)^specular where N.L > 0, H = normalize(L + V), V = z), float."""
+    ndotl = n @ light
+    out = 255.0 * np.clip(ndotl, 0.0, None)
+    if specular:
+        half = light + np.array([0.0, 0.0, 1.0])
+        half /= np.linalg.norm(half)
+        out = out + 255.0 * np.clip(n @ half, 0.0, None) ** specular * (ndotl > 0)
+    return out
+
+
+@functools.lru_cache(maxsize=4)
+def bump_table(specular: float | None = None) -> np.ndarray:
+    """Float coefficients (256, 256, 6): the least-squares biquadratic of each normal's shading over
+    `bump_lights`, indexed by the normal map's x and y bytes (z from them, as `normals_from_bytes`)."""
+    lights = bump_lights()
+    solver = LightSolver(lights[:, 0], lights[:, 1])
+    b = np.arange(256, dtype=np.uint8)
+    grid = np.stack(np.meshgrid(b, b, indexing="ij"), axis=-1)  # [x byte, y byte]
+    nx, ny = grid[..., 0] * (2.0 / 255.0) - 1.0, grid[..., 1] * (2.0 / 255.0) - 1.0
+    nz = np.sqrt(np.clip(1.0 - nx * nx - ny * ny, 0.0, None))
+    n = np.stack([nx, ny, nz], axis=-1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    shades = np.stack([shade(n, l, specular) for l in lights])  # (k, 256, 256)
+    return (solver.pinv @ shades.reshape(len(lights), -1)).T.reshape(256, 256, 6)
+
+
+def bump_ptm(normal_bytes: np.ndarray, specular: float | None = None) -> Ptm:
+    """An LRGB PTM (white colour) whose luminance is each texel's table entry: looked up by its
+    normal map's x and y bytes (the z byte is implied: a unit normal facing the viewer)."""
+    if normal_bytes.ndim != 3 or normal_bytes.shape[2] < 3 or normal_bytes.dtype != np.uint8:
+        raise PtmError(f"a normal map is an 8-bit RGB image, got {normal_bytes.dtype} {normal_bytes.shape}",
+                       field="normal map")
+    if specular is not None and not (math.isfinite(specular) and 0 < specular <= 1000):
+        raise PtmError(f"the specular exponent must lie in 0 < n <= 1000, got {specular:g}", field="specular")
+    table = bump_table(specular)
+    coeffs = table[normal_bytes[..., 0], normal_bytes[..., 1]]
+    h, w = normal_bytes.shape[:2]
+    return quantise(FloatPtm(coeffs, np.full((h, w, 3), 255.0)))
