@@ -23,6 +23,7 @@ from rtl_model import ConfigError, Overflow, Rounding
 from . import _plots
 from ._bench import SEED_MPIXELS, machine_name, run_bench
 from ._fit_report import FitInput, _db, _psnr, fit_section, render_fit
+from ._compression_report import compression_section, render_compression
 from ._mip_report import mip_section, render_mip
 from ._reflectance_report import reflectance_section, render_reflectance
 
@@ -354,6 +355,7 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
                 entry["detail"] = _detail(inp.fit_input, inp.ptm)
             entry["reflectance"] = reflectance_section(inp.name, inp.ptm, inp.fit_input, tmp, progress)
             entry["mip"] = mip_section(inp.name, inp.ptm)
+            entry["compression"] = compression_section(inp.name, inp.ptm)
             entry["budget"] = _budget(inp, eng, lights, progress)
             if inp.ptm.kind == "LRGB":
                 entry["mmx_pair"] = _mmx_pair(inp.ptm, lights)
@@ -577,6 +579,7 @@ def render_report(r: dict) -> str:
     L.append("")
     L += render_reflectance(r["inputs"])
     L += render_mip(r["inputs"])
+    L += render_compression(r["inputs"])
     fits = [inp["fit"] for inp in r["inputs"] if "fit" in inp]
     if fits:
         L += ["## Fit error per light", ""]

@@ -98,7 +98,8 @@ def test_report_quick(tmp_path):
     index = (out / "index.md").read_text()
     for heading in ("## Error budget", "## Precision sweep", "## Error against light direction", "## Throughput",
                     "## Viewer compatibility", "## The seed's claims, measured", "## Fit error per light",
-                    "## Reflectance operations (float64)", "## Mip-maps: the seed's claim, measured"):
+                    "## Reflectance operations (float64)", "## Mip-maps: the seed's claim, measured",
+                    "## Compression: rate against distortion"):
         assert heading in index
     (inp,) = results["inputs"]
     refl = inp["reflectance"]
@@ -108,6 +109,12 @@ def test_report_quick(tmp_path):
         e = refl[key]
         assert 0 <= e["median"] <= e["p95"] and f"{e['mean']:.2f} / {e['median']:.2f} / {e['p95']:.2f}" in index
     assert refl["ps_against_truth"]["median"] < refl["ptm_against_truth"]["median"]
+    comp = {r["encoding"]: r for r in inp["compression"]["rows"]}
+    for r in comp.values():
+        assert f"| {r['encoding']} | {r['bits_per_texel']:.2f} | {r['max_coefficient_error']} |" in index
+    assert comp["raw LRGB"]["relit_max"] == 0 and comp["JPEG-LS NEAR 0"]["relit_max"] == 0
+    assert comp["JPEG-LS NEAR 2"]["max_coefficient_error"] <= 2 < comp["JPEG q50"]["max_coefficient_error"]
+    assert comp["JPEG-LS NEAR 0"]["bits_per_texel"] < comp["raw LRGB"]["bits_per_texel"] / 2
     for row in inp["mip"]["rows"]:
         assert row["unquantised_lum"]["max"] < 1e-9
         assert f"| {row['level']} | {row['width']}x{row['height']} |" in index

@@ -1,0 +1,76 @@
+"""The report's rate/distortion table: bits per texel of each stored form against the coefficient
+error and the relit error a viewer sees, beside the seed's figures (docs/formats.md)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import ptm
+
+from ._mip_report import mip_lights
+
+__all__ = ["compression_section", "render_compression", "SEED_FIGURES"]
+
+#: The seed's "perceptually lossless" figures, bits per pixel (slides: original 72-144).
+SEED_FIGURES = {"lossless": 27.4, "1 grey level": 17.1, "2 grey levels": 13.5, "4 grey levels": 10.1}
+
+
+def _encodings(p: ptm.Ptm) -> list[tuple[str, dict]]:
+    out = [("raw LRGB", {"format": "LRGB"})]
+    for q in (50, 75, 90, 95):
+        out.append((f"JPEG q{q}", {"format": "JPEG_LRGB", "quality": q, "max_error": 255}))
+    out.append(("JPEG q95, side records to 4", {"format": "JPEG_LRGB", "quality": 95, "max_error": 4}))
+    for near in (0, 1, 2, 4):
+        out.append((f"JPEG-LS NEAR {near}", {"format": "JPEGLS_LRGB", "near": near, "max_error": near}))
+    for near in (1, 2):
+        out.append((f"JPEG-LS NEAR {near}, no prediction", {"format": "JPEGLS_LRGB", "near": near, "max_error": near,
+                                                             "predict": False}))
+    return out
+
+
+def compression_section(name: str, p: ptm.Ptm) -> dict | None:
+    """Each encoding's size and distortion on an LRGB PTM (None for RGB PTMs)."""
+    if p.kind != "LRGB":
+        return None
+    lights = mip_lights()
+    ref = [ptm.relight(p, l).image.astype(np.int64) for l in lights]
+    texels = p.width * p.height
+    rows = []
+    for label, opts in _encodings(p):
+        opts = dict(opts)
+        fmt = opts.pop("format")
+        data = ptm.encode_ptm(p, fmt, **opts)
+        q = ptm.parse_ptm(data)
+        coef = int(max(np.abs(q.coeffs.astype(np.int64) - p.coeffs).max(), np.abs(q.rgb.astype(np.int64) - p.rgb).max()))
+        relit = np.concatenate([np.abs(ptm.relight(q, l).image.astype(np.int64) - r).ravel()
+                                for l, r in zip(lights, ref)])
+        rows.append({"encoding": label, "bytes": len(data), "bits_per_texel": 8 * len(data) / texels,
+                     "max_coefficient_error": coef, "relit_max": int(relit.max()),
+                     "relit_mean": float(relit.mean())})
+    return {"lights": len(lights), "rows": rows, "seed": SEED_FIGURES}
+
+
+def render_compression(inputs: list[dict]) -> list[str]:
+    todo = [inp for inp in inputs if inp.get("compression")]
+    if not todo:
+        return []
+    L = ["## Compression: rate against distortion", "",
+         "Each stored form of the PTM (docs/formats.md): its size in bits per texel, the largest error of any "
+         "coefficient or colour byte, and the relit error a viewer sees (the canonical reference's output bytes "
+         "under lights in the unit disk, decoded against original, in grey levels). The JPEG forms code planes "
+         "against earlier ones (the note's reference-plane prediction: it removes correlation between byte "
+         "planes) unless marked; side records bound the error where asked.", ""]
+    for inp in todo:
+        c = inp["compression"]
+        L += [f"### {inp['name']} ({c['lights']} lights)", "",
+              "| encoding | bits / texel | max coefficient error | relit max | relit mean |",
+              "|---|---:|---:|---:|---:|"]
+        for r in c["rows"]:
+            L.append(f"| {r['encoding']} | {r['bits_per_texel']:.2f} | {r['max_coefficient_error']} | "
+                     f"{r['relit_max']} | {r['relit_mean']:.3f} |")
+        seed = c["seed"]
+        L += ["", "The seed's figures for perceptually lossless results (bits per pixel, an original of 72-144): "
+              + ", ".join(f"{k} {v}" for k, v in seed.items()) + ". Their error is in relit grey levels, as the "
+              "relit max column here; compare rows whose relit max matches (a NEAR k row's relit error can exceed "
+              "k: a coefficient error is multiplied by the light's terms and the colour).", ""]
+    return L
