@@ -25,6 +25,7 @@ from ._ptmfile import (
     read_ptm_header,
     write_ptm,
 )
+from ._compress import candidate_encodings, compression_lights, smallest_encoding
 from ._bump import bump_lights, bump_ptm, bump_table, normals_from_bytes, normals_from_height, shade
 from ._mip import MIP_METHODS, box_mean, box_sum, mip_level, mip_levels
 from ._reflectance import (MAX_DIFFUSE_GAIN, NORMAL_PATHS, Normals, angular_error, diffuse_gain, diffuse_gain_ptm,
@@ -40,6 +41,7 @@ __all__ = [
     "DEFAULT_MAX_TEXELS", "max_texels", "READABLE_FORMATS", "VERSIONS", "WRITABLE_FORMATS", "JpegHeader", "PtmHeader", "canonical_format",
     "encode_ptm", "parse_ptm", "read_ptm", "read_ptm_header", "write_ptm",
     "MAX_LIGHT", "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight",
+    "candidate_encodings", "compression_lights", "smallest_encoding",
     "bump_lights", "bump_ptm", "bump_table", "normals_from_bytes", "normals_from_height", "shade",
     "MIP_METHODS", "box_mean", "box_sum", "mip_level", "mip_levels",
     "MAX_DIFFUSE_GAIN", "NORMAL_PATHS", "Normals", "angular_error", "diffuse_gain", "diffuse_gain_ptm", "light_vector",

@@ -108,6 +108,18 @@ def _build_parser() -> argparse.ArgumentParser:
     _datapath_args(s)
     s.set_defaults(func=_cmd_relight)
 
+    s = sub.add_parser("compress", help="the smallest stored form whose relit error stays within K grey levels",
+                       description="Try JPEG-LS at NEAR K down to 0 and JPEG at qualities 50-95 with side records "
+                                   "(docs/formats.md), read each back, relight it under 25 lights in the unit disk "
+                                   "and keep the smallest whose largest error in the canonical reference's output "
+                                   "bytes is at most --max-error. Lossless JPEG-LS always qualifies. The bound "
+                                   "holds over those lights, not every light.")
+    s.add_argument("file", metavar="FILE.ptm")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.ptm")
+    s.add_argument("--max-error", type=_bounded_int("--max-error", 0, 255), required=True, metavar="K",
+                   help="largest relit error allowed, grey levels 0..255")
+    s.set_defaults(func=_cmd_compress)
+
     s = sub.add_parser("bump2ptm", help="a bump map (normal map or height map) as a PTM",
                        description="The seed's bump maps as PTMs (docs/bumpmaps.md): for every quantised normal "
                                    "the biquadratic that best fits max(N.L, 0) (plus (N.H)^N with --specular) over a "
@@ -543,6 +555,21 @@ def _cmd_relight(a) -> int:
             how += f", diffuse gain {a.diffuse_gain:g} (coefficients re-quantised)"
     ptm.write_png(image, a.output)
     print(f"wrote {a.output}: {p.width}x{p.height}, light ({a.light[0]:g}, {a.light[1]:g}), {how}")
+    return EXIT_OK
+
+
+def _cmd_compress(a) -> int:
+    p = ptm.read_ptm(a.file)
+    data, best, tried = ptm.smallest_encoding(p, a.max_error, progress=_BARS)
+    ptm.atomic_write_bytes(a.output, data)
+    _BARS.close()
+    raw = len(ptm.encode_ptm(p, "RGB" if p.kind == "RGB" else "LRGB"))
+    print(f"wrote {a.output}: {best['encoding']} ({best['format']}), {best['bits_per_texel']:.2f} bits per texel "
+          f"({len(data)} bytes, {raw / len(data):.1f}x smaller than raw), relit error at most {best['relit_max']} "
+          f"grey levels over {len(ptm.compression_lights())} lights (bound {a.max_error})")
+    for r in sorted(tried, key=lambda r: r["bytes"]):
+        err = str(r["relit_max"]) if r["within"] else f"> {a.max_error}"
+        print(f"  {r['encoding']:<32} {r['bits_per_texel']:7.2f} bits/texel  relit max {err}")
     return EXIT_OK
 
 

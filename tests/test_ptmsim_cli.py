@@ -23,6 +23,9 @@ from ptmsim.cli import main
     (["hdl", "cost"], ["Yosys", "--fpga", "gate equivalent"]),
     (["bench"], ["--seconds", "0.001..60", "roofline"]),
     (["normals"], ["--method", "photometric stereo", "--capture", "--npy", "--bits", "--truth", "rim"]),
+    (["mip"], ["--method", "--rounding", "box filter", "1x1", "atomically"]),
+    (["compress"], ["--max-error", "JPEG-LS", "25 lights", "not every light"]),
+    (["bump2ptm"], ["--specular", "--height-scale", "normal map", "height map", "fit error"]),
 ])
 def test_help_explains_each_command(command, says, capsys):
     with pytest.raises(SystemExit) as e:

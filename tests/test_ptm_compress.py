@@ -1,0 +1,46 @@
+"""ptm.smallest_encoding / ptmsim compress: the bound holds, the choice is the smallest that keeps it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ptm
+from ptmsim.cli import main
+
+
+@pytest.mark.parametrize("bound", [0, 3, 8])
+def test_the_bound_holds_and_the_choice_is_smallest(fitted, bound):
+    p = fitted["LRGB"]
+    data, best, tried = ptm.smallest_encoding(p, bound)
+    q = ptm.parse_ptm(data)
+    worst = max(int(np.abs(ptm.relight(q, l).image.astype(int) - ptm.relight(p, l).image).max())
+                for l in ptm.compression_lights())  # measured again, here
+    assert worst <= bound and best["relit_max"] == worst and best["bytes"] == len(data)
+    assert len(data) == min(r["bytes"] for r in tried if r["within"])
+    assert all(r["relit_max"] > bound for r in tried if not r["within"])
+    if bound == 0:
+        assert q.equal(p.replace(format=q.format, version=q.version))  # lossless
+    if bound == 8:  # on this PTM NEAR 2 keeps 8 (measured 6): a loss worth taking
+        assert len(data) < len(ptm.encode_ptm(p, "JPEGLS_LRGB", near=0))
+
+
+def test_rgb_ptms_take_the_rgb_forms(fitted):
+    data, best, _ = ptm.smallest_encoding(fitted["RGB"], 4)
+    assert best["format"] in ("PTM_FORMAT_JPEGLS_RGB", "PTM_FORMAT_JPEG_RGB")
+    assert ptm.parse_ptm(data).kind == "RGB"
+
+
+def test_command_line(tmp_path, fitted, capsys):
+    src = tmp_path / "p.ptm"
+    ptm.write_ptm(fitted["LRGB"], src)
+    assert main(["compress", str(src), "-o", str(tmp_path / "c.ptm"), "--max-error", "4"]) == 0
+    said = capsys.readouterr().out
+    assert "bits per texel" in said and "relit error at most" in said
+    data, best, _ = ptm.smallest_encoding(fitted["LRGB"], 4)
+    assert (tmp_path / "c.ptm").read_bytes() == data
+    with pytest.raises(SystemExit) as e:
+        main(["compress", str(src), "-o", str(tmp_path / "d.ptm"), "--max-error", "300"])
+    assert e.value.code == 2 and not (tmp_path / "d.ptm").exists()
+    with pytest.raises(ptm.PtmError, match="0..255"):
+        ptm.smallest_encoding(fitted["LRGB"], -1)
