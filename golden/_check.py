@@ -14,7 +14,7 @@ from rtl_model import DatapathConfig, Format, Overflow, Rounding
 
 from ._hexfile import decode_hex
 
-__all__ = ["check_golden", "config_from_manifest", "read_manifest", "validate_manifest"]
+__all__ = ["check_golden", "config_from_manifest", "read_manifest", "tree_problems", "validate_manifest"]
 
 
 def read_manifest(directory) -> dict:
@@ -115,6 +115,20 @@ def validate_manifest(m) -> list[str]:
     return out
 
 
+def tree_problems(directory: Path, files: dict) -> list[str]:
+    """A set's tree against its manifest's ``files`` (name -> {"sha256": ...}): every file missing,
+    every file (or empty directory) anywhere not listed, every file whose sha256 differs."""
+    listed = set(files)
+    present = {p.relative_to(directory).as_posix() for p in directory.rglob("*")
+               if not p.is_dir() or not any(p.iterdir())} - {"manifest.json", ptm.OUTPUT_MARKER}
+    problems = [f"missing file: {name}" for name in sorted(listed - present)]
+    problems += [f"extra file not in the manifest: {name}" for name in sorted(present - listed)]
+    for name in sorted(listed & present):
+        if hashlib.sha256((directory / name).read_bytes()).hexdigest() != files[name].get("sha256"):
+            problems.append(f"changed file (sha256 differs): {name}")
+    return problems
+
+
 def check_golden(directory: str | Path, use_kernel: bool = True, ptm_file: str | Path | None = None) -> list[str]:
     """Problems found (empty: the set is intact and regenerates to the same bytes).
 
@@ -128,16 +142,7 @@ def check_golden(directory: str | Path, use_kernel: bool = True, ptm_file: str |
     problems = validate_manifest(manifest)
     if problems:
         return problems
-    listed = set(manifest["files"])
-    present = {p.relative_to(directory).as_posix() for p in directory.rglob("*")
-               if not p.is_dir() or not any(p.iterdir())} - {"manifest.json", ptm.OUTPUT_MARKER}
-    for name in sorted(listed - present):
-        problems.append(f"missing file: {name}")
-    for name in sorted(present - listed):
-        problems.append(f"extra file not in the manifest: {name}")
-    for name in sorted(listed & present):
-        if hashlib.sha256((directory / name).read_bytes()).hexdigest() != manifest["files"][name]["sha256"]:
-            problems.append(f"changed file (sha256 differs): {name}")
+    problems = tree_problems(directory, manifest["files"])
     if problems:
         return problems
     problems = _headers_agree(directory, manifest)

@@ -14,6 +14,7 @@ import ptm
 from rtl_model import Rounding
 from rtl_model import mip as fixed
 
+from ._check import tree_problems
 from ._generate import TOOL
 from ._hexfile import encode_hex
 
@@ -75,12 +76,7 @@ def check_mip_golden(directory: str | Path, manifest: dict) -> list[str]:
         files, seed, count = manifest["files"], int(manifest["seed"]), int(manifest["count"])
     except (KeyError, TypeError, ValueError) as e:
         return [f"manifest: {e}"]
-    present = {q.name for q in directory.iterdir()} - {"manifest.json", ptm.OUTPUT_MARKER}
-    problems = [f"missing file: {n}" for n in sorted(set(files) - present)]
-    problems += [f"extra file not in the manifest: {n}" for n in sorted(present - set(files))]
-    for name in sorted(set(files) & present):
-        if hashlib.sha256((directory / name).read_bytes()).hexdigest() != files[name].get("sha256"):
-            problems.append(f"changed file (sha256 differs): {name}")
+    problems = tree_problems(directory, files)
     if problems:
         return problems
     again, m2 = _build(cfg, seed, count, manifest["command"])

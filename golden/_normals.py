@@ -18,6 +18,7 @@ import ptm
 from rtl_model import Format, Rounding
 from rtl_model import normals as fixed
 
+from ._check import tree_problems
 from ._generate import TOOL, default_ptm, ptm_digest
 from ._hexfile import decode_hex, encode_hex
 
@@ -161,19 +162,13 @@ def check_normals_golden(directory: str | Path, manifest: dict, use_kernel: bool
     """Problems found in a normals set: files missing, extra or changed; the set regenerated and
     compared byte for byte; then the kernel's outputs on the set's inputs and registers."""
     directory = Path(directory)
-    problems = []
     try:
         cfg = normals_config_from_dict(manifest["config"])
         files = manifest["files"]
         seed, count = int(manifest["seed"]), int(manifest["count"])
     except (KeyError, TypeError, ValueError) as e:
         return [f"manifest: {e}"]
-    present = {q.name for q in directory.iterdir()} - {"manifest.json", ptm.OUTPUT_MARKER}
-    problems += [f"missing file: {n}" for n in sorted(set(files) - present)]
-    problems += [f"extra file not in the manifest: {n}" for n in sorted(present - set(files))]
-    for name in sorted(set(files) & present):
-        if hashlib.sha256((directory / name).read_bytes()).hexdigest() != files[name].get("sha256"):
-            problems.append(f"changed file (sha256 differs): {name}")
+    problems = tree_problems(directory, files)
     if problems:
         return problems
     p = None

@@ -72,8 +72,6 @@ class NormalsSession:
 
 
 def run_normals(p: ptm.Ptm, cfg: fixed.NormalsConfig, context=None) -> fixed.NormalsResult:
-    """One PTM, one config: `NormalsSession(p).run(cfg)`."""
-    if p.kind != "LRGB":
-        raise ptm.PtmError("the normals datapath takes an LRGB PTM's luminance coefficients", field="format")
+    """One PTM, one config: `NormalsSession(p).run(cfg)` (the session refuses other kinds before uploading)."""
     fixed.registers(cfg, p.scale, p.bias)  # refused before anything is uploaded
     return NormalsSession(p, context).run(cfg)

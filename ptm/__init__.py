@@ -30,7 +30,7 @@ from ._bump import bump_lights, bump_ptm, bump_table, normals_from_bytes, normal
 from ._mip import MIP_METHODS, box_mean, box_sum, mip_level, mip_levels
 from ._reflectance import (MAX_DIFFUSE_GAIN, NORMAL_PATHS, Normals, angular_error, diffuse_gain, diffuse_gain_ptm,
                           light_vector, luminance_coefficients, normal_map_bytes, normals, photometric_stereo, specular)
-from ._relight import MAX_LIGHT, PROFILES, Relighting, evaluate_polynomial, parse_light, relight
+from ._relight import MAX_LIGHT, PROFILES, Relighting, evaluate_polynomial, parse_light, relight, relight_float
 from ._synth import SYNTH_EXPOSURE, Surface, dome_lights, render_capture, shadow_mask, specular_term, synth_capture, synth_surface, write_capture
 
 __all__ = [
@@ -40,7 +40,7 @@ __all__ = [
     "LightSet", "parse_lp", "read_lp", "write_lp",
     "DEFAULT_MAX_TEXELS", "max_texels", "READABLE_FORMATS", "VERSIONS", "WRITABLE_FORMATS", "JpegHeader", "PtmHeader", "canonical_format",
     "encode_ptm", "parse_ptm", "read_ptm", "read_ptm_header", "write_ptm",
-    "MAX_LIGHT", "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight",
+    "MAX_LIGHT", "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight", "relight_float",
     "candidate_encodings", "compression_lights", "smallest_encoding",
     "bump_lights", "bump_ptm", "bump_table", "normals_from_bytes", "normals_from_height", "shade",
     "MIP_METHODS", "box_mean", "box_sum", "mip_level", "mip_levels",

@@ -99,6 +99,14 @@ def _to_u8(x: np.ndarray) -> np.ndarray:
     return np.clip(x, 0, 255).astype(np.uint8)
 
 
+def relight_float(f, light) -> np.ndarray:
+    """The canonical reference's output bytes for float64 coefficients before quantisation (a fitted
+    `FloatPtm`, or one a transform made): ``clip(round(RGB * L / 255))``, or L per channel when
+    ``f.rgb`` is None, round half up."""
+    lum = evaluate_polynomial(f.coeffs, *light)
+    return _to_u8(_round_half_up(f.rgb * lum[..., None] / 255.0 if f.rgb is not None else lum))
+
+
 def relight(ptm: Ptm, light, profile: str = "canonical") -> Relighting:
     """Relight ``ptm`` under ``light``; see `PROFILES`.
 

@@ -531,7 +531,7 @@ def _cmd_relight(a) -> int:
             image = ptm.specular(p, tuple(a.light), *a.specular)
             how = "specular enhancement kd {:g}, ks {:g}, n {:g}".format(*a.specular)
         elif a.diffuse_gain is not None:
-            image = _float_relight(ptm.diffuse_gain(p, a.diffuse_gain), tuple(a.light))
+            image = ptm.relight_float(ptm.diffuse_gain(p, a.diffuse_gain), tuple(a.light))
             how = f"diffuse gain {a.diffuse_gain:g}, float64"
         else:
             image = ptm.relight(p, tuple(a.light), a.profile).image
@@ -617,14 +617,6 @@ def _cmd_mip(a) -> int:
     print(f"wrote {len(levels)} levels to {a.output}: " + ", ".join(f"{q.width}x{q.height}" for q in levels)
           + f" ({a.method}" + (f", {a.rounding}" if a.method == "bytes" else "") + ")")
     return EXIT_OK
-
-
-def _float_relight(f, light) -> np.ndarray:
-    """The canonical reference's output bytes for float64 coefficients (a transformed PTM)."""
-    lu, lv = light
-    lum = ptm.evaluate_polynomial(f.coeffs, lu, lv)
-    x = f.rgb * lum[..., None] / 255.0 if f.rgb is not None else lum
-    return np.clip(np.floor(x + 0.5), 0, 255).astype(np.uint8)
 
 
 def _cmd_normals(a) -> int:

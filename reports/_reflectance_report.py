@@ -35,7 +35,7 @@ def reflectance_section(name: str, p: ptm.Ptm, fit_input: FitInput | None, tmp: 
            "normals_mtexels_per_s": p.width * p.height / seconds / 1e6,
            "light": list(SHOW_LIGHT), "gain": SHOW_GAIN, "specular": list(SHOW_SPECULAR)}
     pictures = [("relit", ptm.relight(p, SHOW_LIGHT).image),
-                (f"diffuse gain {SHOW_GAIN:g}", _gain_image(p, nrm)),
+                (f"diffuse gain {SHOW_GAIN:g}", ptm.relight_float(ptm.diffuse_gain(p, SHOW_GAIN, nrm), SHOW_LIGHT)),
                 ("specular kd {:g} ks {:g} n {:g}".format(*SHOW_SPECULAR), ptm.specular(p, SHOW_LIGHT, *SHOW_SPECULAR,
                                                                                     nrm=nrm)),
                 ("normals: PTM", ptm.normal_map_bytes(nrm.normals))]
@@ -101,13 +101,6 @@ def normals_study(p: ptm.Ptm, nrm: ptm.Normals) -> dict:
     within = [r for r in rows if max(r["max_byte_diff"]) <= 1]
     best = min(within, key=lambda r: (r["bits"] + r["rom_bits"], r["mean_angle"])) if within else None
     return {"rows": rows, "refused": refused, "cheapest_within_a_byte": best["name"] if best else None}
-
-
-def _gain_image(p: ptm.Ptm, nrm: ptm.Normals) -> np.ndarray:
-    f = ptm.diffuse_gain(p, SHOW_GAIN, nrm)
-    lum = ptm.evaluate_polynomial(f.coeffs, *SHOW_LIGHT)
-    x = f.rgb * lum[..., None] / 255.0 if f.rgb is not None else lum
-    return np.clip(np.floor(x + 0.5), 0, 255).astype(np.uint8)
 
 
 def render_reflectance(inputs: list[dict]) -> list[str]:

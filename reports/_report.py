@@ -160,18 +160,12 @@ def _environment(configs) -> dict:
     return env
 
 
-def _float_reference(f: ptm.FloatPtm, light) -> np.ndarray:
-    """The float PTM (coefficients and colour before 8-bit quantisation), relit in float64."""
-    lum = ptm.evaluate_polynomial(f.coeffs, *light)
-    return np.clip(np.floor(f.rgb * lum[..., None] / 255.0 + 0.5), 0, 255).astype(np.uint8)
-
-
 def _budget(inp: ReportInput, engine: _Engine, lights, progress) -> dict:
     p = inp.ptm
     out = {}
     if inp.fitted is not None:
         out["coefficient quantisation (8-bit vs float PTM)"] = _image_stats(
-            (ptm.relight(p, l).image, _float_reference(inp.fitted, l)) for l in lights)
+            (ptm.relight(p, l).image, ptm.relight_float(inp.fitted, l)) for l in lights)
     for name in rtl_model.PRESETS:
         cfg = rtl_model.preset(name)
         usable = [l for l in lights if not (cfg.texel_light and max(map(abs, l)) >= 2)]

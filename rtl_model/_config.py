@@ -16,7 +16,8 @@ import typing
 from ._formats import ConfigError, Format, Overflow, Rounding
 from .arch import ARCHITECTURES, architecture
 
-__all__ = ["DatapathConfig", "ARCHS", "PRESETS", "preset", "preset_names", "apply_settings", "parse_setting"]
+__all__ = ["DatapathConfig", "ARCHS", "PRESETS", "preset", "preset_names", "apply_settings", "parse_setting",
+           "setting_changes"]
 
 ARCHS = tuple(ARCHITECTURES)
 
@@ -183,18 +184,26 @@ def parse_setting(key: str, text: str):
     return _convert(fields[key], text)
 
 
-def apply_settings(cfg: DatapathConfig, settings: list[str]) -> DatapathConfig:
-    """``--set field=value`` strings applied to ``cfg`` (validated as a whole)."""
-    fields = {f.name: f for f in dataclasses.fields(DatapathConfig)}
+def setting_changes(settings: list[str], fields: list[str], convert, what: str) -> dict:
+    """``--set field=value`` strings as ``{field: convert(field, value)}`` for any config dataclass
+    (``fields``: the ones a user may set), the config's new name included unless set."""
     changes = {}
     for s in settings:
         key, sep, value = s.partition("=")
         key = key.strip()
         if not sep:
             raise ConfigError(f"--set {s!r}: write it as field=value")
-        if key not in fields or key == "arch":
-            raise ConfigError(f"--set {key!r}: no such field; fields: {', '.join(n for n in fields if n != 'arch')}")
-        changes[key] = _convert(fields[key], value)
+        if key not in fields:
+            raise ConfigError(f"--set {key!r}: no such field of {what}; fields: {', '.join(fields)}")
+        changes[key] = convert(key, value.strip())
+    return changes
+
+
+def apply_settings(cfg: DatapathConfig, settings: list[str]) -> DatapathConfig:
+    """``--set field=value`` strings applied to ``cfg`` (validated as a whole)."""
+    fields = {f.name: f for f in dataclasses.fields(DatapathConfig)}
+    changes = setting_changes(settings, [n for n in fields if n != "arch"], lambda k, v: _convert(fields[k], v),
+                              "a datapath")
     if changes and "name" not in changes:
         changes["name"] = cfg.name + "+" + ",".join(settings)
     return dataclasses.replace(cfg, **changes)

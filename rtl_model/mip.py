@@ -46,12 +46,14 @@ def mip_preset(name: str) -> MipConfig:
 
 
 def apply_mip_settings(cfg: MipConfig, settings: list[str]) -> MipConfig:
-    for s in settings:
-        key, sep, value = s.partition("=")
-        if not sep or key.strip() != "rounding":
-            raise ConfigError(f"--set {s!r}: the mip datapath has one field, rounding=MODE")
-        cfg = dataclasses.replace(cfg, name=f"{cfg.name}+rounding={value.strip()}", rounding=Rounding.parse(value.strip()))
-    return cfg
+    """``--set rounding=MODE`` applied to a mip config."""
+    from ._config import setting_changes
+
+    changes = setting_changes(settings, ["rounding"], lambda k, v: Rounding.parse(v),
+                              "the mip datapath, which has one field")
+    if changes:
+        changes["name"] = cfg.name + "+" + ",".join(settings)
+    return dataclasses.replace(cfg, **changes)
 
 
 def mip_wires(cfg: MipConfig) -> list[Wire]:

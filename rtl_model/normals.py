@@ -334,17 +334,10 @@ def apply_normals_settings(cfg: NormalsConfig, settings: list[str]) -> NormalsCo
         except ValueError:
             raise ConfigError(f"{key}={t!r} is not an integer", field=key) from None
 
-    fields = {f.name: f for f in dataclasses.fields(NormalsConfig)}
-    changes = {}
-    for s in settings:
-        key, sep, value = s.partition("=")
-        key = key.strip()
-        if not sep:
-            raise ConfigError(f"--set {s!r}: write it as field=value")
-        if key not in fields or key == "name":
-            raise ConfigError(f"--set {key!r}: no such field of a normals datapath; fields: "
-                              f"{', '.join(n for n in fields if n != 'name')}")
-        changes[key] = convert(key, value.strip())
+    from ._config import setting_changes
+
+    fields = [f.name for f in dataclasses.fields(NormalsConfig) if f.name != "name"]
+    changes = setting_changes(settings, fields, convert, "a normals datapath")
     if changes:
         changes["name"] = cfg.name + "+" + ",".join(settings)
     return dataclasses.replace(cfg, **changes)

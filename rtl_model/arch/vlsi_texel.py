@@ -173,7 +173,7 @@ class VlsiTexel(Architecture):
         acc_holds_sums = (acc_fmt.frac_bits == pf.frac_bits and acc_fmt.min_raw < 6 * pf.min_raw
                           and 6 * pf.max_raw <= acc_fmt.max_raw)
         byte = np.arange(256, dtype=np.int64)
-        decode, decode_count, const_product, const_count = [], [], [], []
+        decode, decode_count = [], []
         for b, sc in zip(regs.bias, regs.scale):
             d, over = requantise_mask((byte - b) * sc, Format(10 + sf.bits, sf.frac_bits, True), cf, cfg.coef_round,
                                       Overflow.SAT)
