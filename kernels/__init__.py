@@ -11,6 +11,7 @@ from ._build import build_options
 from ._explain import ENGINES, Explanation, explain
 from ._host import KERNEL_DIR, RESIDENT_LIGHT, KernelError, Session, compare, evaluate, get_context
 from ._normals import NormalsSession, run_normals
+from ._palette import PaletteSession, run_lookup
 
 __all__ = ["ENGINES", "KERNEL_DIR", "RESIDENT_LIGHT", "Explanation", "KernelError", "Session", "build_options", "compare",
-           "evaluate", "explain", "get_context", "NormalsSession", "run_normals"]
+           "evaluate", "explain", "get_context", "NormalsSession", "run_normals", "PaletteSession", "run_lookup"]

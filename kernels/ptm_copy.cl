@@ -32,6 +32,24 @@ __kernel void copy_frame_rgb(__global const uchar *coef, __global uchar *out, co
     out[2 * n + i] = b[0] ^ b[n] ^ b[2 * n] ^ b[3 * n] ^ b[4 * n] ^ b[5 * n];
 }
 
+/* Roofline probes of the palette lookup's texel kernels (ptm_palette.cl): the same bytes moved (LUT: index and three
+ * colour planes read, three written; C_LUT: the index read, three written). */
+__kernel void copy_palette(__global const uchar *index, __global const uchar *rgb, __global uchar *out, const int n) {
+    const int i = get_global_id(0);
+    const uchar x = index[i];
+    out[i] = x ^ rgb[i];
+    out[n + i] = x ^ rgb[n + i];
+    out[2 * n + i] = x ^ rgb[2 * n + i];
+}
+
+__kernel void copy_palette_c(__global const uchar *index, __global uchar *out, const int n) {
+    const int i = get_global_id(0);
+    const uchar x = index[i];
+    out[i] = x;
+    out[n + i] = x ^ (uchar)1;
+    out[2 * n + i] = x ^ (uchar)2;
+}
+
 /* Clock probe (one work-item): `iterations` steps of a dependency chain of three one-cycle
  * integer operations (shift, xor, add) that no compiler can fold or overlap, so the time per
  * step is three cycles of the core that runs it; `kernels.explain` derives the clock from it. */

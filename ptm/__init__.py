@@ -1,8 +1,9 @@
 """ptm: the domain. The `Ptm` container, `.ptm` / `.lp` I/O, fitting, the
 float64 reference relighting, the seed's reflectance operations (normals,
-diffuse gain, specular enhancement), mip-maps, bump maps as PTMs, synthetic captures.
+diffuse gain, specular enhancement), mip-maps, palettes (K-means by scikit-learn), bump maps as PTMs, synthetic captures.
 
-Knows nothing of fixed point; imports only numpy and Pillow.
+Knows nothing of fixed point; imports numpy and Pillow, and the codec and clustering libraries
+(imagecodecs for JPEG-LS, scikit-learn for K-means) where a format or palette needs them.
 """
 
 from ._atomic import OUTPUT_MARKER, atomic_directory, atomic_path, claim_directory, atomic_write_bytes, write_png
@@ -27,6 +28,7 @@ from ._ptmfile import (
 )
 from ._compress import candidate_encodings, compression_lights, smallest_encoding
 from ._bump import bump_lights, bump_ptm, bump_table, normals_from_bytes, normals_from_height, shade
+from ._palette import MAX_ENTRIES, PALETTE_SAMPLE, Palette, palettise
 from ._mip import MIP_METHODS, box_mean, box_sum, mip_level, mip_levels
 from ._reflectance import (MAX_DIFFUSE_GAIN, NORMAL_PATHS, Normals, angular_error, diffuse_gain, diffuse_gain_ptm,
                           light_vector, luminance_coefficients, normal_map_bytes, normals, photometric_stereo, specular)
@@ -43,6 +45,7 @@ __all__ = [
     "MAX_LIGHT", "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight", "relight_float",
     "candidate_encodings", "compression_lights", "smallest_encoding",
     "bump_lights", "bump_ptm", "bump_table", "normals_from_bytes", "normals_from_height", "shade",
+    "MAX_ENTRIES", "PALETTE_SAMPLE", "Palette", "palettise",
     "MIP_METHODS", "box_mean", "box_sum", "mip_level", "mip_levels",
     "MAX_DIFFUSE_GAIN", "NORMAL_PATHS", "Normals", "angular_error", "diffuse_gain", "diffuse_gain_ptm", "light_vector",
     "luminance_coefficients", "normal_map_bytes", "normals", "photometric_stereo", "specular",

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ._errors import PtmError
+
+if TYPE_CHECKING:
+    from ._palette import Palette
 
 __all__ = ["Ptm", "N_COEFFS", "TERM_NAMES"]
 
@@ -31,6 +35,11 @@ class Ptm:
     - ``format``/``version``: the file format name and version it was read as
       (``None`` for a PTM made in memory); informational, never used to
       interpret the arrays.
+    - ``palette``: for a palettised LRGB PTM (`ptm.palettise`, or read from a
+      `PTM_FORMAT_PTM_LUT` / `_C_LUT` file), its `Palette`: ``coeffs`` (and, with
+      the colour in the table, ``rgb``) are then exactly what the palette gives,
+      checked here; every engine reads the expanded arrays, the lookup datapaths
+      the palette. ``None`` otherwise.
     """
 
     coeffs: np.ndarray
@@ -39,6 +48,7 @@ class Ptm:
     bias: np.ndarray
     format: str | None = None
     version: str | None = None
+    palette: "Palette | None" = None
 
     def __post_init__(self) -> None:
         coeffs = self.coeffs
@@ -82,10 +92,29 @@ class Ptm:
         bias = bias_in.astype(np.int64)
         if np.any(np.abs(bias) > 2**31 - 1):
             raise PtmError(f"values must fit in 32 bits, got {bias.tolist()}", field="bias")
+        if self.palette is not None:
+            self._check_palette(kind)
         scale.setflags(write=False)
         bias.setflags(write=False)
         object.__setattr__(self, "scale", scale)
         object.__setattr__(self, "bias", bias)
+
+    def _check_palette(self, kind: str) -> None:
+        from ._palette import Palette
+
+        pal = self.palette
+        if not isinstance(pal, Palette):
+            raise PtmError(f"must be a Palette or None, got {type(pal).__name__}", field="palette")
+        if kind != "LRGB":
+            raise PtmError("palettes apply to LRGB PTMs; this PTM is RGB", field="palette")
+        if pal.index.shape != self.coeffs.shape[:2]:
+            raise PtmError(f"index shape {pal.index.shape} is not the image's {self.coeffs.shape[:2]}",
+                           field="palette index")
+        where = pal.agrees_with(self.coeffs, self.rgb)
+        if where is not None:
+            what = "coefficients or colour" if pal.colour_in_table else "coefficients"
+            raise PtmError(f"texel (row {where[0]}, column {where[1]}): its {what} are not its palette entry's",
+                           field="palette")
 
     # -- derived views -------------------------------------------------------
     @property
@@ -106,6 +135,9 @@ class Ptm:
         return (self.coeffs.astype(np.float64) - self.bias) * self.scale
 
     def replace(self, **changes) -> "Ptm":
+        """A copy with ``changes``; new coefficients or colour drop the palette unless one is given."""
+        if self.palette is not None and "palette" not in changes and ({"coeffs", "rgb"} & changes.keys()):
+            changes["palette"] = None
         return dataclasses.replace(self, **changes)
 
     def equal(self, other: "Ptm") -> bool:
@@ -117,12 +149,16 @@ class Ptm:
             and (self.rgb is None or np.array_equal(self.rgb, other.rgb))
             and np.array_equal(self.scale, other.scale)
             and np.array_equal(self.bias, other.bias)
+            and (self.palette is None) == (other.palette is None)
+            and (self.palette is None or self.palette.equal(other.palette))
         )
 
     def __repr__(self) -> str:
         return (
             f"Ptm({self.kind} {self.width}x{self.height}, scale={self.scale.tolist()}, "
-            f"bias={self.bias.tolist()}, format={self.format!r}, version={self.version!r})"
+            f"bias={self.bias.tolist()}, format={self.format!r}, version={self.version!r}"
+            + ("" if self.palette is None else f", palette of {self.palette.entries} entries")
+            + ")"
         )
 
 

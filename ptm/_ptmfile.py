@@ -48,13 +48,15 @@ JPEGLS_RGB = "PTM_FORMAT_JPEGLS_RGB"
 #: sample): a0..a5 per texel, rows bottom-up, the LRGB 1.2 coefficient block alone (docs/formats.md).
 #: In memory it is an LRGB PTM with white colour (255, 255, 255), so every engine renders L itself.
 LUM = "PTM_FORMAT_LUM"
-READABLE_FORMATS = (LRGB, RGB, LUM, JPEG_LRGB, JPEG_RGB, JPEGLS_LRGB, JPEGLS_RGB)
+#: Palettes (ptm.palettise). The note names them without a byte layout; ptmsim's (docs/formats.md):
+#: a seventh header line holding the entry count K (1..256), then the table (K entries of a0..a5,
+#: with C_LUT also R, G, B), then one index byte per texel (rows bottom-up), then for PTM_LUT the
+#: LRGB 1.2 colour block.
+PTM_LUT = "PTM_FORMAT_PTM_LUT"
+PTM_C_LUT = "PTM_FORMAT_PTM_C_LUT"
+_PALETTES = (PTM_LUT, PTM_C_LUT)
+READABLE_FORMATS = (LRGB, RGB, LUM, PTM_LUT, PTM_C_LUT, JPEG_LRGB, JPEG_RGB, JPEGLS_LRGB, JPEGLS_RGB)
 WRITABLE_FORMATS = READABLE_FORMATS
-# Named by HPL-2001-104 but with no public byte layout, decoder or sample.
-_UNSUPPORTED = {
-    "PTM_FORMAT_PTM_LUT": "its palette layout is not public",
-    "PTM_FORMAT_PTM_C_LUT": "its palette layout is not public",
-}
 _PLANES = {JPEG_LRGB: 9, JPEG_RGB: 18, JPEGLS_LRGB: 9, JPEGLS_RGB: 18}
 _JPEGLS = (JPEGLS_LRGB, JPEGLS_RGB)
 # Guards against absurd headers before any payload is touched.
@@ -99,6 +101,8 @@ class PtmHeader:
     payload_offset: int
     file_size: int
     jpeg: JpegHeader | None = None
+    #: The palette formats' table size K.
+    entries: int | None = None
 
     @property
     def kind(self) -> str:
@@ -112,6 +116,13 @@ class PtmHeader:
             return [("coefficients a0..a5 (6 bytes/texel)", off, 6 * n), ("R,G,B (3 bytes/texel)", off + 6 * n, 3 * n)]
         if self.format == LUM:
             return [("coefficients a0..a5 (6 bytes/texel), no colour", off, 6 * n)]
+        if self.format in _PALETTES:
+            k, per = self.entries, _entry_bytes(self.format)
+            parts = [(f"palette: {k} entries of " + ("a0..a5,R,G,B" if per == 9 else "a0..a5") + f" ({per} bytes each)",
+                      off, per * k), ("index (1 byte/texel)", off + per * k, n)]
+            if self.format == PTM_LUT:
+                parts.append(("R,G,B (3 bytes/texel)", off + per * k + n, 3 * n))
+            return parts
         if self.format == LRGB:
             return [("a0..a5,R,G,B interleaved (9 bytes/texel)", off, 9 * n)]
         if self.format == RGB:
@@ -141,8 +152,6 @@ def canonical_format(name: str) -> str:
     full = upper if upper.startswith("PTM_FORMAT_") else f"PTM_FORMAT_{upper}"
     if full in READABLE_FORMATS:
         return full
-    if full in _UNSUPPORTED:
-        raise PtmError(f"{full} is not supported: {_UNSUPPORTED[full]}", field="format")
     raise PtmError(f"unknown format {name!r}; choose one of {', '.join(READABLE_FORMATS)}", field="format")
 
 
@@ -225,8 +234,6 @@ def _parse_header(data: bytes, file_size: int | None = None, limit: int | None =
     if len(toks) != 1:
         raise PtmError(f"expected one format name, found {len(toks)} tokens", field="format", offset=off, line=lines.lineno)
     fmt = toks[0]
-    if fmt in _UNSUPPORTED:
-        raise PtmError(f"{fmt} is not supported: {_UNSUPPORTED[fmt]}", field="format", offset=off, line=lines.lineno)
     if fmt not in READABLE_FORMATS:
         raise PtmError(f"unknown format {fmt[:40]!r}", field="format", offset=off, line=lines.lineno)
 
@@ -257,7 +264,13 @@ def _parse_header(data: bytes, file_size: int | None = None, limit: int | None =
     if any(abs(b) > 2**31 - 1 for b in bias):
         raise PtmError(f"values must fit in 32 bits, got {list(bias)}", field="bias", offset=off, line=lines.lineno)
 
-    jpeg = None
+    jpeg = entries = None
+    if fmt in _PALETTES:
+        toks, off = lines.next("entries")
+        (entries,) = _parse_ints(toks, 1, "entries", off, lines.lineno)
+        if not 1 <= entries <= 256:
+            raise PtmError(f"{entries} palette entries is outside 1..256 (an index is one byte)", field="entries",
+                           offset=off, line=lines.lineno)
     if fmt in _PLANES:
         n = _PLANES[fmt]
         fields = {}
@@ -271,7 +284,8 @@ def _parse_header(data: bytes, file_size: int | None = None, limit: int | None =
         jpeg = _check_jpeg_header(fields, n)
 
     header = PtmHeader(version=version, format=fmt, width=width, height=height, scale=scale, bias=bias,
-                       payload_offset=lines.pos, file_size=len(data) if file_size is None else file_size, jpeg=jpeg)
+                       payload_offset=lines.pos, file_size=len(data) if file_size is None else file_size, jpeg=jpeg,
+                       entries=entries)
     _check_payload_size(header)
     return header
 
@@ -310,15 +324,23 @@ def _check_jpeg_header(f: dict, n: int) -> JpegHeader:
     return JpegHeader(**{k: v for k, v in f.items() if not k.endswith("_offset")})
 
 
-def _raw_payload_bytes(fmt: str, w: int, h: int) -> int:
-    return {LRGB: 9, LUM: 6}.get(fmt, 18) * w * h
+def _entry_bytes(fmt: str) -> int:
+    """Bytes per palette entry: a0..a5, and R, G, B in a C_LUT table."""
+    return 9 if fmt == PTM_C_LUT else 6
+
+
+def _raw_payload_bytes(hd: "PtmHeader") -> int:
+    n = hd.width * hd.height
+    if hd.format in _PALETTES:
+        return _entry_bytes(hd.format) * hd.entries + n + (3 * n if hd.format == PTM_LUT else 0)
+    return {LRGB: 9, LUM: 6}.get(hd.format, 18) * n
 
 
 def _check_payload_size(hd: PtmHeader) -> None:
     """Refuse, before allocating, a payload the file cannot hold."""
     have = hd.file_size - hd.payload_offset
     if hd.jpeg is None:
-        need = _raw_payload_bytes(hd.format, hd.width, hd.height)
+        need = _raw_payload_bytes(hd)
         if have < need:
             raise PtmError(f"payload truncated: {hd.width}x{hd.height} {hd.format} needs {need} bytes after the "
                            f"header, the file has {have}", field="payload", offset=hd.file_size)
@@ -406,6 +428,8 @@ def parse_ptm(data: bytes, header: PtmHeader | None = None, max_texels: int | No
     elif hd.format == RGB:
         coeffs = payload[: 18 * n].reshape(3, h, w, 6)[:, ::-1].transpose(1, 2, 0, 3)
         rgb = None
+    elif hd.format in _PALETTES:
+        return _parse_palette(payload, hd)
     else:
         coeffs, rgb = _decode_jpeg_planes(data, hd)  # the final arrays, filled plane by plane
     return Ptm(
@@ -416,6 +440,29 @@ def parse_ptm(data: bytes, header: PtmHeader | None = None, max_texels: int | No
         format=hd.format,
         version=hd.version,
     )
+
+
+def _parse_palette(payload: np.ndarray, hd: PtmHeader) -> Ptm:
+    from ._palette import Palette
+
+    w, h, n, k, per = hd.width, hd.height, hd.width * hd.height, hd.entries, _entry_bytes(hd.format)
+    entries = payload[: per * k].reshape(k, per)
+    stored = payload[per * k: per * k + n]
+    bad = np.flatnonzero(stored >= k)
+    if bad.size:
+        p = int(bad[0])
+        raise PtmError(f"texel {p} (stored order, row {p // w} from the bottom, column {p % w}) has index "
+                       f"{int(stored[p])}, outside the table's 0..{k - 1}", field="index",
+                       offset=hd.payload_offset + per * k + p)
+    index = np.ascontiguousarray(stored.reshape(h, w)[::-1])
+    colour = np.ascontiguousarray(entries[:, 6:]) if per == 9 else None
+    pal = Palette(table=np.ascontiguousarray(entries[:, :6]), colour=colour, index=index)
+    if colour is None:
+        rgb = np.ascontiguousarray(payload[per * k + n: per * k + 4 * n].reshape(h, w, 3)[::-1])
+    else:
+        rgb = pal.rgb()
+    return Ptm(coeffs=pal.coeffs(), rgb=rgb, scale=np.array(hd.scale), bias=np.array(hd.bias, dtype=np.int64),
+               format=hd.format, version=hd.version, palette=pal)
 
 
 #: Pillow warnings a plane may raise while decoding, judged one by one. Harmless: an MPF (APP2)
@@ -609,6 +656,17 @@ def encode_ptm(
                        "would lose the colour; write it as LRGB, or set its colour to white first", field="rgb")
     head = _header_text(version, fmt, ptm.width, ptm.height, ptm.scale, ptm.bias).encode("ascii")
     up = slice(None, None, -1)  # bottom-up rows in the file
+    if fmt in _PALETTES:
+        pal = ptm.palette
+        if pal is None:
+            raise PtmError(f"{fmt} stores a palette and this PTM has none: palettise it first (ptmsim palettise, "
+                           "ptm.palettise)", field="palette")
+        if fmt == PTM_C_LUT and not pal.colour_in_table:
+            raise PtmError(f"{fmt} keeps the colour in the table and this palette keeps it per texel: palettise "
+                           "with the colour in the table (--colour-in-table), or write PTM_LUT", field="palette")
+        table = pal.table if fmt == PTM_LUT else np.concatenate([pal.table, pal.colour], axis=1)
+        body = table.tobytes() + pal.index[up].tobytes() + (ptm.rgb[up].tobytes() if fmt == PTM_LUT else b"")
+        return head + f"{pal.entries}\n".encode("ascii") + body
     if fmt == LRGB and version == "PTM_1.2":
         body = ptm.coeffs[up].tobytes() + ptm.rgb[up].tobytes()
     elif fmt == LUM:

@@ -120,6 +120,23 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="largest relit error allowed, grey levels 0..255")
     s.set_defaults(func=_cmd_compress)
 
+    s = sub.add_parser("palettise", help="a palettised PTM: K-means table of coefficient vectors, one index per texel",
+                       description="The seed's palettes (docs/palettes.md): K-means (scikit-learn, seeded) over the "
+                                   "texels' dequantised coefficient vectors (and colour, with --colour-in-table), "
+                                   "every texel then indexing its nearest entry. Writes PTM_FORMAT_PTM_LUT (colour "
+                                   "per texel) or PTM_FORMAT_PTM_C_LUT (colour in the table) and prints the error "
+                                   "against the input: largest byte error and the relit error over 25 lights in "
+                                   "the unit disk. LRGB PTMs only.")
+    s.add_argument("file", metavar="FILE.ptm")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.ptm")
+    s.add_argument("--entries", type=_bounded_int("--entries", 2, ptm.MAX_ENTRIES), required=True, metavar="K",
+                   help=f"table entries, 2..{ptm.MAX_ENTRIES} (fewer when the PTM has fewer distinct vectors)")
+    s.add_argument("--colour-in-table", action="store_true",
+                   help="cluster coefficients and colour together, one index per texel (PTM_C_LUT)")
+    s.add_argument("--seed", type=_bounded_int("--seed", 0, 2**31 - 1), default=0,
+                   help="K-means seed (default 0): the same seed gives the same file")
+    s.set_defaults(func=_cmd_palettise)
+
     s = sub.add_parser("bump2ptm", help="a bump map (normal map or height map) as a PTM",
                        description="The seed's bump maps as PTMs (docs/bumpmaps.md): for every quantised normal "
                                    "the biquadratic that best fits max(N.L, 0) (plus (N.H)^N with --specular) over a "
@@ -234,7 +251,9 @@ def _build_parser() -> argparse.ArgumentParser:
                                     "give byte-identical files; the directory appears whole or not at all. "
                                     "--datapath normals or normals-table: the normals datapath's set (every wire "
                                     "of docs/reflectance.md, --set on its fields); --datapath mip or mip-trn: the "
-                                    "byte mip-map datapath's (docs/mipmaps.md, --set rounding=MODE).")
+                                    "byte mip-map datapath's (docs/mipmaps.md, --set rounding=MODE); --datapath "
+                                    "mmx-lut, vlsi-lut (any PRESET-lut): the palette lookup's, both forms (colour per "
+                                    "texel and in the table) over frame lights (docs/palettes.md).")
     _datapath_args(g)
     g.add_argument("--seed", type=_bounded_int("--seed", 0, 2**63 - 1), default=0, help="0..2^63-1 (default 0)")
     g.add_argument("--out", required=True, metavar="DIR")
@@ -459,7 +478,8 @@ def _datapath_args(s, preset_flag: bool = True) -> None:
     if preset_flag:
         # None until resolved, so that a command can tell a --datapath given from the default
         s.add_argument("--datapath", default=None, metavar="PRESET",
-                       help=f"datapath preset ({', '.join(rtl_model.PRESETS)}; default mmx)")
+                       help=f"datapath preset ({', '.join(rtl_model.PRESETS)}; default mmx; relight also takes "
+                            f"the palette lookups {', '.join(rtl_model.palette.LOOKUP_PRESETS)})")
     s.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", dest="settings",
                    help="change one config field, e.g. acc_bits=24 or lum_round=RND_CONV (repeatable)")
 
@@ -475,6 +495,7 @@ def _cmd_info(a) -> int:
                "height": hd.height, "scale": list(hd.scale), "bias": list(hd.bias),
                "header_bytes": hd.payload_offset, "file_bytes": hd.file_size,
                "layout": [{"part": n, "offset": o, "bytes": b} for n, o, b in hd.layout()],
+               "palette_entries": hd.entries,
                "jpeg": None if hd.jpeg is None else {k: (list(v) if isinstance(v, tuple) else v)
                                                      for k, v in dataclasses.asdict(hd.jpeg).items()}}
         print(json.dumps(doc, indent=2))
@@ -487,6 +508,9 @@ def _cmd_info(a) -> int:
     print(f"size:     {hd.width} x {hd.height} texels")
     print(f"scale:    {' '.join(f'{s:g}' for s in hd.scale)}")
     print(f"bias:     {' '.join(str(b) for b in hd.bias)}")
+    if hd.entries is not None:
+        print(f"palette:  {hd.entries} entries, colour " + ("in the table" if hd.format.endswith("C_LUT")
+                                                            else "per texel"))
     if hd.jpeg is not None:
         print(f"jpeg:     quality {hd.jpeg.quality}, refs {list(hd.jpeg.refs)}, transforms {list(hd.jpeg.transforms)}")
     print(f"header:   {hd.payload_offset} bytes; file {hd.file_size} bytes")
@@ -541,6 +565,8 @@ def _cmd_relight(a) -> int:
             p = ptm.diffuse_gain_ptm(p, a.diffuse_gain)  # re-quantised: any datapath runs it
         if a.profile != "canonical":
             raise ptm.PtmError(f"--profile selects a reference profile; the {a.engine} engine takes --datapath")
+        if a.datapath in rtl_model.palette.LOOKUP_PRESETS:
+            return _relight_lookup(a, p)
         cfg = _config(a.datapath, a.settings)
         if a.engine == "model":
             ev = rtl_model.run(p, tuple(a.light), cfg)
@@ -558,6 +584,32 @@ def _cmd_relight(a) -> int:
     return EXIT_OK
 
 
+def _relight_lookup(a, p: ptm.Ptm) -> int:
+    """relight through a palette lookup datapath (docs/palettes.md)."""
+    lookup = rtl_model.palette
+    cfg = lookup.apply_lookup_settings(lookup.lookup_preset(a.datapath), a.settings)
+    if p.palette is None:
+        raise ptm.PtmError(f"{cfg.name} looks up a palette and {a.file} has none: palettise it first (ptmsim "
+                           "palettise), or use the base datapath " + cfg.base.name, field="palette")
+    if a.diffuse_gain is not None:
+        raise ptm.PtmError("--diffuse-gain re-quantises every texel's coefficients, which leaves no palette to look "
+                           f"up: use the base datapath {cfg.base.name}")
+    if a.engine == "model":
+        ev = lookup.run_lookup(p, tuple(a.light), cfg)
+        image, entry_events, events = ev.image, ev.entry_events, ev.events
+    else:
+        import kernels
+
+        image, entry_events, events = kernels.PaletteSession(p).run(tuple(a.light), cfg)
+    sat = {k: v for k, v in entry_events.items() if v}
+    sat_t = {k: v for k, v in events.items() if v}
+    ptm.write_png(image, a.output)
+    print(f"wrote {a.output}: {p.width}x{p.height}, light ({a.light[0]:g}, {a.light[1]:g}), {a.engine} lookup "
+          f"datapath {cfg.name} over {p.palette.entries} entries" + (f", overflow events per entry {sat}" if sat else "")
+          + (f", per texel {sat_t}" if sat_t else ""))
+    return EXIT_OK
+
+
 def _cmd_compress(a) -> int:
     p = ptm.read_ptm(a.file)
     data, best, tried = ptm.smallest_encoding(p, a.max_error, progress=_BARS)
@@ -570,6 +622,24 @@ def _cmd_compress(a) -> int:
     for r in sorted(tried, key=lambda r: r["bytes"]):
         err = str(r["relit_max"]) if r["within"] else f"> {a.max_error}"
         print(f"  {r['encoding']:<32} {r['bits_per_texel']:7.2f} bits/texel  relit max {err}")
+    return EXIT_OK
+
+
+def _cmd_palettise(a) -> int:
+    p = ptm.read_ptm(a.file)
+    q = ptm.palettise(p, a.entries, a.colour_in_table, a.seed, progress=_BARS)
+    fmt = "PTM_C_LUT" if a.colour_in_table else "PTM_LUT"
+    data = ptm.encode_ptm(q, fmt)
+    ptm.atomic_write_bytes(a.output, data)
+    _BARS.close()
+    coef = int(np.abs(q.coeffs.astype(np.int16) - p.coeffs).max())
+    colour = int(np.abs(q.rgb.astype(np.int16) - p.rgb).max())
+    relit = [np.abs(ptm.relight(q, l).image.astype(np.int16) - ptm.relight(p, l).image) for l in ptm.compression_lights()]
+    print(f"wrote {a.output}: PTM_FORMAT_{fmt}, {q.palette.entries} entries, {8 * len(data) / (p.width * p.height):.2f} "
+          f"bits per texel ({len(data)} bytes); largest coefficient byte error {coef}"
+          + (f", colour byte error {colour}" if a.colour_in_table else "")
+          + f"; relit error max {max(int(r.max()) for r in relit)}, mean {np.mean([r.mean() for r in relit]):.2f} grey "
+          f"levels over {len(relit)} lights")
     return EXIT_OK
 
 
@@ -692,13 +762,18 @@ def _cmd_normals(a) -> int:
 
 def _cmd_datapath_list(a) -> int:
     for name, text in rtl_model.preset_names():
-        print(f"{name:<12} {text}")
+        print(f"{name:<14} {text}")
+    for name, cfg in rtl_model.palette.LOOKUP_PRESETS.items():
+        print(f"{name:<14} palette lookup on {cfg.base.name}: the table's entries evaluated once per frame, one "
+              "lookup per texel (PTM_LUT / PTM_C_LUT; docs/palettes.md)")
     return EXIT_OK
 
 
 def _cmd_datapath_show(a) -> int:
     if a.preset is None:
         raise ptm.PtmError(f"name a preset: {', '.join(rtl_model.PRESETS)}")
+    if a.preset in rtl_model.palette.LOOKUP_PRESETS:
+        return _show_lookup(a)
     cfg = _config(a.preset, a.settings)
     wires = rtl_model.wire_table(cfg)
     if a.ptm:
@@ -733,6 +808,30 @@ def _cmd_datapath_show(a) -> int:
     return EXIT_OK
 
 
+def _show_lookup(a) -> int:
+    """datapath show for a palette lookup: its wire tables with the colour per texel and in the table."""
+    lookup = rtl_model.palette
+    cfg = lookup.apply_lookup_settings(lookup.lookup_preset(a.preset), a.settings)
+    tables = {form: lookup.lookup_wires(cfg, form == "C_LUT") for form in ("LUT", "C_LUT")}
+    if a.json:
+        print(json.dumps({"datapath": cfg.name, "base": cfg.base.name, "config": cfg.base.as_dict(),
+                          "config_hash": cfg.base.config_hash(),
+                          "wires": {f: [w.as_dict() for w in ws] for f, ws in tables.items()}}, indent=2))
+        return EXIT_OK
+    print(f"datapath {cfg.name}: palette lookup on {cfg.base.name} (config hash {cfg.base.config_hash()}); its image "
+          f"is {cfg.base.name}'s on the expanded PTM, bit for bit, so its error bound is {cfg.base.name}'s")
+    for form, wires in tables.items():
+        print(f"\nPTM_{form} (colour " + ("in the table" if form == "C_LUT" else "per texel") + "):")
+        fmt = [w.text + (f" x{w.lanes}" if w.lanes > 1 else "") for w in wires]
+        fw = max(len(t) for t in fmt + ["format"])
+        rw = max(len(w.rounding) for w in wires)
+        print(f"{'stage':<15} {'when':<6} {'bits':>4}  {'sign':<8} {'format':<{fw}} {'rounding':<{rw}} overflow")
+        for w, text in zip(wires, fmt):
+            print(f"{w.stage:<15} {w.when:<6} {w.bits:>4}  {'signed' if w.signed else 'unsigned':<8} "
+                  f"{text:<{fw}} {w.rounding:<{rw}} {w.overflow}")
+    return EXIT_OK
+
+
 def _cmd_synth(a) -> int:
     capture, surface = ptm.synth_capture(a.size[0], a.size[1], a.lights, a.seed, progress=_BARS)
     lp = ptm.write_capture(capture, a.output, force=a.force, progress=_BARS, normals=surface.normals)
@@ -753,6 +852,8 @@ def _cmd_golden_generate(a) -> int:
         return _golden_normals(a, p)
     if a.datapath in rtl_model.mip.MIP_PRESETS:
         return _golden_mip(a)
+    if a.datapath in rtl_model.palette.LOOKUP_PRESETS:
+        return _golden_palette(a, p)
     cfg = _config(a.datapath, a.settings)
     # The command that makes these vectors, without --out: the same set regenerated
     # anywhere has the same bytes.
@@ -792,6 +893,23 @@ def _golden_normals(a, p) -> int:
     return EXIT_OK
 
 
+def _golden_palette(a, p) -> int:
+    """golden generate for a palette lookup datapath (docs/palettes.md)."""
+    import shlex
+
+    import golden
+
+    if a.npz:
+        raise ptm.PtmError("--npz is for the evaluation datapaths' sets; a palette set is its hex files")
+    cfg = rtl_model.palette.apply_lookup_settings(rtl_model.palette.lookup_preset(a.datapath), a.settings)
+    parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
+    parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", Path(a.ptm).name] if a.ptm else [])
+    m = golden.generate_palette(cfg, a.out, a.seed, a.count, p, " ".join(shlex.quote(x) for x in parts), a.force)
+    forms = "; ".join(f"{k}: {v['entries']} entries, {v['texels_per_frame']} texels" for k, v in m["forms"].items())
+    print(f"wrote {len(m['lights'])} frames of both forms ({forms}) in {len(m['files'])} files to {a.out}")
+    return EXIT_OK
+
+
 def _golden_mip(a) -> int:
     """golden generate for the byte mip datapath (docs/mipmaps.md)."""
     import shlex
@@ -817,6 +935,8 @@ def _cmd_golden_check(a) -> int:
         problems = golden.check_normals_golden(a.dir, manifest, use_kernel=not a.no_opencl, ptm_file=a.ptm)
     elif manifest.get("kind") == "mip":
         problems = golden.check_mip_golden(a.dir, manifest)
+    elif manifest.get("kind") == "palette":
+        problems = golden.check_palette_golden(a.dir, manifest, use_kernel=not a.no_opencl, ptm_file=a.ptm)
     else:
         problems = golden.check_golden(a.dir, use_kernel=not a.no_opencl, ptm_file=a.ptm)
     n = golden.read_manifest(a.dir).get("vectors")

@@ -38,6 +38,12 @@ NORMALS_BYTES = 9
 #: search: float64 0.2 Mtexel/s, the model 1.3-3.6): measured up to these sizes only.
 FLOAT_NORMALS_LIMIT = 256
 MODEL_NORMALS_LIMIT = 1024
+#: A palette lookup (docs/palettes.md) per texel: the index and R, G, B read, R, G, B written (PTM_LUT);
+#: with the colour in the table, the index read and R, G, B written (PTM_C_LUT).
+LUT_BYTES = 7
+C_LUT_BYTES = 4
+#: One mip level from the one above: nine bytes read per texel above, a quarter as many written.
+MIP_BYTES = 11
 ROUNDS = 7
 
 
@@ -111,6 +117,17 @@ def bench_ptm(size: int, seed: int = 0, kind: str = "LRGB") -> ptm.Ptm:
                    np.full(6, 2.0), np.array([160, 160, 160, 127, 127, 0]))
 
 
+def bench_palette(p: ptm.Ptm, colour_in_table: bool, entries: int = 256, seed: int = 2) -> ptm.Ptm:
+    """``p`` as a palettised PTM with a random table of ``entries`` and a random index per texel (the
+    lookup's speed does not depend on how the table was made; K-means on 16M random texels would
+    dominate the bench)."""
+    rng = np.random.default_rng(seed)
+    pal = ptm.Palette(table=rng.integers(0, 256, (entries, 6), dtype=np.uint8),
+                      colour=rng.integers(0, 256, (entries, 3), dtype=np.uint8) if colour_in_table else None,
+                      index=rng.integers(0, entries, (p.height, p.width), dtype=np.uint8))
+    return ptm.Ptm(pal.coeffs(), pal.rgb() if colour_in_table else p.rgb, p.scale, p.bias, palette=pal)
+
+
 def _light(i: int) -> tuple[float, float]:
     t = 0.7 * i
     return (0.6 * float(np.cos(t)), 0.6 * float(np.sin(t)))
@@ -137,6 +154,15 @@ def engines_for(p: ptm.Ptm, opencl: bool = True) -> tuple[list[Engine], dict]:
                                   (lambda c: lambda i: rtl_model.evaluate(p, maps, c))(cfg)))
         engines.append(Engine(f"numpy model {name}", FRAME_BYTES,  # vlsi-texel: the frame's light at every texel
                               (lambda c: lambda i: rtl_model.evaluate(p, _light(i), c))(cfg)))
+    lookup = rtl_model.palette
+    palettes = {form: bench_palette(p, form == "C_LUT") for form in ("LUT", "C_LUT")}
+    for form, q in palettes.items():
+        per = LUT_BYTES if form == "LUT" else C_LUT_BYTES
+        for name in ("mmx-lut", "vlsi-lut"):
+            engines.append(Engine(f"numpy model {name} {form}", per,
+                                  (lambda q, c: lambda i: lookup.run_lookup(q, _light(i), c))(q, lookup.lookup_preset(name))))
+    engines.append(Engine("numpy mip level (float)", MIP_BYTES, lambda i: ptm.mip_level(p, "float")))
+    engines.append(Engine("numpy mip level (bytes)", MIP_BYTES, lambda i: ptm.mip_level(p, "bytes")))
     if size <= FLOAT_NORMALS_LIMIT:
         engines.append(Engine("numpy float64 normals", NORMALS_BYTES - 1, lambda i: ptm.normals(p)))
     ncfg = rtl_model.normals.normals_preset("normals")
@@ -182,6 +208,15 @@ def engines_for(p: ptm.Ptm, opencl: bool = True) -> tuple[list[Engine], dict]:
                                       r.finish))
         engines.append(Engine("opencl float32 RGB PTM", RGB_FRAME_BYTES, lambda i: r.launch_float(_light(i)), probe,
                               r.finish))
+        for form, q in palettes.items():
+            ps = kernels.PaletteSession(q)
+            probe = f"opencl roofline probe ({form})"
+            engines.append(Engine(probe, LUT_BYTES if form == "LUT" else C_LUT_BYTES, (lambda s: lambda i: s.launch_copy())(ps),
+                                  sync=ps.finish))
+            for name in ("mmx-lut", "vlsi-lut"):
+                engines.append(Engine(f"opencl {name} {form}", LUT_BYTES if form == "LUT" else C_LUT_BYTES,
+                                      (lambda s, c: lambda i: s.launch(_light(i), c, count_events=False))(
+                                          ps, lookup.lookup_preset(name)), probe, ps.finish))
         ns = kernels.NormalsSession(p)  # no probe moves its 9 bytes per texel: no roofline figure
         engines.append(Engine("opencl normals", NORMALS_BYTES, lambda i: ns.launch(ncfg), sync=ns.finish))
     return engines, facts

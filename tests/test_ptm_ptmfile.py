@@ -300,8 +300,8 @@ def _jpeg_header(transforms="0 0 0 0 0 0 0 0 0", mvx="0 0 0 0 0 0 0 0 0", size=8
     [
         (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_LUM"), "payload", "unexpected"),  # 6 bytes/texel
         (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_LUM")[:-13], "payload", "truncated"),
-        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_PTM_LUT"), "format", "not supported"),
-        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_PTM_C_LUT"), "format", "not supported"),
+        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_PTM_LUT"), "entries", "truncated"),
+        (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_PTM_C_LUT"), "entries", "truncated"),
         (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_JPEGLS_RGB"), "compression parameter", "truncated"),
         (_lrgb_file().replace(b"PTM_FORMAT_LRGB", b"PTM_FORMAT_BOGUS"), "format", "unknown"),
         (_lrgb_file().replace(b"PTM_1.2", b"PTM_2.0"), "version", "PTM_1"),
@@ -366,6 +366,9 @@ _SEEDS = {
     "jpegls": ptm.encode_ptm(random_ptm(np.random.default_rng(9), 8, 8), "JPEGLS_LRGB", near=1, max_error=0),
     "lum": ptm.encode_ptm(random_ptm(np.random.default_rng(8), 3, 4).replace(rgb=np.full((3, 4, 3), 255, np.uint8)),
                           "LUM"),
+    "lut": ptm.encode_ptm(ptm.palettise(random_ptm(np.random.default_rng(10), 3, 4), 5), "PTM_LUT"),
+    "c_lut": ptm.encode_ptm(ptm.palettise(random_ptm(np.random.default_rng(11), 3, 4), 5, colour_in_table=True),
+                            "PTM_C_LUT"),
 }
 
 

@@ -25,6 +25,7 @@ from ptmsim.cli import main
     (["normals"], ["--method", "photometric stereo", "--capture", "--npy", "--bits", "--truth", "rim"]),
     (["mip"], ["--method", "--rounding", "box filter", "1x1", "atomically"]),
     (["compress"], ["--max-error", "JPEG-LS", "25 lights", "not every light"]),
+    (["palettise"], ["--entries", "2..256", "--colour-in-table", "K-means", "PTM_FORMAT_PTM_C_LUT", "--seed"]),
     (["bump2ptm"], ["--specular", "--height-scale", "normal map", "height map", "fit error"]),
 ])
 def test_help_explains_each_command(command, says, capsys):
@@ -214,7 +215,14 @@ def test_bench_json_has_every_engine_and_size(capsys):
                        | {f"numpy model {n}" for n in presets} | {f"opencl {n}" for n in presets}
                        | {f"numpy model {n} (light maps)" for n in presets if n not in frame_presets}
                        | {f"opencl {n} RGB PTM" for n in frame_presets}
-                       | {"numpy float64 normals", "numpy model normals", "opencl normals"})
+                       | {"numpy float64 normals", "numpy model normals", "opencl normals"}
+                       | {"numpy mip level (float)", "numpy mip level (bytes)"}
+                       | {f"{e} {n}-lut {form}" for e in ("numpy model", "opencl") for n in ("mmx", "vlsi")
+                          for form in ("LUT", "C_LUT")}
+                       | {"opencl roofline probe (LUT)", "opencl roofline probe (C_LUT)"})
+    lut = [f for f in doc["figures"] if f["engine"].startswith("opencl") and f["engine"].endswith("LUT")
+           and "probe" not in f["engine"]]
+    assert lut and all(f["roofline_probe"] == f"opencl roofline probe ({f['engine'].split()[-1]})" for f in lut)
     rgb = [f for f in doc["figures"] if f["engine"].endswith("RGB PTM")]
     assert rgb and all(f["roofline_probe"] == "opencl roofline probe (RGB PTM)" for f in rgb)
     assert all(f["gb_per_s"] == pytest.approx(21 * f["texels"] / f["seconds_per_frame"] / 1e9) for f in rgb)
@@ -471,3 +479,31 @@ def test_fit_writes_jpegls(synth_dir, near, capsys):
     with pytest.raises(SystemExit) as e:  # argparse's refusal of a value outside 0..32
         main(["fit", str(d / "cap" / "capture.lp"), "-o", str(out), "--format", "JPEGLS_LRGB", "--near", "40"])
     assert e.value.code == 2 and "0..32" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("in_table", [False, True])
+def test_palettise_info_and_relight_through_a_lookup(synth_dir, in_table, capsys, tmp_path):
+    d = synth_dir
+    out = tmp_path / "pal.ptm"
+    argv = ["palettise", str(d / "p.ptm"), "-o", str(out), "--entries", "32", "--seed", "4"]
+    assert main(argv + (["--colour-in-table"] if in_table else [])) == 0
+    said = capsys.readouterr().out
+    fmt = "PTM_FORMAT_PTM_C_LUT" if in_table else "PTM_FORMAT_PTM_LUT"
+    p, q = ptm.read_ptm(d / "p.ptm"), ptm.read_ptm(out)
+    assert q.format == fmt and q.palette.entries <= 32 and f"wrote {out}: {fmt}" in said and "relit error max" in said
+    assert q.equal(ptm.palettise(p, 32, in_table, seed=4).replace(format=fmt, version="PTM_1.2"))
+    assert main(["info", str(out)]) == 0
+    assert "colour " + ("in the table" if in_table else "per texel") in capsys.readouterr().out
+    for engine in ("model", "opencl"):
+        png = tmp_path / f"{engine}.png"
+        assert main(["relight", str(out), "--light", "0.4", "0.2", "--engine", engine, "--datapath", "vlsi-lut",
+                     "-o", str(png)]) == 0
+        assert "lookup datapath vlsi-lut" in capsys.readouterr().out
+        img = np.asarray(Image.open(png))
+        assert np.array_equal(img, rtl_model.evaluate(q, (0.4, 0.2), rtl_model.preset("vlsi")))
+    # an unpalettised PTM through a lookup: one line naming the problem
+    assert main(["relight", str(d / "p.ptm"), "--light", "0", "0", "--engine", "model", "--datapath", "mmx-lut",
+                 "-o", str(tmp_path / "x.png")]) == 1
+    assert "palettise it first" in capsys.readouterr().err
+    assert main(["datapath", "show", "mmx-lut"]) == 0
+    assert "lum_table" in capsys.readouterr().out

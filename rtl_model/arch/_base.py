@@ -123,6 +123,19 @@ class Architecture:
         Returns the output bytes (..., 3)."""
         raise NotImplementedError
 
+    def colour_stages(self, cfg: "DatapathConfig", lum: np.ndarray, rgb: np.ndarray, consts, ev: Evaluation,
+                      keep: bool) -> np.ndarray:
+        """The LRGB stages after the luminance wire (``lum``, raw, the `lum_stage` wire's values (...,)) to the
+        output bytes (..., 3): `stages` is the luminance stages, then this. The palette lookup datapaths
+        (rtl_model.palette) look ``lum`` up per texel and run this."""
+        raise NotImplementedError
+
+    def fast_colour_stages(self, cfg: "DatapathConfig", lum: np.ndarray, rgb_chunk: np.ndarray,
+                           out: np.ndarray) -> dict[str, int]:
+        """`colour_stages` on a chunk by a faster route, events included: ``lum`` (k,) the luminance wire's
+        raw values, ``rgb_chunk`` (k, 3) uint8, into ``out`` (k, 3) uint8; returns the events per stage."""
+        raise NotImplementedError
+
     def fast(self, cfg: "DatapathConfig", coeffs: np.ndarray, rgb: np.ndarray | None, consts):
         """``(image uint8 (H, W, 3), events)`` by a faster route, or None where only `stages` is exact."""
         return None

@@ -164,6 +164,13 @@ class Mmx(FrameArchitecture):
             return lum8
         return colour(rgb, lum8, ev, keep)
 
+    def colour_stages(self, cfg, lum, rgb, fc, ev, keep):
+        return colour(rgb, lum, ev, keep)
+
+    def fast_colour_stages(self, cfg, lum, rgb_chunk, out):
+        fast_colour(lum, rgb_chunk, out)
+        return {"out": 0}  # PMULLW and PSRLW 8 of bytes stay below 255
+
     def fast(self, cfg, coeffs, rgb, fc):
         lo, hi = lum_acc_range(fc.weights, fc.bias_constant)
         if not (fits(lo, 32) and fits(hi, 32)):

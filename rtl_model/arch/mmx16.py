@@ -145,6 +145,13 @@ class Mmx16(FrameArchitecture):
             return lum8
         return colour(rgb, lum8, ev, keep)
 
+    def colour_stages(self, cfg, lum, rgb, fc, ev, keep):
+        return colour(rgb, lum, ev, keep)
+
+    def fast_colour_stages(self, cfg, lum, rgb_chunk, out):
+        fast_colour(lum, rgb_chunk, out)
+        return {"out": 0}  # PMULLW and PSRLW 8 of bytes stay below 255
+
     def fast(self, cfg, coeffs, rgb, fc):
         bias = fc.bias
         if not _adds_fit(adder_ranges(fc.weights, bias, fc.round_offset)):

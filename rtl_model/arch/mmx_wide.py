@@ -60,6 +60,9 @@ class MmxWide(Mmx):
             out = simd.sat_u8(lum16)
             ev.record("out", out, int(np.count_nonzero(out != lum16)), keep=keep)
             return out
+        return self.colour_stages(cfg, lum16, rgb, fc, ev, keep)
+
+    def colour_stages(self, cfg, lum16, rgb, fc, ev, keep):
         lum_pos = simd.pmaxsw(lum16, 0)
         ev.record("lum_pos", lum_pos, int(np.count_nonzero(lum_pos != lum16)), keep=keep)
         lum_x2 = simd.u16(simd.psllw(lum_pos, 1))
@@ -92,23 +95,27 @@ class MmxWide(Mmx):
                 o, n_out = clamp_counted(lum16, 0, 255)  # PACKUSWB
                 out[:] = o.reshape(-1, 3)
                 return {"lum16": n16, "out": n_out}
-            lum_pos, n_pos = clamp_counted(lum16, 0, 32767)  # PMAXSW with 0 (lum16 <= 32767 already)
-            x2 = lum_pos.astype(np.uint32)
-            x2 *= np.uint32(514)  # PSLLW 1 and R's 257, once per texel: (R x 257) x 2L = R x 514 L, exact in uint32
-            prod = np.empty(x2.shape, dtype=np.uint32)
-            n_out = 0
-            for ch in range(3):
-                np.multiply(rgb_chunk[:, ch], x2, out=prod)  # P = R x 257 x 2L <= 255 x 257 x 65534 < 2^32 - 2^16
-                # PMULHUW then PAVGW with 0: (floor(P / 2^16) + 1) >> 1, which is (P + 2^16) >> 17
-                # (the half the first floor drops cannot carry into the second), in two passes
-                prod += np.uint32(1 << 16)
-                prod >>= 17
-                n_out += int(np.count_nonzero(prod > 255))
-                np.minimum(prod, 255, out=prod)  # PACKUSWB
-                out[:, ch] = prod
-            return {"lum16": n16, "lum_pos": n_pos, "out": n_out}
+            return dict(self.fast_colour_stages(cfg, lum16, rgb_chunk, out), lum16=n16)
 
         return run_tables(coeffs, rgb, per_byte, -fc.bias_constant, finish)
+
+    def fast_colour_stages(self, cfg, lum16, rgb_chunk, out):
+        """The colour stage of `fast` on a chunk (also the palette lookup's)."""
+        lum_pos, n_pos = clamp_counted(lum16, 0, 32767)  # PMAXSW with 0 (lum16 <= 32767 already)
+        x2 = lum_pos.astype(np.uint32)
+        x2 *= np.uint32(514)  # PSLLW 1 and R's 257, once per texel: (R x 257) x 2L = R x 514 L, exact in uint32
+        prod = np.empty(x2.shape, dtype=np.uint32)
+        n_out = 0
+        for ch in range(3):
+            np.multiply(rgb_chunk[:, ch], x2, out=prod)  # P = R x 257 x 2L <= 255 x 257 x 65534 < 2^32 - 2^16
+            # PMULHUW then PAVGW with 0: (floor(P / 2^16) + 1) >> 1, which is (P + 2^16) >> 17
+            # (the half the first floor drops cannot carry into the second), in two passes
+            prod += np.uint32(1 << 16)
+            prod >>= 17
+            n_out += int(np.count_nonzero(prod > 255))
+            np.minimum(prod, 255, out=prod)  # PACKUSWB
+            out[:, ch] = prod
+        return {"lum_pos": n_pos, "out": n_out}
 
     def output_error(self, cfg, lrgb: bool, r_max: int) -> OutputError:
         if not lrgb:

@@ -425,6 +425,12 @@ class Vlsi(FrameArchitecture):
         ev.record("lum", lum, n, keep=keep)
         return output_stage(cfg, lum, rgb, ev, keep)
 
+    def colour_stages(self, cfg, lum, rgb, fc, ev, keep):
+        return output_stage(cfg, lum, rgb, ev, keep)
+
+    def fast_colour_stages(self, cfg, lum, rgb_chunk, out):
+        return {"out": fast_output(cfg, lum, rgb_chunk, out)}
+
     def fast(self, cfg, coeffs, rgb, fc):
         formats = self.formats(cfg, fc.shift)
         byte = np.arange(256, dtype=np.int64)

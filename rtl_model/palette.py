@@ -1,0 +1,235 @@
+"""The palette lookup datapaths (docs/palettes.md, "The lookup datapaths").
+
+Under a frame light, a palettised PTM's luminance depends only on a texel's table entry, so a
+frame-light datapath (its base: mmx, mmx-wide, mmx16 or vlsi) runs its luminance stages once per
+entry per frame, K evaluations filling a K-entry luminance RAM (``lum_table``), and each texel
+only reads its entry's luminance by its 8-bit index (``lum_lookup``) and runs the base's colour
+stage with its own colour (`PTM_FORMAT_PTM_LUT`). With the colour in the table
+(`PTM_FORMAT_PTM_C_LUT`) the colour stage runs per entry too (``out_table``) and a texel is one
+read of three bytes.
+
+The image is the base datapath's on the expanded PTM, bit for bit (tested against the stage
+model and the scalar oracle). Events differ in what they count: a luminance stage's overflow is
+counted once per table entry (it happens once per entry in this hardware), the colour stage's
+once per texel as in the base; C_LUT counts everything per entry.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+import ptm as ptm_mod
+from ._config import PRESETS, DatapathConfig, apply_settings
+from ._errors import ConfigError
+from ._evaluation import Evaluation, FrameConstants
+from ._fast import map_chunks
+from ._formats import Format
+from ._wires import Wire, wire
+from .arch import FrameArchitecture, architecture
+
+__all__ = ["LookupConfig", "LOOKUP_PRESETS", "lookup_preset", "apply_lookup_settings", "LookupEvaluation",
+           "lookup_wires", "run_lookup", "oracle_texel", "entry_wire_names"]
+
+U8 = Format.u(8)
+#: What the index wire selects from: the table holds at most 2^8 entries.
+MAX_ENTRIES = 256
+_CHUNK = 1 << 18  # texels per chunk of the per-texel half (the frame-light fast paths' size)
+
+
+@dataclasses.dataclass(frozen=True)
+class LookupConfig:
+    """``base``: the frame-light datapath whose luminance fills the table and whose colour stage runs
+    per texel; ``name`` defaults to the base's name with ``-lut``."""
+
+    base: DatapathConfig
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.base, DatapathConfig):
+            raise ConfigError(f"base must be a DatapathConfig, got {type(self.base).__name__}", field="base")
+        if not isinstance(architecture(self.base), FrameArchitecture):
+            raise ConfigError(f"{self.base.name}: a palette lookup needs a frame-light datapath (the light constant "
+                              "over the frame, so an entry's luminance is the same for every texel using it); "
+                              f"{self.base.arch} takes its light per texel", field="base")
+        if not self.name:
+            object.__setattr__(self, "name", f"{self.base.name}-lut")
+
+    def replace(self, **changes) -> "LookupConfig":
+        return dataclasses.replace(self, **changes)
+
+
+#: One lookup preset per frame-light preset: ``mmx-lut``, ``mmx-wide-lut``, ``mmx16-lut``, ``vlsi-lut``.
+LOOKUP_PRESETS: dict[str, LookupConfig] = {
+    f"{name}-lut": LookupConfig(cfg) for name, cfg in PRESETS.items() if isinstance(architecture(cfg), FrameArchitecture)}
+
+
+def lookup_preset(name: str) -> LookupConfig:
+    try:
+        return LOOKUP_PRESETS[name]
+    except KeyError:
+        raise ConfigError(f"unknown lookup datapath {name!r}; choose one of {', '.join(LOOKUP_PRESETS)}",
+                          field="datapath") from None
+
+
+def apply_lookup_settings(cfg: LookupConfig, settings: list[str]) -> LookupConfig:
+    """``--set field=value`` applied to the base datapath (the lookup adds no fields of its own)."""
+    if not settings:
+        return cfg
+    return LookupConfig(apply_settings(cfg.base, settings), name=cfg.name + "+" + ",".join(settings))
+
+
+def entry_wire_names(cfg: LookupConfig, colour_in_table: bool) -> list[str]:
+    """The base's per-texel wires that run once per table entry: up to and including the luminance
+    wire (LUT), or all of them (C_LUT, where the base's ``out`` is called ``entry_out`` so that ``out``
+    stays the texel's output)."""
+    arch = architecture(cfg.base)
+    texel = [w.stage for w in arch.wires(cfg.base) if w.when == "texel"]
+    return texel if colour_in_table else texel[: texel.index(arch.lum_stage) + 1]
+
+
+def _entry_name(stage: str) -> str:
+    return "entry_out" if stage == "out" else stage
+
+
+def lookup_wires(cfg: LookupConfig, colour_in_table: bool) -> list[Wire]:
+    """The wire table: the base's frame registers; the palette (a per-PTM register file); the base's
+    luminance wires, now per entry (``when="entry"``); the tables they fill; then per texel the
+    index, the looked-up value and (LUT) the base's colour wires."""
+    arch = architecture(cfg.base)
+    base = arch.wires(cfg.base)
+    entry = set(entry_wire_names(cfg, colour_in_table))
+    lum = next(w for w in base if w.stage == arch.lum_stage)
+    out = [w for w in base if w.when == "frame"]
+    out.append(wire("table", "ptm", U8, rounding="-", note="K entries x a0..a5 (the palette, per PTM)", lanes=6))
+    if colour_in_table:
+        out.append(wire("table_colour", "ptm", U8, rounding="-", note="K entries x R, G, B", lanes=3))
+    out += [dataclasses.replace(w, stage=_entry_name(w.stage), when="entry") for w in base if w.stage in entry]
+    if colour_in_table:
+        out += [wire("out_table", "frame", U8, rounding="-", note="K entries x R, G, B: the entries' output bytes",
+                     lanes=3),
+                wire("index", "texel", U8, rounding="-", note="(0..K-1)"),
+                wire("out", "texel", U8, rounding="read out_table[index]", overflow="cannot", lanes=3)]
+        return out
+    out.append(dataclasses.replace(lum, stage="lum_table", when="frame", rounding="-", overflow="-",
+                                   note=(lum.note + " K entries: the luminance RAM").strip()))
+    out.append(wire("index", "texel", U8, rounding="-", note="(0..K-1)"))
+    out.append(dataclasses.replace(lum, stage="lum_lookup", rounding="read lum_table[index]", overflow="cannot"))
+    out += [w for w in base if w.when == "texel" and w.stage not in entry]  # the colour stage
+    return out
+
+
+@dataclasses.dataclass
+class LookupEvaluation:
+    """One frame of a lookup datapath: ``image`` uint8 (H, W, 3); ``frame`` the base's frame constants;
+    ``formats`` each wire's concrete format this frame; ``entry_stages`` the per-entry wires, (K, ...)
+    each, with ``lum_table`` (LUT) or ``out_table`` (C_LUT); ``entry_events`` their overflows, counted
+    per entry (``weights``: the frame's saturated weights); ``stages`` the per-texel wires (with a
+    trace: ``index``, ``lum_lookup`` and the colour wires, or ``out``); ``events`` the per-texel
+    overflows (LUT's colour stage)."""
+
+    image: np.ndarray
+    frame: FrameConstants
+    formats: dict[str, Format]
+    entry_stages: dict[str, np.ndarray]
+    entry_events: dict[str, int]
+    stages: dict[str, np.ndarray]
+    events: dict[str, int]
+
+
+def _palette(p: ptm_mod.Ptm) -> ptm_mod.Palette:
+    if p.palette is None:
+        raise ConfigError("a lookup datapath evaluates a palettised PTM (ptmsim palettise, or a PTM_LUT / "
+                          "PTM_C_LUT file); this PTM has no palette", field="palette")
+    return p.palette
+
+
+def run_lookup(p: ptm_mod.Ptm, light, cfg: LookupConfig, trace: bool = False, fast: bool = True) -> LookupEvaluation:
+    """Evaluate palettised ``p`` under a frame light. Without ``trace`` the per-texel colour stage runs
+    by the base's fast colour stage (bit-exact with the stage model, events included, tested);
+    ``fast=False`` forces the stage model."""
+    pal = _palette(p)
+    lu, lv, per_texel = ptm_mod.parse_light(p, light)
+    if per_texel:
+        raise ConfigError(f"{cfg.name} is a frame-light datapath: give one (lu, lv)", field="light")
+    base, arch = cfg.base, architecture(cfg.base)
+    fc = arch.frame_constants(base, p.scale, p.bias, float(lu), float(lv))
+    formats = arch.formats(base, fc.shift)
+    in_table = pal.colour_in_table
+    names = entry_wire_names(cfg, in_table)
+    # The K entries through the base's stages (an LUT's entries meet a zero colour: only their
+    # luminance wires are kept, and only those wires' events).
+    colour = pal.colour if in_table else np.zeros((pal.entries, 3), np.uint8)
+    ev_e = Evaluation(image=None, stages={}, formats=dict(formats), events={}, frame=fc)
+    out_entries = arch.stages(base, pal.table.astype(np.int64), colour.astype(np.int64), fc, ev_e, True)
+    entry_stages = {_entry_name(k): ev_e.stages[k] for k in names}
+    entry_events = {_entry_name(k): ev_e.events.get(k, 0) for k in names}
+    entry_events["weights"] = fc.weight_saturations
+    formats.update({w.stage: w.format(fc.shift) for w in lookup_wires(cfg, in_table) if w.stage not in formats})
+    index = pal.index
+    if in_table:
+        out_table = out_entries.astype(np.uint8)
+        entry_stages["out_table"] = out_table
+        image = _read_out_table(out_table, index)
+        stages = {"index": index.astype(np.int64), "out": image.astype(np.int64)} if trace else {}
+        return LookupEvaluation(image, fc, formats, entry_stages, entry_events, stages, {})
+    lum_table = entry_stages[arch.lum_stage]
+    entry_stages["lum_table"] = lum_table
+    if fast and not trace:
+        image, counted = _fast_colour(cfg, arch, lum_table, index, p.rgb)
+        events = {w.stage: counted.get(w.stage, 0) for w in lookup_wires(cfg, False) if w.when == "texel"
+                  and w.stage not in ("index", "lum_lookup")}
+        return LookupEvaluation(image, fc, formats, entry_stages, entry_events, {}, events)
+    ev_t = Evaluation(image=None, stages={}, formats=formats, events={}, frame=fc)
+    ev_t.record("index", index.astype(np.int64), keep=trace)
+    lum = lum_table[index]
+    ev_t.record("lum_lookup", lum, keep=trace)
+    out = arch.colour_stages(base, lum, p.rgb.astype(np.int64), fc, ev_t, trace)
+    events = {k: v for k, v in ev_t.events.items() if k not in ("index", "lum_lookup")}
+    return LookupEvaluation(out.astype(np.uint8), fc, formats, entry_stages, entry_events, ev_t.stages, events)
+
+
+def _read_out_table(out_table: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``out_table[index]`` (H, W, 3), each entry's three bytes read as one uint32 (a fourth byte of
+    padding), in chunks on every core: 3-4x faster than fancy indexing on a length-3 axis."""
+    words = np.zeros((out_table.shape[0], 4), np.uint8)
+    words[:, :3] = out_table
+    words = words.view("<u4").reshape(-1)
+    n = index.size
+    idx = index.reshape(-1)
+    out = np.empty((n, 3), np.uint8)
+
+    def chunk(s: int, e: int) -> dict:
+        out[s:e] = np.take(words, idx[s:e]).view(np.uint8).reshape(-1, 4)[:, :3]
+        return {}
+
+    map_chunks(n, chunk, _CHUNK)
+    return out.reshape(index.shape + (3,))
+
+
+def _fast_colour(cfg, arch, lum_table, index, rgb) -> tuple[np.ndarray, dict[str, int]]:
+    """The per-texel half by the base's fast colour stage, in chunks on every core: each texel's
+    luminance read from the table, then `fast_colour_stages` (tested against `colour_stages`)."""
+    n = index.size
+    idx, rgb_flat = index.reshape(-1), rgb.reshape(-1, 3)
+    out = np.empty((n, 3), np.uint8)
+
+    def chunk(s: int, e: int) -> dict:
+        return arch.fast_colour_stages(cfg.base, np.take(lum_table, idx[s:e]), rgb_flat[s:e], out[s:e])
+
+    return out.reshape(rgb.shape), map_chunks(n, chunk, _CHUNK)
+
+
+def oracle_texel(cfg: LookupConfig, p: ptm_mod.Ptm, y: int, x: int, light) -> dict:
+    """Texel (y, x) from the document's naive scalar oracle (rtl_model._scalar, no code shared with
+    the stage models): its entry's luminance evaluated alone, then the colour stage with the texel's
+    colour (LUT) or the entry's (C_LUT); {"index", "out", and the scalar oracle's stages}."""
+    from ._scalar import texel_stages
+
+    pal = _palette(p)
+    e = int(pal.index[y, x])
+    colour = pal.colour[e] if pal.colour_in_table else p.rgb[y, x]
+    st = texel_stages(cfg.base, [int(v) for v in pal.table[e]], [int(v) for v in colour], p.scale, p.bias, light)
+    st["index"] = e
+    return st

@@ -1,0 +1,55 @@
+"""The palette lookup kernels (ptm_palette.cl) equal rtl_model.palette bit for bit, events included."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import kernels
+import ptm
+from rtl_model import ConfigError
+from rtl_model import palette as L
+from tests.helpers import random_ptm
+from tests.test_rtl_model_palette import LIGHTS
+
+
+@pytest.fixture(scope="module")
+def sessions(fitted, ctx):
+    out = {}
+    for in_table in (False, True):
+        q = ptm.palettise(fitted["LRGB"], 48, colour_in_table=in_table)
+        out[in_table] = (q, kernels.PaletteSession(q, ctx))
+    return out
+
+
+def _nonzero(d):
+    return {k: v for k, v in d.items() if v}
+
+
+@pytest.mark.parametrize("name", list(L.LOOKUP_PRESETS))
+@pytest.mark.parametrize("in_table", [False, True])
+def test_kernel_equals_model(sessions, name, in_table):
+    q, s = sessions[in_table]
+    cfg = L.LOOKUP_PRESETS[name]
+    counted = False
+    for light in LIGHTS:
+        m = L.run_lookup(q, light, cfg)
+        image, entry_events, texel_events = s.run(light, cfg)
+        assert np.array_equal(image, m.image), light
+        assert entry_events == _nonzero(m.entry_events) and texel_events == _nonzero(m.events), light
+        s.launch(light, cfg, count_events=False)  # the image-only build the bench times
+        assert np.array_equal(s.read_image(), m.image), light
+        counted |= bool(entry_events or texel_events)
+    assert counted
+
+
+def test_a_per_texel_light_is_refused(sessions):
+    q, s = sessions[False]
+    maps = (np.zeros(q.coeffs.shape[:2]), np.zeros(q.coeffs.shape[:2]))
+    with pytest.raises(ConfigError, match="frame-light"):
+        s.run(maps, L.lookup_preset("mmx-lut"))
+
+
+def test_an_unpalettised_ptm_is_refused(rng, ctx):
+    with pytest.raises(ptm.PtmError, match="no palette"):
+        kernels.PaletteSession(random_ptm(rng), ctx)

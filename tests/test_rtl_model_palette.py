@@ -1,0 +1,131 @@
+"""The palette lookup datapaths (rtl_model.palette): bit for bit the base datapath on the expanded PTM,
+against the stage model, the scalar oracle and hypothesis; events counted per entry and per texel."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import ptm
+import rtl_model
+from rtl_model import ConfigError
+from rtl_model import palette as L
+from tests.helpers import examples, random_ptm
+
+LIGHTS = [(0.0, 0.0), (0.3, 0.2), (0.9, -0.4), (-0.6, 0.75), (1.7, 0.0), (-2.5, 1.5)]
+
+
+@pytest.fixture(scope="module")
+def palettised(fitted):
+    return {False: ptm.palettise(fitted["LRGB"], 64), True: ptm.palettise(fitted["LRGB"], 64, colour_in_table=True)}
+
+
+def _lum_event_texels(cfg, q, light) -> int:
+    """The base's luminance events (per texel) on the expanded PTM."""
+    ev = rtl_model.run(q, light, cfg.base)
+    names = L.entry_wire_names(cfg, False)
+    return sum(v for k, v in ev.events.items() if k in names)
+
+
+@pytest.mark.parametrize("name", list(L.LOOKUP_PRESETS))
+@pytest.mark.parametrize("in_table", [False, True])
+def test_lookup_is_the_base_datapath_on_the_expanded_ptm(palettised, name, in_table):
+    cfg = L.LOOKUP_PRESETS[name]
+    q = palettised[in_table]
+    arch = rtl_model.architecture(cfg.base)
+    seen_events = False
+    for light in LIGHTS:
+        ref = rtl_model.run(q, light, cfg.base, trace=True)
+        fast = L.run_lookup(q, light, cfg)
+        slow = L.run_lookup(q, light, cfg, trace=True)
+        assert np.array_equal(fast.image, ref.image) and np.array_equal(slow.image, ref.image)
+        if not in_table:
+            assert np.array_equal(slow.stages["lum_lookup"], ref.stages[arch.lum_stage])
+            assert fast.events == slow.events
+            # per texel, the colour stage counts exactly what the base counts there
+            for k, v in slow.events.items():
+                assert v == ref.events.get(k, 0), k
+        assert fast.entry_events == slow.entry_events
+        # a luminance overflow in some texel is one in its entry, and the other way round for used entries
+        lum_events = sum(v for k, v in fast.entry_events.items() if k != "weights" and k in L.entry_wire_names(cfg, False))
+        used = np.unique(q.palette.index)
+        assert (lum_events > 0) >= (_lum_event_texels(cfg, q, light) > 0)
+        if len(used) == q.palette.entries:
+            assert (lum_events > 0) == (_lum_event_texels(cfg, q, light) > 0)
+        seen_events |= any(v for k, v in fast.entry_events.items() if k != "weights") or any(fast.events.values())
+    assert seen_events  # the lights include ones that saturate L (mmx-wide: clamp a negative L)
+
+
+@pytest.mark.parametrize("name", list(L.LOOKUP_PRESETS))
+def test_sampled_texels_equal_the_scalar_oracle(palettised, name):
+    cfg = L.LOOKUP_PRESETS[name]
+    rng = np.random.default_rng(7)
+    for in_table, q in palettised.items():
+        for light in ((0.3, 0.2), (1.7, 0.0)):
+            img = L.run_lookup(q, light, cfg).image
+            for y, x in zip(rng.integers(0, q.height, 12), rng.integers(0, q.width, 12)):
+                o = L.oracle_texel(cfg, q, int(y), int(x), light)
+                assert o["index"] == q.palette.index[y, x]
+                assert list(img[y, x]) == list(o["out"]), (y, x)
+
+
+@settings(max_examples=examples(40), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**31), k=st.integers(1, 256), name=st.sampled_from(sorted(L.LOOKUP_PRESETS)),
+       in_table=st.booleans(), lu=st.floats(-3, 3), lv=st.floats(-3, 3))
+def test_random_palettes_under_random_lights(seed, k, name, in_table, lu, lv):
+    rng = np.random.default_rng(seed)
+    h, w = int(rng.integers(1, 9)), int(rng.integers(1, 9))
+    base = random_ptm(rng, h, w)
+    table = rng.integers(0, 256, (k, 6), dtype=np.uint8)
+    colour = rng.integers(0, 256, (k, 3), dtype=np.uint8) if in_table else None
+    index = rng.integers(0, k, (h, w), dtype=np.uint8)
+    pal = ptm.Palette(table=table, colour=colour, index=index)
+    q = ptm.Ptm(coeffs=pal.coeffs(), rgb=pal.rgb() if in_table else base.rgb, scale=base.scale, bias=base.bias,
+                palette=pal)
+    cfg = L.LOOKUP_PRESETS[name]
+    try:
+        ref = rtl_model.run(q, (lu, lv), cfg.base)
+    except ConfigError as e:
+        with pytest.raises(ConfigError, match=str(e)[:30]):
+            L.run_lookup(q, (lu, lv), cfg)
+        return
+    assert np.array_equal(L.run_lookup(q, (lu, lv), cfg).image, ref.image)
+    assert np.array_equal(L.run_lookup(q, (lu, lv), cfg, trace=True).image, ref.image)
+
+
+def test_settings_reach_the_base(palettised):
+    cfg = L.apply_lookup_settings(L.lookup_preset("vlsi-lut"), ["lum_int_bits=8", "color_norm=shift8"])
+    assert cfg.base.lum_int_bits == 8 and cfg.base.color_norm == "shift8" and cfg.name.startswith("vlsi-lut+")
+    q = palettised[False]
+    assert np.array_equal(L.run_lookup(q, (0.4, 0.1), cfg).image, rtl_model.evaluate(q, (0.4, 0.1), cfg.base))
+
+
+def test_wire_tables(palettised):
+    for cfg in L.LOOKUP_PRESETS.values():
+        for in_table in (False, True):
+            wires = L.lookup_wires(cfg, in_table)
+            names = [w.stage for w in wires]
+            assert len(names) == len(set(names)) and names[-1] == "out"
+            texel = [w.stage for w in wires if w.when == "texel"]
+            assert texel[0] == "index"
+            if in_table:
+                assert texel == ["index", "out"]
+            # every traced wire fits its format
+            ev = L.run_lookup(palettised[in_table], (0.3, 0.2), cfg, trace=True)
+            for k, v in {**ev.entry_stages, **ev.stages}.items():
+                assert ev.formats[k].contains(np.asarray(v)), k
+
+
+def test_refusals(rng, palettised):
+    with pytest.raises(ConfigError, match="frame-light") as e:
+        L.LookupConfig(rtl_model.preset("vlsi-texel"))
+    assert e.value.field == "base"
+    with pytest.raises(ConfigError, match="no palette"):
+        L.run_lookup(random_ptm(rng), (0, 0), L.lookup_preset("mmx-lut"))
+    q = palettised[False]
+    with pytest.raises(ConfigError, match="one \\(lu, lv\\)"):
+        L.run_lookup(q, (np.zeros(q.coeffs.shape[:2]), np.zeros(q.coeffs.shape[:2])), L.lookup_preset("mmx-lut"))
+    with pytest.raises(ConfigError, match="unknown lookup datapath"):
+        L.lookup_preset("mmx")
