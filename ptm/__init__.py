@@ -27,7 +27,7 @@ from ._ptmfile import (
     write_ptm,
 )
 from ._compress import candidate_encodings, compression_lights, smallest_encoding
-from ._bump import bump_lights, bump_ptm, bump_table, normals_from_bytes, normals_from_height, shade
+from ._bump import bump_fit_error, bump_lights, bump_ptm, bump_table, normals_from_bytes, normals_from_height, shade
 from ._palette import MAX_ENTRIES, PALETTE_SAMPLE, Palette, palettise
 from ._mip import MIP_METHODS, box_mean, box_sum, mip_level, mip_levels
 from ._reflectance import (MAX_DIFFUSE_GAIN, NORMAL_PATHS, Normals, angular_error, diffuse_gain, diffuse_gain_ptm,
@@ -44,7 +44,7 @@ __all__ = [
     "encode_ptm", "parse_ptm", "read_ptm", "read_ptm_header", "write_ptm",
     "MAX_LIGHT", "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight", "relight_float",
     "candidate_encodings", "compression_lights", "smallest_encoding",
-    "bump_lights", "bump_ptm", "bump_table", "normals_from_bytes", "normals_from_height", "shade",
+    "bump_fit_error", "bump_lights", "bump_ptm", "bump_table", "normals_from_bytes", "normals_from_height", "shade",
     "MAX_ENTRIES", "PALETTE_SAMPLE", "Palette", "palettise",
     "MIP_METHODS", "box_mean", "box_sum", "mip_level", "mip_levels",
     "MAX_DIFFUSE_GAIN", "NORMAL_PATHS", "Normals", "angular_error", "diffuse_gain", "diffuse_gain_ptm", "light_vector",

@@ -14,7 +14,8 @@ from ._container import Ptm
 from ._errors import PtmError
 from ._fit import FloatPtm, LightSolver, quantise
 
-__all__ = ["bump_lights", "normals_from_bytes", "normals_from_height", "bump_table", "bump_ptm", "shade"]
+__all__ = ["bump_lights", "normals_from_bytes", "normals_from_height", "bump_table", "bump_ptm", "shade",
+           "bump_fit_error"]
 
 #: Lights the table is fitted over: rings of the hemisphere down to this elevation (degrees).
 _MIN_ELEVATION = 5.0
@@ -97,3 +98,21 @@ def bump_ptm(normal_bytes: np.ndarray, specular: float | None = None) -> Ptm:
     coeffs = table[normal_bytes[..., 0], normal_bytes[..., 1]]
     h, w = normal_bytes.shape[:2]
     return quantise(FloatPtm(coeffs, np.full((h, w, 3), 255.0)))
+
+
+def bump_fit_error(p: Ptm, normal_bytes: np.ndarray, specular: float | None = None) -> dict:
+    """How far bump PTM ``p`` (from `bump_ptm`) relights from direct shading of its normal map, in grey
+    levels of the unrounded luminance, over `bump_lights`: mean and max over every light, and over the
+    lights 30 degrees and higher (where a biquadratic in (lu, lv) fits a clamped cosine best)."""
+    from ._relight import relight
+
+    n = normals_from_bytes(normal_bytes)
+    err, err_high = [], []
+    for l in bump_lights():
+        e = np.abs(relight(p, (float(l[0]), float(l[1]))).luminance - shade(n, l, specular))
+        err.append(e.ravel())
+        if l[2] >= 0.5:
+            err_high.append(e.ravel())
+    e, eh = np.concatenate(err), np.concatenate(err_high)
+    return {"lights": len(err), "mean": float(e.mean()), "max": float(e.max()), "lights_high": len(err_high),
+            "mean_high": float(eh.mean()), "max_high": float(eh.max())}

@@ -12,9 +12,13 @@ import numpy as np
 from ._container import Ptm
 from ._errors import PtmError
 from ._ptmfile import encode_ptm, parse_ptm
+from ._palette import palettise
 from ._relight import relight
 
-__all__ = ["compression_lights", "candidate_encodings", "smallest_encoding"]
+__all__ = ["compression_lights", "candidate_encodings", "smallest_encoding", "PALETTE_ENTRIES"]
+
+#: Palette sizes `ptmsim compress` tries (K-means, seed 0; docs/palettes.md).
+PALETTE_ENTRIES = (16, 64, 256)
 
 
 def compression_lights() -> list[tuple[float, float]]:
@@ -32,6 +36,10 @@ def candidate_encodings(p: Ptm, max_error: int) -> list[tuple[str, str, dict]]:
     for q in (50, 75, 90, 95):
         for e in sorted({min(255, max_error), max(0, max_error // 2)}):
             out.append((f"JPEG q{q}, side records to {e}", f"JPEG_{kind}", {"quality": q, "max_error": e}))
+    if kind == "LRGB":  # palettes hold one polynomial per entry
+        for k in PALETTE_ENTRIES:
+            out.append((f"palette {k}, colour in the table", "PTM_C_LUT", {"entries": k, "colour_in_table": True}))
+            out.append((f"palette {k}, colour per texel", "PTM_LUT", {"entries": k}))
     return out
 
 
@@ -45,7 +53,11 @@ def smallest_encoding(p: Ptm, max_error: int, lights=None, progress=None) -> tup
     tried, best = [], None
     cands = candidate_encodings(p, max_error)
     for k, (label, fmt, opts) in enumerate(cands):
-        data = encode_ptm(p, fmt, **opts)
+        opts = dict(opts)
+        src = p
+        if "entries" in opts:  # a palette: K-means first, then its file
+            src = palettise(p, opts.pop("entries"), opts.pop("colour_in_table", False))
+        data = encode_ptm(src, fmt, **opts)
         q = parse_ptm(data)
         worst = 0
         for l, r in zip(lights, ref):

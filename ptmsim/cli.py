@@ -661,17 +661,10 @@ def _cmd_bump2ptm(a) -> int:
         what = f"height map ({mode}, scale {a.height_scale:g})"
     p = ptm.bump_ptm(nb, a.specular)
     ptm.write_ptm(p, a.output)
-    n = ptm.normals_from_bytes(nb)
-    err, err_high = [], []
-    for l in ptm.bump_lights():
-        e = np.abs(ptm.relight(p, (l[0], l[1])).luminance - ptm.shade(n, l, a.specular))
-        err.append(e)
-        if l[2] >= 0.5:  # 30 degrees and higher
-            err_high.append(e)
-    e, eh = np.concatenate([x.ravel() for x in err]), np.concatenate([x.ravel() for x in err_high])
+    e = ptm.bump_fit_error(p, nb, a.specular)
     print(f"wrote {a.output}: {p.width}x{p.height} from a {what}; fit error against direct shading over "
-          f"{len(err)} lights: mean {e.mean():.2f}, max {e.max():.2f} grey levels (lights 30 degrees and higher: "
-          f"mean {eh.mean():.2f}, max {eh.max():.2f})")
+          f"{e['lights']} lights: mean {e['mean']:.2f}, max {e['max']:.2f} grey levels (lights 30 degrees and higher: "
+          f"mean {e['mean_high']:.2f}, max {e['max_high']:.2f})")
     return EXIT_OK
 
 

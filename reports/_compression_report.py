@@ -13,6 +13,8 @@ __all__ = ["compression_section", "render_compression", "SEED_FIGURES"]
 
 #: The seed's "perceptually lossless" figures, bits per pixel (slides: original 72-144).
 SEED_FIGURES = {"lossless": 27.4, "1 grey level": 17.1, "2 grey levels": 13.5, "4 grey levels": 10.1}
+#: Palette sizes in the table (ptm.palettise, seed 0).
+PALETTE_ENTRIES = (16, 64, 256)
 
 
 def _encodings(p: ptm.Ptm) -> list[tuple[str, dict]]:
@@ -25,6 +27,10 @@ def _encodings(p: ptm.Ptm) -> list[tuple[str, dict]]:
     for near in (1, 2):
         out.append((f"JPEG-LS NEAR {near}, no prediction", {"format": "JPEGLS_LRGB", "near": near, "max_error": near,
                                                              "predict": False}))
+    for k in PALETTE_ENTRIES:
+        out.append((f"palette {k}, colour per texel (PTM_LUT)", {"format": "PTM_LUT", "entries": k}))
+        out.append((f"palette {k}, colour in the table (PTM_C_LUT)", {"format": "PTM_C_LUT", "entries": k,
+                                                                     "colour_in_table": True}))
     return out
 
 
@@ -39,7 +45,10 @@ def compression_section(name: str, p: ptm.Ptm) -> dict | None:
     for label, opts in _encodings(p):
         opts = dict(opts)
         fmt = opts.pop("format")
-        data = ptm.encode_ptm(p, fmt, **opts)
+        src = p
+        if "entries" in opts:  # a palette: K-means first (ptm.palettise), then its file
+            src = ptm.palettise(p, opts.pop("entries"), opts.pop("colour_in_table", False))
+        data = ptm.encode_ptm(src, fmt, **opts)
         q = ptm.parse_ptm(data)
         coef = int(max(np.abs(q.coeffs.astype(np.int64) - p.coeffs).max(), np.abs(q.rgb.astype(np.int64) - p.rgb).max()))
         relit = np.concatenate([np.abs(ptm.relight(q, l).image.astype(np.int64) - r).ravel()
@@ -59,7 +68,9 @@ def render_compression(inputs: list[dict]) -> list[str]:
          "coefficient or colour byte, and the relit error a viewer sees (the canonical reference's output bytes "
          "under lights in the unit disk, decoded against original, in grey levels). The JPEG forms code planes "
          "against earlier ones (the note's reference-plane prediction: it removes correlation between byte "
-         "planes) unless marked; side records bound the error where asked.", ""]
+         "planes) unless marked; side records bound the error where asked. The palettes (docs/palettes.md) are "
+         "K-means over the coefficient vectors (and the colour, in the table) with an 8-bit index per texel, stored "
+         "raw.", ""]
     for inp in todo:
         c = inp["compression"]
         L += [f"### {inp['name']} ({c['lights']} lights)", "",

@@ -25,6 +25,7 @@ from ._bench import SEED_MPIXELS, machine_name, run_bench
 from ._fit_report import FitInput, _db, _psnr, fit_section, render_fit
 from ._compression_report import compression_section, render_compression
 from ._mip_report import mip_section, render_mip
+from ._palette_report import bump_section, palette_section, render_bump, render_palette
 from ._reflectance_report import reflectance_section, render_reflectance
 
 __all__ = ["ReportInput", "build_report", "render_report", "sweep_configs", "dense_lights", "heat_lights"]
@@ -350,6 +351,10 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
             entry["reflectance"] = reflectance_section(inp.name, inp.ptm, inp.fit_input, tmp, progress)
             entry["mip"] = mip_section(inp.name, inp.ptm)
             entry["compression"] = compression_section(inp.name, inp.ptm)
+            entry["palette"] = palette_section(inp.name, inp.ptm, tmp)
+            surface = inp.fit_input.surface if inp.fit_input is not None else None
+            entry["bump"] = (bump_section(inp.name, surface.normals, "ground truth", tmp) if surface is not None
+                             else bump_section(inp.name, ptm.normals(inp.ptm).normals, "the PTM's", tmp))
             entry["budget"] = _budget(inp, eng, lights, progress)
             if inp.ptm.kind == "LRGB":
                 entry["mmx_pair"] = _mmx_pair(inp.ptm, lights)
@@ -574,6 +579,8 @@ def render_report(r: dict) -> str:
     L += render_reflectance(r["inputs"])
     L += render_mip(r["inputs"])
     L += render_compression(r["inputs"])
+    L += render_palette(r["inputs"])
+    L += render_bump(r["inputs"])
     fits = [inp["fit"] for inp in r["inputs"] if "fit" in inp]
     if fits:
         L += ["## Fit error per light", ""]

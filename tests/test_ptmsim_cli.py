@@ -103,7 +103,7 @@ def test_report_quick(tmp_path):
     for heading in ("## Error budget", "## Precision sweep", "## Error against light direction", "## Throughput",
                     "## Viewer compatibility", "## The seed's claims, measured", "## Fit error per light",
                     "## Reflectance operations (float64)", "## Mip-maps: the seed's claim, measured",
-                    "## Compression: rate against distortion"):
+                    "## Compression: rate against distortion", "## Palettes", "## Bump maps as PTMs"):
         assert heading in index
     (inp,) = results["inputs"]
     refl = inp["reflectance"]
@@ -119,6 +119,20 @@ def test_report_quick(tmp_path):
     assert comp["raw LRGB"]["relit_max"] == 0 and comp["JPEG-LS NEAR 0"]["relit_max"] == 0
     assert comp["JPEG-LS NEAR 2"]["max_coefficient_error"] <= 2 < comp["JPEG q50"]["max_coefficient_error"]
     assert comp["JPEG-LS NEAR 0"]["bits_per_texel"] < comp["raw LRGB"]["bits_per_texel"] / 2
+    pal = inp["palette"]
+    assert pal["lookup_bit_exact"] and (out / pal["plot"]).is_file() and f"]({pal['plot']})" in index
+    for r in pal["rows"]:
+        assert f"| {r['bits_per_texel']:.2f} | {r['max_coefficient_error']} | {r['max_colour_error']} |" in index
+        assert r["used_entries"] <= r["entries"]
+    by = {(r["entries"], r["format"]): r for r in pal["rows"]}
+    assert by[(256, "PTM_FORMAT_PTM_LUT")]["relit_mean"] < by[(4, "PTM_FORMAT_PTM_LUT")]["relit_mean"]
+    assert by[(256, "PTM_FORMAT_PTM_C_LUT")]["bits_per_texel"] + 20 < by[(256, "PTM_FORMAT_PTM_LUT")]["bits_per_texel"]
+    assert {"palette 64, colour in the table (PTM_C_LUT)", "palette 16, colour per texel (PTM_LUT)"} <= set(comp)
+    bump = inp["bump"]
+    assert bump["source"] == "ground truth" and (out / bump["plot"]).is_file()
+    for key in ("diffuse", "specular"):
+        e = bump[key]
+        assert 0 < e["mean_high"] <= e["max_high"] <= e["max"] and f"| {e['mean']:.2f} | {e['max']:.1f} |" in index
     for row in inp["mip"]["rows"]:
         assert row["unquantised_lum"]["max"] < 1e-9
         assert f"| {row['level']} | {row['width']}x{row['height']} |" in index
