@@ -3,11 +3,14 @@ error and the relit error a viewer sees, beside the seed's figures (docs/formats
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 import ptm
 
 from ._mip_report import mip_lights
+from ._plots import rate_distortion
 
 __all__ = ["compression_section", "render_compression", "SEED_FIGURES"]
 
@@ -34,8 +37,9 @@ def _encodings(p: ptm.Ptm) -> list[tuple[str, dict]]:
     return out
 
 
-def compression_section(name: str, p: ptm.Ptm) -> dict | None:
-    """Each encoding's size and distortion on an LRGB PTM (None for RGB PTMs)."""
+def compression_section(name: str, p: ptm.Ptm, tmp: Path | None = None) -> dict | None:
+    """Each encoding's size and distortion on an LRGB PTM (None for RGB PTMs); with ``tmp``, the
+    rate/distortion plot drawn there."""
     if p.kind != "LRGB":
         return None
     lights = mip_lights()
@@ -56,7 +60,11 @@ def compression_section(name: str, p: ptm.Ptm) -> dict | None:
         rows.append({"encoding": label, "bytes": len(data), "bits_per_texel": 8 * len(data) / texels,
                      "max_coefficient_error": coef, "relit_max": int(relit.max()),
                      "relit_mean": float(relit.mean())})
-    return {"lights": len(lights), "rows": rows, "seed": SEED_FIGURES}
+    out = {"lights": len(lights), "rows": rows, "seed": SEED_FIGURES}
+    if tmp is not None:
+        out["plot"] = rate_distortion(rows, SEED_FIGURES, tmp / f"rate_distortion_{name}.png",
+                                      f"{name}: bits per texel against relit error ({len(lights)} lights)")
+    return out
 
 
 def render_compression(inputs: list[dict]) -> list[str]:
@@ -84,4 +92,6 @@ def render_compression(inputs: list[dict]) -> list[str]:
               + ", ".join(f"{k} {v}" for k, v in seed.items()) + ". Their error is in relit grey levels, as the "
               "relit max column here; compare rows whose relit max matches (a NEAR k row's relit error can exceed "
               "k: a coefficient error is multiplied by the light's terms and the colour).", ""]
+        if c.get("plot"):
+            L += [f"![rate against distortion]({c['plot']})", ""]
     return L

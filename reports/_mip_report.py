@@ -4,9 +4,13 @@ shading it ("mip-mapping bump maps effectively smooths geometry"); docs/mipmaps.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 import ptm
+
+from ._plots import picture_strip
 
 __all__ = ["mip_section", "render_mip", "mip_lights"]
 
@@ -29,12 +33,27 @@ def _output(p: ptm.Ptm, lum: np.ndarray) -> np.ndarray:
     return p.rgb * lum[..., None] / 255.0 if p.kind == "LRGB" else lum
 
 
-def mip_section(name: str, p: ptm.Ptm, lights=None) -> dict:
+def _blocks(img: np.ndarray, k: int, shape: tuple[int, int]) -> np.ndarray:
+    """Level k's image shown at level 0's size: each texel a 2^k block (cropped)."""
+    big = np.repeat(np.repeat(img, 1 << k, axis=0), 1 << k, axis=1)
+    return big[: shape[0], : shape[1]]
+
+
+def mip_section(name: str, p: ptm.Ptm, lights=None, tmp: Path | None = None) -> dict:
     """Per level: |evaluate(mip(P)) - mip(evaluate(P))| in output grey levels (before rounding),
     for the luminance and the colour output, float and 8-bit mip-maps; and the same for a normal
     map mip-mapped then shaded (max(N.L, 0) x 255) against the shading mip-mapped."""
     lights = lights or mip_lights()
     levels = {m: ptm.mip_levels(p, m) for m in ptm.MIP_METHODS}
+    plot = None
+    if tmp is not None:  # levels 0..4 relit (float), and the byte way's level 3 beside its float one
+        show = (0.45, 0.3)
+        shape = (p.height, p.width)
+        pics = [(f"level {k}: {q.width}x{q.height}", _blocks(ptm.relight(q, show).image, k, shape))
+                for k, q in enumerate(levels["float"][:5])]
+        if len(levels["bytes"]) > 3:
+            pics.append(("level 3, bytes", _blocks(ptm.relight(levels["bytes"][3], show).image, 3, shape)))
+        plot = picture_strip(pics, tmp / f"mip_{name}.png", f"{name}: mip levels relit under {show}")
     a0 = p.dequantised()
     rgb0 = None if p.rgb is None else p.rgb.astype(np.float64)
     n0 = ptm.normals(p).normals
@@ -63,7 +82,7 @@ def mip_section(name: str, p: ptm.Ptm, lights=None) -> dict:
         row["normal_map_shading"] = _stats([255.0 * np.clip(nrm @ ptm.light_vector(*l), 0, None) - s
                                             for l, s in zip(lights, shade)])
         rows.append(row)
-    return {"lights": len(lights), "rows": rows}
+    return {"lights": len(lights), "rows": rows, "plot": plot}
 
 
 def render_mip(inputs: list[dict]) -> list[str]:
@@ -90,4 +109,6 @@ def render_mip(inputs: list[dict]) -> list[str]:
                      f"{f(r['bytes_lum'])} | {f(r['float_out'])} | {f(r['bytes_out'])} | "
                      f"{f(r['normal_map_shading'])} |")
         L.append("")
+        if m.get("plot"):
+            L += [f"![mip levels]({m['plot']})", ""]
     return L

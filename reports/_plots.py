@@ -128,3 +128,31 @@ def picture_strip(pictures: list[tuple[str, np.ndarray]], path: Path, title: str
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def rate_distortion(rows: list[dict], seed: dict, path: Path, title: str) -> str:
+    """Bits per texel against the relit error (max and mean, grey levels) of each stored form, by family,
+    with the seed's "perceptually lossless" figures as points on the max panel."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(9.6, 3.8), dpi=100)
+    families = (("JPEG-LS", "o-"), ("JPEG q", "s-"), ("palette", "^"), ("raw", "D"))
+    for ax, key, label in ((axes[0], "relit_max", "relit max (grey levels)"),
+                           (axes[1], "relit_mean", "relit mean (grey levels)")):
+        for fam, style in families:
+            pts = sorted((r["bits_per_texel"], r[key]) for r in rows
+                         if r["encoding"].startswith(fam) and "no prediction" not in r["encoding"]
+                         and "side records" not in r["encoding"])
+            if pts:
+                x, y = zip(*pts)
+                ax.plot(x, y, style, ms=4, lw=1, label=fam.strip())
+        if key == "relit_max":
+            sx = [seed["lossless"], seed["1 grey level"], seed["2 grey levels"], seed["4 grey levels"]]
+            ax.plot(sx, [0, 1, 2, 4], "k*", ms=8, label="seed (perceptually lossless)")
+        ax.set_xlabel("bits per texel")
+        ax.set_ylabel(label)
+        ax.set_yscale("symlog", linthresh=1)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)

@@ -349,8 +349,8 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
                 entry["fit"] = fit_section(inp.fit_input, tmp, progress=progress, p=inp.ptm)
                 entry["detail"] = _detail(inp.fit_input, inp.ptm)
             entry["reflectance"] = reflectance_section(inp.name, inp.ptm, inp.fit_input, tmp, progress)
-            entry["mip"] = mip_section(inp.name, inp.ptm)
-            entry["compression"] = compression_section(inp.name, inp.ptm)
+            entry["mip"] = mip_section(inp.name, inp.ptm, tmp=tmp)
+            entry["compression"] = compression_section(inp.name, inp.ptm, tmp)
             entry["palette"] = palette_section(inp.name, inp.ptm, tmp)
             surface = inp.fit_input.surface if inp.fit_input is not None else None
             entry["bump"] = (bump_section(inp.name, surface.normals, "ground truth", tmp) if surface is not None

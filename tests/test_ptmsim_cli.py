@@ -166,6 +166,7 @@ def test_report_quick(tmp_path):
     for f in results["throughput"]["figures"]:
         assert f"| {f['engine']} | {f['size']}^2 | {f['mpixels_per_s']:.1f} |" in index
     images = [fit["files"]["comparison"], fit["files"]["psnr_plot"], inp["heat_plot"], results["pareto_plot"],
+              inp["mip"]["plot"], inp["compression"]["plot"], inp["palette"]["plot"], inp["bump"]["plot"],
               *results["throughput_plots"].values()] + [r["file"] for r in fit["files"]["relit"]]
     for f in images:
         assert (out / f).is_file() and f in index
