@@ -62,22 +62,23 @@ class PaletteSession:
             self.entry_ev_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_WRITE, 4 * slots)
             self.texel_ev_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_WRITE, 4 * slots)
             self._slots = slots
-        zeros = np.zeros(slots, np.int32)
-        cl.enqueue_copy(self.queue, self.entry_ev_buf, zeros)
-        if count_events and not self.in_table:
-            cl.enqueue_copy(self.queue, self.texel_ev_buf, zeros)
+        if count_events:  # the image-only build counts nothing: no counters to clear
+            zeros = np.zeros(slots, np.int32)
+            cl.enqueue_copy(self.queue, self.entry_ev_buf, zeros)
+            if not self.in_table:
+                cl.enqueue_copy(self.queue, self.texel_ev_buf, zeros)
         fp = frame_params(base, p, fc)
         long8 = cl.cltypes.long8
         frame_args = tuple(np.ascontiguousarray(fp[k:k + 8]).view(long8)[0] for k in (0, 8, 16))
-        entries = _kernel(self.ctx, "ptm_palette.cl", "palette_entries", options + ("-DCOUNT_EVENTS=1",))
+        counting = ("-DCOUNT_EVENTS=1",) if count_events else ()
+        entries = _kernel(self.ctx, "ptm_palette.cl", "palette_entries", options + counting)
         entries(self.queue, (self.k,), None, self.table_buf, self.colour_buf, self.lum_buf, self.out_table_buf,
                 *frame_args, np.int32(self.k), self.entry_ev_buf)
         if self.in_table:
             texels = _kernel(self.ctx, "ptm_palette.cl", "palette_texels_c", options)
             texels(self.queue, (self.n,), None, self.index_buf, self.out_table_buf, self.out_buf, np.int32(self.n))
             return fc
-        opts = options + (("-DCOUNT_EVENTS=1",) if count_events else ())
-        texels = _kernel(self.ctx, "ptm_palette.cl", "palette_texels", opts)
+        texels = _kernel(self.ctx, "ptm_palette.cl", "palette_texels", options + counting)
         grid = ((self.global_size,), (WG_SIZE,)) if count_events else ((self.n,), None)
         texels(self.queue, *grid, self.index_buf, self.rgb_buf, self.lum_buf, self.out_buf, np.int32(self.n),
                self.texel_ev_buf)

@@ -6,8 +6,7 @@
  * colour: 3 planes of K colour bytes (C_LUT; LUT passes zeros); lum_table: the luminance
  * wire per entry, as LUM_TABLE_T (int where the wire fits 31 bits, else long: the host
  * decides); out_table: each entry's output bytes R | G << 8 | B << 16 as one uint (C_LUT).
- * Always counts its events (built with COUNT_EVENTS=1: K is at most 256, one atomic per
- * entry and stage).
+ * Counts its events in the counting build (K is at most 256: one atomic per entry and stage).
  *
  * Measured (docs/palettes.md): with a long luminance table PoCL vectorised the LUT texel loop
  * 4 texels wide (vpgatherdq into ymm), with an int table 16 wide; C_LUT's three byte gathers

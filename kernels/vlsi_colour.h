@@ -6,18 +6,25 @@
  * a 64-bit division runs scalar (measured 12x slower for vlsi-texel). */
 #if COLOR_INT
 typedef int cw;
+typedef uint ucw;
 #define CRQ rq_shift32
 #define CFIT fit32
 #else
 typedef long cw;
+typedef ulong ucw;
 #define CRQ rq_shift
 #define CFIT fit
 #endif
 inline uchar colour(long lum, uchar r, int *ev) {
     cw p = (cw)r * (cw)lum;
 #if COLOR_DIV255
-    const cw d = (cw)255 << LUM_FRAC;
-    cw q = p / d, rem = p - q * d;
+    /* The luminance wire is unsigned (lum_fmt), so p >= 0: dividing it as unsigned lets LLVM
+     * divide by the constant with one high multiply and a shift, where the signed division
+     * added a sign correction and a second vpmuldq per lane pair (vlsi-lut's LUT loop: 57 -> 51
+     * instructions per 8 texels; vlsi's LRGB frame 66-69% -> 73% of its probe at 4096^2, two runs
+     * each, this machine). */
+    const ucw d = (ucw)255 << LUM_FRAC;
+    ucw q = (ucw)p / d, rem = (ucw)p - q * d;
     /* p >= 0: TRN and TRN_ZERO floor; ties (2 rem == d) go up for RND and RND_INF (away from
      * zero is up here), stay for RND_ZERO and RND_MIN_INF, go to even for RND_CONV. */
 #if COLOR_ROUND == RND || COLOR_ROUND == RND_INF
