@@ -15,7 +15,7 @@ from ._ptmfile import encode_ptm, parse_ptm
 from ._palette import palettise
 from ._relight import relight
 
-__all__ = ["compression_lights", "candidate_encodings", "smallest_encoding", "PALETTE_ENTRIES"]
+__all__ = ["compression_lights", "candidate_encodings", "smallest_encoding", "relit_max_error", "PALETTE_ENTRIES"]
 
 #: Palette sizes `ptmsim compress` tries (K-means, seed 0; docs/palettes.md).
 PALETTE_ENTRIES = (16, 64, 256)
@@ -43,27 +43,70 @@ def candidate_encodings(p: Ptm, max_error: int) -> list[tuple[str, str, dict]]:
     return out
 
 
+#: Texels per band of rows the relit error is measured over (the reference is relit band by band
+#: with the candidate instead of being kept for every light: 25 lights' images of a 4096^2 PTM
+#: would be 16 copies of it).
+_BAND = 1 << 16
+
+
+def relit_max_error(p: Ptm, q: Ptm, lights, stop: int | None = None) -> int:
+    """The largest |relight(q) - relight(p)| in output bytes over ``lights``, band by band of rows
+    (memory: a band's images, not the whole image's per light); stops as soon as it exceeds
+    ``stop`` (the value then is a lower bound, already above it)."""
+    rows = max(1, _BAND // p.width)
+    worst = 0
+    for y0 in range(0, p.height, rows):
+        sl = slice(y0, y0 + rows)
+        pb, qb = (Ptm(coeffs=x.coeffs[sl], rgb=None if x.rgb is None else x.rgb[sl], scale=x.scale, bias=x.bias)
+                  for x in (p, q))
+        for l in lights:
+            worst = max(worst, int(np.abs(relight(qb, l).image.astype(np.int16) - relight(pb, l).image).max()))
+            if stop is not None and worst > stop:
+                return worst
+    return worst
+
+
+def _encode_candidate(p: Ptm, fmt: str, opts: dict, cap: int | None) -> bytes | None:
+    """A candidate's file, or None when it is known to exceed ``cap`` bytes: a palette's size is
+    known before its K-means (6K + 4n or 9K + n payload bytes), a JPEG form's once its planes so far
+    exceed it."""
+    if "entries" in opts:
+        k, in_table = opts.pop("entries"), opts.pop("colour_in_table", False)
+        n = p.width * p.height
+        if cap is not None and (9 * k + n if in_table else 6 * k + 4 * n) > cap:
+            return None
+        data = encode_ptm(palettise(p, k, in_table), fmt)
+        return data if cap is None or len(data) <= cap else None
+    if fmt.startswith("JPEG"):
+        return encode_ptm(p, fmt, max_bytes=cap, **opts)
+    data = encode_ptm(p, fmt, **opts)
+    return data if cap is None or len(data) <= cap else None
+
+
 def smallest_encoding(p: Ptm, max_error: int, lights=None, progress=None) -> tuple[bytes, dict, list[dict]]:
     """(file bytes, the chosen candidate, every candidate tried) for the smallest encoding whose relit
-    error over ``lights`` (default `compression_lights`) is at most ``max_error`` grey levels."""
+    error over ``lights`` (default `compression_lights`) is at most ``max_error`` grey levels.
+
+    A candidate that would be larger than the best found so far is abandoned as soon as that is
+    known (its row has ``bytes`` None and ``larger_than``): it cannot win, and a JPEG form's side
+    records can outgrow the PTM itself. The relit error is measured band by band of rows
+    (`relit_max_error`), so the search holds the PTM, one decoded candidate and one file at once."""
     if not (isinstance(max_error, int) and 0 <= max_error <= 255):
         raise PtmError(f"{max_error!r} is outside 0..255", field="max_error")
     lights = lights or compression_lights()
-    ref = [relight(p, l).image.astype(np.int16) for l in lights]
     tried, best = [], None
     cands = candidate_encodings(p, max_error)
     for k, (label, fmt, opts) in enumerate(cands):
         opts = dict(opts)
-        src = p
-        if "entries" in opts:  # a palette: K-means first, then its file
-            src = palettise(p, opts.pop("entries"), opts.pop("colour_in_table", False))
-        data = encode_ptm(src, fmt, **opts)
-        q = parse_ptm(data)
-        worst = 0
-        for l, r in zip(lights, ref):
-            worst = max(worst, int(np.abs(relight(q, l).image.astype(np.int16) - r).max()))
-            if worst > max_error:
-                break  # already out: no need to relight the rest
+        cap = None if best is None else len(best[0]) - 1  # only a smaller file can win
+        data = _encode_candidate(p, fmt, opts, cap)
+        if data is None:  # already larger than the best so far: not finished, not relit
+            tried.append({"encoding": label, "format": f"PTM_FORMAT_{fmt}", "bytes": None, "larger_than": cap + 1,
+                          "bits_per_texel": None, "relit_max": None, "within": False})
+            if progress:
+                progress("trying encodings", k + 1, len(cands))
+            continue
+        worst = relit_max_error(p, parse_ptm(data), lights, max_error)
         row = {"encoding": label, "format": f"PTM_FORMAT_{fmt}", "bytes": len(data),
                "bits_per_texel": 8 * len(data) / (p.width * p.height), "relit_max": worst,
                "within": worst <= max_error}

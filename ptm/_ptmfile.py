@@ -632,7 +632,8 @@ def encode_ptm(
     predict: bool = True,
     max_error: int = 8,
     near: int = 0,
-) -> bytes:
+    max_bytes: int | None = None,
+) -> bytes | None:
     """The bytes of a `.ptm` file for `ptm`.
 
     ``format`` defaults to LRGB or RGB to match the PTM. For the JPEG formats,
@@ -644,6 +645,10 @@ def encode_ptm(
     (0..32) is JPEG-LS's NEAR, and every decoded byte is within min(``near``,
     ``max_error``) of its value (0: lossless; a predicted plane's residual that
     wraps mod 256 is corrected by a side record); ``quality`` is not used.
+
+    ``max_bytes``: for the JPEG and JPEG-LS formats, stop and return None as soon as the planes
+    coded so far make the file longer than this (a search for the smallest encoding need not
+    finish, or hold, a candidate that has already lost; its side records can outgrow the PTM).
     """
     fmt = canonical_format(format or ptm.kind)
     if version not in VERSIONS:
@@ -693,8 +698,13 @@ def encode_ptm(
         # mod 256, so a residual near 0 or 255 can decode to the other end: side records correct
         # every byte off by more than NEAR (and by more than max_error, where that is smaller).
         bound = min(int(max_error), int(near)) if jpegls else int(max_error)
-        extra, body = _encode_jpeg_planes(planes, codec, predict, bound)
+        coded = _encode_jpeg_planes(planes, codec, predict, bound, None if max_bytes is None else max_bytes - len(head))
+        if coded is None:
+            return None
+        extra, body = coded
         head = head + extra
+        if max_bytes is not None and len(head) + len(body) > max_bytes:  # the plane lines tipped it over
+            return None
     return head + body
 
 
@@ -739,9 +749,11 @@ def _code_plane(target: np.ndarray, ref: np.ndarray | None, codec: tuple[str, in
     return stream, side.tobytes(), flat_d.reshape(target.shape)
 
 
-def _encode_jpeg_planes(planes, codec, predict, max_error):
+def _encode_jpeg_planes(planes, codec, predict, max_error, max_bytes=None):
+    """(header lines, body), or None once the streams and side records exceed ``max_bytes``."""
     n = len(planes)
     streams, sides, refs, transforms, decoded = [], [], [], [], []
+    total = 0
     for k, target in enumerate(planes):
         best = None
         candidates = [(-1, 0)] + ([(j, t) for j in range(k) for t in (0, 1)] if predict else [])
@@ -752,6 +764,9 @@ def _encode_jpeg_planes(planes, codec, predict, max_error):
             if best is None or cost < best[0]:
                 best = (cost, j, t, stream, side, dec)
         _, j, t, stream, side, dec = best
+        total += len(stream) + len(side)
+        if max_bytes is not None and total > max_bytes:
+            return None
         streams.append(stream)
         sides.append(side)
         refs.append(j)

@@ -619,7 +619,12 @@ def _cmd_compress(a) -> int:
     print(f"wrote {a.output}: {best['encoding']} ({best['format']}), {best['bits_per_texel']:.2f} bits per texel "
           f"({len(data)} bytes, {raw / len(data):.1f}x smaller than raw), relit error at most {best['relit_max']} "
           f"grey levels over {len(ptm.compression_lights())} lights (bound {a.max_error})")
-    for r in sorted(tried, key=lambda r: r["bytes"]):
+    texels = p.width * p.height
+    for r in sorted(tried, key=lambda r: r["bytes"] or r["larger_than"]):
+        if r["bytes"] is None:
+            print(f"  {r['encoding']:<32} > {8 * r['larger_than'] / texels:5.2f} bits/texel  (abandoned: larger than a "
+                  "smaller one that qualified)")
+            continue
         err = str(r["relit_max"]) if r["within"] else f"> {a.max_error}"
         print(f"  {r['encoding']:<32} {r['bits_per_texel']:7.2f} bits/texel  relit max {err}")
     return EXIT_OK

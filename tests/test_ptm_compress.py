@@ -18,7 +18,11 @@ def test_the_bound_holds_and_the_choice_is_smallest(fitted, bound):
                 for l in ptm.compression_lights())  # measured again, here
     assert worst <= bound and best["relit_max"] == worst and best["bytes"] == len(data)
     assert len(data) == min(r["bytes"] for r in tried if r["within"])
-    assert all(r["relit_max"] > bound for r in tried if not r["within"])
+    for r in tried:
+        if r["bytes"] is None:  # abandoned once larger than a qualifying candidate: it could not win
+            assert not r["within"] and r["larger_than"] >= len(data)
+        elif not r["within"]:
+            assert r["relit_max"] > bound
     if bound == 0:
         assert q.equal(p.replace(format=q.format, version=q.version))  # lossless
     if bound == 8:  # on this PTM NEAR 2 keeps 8 (measured 6): a loss worth taking
@@ -44,3 +48,29 @@ def test_command_line(tmp_path, fitted, capsys):
     assert e.value.code == 2 and not (tmp_path / "d.ptm").exists()
     with pytest.raises(ptm.PtmError, match="0..255"):
         ptm.smallest_encoding(fitted["LRGB"], -1)
+
+
+def test_a_capped_encoding_stops_once_it_is_larger(fitted):
+    p = fitted["LRGB"]
+    full = ptm.encode_ptm(p, "JPEG_LRGB", quality=50, max_error=2)
+    assert ptm.encode_ptm(p, "JPEG_LRGB", quality=50, max_error=2, max_bytes=len(full)) == full
+    assert ptm.encode_ptm(p, "JPEG_LRGB", quality=50, max_error=2, max_bytes=len(full) - 1) is None
+    near = ptm.encode_ptm(p, "JPEGLS_LRGB", near=1, max_error=1)
+    assert ptm.encode_ptm(p, "JPEGLS_LRGB", near=1, max_error=1, max_bytes=len(near) // 2) is None
+
+
+def test_the_search_holds_a_few_copies_of_the_ptm_at_most():
+    """Memory (issue 11): compressing must not hold more than a few copies of the PTM; tracemalloc's peak
+    over a 512^2 PTM's own 9 bytes per texel, every candidate encoded, decoded and relit."""
+    import tracemalloc
+
+    import sklearn.cluster  # noqa: F401  (imported before measuring: its import is not the search's memory)
+
+    b = ptm.fit_ptm(ptm.synth_capture(128, 128, 20, seed=0)[0])
+    p = ptm.Ptm(coeffs=np.tile(b.coeffs, (4, 4, 1)), rgb=np.tile(b.rgb, (4, 4, 1)), scale=b.scale, bias=b.bias)
+    ptm.palettise(b, 16)  # warm scikit-learn's first call
+    tracemalloc.start()
+    ptm.smallest_encoding(p, 4)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 6 * 9 * p.width * p.height, f"peak {peak / (9 * p.width * p.height):.1f} copies"

@@ -186,6 +186,7 @@ def test_palettising_holds_a_few_copies_of_the_ptm_at_most():
     base = random_ptm(rng, 16, 16)
     p = ptm.Ptm(coeffs=np.tile(base.coeffs, (n // 16, n // 16, 1)), rgb=np.tile(base.rgb, (n // 16, n // 16, 1)),
                 scale=base.scale, bias=base.bias)
+    ptm.palettise(base, 8)  # scikit-learn's import and first call are not the palettising's memory
     tracemalloc.start()
     q = ptm.palettise(p, 64)
     peak = tracemalloc.get_traced_memory()[1]
