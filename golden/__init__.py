@@ -1,5 +1,5 @@
 """golden: golden-vector generation, files, manifest and checking for RTL testbenches (the evaluation
-datapaths, the normals datapath in `_normals`, the byte mip in `_mip`, the palette lookups in `_palette`).
+datapaths, the normals datapath in `_normals`, the byte mip in `_mip`, the palette lookups in `_palette`, the diffuse-gain stage in `_gain`).
 
 Imports rtl_model and ptm (kernels for the checker's second engine).
 """
@@ -8,6 +8,7 @@ from ._check import check_golden, config_from_manifest, read_manifest, validate_
 from ._generate import TOOL, VectorSet, build_vectors, default_ptm, generate, ptm_digest, write_golden
 from ._hexfile import decode_hex, encode_hex, hex_digits
 from ._mip import check_mip_golden, generate_mip
+from ._gain import check_gain_golden, gain_config_dict, gain_config_from_dict, generate_gain
 from ._normals import check_normals_golden, generate_normals
 from ._palette import check_palette_golden, generate_palette, palette_digest
 from ._scoreboard import expected_stages
@@ -15,4 +16,4 @@ from ._scoreboard import expected_stages
 __all__ = ["TOOL", "VectorSet", "build_vectors", "check_golden", "config_from_manifest", "decode_hex", "encode_hex",
            "expected_stages", "generate", "hex_digits", "read_manifest", "write_golden", "default_ptm", "ptm_digest",
            "validate_manifest", "check_normals_golden", "generate_normals", "check_mip_golden", "generate_mip",
-           "check_palette_golden", "generate_palette", "palette_digest"]
+           "check_palette_golden", "generate_palette", "palette_digest", "check_gain_golden", "generate_gain", "gain_config_dict", "gain_config_from_dict"]

@@ -11,7 +11,9 @@ from ._build import build_options
 from ._explain import ENGINES, Explanation, explain
 from ._host import KERNEL_DIR, RESIDENT_LIGHT, KernelError, Session, compare, evaluate, get_context
 from ._normals import NormalsSession, run_normals
+from ._gain import gain_kernel, run_gain
 from ._palette import PaletteSession, run_lookup
 
 __all__ = ["ENGINES", "KERNEL_DIR", "RESIDENT_LIGHT", "Explanation", "KernelError", "Session", "build_options", "compare",
-           "evaluate", "explain", "get_context", "NormalsSession", "run_normals", "PaletteSession", "run_lookup"]
+           "evaluate", "explain", "get_context", "NormalsSession", "run_normals", "PaletteSession", "run_lookup",
+           "gain_kernel", "run_gain"]

@@ -48,9 +48,14 @@ inline uchar out_byte(long x) {
 
 /* coef: 6 planes of n bytes (planes 0..4 used); s: the scale registers S0..S4; b: the biases;
  * table: the root table (SQRT_TABLE); out: 3 planes; valid: 1 plane; sat: one counter per
- * work-group, summed by the host. */
+ * work-group, summed by the host. Built with QUOT_OUT=1 it also writes the quotients u0, v0 as
+ * two int planes (0 where the texel is not concave): the diffuse-gain stage's input (ptm_gain.cl). */
 __kernel void normals(__global const uchar *coef, const long8 s, const int8 b, __global const long *table,
-                      __global uchar *out, __global uchar *valid, __global int *sat, const int n) {
+                      __global uchar *out, __global uchar *valid, __global int *sat, const int n
+#if QUOT_OUT
+                      , __global int *quot
+#endif
+                      ) {
     int i = get_global_id(0);
     if (i >= n)
         return;
@@ -64,6 +69,10 @@ __kernel void normals(__global const uchar *coef, const long8 s, const int8 b, _
     long nv = a2 * a3 - 2 * a0 * a4;
     int concave = det > 0 && a0 < 0;
     uchar o0 = 128, o1 = 128, o2 = 255, ok = 0;
+#if QUOT_OUT
+    quot[i] = 0;
+    quot[n + i] = 0;
+#endif
     if (concave) {
         long qmax = (1L << (QUOT_FRAC + 1)) - 1, qmin = -(1L << (QUOT_FRAC + 1));
         long qu = div_round(nu << QUOT_FRAC, det), qv = div_round(nv << QUOT_FRAC, det);
@@ -72,6 +81,10 @@ __kernel void normals(__global const uchar *coef, const long8 s, const int8 b, _
             atomic_inc(sat);
         qu = qu > qmax ? qmax : (qu < qmin ? qmin : qu);
         qv = qv > qmax ? qmax : (qv < qmin ? qmin : qv);
+#if QUOT_OUT
+        quot[i] = (int)qu;
+        quot[n + i] = (int)qv;
+#endif
         long r2 = qu * qu + qv * qv, one = 1L << (2 * QUOT_FRAC);
         if (!saturated && r2 <= one) {
             long t = one - r2, z;

@@ -102,6 +102,10 @@ def _build_parser() -> argparse.ArgumentParser:
                    help=f"the seed's diffuse gain, 0 < G <= {ptm.MAX_DIFFUSE_GAIN:g}: curvature scaled by G about "
                         "each texel's normal (docs/reflectance.md); the reference evaluates it in float64, "
                         "the datapath engines on the coefficients re-quantised to 8 bits")
+    s.add_argument("--gain-datapath", default=None, choices=list(rtl_model.gain.GAIN_PRESETS),
+                   help="with --diffuse-gain and --engine model or opencl: transform the coefficients by the "
+                        "fixed-point diffuse-gain stage after the normals datapath (docs/reflectance.md; texels "
+                        "without an interior maximum from float64), instead of in float64")
     s.add_argument("--specular", nargs=3, type=float, metavar=("KD", "KS", "N"),
                    help="specular enhancement: KD x the relit colour + 255 KS (N.H)^N, RTIViewer's parameters "
                         "(KD, KS in 0..100, 0 < N <= 10000); reference engine only")
@@ -253,7 +257,8 @@ def _build_parser() -> argparse.ArgumentParser:
                                     "of docs/reflectance.md, --set on its fields); --datapath mip or mip-trn: the "
                                     "byte mip-map datapath's (docs/mipmaps.md, --set rounding=MODE); --datapath "
                                     "mmx-lut, vlsi-lut (any PRESET-lut): the palette lookup's, both forms (colour per "
-                                    "texel and in the table) over frame lights (docs/palettes.md).")
+                                    "texel and in the table) over frame lights (docs/palettes.md); --datapath gain: the "
+                                    "diffuse-gain stage's (docs/reflectance.md; --set FIELD=V, normals.FIELD=V).")
     _datapath_args(g)
     g.add_argument("--seed", type=_bounded_int("--seed", 0, 2**63 - 1), default=0, help="0..2^63-1 (default 0)")
     g.add_argument("--out", required=True, metavar="DIR")
@@ -561,7 +566,13 @@ def _cmd_relight(a) -> int:
             image = ptm.relight(p, tuple(a.light), a.profile).image
             how = f"profile {a.profile}"
     else:
-        if a.diffuse_gain is not None:
+        if a.gain_datapath and a.diffuse_gain is None:
+            raise ptm.PtmError("--gain-datapath selects how --diffuse-gain is computed: give --diffuse-gain G")
+        gain_events = None
+        if a.diffuse_gain is not None and a.gain_datapath:
+            gcfg = rtl_model.gain.gain_preset(a.gain_datapath)
+            p, gain_events = rtl_model.gain.gain_ptm(gcfg, p, a.diffuse_gain, a.engine)
+        elif a.diffuse_gain is not None:
             p = ptm.diffuse_gain_ptm(p, a.diffuse_gain)  # re-quantised: any datapath runs it
         if a.profile != "canonical":
             raise ptm.PtmError(f"--profile selects a reference profile; the {a.engine} engine takes --datapath")
@@ -577,7 +588,10 @@ def _cmd_relight(a) -> int:
             image, events = kernels.Session(p).run(tuple(a.light), cfg)
         sat = {k: v for k, v in events.items() if v}
         how = f"{a.engine} datapath {cfg.name} ({cfg.config_hash()})" + (f", overflow events {sat}" if sat else "")
-        if a.diffuse_gain is not None:
+        if gain_events is not None:
+            how += (f", diffuse gain {a.diffuse_gain:g} by the fixed-point stage {a.gain_datapath} ({gain_events['invalid']} "
+                    f"texels without an interior maximum from float64, {gain_events['out']} saturated words)")
+        elif a.diffuse_gain is not None:
             how += f", diffuse gain {a.diffuse_gain:g} (coefficients re-quantised)"
     ptm.write_png(image, a.output)
     print(f"wrote {a.output}: {p.width}x{p.height}, light ({a.light[0]:g}, {a.light[1]:g}), {how}")
@@ -852,6 +866,8 @@ def _cmd_golden_generate(a) -> int:
         return _golden_mip(a)
     if a.datapath in rtl_model.palette.LOOKUP_PRESETS:
         return _golden_palette(a, p)
+    if a.datapath in rtl_model.gain.GAIN_PRESETS:
+        return _golden_gain(a, p)
     cfg = _config(a.datapath, a.settings)
     # The command that makes these vectors, without --out: the same set regenerated
     # anywhere has the same bytes.
@@ -888,6 +904,24 @@ def _golden_normals(a, p) -> int:
     m = golden.generate_normals(cfg, a.out, a.seed, a.count, p, " ".join(shlex.quote(x) for x in parts), a.force)
     counts = ", ".join(f"{k} {v}" for k, v in m["counts"].items())
     print(f"wrote {m['vectors']} vectors ({counts}; {m['valid']} valid) in {len(m['files'])} files to {a.out}")
+    return EXIT_OK
+
+
+def _golden_gain(a, p) -> int:
+    """golden generate for the diffuse-gain stage (docs/reflectance.md)."""
+    import shlex
+
+    import golden
+
+    if a.npz:
+        raise ptm.PtmError("--npz is for the evaluation datapaths' sets; a gain set is its hex files")
+    cfg = rtl_model.gain.apply_gain_settings(rtl_model.gain.gain_preset(a.datapath), a.settings)
+    parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
+    parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", Path(a.ptm).name] if a.ptm else [])
+    m = golden.generate_gain(cfg, a.out, a.seed, a.count, p, " ".join(shlex.quote(x) for x in parts), a.force)
+    counts = ", ".join(f"{k} {v}" for k, v in m["counts"].items())
+    print(f"wrote {m['vectors']} vectors ({counts}; {m['saturated_words']} saturated words) in {len(m['files'])} "
+          f"files to {a.out}")
     return EXIT_OK
 
 
@@ -933,6 +967,8 @@ def _cmd_golden_check(a) -> int:
         problems = golden.check_normals_golden(a.dir, manifest, use_kernel=not a.no_opencl, ptm_file=a.ptm)
     elif manifest.get("kind") == "mip":
         problems = golden.check_mip_golden(a.dir, manifest)
+    elif manifest.get("kind") == "gain":
+        problems = golden.check_gain_golden(a.dir, manifest, use_kernel=not a.no_opencl, ptm_file=a.ptm)
     elif manifest.get("kind") == "palette":
         problems = golden.check_palette_golden(a.dir, manifest, use_kernel=not a.no_opencl, ptm_file=a.ptm)
     else:

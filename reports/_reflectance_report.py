@@ -18,6 +18,9 @@ __all__ = ["reflectance_section", "render_reflectance", "SHOW_LIGHT", "SHOW_GAIN
 #: The light, gain and specular parameters of the pictures.
 SHOW_LIGHT = (0.5, 0.3)
 SHOW_GAIN = 2.0
+#: The gain of the diffuse-gain stage's precision study: not a dyadic number, so the gain register's
+#: rounding shows too.
+STUDY_GAIN = 1.7
 SHOW_SPECULAR = (0.8, 0.6, 30.0)
 
 
@@ -51,6 +54,7 @@ def reflectance_section(name: str, p: ptm.Ptm, fit_input: FitInput | None, tmp: 
     out["plot"] = picture_strip(pictures, tmp / f"reflectance_{name}.png", name)
     if p.kind == "LRGB":
         out["normals_study"] = normals_study(p, nrm)
+        out["gain_study"] = gain_study(p, STUDY_GAIN)
     return out
 
 
@@ -103,6 +107,63 @@ def normals_study(p: ptm.Ptm, nrm: ptm.Normals) -> dict:
     return {"rows": rows, "refused": refused, "cheapest_within_a_byte": best["name"] if best else None}
 
 
+def gain_study_configs() -> list:
+    """The diffuse-gain stage's precision study: gain, term and output fraction bits x the quotients' F."""
+    from rtl_model import gain as fixed
+    from rtl_model.normals import NormalsConfig
+
+    configs = []
+    for f in (6, 8, 10, 12):
+        for fg in (4, 8):
+            for ft in (8, 16):
+                for fo in (4, 8):
+                    if ft + fg < 12:  # the precondition FT + FG >= the scale registers' 12 fraction bits
+                        continue
+                    configs.append(fixed.GainConfig(name=f"F{f} FG{fg} FT{ft} FO{fo}", normals=NormalsConfig(quot_frac=f),
+                                                    gain_frac=fg, term_frac=ft, out_frac=fo))
+    return configs
+
+
+def gain_study(p: ptm.Ptm, g: float) -> dict:
+    """Each study config's output words on ``p`` (diffuse gain ``g``) against the float64 diffuse gain, over
+    the texels the hardware transforms (valid: an interior maximum): the largest coefficient error of the
+    curvature (a0..a2), slope (a3, a4) and constant (a5) words, and the relit error before rounding,
+    |L' - L'_float| RGB / 255 in grey levels over 13 lights in the unit disk; the cheapest config (per texel
+    wire bits) whose relit error stays within half a grey level."""
+    from rtl_model import ConfigError
+    from rtl_model import gain as fixed
+    from rtl_model import normals as nfixed
+
+    from ._mip_report import mip_lights
+
+    want = ptm.diffuse_gain(p, g).coeffs
+    lights = mip_lights()
+    rgb = p.rgb.astype(np.float64) / 255.0
+    rows, refused = [], []
+    for cfg in gain_study_configs():
+        try:
+            nr = nfixed.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
+            r = fixed.run_gain(cfg, p.coeffs, nr.quot, nr.valid, p.scale, p.bias, g)
+        except ConfigError as e:
+            refused.append({"name": cfg.name, "reason": str(e)})
+            continue
+        v = nr.valid
+        if not v.any():
+            continue
+        words = r.out / 2.0 ** cfg.out_frac
+        err = np.abs(words[v] - want[v]).max(axis=0)
+        relit = [np.abs(ptm.evaluate_polynomial(words, *l) - ptm.evaluate_polynomial(want, *l))[v][:, None] * rgb[v]
+                 for l in lights]
+        relit = np.concatenate([x.ravel() for x in relit])
+        rows.append({"name": cfg.name, "bits": fixed.gain_bits(cfg), "valid": int(v.sum()), "saturated": r.events["out"],
+                     "curvature": float(err[:3].max()), "slope": float(err[3:5].max()), "constant": float(err[5]),
+                     "relit_max": float(relit.max()), "relit_mean": float(relit.mean())})
+    within = [r for r in rows if r["relit_max"] <= 0.5]
+    best = min(within, key=lambda r: (r["bits"], r["relit_max"])) if within else None
+    return {"g": g, "lights": len(lights), "rows": rows, "refused": refused,
+            "cheapest_within_half_a_level": best["name"] if best else None}
+
+
 def render_reflectance(inputs: list[dict]) -> list[str]:
     rows = [inp for inp in inputs if "reflectance" in inp]
     if not rows:
@@ -111,8 +172,8 @@ def render_reflectance(inputs: list[dict]) -> list[str]:
          "Normals where each texel's polynomial is largest over the unit disk (the seed's stationary point where "
          "it is a maximum inside the disk, else the maximum on the rim), photometric stereo from the capture where "
          "there is one, and the seed's diffuse gain and specular enhancement, all in float64 "
-         "(docs/reflectance.md). Angular errors in degrees. The fixed-point normals datapath's precision follows; "
-         "gain and specular have no datapath yet.", "",
+         "(docs/reflectance.md). Angular errors in degrees. The precision of the fixed-point normals datapath and "
+         "diffuse-gain stage follows; specular has no datapath yet.", "",
          "| input | interior | rim: point outside | rim: no maximum | flat | normals Mtexel/s | PTM vs truth "
          "(mean / median / 95%) | photometric stereo vs truth | PTM vs photometric stereo |",
          "|---|---:|---:|---:|---:|---:|---|---|---|"]
@@ -149,4 +210,20 @@ def render_reflectance(inputs: list[dict]) -> list[str]:
         L += ["", f"Cheapest within one byte of the float normal map everywhere: "
                   f"**{st['cheapest_within_a_byte'] or 'none'}**."
               + (f" Refused: {', '.join(x['name'] for x in st['refused'])}." if st["refused"] else ""), ""]
+    for inp in rows:
+        gs = inp["reflectance"].get("gain_study")
+        if not gs:
+            continue
+        L += [f"### {inp['name']}: the diffuse-gain stage's precision (g = {gs['g']:g})", "",
+              "rtl_model.gain (docs/reflectance.md) after the normals datapath, against the float64 diffuse gain, "
+              "over the texels it transforms (an interior maximum; the rest are left to software): F the "
+              "quotients' fraction bits, FG the gain register's, FT the tangent terms', FO the output words'. "
+              "Coefficient errors are the largest over those texels; the relit error is |L' - L'_float| RGB / 255 "
+              f"before rounding, in grey levels, over {gs['lights']} lights in the unit disk.", "",
+              "| config | wire bits | texels | saturated words | curvature | slope | constant | relit max | "
+              "relit mean |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        for row in gs["rows"]:
+            L.append(f"| {row['name']} | {row['bits']} | {row['valid']} | {row['saturated']} | {row['curvature']:.4f} | "
+                     f"{row['slope']:.4f} | {row['constant']:.4f} | {row['relit_max']:.3f} | {row['relit_mean']:.4f} |")
+        L += ["", f"Cheapest within half a grey level relit: **{gs['cheapest_within_half_a_level'] or 'none'}**.", ""]
     return L

@@ -163,6 +163,8 @@ class NormalsResult:
     valid: np.ndarray
     stages: dict
     events: dict
+    #: The quotients u0, v0 (H, W, 2) int64 raw, when asked for (the diffuse-gain stage's input).
+    quot: np.ndarray | None = None
 
 
 def _round_div(n: np.ndarray, d: np.ndarray, mode: Rounding) -> np.ndarray:
@@ -239,9 +241,11 @@ def _stages(cfg: NormalsConfig, c: np.ndarray, S, b) -> dict:
 _CHUNK = 1 << 15
 
 
-def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool = False) -> NormalsResult:
+def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool = False,
+                quotients: bool = False) -> NormalsResult:
     """The datapath on coefficient bytes (H, W, 6) (an LRGB PTM's; five are used) with the PTM's
-    scale and bias. Without ``trace`` it runs in chunks on every core (the same operations)."""
+    scale and bias. Without ``trace`` it runs in chunks on every core (the same operations);
+    ``quotients`` keeps the quot wire (``NormalsResult.quot``)."""
     from ._fast import map_chunks
 
     S, b = registers(cfg, scale, bias)
@@ -252,19 +256,24 @@ def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool
         sat = st.pop("_saturated")
         out, valid = st["out"].astype(np.uint8), st["valid"].astype(bool)
         return NormalsResult(out.reshape(h, w, 3), valid.reshape(h, w), st,
-                             {"quot": int(np.count_nonzero(sat)), "invalid": int(np.count_nonzero(~valid))})
+                             {"quot": int(np.count_nonzero(sat)), "invalid": int(np.count_nonzero(~valid))},
+                             st["quot"].reshape(h, w, 2) if quotients else None)
     n = h * w
     out, valid = np.empty((n, 3), np.uint8), np.empty(n, bool)
+    quot = np.empty((n, 2), np.int64) if quotients else None
 
     def chunk(s0, s1):
         st = _stages(cfg, c[s0:s1].astype(np.int64), S, b)
         out[s0:s1] = st["out"]
         valid[s0:s1] = st["valid"].astype(bool)
+        if quot is not None:
+            quot[s0:s1] = st["quot"]
         return {"quot": int(np.count_nonzero(st["_saturated"]))}
 
     events = map_chunks(n, chunk, _CHUNK)
     return NormalsResult(out.reshape(h, w, 3), valid.reshape(h, w), {},
-                         {"quot": events.get("quot", 0), "invalid": int(np.count_nonzero(~valid))})
+                         {"quot": events.get("quot", 0), "invalid": int(np.count_nonzero(~valid))},
+                         None if quot is None else quot.reshape(h, w, 2))
 
 
 # ---------------------------------------------------------------------------

@@ -140,6 +140,12 @@ def test_report_quick(tmp_path):
     assert study["rows"] and f"**{study['cheapest_within_a_byte']}**" in index
     for row in study["rows"]:
         assert f"| {row['name']} | {row['bits']} | {row['rom_bits']} | {row['valid']} |" in index
+    gs = refl["gain_study"]
+    assert gs["rows"] and f"**{gs['cheapest_within_half_a_level']}**" in index
+    for row in gs["rows"]:
+        assert f"| {row['name']} | {row['bits']} | {row['valid']} | {row['saturated']} |" in index
+    cheap = next(r for r in gs["rows"] if r["name"] == gs["cheapest_within_half_a_level"])
+    assert cheap["relit_max"] <= 0.5 and all(r["bits"] >= cheap["bits"] for r in gs["rows"] if r["relit_max"] <= 0.5)
     best = next(r for r in study["rows"] if r["name"] == study["cheapest_within_a_byte"])
     assert max(best["max_byte_diff"]) <= 1
     assert all(r["bits"] + r["rom_bits"] >= best["bits"] + best["rom_bits"] for r in study["rows"]
