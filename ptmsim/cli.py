@@ -108,7 +108,11 @@ def _build_parser() -> argparse.ArgumentParser:
                         "without an interior maximum from float64), instead of in float64")
     s.add_argument("--specular", nargs=3, type=float, metavar=("KD", "KS", "N"),
                    help="specular enhancement: KD x the relit colour + 255 KS (N.H)^N, RTIViewer's parameters "
-                        "(KD, KS in 0..100, 0 < N <= 10000); reference engine only")
+                        "(KD, KS in 0..100, 0 < N <= 10000); with --engine model or opencl the datapath's image is "
+                        "the colour and the fixed-point specular unit adds the highlight (docs/reflectance.md)")
+    s.add_argument("--specular-datapath", default=None, choices=list(rtl_model.specular.SPECULAR_PRESETS),
+                   help="the specular unit's preset for --specular on a datapath engine (default specular: a power "
+                        "table; specular-squaring: repeated squaring, integer N)")
     _datapath_args(s)
     s.set_defaults(func=_cmd_relight)
 
@@ -549,9 +553,9 @@ def _cmd_relight(a) -> int:
     if (a.diffuse_gain is not None or a.specular) and a.profile != "canonical":
         raise ptm.PtmError(f"--{'specular' if a.specular else 'diffuse-gain'} renders with the canonical float64 "
                            f"reference, not the {a.profile} profile")
-    if a.specular and a.engine != "reference":
-        raise ptm.PtmError("--specular has no fixed-point datapath yet (docs/reflectance.md): use the reference "
-                           "engine")
+    if a.specular_datapath and not (a.specular and a.engine != "reference"):
+        raise ptm.PtmError("--specular-datapath selects the fixed-point specular unit: give --specular KD KS N and "
+                           "--engine model or opencl")
     if a.engine == "reference":
         if a.settings or a.datapath:
             raise ptm.PtmError(f"{'--set' if a.settings else '--datapath'} configures a datapath engine; the "
@@ -569,6 +573,16 @@ def _cmd_relight(a) -> int:
         if a.gain_datapath and a.diffuse_gain is None:
             raise ptm.PtmError("--gain-datapath selects how --diffuse-gain is computed: give --diffuse-gain G")
         gain_events = None
+        if a.specular:
+            scfg = rtl_model.specular.specular_preset(a.specular_datapath or "specular")
+            cfg = _config(a.datapath, a.settings)
+            image, events = rtl_model.specular.specular_image(scfg, p, tuple(a.light), *a.specular, cfg, a.engine)
+            ptm.write_png(image, a.output)
+            print(f"wrote {a.output}: {p.width}x{p.height}, light ({a.light[0]:g}, {a.light[1]:g}), specular "
+                  "enhancement kd {:g}, ks {:g}, n {:g}".format(*a.specular) + f" by the fixed-point unit {scfg.name} "
+                  f"on the {a.engine} datapath {cfg.name} ({events['invalid']} texels without an interior maximum "
+                  f"from float64; {events['out']} output bytes saturated)")
+            return EXIT_OK
         if a.diffuse_gain is not None and a.gain_datapath:
             gcfg = rtl_model.gain.gain_preset(a.gain_datapath)
             p, gain_events = rtl_model.gain.gain_ptm(gcfg, p, a.diffuse_gain, a.engine)

@@ -44,6 +44,14 @@ LUT_BYTES = 7
 C_LUT_BYTES = 4
 #: One mip level from the one above: nine bytes read per texel above, a quarter as many written.
 MIP_BYTES = 11
+#: The diffuse-gain stage reads six coefficient bytes, two int32 quotients and a valid byte, and writes six
+#: int64 words; the specular unit reads the normal (two int32 quotients, z, valid) and three colour bytes and
+#: writes three (the numpy model's int64 inputs are counted at the wires' bytes).
+GAIN_BYTES = 63
+SPECULAR_BYTES = 18
+#: The float64 diffuse gain and specular enhancement compute the float normals (the rim search): measured up
+#: to this size only.
+FLOAT_REFLECTANCE_LIMIT = 256
 ROUNDS = 7
 
 
@@ -165,6 +173,16 @@ def engines_for(p: ptm.Ptm, opencl: bool = True) -> tuple[list[Engine], dict]:
     engines.append(Engine("numpy mip level (bytes)", MIP_BYTES, lambda i: ptm.mip_level(p, "bytes")))
     if size <= FLOAT_NORMALS_LIMIT:
         engines.append(Engine("numpy float64 normals", NORMALS_BYTES - 1, lambda i: ptm.normals(p)))
+    if size <= FLOAT_REFLECTANCE_LIMIT:
+        engines.append(Engine("numpy float64 diffuse gain", GAIN_BYTES, lambda i: ptm.diffuse_gain(p, 2.0)))
+        engines.append(Engine("numpy float64 specular", SPECULAR_BYTES, lambda i: ptm.specular(p, _light(i), 1.0, 0.5, 20)))
+    gcfg, scfg = rtl_model.gain.gain_preset("gain"), rtl_model.specular.specular_preset("specular")
+    nres = rtl_model.normals.run_normals(gcfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
+    diffuse = p.rgb  # any bytes: the unit's work does not depend on them
+    engines.append(Engine("numpy model gain stage", GAIN_BYTES, lambda i: rtl_model.gain.run_gain(
+        gcfg, p.coeffs, nres.quot, nres.valid, p.scale, p.bias, 2.0 + 0.01 * (i % 7))))
+    engines.append(Engine("numpy model specular unit", SPECULAR_BYTES, lambda i: rtl_model.specular.run_specular(
+        scfg, nres.quot, nres.z, nres.valid, diffuse, _light(i), 1.0, 0.5, 20)))
     ncfg = rtl_model.normals.normals_preset("normals")
     if size <= MODEL_NORMALS_LIMIT:
         engines.append(Engine("numpy model normals", NORMALS_BYTES,

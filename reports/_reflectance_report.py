@@ -55,6 +55,7 @@ def reflectance_section(name: str, p: ptm.Ptm, fit_input: FitInput | None, tmp: 
     if p.kind == "LRGB":
         out["normals_study"] = normals_study(p, nrm)
         out["gain_study"] = gain_study(p, STUDY_GAIN)
+        out["specular_study"] = specular_study(p)
     return out
 
 
@@ -164,6 +165,73 @@ def gain_study(p: ptm.Ptm, g: float) -> dict:
             "cheapest_within_half_a_level": best["name"] if best else None}
 
 
+#: The specular unit's precision study: two exponents, a broad and a tight highlight, under three lights.
+STUDY_SPECULAR = ((20.0, (0.3, 0.2)), (64.0, (0.3, 0.2)), (20.0, (0.8, -0.3)), (64.0, (-0.5, 0.6)))
+
+
+def specular_study_configs() -> list:
+    from rtl_model import Format
+    from rtl_model import specular as fixed
+    from rtl_model.normals import NormalsConfig
+
+    configs = []
+    for f in (8, 12):
+        for d in (8, 12):
+            for k in (6, 8, 10, 12):
+                configs.append(fixed.SpecularConfig(name=f"F{f} D{d} table{k}", normals=NormalsConfig(quot_frac=f),
+                                                    dot_frac=d, power="table", table_bits=k))
+            for pf in (8, 12, 16):
+                configs.append(fixed.SpecularConfig(name=f"F{f} D{d} squaring P{pf}", normals=NormalsConfig(quot_frac=f),
+                                                    dot_frac=d, power="squaring", pow_frac=pf))
+    # F = 16 needs narrower scale registers (u4.8) for the normals datapath's 63-bit dividend
+    wide = NormalsConfig(quot_frac=16, scale_fmt=Format(12, 8, False))
+    for k in (12, 14):
+        configs.append(fixed.SpecularConfig(name=f"F16 (u4.8) D16 table{k}", normals=wide, dot_frac=16, power="table",
+                                            table_bits=k, pow_frac=16))
+    configs.append(fixed.SpecularConfig(name="F16 (u4.8) D16 squaring P16", normals=wide, dot_frac=16,
+                                        power="squaring", pow_frac=16))
+    return configs
+
+
+def specular_study(p: ptm.Ptm) -> dict:
+    """Each config's highlight 255 ks (N.H)^n (ks = 1) against the float64 one (the float normals), over the
+    texels with an interior maximum, in grey levels: max and mean over STUDY_SPECULAR's exponents and lights;
+    the cheapest config (per texel wire bits plus the table's ROM) within one grey level, and within six."""
+    from rtl_model import ConfigError
+    from rtl_model import normals as nfixed
+    from rtl_model import specular as fixed
+
+    normals = ptm.normals(p).normals
+    rows, refused = [], []
+    zero = np.zeros(p.coeffs.shape[:2] + (3,), np.uint8)
+    cache = {}
+    for cfg in specular_study_configs():
+        try:
+            key = cfg.normals
+            if key not in cache:
+                cache[key] = nfixed.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
+            nr = cache[key]
+            errs = []
+            for n, light in STUDY_SPECULAR:
+                r = fixed.run_specular(cfg, nr.quot, nr.z, nr.valid, zero, light, 0.0, 1.0, n, trace=True)
+                got = r.stages["spec"] / 2.0 ** (cfg.coef_frac + cfg.pow_frac)
+                want = 255.0 * np.clip(normals @ fixed.half_vector(*light), 0.0, None) ** n
+                errs.append(np.abs(got - want)[nr.valid])
+        except ConfigError as e:
+            refused.append({"name": cfg.name, "reason": str(e)})
+            continue
+        e = np.concatenate(errs)
+        rom = ((1 << cfg.table_bits) + 1) * (cfg.pow_frac + 1) if cfg.power == "table" else 0
+        rows.append({"name": cfg.name, "bits": fixed.specular_bits(cfg), "rom_bits": rom, "valid": int(nr.valid.sum()),
+                     "max": float(e.max()), "mean": float(e.mean())})
+    def cheapest(limit):
+        within = [r for r in rows if r["max"] <= limit]
+        return min(within, key=lambda r: (r["bits"] + r["rom_bits"], r["max"]))["name"] if within else None
+
+    return {"cases": [[n, list(l)] for n, l in STUDY_SPECULAR], "rows": rows, "refused": refused,
+            "cheapest_within_a_level": cheapest(1.0), "cheapest_within_six_levels": cheapest(6.0)}
+
+
 def render_reflectance(inputs: list[dict]) -> list[str]:
     rows = [inp for inp in inputs if "reflectance" in inp]
     if not rows:
@@ -172,8 +240,8 @@ def render_reflectance(inputs: list[dict]) -> list[str]:
          "Normals where each texel's polynomial is largest over the unit disk (the seed's stationary point where "
          "it is a maximum inside the disk, else the maximum on the rim), photometric stereo from the capture where "
          "there is one, and the seed's diffuse gain and specular enhancement, all in float64 "
-         "(docs/reflectance.md). Angular errors in degrees. The precision of the fixed-point normals datapath and "
-         "diffuse-gain stage follows; specular has no datapath yet.", "",
+         "(docs/reflectance.md). Angular errors in degrees. The precision of the fixed-point normals datapath, "
+         "diffuse-gain stage and specular unit follows.", "",
          "| input | interior | rim: point outside | rim: no maximum | flat | normals Mtexel/s | PTM vs truth "
          "(mean / median / 95%) | photometric stereo vs truth | PTM vs photometric stereo |",
          "|---|---:|---:|---:|---:|---:|---|---|---|"]
@@ -226,4 +294,21 @@ def render_reflectance(inputs: list[dict]) -> list[str]:
             L.append(f"| {row['name']} | {row['bits']} | {row['valid']} | {row['saturated']} | {row['curvature']:.4f} | "
                      f"{row['slope']:.4f} | {row['constant']:.4f} | {row['relit_max']:.3f} | {row['relit_mean']:.4f} |")
         L += ["", f"Cheapest within half a grey level relit: **{gs['cheapest_within_half_a_level'] or 'none'}**.", ""]
+    for inp in rows:
+        ss = inp["reflectance"].get("specular_study")
+        if not ss:
+            continue
+        cases = ", ".join(f"n {n:g} at ({l[0]:g}, {l[1]:g})" for n, l in ss["cases"])
+        L += [f"### {inp['name']}: the specular unit's precision", "",
+              "rtl_model.specular (docs/reflectance.md) after the normals datapath: its highlight 255 ks (N.H)^n "
+              f"(ks = 1) against the float64 one on the float normals, over the texels with an interior maximum, in "
+              f"grey levels, for {cases}. F the quotients' fraction bits, D the dot product's; a table of 2^k + 1 "
+              "entries (ROM bits counted apart) or repeated squaring with products rounded to P bits.", "",
+              "| config | wire bits | ROM bits | texels | max | mean |", "|---|---:|---:|---:|---:|---:|"]
+        for row in ss["rows"]:
+            L.append(f"| {row['name']} | {row['bits']} | {row['rom_bits']} | {row['valid']} | {row['max']:.3f} | "
+                     f"{row['mean']:.4f} |")
+        L += ["", f"Cheapest within one grey level: **{ss['cheapest_within_a_level'] or 'none'}**; within six: "
+                  f"**{ss['cheapest_within_six_levels'] or 'none'}**. (A tight highlight magnifies the normal's error "
+                  "n times: the normals datapath's quotients, not the power, bound it.)", ""]
     return L

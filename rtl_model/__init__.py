@@ -15,7 +15,7 @@ from ._stats import HIST_HALF, ErrorStats, error_stats
 from ._wires import Wire, datapath_bits, wire_formats, wire_table
 from .arch import ARCHITECTURES, Architecture, architecture
 from .arch.vlsi_texel import quantise_light, scale_register
-from . import gain, mip, normals, palette
+from . import gain, mip, normals, palette, specular
 
 __all__ = [
     "ErrorBound", "error_bound",
@@ -26,5 +26,5 @@ __all__ = [
     "HIST_HALF", "ErrorStats", "error_stats",
     "Wire", "datapath_bits", "wire_formats", "wire_table",
     "ARCHITECTURES", "Architecture", "architecture",
-    "quantise_light", "scale_register", "gain", "mip", "normals", "palette",
+    "quantise_light", "scale_register", "gain", "mip", "normals", "palette", "specular",
 ]

@@ -23,6 +23,7 @@ __all__ = ["gain_bits", "GainConfig", "GAIN_PRESETS", "gain_preset", "apply_gain
 #: g in 0 < g <= 100 (ptm.MAX_DIFFUSE_GAIN): the gain register's 7 integer bits hold it.
 MAX_GAIN = ptm_mod.MAX_DIFFUSE_GAIN
 _HOST_BITS = HOST_BITS  # the model's int64 arithmetic: every wire within 60 bits
+_CHUNK = 1 << 15  # texels per chunk of the untraced model
 
 
 @dataclasses.dataclass(frozen=True)
@@ -257,15 +258,25 @@ def run_gain(cfg: GainConfig, coeffs: np.ndarray, quot: np.ndarray, valid: np.nd
     if not qf.contains(qt):
         raise ConfigError(f"{cfg.name}: quotients {int(qt.min())}..{int(qt.max())} are outside their wire {qf}",
                           field="quot")
+    events = {"invalid": int(np.count_nonzero(~ok))}
+    if not trace:  # in chunks on every core: the same operations, int64 temporaries kept in cache
+        from ._fast import map_chunks
+
+        out = np.empty((c.shape[0], 6), np.int64)
+
+        def chunk(s0, s1):
+            st, n_sat = _stages(cfg, c[s0:s1], qt[s0:s1], ok[s0:s1], S, b, G)
+            out[s0:s1] = st["out"]
+            return {"out": n_sat}
+
+        events["out"] = map_chunks(c.shape[0], chunk, _CHUNK).get("out", 0)
+        return GainResult(out.reshape(shape + (6,)), {}, {"out": events["out"], "invalid": events["invalid"]})
     st, sat = _stages(cfg, c, qt, ok, S, b, G)
-    events = {"out": sat, "invalid": int(np.count_nonzero(~ok))}
-    if trace:
-        fmts = {w.stage: w.format() for w in gain_wires(cfg)}
-        for k, v in st.items():
-            assert fmts[k].contains(np.asarray(v)), k  # a model that disagrees with its own wire table stops here
-        stages = {k: np.asarray(v).reshape(shape + np.asarray(v).shape[1:]) for k, v in st.items()}
-    else:
-        stages = {}
+    events = {"out": sat, "invalid": events["invalid"]}
+    fmts = {w.stage: w.format() for w in gain_wires(cfg)}
+    for k, v in st.items():
+        assert fmts[k].contains(np.asarray(v)), k  # a model that disagrees with its own wire table stops here
+    stages = {k: np.asarray(v).reshape(shape + np.asarray(v).shape[1:]) for k, v in st.items()}
     return GainResult(st["out"].reshape(shape + (6,)), stages, events)
 
 

@@ -163,8 +163,10 @@ class NormalsResult:
     valid: np.ndarray
     stages: dict
     events: dict
-    #: The quotients u0, v0 (H, W, 2) int64 raw, when asked for (the diffuse-gain stage's input).
+    #: The quotients u0, v0 (H, W, 2) and z (H, W), int64 raw, when asked for (the diffuse-gain stage's and
+    #: the specular unit's inputs).
     quot: np.ndarray | None = None
+    z: np.ndarray | None = None
 
 
 def _round_div(n: np.ndarray, d: np.ndarray, mode: Rounding) -> np.ndarray:
@@ -257,10 +259,12 @@ def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool
         out, valid = st["out"].astype(np.uint8), st["valid"].astype(bool)
         return NormalsResult(out.reshape(h, w, 3), valid.reshape(h, w), st,
                              {"quot": int(np.count_nonzero(sat)), "invalid": int(np.count_nonzero(~valid))},
-                             st["quot"].reshape(h, w, 2) if quotients else None)
+                             st["quot"].reshape(h, w, 2) if quotients else None,
+                             st["z"].reshape(h, w) if quotients else None)
     n = h * w
     out, valid = np.empty((n, 3), np.uint8), np.empty(n, bool)
     quot = np.empty((n, 2), np.int64) if quotients else None
+    zs = np.empty(n, np.int64) if quotients else None
 
     def chunk(s0, s1):
         st = _stages(cfg, c[s0:s1].astype(np.int64), S, b)
@@ -268,12 +272,13 @@ def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool
         valid[s0:s1] = st["valid"].astype(bool)
         if quot is not None:
             quot[s0:s1] = st["quot"]
+            zs[s0:s1] = st["z"]
         return {"quot": int(np.count_nonzero(st["_saturated"]))}
 
     events = map_chunks(n, chunk, _CHUNK)
     return NormalsResult(out.reshape(h, w, 3), valid.reshape(h, w), {},
                          {"quot": events.get("quot", 0), "invalid": int(np.count_nonzero(~valid))},
-                         None if quot is None else quot.reshape(h, w, 2))
+                         None if quot is None else quot.reshape(h, w, 2), None if zs is None else zs.reshape(h, w))
 
 
 # ---------------------------------------------------------------------------

@@ -146,6 +146,10 @@ def test_report_quick(tmp_path):
         assert f"| {row['name']} | {row['bits']} | {row['valid']} | {row['saturated']} |" in index
     cheap = next(r for r in gs["rows"] if r["name"] == gs["cheapest_within_half_a_level"])
     assert cheap["relit_max"] <= 0.5 and all(r["bits"] >= cheap["bits"] for r in gs["rows"] if r["relit_max"] <= 0.5)
+    ss = refl["specular_study"]
+    assert ss["rows"] and f"**{ss['cheapest_within_six_levels'] or 'none'}**" in index
+    for row in ss["rows"]:
+        assert f"| {row['name']} | {row['bits']} | {row['rom_bits']} | {row['valid']} | {row['max']:.3f} |" in index
     best = next(r for r in study["rows"] if r["name"] == study["cheapest_within_a_byte"])
     assert max(best["max_byte_diff"]) <= 1
     assert all(r["bits"] + r["rom_bits"] >= best["bits"] + best["rom_bits"] for r in study["rows"]
@@ -238,6 +242,8 @@ def test_bench_json_has_every_engine_and_size(capsys):
                        | {f"opencl {n} RGB PTM" for n in frame_presets}
                        | {"numpy float64 normals", "numpy model normals", "opencl normals"}
                        | {"numpy mip level (float)", "numpy mip level (bytes)"}
+                       | {"numpy float64 diffuse gain", "numpy float64 specular", "numpy model gain stage",
+                          "numpy model specular unit"}
                        | {f"{e} {n}-lut {form}" for e in ("numpy model", "opencl") for n in ("mmx", "vlsi")
                           for form in ("LUT", "C_LUT")}
                        | {"opencl roofline probe (LUT)", "opencl roofline probe (C_LUT)"})
@@ -417,7 +423,8 @@ def test_relight_with_diffuse_gain_and_specular(synth_dir, tmp_path, capsys):
     capsys.readouterr()
     for extra, says in [(["--diffuse-gain", "0"], "0 < g <= 100"), (["--diffuse-gain", "1e9"], "0 < g <= 100"),
                         (["--specular", "1", "1", "0"], "0 < n <= 10000"),
-                        (["--specular", "1", "1", "5", "--engine", "model"], "no fixed-point datapath yet"),
+                        (["--specular", "1", "1", "5.5", "--engine", "model", "--specular-datapath",
+                          "specular-squaring"], "integer 1..1024"),
                         (["--diffuse-gain", "2", "--specular", "1", "1", "5"], "choose one"),
                         (["--diffuse-gain", "2", "--profile", "rtiviewer"], "canonical")]:
         assert run(*extra) == 1, extra

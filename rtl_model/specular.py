@@ -1,0 +1,351 @@
+"""The specular unit: the seed's I = kd D + 255 ks (N.H)^n in fixed point, per texel after the normals
+datapath and an evaluation datapath (docs/reflectance.md, "Fixed point: the specular unit"). Its own
+config, stage model (`run_specular`), scalar oracle (`oracle_texel`) and wire table
+(`specular_wires`); `specular_image` runs the whole chain on a PTM."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from fractions import Fraction
+
+import numpy as np
+
+import ptm as ptm_mod
+from ._exact import dyadic, round_dyadic
+from ._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise
+from ._wires import Wire, wire
+from . import normals as nrm
+
+__all__ = ["SpecularConfig", "SPECULAR_PRESETS", "specular_preset", "apply_specular_settings", "SpecularFrame",
+           "SpecularResult", "specular_wires", "specular_frame", "power_table", "run_specular", "oracle_texel",
+           "specular_image", "specular_bits", "POWERS"]
+
+POWERS = ("table", "squaring")
+#: The exponents squaring takes: integers 1..1024 (ten squarings at most).
+MAX_SQUARING_N = 1024
+
+
+@dataclasses.dataclass(frozen=True)
+class SpecularConfig:
+    """``normals`` (where N comes from), ``half_frac`` FH, ``dot_frac`` D and ``dot_round``, ``power``
+    ("table": ``table_bits`` k; "squaring": integer n), ``pow_frac`` P and ``pow_round`` (squaring's
+    products), ``coef_frac`` FK (the kd and ks registers)."""
+
+    name: str = "specular"
+    normals: nrm.NormalsConfig = nrm.NORMALS_PRESETS["normals"]
+    half_frac: int = 12
+    dot_frac: int = 12
+    dot_round: Rounding = Rounding.RND
+    power: str = "table"
+    table_bits: int = 10
+    pow_frac: int = 12
+    pow_round: Rounding = Rounding.RND
+    coef_frac: int = 8
+
+    def __post_init__(self) -> None:
+        def need(ok, field, msg):
+            if not ok:
+                raise ConfigError(f"{self.name}: {msg}", field=field)
+
+        def in_range(field, lo, hi):
+            v = getattr(self, field)
+            need(isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi, field,
+                 f"{field} {v!r} is outside {lo}..{hi}")
+
+        need(isinstance(self.normals, nrm.NormalsConfig), "normals", "normals must be a NormalsConfig")
+        in_range("half_frac", 4, 20)
+        in_range("dot_frac", 2, 20)
+        in_range("table_bits", 1, 16)
+        in_range("pow_frac", 1, 20)
+        in_range("coef_frac", 1, 16)
+        need(self.power in POWERS, "power", f"power {self.power!r} is not one of {', '.join(POWERS)}")
+        for f in ("dot_round", "pow_round"):
+            need(isinstance(getattr(self, f), Rounding), f, f"{f} must be a rounding mode")
+        widest = max(self.normals.quot_frac + self.half_frac + 5, 2 * self.pow_frac + 2,
+                     17 + self.coef_frac + self.pow_frac)
+        need(widest <= HOST_BITS, "pow_frac", f"a wire needs {widest} bits, beyond the model's {HOST_BITS}")
+
+    def replace(self, **changes) -> "SpecularConfig":
+        return dataclasses.replace(self, **changes)
+
+
+SPECULAR_PRESETS = {"specular": SpecularConfig(),
+                    "specular-squaring": SpecularConfig(name="specular-squaring", power="squaring")}
+
+
+def specular_preset(name: str) -> SpecularConfig:
+    try:
+        return SPECULAR_PRESETS[name]
+    except KeyError:
+        raise ConfigError(f"unknown specular datapath {name!r}; choose one of {', '.join(SPECULAR_PRESETS)}",
+                          field="datapath") from None
+
+
+def apply_specular_settings(cfg: SpecularConfig, settings: list[str]) -> SpecularConfig:
+    """``--set field=value`` on the unit's fields, or ``normals.FIELD=value`` on its normals config."""
+    from ._config import setting_changes
+
+    own = [s for s in settings if not s.startswith("normals.")]
+    theirs = [s[len("normals."):] for s in settings if s.startswith("normals.")]
+    fields = ["half_frac", "dot_frac", "dot_round", "power", "table_bits", "pow_frac", "pow_round", "coef_frac"]
+
+    def convert(k, v):
+        if k.endswith("_round"):
+            return Rounding.parse(v)
+        if k == "power":
+            return v
+        try:
+            return int(v)
+        except ValueError:
+            raise ConfigError(f"--set {k}={v!r}: not an integer", field=k) from None
+
+    changes = setting_changes(own, fields, convert, "the specular unit (normals.FIELD sets its normals datapath)")
+    if theirs:
+        changes["normals"] = nrm.apply_normals_settings(cfg.normals, theirs)
+    if changes:
+        changes["name"] = cfg.name + "+" + ",".join(settings)
+    return dataclasses.replace(cfg, **changes)
+
+
+def _U(bits: int, frac: int) -> Format:
+    return Format(bits, frac, False)
+
+
+def _S(bits: int, frac: int) -> Format:
+    return Format(bits, frac, True)
+
+
+def specular_wires(cfg: SpecularConfig) -> list[Wire]:
+    """Every register and wire of docs/reflectance.md's table, in order."""
+    f, fh, d, k, p, fk = (cfg.normals.quot_frac, cfg.half_frac, cfg.dot_frac, cfg.table_bits, cfg.pow_frac,
+                          cfg.coef_frac)
+    table = cfg.power == "table"
+    out = [
+        wire("half", "frame", _S(fh + 2, fh), rounding="RND of the float64 H (exact)", lanes=3),
+        wire("kd", "frame", _U(7 + fk, fk), rounding="RND of the float64 kd (exact)", note="(0..100)"),
+        wire("ks", "frame", _U(7 + fk, fk), rounding="RND of the float64 ks (exact)", note="(0..100)"),
+        wire("in_quot", "texel", _S(f + 2, f), note="u0, v0 from the normals datapath", lanes=2),
+        wire("in_z", "texel", _U(f + 1, f), note="z from the normals datapath"),
+        wire("in_valid", "texel", Format.u(1), note="the normals datapath's valid"),
+        wire("in_diffuse", "texel", Format.u(8), note="the evaluation datapath's output bytes", lanes=3),
+        wire("dot", "texel", _S(f + fh + 5, f + fh), rounding="exact", note="u0 hx + v0 hy + z hz"),
+        wire("ndoth", "texel", _U(d + 1, d), rounding=cfg.dot_round.name,
+             overflow="below 0: 0 (by definition); above 1: SAT (counted)"),
+    ]
+    if table:
+        out.append(wire("index", "texel", _U(k + 1, 0), rounding="TRN (ndoth to k fraction bits)",
+                        note=f"(0..2^{k})"))
+    out += [
+        wire("pow", "texel", _U(p + 1, p), rounding="table entry" if table else f"{cfg.pow_round.name} per product"),
+        wire("spec", "texel", _U(17 + fk + p, fk + p), rounding="exact", note="255 KS pow"),
+        wire("mix", "texel", _U(17 + fk + p, fk + p), rounding="exact", note="KD D 2^P + spec", lanes=3),
+        wire("out", "texel", Format.u(8), rounding="RND (half up)", overflow="SAT (counted)", lanes=3),
+    ]
+    return out
+
+
+def specular_bits(cfg: SpecularConfig) -> int:
+    """The per-texel wires' bits x lanes, inputs excluded; the table's ROM is counted apart."""
+    return sum(w.bits * w.lanes for w in specular_wires(cfg) if w.when == "texel" and not w.stage.startswith("in_"))
+
+
+@dataclasses.dataclass(frozen=True)
+class SpecularFrame:
+    """The frame's registers: ``half`` (h_x, h_y, h_z) raw, ``kd``, ``ks`` raw, the exponent ``n``, the
+    power ``table`` (int64, 2^k + 1 entries) or None for squaring."""
+
+    half: tuple[int, int, int]
+    kd: int
+    ks: int
+    n: float
+    table: np.ndarray | None
+
+
+def _coef_register(cfg: SpecularConfig, name: str, x: float) -> int:
+    x = float(x)
+    if not (math.isfinite(x) and 0.0 <= x <= 100.0):
+        raise ConfigError(f"{name} must lie in 0..100, got {x:g}", field="specular")
+    return round_dyadic(dyadic(x), cfg.coef_frac, Rounding.RND)
+
+
+def half_vector(lu: float, lv: float) -> np.ndarray:
+    """H = normalize(L + V), V = (0, 0, 1), L = `ptm.light_vector` (float64, the host's uniform)."""
+    h = ptm_mod.light_vector(float(lu), float(lv)) + np.array([0.0, 0.0, 1.0])
+    return h / np.linalg.norm(h)
+
+
+def power_table(cfg: SpecularConfig, n: float) -> np.ndarray:
+    """Entry i = RND((i / 2^k)^n 2^P), the power in float64 and its rounding exact, i = 0..2^k."""
+    k, p = cfg.table_bits, cfg.pow_frac
+    out = np.empty((1 << k) + 1, np.int64)
+    for i in range(out.size):
+        out[i] = round_dyadic(dyadic(float((i / (1 << k)) ** n)), p, Rounding.RND)
+    return out
+
+
+def specular_frame(cfg: SpecularConfig, light, kd: float, ks: float, n: float) -> SpecularFrame:
+    """The registers for one frame; refusals (kd, ks, n, the light) raised here."""
+    lu, lv = (float(v) for v in light)
+    if not (math.isfinite(lu) and math.isfinite(lv)):
+        raise ConfigError("the light must be finite", field="light")
+    n = float(n)
+    if not (math.isfinite(n) and 0.0 < n <= 10000.0):
+        raise ConfigError(f"the specular exponent must lie in 0 < n <= 10000, got {n:g}", field="specular")
+    if cfg.power == "squaring" and not (n == int(n) and 1 <= n <= MAX_SQUARING_N):
+        raise ConfigError(f"{cfg.name} raises to an integer power by squaring: n must be an integer 1..{MAX_SQUARING_N}, "
+                          f"got {n:g} (the table takes any n)", field="specular")
+    hv = half_vector(lu, lv)
+    half = tuple(round_dyadic(dyadic(float(x)), cfg.half_frac, Rounding.RND) for x in hv)
+    table = power_table(cfg, n) if cfg.power == "table" else None
+    return SpecularFrame(half, _coef_register(cfg, "kd", kd), _coef_register(cfg, "ks", ks), n, table)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class SpecularResult:
+    """``out`` uint8 (..., 3); ``stages`` every wire (traced); ``events`` {"ndoth", "out", "invalid"}."""
+
+    out: np.ndarray
+    stages: dict
+    events: dict
+
+
+def _stages(cfg: SpecularConfig, fr: SpecularFrame, quot, z, valid, diffuse) -> tuple[dict, dict]:
+    f, fh, d, k, p, fk = (cfg.normals.quot_frac, cfg.half_frac, cfg.dot_frac, cfg.table_bits, cfg.pow_frac,
+                          cfg.coef_frac)
+    fmt = {w.stage: w.format() for w in specular_wires(cfg)}
+    hx, hy, hz = fr.half
+    dot = quot[:, 0] * hx + quot[:, 1] * hy + z * hz
+    nd = requantise(dot, fmt["dot"], _S(f + fh + 5 - (f + fh - d), d), cfg.dot_round, Overflow.SAT)[0]
+    over = nd > (1 << d)
+    ndoth = np.clip(nd, 0, 1 << d)  # N.H < 0 counts as 0; above 1 (rounding) saturates
+    st = {"in_quot": quot, "in_z": z, "in_valid": valid.astype(np.int64), "in_diffuse": diffuse, "dot": dot,
+          "ndoth": ndoth}
+    if cfg.power == "table":
+        index = ndoth >> (d - k) if d >= k else ndoth << (k - d)
+        st["index"] = index
+        pw = fr.table[index]
+    else:
+        x = requantise(ndoth, fmt["ndoth"], fmt["pow"], cfg.pow_round, Overflow.SAT)[0]
+        sq = _U(2 * p + 2, 2 * p)
+        r = np.full(x.shape, 1 << p, np.int64)
+        m = int(fr.n)
+        while m:
+            if m & 1:
+                r = requantise(r * x, sq, fmt["pow"], cfg.pow_round, Overflow.SAT)[0]
+            m >>= 1
+            if m:
+                x = requantise(x * x, sq, fmt["pow"], cfg.pow_round, Overflow.SAT)[0]
+        pw = r
+    spec = 255 * fr.ks * pw
+    mix = fr.kd * diffuse * (1 << p) + spec[:, None]
+    half = 1 << (fk + p - 1)
+    q = (mix + half) >> (fk + p)
+    diffuse_only = (fr.kd * diffuse * (1 << p) + half) >> (fk + p)
+    q = np.where(valid[:, None], q, diffuse_only)  # no normal: the diffuse term alone
+    out = np.minimum(q, 255)
+    st.update(pow=pw, spec=spec, mix=mix, out=out)
+    events = {"ndoth": int(np.count_nonzero(over & valid)), "out": int(np.count_nonzero(q > 255)),
+              "invalid": int(np.count_nonzero(~valid))}
+    return st, events
+
+
+def run_specular(cfg: SpecularConfig, quot, z, valid, diffuse, light, kd: float, ks: float, n: float,
+                 trace: bool = False) -> SpecularResult:
+    """The unit on normals (quot (..., 2), z (...), valid (...), the normals datapath's raw values) and
+    diffuse bytes (..., 3), for one frame."""
+    fr = specular_frame(cfg, light, kd, ks, n)
+    qt = np.asarray(quot).reshape(-1, 2).astype(np.int64)
+    shape = np.asarray(valid).shape
+    zz = np.asarray(z).reshape(-1).astype(np.int64)
+    ok = np.asarray(valid).reshape(-1).astype(bool)
+    dif = np.asarray(diffuse).reshape(-1, 3).astype(np.int64)
+    if not trace:  # in chunks on every core: the same operations
+        from ._fast import map_chunks
+
+        out = np.empty((qt.shape[0], 3), np.uint8)
+
+        def chunk(s0, s1):
+            st, ev = _stages(cfg, fr, qt[s0:s1], zz[s0:s1], ok[s0:s1], dif[s0:s1])
+            out[s0:s1] = st["out"]
+            return ev
+
+        events = map_chunks(qt.shape[0], chunk, 1 << 15)
+        events = {k: events.get(k, 0) for k in ("ndoth", "out", "invalid")}
+        return SpecularResult(out.reshape(shape + (3,)), {}, events)
+    st, events = _stages(cfg, fr, qt, zz, ok, dif)
+    stages = {}
+    if trace:
+        fmts = {w.stage: w.format() for w in specular_wires(cfg)}
+        for name, v in st.items():
+            assert fmts[name].contains(np.asarray(v)), name  # the model agrees with its own wire table
+        stages = {name: np.asarray(v).reshape(shape + np.asarray(v).shape[1:]) for name, v in st.items()}
+    return SpecularResult(st["out"].astype(np.uint8).reshape(shape + (3,)), stages, events)
+
+
+# ---------------------------------------------------------------------------
+# the scalar oracle: one texel, Python integers and Fractions, from the document
+# ---------------------------------------------------------------------------
+def oracle_texel(cfg: SpecularConfig, u0: int, v0: int, z: int, valid: bool, diffuse, light, kd, ks, n) -> list[int]:
+    """One texel's output bytes, read from docs/reflectance.md with exact rationals (the half vector and the
+    table's powers from float64 as the document says)."""
+    rnd = nrm._round_fraction
+    f, fh, d, k, p, fk = (cfg.normals.quot_frac, cfg.half_frac, cfg.dot_frac, cfg.table_bits, cfg.pow_frac,
+                          cfg.coef_frac)
+    hv = half_vector(*light)
+    h = [rnd(Fraction(float(x)) * 2 ** fh, Rounding.RND) for x in hv]
+    KD, KS = (rnd(Fraction(float(x)) * 2 ** fk, Rounding.RND) for x in (kd, ks))
+    dot = Fraction(u0 * h[0] + v0 * h[1] + z * h[2], 2 ** (f + fh))
+    nd = min(max(rnd(dot * 2 ** d, cfg.dot_round), 0), 2 ** d)
+    if cfg.power == "table":
+        i = math.floor(Fraction(nd, 2 ** d) * 2 ** k)
+        pw = Fraction(rnd(Fraction(float((i / 2 ** k) ** float(n))) * 2 ** p, Rounding.RND), 2 ** p)
+    else:
+        x = Fraction(rnd(Fraction(nd, 2 ** d) * 2 ** p, cfg.pow_round), 2 ** p)
+        r, m = Fraction(1), int(n)
+        while m:
+            if m & 1:
+                r = Fraction(rnd(r * x * 2 ** p, cfg.pow_round), 2 ** p)
+            m >>= 1
+            if m:
+                x = Fraction(rnd(x * x * 2 ** p, cfg.pow_round), 2 ** p)
+        pw = r
+    kdv, ksv = Fraction(KD, 2 ** fk), Fraction(KS, 2 ** fk)
+    spec = 255 * ksv * pw if valid else 0
+    return [min(255, math.floor(kdv * int(dc) + spec + Fraction(1, 2))) for dc in diffuse]
+
+
+# ---------------------------------------------------------------------------
+# host side
+# ---------------------------------------------------------------------------
+def specular_image(cfg: SpecularConfig, p: ptm_mod.Ptm, light, kd: float, ks: float, n: float, datapath,
+                   engine: str = "model") -> tuple[np.ndarray, dict]:
+    """An LRGB PTM's specular enhancement in fixed point: the evaluation ``datapath``'s image (``engine``
+    "model" or "opencl") as the diffuse bytes, the normals datapath's N, this unit; texels without an
+    interior maximum from `ptm.specular`'s float64 highlight on the same diffuse bytes. Returns (uint8
+    (H, W, 3), events: this unit's, "diffuse": the datapath's)."""
+    from ._run import run
+
+    if p.kind != "LRGB":
+        raise ConfigError("the specular unit takes an LRGB PTM (its normals datapath reads the luminance)", field="kind")
+    lu, lv, per_texel = ptm_mod.parse_light(p, light)
+    if per_texel:
+        raise ConfigError("specular enhancement takes one light (lu, lv)", field="light")
+    specular_frame(cfg, (lu, lv), kd, ks, n)  # refused before any work
+    if engine == "opencl":
+        import kernels
+
+        diffuse, dev = kernels.Session(p).run((lu, lv), datapath)
+    else:
+        ev = run(p, (lu, lv), datapath)
+        diffuse, dev = ev.image, ev.events
+    nres = nrm.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
+    res = run_specular(cfg, nres.quot, nres.z, nres.valid, diffuse, (lu, lv), kd, ks, n)
+    image = res.out.copy()
+    invalid = ~nres.valid
+    if invalid.any():
+        normals = ptm_mod.normals(p).normals
+        hl = 255.0 * ks * np.clip(normals @ half_vector(lu, lv), 0.0, None) ** n
+        fill = np.floor(kd * diffuse.astype(np.float64) + hl[..., None] + 0.5)
+        image[invalid] = np.clip(fill, 0, 255).astype(np.uint8)[invalid]
+    return image, dict(res.events, diffuse={k: v for k, v in dev.items() if v})

@@ -1,0 +1,129 @@
+"""The fixed-point specular unit (rtl_model.specular) against its scalar oracle and the float64 highlight, and
+the command line's fixed-point specular enhancement."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import ptm
+import rtl_model
+from ptmsim.cli import main
+from rtl_model import ConfigError, Rounding
+from rtl_model import normals as N
+from rtl_model import specular as SP
+from tests.helpers import examples
+
+ROUNDINGS = st.sampled_from(list(Rounding))
+
+
+@st.composite
+def specular_configs(draw):
+    f = draw(st.integers(4, 12))  # the normals datapath's host limit at its u4.12 scale registers
+    return SP.SpecularConfig(name="drawn", normals=N.NormalsConfig(quot_frac=f, sqrt_table_bits=8),
+                             half_frac=draw(st.integers(4, 20)), dot_frac=draw(st.integers(2, 20)),
+                             dot_round=draw(ROUNDINGS), power=draw(st.sampled_from(SP.POWERS)),
+                             table_bits=draw(st.integers(1, 12)), pow_frac=draw(st.integers(1, 20)),
+                             pow_round=draw(ROUNDINGS), coef_frac=draw(st.integers(1, 16)))
+
+
+@settings(max_examples=examples(150), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(cfg=specular_configs(), seed=st.integers(0, 2**31), lu=st.floats(-1.5, 1.5), lv=st.floats(-1.5, 1.5),
+       kd=st.floats(0, 3), ks=st.floats(0, 3), n_int=st.integers(1, 200), n_real=st.floats(0.01, 300))
+def test_drawn_configs_equal_the_oracle(cfg, seed, lu, lv, kd, ks, n_int, n_real):
+    rng = np.random.default_rng(seed)
+    f, k = cfg.normals.quot_frac, 20
+    n = n_int if cfg.power == "squaring" else n_real
+    # unit normals in the quotient and z wires, some rounded past the unit sphere, and the wires' ends
+    th, ph = rng.uniform(0, 2 * np.pi, k), rng.uniform(0, np.pi / 2, k)
+    quot = np.rint(np.stack([np.sin(ph) * np.cos(th), np.sin(ph) * np.sin(th)], axis=1) * 2 ** f).astype(np.int64)
+    z = np.rint(np.cos(ph) * 2 ** f).astype(np.int64)
+    quot[0], z[0] = [(1 << (f + 1)) - 1, -(1 << (f + 1))], (1 << (f + 1)) - 1
+    valid = rng.integers(0, 4, k) > 0
+    diffuse = rng.integers(0, 256, (k, 3))
+    r = SP.run_specular(cfg, quot, z, valid, diffuse, (lu, lv), kd, ks, n, trace=True)
+    for t in range(k):
+        want = SP.oracle_texel(cfg, int(quot[t, 0]), int(quot[t, 1]), int(z[t]), bool(valid[t]), diffuse[t], (lu, lv),
+                               kd, ks, n)
+        assert list(r.out[t]) == want, t
+    assert np.array_equal(SP.run_specular(cfg, quot, z, valid, diffuse, (lu, lv), kd, ks, n).out, r.out)
+    # the out events: bytes whose rounded sum passed 255 (the diffuse term alone where not valid)
+    sh = cfg.coef_frac + cfg.pow_frac
+    kd_reg = SP.specular_frame(cfg, (lu, lv), kd, ks, n).kd
+    summed = np.where(valid[:, None], r.stages["mix"], kd_reg * diffuse * (1 << cfg.pow_frac))
+    assert r.events["out"] == int(np.count_nonzero((summed + (1 << (sh - 1))) >> sh > 255))
+
+
+def _highlights(cfg, p, light, ks, n):
+    nr = N.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
+    diffuse = np.zeros(p.coeffs.shape[:2] + (3,), np.uint8)
+    r = SP.run_specular(cfg, nr.quot, nr.z, nr.valid, diffuse, light, 0.0, ks, n, trace=True)
+    fixed = r.stages["spec"] / 2.0 ** (cfg.coef_frac + cfg.pow_frac)
+    nf = ptm.normals(p).normals
+    want = 255 * ks * np.clip(nf @ SP.half_vector(*light), 0, None) ** n
+    return np.abs(fixed - want)[nr.valid]
+
+
+@pytest.mark.parametrize("name", list(SP.SPECULAR_PRESETS))
+def test_the_presets_highlight_is_the_float_highlight_within_its_steps(fitted, name):
+    p = fitted["LRGB"]
+    cfg = SP.specular_preset(name)
+    f, d, k, pf = cfg.normals.quot_frac, cfg.dot_frac, cfg.table_bits, cfg.pow_frac
+    for light, ks, n in (((0.3, 0.2), 1.0, 20), ((0.8, -0.3), 0.5, 64), ((0.0, 0.0), 2.0, 5)):
+        err = _highlights(cfg, p, light, ks, n)
+        # N.H off by the normal's steps (the quotients' half LSB per component, the root's) and the dot's rounding,
+        # the table's bin (floored), the power's own roundings; x^n moves by at most n times its argument's error
+        dx = 4 * 2.0 ** -f + 2.0 ** -(d + 1) + (2.0 ** -k if cfg.power == "table" else 0.0)
+        bound = 255 * ks * (n * dx + (n + 1) * 2.0 ** -pf) + 2.0 ** -cfg.coef_frac * 255 * 2
+        assert err.max() <= bound, (light, err.max(), bound)
+
+
+def test_the_image_is_the_datapath_plus_the_highlight(fitted):
+    p = fitted["LRGB"]
+    cfg = SP.specular_preset("specular")
+    dcfg = rtl_model.preset("vlsi")
+    img, ev = SP.specular_image(cfg, p, (0.3, 0.2), 1.0, 0.5, 20, dcfg)
+    ref = ptm.specular(p, (0.3, 0.2), 1.0, 0.5, 20)
+    assert np.abs(img.astype(int) - ref).max() <= 3
+    # ks = 0: the datapath's own image, kd = 1 exactly representable
+    img0, _ = SP.specular_image(cfg, p, (0.3, 0.2), 1.0, 0.0, 20, dcfg)
+    assert np.array_equal(img0, rtl_model.evaluate(p, (0.3, 0.2), dcfg))
+
+
+def test_refusals():
+    cfg = SP.specular_preset("specular-squaring")
+    with pytest.raises(ConfigError, match="integer 1..1024") as e:
+        SP.specular_frame(cfg, (0, 0), 1, 1, 2.5)
+    assert e.value.field == "specular"
+    for kd, ks, n in ((-1, 1, 2), (1, 101, 2), (1, 1, 0), (1, 1, 1e5)):
+        with pytest.raises(ConfigError) as e:
+            SP.specular_frame(SP.SpecularConfig(), (0, 0), kd, ks, n)
+        assert e.value.field == "specular"
+    with pytest.raises(ConfigError) as e:
+        SP.SpecularConfig(power="cordic")
+    assert e.value.field == "power"
+    cfg = SP.apply_specular_settings(SP.specular_preset("specular"), ["table_bits=6", "normals.quot_frac=10"])
+    assert cfg.table_bits == 6 and cfg.normals.quot_frac == 10
+
+
+def test_command_line(tmp_path, fitted, capsys):
+    src = tmp_path / "p.ptm"
+    ptm.write_ptm(fitted["LRGB"], src)
+    from PIL import Image
+
+    imgs = {}
+    for engine in ("model", "opencl"):
+        png = tmp_path / f"{engine}.png"
+        assert main(["relight", str(src), "--light", "0.3", "0.2", "--specular", "1", "0.5", "20", "--engine", engine,
+                     "--datapath", "vlsi", "-o", str(png)]) == 0
+        assert "by the fixed-point unit specular" in capsys.readouterr().out
+        imgs[engine] = np.asarray(Image.open(png))
+    assert np.array_equal(imgs["model"], imgs["opencl"])
+    want, _ = SP.specular_image(SP.specular_preset("specular"), fitted["LRGB"], (0.3, 0.2), 1, 0.5, 20,
+                                rtl_model.preset("vlsi"))
+    assert np.array_equal(imgs["model"], want)
+    assert main(["relight", str(src), "--light", "0", "0", "--specular-datapath", "specular", "-o",
+                 str(tmp_path / "x.png")]) == 1
+    assert "--specular-datapath selects" in capsys.readouterr().err
