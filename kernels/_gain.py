@@ -74,7 +74,7 @@ def run_gain(p: ptm.Ptm, cfg: fixed.GainConfig, g: float, context=None) -> tuple
     n = p.width * p.height
     mf = cl.mem_flags
     coef_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(p.coeffs.reshape(n, 6).T))
-    quot_buf = cl.Buffer(ctx, mf.READ_WRITE, 8 * n)
+    quot_buf = cl.Buffer(ctx, mf.READ_WRITE, 12 * n)  # u0, v0, z (the gain kernel reads the first two)
     valid_buf = cl.Buffer(ctx, mf.READ_WRITE, n)
     out_n = cl.Buffer(ctx, mf.WRITE_ONLY, 3 * n)
     nsat = np.zeros(1, np.int32)

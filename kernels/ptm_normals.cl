@@ -48,8 +48,9 @@ inline uchar out_byte(long x) {
 
 /* coef: 6 planes of n bytes (planes 0..4 used); s: the scale registers S0..S4; b: the biases;
  * table: the root table (SQRT_TABLE); out: 3 planes; valid: 1 plane; sat: one counter per
- * work-group, summed by the host. Built with QUOT_OUT=1 it also writes the quotients u0, v0 as
- * two int planes (0 where the texel is not concave): the diffuse-gain stage's input (ptm_gain.cl). */
+ * work-group, summed by the host. Built with QUOT_OUT=1 it also writes the quotients u0, v0 and z
+ * as three int planes (u0, v0 0 where the texel is not concave, z 0 where it is not valid): the
+ * diffuse-gain stage's and the specular unit's input (ptm_gain.cl, ptm_specular.cl). */
 __kernel void normals(__global const uchar *coef, const long8 s, const int8 b, __global const long *table,
                       __global uchar *out, __global uchar *valid, __global int *sat, const int n
 #if QUOT_OUT
@@ -72,6 +73,7 @@ __kernel void normals(__global const uchar *coef, const long8 s, const int8 b, _
 #if QUOT_OUT
     quot[i] = 0;
     quot[n + i] = 0;
+    quot[2 * n + i] = 0;
 #endif
     if (concave) {
         long qmax = (1L << (QUOT_FRAC + 1)) - 1, qmin = -(1L << (QUOT_FRAC + 1));
@@ -99,6 +101,9 @@ __kernel void normals(__global const uchar *coef, const long8 s, const int8 b, _
             o1 = out_byte(qv);
             o2 = out_byte(z);
             ok = 1;
+#if QUOT_OUT
+            quot[2 * n + i] = (int)z;
+#endif
         }
     }
     out[i] = o0;

@@ -332,17 +332,20 @@ def specular_image(cfg: SpecularConfig, p: ptm_mod.Ptm, light, kd: float, ks: fl
     if per_texel:
         raise ConfigError("specular enhancement takes one light (lu, lv)", field="light")
     specular_frame(cfg, (lu, lv), kd, ks, n)  # refused before any work
-    if engine == "opencl":
+    if engine == "opencl":  # every stage on the device: the datapath, the normals kernel, the unit's kernel
         import kernels
 
         diffuse, dev = kernels.Session(p).run((lu, lv), datapath)
+        quot, z, valid = kernels.normals_quotients(p, cfg.normals)
+        res = kernels.specular_kernel(cfg, quot, z, valid, diffuse, (lu, lv), kd, ks, n)
     else:
         ev = run(p, (lu, lv), datapath)
         diffuse, dev = ev.image, ev.events
-    nres = nrm.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
-    res = run_specular(cfg, nres.quot, nres.z, nres.valid, diffuse, (lu, lv), kd, ks, n)
+        nres = nrm.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
+        valid = nres.valid
+        res = run_specular(cfg, nres.quot, nres.z, valid, diffuse, (lu, lv), kd, ks, n)
     image = res.out.copy()
-    invalid = ~nres.valid
+    invalid = ~valid
     if invalid.any():
         normals = ptm_mod.normals(p).normals
         hl = 255.0 * ks * np.clip(normals @ half_vector(lu, lv), 0.0, None) ** n

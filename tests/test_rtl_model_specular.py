@@ -127,3 +127,33 @@ def test_command_line(tmp_path, fitted, capsys):
     assert main(["relight", str(src), "--light", "0", "0", "--specular-datapath", "specular", "-o",
                  str(tmp_path / "x.png")]) == 1
     assert "--specular-datapath selects" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", list(SP.SPECULAR_PRESETS))
+def test_the_kernel_equals_the_model(fitted, ctx, name):
+    import kernels
+
+    p = fitted["LRGB"]
+    base = SP.specular_preset(name)
+    cfgs = [base, base.replace(dot_frac=7, dot_round=Rounding.TRN, table_bits=9, pow_frac=9, pow_round=Rounding.RND_CONV,
+                               coef_frac=5)]
+    for cfg in cfgs:
+        nr = N.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
+        quot, z, valid = kernels.normals_quotients(p, cfg.normals, ctx)
+        assert np.array_equal(valid, nr.valid) and np.array_equal(quot[valid], nr.quot[valid])
+        assert np.array_equal(z, np.where(nr.valid, nr.z, 0))
+        diffuse = rtl_model.evaluate(p, (0.3, 0.2), rtl_model.preset("vlsi"))
+        for light, kd, ks, n in (((0.3, 0.2), 1.0, 0.5, 20), ((0.9, -0.2), 0.7, 3.0, 64), ((1.5, 0.3), 1.2, 0.3, 5)):
+            m = SP.run_specular(cfg, nr.quot, nr.z, nr.valid, diffuse, light, kd, ks, n)
+            k = kernels.specular_kernel(cfg, nr.quot, nr.z, nr.valid, diffuse, light, kd, ks, n, ctx)
+            assert np.array_equal(k.out, m.out) and k.events == m.events, light
+        # random normals, valid bits and colours, the wires' ends among them
+        rng = np.random.default_rng(5)
+        f = cfg.normals.quot_frac
+        q = rng.integers(-(1 << (f + 1)), 1 << (f + 1), (4000, 2))
+        zz = rng.integers(0, 1 << (f + 1), 4000)
+        v = rng.integers(0, 2, 4000).astype(bool)
+        dif = rng.integers(0, 256, (4000, 3))
+        m = SP.run_specular(cfg, q, zz, v, dif, (-0.4, 0.7), 2.0, 1.5, 9)
+        k = kernels.specular_kernel(cfg, q, zz, v, dif, (-0.4, 0.7), 2.0, 1.5, 9, ctx)
+        assert np.array_equal(k.out, m.out) and k.events == m.events
