@@ -262,7 +262,8 @@ def _build_parser() -> argparse.ArgumentParser:
                                     "byte mip-map datapath's (docs/mipmaps.md, --set rounding=MODE); --datapath "
                                     "mmx-lut, vlsi-lut (any PRESET-lut): the palette lookup's, both forms (colour per "
                                     "texel and in the table) over frame lights (docs/palettes.md); --datapath gain: the "
-                                    "diffuse-gain stage's (docs/reflectance.md; --set FIELD=V, normals.FIELD=V).")
+                                    "diffuse-gain stage's, specular or specular-squaring: the specular unit's "
+                                    "(docs/reflectance.md; --set FIELD=V, normals.FIELD=V).")
     _datapath_args(g)
     g.add_argument("--seed", type=_bounded_int("--seed", 0, 2**63 - 1), default=0, help="0..2^63-1 (default 0)")
     g.add_argument("--out", required=True, metavar="DIR")
@@ -882,6 +883,8 @@ def _cmd_golden_generate(a) -> int:
         return _golden_palette(a, p)
     if a.datapath in rtl_model.gain.GAIN_PRESETS:
         return _golden_gain(a, p)
+    if a.datapath in rtl_model.specular.SPECULAR_PRESETS:
+        return _golden_specular(a, p)
     cfg = _config(a.datapath, a.settings)
     # The command that makes these vectors, without --out: the same set regenerated
     # anywhere has the same bytes.
@@ -939,6 +942,23 @@ def _golden_gain(a, p) -> int:
     return EXIT_OK
 
 
+def _golden_specular(a, p) -> int:
+    """golden generate for the specular unit (docs/reflectance.md)."""
+    import shlex
+
+    import golden
+
+    if a.npz:
+        raise ptm.PtmError("--npz is for the evaluation datapaths' sets; a specular set is its hex files")
+    cfg = rtl_model.specular.apply_specular_settings(rtl_model.specular.specular_preset(a.datapath), a.settings)
+    parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
+    parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", Path(a.ptm).name] if a.ptm else [])
+    m = golden.generate_specular(cfg, a.out, a.seed, a.count, p, " ".join(shlex.quote(x) for x in parts), a.force)
+    counts = ", ".join(f"{k} {v}" for k, v in m["counts"].items())
+    print(f"wrote {m['vectors']} vectors ({counts}) in {len(m['files'])} files to {a.out}")
+    return EXIT_OK
+
+
 def _golden_palette(a, p) -> int:
     """golden generate for a palette lookup datapath (docs/palettes.md)."""
     import shlex
@@ -981,6 +1001,8 @@ def _cmd_golden_check(a) -> int:
         problems = golden.check_normals_golden(a.dir, manifest, use_kernel=not a.no_opencl, ptm_file=a.ptm)
     elif manifest.get("kind") == "mip":
         problems = golden.check_mip_golden(a.dir, manifest)
+    elif manifest.get("kind") == "specular":
+        problems = golden.check_specular_golden(a.dir, manifest, use_kernel=not a.no_opencl, ptm_file=a.ptm)
     elif manifest.get("kind") == "gain":
         problems = golden.check_gain_golden(a.dir, manifest, use_kernel=not a.no_opencl, ptm_file=a.ptm)
     elif manifest.get("kind") == "palette":

@@ -1,0 +1,66 @@
+"""Golden sets of the specular unit: generated, checked against the oracle, damage found; the kernel re-evaluates."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+import golden
+import kernels
+from golden._hexfile import decode_hex
+from ptmsim.cli import main
+from rtl_model import specular as SP
+
+
+@pytest.fixture(scope="module", params=["specular", "specular-squaring"])
+def spec_set(request, tmp_path_factory):
+    d = tmp_path_factory.mktemp("spec") / request.param
+    assert main(["golden", "generate", "--datapath", request.param, "--count", "300", "--out", str(d)]) == 0
+    return d
+
+
+def test_a_set_checks_and_is_the_oracle(spec_set, capsys):
+    assert main(["golden", "check", str(spec_set)]) == 0
+    assert "every output re-evaluated by the OpenCL kernel agrees" in capsys.readouterr().out
+    m = golden.read_manifest(spec_set)
+    cfg = golden.specular_config_from_dict(m["config"])
+    assert m["kind"] == "specular" and m["counts"]["random"] == 300
+
+    def val(stem):
+        f = m["files"][f"{stem}.hex"]
+        return decode_hex((spec_set / f"{stem}.hex").read_bytes(), f["bits"], f["signed"])
+
+    q0, q1, z, v = val("in_quot_0"), val("in_quot_1"), val("in_z"), val("in_valid")
+    dif = np.stack([val(f"in_diffuse_{c}") for c in range(3)], axis=1)
+    out = np.stack([val(f"out_{c}") for c in range(3)], axis=1)
+    rng = np.random.default_rng(2)
+    for case in m["cases"]:
+        if cfg.power == "table":  # the frame's ROM is in the set, as the document's formula
+            t = decode_hex((spec_set / case["table"]).read_bytes(), cfg.pow_frac + 1, False)
+            assert np.array_equal(t, SP.power_table(cfg, case["n"]))
+        for i in rng.integers(case["first"], case["first"] + case["count"], 6):
+            want = SP.oracle_texel(cfg, int(q0[i]), int(q1[i]), int(z[i]), bool(v[i]), dif[i], tuple(case["light"]),
+                                   case["kd"], case["ks"], case["n"])
+            assert list(out[i]) == want, (case["kind"], i)
+
+
+def test_damage_and_a_wrong_kernel_are_found(spec_set, tmp_path, monkeypatch, capsys):
+    d = tmp_path / "copy"
+    shutil.copytree(spec_set, d)
+    f = d / "ndoth.hex"
+    f.write_bytes(f.read_bytes().replace(b"\n0", b"\n1", 1))
+    assert main(["golden", "check", str(d)]) == 1
+    assert "changed file (sha256 differs): ndoth.hex" in capsys.readouterr().out
+    real = kernels.specular_kernel
+
+    def wrong(*args, **kw):
+        r = real(*args, **kw)
+        out = r.out.copy()
+        out[0, 1] ^= 1
+        return SP.SpecularResult(out, r.stages, r.events)
+
+    monkeypatch.setattr(kernels, "specular_kernel", wrong)
+    problems = golden.check_specular_golden(spec_set, golden.read_manifest(spec_set))
+    assert problems and all("kernel out_1 differs" in p for p in problems)
