@@ -129,6 +129,29 @@ def tree_problems(directory: Path, files: dict) -> list[str]:
     return problems
 
 
+def regenerated_problems(directory: Path, manifest: dict, ptm_file, build) -> list[str]:
+    """The checks a non-evaluation set shares: the tree against the manifest, then (for a set made from a PTM)
+    ``ptm_file`` by its content hash, then ``build(p)`` -> (files, manifest), with p that PTM or None for the
+    synthetic one, compared file by file and manifest for manifest."""
+    from ._generate import ptm_digest
+
+    problems = tree_problems(directory, manifest["files"])
+    if problems:
+        return problems
+    p = None
+    if not manifest["ptm"]["synthetic"]:
+        if ptm_file is None:
+            return ["the set was made from a PTM: give it with --ptm to regenerate"]
+        p = ptm.read_ptm(ptm_file)
+        if ptm_digest(p) != manifest["ptm"]["sha256"]:
+            return [f"{ptm_file} is not the PTM the set was made from (content hash differs)"]
+    again, m2 = build(p)
+    problems = [f"regenerated {n} differs" for n, d in again.items() if (directory / n).read_bytes() != d]
+    if m2 != manifest:
+        problems.append("the regenerated manifest differs")
+    return problems
+
+
 def check_golden(directory: str | Path, use_kernel: bool = True, ptm_file: str | Path | None = None) -> list[str]:
     """Problems found (empty: the set is intact and regenerates to the same bytes).
 

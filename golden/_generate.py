@@ -200,3 +200,12 @@ def generate(cfg: DatapathConfig, out, seed: int = 0, count: int = 1000, p: ptm.
     manifest = write_golden(vs, out, seed, command or f"golden.generate(datapath={cfg.name}, seed={seed})", found,
                             npz, force, count, source)
     return manifest, time.perf_counter() - t0
+
+
+def write_set(out, files: dict[str, bytes], manifest: dict, force: bool = False) -> None:
+    """A non-evaluation set's files and manifest.json, written into ``out`` atomically (the directory appears
+    whole or not at all; one ptmsim did not write is refused without ``force``)."""
+    with ptm.atomic_directory(out, "golden", force) as tmp:
+        for name, data in files.items():
+            (tmp / name).write_bytes(data)
+        (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")

@@ -5,7 +5,6 @@ per wire and lane, a manifest, and the checker (regenerate and compare byte for 
 from __future__ import annotations
 
 import hashlib
-import json
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +14,7 @@ from rtl_model import Rounding
 from rtl_model import mip as fixed
 
 from ._check import tree_problems
-from ._generate import TOOL
+from ._generate import TOOL, write_set
 from ._hexfile import encode_hex
 
 __all__ = ["generate_mip", "check_mip_golden"]
@@ -61,10 +60,7 @@ def _build(cfg: fixed.MipConfig, seed: int, count: int, command: str) -> tuple[d
 def generate_mip(cfg: fixed.MipConfig, out, seed: int = 0, count: int = 1000, command: str = "",
                  force: bool = False) -> dict:
     files, manifest = _build(cfg, seed, count, command or f"golden.generate_mip({cfg.name}, seed={seed})")
-    with ptm.atomic_directory(out, "golden", force) as tmp:
-        for name, data in files.items():
-            (tmp / name).write_bytes(data)
-        (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+    write_set(out, files, manifest, force)
     return manifest
 
 

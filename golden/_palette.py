@@ -9,7 +9,6 @@ OpenCL kernel's outputs for the same texels and frames)."""
 from __future__ import annotations
 
 import hashlib
-import json
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +17,7 @@ import ptm
 from rtl_model import palette as lookup
 
 from ._check import config_from_manifest, tree_problems
-from ._generate import TOOL, default_ptm
+from ._generate import TOOL, default_ptm, write_set
 from ._hexfile import decode_hex, encode_hex
 
 __all__ = ["generate_palette", "check_palette_golden", "palette_digest"]
@@ -153,10 +152,7 @@ def generate_palette(cfg: lookup.LookupConfig, out, seed: int = 0, count: int = 
                      command: str = "", force: bool = False) -> dict:
     """Write a set into ``out`` atomically; return its manifest."""
     files, manifest = _build(cfg, seed, count, p, command or f"golden.generate_palette({cfg.name}, seed={seed})")
-    with ptm.atomic_directory(out, "golden", force) as tmp:
-        for name, data in files.items():
-            (tmp / name).write_bytes(data)
-        (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+    write_set(out, files, manifest, force)
     return manifest
 
 

@@ -9,7 +9,6 @@ under random frames, and a PTM's normals from the normals datapath with its vlsi
 from __future__ import annotations
 
 import hashlib
-import json
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +19,8 @@ from rtl_model import Rounding
 from rtl_model import normals as nfixed
 from rtl_model import specular as fixed
 
-from ._check import tree_problems
-from ._generate import TOOL, default_ptm, ptm_digest
+from ._check import regenerated_problems
+from ._generate import TOOL, default_ptm, ptm_digest, write_set
 from ._hexfile import decode_hex, encode_hex
 from ._normals import normals_config_dict, normals_config_from_dict
 
@@ -145,10 +144,7 @@ def generate_specular(cfg: fixed.SpecularConfig, out, seed: int = 0, count: int 
     if p is not None and p.kind != "LRGB":
         raise ptm.PtmError("the specular unit takes an LRGB PTM's normals", field="format")
     files, manifest = _build(cfg, seed, count, p, command or f"golden.generate_specular({cfg.name}, seed={seed})")
-    with ptm.atomic_directory(out, "golden", force) as tmp:
-        for name, data in files.items():
-            (tmp / name).write_bytes(data)
-        (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+    write_set(out, files, manifest, force)
     return manifest
 
 
@@ -162,20 +158,8 @@ def check_specular_golden(directory: str | Path, manifest: dict, use_kernel: boo
         files, seed, count = manifest["files"], int(manifest["seed"]), int(manifest["count"])
     except (KeyError, TypeError, ValueError) as e:
         return [f"manifest: {e}"]
-    problems = tree_problems(directory, files)
-    if problems:
-        return problems
-    p = None
-    if not manifest["ptm"]["synthetic"]:
-        if ptm_file is None:
-            return ["the set was made from a PTM: give it with --ptm to regenerate"]
-        p = ptm.read_ptm(ptm_file)
-        if ptm_digest(p) != manifest["ptm"]["sha256"]:
-            return [f"{ptm_file} is not the PTM the set was made from (content hash differs)"]
-    again, m2 = _build(cfg, seed, count, p, manifest["command"])
-    problems += [f"regenerated {n} differs" for n, d in again.items() if (directory / n).read_bytes() != d]
-    if m2 != manifest:
-        problems.append("the regenerated manifest differs")
+    problems = regenerated_problems(directory, manifest, ptm_file,
+                                    lambda p: _build(cfg, seed, count, p, manifest["command"]))
     if problems or not use_kernel:
         return problems
     import kernels

@@ -822,13 +822,7 @@ def _cmd_datapath_show(a) -> int:
                                     "on": source}}, indent=2))
         return EXIT_OK
     print(f"datapath {cfg.name} (arch {cfg.arch}, config hash {cfg.config_hash()})")
-    fmt = [w.text + (f" x{w.lanes}" if w.lanes > 1 else "") for w in wires]
-    fw = max(len(t) for t in fmt + ["format"])
-    rw = max(len(w.rounding) for w in wires)
-    print(f"{'stage':<15} {'when':<6} {'bits':>4}  {'sign':<8} {'format':<{fw}} {'rounding':<{rw}} overflow")
-    for w, text in zip(wires, fmt):
-        print(f"{w.stage:<15} {w.when:<6} {w.bits:>4}  {'signed' if w.signed else 'unsigned':<8} "
-              f"{text:<{fw}} {w.rounding:<{rw}} {w.overflow}")
+    _print_wires(wires)
     print(f"error bound on {source}: {b.lsb} output LSB (worst of {len(lights)} lights, at "
           f"({lights[worst][0]:+.2f}, {lights[worst][1]:+.2f}); luminance error {b.lum_error:.4g}), for texels "
           f"with reference L <= {b.lum_max:g}")
@@ -849,14 +843,19 @@ def _show_lookup(a) -> int:
           f"is {cfg.base.name}'s on the expanded PTM, bit for bit, so its error bound is {cfg.base.name}'s")
     for form, wires in tables.items():
         print(f"\nPTM_{form} (colour " + ("in the table" if form == "C_LUT" else "per texel") + "):")
-        fmt = [w.text + (f" x{w.lanes}" if w.lanes > 1 else "") for w in wires]
-        fw = max(len(t) for t in fmt + ["format"])
-        rw = max(len(w.rounding) for w in wires)
-        print(f"{'stage':<15} {'when':<6} {'bits':>4}  {'sign':<8} {'format':<{fw}} {'rounding':<{rw}} overflow")
-        for w, text in zip(wires, fmt):
-            print(f"{w.stage:<15} {w.when:<6} {w.bits:>4}  {'signed' if w.signed else 'unsigned':<8} "
-                  f"{text:<{fw}} {w.rounding:<{rw}} {w.overflow}")
+        _print_wires(wires)
     return EXIT_OK
+
+
+def _print_wires(wires) -> None:
+    """A wire table as `datapath show` prints it: stage, when, width, signedness, format, rounding, overflow."""
+    fmt = [w.text + (f" x{w.lanes}" if w.lanes > 1 else "") for w in wires]
+    fw = max(len(t) for t in fmt + ["format"])
+    rw = max(len(w.rounding) for w in wires)
+    print(f"{'stage':<15} {'when':<6} {'bits':>4}  {'sign':<8} {'format':<{fw}} {'rounding':<{rw}} overflow")
+    for w, text in zip(wires, fmt):
+        print(f"{w.stage:<15} {w.when:<6} {w.bits:>4}  {'signed' if w.signed else 'unsigned':<8} "
+              f"{text:<{fw}} {w.rounding:<{rw}} {w.overflow}")
 
 
 def _cmd_synth(a) -> int:
@@ -875,16 +874,9 @@ def _cmd_golden_generate(a) -> int:
     if a.count < 1:
         raise ptm.PtmError(f"--count must be at least 1, got {a.count}")
     p = ptm.read_ptm(a.ptm) if a.ptm else None
-    if a.datapath in rtl_model.normals.NORMALS_PRESETS:
-        return _golden_normals(a, p)
-    if a.datapath in rtl_model.mip.MIP_PRESETS:
-        return _golden_mip(a)
-    if a.datapath in rtl_model.palette.LOOKUP_PRESETS:
-        return _golden_palette(a, p)
-    if a.datapath in rtl_model.gain.GAIN_PRESETS:
-        return _golden_gain(a, p)
-    if a.datapath in rtl_model.specular.SPECULAR_PRESETS:
-        return _golden_specular(a, p)
+    other = _other_golden(a.datapath)
+    if other is not None:
+        return _golden_other(a, p, *other)
     cfg = _config(a.datapath, a.settings)
     # The command that makes these vectors, without --out: the same set regenerated
     # anywhere has the same bytes.
@@ -906,90 +898,54 @@ def _cmd_golden_generate(a) -> int:
     return EXIT_OK
 
 
-def _golden_normals(a, p) -> int:
-    """golden generate for the normals datapath (docs/reflectance.md)."""
-    import shlex
-
+def _other_golden(name: str | None):
+    """For a datapath that is not an evaluator: (its configure(settings), generate, whether it takes --ptm, the
+    summary line of a manifest); None for the evaluation presets."""
     import golden
 
-    if a.npz:
-        raise ptm.PtmError("--npz is for the evaluation datapaths' sets; a normals set is its hex files")
-    fixed = rtl_model.normals
-    cfg = fixed.apply_normals_settings(fixed.normals_preset(a.datapath), a.settings)
+    m = rtl_model
+    table = [
+        (m.normals.NORMALS_PRESETS, lambda s: m.normals.apply_normals_settings(m.normals.normals_preset(name), s),
+         golden.generate_normals, True,
+         lambda mf: f"{mf['vectors']} vectors ({_counts(mf)}; {mf['valid']} valid)"),
+        (m.mip.MIP_PRESETS, lambda s: m.mip.apply_mip_settings(m.mip.mip_preset(name), s), golden.generate_mip, False,
+         lambda mf: f"{mf['vectors']} vectors (every sum 0..1020, corners, {mf['count']} random)"),
+        (m.palette.LOOKUP_PRESETS, lambda s: m.palette.apply_lookup_settings(m.palette.lookup_preset(name), s),
+         golden.generate_palette, True,
+         lambda mf: f"{len(mf['lights'])} frames of both forms (" + "; ".join(
+             f"{k}: {v['entries']} entries, {v['texels_per_frame']} texels" for k, v in mf["forms"].items()) + ")"),
+        (m.gain.GAIN_PRESETS, lambda s: m.gain.apply_gain_settings(m.gain.gain_preset(name), s), golden.generate_gain,
+         True, lambda mf: f"{mf['vectors']} vectors ({_counts(mf)}; {mf['saturated_words']} saturated words)"),
+        (m.specular.SPECULAR_PRESETS, lambda s: m.specular.apply_specular_settings(m.specular.specular_preset(name), s),
+         golden.generate_specular, True, lambda mf: f"{mf['vectors']} vectors ({_counts(mf)})"),
+    ]
+    for presets, configure, generate, takes_ptm, summary in table:
+        if name in presets:
+            return configure, generate, takes_ptm, summary
+    return None
+
+
+def _counts(manifest: dict) -> str:
+    return ", ".join(f"{k} {v}" for k, v in manifest["counts"].items())
+
+
+def _golden_other(a, p, configure, generate, takes_ptm: bool, summary) -> int:
+    """golden generate for the normals, mip, palette lookup, gain and specular datapaths (their docs)."""
+    import shlex
+
+    if a.npz or (a.ptm and not takes_ptm):
+        what = "--npz" + (" and --ptm are" if not takes_ptm else " is")
+        raise ptm.PtmError(f"{what} for the evaluation datapaths' sets; a {a.datapath} set is its hex files")
+    cfg = configure(a.settings)
+    # the command that makes the set (the PTM by its file name: the manifest holds its content hash)
     parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
     parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", Path(a.ptm).name] if a.ptm else [])
-    m = golden.generate_normals(cfg, a.out, a.seed, a.count, p, " ".join(shlex.quote(x) for x in parts), a.force)
-    counts = ", ".join(f"{k} {v}" for k, v in m["counts"].items())
-    print(f"wrote {m['vectors']} vectors ({counts}; {m['valid']} valid) in {len(m['files'])} files to {a.out}")
-    return EXIT_OK
-
-
-def _golden_gain(a, p) -> int:
-    """golden generate for the diffuse-gain stage (docs/reflectance.md)."""
-    import shlex
-
-    import golden
-
-    if a.npz:
-        raise ptm.PtmError("--npz is for the evaluation datapaths' sets; a gain set is its hex files")
-    cfg = rtl_model.gain.apply_gain_settings(rtl_model.gain.gain_preset(a.datapath), a.settings)
-    parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
-    parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", Path(a.ptm).name] if a.ptm else [])
-    m = golden.generate_gain(cfg, a.out, a.seed, a.count, p, " ".join(shlex.quote(x) for x in parts), a.force)
-    counts = ", ".join(f"{k} {v}" for k, v in m["counts"].items())
-    print(f"wrote {m['vectors']} vectors ({counts}; {m['saturated_words']} saturated words) in {len(m['files'])} "
-          f"files to {a.out}")
-    return EXIT_OK
-
-
-def _golden_specular(a, p) -> int:
-    """golden generate for the specular unit (docs/reflectance.md)."""
-    import shlex
-
-    import golden
-
-    if a.npz:
-        raise ptm.PtmError("--npz is for the evaluation datapaths' sets; a specular set is its hex files")
-    cfg = rtl_model.specular.apply_specular_settings(rtl_model.specular.specular_preset(a.datapath), a.settings)
-    parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
-    parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", Path(a.ptm).name] if a.ptm else [])
-    m = golden.generate_specular(cfg, a.out, a.seed, a.count, p, " ".join(shlex.quote(x) for x in parts), a.force)
-    counts = ", ".join(f"{k} {v}" for k, v in m["counts"].items())
-    print(f"wrote {m['vectors']} vectors ({counts}) in {len(m['files'])} files to {a.out}")
-    return EXIT_OK
-
-
-def _golden_palette(a, p) -> int:
-    """golden generate for a palette lookup datapath (docs/palettes.md)."""
-    import shlex
-
-    import golden
-
-    if a.npz:
-        raise ptm.PtmError("--npz is for the evaluation datapaths' sets; a palette set is its hex files")
-    cfg = rtl_model.palette.apply_lookup_settings(rtl_model.palette.lookup_preset(a.datapath), a.settings)
-    parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
-    parts += [x for setting in a.settings for x in ("--set", setting)] + (["--ptm", Path(a.ptm).name] if a.ptm else [])
-    m = golden.generate_palette(cfg, a.out, a.seed, a.count, p, " ".join(shlex.quote(x) for x in parts), a.force)
-    forms = "; ".join(f"{k}: {v['entries']} entries, {v['texels_per_frame']} texels" for k, v in m["forms"].items())
-    print(f"wrote {len(m['lights'])} frames of both forms ({forms}) in {len(m['files'])} files to {a.out}")
-    return EXIT_OK
-
-
-def _golden_mip(a) -> int:
-    """golden generate for the byte mip datapath (docs/mipmaps.md)."""
-    import shlex
-
-    import golden
-
-    if a.npz or a.ptm:
-        raise ptm.PtmError("--npz and --ptm are for the evaluation datapaths' sets; a mip set is its hex files")
-    cfg = rtl_model.mip.apply_mip_settings(rtl_model.mip.mip_preset(a.datapath), a.settings)
-    parts = ["ptmsim", "golden", "generate", "--datapath", a.datapath, "--seed", str(a.seed), "--count", str(a.count)]
-    parts += [x for setting in a.settings for x in ("--set", setting)]
-    m = golden.generate_mip(cfg, a.out, a.seed, a.count, " ".join(shlex.quote(x) for x in parts), a.force)
-    print(f"wrote {m['vectors']} vectors (every sum 0..1020, corners, {a.count} random) in {len(m['files'])} files "
-          f"to {a.out}")
+    command = " ".join(shlex.quote(x) for x in parts)
+    if takes_ptm:
+        m = generate(cfg, a.out, a.seed, a.count, p, command, a.force)
+    else:
+        m = generate(cfg, a.out, a.seed, a.count, command, a.force)
+    print(f"wrote {summary(m)} in {len(m['files'])} files to {a.out}")
     return EXIT_OK
 
 
