@@ -11,10 +11,10 @@ from ._build import build_options
 from ._explain import ENGINES, Explanation, explain
 from ._host import KERNEL_DIR, RESIDENT_LIGHT, KernelError, Session, compare, evaluate, get_context
 from ._normals import NormalsSession, normals_quotients, run_normals
-from ._gain import gain_kernel, run_gain
+from ._gain import GainSession, gain_kernel, run_gain
 from ._palette import PaletteSession, run_lookup
-from ._specular import specular_kernel
+from ._specular import SpecularSession, specular_kernel
 
 __all__ = ["ENGINES", "KERNEL_DIR", "RESIDENT_LIGHT", "Explanation", "KernelError", "Session", "build_options", "compare",
            "evaluate", "explain", "get_context", "NormalsSession", "normals_quotients", "run_normals", "PaletteSession", "run_lookup",
-           "gain_kernel", "run_gain", "specular_kernel"]
+           "GainSession", "gain_kernel", "run_gain", "SpecularSession", "specular_kernel"]

@@ -11,7 +11,7 @@ from rtl_model.arch._base import ROUND_CODE
 
 from ._host import _cl, _kernel, get_context
 
-__all__ = ["normals_options", "NormalsSession", "run_normals", "normals_quotients"]
+__all__ = ["normals_options", "NormalsSession", "run_normals", "normals_quotients", "launch_quotients"]
 
 
 def normals_options(cfg: fixed.NormalsConfig) -> tuple[str, ...]:
@@ -77,26 +77,41 @@ def run_normals(p: ptm.Ptm, cfg: fixed.NormalsConfig, context=None) -> fixed.Nor
     return NormalsSession(p, context).run(cfg)
 
 
+def launch_quotients(ctx, queue, cfg: fixed.NormalsConfig, p: ptm.Ptm, coef_buf, quot_buf, valid_buf) -> int:
+    """The normals kernel built with QUOT_OUT on resident coefficient planes (6 of n bytes): u0, v0 and z
+    into ``quot_buf`` (three int planes), the valid map into ``valid_buf``; waits, and returns the
+    quotient saturations."""
+    cl = _cl()
+    S, b = fixed.registers(cfg, p.scale, p.bias)
+    n = p.width * p.height
+    mf = cl.mem_flags
+    table = fixed.sqrt_table(cfg).astype(np.int64) if cfg.sqrt == "table" else np.zeros(1, np.int64)
+    table_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=table)
+    out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, 3 * n)  # the normal-map bytes, not needed here
+    sat = np.zeros(1, np.int32)
+    sat_buf = cl.Buffer(ctx, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=sat)
+    s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
+    s8[:5], b8[:5] = S, b
+    k = _kernel(ctx, "ptm_normals.cl", "normals", normals_options(cfg) + ("-DQUOT_OUT=1",))
+    k(queue, (n,), None, coef_buf, s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0], table_buf, out_buf,
+      valid_buf, sat_buf, np.int32(n), quot_buf)
+    cl.enqueue_copy(queue, sat, sat_buf)
+    queue.finish()
+    return int(sat[0])
+
+
 def normals_quotients(p: ptm.Ptm, cfg: fixed.NormalsConfig, context=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The normals kernel built with QUOT_OUT: its quotients (H, W, 2) and z (H, W) raw (int64) and valid
     (H, W) bool, the inputs of the diffuse-gain stage and the specular unit."""
     cl = _cl()
-    S, b = fixed.registers(cfg, p.scale, p.bias)
+    fixed.registers(cfg, p.scale, p.bias)  # refused before anything is uploaded
     ctx = context or get_context()
     queue = cl.CommandQueue(ctx)
     n = p.width * p.height
     mf = cl.mem_flags
     coef = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(p.coeffs.reshape(n, 6).T))
-    table = fixed.sqrt_table(cfg).astype(np.int64) if cfg.sqrt == "table" else np.zeros(1, np.int64)
-    table_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=table)
-    out_buf, valid_buf = cl.Buffer(ctx, mf.WRITE_ONLY, 3 * n), cl.Buffer(ctx, mf.WRITE_ONLY, n)
-    sat_buf = cl.Buffer(ctx, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=np.zeros(1, np.int32))
-    quot_buf = cl.Buffer(ctx, mf.WRITE_ONLY, 12 * n)
-    s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
-    s8[:5], b8[:5] = S, b
-    k = _kernel(ctx, "ptm_normals.cl", "normals", normals_options(cfg) + ("-DQUOT_OUT=1",))
-    k(queue, (n,), None, coef, s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0], table_buf, out_buf,
-      valid_buf, sat_buf, np.int32(n), quot_buf)
+    quot_buf, valid_buf = cl.Buffer(ctx, mf.READ_WRITE, 12 * n), cl.Buffer(ctx, mf.READ_WRITE, n)
+    launch_quotients(ctx, queue, cfg, p, coef, quot_buf, valid_buf)
     planes, valid = np.empty((3, n), np.int32), np.empty(n, np.uint8)
     cl.enqueue_copy(queue, planes, quot_buf)
     cl.enqueue_copy(queue, valid, valid_buf)

@@ -9,7 +9,7 @@ from rtl_model.arch._base import ROUND_CODE
 
 from ._host import _cl, _kernel, get_context
 
-__all__ = ["specular_options", "specular_kernel"]
+__all__ = ["specular_options", "specular_kernel", "SpecularSession"]
 
 
 def specular_options(cfg: fixed.SpecularConfig) -> tuple[str, ...]:
@@ -54,3 +54,64 @@ def specular_kernel(cfg: fixed.SpecularConfig, quot, z, valid, diffuse, light, k
     ok = np.asarray(valid).reshape(-1).astype(bool)
     return fixed.SpecularResult(out.T.reshape(shape + (3,)).copy(), {},
                                 {"ndoth": int(events[0]), "out": int(events[1]), "invalid": int(np.count_nonzero(~ok))})
+
+
+class SpecularSession:
+    """An LRGB PTM resident on the device for the specular chain: an evaluation `Session` (the diffuse bytes
+    stay in its output buffer), the normals datapath's u0, v0, z and valid map (computed once: they do not
+    depend on the light), and the unit per frame, all on one queue."""
+
+    def __init__(self, p, cfg: fixed.SpecularConfig, datapath, context=None):
+        from ._host import Session
+        from ._normals import launch_quotients
+
+        cl = _cl()
+        self.cfg, self.datapath = cfg, datapath
+        self.session = Session(p, context)
+        s = self.session
+        self.n = s.n
+        mf = cl.mem_flags
+        self.quot_buf = cl.Buffer(s.ctx, mf.READ_WRITE, 12 * s.n)
+        self.valid_buf = cl.Buffer(s.ctx, mf.READ_WRITE, s.n)
+        self.out_buf = cl.Buffer(s.ctx, mf.WRITE_ONLY, 3 * s.n)
+        self.ev_buf = cl.Buffer(s.ctx, mf.READ_WRITE, 8)
+        self.quot_saturations = launch_quotients(s.ctx, s.queue, cfg.normals, p, s.coef_buf, self.quot_buf,
+                                                 self.valid_buf)
+        self._tables: dict = {}
+
+    def launch(self, light, kd: float, ks: float, n: float) -> None:
+        """Enqueue one frame: the evaluation datapath's image, then the unit on it."""
+        cl = _cl()
+        s, cfg = self.session, self.cfg
+        fr = fixed.specular_frame(cfg, light, kd, ks, n)
+        s.launch(light, self.datapath, count_events=False)
+        key = fr.n if fr.table is not None else None
+        if key not in self._tables:
+            table = fr.table if fr.table is not None else np.zeros(1, np.int64)
+            self._tables[key] = cl.Buffer(s.ctx, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR,
+                                          hostbuf=table.astype(np.int64))
+        h = np.zeros(4, np.int64)
+        h[:3] = fr.half
+        cl.enqueue_copy(s.queue, self.ev_buf, np.zeros(2, np.int32))
+        kern = _kernel(s.ctx, "ptm_specular.cl", "specular", specular_options(cfg))
+        kern(s.queue, (self.n,), None, self.quot_buf, self.valid_buf, s.out_buf, h.view(cl.cltypes.long4)[0],
+             np.int64(fr.kd), np.int64(fr.ks), np.int32(int(fr.n) if cfg.power == "squaring" else 0),
+             self._tables[key], self.out_buf, self.ev_buf, np.int32(self.n))
+
+    def finish(self) -> None:
+        self.session.finish()
+
+    def run(self, light, kd: float, ks: float, n: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
+        """(the image (H, W, 3), the diffuse bytes (H, W, 3), the valid map (H, W), the unit's events)."""
+        cl = _cl()
+        self.launch(light, kd, ks, n)
+        s = self.session
+        h, w = s.ptm.height, s.ptm.width
+        out, events, valid = np.empty((3, self.n), np.uint8), np.zeros(2, np.int32), np.empty(self.n, np.uint8)
+        cl.enqueue_copy(s.queue, out, self.out_buf)
+        cl.enqueue_copy(s.queue, events, self.ev_buf)
+        cl.enqueue_copy(s.queue, valid, self.valid_buf)
+        diffuse = s.read_image()
+        v = valid.reshape(h, w).astype(bool)
+        return (np.ascontiguousarray(out.T.reshape(h, w, 3)), diffuse, v,
+                {"ndoth": int(events[0]), "out": int(events[1]), "invalid": int(np.count_nonzero(~v))})

@@ -235,6 +235,11 @@ def engines_for(p: ptm.Ptm, opencl: bool = True) -> tuple[list[Engine], dict]:
                 engines.append(Engine(f"opencl {name} {form}", LUT_BYTES if form == "LUT" else C_LUT_BYTES,
                                       (lambda s, c: lambda i: s.launch(_light(i), c, count_events=False))(
                                           ps, lookup.lookup_preset(name)), probe, ps.finish))
+        gs = kernels.GainSession(p, gcfg)  # the normals' quotients resident; no probe moves these bytes
+        engines.append(Engine("opencl gain stage", GAIN_BYTES, lambda i: gs.launch(2.0 + 0.01 * (i % 7)), sync=gs.finish))
+        ss = kernels.SpecularSession(p, scfg, rtl_model.preset("vlsi"))
+        engines.append(Engine("opencl vlsi + specular unit", FRAME_BYTES + SPECULAR_BYTES,
+                              lambda i: ss.launch(_light(i), 1.0, 0.5, 20), sync=ss.finish))
         ns = kernels.NormalsSession(p)  # no probe moves its 9 bytes per texel: no roofline figure
         engines.append(Engine("opencl normals", NORMALS_BYTES, lambda i: ns.launch(ncfg), sync=ns.finish))
     return engines, facts

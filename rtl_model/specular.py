@@ -335,9 +335,8 @@ def specular_image(cfg: SpecularConfig, p: ptm_mod.Ptm, light, kd: float, ks: fl
     if engine == "opencl":  # every stage on the device: the datapath, the normals kernel, the unit's kernel
         import kernels
 
-        diffuse, dev = kernels.Session(p).run((lu, lv), datapath)
-        quot, z, valid = kernels.normals_quotients(p, cfg.normals)
-        res = kernels.specular_kernel(cfg, quot, z, valid, diffuse, (lu, lv), kd, ks, n)
+        out, diffuse, valid, events = kernels.SpecularSession(p, cfg, datapath).run((lu, lv), kd, ks, n)
+        res, dev = SpecularResult(out, {}, events), {}
     else:
         ev = run(p, (lu, lv), datapath)
         diffuse, dev = ev.image, ev.events

@@ -243,7 +243,7 @@ def test_bench_json_has_every_engine_and_size(capsys):
                        | {"numpy float64 normals", "numpy model normals", "opencl normals"}
                        | {"numpy mip level (float)", "numpy mip level (bytes)"}
                        | {"numpy float64 diffuse gain", "numpy float64 specular", "numpy model gain stage",
-                          "numpy model specular unit"}
+                          "numpy model specular unit", "opencl gain stage", "opencl vlsi + specular unit"}
                        | {f"{e} {n}-lut {form}" for e in ("numpy model", "opencl") for n in ("mmx", "vlsi")
                           for form in ("LUT", "C_LUT")}
                        | {"opencl roofline probe (LUT)", "opencl roofline probe (C_LUT)"})
@@ -261,9 +261,10 @@ def test_bench_json_has_every_engine_and_size(capsys):
             assert min(want) <= f["roofline_fraction"] <= max(want)
         else:
             assert f["round_fractions"] == []
-    for f in doc["figures"]:  # every OpenCL engine against its probe (none moves the normals' 9 bytes)
+    unprobed = {"opencl normals", "opencl gain stage", "opencl vlsi + specular unit"}  # no probe moves their bytes
+    for f in doc["figures"]:  # every other OpenCL engine against its probe
         assert (f["roofline_fraction"] is None) == (not f["engine"].startswith("opencl") or "probe" in f["engine"]
-                                                    or f["engine"] == "opencl normals")
+                                                    or f["engine"] in unprobed)
     assert {f["size"] for f in doc["figures"]} == {8, 16}
     probes = {(f["engine"], f["size"]): f for f in doc["figures"] if "probe" in f["engine"]}
     for f in doc["figures"]:  # every figure consistent with the time it was measured in
