@@ -33,8 +33,6 @@ __all__ = ["LookupConfig", "LOOKUP_PRESETS", "lookup_preset", "apply_lookup_sett
            "lookup_wires", "run_lookup", "oracle_texel", "entry_wire_names"]
 
 U8 = Format.u(8)
-#: What the index wire selects from: the table holds at most 2^8 entries.
-MAX_ENTRIES = 256
 _CHUNK = 1 << 18  # texels per chunk of the per-texel half (the frame-light fast paths' size)
 
 
