@@ -714,7 +714,10 @@ def _jpeg_bytes(plane: np.ndarray, codec: tuple[str, int]) -> bytes:
     if name == "jpegls":
         import imagecodecs
 
-        return bytes(imagecodecs.jpegls_encode(np.ascontiguousarray(plane), level=param))
+        # CharLS's default output buffer is the plane's size, too small for an incompressible plane (random
+        # bytes, a noisy residual): it refuses with "destination buffer is too small". A JPEG-LS code word is at
+        # most LIMIT = 32 bits for 8-bit samples, so four bytes per sample and the markers always suffice.
+        return bytes(imagecodecs.jpegls_encode(np.ascontiguousarray(plane), level=param, out=4 * plane.size + 4096))
     from PIL import Image
 
     buf = io.BytesIO()

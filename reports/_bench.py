@@ -52,6 +52,10 @@ SPECULAR_BYTES = 18
 #: The float64 diffuse gain and specular enhancement compute the float normals (the rim search): measured up
 #: to this size only.
 FLOAT_REFLECTANCE_LIMIT = 256
+#: Storing a PTM: palettising it (K-means, 256 entries) and coding it as lossless JPEG-LS (every plane against
+#: every earlier one, 45 encodes) and decoding that, measured up to this size (seconds per frame at 1024^2).
+STORE_LIMIT = 1024
+STORE_BYTES = 9  # the PTM's own bytes per texel
 ROUNDS = 7
 
 
@@ -169,6 +173,12 @@ def engines_for(p: ptm.Ptm, opencl: bool = True) -> tuple[list[Engine], dict]:
         for name in ("mmx-lut", "vlsi-lut"):
             engines.append(Engine(f"numpy model {name} {form}", per,
                                   (lambda q, c: lambda i: lookup.run_lookup(q, _light(i), c))(q, lookup.lookup_preset(name))))
+    if size <= STORE_LIMIT:
+        engines.append(Engine("ptm palettise (256 entries)", STORE_BYTES, lambda i: ptm.palettise(p, 256)))
+        jls = ptm.encode_ptm(p, "JPEGLS_LRGB", near=0)
+        engines.append(Engine("ptm JPEG-LS encode (lossless)", STORE_BYTES,
+                              lambda i: ptm.encode_ptm(p, "JPEGLS_LRGB", near=0)))
+        engines.append(Engine("ptm JPEG-LS decode", STORE_BYTES, lambda i: ptm.parse_ptm(jls)))
     engines.append(Engine("numpy mip level (float)", MIP_BYTES, lambda i: ptm.mip_level(p, "float")))
     engines.append(Engine("numpy mip level (bytes)", MIP_BYTES, lambda i: ptm.mip_level(p, "bytes")))
     if size <= FLOAT_NORMALS_LIMIT:

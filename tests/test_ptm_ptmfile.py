@@ -403,3 +403,14 @@ def test_fuzz_random_bytes(data):
 @given(header=st.lists(st.text(alphabet="PTM_FORMAT_LRGBJPE0123456789.-+e \r", max_size=30), min_size=1, max_size=16))
 def test_fuzz_header_text(header):
     _parse_or_ptmerror(("\n".join(header) + "\n").encode() + bytes(64))
+
+
+def test_jpegls_codes_an_incompressible_plane(rng):
+    """Random bytes code longer than the plane itself: CharLS's default buffer refused them (a real failure
+    of `ptmsim bench` and of fitting noisy captures to JPEG-LS)."""
+    p = random_ptm(rng, 128, 128)
+    for near in (0, 2):
+        q = ptm.parse_ptm(ptm.encode_ptm(p, "JPEGLS_LRGB", near=near, max_error=near))
+        assert np.abs(q.coeffs.astype(int) - p.coeffs).max() <= near and np.abs(q.rgb.astype(int) - p.rgb).max() <= near
+    assert ptm.parse_ptm(ptm.encode_ptm(p, "JPEGLS_LRGB", near=0)).equal(p.replace(format="PTM_FORMAT_JPEGLS_LRGB",
+                                                                                   version="PTM_1.2"))

@@ -244,6 +244,7 @@ def test_bench_json_has_every_engine_and_size(capsys):
                        | {"numpy mip level (float)", "numpy mip level (bytes)"}
                        | {"numpy float64 diffuse gain", "numpy float64 specular", "numpy model gain stage",
                           "numpy model specular unit", "opencl gain stage", "opencl vlsi + specular unit"}
+                       | {"ptm palettise (256 entries)", "ptm JPEG-LS encode (lossless)", "ptm JPEG-LS decode"}
                        | {f"{e} {n}-lut {form}" for e in ("numpy model", "opencl") for n in ("mmx", "vlsi")
                           for form in ("LUT", "C_LUT")}
                        | {"opencl roofline probe (LUT)", "opencl roofline probe (C_LUT)"})
