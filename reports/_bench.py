@@ -53,8 +53,9 @@ SPECULAR_BYTES = 18
 #: to this size only.
 FLOAT_REFLECTANCE_LIMIT = 256
 #: Storing a PTM: palettising it (K-means, 256 entries) and coding it as lossless JPEG-LS (every plane against
-#: every earlier one, 45 encodes) and decoding that, measured up to this size (seconds per frame at 1024^2).
-STORE_LIMIT = 1024
+#: every earlier one, 45 encodes) and decoding that, measured up to this size only: seconds per frame (about 2
+#: and 0.3 at 256^2, 3.5 and 5 at 1024^2), and not at all in the quick report (``storage=False``).
+STORE_LIMIT = 256
 STORE_BYTES = 9  # the PTM's own bytes per texel
 ROUNDS = 7
 
@@ -154,7 +155,7 @@ def light_maps(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
     return dx / r, dy / r
 
 
-def engines_for(p: ptm.Ptm, opencl: bool = True) -> tuple[list[Engine], dict]:
+def engines_for(p: ptm.Ptm, opencl: bool = True, storage: bool = True) -> tuple[list[Engine], dict]:
     """The engines of the benchmark on ``p``, and facts about them (upload time)."""
     size = p.width
     engines = [Engine("numpy float64 reference", FRAME_BYTES, lambda i: ptm.relight(p, _light(i)))]
@@ -173,7 +174,7 @@ def engines_for(p: ptm.Ptm, opencl: bool = True) -> tuple[list[Engine], dict]:
         for name in ("mmx-lut", "vlsi-lut"):
             engines.append(Engine(f"numpy model {name} {form}", per,
                                   (lambda q, c: lambda i: lookup.run_lookup(q, _light(i), c))(q, lookup.lookup_preset(name))))
-    if size <= STORE_LIMIT:
+    if storage and size <= STORE_LIMIT:
         engines.append(Engine("ptm palettise (256 entries)", STORE_BYTES, lambda i: ptm.palettise(p, 256)))
         jls = ptm.encode_ptm(p, "JPEGLS_LRGB", near=0)
         engines.append(Engine("ptm JPEG-LS encode (lossless)", STORE_BYTES,
@@ -267,12 +268,13 @@ def _time_round(e: Engine, seconds: float, start_index: int) -> tuple[float, int
             return elapsed / n, n
 
 
-def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, progress=None) -> dict:
+def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, progress=None,
+              storage: bool = True) -> dict:
     """All figures, grouped by size; ``progress(figure)`` is called as each is made."""
     figures, facts = [], {}
     for size in sizes:
         p = bench_ptm(size)
-        engines, facts[size] = engines_for(p, opencl)
+        engines, facts[size] = engines_for(p, opencl, storage)
         for e in engines:  # warm-up: builds, caches, first-touch of buffers
             e.frame(0)
             if e.sync:

@@ -388,7 +388,8 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
         sizes = bench_sizes or ([256, 1024] if quick else [256, 1024, 4096])
         figures = iter(range(1, 1 << 30))
         bench = run_bench(sizes, 0.05 if quick else 0.3, opencl=engines[0].session is not None,
-                          progress=(lambda fig: progress("throughput", next(figures), None)) if progress else None)
+                          progress=(lambda fig: progress("throughput", next(figures), None)) if progress else None,
+                          storage=not quick)
         results["throughput"] = {"machine": bench["machine"], "seed_mpixels_per_s": SEED_MPIXELS,
                                  "figures": [f.as_dict() for f in bench["figures"]],
                                  "upload_seconds": {str(k): v for k, v in bench["upload_seconds"].items()},
