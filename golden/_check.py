@@ -129,6 +129,14 @@ def tree_problems(directory: Path, files: dict) -> list[str]:
     return problems
 
 
+def set_values(directory: Path, files: dict, stem: str):
+    """One hex file of a set, by its stem, decoded with the width and signedness its manifest entry gives."""
+    from ._hexfile import decode_hex
+
+    meta = files[f"{stem}.hex"]
+    return decode_hex((Path(directory) / f"{stem}.hex").read_bytes(), meta["bits"], meta["signed"])
+
+
 def regenerated_problems(directory: Path, manifest: dict, ptm_file, build) -> list[str]:
     """The checks a non-evaluation set shares: the tree against the manifest, then (for a set made from a PTM)
     ``ptm_file`` by its content hash, then ``build(p)`` -> (files, manifest), with p that PTM or None for the

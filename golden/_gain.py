@@ -18,9 +18,9 @@ from rtl_model import Format, Rounding
 from rtl_model import gain as fixed
 from rtl_model import normals as nfixed
 
-from ._check import regenerated_problems
+from ._check import regenerated_problems, set_values
 from ._generate import TOOL, default_ptm, ptm_digest, write_set
-from ._hexfile import decode_hex, encode_hex
+from ._hexfile import encode_hex
 from ._normals import normals_config_dict, normals_config_from_dict
 
 __all__ = ["generate_gain", "check_gain_golden", "gain_config_dict", "gain_config_from_dict"]
@@ -145,8 +145,7 @@ def check_gain_golden(directory: str | Path, manifest: dict, use_kernel: bool = 
     import kernels
 
     def val(stem):
-        m = files[f"{stem}.hex"]
-        return decode_hex((directory / f"{stem}.hex").read_bytes(), m["bits"], m["signed"])
+        return set_values(directory, files, stem)
 
     coeffs = np.stack([val(f"in_coef_{i}") for i in range(6)], axis=1).astype(np.uint8)
     quot = np.stack([val("in_quot_0"), val("in_quot_1")], axis=1)

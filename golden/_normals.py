@@ -17,9 +17,9 @@ import ptm
 from rtl_model import Format, Rounding
 from rtl_model import normals as fixed
 
-from ._check import regenerated_problems
+from ._check import regenerated_problems, set_values
 from ._generate import TOOL, default_ptm, ptm_digest, write_set
-from ._hexfile import decode_hex, encode_hex
+from ._hexfile import encode_hex
 
 __all__ = ["generate_normals", "check_normals_golden", "normals_config_dict", "normals_config_from_dict"]
 
@@ -170,8 +170,8 @@ def check_normals_golden(directory: str | Path, manifest: dict, use_kernel: bool
         return problems
     import kernels
 
-    val = lambda stem: decode_hex((directory / f"{stem}.hex").read_bytes(), files[f"{stem}.hex"]["bits"],
-                                  files[f"{stem}.hex"]["signed"])
+    def val(stem):
+        return set_values(directory, files, stem)
     coeffs = np.stack([val(f"in_coef_{i}") for i in range(5)] + [np.zeros(manifest["vectors"], np.int64)], axis=1)
     scale = np.stack([val(f"reg_scale_{i}") for i in range(5)], axis=1)
     bias = np.stack([val(f"reg_bias_{i}") for i in range(5)], axis=1)

@@ -19,9 +19,9 @@ from rtl_model import Rounding
 from rtl_model import normals as nfixed
 from rtl_model import specular as fixed
 
-from ._check import regenerated_problems
+from ._check import regenerated_problems, set_values
 from ._generate import TOOL, default_ptm, ptm_digest, write_set
-from ._hexfile import decode_hex, encode_hex
+from ._hexfile import encode_hex
 from ._normals import normals_config_dict, normals_config_from_dict
 
 __all__ = ["generate_specular", "check_specular_golden", "specular_config_dict", "specular_config_from_dict"]
@@ -165,8 +165,7 @@ def check_specular_golden(directory: str | Path, manifest: dict, use_kernel: boo
     import kernels
 
     def val(stem):
-        m = files[f"{stem}.hex"]
-        return decode_hex((directory / f"{stem}.hex").read_bytes(), m["bits"], m["signed"])
+        return set_values(directory, files, stem)
 
     quot = np.stack([val("in_quot_0"), val("in_quot_1")], axis=1)
     z, valid = val("in_z"), val("in_valid").astype(bool)
