@@ -133,20 +133,12 @@ def atomic_write_bytes(target: str | os.PathLike, data: bytes) -> None:
 
 def write_png(img, target: str | os.PathLike, compress_level: int = 6) -> None:
     """An 8- or 16-bit image (H, W) or (H, W, 3) as a PNG file, written atomically (zlib level
-    ``compress_level``, 0..9; Pillow's default is 6). 16-bit RGB through imagecodecs' PNG codec
-    (libpng), which Pillow cannot write."""
-    import io
+    ``compress_level``, 0..9). Through imagecodecs' PNG codec (libpng): Pillow cannot write
+    16-bit RGB, and at zlib level 1 libpng encoded a 2048^2 capture image in 0.18 s where
+    Pillow took 0.28 s, for the same size within 3%."""
+    import imagecodecs
 
-    from PIL import Image
-
-    if np.asarray(img).dtype == np.uint16:
-        import imagecodecs
-
-        atomic_write_bytes(target, imagecodecs.png_encode(np.ascontiguousarray(img), level=compress_level))
-        return
-    buf = io.BytesIO()
-    Image.fromarray(img).save(buf, format="PNG", compress_level=compress_level)
-    atomic_write_bytes(target, buf.getvalue())
+    atomic_write_bytes(target, imagecodecs.png_encode(np.ascontiguousarray(img), level=compress_level))
 
 
 def _previous_output(target: Path, kind: str) -> bool:

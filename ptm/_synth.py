@@ -152,30 +152,52 @@ def synth_surface(width: int = 256, height: int = 192, seed: int = 0) -> Surface
 
 def _dilate1(a: np.ndarray) -> np.ndarray:
     """The maximum over each texel's 3 x 3 neighbourhood (edges clamped)."""
-    t = a.copy()
-    np.maximum(t[1:], a[:-1], out=t[1:])
-    np.maximum(t[:-1], a[1:], out=t[:-1])
-    u = t.copy()
+    t = np.empty_like(a)
+    t[-1] = a[-1]
+    np.maximum(a[:-1], a[1:], out=t[:-1])  # t[i] = max(a[i], a[i + 1])
+    np.maximum(t[1:], a[:-1], out=t[1:])  # and a[i - 1]
+    u = np.empty_like(a)
+    u[:, -1] = t[:, -1]
+    np.maximum(t[:, :-1], t[:, 1:], out=u[:, :-1])
     np.maximum(u[:, 1:], t[:, :-1], out=u[:, 1:])
-    np.maximum(u[:, :-1], t[:, 1:], out=u[:, :-1])
     return u
+
+
+def _shift_columns(dst: np.ndarray, src: np.ndarray, dc: int, combine) -> None:
+    """dst[:, c] = src[:, clip(c + dc)] (``combine`` None), or combine(dst, that) in place;
+    |dc| <= the width."""
+    w = src.shape[1]
+    if dc >= 0:
+        pairs = ((dst[:, :w - dc], src[:, dc:]), (dst[:, w - dc:], src[:, w - 1:w]))
+    else:
+        pairs = ((dst[:, -dc:], src[:, :w + dc]), (dst[:, :-dc], src[:, 0:1]))
+    for d, s in pairs:
+        if d.size == 0:
+            continue
+        if combine is None:
+            d[...] = s
+        else:
+            combine(d, s, out=d)
+
+
+def _shift_into(dst: np.ndarray, a: np.ndarray, dr: int, dc: int, combine=None) -> None:
+    """dst[r, c] = a[clip(r + dr), clip(c + dc)], or combine(dst, that) in place (np.maximum):
+    slices of ``a``, the clamped edges broadcast from its border rows and columns, no copy."""
+    h, w = a.shape
+    dr, dc = max(-h, min(h, dr)), max(-w, min(w, dc))
+    if dr >= 0:
+        _shift_columns(dst[:h - dr], a[dr:], dc, combine)
+        if dr:
+            _shift_columns(dst[h - dr:], np.broadcast_to(a[h - 1:h], (dr, w)), dc, combine)
+    else:
+        _shift_columns(dst[-dr:], a[:h + dr], dc, combine)
+        _shift_columns(dst[:-dr], np.broadcast_to(a[0:1], (-dr, w)), dc, combine)
 
 
 def _shift_clamped(a: np.ndarray, dr: int, dc: int) -> np.ndarray:
     """out[r, c] = a[clip(r + dr), clip(c + dc)]."""
-    h, w = a.shape
-    dr, dc = max(-h, min(h, dr)), max(-w, min(w, dc))
     out = np.empty_like(a)
-    if dr >= 0:
-        out[:h - dr], out[h - dr:] = a[dr:], a[h - 1]
-    else:
-        out[-dr:], out[:-dr] = a[:h + dr], a[0]
-    if dc > 0:
-        out[:, :w - dc] = out[:, dc:].copy()
-        out[:, w - dc:] = out[:, w - 1:w]
-    elif dc < 0:
-        out[:, -dc:] = out[:, :w + dc].copy()
-        out[:, :-dc] = out[:, 0:1]
+    _shift_into(out, a, dr, dc)
     return out
 
 
@@ -194,9 +216,9 @@ def _horizon_bound(hmap: np.ndarray, dy: float, dx: float, steps: int, rise: flo
     relief = float(hmap.max() - hmap.min())
     span = 1
     while span <= steps and span * rise < relief:  # past the relief no span can raise F
-        g = _shift_clamped(_dilate1(f), int(np.rint(span * dy)), int(np.rint(span * dx)))
-        g -= np.float32(span * rise)
-        np.maximum(f, g, out=f)
+        g = _dilate1(f)
+        g -= np.float32(span * rise)  # before the shift: the same values, moved
+        _shift_into(f, g, int(np.rint(span * dy)), int(np.rint(span * dx)), np.maximum)
         span *= 2
     return f
 
@@ -281,24 +303,47 @@ def shadow_mask(hmap: np.ndarray, light: np.ndarray) -> np.ndarray:
 def specular_term(surface: Surface, light: np.ndarray) -> np.ndarray:
     """Blinn-Phong highlight (exponent 40, view straight down) in 0..1 radiance, before shadowing."""
     light = np.asarray(light, dtype=np.float64)
+    return _specular(surface, light, surface.normals @ light)
+
+
+def _specular(surface: Surface, light: np.ndarray, ndotl: np.ndarray) -> np.ndarray:
+    """`specular_term` given N.L (unclamped), in a new array."""
     half = (light + np.array([0.0, 0.0, 1.0]))
     half /= np.linalg.norm(half)
-    ndotl = surface.normals @ light
-    return 0.25 * surface.gloss * np.clip(surface.normals @ half, 0, None) ** 40 * (ndotl > 0)
+    spec = 0.25 * surface.gloss
+    ndoth = surface.normals @ half
+    np.clip(ndoth, 0, None, out=ndoth)
+    spec *= ndoth ** 40
+    spec *= ndotl > 0
+    return spec
 
 
 def _exposed(surface: Surface, light: np.ndarray) -> np.ndarray:
-    """The noiseless image (H, W, 3) of ``surface`` under one light, in grey levels, unrounded."""
-    ndotl = np.clip(surface.normals @ light, 0, None)
+    """The noiseless image (H, W, 3) of ``surface`` under one light, in grey levels, unrounded.
+    Every operation in place where it can be, in the order of
+    255 E (albedo (0.06 + 0.94 max(N.L, 0) shadow) + specular shadow): the same values as that
+    expression evaluated with temporaries, at a third of its memory traffic."""
+    ndotl = surface.normals @ light
+    spec = _specular(surface, light, ndotl)
     shadow = shadow_mask(surface.height, light)
-    spec = specular_term(surface, light)
-    radiance = surface.albedo * (0.06 + 0.94 * ndotl * shadow)[..., None] + (spec * shadow)[..., None]
-    return 255.0 * SYNTH_EXPOSURE * radiance
+    diffuse = np.clip(ndotl, 0, None, out=ndotl)
+    diffuse *= 0.94
+    diffuse *= shadow
+    diffuse += 0.06
+    spec *= shadow
+    radiance = surface.albedo * diffuse[..., None]
+    radiance += spec[..., None]
+    radiance *= 255.0 * SYNTH_EXPOSURE
+    return radiance
 
 
 def _develop(out: np.ndarray, exposed: np.ndarray, noise: np.ndarray) -> None:
-    """Add the sensor noise and round to bytes, into ``out``."""
-    out[...] = np.clip(np.floor(exposed + noise + 0.5), 0, 255).astype(np.uint8)
+    """Add the sensor noise and round to bytes, into ``out`` (``exposed`` is used up)."""
+    exposed += noise
+    exposed += 0.5
+    np.floor(exposed, out=exposed)
+    np.clip(exposed, 0, 255, out=exposed)
+    out[...] = exposed  # whole numbers in 0..255: exact
 
 
 def render_capture(surface: Surface, lights: LightSet, seed: int = 0, noise: float = 0.8, progress=None) -> np.ndarray:

@@ -112,3 +112,25 @@ def test_shadow_mask_lights_below_the_horizon_and_bad_heights():
         ptm.shadow_mask(bad, np.array([1.0, 0.0, 0.01]))
     with pytest.raises(ptm.PtmError, match="non-finite"):
         ptm.shadow_mask(np.zeros((4, 4)), np.array([np.inf, 0.0, 0.5]))
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (1, 7), (6, 1), (5, 9), (9, 4)])
+def test_clamped_shifts_and_dilation_against_index_arithmetic(shape):
+    """The shadow bound's building blocks, written with slices and broadcast edges, against the
+    definition written with clipped indices, for every shift up to two past each side."""
+    from ptm import _synth
+
+    h, w = shape
+    rng = np.random.default_rng(h * 31 + w)
+    a = rng.normal(size=shape).astype(np.float32)
+    rows, cols = np.arange(h)[:, None], np.arange(w)[None, :]
+    for dr in range(-h - 2, h + 3):
+        for dc in range(-w - 2, w + 3):
+            want = a[np.clip(rows + dr, 0, h - 1), np.clip(cols + dc, 0, w - 1)]
+            assert np.array_equal(_synth._shift_clamped(a, dr, dc), want), (dr, dc)
+            f = rng.normal(size=shape).astype(np.float32)
+            expect = np.maximum(f, want)
+            _synth._shift_into(f, a, dr, dc, np.maximum)
+            assert np.array_equal(f, expect), (dr, dc)
+    neighbours = [a[np.clip(rows + i, 0, h - 1), np.clip(cols + j, 0, w - 1)] for i in (-1, 0, 1) for j in (-1, 0, 1)]
+    assert np.array_equal(_synth._dilate1(a), np.max(neighbours, axis=0))
