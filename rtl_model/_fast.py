@@ -19,7 +19,7 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["accumulator_dtype", "run_tables", "map_chunks", "clamp_counted", "index_counter"]
+__all__ = ["accumulator_dtype", "run_tables", "map_chunks", "clamp_counted", "clamp_nested_counted", "index_counter"]
 
 _CHUNK = 1 << 18  # texels per chunk: measured best on the 2-core dev machine (163 vs 125 Mpixel/s at 1 << 16)
 _POOL: ThreadPoolExecutor | None = None
@@ -86,6 +86,26 @@ def clamp_counted(x: np.ndarray, lo: int, hi: int) -> tuple[np.ndarray, int]:
     if lo <= mn and mx <= hi:
         return x, 0
     return np.clip(x, lo, hi), int(np.count_nonzero((x < lo) | (x > hi)))
+
+
+def clamp_nested_counted(x: np.ndarray, outer: tuple[int, int], inner: tuple[int, int]
+                         ) -> tuple[np.ndarray, int, int]:
+    """``clip(clip(x, *outer), *inner)`` (inner inside outer: the same as ``clip(x, *inner)``),
+    clipped in place in ``x``, and how many values each clamp changed: the values outside outer,
+    and outside inner (a value the outer clamp moves stays outside inner). One min and one max
+    reduction; a count only for a side some value passes."""
+    (lo_o, hi_o), (lo_i, hi_i) = outer, inner
+    mn, mx = int(x.min()), int(x.max())
+    n_outer = n_inner = 0
+    if mn < lo_i:
+        n_inner += int(np.count_nonzero(x < lo_i))
+        n_outer += int(np.count_nonzero(x < lo_o)) if mn < lo_o else 0
+    if mx > hi_i:
+        n_inner += int(np.count_nonzero(x > hi_i))
+        n_outer += int(np.count_nonzero(x > hi_o)) if mx > hi_o else 0
+    if n_inner:
+        np.clip(x, lo_i, hi_i, out=x)
+    return x, n_outer, n_inner
 
 
 def index_counter(flagged: np.ndarray) -> Callable[[np.ndarray], int]:

@@ -16,7 +16,7 @@ from .. import _simd as simd
 from .._errors import ConfigError
 from .._evaluation import Evaluation, FrameConstants
 from .._exact import fits, round_dyadic
-from .._fast import clamp_counted, run_tables
+from .._fast import clamp_nested_counted, run_tables
 from .._formats import Format, Rounding
 from .._wires import Wire, wire
 from ._base import FrameArchitecture, OutputError, need, span, step, weight_errors, weight_targets
@@ -181,8 +181,7 @@ class Mmx(FrameArchitecture):
 
         def finish(acc, rgb_chunk, out):
             acc >>= f  # PSRAD (RND folded into K)
-            lum16, n16 = clamp_counted(acc, -32768, 32767)  # PACKSSDW
-            lum8, n8 = clamp_counted(lum16, 0, 255)  # PACKUSWB
+            lum8, n16, n8 = clamp_nested_counted(acc, (-32768, 32767), (0, 255))  # PACKSSDW, PACKUSWB
             if rgb_chunk is None:
                 out[:] = lum8.reshape(-1, 3)
             else:
