@@ -97,6 +97,22 @@
     }
 DEFINE_WIRE_OPS(long, 1L, rq_shift, fit)
 DEFINE_WIRE_OPS(int, 1, rq_shift32, fit32)
+
+/* The same rounding shift for TRN and RND as one add and two shifts, ((x + half) >> sr) << sl
+ * with sr = max(s, 0), sl = max(-s, 0), half = 2^(sr-1) for RND and 0 for TRN: floor((x +
+ * 2^(s-1)) / 2^s) = q + (r >= 2^(s-1)) is RND's round half up. For a shift known only at run
+ * time (a frame register) the general form above costs both shifts, the remainder, a compare
+ * and a select per lane: vlsi's shifter took 14 instructions per 32 texels and takes 6 this way.
+ * PRECONDITION (the caller's, said where it is used): |x| + 2^(s-1) fits T. Other modes: RQ. */
+#define DEFINE_ADD_SHIFT(T, ONE, RQ, NAME)                                                 \
+    inline T NAME(T x, int s, int mode) {                                                 \
+        if (mode != TRN && mode != RND) return RQ(x, s, mode);                            \
+        int sr = s > 0 ? s : 0, sl = s < 0 ? -s : 0; /* uniform: hoisted out of the loop */ \
+        T halfway = (mode == RND && sr > 0) ? (ONE << (sr - 1)) : (T)0;                   \
+        return ((x + halfway) >> sr) << sl;                                               \
+    }
+DEFINE_ADD_SHIFT(long, 1L, rq_shift, rq_add_shift)
+DEFINE_ADD_SHIFT(int, 1, rq_shift32, rq_add_shift32)
 #if VECTOR_TEXELS > 1
 /* The same operations on 8 lanes, for a header that evaluates several texels per work-item
  * (VECTOR_TEXELS, only in image-only builds, where EVENT is empty). */

@@ -46,8 +46,9 @@ inline uchar channel_out(long lum, int *ev) {
     /* L has at most 22 bits here (COLOR_INT: 8 + its bits + 1 <= 31), so its rounding to a byte
      * fits 32-bit lanes: in 64-bit ones vlsi's RGB-PTM loop spent 60 of its 252 instructions per
      * 32 texels widening and narrowing (vpmovzxdq, vpsrlq, vpaddq, vpandq). */
-    return (uchar)fit32(rq_shift32((int)lum, LUM_FRAC, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
+    /* |L| + 2^(LUM_FRAC-1) < 2^22 + 2^21 (RND as an add: rq_add_shift32's precondition). */
+    return (uchar)fit32(rq_add_shift32((int)lum, LUM_FRAC, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
 #else
-    return (uchar)fit(rq_shift(lum, LUM_FRAC, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
+    return (uchar)fit(rq_add_shift(lum, LUM_FRAC, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT); /* L < 2^48 */
 #endif
 }
