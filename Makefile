@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: run test soak venv clean hdl-tools
+.PHONY: run test soak venv clean tools
 
 venv: $(STAMP)
 
@@ -18,21 +18,22 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	@touch $@
 
-run: $(STAMP) hdl-tools
+run: $(STAMP) tools
 	$(BIN)/ptmsim report --out reports/latest
 
-test: $(STAMP) hdl-tools
+test: $(STAMP) tools
 	$(BIN)/python -m pytest -q
 
-# The HDL tests simulate the generated RTL (Icarus Verilog), lint it (Verilator) and synthesise it (Yosys):
+# The HDL tests simulate the generated RTL (Icarus Verilog), lint it (Verilator) and synthesise it (Yosys);
+# `ptmsim bench --explain` runs the work-item loop through LLVM's port model (llvm-mca, Debian's llvm):
 # Debian's packages, installed when missing.
-HDL_TOOLS := iverilog:iverilog verilator:verilator yosys:yosys
+SYSTEM_TOOLS := iverilog:iverilog verilator:verilator yosys:yosys llvm-mca:llvm
 
-hdl-tools:
-	@missing=""; for pair in $(HDL_TOOLS); do tool=$${pair%%:*}; pkg=$${pair##*:}; \
+tools:
+	@missing=""; for pair in $(SYSTEM_TOOLS); do tool=$${pair%%:*}; pkg=$${pair##*:}; \
 	  command -v $$tool >/dev/null 2>&1 || missing="$$missing $$pkg"; done; \
 	if [ -n "$$missing" ]; then \
-	  echo "installing$$missing (Debian packages) for the HDL tests"; \
+	  echo "installing$$missing (Debian packages) for the HDL tests and --explain"; \
 	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing >/dev/null; fi
 

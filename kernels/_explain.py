@@ -11,7 +11,10 @@ takes the one holding the most vector instructions as the work-item loop, and
 counts its instructions by register width. Texels per iteration come from the
 loop's induction step. With the engine's measured rate (timed in the child,
 interleaved with its roofline probe) that gives vector instructions per cycle
-per core at the nominal clock, to compare with what the core can issue.
+per core at the nominal clock, to compare with what the core can issue, and,
+where LLVM's ``llvm-mca`` is installed (Debian's ``llvm``; ``make`` installs it),
+the loop's cycles per iteration in LLVM's port model of PoCL's target CPU: issue
+ports, latencies and dependency chains, which the issue bounds leave out.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import dataclasses
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -28,7 +32,7 @@ from pathlib import Path
 
 from ._host import KernelError
 
-__all__ = ["ENGINES", "LoopCount", "KernelCode", "Explanation", "explain", "issue_bounds", "nominal_ghz"]
+__all__ = ["ENGINES", "LoopCount", "KernelCode", "Explanation", "explain", "issue_bounds", "nominal_ghz", "port_model"]
 
 #: Engines `explain` knows: every preset, the float32 kernel and the roofline probe.
 ENGINES = ("mmx", "mmx-wide", "mmx16", "vlsi", "vlsi-texel", "float32", "probe")
@@ -83,6 +87,9 @@ class Explanation:
     cores: int
     ghz: float | None  # the nominal clock /proc/cpuinfo reports
     measured_ghz: float | None = None  # the clock probe's: a chain of one-cycle operations, timed
+    device: str = ""  # PoCL's device version string (its target CPU last: "...-rocketlake")
+    one_core_mpixels_per_s: float | None = None  # the engine again with PoCL on one thread
+    port_model: dict | None = None  # `port_model` of the engine's work-item loop, or why there is none
 
     @property
     def engine_code(self) -> KernelCode:
@@ -117,6 +124,11 @@ class Explanation:
             out["shuffles_per_cycle"] = loop.shuffles / cycles
             out["instructions_per_cycle"] = loop.instructions / cycles
         out["bound_cycles"] = issue_bounds(loop)
+        if ghz and self.one_core_mpixels_per_s:
+            # One thread on one core: no second core's share of memory or of a busy host to divide out.
+            out["one_core_cycles_per_iteration"] = ghz * 1e9 / (self.one_core_mpixels_per_s * 1e6 / step)
+        if self.port_model and "cycles_per_iteration" in self.port_model:
+            out["port_model_cycles"] = self.port_model["cycles_per_iteration"]
         return out
 
 
@@ -144,6 +156,65 @@ def nominal_ghz() -> float | None:
     except (OSError, ValueError):
         pass
     return None
+
+
+def _llvm_mca() -> str | None:
+    """llvm-mca on PATH, unversioned or the newest versioned one."""
+    if shutil.which("llvm-mca"):
+        return shutil.which("llvm-mca")
+    found = sorted((int(m.group(1)), str(f)) for d in os.environ.get("PATH", "").split(os.pathsep) if d
+                   for f in Path(d).glob("llvm-mca-*") if (m := re.fullmatch(r"llvm-mca-(\d+)", f.name)))
+    return found[-1][1] if found else None
+
+
+def target_cpu(device: str) -> str | None:
+    """The LLVM CPU PoCL compiles for, from its device version string ("... HSTR:
+    pthread-x86_64-unknown-linux-gnu-rocketlake")."""
+    m = re.search(r"HSTR:\s*\S*-([a-z0-9_]+)\s*$", device.strip())
+    return m.group(1) if m else None
+
+
+_MCA_ITERATIONS = 200
+
+
+def port_model(listing: tuple[str, ...] | list[str], cpu: str | None) -> dict:
+    """The loop ``listing`` (Intel syntax, one instruction per line, as `analyse_cache` keeps it)
+    through llvm-mca for ``cpu``: {"cycles_per_iteration", "block_rthroughput" (its throughput
+    bound alone), "ports": {resource: cycles of pressure per iteration}, "cpu", "tool"}; or
+    {"missing": why} when llvm-mca is not installed or cannot read the loop. Branches are left
+    out (llvm-mca models a straight block repeated); the loop's own counter instructions stay."""
+    exe = _llvm_mca()
+    if exe is None:
+        return {"missing": "llvm-mca is not installed (Debian: apt-get install llvm; `make` installs it)"}
+    if not cpu:
+        return {"missing": "PoCL's device string names no target CPU"}
+    body = [line for line in listing if line and not line.startswith("j")]
+    if not body:
+        return {"missing": "no loop to model"}
+    text = ".intel_syntax noprefix\n" + "\n".join(body) + "\n"
+    try:
+        proc = subprocess.run([exe, f"-mcpu={cpu}", f"-iterations={_MCA_ITERATIONS}", "-instruction-info=false"],
+                              input=text, capture_output=True, text=True, errors="replace", timeout=120)
+    except (OSError, subprocess.TimeoutExpired) as e:
+        return {"missing": f"llvm-mca did not run: {e}"}
+    out = proc.stdout
+    total = re.search(r"^Total Cycles:\s+(\d+)", out, re.M)
+    iters = re.search(r"^Iterations:\s+(\d+)", out, re.M)
+    if proc.returncode != 0 or not (total and iters):
+        err = (proc.stderr.strip().splitlines() or ["no output"])[0][:200]
+        return {"missing": f"llvm-mca could not model the loop: {err}"}
+    block = re.search(r"^Block RThroughput:\s+([\d.]+)", out, re.M)
+    names = dict(re.findall(r"^\[(\d+)\]\s+-\s+(\S+)\s*$", out, re.M))
+    ports = {}
+    table = re.search(r"Resource pressure per iteration:\n(.*)\n(.*)\n", out)
+    if table:
+        for col, val in zip(re.findall(r"\[(\d+)\]", table.group(1)), table.group(2).split()):
+            if val != "-" and col in names:
+                ports[names[col]] = float(val)
+    return {"cycles_per_iteration": int(total.group(1)) / int(iters.group(1)),
+            "block_rthroughput": float(block.group(1)) if block else None,
+            "ports": dict(sorted(ports.items(), key=lambda kv: -kv[1])), "cpu": cpu,
+            "tool": Path(exe).name}
 
 
 _JUMP_TARGET = re.compile(r"0x[0-9a-f]+")
@@ -235,16 +306,23 @@ def explain(engine: str, size: int = 4096, rgb_ptm: bool = False, seconds: float
     with tempfile.TemporaryDirectory(prefix="ptmsim-pocl-") as cache:
         env = dict(os.environ, POCL_CACHE_DIR=cache, POCL_LEAVE_KERNEL_COMPILER_TEMP_FILES="1",
                    POCL_VECTORIZER_REMARKS="1", PYTHONWARNINGS="ignore")
-        result = Path(cache) / "timing.json"
-        cmd = [sys.executable, "-m", "kernels._explain_child", engine, str(size), str(int(rgb_ptm)), str(seconds),
-               str(result)]
         root = str(Path(__file__).resolve().parent.parent)
         env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-        proc = subprocess.run(cmd, env=env, capture_output=True, text=True, errors="replace")
-        if proc.returncode != 0 or not result.exists():
-            tail = (proc.stderr.strip().splitlines() or ["no output"])[-1][-300:]
-            raise KernelError(f"timing {engine} in a child process failed: {tail}")
-        timing = json.loads(result.read_text())
+
+        def child(name: str, extra: dict) -> tuple[dict, subprocess.CompletedProcess]:
+            result = Path(cache) / name
+            cmd = [sys.executable, "-m", "kernels._explain_child", engine, str(size), str(int(rgb_ptm)),
+                   str(seconds), str(result)]
+            proc = subprocess.run(cmd, env=dict(env, **extra), capture_output=True, text=True, errors="replace")
+            if proc.returncode != 0 or not result.exists():
+                errors = [line for line in proc.stderr.splitlines() if "error" in line.lower()]
+                tail = (errors or proc.stderr.strip().splitlines() or ["no output"])[0][-300:]
+                raise KernelError(f"timing {engine} in a child process failed: {tail}")
+            return json.loads(result.read_text()), proc
+
+        timing, proc = child("timing.json", {})
+        # Again on one PoCL thread (the same compiled kernel, from the cache): one core's rate.
+        one_core, _ = child("timing-one-core.json", {"POCL_MAX_PTHREAD_COUNT": "1"})
         # The engine's own remarks: between the child's markers (the probe is built after it).
         text = proc.stdout + proc.stderr
         own = "".join(part.split("@@probe", 1)[0] for part in text.split("@@engine")[1:])
@@ -252,5 +330,7 @@ def explain(engine: str, size: int = 4096, rgb_ptm: bool = False, seconds: float
         code = tuple(analyse_cache(Path(cache)))
     if not code:
         raise KernelError("PoCL left no compiled kernel in its cache folder: is the device PoCL's CPU driver?")
-    return Explanation(engine, rgb_ptm, size, code, dict(remarks), timing["engine"], timing["probe"],
-                       timing["fraction"], os.cpu_count() or 1, nominal_ghz(), timing["ghz"])
+    e = Explanation(engine, rgb_ptm, size, code, dict(remarks), timing["engine"], timing["probe"],
+                    timing["fraction"], os.cpu_count() or 1, nominal_ghz(), timing["ghz"], timing.get("device", ""),
+                    one_core["engine"])
+    return dataclasses.replace(e, port_model=port_model(e.engine_code.listing, target_cpu(e.device)))

@@ -81,6 +81,7 @@ def main(argv: list[str]) -> int:
             times[name].append((time.perf_counter() - t0) / n)
     doc = {k: size * size / statistics.median(v) / 1e6 for k, v in times.items()}
     doc["ghz"] = clock_ghz(s)
+    doc["device"] = s.ctx.devices[0].version  # "OpenCL 3.0 PoCL HSTR: pthread-x86_64-...-rocketlake"
     # The fraction of the roofline per round (probe and engine moments apart), then the median.
     doc["fraction"] = statistics.median(p / t for p, t in zip(times["probe"], times["engine"]))
     with open(out, "w") as f:

@@ -1166,6 +1166,23 @@ def _cmd_explain(a) -> int:
               f"shuffles (port 5), {sm['bound_cycles']['front end']:.1f} for all instructions (5 per cycle); the "
               f"measured {sm['cycles_per_iteration']:.1f} is {sm['cycles_per_iteration'] / sm['bound_cycles']['max']:.2f}x "
               "the largest (near 1: bound by that stream; well above: by memory or latency)")
+    pm = e.port_model or {}
+    if "cycles_per_iteration" in pm:
+        busiest = ", ".join(f"{k} {v:.1f}" for k, v in list(pm["ports"].items())[:3])
+        line = (f"  port model ({pm['tool']} -mcpu={pm['cpu']}: ports, latencies and dependencies, memory ideal): "
+                f"{pm['cycles_per_iteration']:.1f} cycles per iteration; busiest resources per iteration: {busiest}")
+        if "cycles_per_iteration" in sm:
+            line += (f"; the measured {sm['cycles_per_iteration']:.1f} is "
+                     f"{sm['cycles_per_iteration'] / pm['cycles_per_iteration']:.2f}x the model")
+        print(line)
+    if "one_core_cycles_per_iteration" in sm:
+        line = (f"  on one core (PoCL on one thread): {e.one_core_mpixels_per_s:.1f} Mpixel/s, "
+                f"{sm['one_core_cycles_per_iteration']:.1f} cycles per iteration")
+        if "cycles_per_iteration" in pm:
+            line += f", {sm['one_core_cycles_per_iteration'] / pm['cycles_per_iteration']:.2f}x the port model"
+        print(line + f"; two cores ran {e.mpixels_per_s / e.one_core_mpixels_per_s:.2f}x one")
+    elif pm:
+        print(f"  port model: none ({pm['missing']})")
     if a.listing:
         print("\n".join("  " + line for line in code.listing))
     return EXIT_OK

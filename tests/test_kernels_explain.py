@@ -37,6 +37,7 @@ def test_explain_command(capsys):
     out = capsys.readouterr().out
     assert "work-item loop:" in out and "vectorised" in out and "of its roofline probe" in out
     assert "vpmulhw" in out  # mmx16's PMULHW as the 16-bit multiply-high, not a 32-bit multiply and shift
+    assert "port model (llvm-mca" in out and "x the port model" in out and "on one core (PoCL on one thread)" in out
 
 
 def test_explain_refuses_what_it_cannot_explain(capsys):
@@ -44,3 +45,29 @@ def test_explain_refuses_what_it_cannot_explain(capsys):
     assert "vlsi-texel" in capsys.readouterr().err
     assert main(["bench", "--rgb", "--sizes", "8"]) == 1
     assert "--explain" in capsys.readouterr().err
+
+
+def test_port_model_of_a_known_loop():
+    """llvm-mca (installed by `make`) on two loops whose limit is known: eight independent
+    512-bit shifts issue on port 0 alone, about 8 cycles per iteration; eight dependent adds
+    form a chain of 8 one-cycle latencies whatever the ports."""
+    from kernels._explain import port_model
+
+    shifts = port_model([f"vpsraq zmm{i}, zmm{i + 8}, 3" for i in range(8)] + ["jne 0x10"], "icelake-server")
+    assert 7.5 <= shifts["cycles_per_iteration"] <= 9, shifts
+    assert max(shifts["ports"].values()) >= 7.9 and shifts["cpu"] == "icelake-server"
+    chain = port_model(["vpaddq zmm0, zmm0, zmm1"] * 8, "icelake-server")
+    assert 7.5 <= chain["cycles_per_iteration"] <= 9, chain
+    parallel = port_model([f"vpaddq zmm{i}, zmm{i}, zmm9" for i in range(8)], "icelake-server")
+    assert parallel["cycles_per_iteration"] <= 4.5, parallel  # two ports: half the chain's time
+
+
+def test_port_model_says_why_it_is_missing(monkeypatch):
+    from kernels._explain import port_model, target_cpu
+
+    assert target_cpu("OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-rocketlake") == "rocketlake"
+    assert target_cpu("OpenCL 1.2 (Oclgrind 21.10)") is None
+    assert "no target CPU" in port_model(["vpaddq zmm0, zmm0, zmm1"], None)["missing"]
+    assert "could not model" in port_model(["not an instruction"], "icelake-server")["missing"]
+    monkeypatch.setenv("PATH", "")
+    assert "not installed" in port_model(["vpaddq zmm0, zmm0, zmm1"], "icelake-server")["missing"]
