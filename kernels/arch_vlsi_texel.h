@@ -109,6 +109,15 @@ typedef long8 cwv;
 #define CRQV rq_shift_v8
 #define CFITV fit_v8
 #endif
+#if COLOR_DIV255 && COLOR_INT && COLOR_ROUND != RND_CONV
+/* vlsi_colour.h's add, min, shift and multiply-high /255 (its derivation and bounds), on 8 lanes. */
+inline uchar8 colour_v(tv lum, uchar8 r) {
+    uint8 n = convert_uint8(r) * (convert_uint8(lum) << 1) + (uint8)(DIV255_C);
+    n = n > (uint8)(DIV255_CAP) ? (uint8)(DIV255_CAP) : n;
+    const ushort8 z = convert_ushort8((n + (uint8)(2u << LUM_FRAC)) >> (LUM_FRAC + 1));
+    return convert_uchar8((convert_uint8(z) * (uint8)(257u)) >> 16);
+}
+#else
 inline uchar8 colour_v(tv lum, uchar8 r) {
     cwv p = CONVERT_CW(r) * CONVERT_CW(lum);
 #if COLOR_DIV255
@@ -127,6 +136,7 @@ inline uchar8 colour_v(tv lum, uchar8 r) {
     return convert_uchar8(CFITV(CRQV(p, LUM_FRAC + 8, COLOR_ROUND), 8, 0, SAT, 0, 0));
 #endif
 }
+#endif
 
 /* Texels i0 .. i0 + 7 (all below n). */
 __attribute__((always_inline)) inline void eval_vector(__global const uchar *coef, __global const uchar *rgb, __global const int *light,

@@ -15,6 +15,35 @@ typedef ulong ucw;
 #define CRQ rq_shift
 #define CFIT fit
 #endif
+#if COLOR_DIV255 && COLOR_INT && COLOR_ROUND != RND_CONV
+/* /255 rounded and saturated with one add, one min, one shift and one 16-bit multiply-high,
+ * exact for every product (checked against the model's colour stage in
+ * tests/test_kernels_eval.py for LUM_FRAC 0..12 and every mode: every (L, R) pair while L has at
+ * most 13 bits, the saturation and tie edges of every R and a random sample above). With
+ * d = 255 << LUM_FRAC and p = R L >= 0, the rounded quotient is floor((2p + c) / 2d) for
+ * c = d (RND, RND_INF: ties up), d - 1 (RND_ZERO, RND_MIN_INF: ties down) or 0 (TRN, TRN_ZERO);
+ * clamping 2p + c to 256 2d - 1 saturates it to 255 (the SAT event); then floor(n / 2d) =
+ * floor(y / 255) for y = n >> (LUM_FRAC + 1) <= 65279, and floor(y / 255) = ((y + 1) 257) >> 16
+ * there (the + 1 folded into the add before the shift as 2^(LUM_FRAC+1)), a vpmulhuw. The
+ * general division below took 13 instructions per 16 lanes, two of them port-5 shuffles; this
+ * takes 7. No overflow in 32 bits: COLOR_INT gives p < 2^30 and LUM_FRAC <= 21, so
+ * 2p + d + 2^(LUM_FRAC+1) < 2^31 + 2^29 + 2^22. */
+#if COLOR_ROUND == RND || COLOR_ROUND == RND_INF
+#define DIV255_C (255u << LUM_FRAC)
+#elif COLOR_ROUND == RND_ZERO || COLOR_ROUND == RND_MIN_INF
+#define DIV255_C ((255u << LUM_FRAC) - 1u)
+#else
+#define DIV255_C 0u
+#endif
+#define DIV255_CAP (256u * (510u << LUM_FRAC) - 1u)
+inline uchar colour(long lum, uchar r, int *ev) {
+    uint n = (uint)r * ((uint)lum << 1) + DIV255_C;
+    EVENT(EV_OUT, n > DIV255_CAP);
+    n = n > DIV255_CAP ? DIV255_CAP : n;
+    ushort z = (ushort)((n + (2u << LUM_FRAC)) >> (LUM_FRAC + 1)); /* y + 1 <= 65280 */
+    return (uchar)(((uint)z * 257u) >> 16);
+}
+#else
 inline uchar colour(long lum, uchar r, int *ev) {
     cw p = (cw)r * (cw)lum;
 #if COLOR_DIV255
@@ -41,6 +70,7 @@ inline uchar colour(long lum, uchar r, int *ev) {
     return (uchar)CFIT(CRQ(p, LUM_FRAC + 8, COLOR_ROUND), 8, 0, SAT, ev, EV_OUT);
 #endif
 }
+#endif
 inline uchar channel_out(long lum, int *ev) {
 #if COLOR_INT
     /* L has at most 22 bits here (COLOR_INT: 8 + its bits + 1 <= 31), so its rounding to a byte

@@ -164,3 +164,56 @@ def test_vlsi_texel_vector_path_multiplies_32_bit_only_where_values_fit(ctx, sca
     rng = np.random.default_rng(15)
     light = (rng.uniform(-1.2, 1.2, (9, 13)), rng.uniform(-1.2, 1.2, (9, 13)))
     _exact(s, light, cfg)
+
+
+def _colour_pairs(cfg, rng):
+    """(L, R) pairs for the colour stage: every pair while L has at most 13 bits, else every R
+    with 0..1023, the top 1024 raw values of L, the values where R L crosses a saturation or a
+    rounding tie of each R, and a random 2^13."""
+    top = cfg.lum_fmt.max_raw
+    if top < 1 << 13:
+        lums = np.arange(top + 1, dtype=np.int64)
+    else:
+        d = 255 << cfg.lum_frac_bits
+        r = np.arange(1, 256)
+        edges = np.concatenate([(k * d + d // 2) // r for k in (0, 1, 127, 254, 255)] + [(256 * d) // r])
+        lums = np.unique(np.clip(np.concatenate([np.arange(1024), top - np.arange(1024), edges - 1, edges,
+                                                 edges + 1, rng.integers(0, top + 1, 1 << 13)]), 0, top))
+    lum = np.repeat(lums, 256)
+    r = np.tile(np.arange(256, dtype=np.uint8), lums.size)
+    return lum, r
+
+
+@pytest.mark.parametrize("rounding", ["TRN", "TRN_ZERO", "RND", "RND_CONV", "RND_ZERO", "RND_INF", "RND_MIN_INF"])
+@pytest.mark.parametrize("norm", ["div255", "shift8"])
+def test_vlsi_colour_stage_on_every_pair(ctx, norm, rounding):
+    """vlsi_colour.h's colour() (its /255 by add, min, shift and multiply-high where it applies)
+    against rtl_model's colour stage, saturation flags included, for every luminance fraction
+    0..12 and every (L, R) pair while L has at most 13 bits (docs/kernels.md)."""
+    import pyopencl as cl
+    from kernels._host import KERNEL_DIR
+    from pathlib import Path
+
+    from rtl_model.arch import vlsi
+
+    source = (Path(__file__).parent / "oracle" / "colour_grid.cl").read_text()
+    rng = np.random.default_rng(12)
+    queue = cl.CommandQueue(ctx)
+    for frac in range(13):
+        cfg = rtl_model.preset("vlsi").replace(color_norm=norm, color_round=rtl_model.Rounding[rounding],
+                                              lum_frac_bits=frac)
+        defines = dict(vlsi.output_defines(cfg), COUNT_EVENTS=1, EV_OUT=0, EV_LEN=1)
+        prog = cl.Program(ctx, source).build(options=[f"-D{k}={v}" for k, v in sorted(defines.items())]
+                                             + [f"-I{KERNEL_DIR}"])
+        lum, r = _colour_pairs(cfg, rng)
+        mf = cl.mem_flags
+        bufs = [cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=a) for a in (lum.astype(np.int32), r)]
+        out, sat = np.empty(lum.size, np.uint8), np.empty(lum.size, np.uint8)
+        out_buf, sat_buf = (cl.Buffer(ctx, mf.WRITE_ONLY, a.nbytes) for a in (out, sat))
+        prog.colour_grid(queue, (lum.size,), None, *bufs, out_buf, sat_buf)
+        cl.enqueue_copy(queue, out, out_buf)
+        cl.enqueue_copy(queue, sat, sat_buf)
+        q = vlsi._quotient(cfg, r.astype(np.int64) * lum)
+        assert np.array_equal(out, np.minimum(q, 255)), (frac, np.flatnonzero(out != np.minimum(q, 255))[:5])
+        assert np.array_equal(sat.astype(bool), q > 255), frac
+        assert (q > 255).any() and (q < 255).any()
