@@ -14,6 +14,11 @@ from ._host import _cl, _kernel, get_context
 __all__ = ["normals_options", "NormalsSession", "run_normals", "normals_quotients", "launch_quotients"]
 
 
+def texel_groups(n: int) -> int:
+    """The normals kernel's global size: one work-item per 8 texels (the last takes what is left)."""
+    return (n + 7) // 8
+
+
 def normals_options(cfg: fixed.NormalsConfig) -> tuple[str, ...]:
     d = dict(QUOT_FRAC=cfg.quot_frac, DIV_ROUND=ROUND_CODE[cfg.div_round.name], SQRT_TABLE=int(cfg.sqrt == "table"),
              SQRT_RND=int(cfg.sqrt_round.name == "RND"), SQRT_TABLE_BITS=cfg.sqrt_table_bits)
@@ -35,7 +40,7 @@ class NormalsSession:
                                   hostbuf=np.ascontiguousarray(p.coeffs.reshape(n, 6).T))
         self.out_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, 3 * n)
         self.valid_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, n)
-        self.sat_buf = cl.Buffer(self.ctx, mf.READ_WRITE, 4)
+        self.sat_buf = cl.Buffer(self.ctx, mf.READ_WRITE, n)  # a flag per texel: quotient saturated
         self._tables: dict = {}
 
     def launch(self, cfg: fixed.NormalsConfig) -> None:
@@ -48,9 +53,8 @@ class NormalsSession:
             self._tables[key] = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=table)
         s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
         s8[:5], b8[:5] = S, b
-        cl.enqueue_fill_buffer(self.queue, self.sat_buf, np.int32(0), 0, 4)
         k = _kernel(self.ctx, "ptm_normals.cl", "normals", normals_options(cfg))
-        k(self.queue, (self.n,), None, self.coef_buf, s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0],
+        k(self.queue, (texel_groups(self.n),), None, self.coef_buf, s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0],
           self._tables[key], self.out_buf, self.valid_buf, self.sat_buf, np.int32(self.n))
 
     def finish(self) -> None:
@@ -60,7 +64,7 @@ class NormalsSession:
         """out (H, W, 3) uint8, valid (H, W) bool, events {"quot", "invalid"}."""
         cl = _cl()
         self.launch(cfg)
-        out, valid, sat = np.empty((3, self.n), np.uint8), np.empty(self.n, np.uint8), np.zeros(1, np.int32)
+        out, valid, sat = np.empty((3, self.n), np.uint8), np.empty(self.n, np.uint8), np.empty(self.n, np.uint8)
         cl.enqueue_copy(self.queue, out, self.out_buf)
         cl.enqueue_copy(self.queue, valid, self.valid_buf)
         cl.enqueue_copy(self.queue, sat, self.sat_buf)
@@ -68,7 +72,7 @@ class NormalsSession:
         h, w = self.ptm.height, self.ptm.width
         v = valid.reshape(h, w).astype(bool)
         return fixed.NormalsResult(out.T.reshape(h, w, 3).copy(), v, {},
-                                   {"quot": int(sat[0]), "invalid": int(np.count_nonzero(~v))})
+                                   {"quot": int(np.count_nonzero(sat)), "invalid": int(np.count_nonzero(~v))})
 
 
 def run_normals(p: ptm.Ptm, cfg: fixed.NormalsConfig, context=None) -> fixed.NormalsResult:
@@ -88,16 +92,16 @@ def launch_quotients(ctx, queue, cfg: fixed.NormalsConfig, p: ptm.Ptm, coef_buf,
     table = fixed.sqrt_table(cfg).astype(np.int64) if cfg.sqrt == "table" else np.zeros(1, np.int64)
     table_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=table)
     out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, 3 * n)  # the normal-map bytes, not needed here
-    sat = np.zeros(1, np.int32)
-    sat_buf = cl.Buffer(ctx, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=sat)
+    sat = np.empty(n, np.uint8)  # a flag per texel: quotient saturated
+    sat_buf = cl.Buffer(ctx, mf.READ_WRITE, n)
     s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
     s8[:5], b8[:5] = S, b
     k = _kernel(ctx, "ptm_normals.cl", "normals", normals_options(cfg) + ("-DQUOT_OUT=1",))
-    k(queue, (n,), None, coef_buf, s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0], table_buf, out_buf,
+    k(queue, (texel_groups(n),), None, coef_buf, s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0], table_buf, out_buf,
       valid_buf, sat_buf, np.int32(n), quot_buf)
     cl.enqueue_copy(queue, sat, sat_buf)
     queue.finish()
-    return int(sat[0])
+    return int(np.count_nonzero(sat))
 
 
 def normals_quotients(p: ptm.Ptm, cfg: fixed.NormalsConfig, context=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

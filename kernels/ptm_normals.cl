@@ -1,113 +1,167 @@
-/* The normals datapath (docs/reflectance.md, "Fixed point: the normals datapath"), one texel per
- * work-item, bit-exact with rtl_model.normals. Options from the host (kernels/_normals.py):
+/* The normals datapath (docs/reflectance.md, "Fixed point: the normals datapath"), eight texels
+ * per work-item in long8 lanes, bit-exact with rtl_model.normals. Options from the host (kernels/_normals.py):
  * QUOT_FRAC (F), DIV_ROUND (a mode code of ptm_wires.h), SQRT_TABLE (0: the exact root,
  * rounded when SQRT_RND; 1: a table of 2^SQRT_TABLE_BITS + 1 entries). Every wire fits a long:
  * the host refuses configs whose numerator shifted by F exceeds 63 bits. */
 #include "ptm_wires.h"
 
-/* n / d for d > 0, rounded by DIV_ROUND from the floor quotient and remainder. */
-inline long div_round(long n, long d) {
-    long q = n / d, r = n % d; /* C truncates toward zero: move to the floor */
-    if (r < 0) {
-        q -= 1;
-        r += d;
-    }
-    long r2 = 2 * r; /* compared with d: r against half the divisor */
+/* Eight texels per work-item, written as long8 and double8 values: written per texel, PoCL's
+ * first pass (SLP) paired the two divisions and the coefficient products into <2 x i64>
+ * values, which its work-item loop vectoriser then refused ("instruction return type cannot be
+ * vectorized"), and the loop ran scalar. Masks are OpenCL's vector comparisons: -1 where true. */
+typedef long8 lv;
+typedef double8 dv;
+
+/* n / d for d > 0 rounded by DIV_ROUND, from the floor quotient q and remainder r, clamped to
+ * lo..hi (the quotient wire), with *saturated set (-1) in the lanes whose rounded quotient left
+ * that range. No integer division (a 64-bit idiv per texel ran the kernel at 80-100 Mpixel/s,
+ * scalar), no branch. The floor quotient comes from a double division, corrected once by the
+ * exact remainder:
+ * - |n| < 2^62 and 0 < d < 2^59 (the host's width checks: num + F <= 63, det <= 60 bits), so
+ *   |x| < 2^62 converts to a long, and x = fl(fl(n) / fl(d)) has relative error below 3 2^-53.
+ * - Where the true floor Q lies in lo - 1 .. hi + 1 (|Q| <= 2^43 + 1: F <= 42), |x - n/d| < 1, so
+ *   floor(x) is Q - 1, Q or Q + 1, r = n - floor(x) d lies in -d .. 2d (exact in wrapping 64-bit
+ *   arithmetic), and one step gives Q and 0 <= r < d exactly.
+ * - Where Q >= hi + 2: below 2^51 the same error bound gives floor(x) >= Q - 1 >= hi + 1, and the
+ *   step lowers q only when q > Q, so q stays above hi; from 2^51 up, floor(x) is above
+ *   2^51 (1 - 2^-51) - 1, far above hi + 2, and one step either way keeps it there. Symmetrically
+ *   where Q <= lo - 2. The rounding only adds 0 or 1 toward the side q is on, so the quotient
+ *   saturates exactly when, and to the end where, the exact one does (tests/test_kernels_normals.py
+ *   checks it against exact integers, ends and ties included). */
+inline lv div_round_sat(lv n, lv d, long lo, long hi, lv *saturated) {
+    const dv x = convert_double8(n) / convert_double8(d);
+    lv q = convert_long8(x);          /* toward zero ... */
+    q += x < convert_double8(q);      /* ... to the floor (the mask is -1 where x < q) */
+    lv r = as_long8(as_ulong8(n) - as_ulong8(q) * as_ulong8(d));
+    const lv below = r < 0, above = r >= d;
+    q += below - above;
+    r += (above & -d) | (below & d);
+    const lv r2 = 2 * r; /* compared with d: r against half the divisor */
 #if DIV_ROUND == TRN
-    return q;
+    const lv up = (lv)0;
 #elif DIV_ROUND == TRN_ZERO
-    return q + (n < 0 && r != 0);
+    const lv up = (n < 0) & (r != 0);
 #elif DIV_ROUND == RND
-    return q + (r2 >= d);
+    const lv up = r2 >= d;
 #elif DIV_ROUND == RND_ZERO
-    return q + (r2 > d || (r2 == d && n < 0));
+    const lv up = (r2 > d) | ((r2 == d) & (n < 0));
 #elif DIV_ROUND == RND_INF
-    return q + (r2 > d || (r2 == d && n >= 0));
+    const lv up = (r2 > d) | ((r2 == d) & (n >= 0));
 #elif DIV_ROUND == RND_MIN_INF
-    return q + (r2 > d);
+    const lv up = r2 > d;
 #else /* RND_CONV */
-    return q + (r2 > d || (r2 == d && (q & 1)));
+    const lv up = (r2 > d) | ((r2 == d) & ((q & 1) != 0));
 #endif
+    q -= up;
+    *saturated |= (q > hi) | (q < lo);
+    return q > hi ? (lv)hi : (q < lo ? (lv)lo : q);
 }
 
 /* floor(sqrt(t)) for 0 <= t < 2^52: the double root, corrected by one either way. */
-inline long isqrt_floor(long t) {
-    long s = (long)sqrt((double)t);
-    if (s * s > t)
-        s -= 1;
-    if ((s + 1) * (s + 1) <= t)
-        s += 1;
+inline lv isqrt_floor(lv t) {
+    /* Lane by lane by the compiler's intrinsic, which SLP packs back into one vsqrtpd: sqrt() is a
+     * library call PoCL never inlines. */
+    const dv x = convert_double8(t);
+#define ROOT(k) __builtin_sqrt(x.s##k)
+    lv s = convert_long8((dv)(ROOT(0), ROOT(1), ROOT(2), ROOT(3), ROOT(4), ROOT(5), ROOT(6), ROOT(7)));
+#undef ROOT
+    s += s * s > t;
+    s -= (s + 1) * (s + 1) <= t;
     return s;
 }
 
 /* The normal-map byte of x (F fraction bits): RND(255 (x + 2^F) / 2^(F+1)), saturated. */
-inline uchar out_byte(long x) {
-    long v = (255 * (x + (1L << QUOT_FRAC)) + (1L << QUOT_FRAC)) >> (QUOT_FRAC + 1);
-    return (uchar)(v < 0 ? 0 : (v > 255 ? 255 : v));
+inline lv out_byte(lv x) {
+    const lv v = (255 * (x + (1L << QUOT_FRAC)) + (1L << QUOT_FRAC)) >> (QUOT_FRAC + 1);
+    return v < 0 ? (lv)0 : (v > 255 ? (lv)255 : v);
+}
+
+typedef uchar8 __attribute__((aligned(1))) uchar8_unaligned;
+typedef int8 __attribute__((aligned(1))) int8_unaligned;
+typedef union { uchar8 v; uchar a[8]; } bytes8;
+typedef union { int8 v; int a[8]; } ints8;
+
+/* A plane's bytes of 8 texels at i0 widened to long8: one vector load (PoCL's vload8 is a
+ * library call), or for the last, partial vector lane by lane, repeating the last texel. */
+inline lv load_bytes(__global const uchar *p, int i0, int count) {
+    if (count == 8)
+        return convert_long8(*(__global const uchar8_unaligned *)(p + i0));
+    bytes8 u;
+    for (int k = 0; k < 8; k++) u.a[k] = p[i0 + (k < count ? k : count - 1)];
+    return convert_long8(u.v);
+}
+
+/* Plane values of 8 texels at i0: whole vectors, or lane by lane for the last, partial one. */
+inline void store_bytes(__global uchar *p, int i0, int count, uchar8 v) {
+    if (count == 8) {
+        *(__global uchar8_unaligned *)(p + i0) = v;
+    } else {
+        bytes8 u;
+        u.v = v;
+        for (int k = 0; k < count; k++) p[i0 + k] = u.a[k];
+    }
+}
+inline void store_ints(__global int *p, int i0, int count, int8 v) {
+    if (count == 8) {
+        *(__global int8_unaligned *)(p + i0) = v;
+    } else {
+        ints8 u;
+        u.v = v;
+        for (int k = 0; k < count; k++) p[i0 + k] = u.a[k];
+    }
 }
 
 /* coef: 6 planes of n bytes (planes 0..4 used); s: the scale registers S0..S4; b: the biases;
- * table: the root table (SQRT_TABLE); out: 3 planes; valid: 1 plane; sat: one counter per
- * work-group, summed by the host. Built with QUOT_OUT=1 it also writes the quotients u0, v0 and z
- * as three int planes (u0, v0 0 where the texel is not concave, z 0 where it is not valid): the
- * diffuse-gain stage's and the specular unit's input (ptm_gain.cl, ptm_specular.cl). */
+ * table: the root table (SQRT_TABLE); out: 3 planes; valid: 1 plane; sat: 1 plane, 1 where a
+ * concave texel's quotient saturated (the host counts them: a counter updated atomically per
+ * texel kept the loop scalar). Launched with n / 8 work-items rounded up, each evaluating 8
+ * texels; every lane computes every wire and selects its outputs; a texel that is not concave
+ * divides by 1 instead of its determinant. Built with QUOT_OUT=1 it also writes the quotients
+ * u0, v0 and z as three int planes (u0, v0 0 where the texel is not concave, z 0 where it is not
+ * valid): the diffuse-gain stage's and the specular unit's input (ptm_gain.cl, ptm_specular.cl). */
 __kernel void normals(__global const uchar *coef, const long8 s, const int8 b, __global const long *table,
-                      __global uchar *out, __global uchar *valid, __global int *sat, const int n
+                      __global uchar *out, __global uchar *valid, __global uchar *sat, const int n
 #if QUOT_OUT
                       , __global int *quot
 #endif
                       ) {
-    int i = get_global_id(0);
-    if (i >= n)
-        return;
-    long a0 = (long)((int)coef[i] - b.s0) * s.s0;
-    long a1 = (long)((int)coef[n + i] - b.s1) * s.s1;
-    long a2 = (long)((int)coef[2 * n + i] - b.s2) * s.s2;
-    long a3 = (long)((int)coef[3 * n + i] - b.s3) * s.s3;
-    long a4 = (long)((int)coef[4 * n + i] - b.s4) * s.s4;
-    long det = 4 * a0 * a1 - a2 * a2;
-    long nu = a2 * a4 - 2 * a1 * a3;
-    long nv = a2 * a3 - 2 * a0 * a4;
-    int concave = det > 0 && a0 < 0;
-    uchar o0 = 128, o1 = 128, o2 = 255, ok = 0;
-#if QUOT_OUT
-    quot[i] = 0;
-    quot[n + i] = 0;
-    quot[2 * n + i] = 0;
-#endif
-    if (concave) {
-        long qmax = (1L << (QUOT_FRAC + 1)) - 1, qmin = -(1L << (QUOT_FRAC + 1));
-        long qu = div_round(nu << QUOT_FRAC, det), qv = div_round(nv << QUOT_FRAC, det);
-        int saturated = qu > qmax || qu < qmin || qv > qmax || qv < qmin;
-        if (saturated)
-            atomic_inc(sat);
-        qu = qu > qmax ? qmax : (qu < qmin ? qmin : qu);
-        qv = qv > qmax ? qmax : (qv < qmin ? qmin : qv);
-#if QUOT_OUT
-        quot[i] = (int)qu;
-        quot[n + i] = (int)qv;
-#endif
-        long r2 = qu * qu + qv * qv, one = 1L << (2 * QUOT_FRAC);
-        if (!saturated && r2 <= one) {
-            long t = one - r2, z;
+    const int i0 = get_global_id(0) * 8, count = n - i0 < 8 ? n - i0 : 8;
+    const lv a0 = (load_bytes(coef, i0, count) - b.s0) * s.s0;
+    const lv a1 = (load_bytes(coef + n, i0, count) - b.s1) * s.s1;
+    const lv a2 = (load_bytes(coef + 2 * n, i0, count) - b.s2) * s.s2;
+    const lv a3 = (load_bytes(coef + 3 * n, i0, count) - b.s3) * s.s3;
+    const lv a4 = (load_bytes(coef + 4 * n, i0, count) - b.s4) * s.s4;
+    const lv det = 4 * a0 * a1 - a2 * a2;
+    const lv nu = a2 * a4 - 2 * a1 * a3;
+    const lv nv = a2 * a3 - 2 * a0 * a4;
+    const lv concave = (det > 0) & (a0 < 0);
+    const lv d = concave ? det : (lv)1;
+    const long qmax = (1L << (QUOT_FRAC + 1)) - 1, qmin = -(1L << (QUOT_FRAC + 1));
+    lv saturated = (lv)0;
+    const lv qu = div_round_sat(nu << QUOT_FRAC, d, qmin, qmax, &saturated);
+    const lv qv = div_round_sat(nv << QUOT_FRAC, d, qmin, qmax, &saturated);
+    saturated &= concave;
+    const lv r2 = qu * qu + qv * qv;
+    const long one = 1L << (2 * QUOT_FRAC);
+    const lv ok = concave & ~saturated & (r2 <= one);
+    const lv t = ok ? one - r2 : (lv)0;
 #if SQRT_TABLE
-            z = table[t >> (2 * QUOT_FRAC - SQRT_TABLE_BITS)];
+    const lv k = t >> (2 * QUOT_FRAC - SQRT_TABLE_BITS);
+    const lv z = (lv)(table[k.s0], table[k.s1], table[k.s2], table[k.s3], table[k.s4], table[k.s5], table[k.s6],
+                      table[k.s7]);
 #elif SQRT_RND
-            z = (isqrt_floor(4 * t) + 1) >> 1;
+    const lv z = (isqrt_floor(4 * t) + 1) >> 1;
 #else
-            z = isqrt_floor(t);
+    const lv z = isqrt_floor(t);
 #endif
-            o0 = out_byte(qu);
-            o1 = out_byte(qv);
-            o2 = out_byte(z);
-            ok = 1;
+    store_bytes(out, i0, count, convert_uchar8(ok ? out_byte(qu) : (lv)128));
+    store_bytes(out + n, i0, count, convert_uchar8(ok ? out_byte(qv) : (lv)128));
+    store_bytes(out + 2 * n, i0, count, convert_uchar8(ok ? out_byte(z) : (lv)255));
+    store_bytes(valid, i0, count, convert_uchar8(-ok));
+    store_bytes(sat, i0, count, convert_uchar8(-saturated));
 #if QUOT_OUT
-            quot[2 * n + i] = (int)z;
+    store_ints(quot, i0, count, convert_int8(concave ? qu : (lv)0));
+    store_ints(quot + n, i0, count, convert_int8(concave ? qv : (lv)0));
+    store_ints(quot + 2 * n, i0, count, convert_int8(ok ? z : (lv)0));
 #endif
-        }
-    }
-    out[i] = o0;
-    out[n + i] = o1;
-    out[2 * n + i] = o2;
-    valid[i] = ok;
 }

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -11,6 +13,7 @@ import kernels
 import ptm
 from rtl_model import ConfigError, Rounding
 from rtl_model import normals as N
+from rtl_model.arch._base import ROUND_CODE
 from tests.helpers import examples, random_ptm
 from tests.test_rtl_model_normals import _dome, normals_configs
 
@@ -58,3 +61,61 @@ def test_refusals_are_the_models(ctx):
         kernels.run_normals(p.replace(bias=np.array([0, 0, 300, 0, 0, 0])), N.NormalsConfig(), ctx)
     with pytest.raises(ptm.PtmError, match="LRGB"):
         kernels.run_normals(random_ptm(np.random.default_rng(1), 2, 2, "RGB"), N.NormalsConfig(), ctx)
+
+
+def _rounded_quotient(n: int, d: int, mode: Rounding) -> int:
+    """n / d rounded by ``mode``, in exact integers (the reference for the kernel's division)."""
+    q, r = divmod(n, d)  # floor, 0 <= r < d
+    up = {Rounding.TRN: False, Rounding.TRN_ZERO: n < 0 and r != 0, Rounding.RND: 2 * r >= d,
+          Rounding.RND_ZERO: 2 * r > d or (2 * r == d and n < 0), Rounding.RND_INF: 2 * r > d or (2 * r == d and n >= 0),
+          Rounding.RND_MIN_INF: 2 * r > d, Rounding.RND_CONV: 2 * r > d or (2 * r == d and q % 2 == 1)}[mode]
+    return q + int(up)
+
+
+@pytest.mark.parametrize("rounding", list(Rounding))
+def test_division_by_double_and_one_correction_is_exact(ctx, rounding):
+    """The kernel's division (a double quotient corrected once by the exact remainder) against
+    exact integers over the widths the host allows (|n| < 2^62, 0 < d < 2^59) and quotient
+    fractions F up to 42: quotients at and around both ends of the wire and of its clamp,
+    around zero, every remainder class that decides a rounding (0, 1, half - 1, half, half + 1,
+    d - 1), and random pairs."""
+    import pyopencl as cl
+
+    from kernels._host import KERNEL_DIR
+
+    source = (Path(__file__).parent / "oracle" / "div_grid.cl").read_text()
+    rng = np.random.default_rng(list(Rounding).index(rounding))
+    queue = cl.CommandQueue(ctx)
+    for f in (0, 2, 10, 20, 42):
+        lo, hi = -(1 << (f + 1)), (1 << (f + 1)) - 1
+        options = [f"-DQUOT_FRAC={f}", f"-DDIV_ROUND={ROUND_CODE[rounding.name]}", "-DSQRT_TABLE=0", "-DSQRT_RND=0",
+                   "-DSQRT_TABLE_BITS=1", f"-I{KERNEL_DIR}"]
+        prog = cl.Program(ctx, source).build(options=options)
+        pairs = []
+        for d in [1, 2, 3, 254, 255, 256, (1 << 59) - 1, 1 << 58] + [int(x) for x in np.exp2(rng.uniform(0, 59, 40))]:
+            d = max(1, min(d, (1 << 59) - 1))
+            for k in [lo - 3, lo - 2, lo - 1, lo, lo + 1, -1, 0, 1, hi - 1, hi, hi + 1, hi + 2, hi + 3,
+                      int(rng.integers(lo, hi + 1))]:
+                for r in {0, 1, d // 2 - 1, d // 2, d // 2 + 1, d - 1}:
+                    n = k * d + r
+                    if 0 <= r < d and abs(n) < 1 << 62:
+                        pairs.append((n, d))
+        for _ in range(2000):
+            d = int(rng.integers(1, 1 << 59))
+            pairs.append((int(rng.integers(-(1 << 62) + 1, 1 << 62)), d))
+        pairs += [(0, 1)] * (-len(pairs) % 8)  # whole vectors: 8 pairs per work-item
+        num = np.array([n for n, _ in pairs], np.int64)
+        den = np.array([d for _, d in pairs], np.int64)
+        mf = cl.mem_flags
+        bufs = [cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=a) for a in (num, den)]
+        q, sat = np.empty(len(pairs), np.int64), np.empty(len(pairs), np.uint8)
+        q_buf, sat_buf = cl.Buffer(ctx, mf.WRITE_ONLY, q.nbytes), cl.Buffer(ctx, mf.WRITE_ONLY, sat.nbytes)
+        prog.div_grid(queue, (len(pairs) // 8,), None, *bufs, q_buf, sat_buf, np.int64(lo), np.int64(hi))
+        cl.enqueue_copy(queue, q, q_buf)
+        cl.enqueue_copy(queue, sat, sat_buf)
+        want = [_rounded_quotient(n, d, rounding) for n, d in pairs]
+        want_q = np.array([min(max(w, lo), hi) for w in want], np.int64)
+        want_sat = np.array([not lo <= w <= hi for w in want])
+        bad = np.flatnonzero((q != want_q) | (sat.astype(bool) != want_sat))
+        assert bad.size == 0, (f, [(pairs[i], int(q[i]), int(want_q[i])) for i in bad[:3]])
+        assert want_sat.any() and (~want_sat).any()
