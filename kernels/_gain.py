@@ -11,7 +11,7 @@ from rtl_model import normals as nfixed
 from rtl_model.arch._base import ROUND_CODE
 
 from ._host import _cl, _kernel, get_context
-from ._normals import launch_quotients
+from ._normals import launch_quotients, texel_groups
 
 __all__ = ["gain_options", "gain_kernel", "GainSession", "run_gain"]
 
@@ -24,25 +24,24 @@ def gain_options(cfg: fixed.GainConfig) -> tuple[str, ...]:
 
 
 def _enqueue_gain(ctx, queue, cfg, bufs: dict, n: int, scale, bias, g) -> None:
-    """The gain kernel on resident buffers (coef, quot, valid -> out, sat), its counter cleared first."""
+    """The gain kernel on resident buffers (coef, quot, valid -> out, sat: a count per texel)."""
     cl = _cl()
     S, b = fixed.gain_registers(cfg, scale, bias)
     G = fixed.gain_register(cfg, g)
     s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
     s8[:6], b8[:6] = S, b
-    cl.enqueue_copy(queue, bufs["sat"], np.zeros(1, np.int32))
     k = _kernel(ctx, "ptm_gain.cl", "gain", gain_options(cfg))
-    k(queue, (n,), None, bufs["coef"], bufs["quot"], bufs["valid"], s8.view(cl.cltypes.long8)[0],
+    k(queue, (texel_groups(n),), None, bufs["coef"], bufs["quot"], bufs["valid"], s8.view(cl.cltypes.long8)[0],
       b8.view(cl.cltypes.int8)[0], np.int64(G), bufs["out"], bufs["sat"], np.int32(n))
 
 
 def _read_gain(queue, bufs: dict, n: int) -> tuple[np.ndarray, int]:
     cl = _cl()
-    out, sat = np.empty((6, n), np.int64), np.zeros(1, np.int32)
+    out, sat = np.empty((6, n), np.int64), np.empty(n, np.uint8)
     cl.enqueue_copy(queue, out, bufs["out"])
     cl.enqueue_copy(queue, sat, bufs["sat"])
     queue.finish()
-    return out.T.copy(), int(sat[0])
+    return out.T.copy(), int(sat.sum(dtype=np.int64))
 
 
 def _buffers(ctx, n: int, **host) -> dict:
@@ -50,7 +49,7 @@ def _buffers(ctx, n: int, **host) -> dict:
     mf = cl.mem_flags
     bufs = {k: cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(v)) for k, v in host.items()}
     bufs["out"] = cl.Buffer(ctx, mf.WRITE_ONLY, 8 * 6 * n)
-    bufs["sat"] = cl.Buffer(ctx, mf.READ_WRITE, 4)
+    bufs["sat"] = cl.Buffer(ctx, mf.READ_WRITE, n)  # saturated words per texel
     return bufs
 
 

@@ -12,11 +12,26 @@ from ._host import _cl, _kernel, get_context
 __all__ = ["specular_options", "specular_kernel", "SpecularSession"]
 
 
-def specular_options(cfg: fixed.SpecularConfig) -> tuple[str, ...]:
+def specular_options(cfg: fixed.SpecularConfig, fr: fixed.SpecularFrame) -> tuple[str, ...]:
+    """Build options for a config and a frame: squaring builds one kernel per integer exponent (NEXP)."""
     d = dict(QF=cfg.normals.quot_frac, HALF_FRAC=cfg.half_frac, DOT_FRAC=cfg.dot_frac, TABLE_BITS=cfg.table_bits,
              POW_FRAC=cfg.pow_frac, COEF_FRAC=cfg.coef_frac, DOT_ROUND=ROUND_CODE[cfg.dot_round.name], POW_ROUND=ROUND_CODE[cfg.pow_round.name],
-             POWER_TABLE=int(cfg.power == "table"))
+             POWER_TABLE=int(cfg.power == "table"), NEXP=int(fr.n) if cfg.power == "squaring" else 0)
     return tuple(f"-D{k}={v}" for k, v in sorted(d.items()))
+
+
+def _launch_unit(ctx, queue, cfg, fr, quot_buf, valid_buf, diffuse_buf, table_buf, out_buf, ev_buf, n: int) -> None:
+    h = np.zeros(4, np.int64)
+    h[:3] = fr.half
+    kern = _kernel(ctx, "ptm_specular.cl", "specular", specular_options(cfg, fr))
+    kern(queue, (n,), None, quot_buf, valid_buf, diffuse_buf, h.view(_cl().cltypes.long4)[0], np.int64(fr.kd),
+         np.int64(fr.ks), table_buf, out_buf, ev_buf, np.int32(n))
+
+
+def _events(ev: np.ndarray, valid: np.ndarray) -> dict:
+    """The unit's counts from its per-texel event bytes (bit 0: N.H saturated; bits 1-2: output bytes)."""
+    return {"ndoth": int(np.count_nonzero(ev & 1)), "out": int((ev >> 1).sum(dtype=np.int64)),
+            "invalid": int(np.count_nonzero(~valid))}
 
 
 def specular_kernel(cfg: fixed.SpecularConfig, quot, z, valid, diffuse, light, kd: float, ks: float, n: float,
@@ -37,23 +52,16 @@ def specular_kernel(cfg: fixed.SpecularConfig, quot, z, valid, diffuse, light, k
         return cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(a))
 
     table = fr.table if fr.table is not None else np.zeros(1, np.int64)
-    out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, 3 * k)
-    events = np.zeros(2, np.int32)
-    ev_buf = cl.Buffer(ctx, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=events)
-    h = np.zeros(4, np.int64)
-    h[:3] = fr.half
-    kern = _kernel(ctx, "ptm_specular.cl", "specular", specular_options(cfg))
-    kern(queue, (k,), None, up(planes), up(np.asarray(valid).reshape(-1).astype(np.uint8)),
-         up(np.asarray(diffuse).reshape(-1, 3).T.astype(np.uint8)), h.view(cl.cltypes.long4)[0], np.int64(fr.kd),
-         np.int64(fr.ks), np.int32(int(fr.n) if cfg.power == "squaring" else 0), up(table.astype(np.int64)), out_buf,
-         ev_buf, np.int32(k))
-    out = np.empty((3, k), np.uint8)
+    out_buf, ev_buf = cl.Buffer(ctx, mf.WRITE_ONLY, 3 * k), cl.Buffer(ctx, mf.WRITE_ONLY, k)
+    _launch_unit(ctx, queue, cfg, fr, up(planes), up(np.asarray(valid).reshape(-1).astype(np.uint8)),
+                 up(np.asarray(diffuse).reshape(-1, 3).T.astype(np.uint8)), up(table.astype(np.int64)), out_buf, ev_buf,
+                 k)
+    out, events = np.empty((3, k), np.uint8), np.empty(k, np.uint8)
     cl.enqueue_copy(queue, out, out_buf)
     cl.enqueue_copy(queue, events, ev_buf)
     queue.finish()
     ok = np.asarray(valid).reshape(-1).astype(bool)
-    return fixed.SpecularResult(out.T.reshape(shape + (3,)).copy(), {},
-                                {"ndoth": int(events[0]), "out": int(events[1]), "invalid": int(np.count_nonzero(~ok))})
+    return fixed.SpecularResult(out.T.reshape(shape + (3,)).copy(), {}, _events(events, ok))
 
 
 class SpecularSession:
@@ -74,7 +82,7 @@ class SpecularSession:
         self.quot_buf = cl.Buffer(s.ctx, mf.READ_WRITE, 12 * s.n)
         self.valid_buf = cl.Buffer(s.ctx, mf.READ_WRITE, s.n)
         self.out_buf = cl.Buffer(s.ctx, mf.WRITE_ONLY, 3 * s.n)
-        self.ev_buf = cl.Buffer(s.ctx, mf.READ_WRITE, 8)
+        self.ev_buf = cl.Buffer(s.ctx, mf.READ_WRITE, s.n)  # an event byte per texel
         self.quot_saturations = launch_quotients(s.ctx, s.queue, cfg.normals, p, s.coef_buf, self.quot_buf,
                                                  self.valid_buf)
         self._tables: dict = {}
@@ -90,13 +98,8 @@ class SpecularSession:
             table = fr.table if fr.table is not None else np.zeros(1, np.int64)
             self._tables[key] = cl.Buffer(s.ctx, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR,
                                           hostbuf=table.astype(np.int64))
-        h = np.zeros(4, np.int64)
-        h[:3] = fr.half
-        cl.enqueue_copy(s.queue, self.ev_buf, np.zeros(2, np.int32))
-        kern = _kernel(s.ctx, "ptm_specular.cl", "specular", specular_options(cfg))
-        kern(s.queue, (self.n,), None, self.quot_buf, self.valid_buf, s.out_buf, h.view(cl.cltypes.long4)[0],
-             np.int64(fr.kd), np.int64(fr.ks), np.int32(int(fr.n) if cfg.power == "squaring" else 0),
-             self._tables[key], self.out_buf, self.ev_buf, np.int32(self.n))
+        _launch_unit(s.ctx, s.queue, cfg, fr, self.quot_buf, self.valid_buf, s.out_buf, self._tables[key],
+                     self.out_buf, self.ev_buf, self.n)
 
     def finish(self) -> None:
         self.session.finish()
@@ -107,11 +110,10 @@ class SpecularSession:
         self.launch(light, kd, ks, n)
         s = self.session
         h, w = s.ptm.height, s.ptm.width
-        out, events, valid = np.empty((3, self.n), np.uint8), np.zeros(2, np.int32), np.empty(self.n, np.uint8)
+        out, events, valid = np.empty((3, self.n), np.uint8), np.empty(self.n, np.uint8), np.empty(self.n, np.uint8)
         cl.enqueue_copy(s.queue, out, self.out_buf)
         cl.enqueue_copy(s.queue, events, self.ev_buf)
         cl.enqueue_copy(s.queue, valid, self.valid_buf)
         diffuse = s.read_image()
         v = valid.reshape(h, w).astype(bool)
-        return (np.ascontiguousarray(out.T.reshape(h, w, 3)), diffuse, v,
-                {"ndoth": int(events[0]), "out": int(events[1]), "invalid": int(np.count_nonzero(~v))})
+        return np.ascontiguousarray(out.T.reshape(h, w, 3)), diffuse, v, _events(events, v.reshape(-1))

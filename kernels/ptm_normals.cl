@@ -4,13 +4,12 @@
  * rounded when SQRT_RND; 1: a table of 2^SQRT_TABLE_BITS + 1 entries). Every wire fits a long:
  * the host refuses configs whose numerator shifted by F exceeds 63 bits. */
 #include "ptm_wires.h"
+#include "texels8.h"
 
 /* Eight texels per work-item, written as long8 and double8 values: written per texel, PoCL's
  * first pass (SLP) paired the two divisions and the coefficient products into <2 x i64>
  * values, which its work-item loop vectoriser then refused ("instruction return type cannot be
  * vectorized"), and the loop ran scalar. Masks are OpenCL's vector comparisons: -1 where true. */
-typedef long8 lv;
-typedef double8 dv;
 
 /* n / d for d > 0 rounded by DIV_ROUND, from the floor quotient q and remainder r, clamped to
  * lo..hi (the quotient wire), with *saturated set (-1) in the lanes whose rounded quotient left
@@ -76,41 +75,6 @@ inline lv out_byte(lv x) {
     return v < 0 ? (lv)0 : (v > 255 ? (lv)255 : v);
 }
 
-typedef uchar8 __attribute__((aligned(1))) uchar8_unaligned;
-typedef int8 __attribute__((aligned(1))) int8_unaligned;
-typedef union { uchar8 v; uchar a[8]; } bytes8;
-typedef union { int8 v; int a[8]; } ints8;
-
-/* A plane's bytes of 8 texels at i0 widened to long8: one vector load (PoCL's vload8 is a
- * library call), or for the last, partial vector lane by lane, repeating the last texel. */
-inline lv load_bytes(__global const uchar *p, int i0, int count) {
-    if (count == 8)
-        return convert_long8(*(__global const uchar8_unaligned *)(p + i0));
-    bytes8 u;
-    for (int k = 0; k < 8; k++) u.a[k] = p[i0 + (k < count ? k : count - 1)];
-    return convert_long8(u.v);
-}
-
-/* Plane values of 8 texels at i0: whole vectors, or lane by lane for the last, partial one. */
-inline void store_bytes(__global uchar *p, int i0, int count, uchar8 v) {
-    if (count == 8) {
-        *(__global uchar8_unaligned *)(p + i0) = v;
-    } else {
-        bytes8 u;
-        u.v = v;
-        for (int k = 0; k < count; k++) p[i0 + k] = u.a[k];
-    }
-}
-inline void store_ints(__global int *p, int i0, int count, int8 v) {
-    if (count == 8) {
-        *(__global int8_unaligned *)(p + i0) = v;
-    } else {
-        ints8 u;
-        u.v = v;
-        for (int k = 0; k < count; k++) p[i0 + k] = u.a[k];
-    }
-}
-
 /* coef: 6 planes of n bytes (planes 0..4 used); s: the scale registers S0..S4; b: the biases;
  * table: the root table (SQRT_TABLE); out: 3 planes; valid: 1 plane; sat: 1 plane, 1 where a
  * concave texel's quotient saturated (the host counts them: a counter updated atomically per
@@ -125,7 +89,7 @@ __kernel void normals(__global const uchar *coef, const long8 s, const int8 b, _
                       , __global int *quot
 #endif
                       ) {
-    const int i0 = get_global_id(0) * 8, count = n - i0 < 8 ? n - i0 : 8;
+    const int i0 = get_global_id(0) * 8, count = texels_at(i0, n);
     const lv a0 = (load_bytes(coef, i0, count) - b.s0) * s.s0;
     const lv a1 = (load_bytes(coef + n, i0, count) - b.s1) * s.s1;
     const lv a2 = (load_bytes(coef + 2 * n, i0, count) - b.s2) * s.s2;

@@ -145,11 +145,28 @@ def test_the_kernel_equals_the_model(fitted, ctx, g):
         k, kn = kernels.run_gain(p, cfg, g, ctx)
         assert np.array_equal(k.out, m.out) and k.events == m.events and np.array_equal(kn.valid, nr.valid)
         rng = np.random.default_rng(int(g * 10))
-        c, q, valid = _inputs(rng, cfg, 3000)
-        scale, bias = _scales(rng, cfg), rng.integers(0, 256, 6)
+        for count in (3001, 7, 2):  # the kernel takes 8 texels per work-item: whole and partial vectors
+            c, q, valid = _inputs(rng, cfg, count)
+            scale, bias = _scales(rng, cfg), rng.integers(0, 256, 6)
+            m = G.run_gain(cfg, c, q, valid, scale, bias, g)
+            k = kernels.gain_kernel(cfg, c, q, valid, scale, bias, g, ctx)
+            assert np.array_equal(k.out, m.out) and k.events == m.events, count
+
+
+@settings(max_examples=examples(15), deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                           HealthCheck.function_scoped_fixture])
+@given(cfg=gain_configs(), seed=st.integers(0, 2**31), g=st.floats(0.05, 100.0))
+def test_the_kernel_equals_the_model_on_drawn_configs(ctx, cfg, seed, g):
+    rng = np.random.default_rng(seed)
+    c, q, valid = _inputs(rng, cfg, 61)
+    scale, bias = _scales(rng, cfg), rng.integers(0, 256, 6)
+    try:
         m = G.run_gain(cfg, c, q, valid, scale, bias, g)
-        k = kernels.gain_kernel(cfg, c, q, valid, scale, bias, g, ctx)
-        assert np.array_equal(k.out, m.out) and k.events == m.events
+    except ConfigError as e:
+        assert e.field == "gain"  # g below the register's LSB
+        return
+    k = kernels.gain_kernel(cfg, c, q, valid, scale, bias, g, ctx)
+    assert np.array_equal(k.out, m.out) and k.events == m.events
 
 
 def test_refusals():
