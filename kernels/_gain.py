@@ -92,6 +92,12 @@ class GainSession:
     def launch(self, g: float) -> None:
         _enqueue_gain(self.ctx, self.queue, self.cfg, self.bufs, self.n, self.ptm.scale, self.ptm.bias, g)
 
+    def launch_copy(self) -> None:
+        """The roofline probe: the stage's bytes moved (15 read, 49 written per texel), no arithmetic."""
+        b = self.bufs
+        k = _kernel(self.ctx, "ptm_copy.cl", "copy_gain", ())
+        k(self.queue, (self.n,), None, b["coef"], b["quot"], b["valid"], b["out"], b["sat"], np.int32(self.n))
+
     def finish(self) -> None:
         self.queue.finish()
 

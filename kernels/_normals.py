@@ -57,6 +57,11 @@ class NormalsSession:
         k(self.queue, (texel_groups(self.n),), None, self.coef_buf, s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0],
           self._tables[key], self.out_buf, self.valid_buf, self.sat_buf, np.int32(self.n))
 
+    def launch_copy(self) -> None:
+        """The roofline probe: the kernel's bytes moved (five planes read, five written), no arithmetic."""
+        k = _kernel(self.ctx, "ptm_copy.cl", "copy_normals", ())
+        k(self.queue, (self.n,), None, self.coef_buf, self.out_buf, self.valid_buf, self.sat_buf, np.int32(self.n))
+
     def finish(self) -> None:
         self.queue.finish()
 

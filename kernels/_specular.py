@@ -101,6 +101,14 @@ class SpecularSession:
         _launch_unit(s.ctx, s.queue, cfg, fr, self.quot_buf, self.valid_buf, s.out_buf, self._tables[key],
                      self.out_buf, self.ev_buf, self.n)
 
+    def launch_copy(self) -> None:
+        """The roofline probe of a frame: the evaluation datapath's bytes and then the unit's (16 read, 4
+        written per texel) moved, no arithmetic."""
+        s = self.session
+        s.launch_copy()
+        k = _kernel(s.ctx, "ptm_copy.cl", "copy_specular", ())
+        k(s.queue, (self.n,), None, self.quot_buf, self.valid_buf, s.out_buf, self.out_buf, self.ev_buf, np.int32(self.n))
+
     def finish(self) -> None:
         self.session.finish()
 

@@ -58,3 +58,42 @@ __kernel void clock_chain(__global uint *out, const uint iterations) {
     for (uint k = 0; k < iterations; k++) x = (x ^ (x >> 3)) + k;
     out[0] = x;
 }
+
+/* Roofline probes of the reflectance kernels: the bytes each moves per texel. copy_normals: five
+ * coefficient planes read, the map's three bytes, the valid and the saturation flags written
+ * (ptm_normals.cl, 10 bytes); copy_gain: six coefficient bytes, two int32 quotients and the valid
+ * byte read, six int64 words and the count byte written (ptm_gain.cl, 64 bytes); copy_specular:
+ * three int32 normal planes, the valid byte and three colour bytes read, three bytes and the
+ * event byte written (ptm_specular.cl, 20 bytes). */
+__kernel void copy_normals(__global const uchar *coef, __global uchar *out, __global uchar *valid, __global uchar *sat,
+                           const int n) {
+    const int i = get_global_id(0);
+    out[i] = coef[i];
+    out[n + i] = coef[n + i];
+    out[2 * n + i] = coef[2 * n + i];
+    valid[i] = coef[3 * n + i];
+    sat[i] = coef[4 * n + i];
+}
+
+__kernel void copy_gain(__global const uchar *coef, __global const int *quot, __global const uchar *valid,
+                        __global long *out, __global uchar *sat, const int n) {
+    const int i = get_global_id(0);
+    const long u = quot[i], v = quot[n + i];
+    out[i] = coef[i] ^ u;
+    out[n + i] = coef[n + i] ^ v;
+    out[2 * n + i] = coef[2 * n + i] ^ u;
+    out[3 * n + i] = coef[3 * n + i] ^ v;
+    out[4 * n + i] = coef[4 * n + i] ^ u;
+    out[5 * n + i] = coef[5 * n + i] ^ v;
+    sat[i] = valid[i];
+}
+
+__kernel void copy_specular(__global const int *quot, __global const uchar *valid, __global const uchar *diffuse,
+                            __global uchar *out, __global uchar *events, const int n) {
+    const int i = get_global_id(0);
+    const uchar x = (uchar)(quot[i] ^ quot[n + i] ^ quot[2 * n + i]);
+    out[i] = diffuse[i] ^ x;
+    out[n + i] = diffuse[n + i] ^ x;
+    out[2 * n + i] = diffuse[2 * n + i] ^ x;
+    events[i] = valid[i];
+}

@@ -49,6 +49,11 @@ MIP_BYTES = 11
 #: writes three (the numpy model's int64 inputs are counted at the wires' bytes).
 GAIN_BYTES = 63
 SPECULAR_BYTES = 18
+#: The OpenCL kernels also write their events as a byte per texel (normals: a saturation flag; gain: the
+#: saturated words; specular: N.H and output saturations), which their roofline probes move too.
+NORMALS_KERNEL_BYTES = NORMALS_BYTES + 1
+GAIN_KERNEL_BYTES = GAIN_BYTES + 1
+SPECULAR_KERNEL_BYTES = SPECULAR_BYTES + 1
 #: The float64 diffuse gain and specular enhancement compute the float normals (the rim search): measured up
 #: to this size only.
 FLOAT_REFLECTANCE_LIMIT = 256
@@ -246,13 +251,22 @@ def engines_for(p: ptm.Ptm, opencl: bool = True, storage: bool = True) -> tuple[
                 engines.append(Engine(f"opencl {name} {form}", LUT_BYTES if form == "LUT" else C_LUT_BYTES,
                                       (lambda s, c: lambda i: s.launch(_light(i), c, count_events=False))(
                                           ps, lookup.lookup_preset(name)), probe, ps.finish))
-        gs = kernels.GainSession(p, gcfg)  # the normals' quotients resident; no probe moves these bytes
-        engines.append(Engine("opencl gain stage", GAIN_BYTES, lambda i: gs.launch(2.0 + 0.01 * (i % 7)), sync=gs.finish))
+        gs = kernels.GainSession(p, gcfg)  # the normals' quotients resident
+        engines.append(Engine("opencl roofline probe (gain)", GAIN_KERNEL_BYTES, lambda i: gs.launch_copy(),
+                              sync=gs.finish))
+        engines.append(Engine("opencl gain stage", GAIN_KERNEL_BYTES, lambda i: gs.launch(2.0 + 0.01 * (i % 7)),
+                              "opencl roofline probe (gain)", gs.finish))
         ss = kernels.SpecularSession(p, scfg, rtl_model.preset("vlsi"))
-        engines.append(Engine("opencl vlsi + specular unit", FRAME_BYTES + SPECULAR_BYTES,
-                              lambda i: ss.launch(_light(i), 1.0, 0.5, 20), sync=ss.finish))
-        ns = kernels.NormalsSession(p)  # no probe moves its 9 bytes per texel: no roofline figure
-        engines.append(Engine("opencl normals", NORMALS_BYTES, lambda i: ns.launch(ncfg), sync=ns.finish))
+        both = FRAME_BYTES + SPECULAR_KERNEL_BYTES
+        engines.append(Engine("opencl roofline probe (vlsi + specular)", both, lambda i: ss.launch_copy(),
+                              sync=ss.finish))
+        engines.append(Engine("opencl vlsi + specular unit", both, lambda i: ss.launch(_light(i), 1.0, 0.5, 20),
+                              "opencl roofline probe (vlsi + specular)", ss.finish))
+        ns = kernels.NormalsSession(p)
+        engines.append(Engine("opencl roofline probe (normals)", NORMALS_KERNEL_BYTES, lambda i: ns.launch_copy(),
+                              sync=ns.finish))
+        engines.append(Engine("opencl normals", NORMALS_KERNEL_BYTES, lambda i: ns.launch(ncfg),
+                              "opencl roofline probe (normals)", ns.finish))
     return engines, facts
 
 

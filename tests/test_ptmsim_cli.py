@@ -247,7 +247,8 @@ def test_bench_json_has_every_engine_and_size(capsys):
                        | {"ptm palettise (256 entries)", "ptm JPEG-LS encode (lossless)", "ptm JPEG-LS decode"}
                        | {f"{e} {n}-lut {form}" for e in ("numpy model", "opencl") for n in ("mmx", "vlsi")
                           for form in ("LUT", "C_LUT")}
-                       | {"opencl roofline probe (LUT)", "opencl roofline probe (C_LUT)"})
+                       | {"opencl roofline probe (LUT)", "opencl roofline probe (C_LUT)"}
+                       | {f"opencl roofline probe ({k})" for k in ("normals", "gain", "vlsi + specular")})
     lut = [f for f in doc["figures"] if f["engine"].startswith("opencl") and f["engine"].endswith("LUT")
            and "probe" not in f["engine"]]
     assert lut and all(f["roofline_probe"] == f"opencl roofline probe ({f['engine'].split()[-1]})" for f in lut)
@@ -262,10 +263,12 @@ def test_bench_json_has_every_engine_and_size(capsys):
             assert min(want) <= f["roofline_fraction"] <= max(want)
         else:
             assert f["round_fractions"] == []
-    unprobed = {"opencl normals", "opencl gain stage", "opencl vlsi + specular unit"}  # no probe moves their bytes
-    for f in doc["figures"]:  # every other OpenCL engine against its probe
-        assert (f["roofline_fraction"] is None) == (not f["engine"].startswith("opencl") or "probe" in f["engine"]
-                                                    or f["engine"] in unprobed)
+    for f in doc["figures"]:  # every OpenCL engine against its probe
+        assert (f["roofline_fraction"] is None) == (not f["engine"].startswith("opencl") or "probe" in f["engine"])
+    reflectance = {f["engine"]: f["roofline_probe"] for f in doc["figures"] if f["size"] == 8}
+    assert reflectance["opencl normals"] == "opencl roofline probe (normals)"
+    assert reflectance["opencl gain stage"] == "opencl roofline probe (gain)"
+    assert reflectance["opencl vlsi + specular unit"] == "opencl roofline probe (vlsi + specular)"
     assert {f["size"] for f in doc["figures"]} == {8, 16}
     probes = {(f["engine"], f["size"]): f for f in doc["figures"] if "probe" in f["engine"]}
     for f in doc["figures"]:  # every figure consistent with the time it was measured in
