@@ -24,12 +24,12 @@ inline lv out_word(lv x, int from, lv *sat) {
 __kernel void gain(__global const uchar *coef, __global const int *quot, __global const uchar *valid, const long8 s,
                    const int8 b, const long G, __global long *out, __global uchar *sat, const int n) {
     const int i0 = get_global_id(0) * 8, count = texels_at(i0, n);
-    const lv a0 = (load_bytes(coef, i0, count) - b.s0) * s.s0;
-    const lv a1 = (load_bytes(coef + n, i0, count) - b.s1) * s.s1;
-    const lv a2 = (load_bytes(coef + 2 * n, i0, count) - b.s2) * s.s2;
-    const lv a3 = (load_bytes(coef + 3 * n, i0, count) - b.s3) * s.s3;
-    const lv a4 = (load_bytes(coef + 4 * n, i0, count) - b.s4) * s.s4;
-    const lv a5 = (load_bytes(coef + 5 * n, i0, count) - b.s5) * s.s5;
+    const lv a0 = DECODED8(0);
+    const lv a1 = DECODED8(1);
+    const lv a2 = DECODED8(2);
+    const lv a3 = DECODED8(3);
+    const lv a4 = DECODED8(4);
+    const lv a5 = DECODED8(5);
     const lv u = load_ints(quot, i0, count), v = load_ints(quot + n, i0, count);
     const lv p3 = 2 * a0 * u + a2 * v, p4 = 2 * a1 * v + a2 * u;
     const lv q = a0 * (u * u) + a1 * (v * v) + a2 * (u * v);

@@ -90,11 +90,11 @@ __kernel void normals(__global const uchar *coef, const long8 s, const int8 b, _
 #endif
                       ) {
     const int i0 = get_global_id(0) * 8, count = texels_at(i0, n);
-    const lv a0 = (load_bytes(coef, i0, count) - b.s0) * s.s0;
-    const lv a1 = (load_bytes(coef + n, i0, count) - b.s1) * s.s1;
-    const lv a2 = (load_bytes(coef + 2 * n, i0, count) - b.s2) * s.s2;
-    const lv a3 = (load_bytes(coef + 3 * n, i0, count) - b.s3) * s.s3;
-    const lv a4 = (load_bytes(coef + 4 * n, i0, count) - b.s4) * s.s4;
+    const lv a0 = DECODED8(0);
+    const lv a1 = DECODED8(1);
+    const lv a2 = DECODED8(2);
+    const lv a3 = DECODED8(3);
+    const lv a4 = DECODED8(4);
     const lv det = 4 * a0 * a1 - a2 * a2;
     const lv nu = a2 * a4 - 2 * a1 * a3;
     const lv nv = a2 * a3 - 2 * a0 * a4;

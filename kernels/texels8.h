@@ -19,46 +19,32 @@ inline int texels_at(int i0, int n) { return n - i0 < 8 ? n - i0 : 8; }
 
 /* A plane's values of 8 texels at i0 widened to long8: one vector load (PoCL's vload8 is a
  * library call), or for a partial vector lane by lane, repeating the last texel. */
-inline lv load_bytes(__global const uchar *p, int i0, int count) {
-    if (count == 8)
-        return convert_long8(*(__global const uchar8_unaligned *)(p + i0));
-    bytes8 u;
-    for (int k = 0; k < 8; k++) u.a[k] = p[i0 + (k < count ? k : count - 1)];
-    return convert_long8(u.v);
-}
-inline lv load_ints(__global const int *p, int i0, int count) {
-    if (count == 8)
-        return convert_long8(*(__global const int8_unaligned *)(p + i0));
-    ints8 u;
-    for (int k = 0; k < 8; k++) u.a[k] = p[i0 + (k < count ? k : count - 1)];
-    return convert_long8(u.v);
-}
+#define DEFINE_LOAD8(NAME, T, VT, UNION)                                                   \
+    inline lv NAME(__global const T *p, int i0, int count) {                             \
+        if (count == 8)                                                                  \
+            return convert_long8(*(__global const VT##_unaligned *)(p + i0));            \
+        UNION u;                                                                         \
+        for (int k = 0; k < 8; k++) u.a[k] = p[i0 + (k < count ? k : count - 1)];        \
+        return convert_long8(u.v);                                                       \
+    }
+DEFINE_LOAD8(load_bytes, uchar, uchar8, bytes8)
+DEFINE_LOAD8(load_ints, int, int8, ints8)
 
 /* Stores of 8 texels' values at i0: whole vectors, or lane by lane for a partial one. */
-inline void store_bytes(__global uchar *p, int i0, int count, uchar8 v) {
-    if (count == 8) {
-        *(__global uchar8_unaligned *)(p + i0) = v;
-    } else {
-        bytes8 u;
-        u.v = v;
-        for (int k = 0; k < count; k++) p[i0 + k] = u.a[k];
+#define DEFINE_STORE8(NAME, T, VT, UNION)                                                  \
+    inline void NAME(__global T *p, int i0, int count, VT v) {                           \
+        if (count == 8) {                                                                \
+            *(__global VT##_unaligned *)(p + i0) = v;                                    \
+        } else {                                                                         \
+            UNION u;                                                                     \
+            u.v = v;                                                                     \
+            for (int k = 0; k < count; k++) p[i0 + k] = u.a[k];                          \
+        }                                                                                \
     }
-}
-inline void store_ints(__global int *p, int i0, int count, int8 v) {
-    if (count == 8) {
-        *(__global int8_unaligned *)(p + i0) = v;
-    } else {
-        ints8 u;
-        u.v = v;
-        for (int k = 0; k < count; k++) p[i0 + k] = u.a[k];
-    }
-}
-inline void store_longs(__global long *p, int i0, int count, long8 v) {
-    if (count == 8) {
-        *(__global long8_unaligned *)(p + i0) = v;
-    } else {
-        longs8 u;
-        u.v = v;
-        for (int k = 0; k < count; k++) p[i0 + k] = u.a[k];
-    }
-}
+DEFINE_STORE8(store_bytes, uchar, uchar8, bytes8)
+DEFINE_STORE8(store_ints, int, int8, ints8)
+DEFINE_STORE8(store_longs, long, long8, longs8)
+
+/* Coefficient k of the 8 texels, decoded: (c - bias_k) x S_k, from the planes at coef (the
+ * kernels' names: coef, n, b, s, i0, count). */
+#define DECODED8(k) ((load_bytes(coef + (k) * n, i0, count) - b.s##k) * s.s##k)
