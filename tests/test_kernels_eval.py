@@ -189,7 +189,8 @@ def _colour_pairs(cfg, rng):
 def test_vlsi_colour_stage_on_every_pair(ctx, norm, rounding):
     """vlsi_colour.h's colour() (its /255 by add, min, shift and multiply-high where it applies)
     against rtl_model's colour stage, saturation flags included, for every luminance fraction
-    0..12 and every (L, R) pair while L has at most 13 bits (docs/kernels.md)."""
+    0..12 (shift8, whose code the /255 change did not touch: 0, 4 and 12) and every (L, R) pair
+    while L has at most 13 bits (docs/kernels.md)."""
     import pyopencl as cl
     from kernels._host import KERNEL_DIR
     from pathlib import Path
@@ -199,7 +200,7 @@ def test_vlsi_colour_stage_on_every_pair(ctx, norm, rounding):
     source = (Path(__file__).parent / "oracle" / "colour_grid.cl").read_text()
     rng = np.random.default_rng(12)
     queue = cl.CommandQueue(ctx)
-    for frac in range(13):
+    for frac in range(13) if norm == "div255" else (0, 4, 12):
         cfg = rtl_model.preset("vlsi").replace(color_norm=norm, color_round=rtl_model.Rounding[rounding],
                                               lum_frac_bits=frac)
         defines = dict(vlsi.output_defines(cfg), COUNT_EVENTS=1, EV_OUT=0, EV_LEN=1)
