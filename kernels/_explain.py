@@ -34,8 +34,18 @@ from ._host import KernelError
 
 __all__ = ["ENGINES", "LoopCount", "KernelCode", "Explanation", "explain", "issue_bounds", "nominal_ghz", "port_model"]
 
-#: Engines `explain` knows: every preset, the float32 kernel and the roofline probe.
-ENGINES = ("mmx", "mmx-wide", "mmx16", "vlsi", "vlsi-texel", "float32", "probe")
+#: Engines `explain` knows: every preset, the float32 kernel, the roofline probe and the reflectance
+#: kernels (the normals datapath, the diffuse-gain stage, the specular unit: the unit alone, against its
+#: own bytes' probe, where `ptmsim bench` times the chain vlsi + unit).
+ENGINES = ("mmx", "mmx-wide", "mmx16", "vlsi", "vlsi-texel", "float32", "probe", "normals", "gain", "specular")
+#: The kernel that is each engine's own, where it is not eval_ptm (the session builds others beside it:
+#: the specular chain's evaluation, the normals kernel whose quotients the gain and specular stages read).
+_ENGINE_KERNEL = {"float32": "eval_float", "normals": "normals", "gain": "gain", "specular": "specular"}
+#: Engines with no RGB-PTM kernel.
+_LRGB_ONLY = ("vlsi-texel", "normals", "gain", "specular")
+#: Texels one work-item evaluates where the kernel is written as vectors (8 lanes): PoCL's work-item
+#: loop runs one work-item per iteration there, so an iteration is that many texels.
+_WORK_ITEM_TEXELS = {"vlsi-texel": 8, "normals": 8, "gain": 8}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -96,6 +106,8 @@ class Explanation:
         """The engine's kernel (the child also builds the probe's), at the benchmark's specialisation."""
         if self.engine == "probe":
             cands = [c for c in self.code if c.kernel.startswith("copy_frame")]
+        elif self.engine in _ENGINE_KERNEL:
+            cands = [c for c in self.code if c.kernel == _ENGINE_KERNEL[self.engine]]
         else:  # not the probe's kernels, not the clock probe's
             cands = [c for c in self.code if not c.kernel.startswith("copy") and c.kernel != "clock_chain"]
         return max(cands, key=lambda c: c.work_item_loop.instructions if c.work_item_loop else 0)
@@ -110,7 +122,7 @@ class Explanation:
         loop = loop or self.engine_code.work_item_loop
         if loop is None:
             return {}
-        step = loop.texels_per_iteration or 1
+        step = _WORK_ITEM_TEXELS.get(self.engine) or loop.texels_per_iteration or 1
         out = {"vectorised": loop.widest != "gpr" and step > 1, "width": loop.widest, "texels_per_iteration": step,
                "instructions_per_texel": loop.instructions / step, "vector_per_texel": loop.vector / step,
                "roofline_fraction": self.roofline_fraction}
@@ -301,8 +313,8 @@ def explain(engine: str, size: int = 4096, rgb_ptm: bool = False, seconds: float
     """Build, time and disassemble ``engine`` at ``size``^2 texels (see the module docstring)."""
     if engine not in ENGINES:
         raise KernelError(f"--explain takes one of {', '.join(ENGINES)}, got {engine!r}")
-    if engine == "vlsi-texel" and rgb_ptm:
-        raise KernelError("the RGB-PTM benchmark has no vlsi-texel engine: explain vlsi-texel without --rgb")
+    if engine in _LRGB_ONLY and rgb_ptm:
+        raise KernelError(f"the RGB-PTM benchmark has no {engine} engine: explain {engine} without --rgb")
     with tempfile.TemporaryDirectory(prefix="ptmsim-pocl-") as cache:
         env = dict(os.environ, POCL_CACHE_DIR=cache, POCL_LEAVE_KERNEL_COMPILER_TEMP_FILES="1",
                    POCL_VECTORIZER_REMARKS="1", PYTHONWARNINGS="ignore")

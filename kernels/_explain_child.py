@@ -37,6 +37,24 @@ def clock_ghz(s) -> float:
     return 3 * steps / best / 1e9
 
 
+def _reflectance_session(engine: str, p, lights):
+    """The session and frame of a reflectance engine, with the presets `ptmsim bench` uses."""
+    import kernels
+    import rtl_model
+
+    if engine == "normals":
+        s = kernels.NormalsSession(p)
+        cfg = rtl_model.normals.normals_preset("normals")
+        return s, lambda i: s.launch(cfg)
+    if engine == "gain":
+        s = kernels.GainSession(p, rtl_model.gain.gain_preset("gain"))
+        return s, lambda i: s.launch(2.0 + 0.01 * (i % 7))
+    # The unit alone (the chain's evaluation is the vlsi engine's): on the image of a first frame.
+    s = kernels.SpecularSession(p, rtl_model.specular.specular_preset("specular"), rtl_model.preset("vlsi"))
+    s.launch(lights[0], 1.0, 0.5, 20)
+    return s, lambda i: s.launch(lights[i % 64], 1.0, 0.5, 20, unit_only=True)
+
+
 def main(argv: list[str]) -> int:
     import ptm
     import rtl_model
@@ -48,21 +66,25 @@ def main(argv: list[str]) -> int:
     p = ptm.Ptm(rng.integers(0, 256, shape, dtype=np.uint8),
                 None if rgb_ptm else rng.integers(0, 256, (size, size, 3), dtype=np.uint8),
                 np.full(6, 2.0), np.array([160, 160, 160, 127, 127, 0]))
-    s = Session(p)
     lights = [(0.6 * float(np.cos(0.7 * i)), 0.6 * float(np.sin(0.7 * i))) for i in range(64)]
     texel = engine in rtl_model.PRESETS and rtl_model.preset(engine).texel_light
-    if engine == "float32":
-        frame = lambda i: s.launch_float(lights[i % 64])  # noqa: E731
-    elif engine == "probe":
-        frame = lambda i: s.launch_copy()  # noqa: E731
-    elif texel:
-        cfg = rtl_model.preset(engine)
-        s.upload_light(cfg, (np.full((size, size), 0.31), np.full((size, size), -0.27)))
-        frame = lambda i: s.launch(RESIDENT_LIGHT, cfg, count_events=False)  # noqa: E731
+    if engine in ("normals", "gain", "specular"):  # the reflectance kernels, against their own probes
+        s, frame = _reflectance_session(engine, p, lights)
+        probe = (lambda i: s.launch_copy(unit_only=True)) if engine == "specular" else (lambda i: s.launch_copy())
     else:
-        cfg = rtl_model.preset(engine)
-        frame = lambda i: s.launch(lights[i % 64], cfg, count_events=False)  # noqa: E731
-    probe = lambda i: s.launch_copy(with_light=texel)  # noqa: E731
+        s = Session(p)
+        probe = lambda i: s.launch_copy(with_light=texel)  # noqa: E731
+        if engine == "float32":
+            frame = lambda i: s.launch_float(lights[i % 64])  # noqa: E731
+        elif engine == "probe":
+            frame = lambda i: s.launch_copy()  # noqa: E731
+        elif texel:
+            cfg = rtl_model.preset(engine)
+            s.upload_light(cfg, (np.full((size, size), 0.31), np.full((size, size), -0.27)))
+            frame = lambda i: s.launch(RESIDENT_LIGHT, cfg, count_events=False)  # noqa: E731
+        else:
+            cfg = rtl_model.preset(engine)
+            frame = lambda i: s.launch(lights[i % 64], cfg, count_events=False)  # noqa: E731
     for marker, f in (("@@engine", frame), ("@@probe", probe)):
         print(marker, file=sys.stderr, flush=True)
         print(marker, flush=True)

@@ -11,7 +11,7 @@ from rtl_model import normals as nfixed
 from rtl_model.arch._base import ROUND_CODE
 
 from ._host import _cl, _kernel, get_context
-from ._normals import launch_quotients, texel_groups
+from ._normals import launch_by_8, launch_quotients
 
 __all__ = ["gain_options", "gain_kernel", "GainSession", "run_gain"]
 
@@ -30,8 +30,7 @@ def _enqueue_gain(ctx, queue, cfg, bufs: dict, n: int, scale, bias, g) -> None:
     G = fixed.gain_register(cfg, g)
     s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
     s8[:6], b8[:6] = S, b
-    k = _kernel(ctx, "ptm_gain.cl", "gain", gain_options(cfg))
-    k(queue, (texel_groups(n),), None, bufs["coef"], bufs["quot"], bufs["valid"], s8.view(cl.cltypes.long8)[0],
+    launch_by_8(ctx, queue, "ptm_gain.cl", "gain", gain_options(cfg), n, bufs["coef"], bufs["quot"], bufs["valid"], s8.view(cl.cltypes.long8)[0],
       b8.view(cl.cltypes.int8)[0], np.int64(G), bufs["out"], bufs["sat"], np.int32(n))
 
 

@@ -14,9 +14,16 @@ from ._host import _cl, _kernel, get_context
 __all__ = ["normals_options", "NormalsSession", "run_normals", "normals_quotients", "launch_quotients"]
 
 
-def texel_groups(n: int) -> int:
-    """The normals kernel's global size: one work-item per 8 texels (the last takes what is left)."""
-    return (n + 7) // 8
+def launch_by_8(ctx, queue, source: str, name: str, options: tuple[str, ...], n: int, *args) -> None:
+    """Enqueue a kernel that evaluates 8 texels per work-item (texels8.h): one launch over the whole
+    vectors, built without the partial-vector path (its loads and stores are whole vectors), and for
+    n not a multiple of 8 one work-item more, at the last vector, built with it (PARTIAL_VECTOR)."""
+    whole, rest = divmod(n, 8)
+    if whole:
+        _kernel(ctx, source, name, options)(queue, (whole,), None, *args)
+    if rest:
+        _kernel(ctx, source, name, options + ("-DPARTIAL_VECTOR=1",))(queue, (1,), None, *args,
+                                                                        global_offset=(whole,))
 
 
 def normals_options(cfg: fixed.NormalsConfig) -> tuple[str, ...]:
@@ -53,8 +60,8 @@ class NormalsSession:
             self._tables[key] = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=table)
         s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
         s8[:5], b8[:5] = S, b
-        k = _kernel(self.ctx, "ptm_normals.cl", "normals", normals_options(cfg))
-        k(self.queue, (texel_groups(self.n),), None, self.coef_buf, s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0],
+        launch_by_8(self.ctx, self.queue, "ptm_normals.cl", "normals", normals_options(cfg), self.n, self.coef_buf,
+                    s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0],
           self._tables[key], self.out_buf, self.valid_buf, self.sat_buf, np.int32(self.n))
 
     def launch_copy(self) -> None:
@@ -101,8 +108,8 @@ def launch_quotients(ctx, queue, cfg: fixed.NormalsConfig, p: ptm.Ptm, coef_buf,
     sat_buf = cl.Buffer(ctx, mf.READ_WRITE, n)
     s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
     s8[:5], b8[:5] = S, b
-    k = _kernel(ctx, "ptm_normals.cl", "normals", normals_options(cfg) + ("-DQUOT_OUT=1",))
-    k(queue, (texel_groups(n),), None, coef_buf, s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0], table_buf, out_buf,
+    launch_by_8(ctx, queue, "ptm_normals.cl", "normals", normals_options(cfg) + ("-DQUOT_OUT=1",), n, coef_buf,
+                s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0], table_buf, out_buf,
       valid_buf, sat_buf, np.int32(n), quot_buf)
     cl.enqueue_copy(queue, sat, sat_buf)
     queue.finish()

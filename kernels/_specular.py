@@ -87,12 +87,14 @@ class SpecularSession:
                                                  self.valid_buf)
         self._tables: dict = {}
 
-    def launch(self, light, kd: float, ks: float, n: float) -> None:
-        """Enqueue one frame: the evaluation datapath's image, then the unit on it."""
+    def launch(self, light, kd: float, ks: float, n: float, unit_only: bool = False) -> None:
+        """Enqueue one frame: the evaluation datapath's image, then the unit on it; with ``unit_only``
+        the unit alone, on the image an earlier frame left (`bench --explain specular` times it so)."""
         cl = _cl()
         s, cfg = self.session, self.cfg
         fr = fixed.specular_frame(cfg, light, kd, ks, n)
-        s.launch(light, self.datapath, count_events=False)
+        if not unit_only:
+            s.launch(light, self.datapath, count_events=False)
         key = fr.n if fr.table is not None else None
         if key not in self._tables:
             table = fr.table if fr.table is not None else np.zeros(1, np.int64)
@@ -101,13 +103,22 @@ class SpecularSession:
         _launch_unit(s.ctx, s.queue, cfg, fr, self.quot_buf, self.valid_buf, s.out_buf, self._tables[key],
                      self.out_buf, self.ev_buf, self.n)
 
-    def launch_copy(self) -> None:
+    def launch_copy(self, unit_only: bool = False) -> None:
         """The roofline probe of a frame: the evaluation datapath's bytes and then the unit's (16 read, 4
-        written per texel) moved, no arithmetic."""
+        written per texel) moved, no arithmetic; with ``unit_only`` the unit's alone."""
         s = self.session
-        s.launch_copy()
+        if not unit_only:
+            s.launch_copy()
         k = _kernel(s.ctx, "ptm_copy.cl", "copy_specular", ())
         k(s.queue, (self.n,), None, self.quot_buf, self.valid_buf, s.out_buf, self.out_buf, self.ev_buf, np.int32(self.n))
+
+    @property
+    def ctx(self):
+        return self.session.ctx
+
+    @property
+    def queue(self):
+        return self.session.queue
 
     def finish(self) -> None:
         self.session.finish()

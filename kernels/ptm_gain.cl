@@ -18,7 +18,7 @@ inline lv out_word(lv x, int from, lv *sat) {
 /* coef: 6 planes of n bytes; quot: u0, v0 as two int planes; valid: one plane; s: S0..S5; b: the
  * biases; G: the gain register; out: 6 planes of long words; sat: one byte per texel, its saturated
  * words (the host sums them: a counter updated atomically per texel kept the work-item loop
- * scalar). Launched with n / 8 work-items rounded up. Both the gained words and the pass-through
+ * scalar). Launched by kernels._normals.launch_by_8. Both the gained words and the pass-through
  * ones are computed and each lane's valid flag selects, word by word; only the selected words'
  * saturations count. */
 __kernel void gain(__global const uchar *coef, __global const int *quot, __global const uchar *valid, const long8 s,

@@ -78,7 +78,7 @@ inline lv out_byte(lv x) {
 /* coef: 6 planes of n bytes (planes 0..4 used); s: the scale registers S0..S4; b: the biases;
  * table: the root table (SQRT_TABLE); out: 3 planes; valid: 1 plane; sat: 1 plane, 1 where a
  * concave texel's quotient saturated (the host counts them: a counter updated atomically per
- * texel kept the loop scalar). Launched with n / 8 work-items rounded up, each evaluating 8
+ * texel kept the loop scalar). Launched by kernels._normals.launch_by_8, each work-item evaluating 8
  * texels; every lane computes every wire and selects its outputs; a texel that is not concave
  * divides by 1 instead of its determinant. Built with QUOT_OUT=1 it also writes the quotients
  * u0, v0 and z as three int planes (u0, v0 0 where the texel is not concave, z 0 where it is not
@@ -95,9 +95,13 @@ __kernel void normals(__global const uchar *coef, const long8 s, const int8 b, _
     const lv a2 = DECODED8(2);
     const lv a3 = DECODED8(3);
     const lv a4 = DECODED8(4);
-    const lv det = 4 * a0 * a1 - a2 * a2;
-    const lv nu = a2 * a4 - 2 * a1 * a3;
-    const lv nv = a2 * a3 - 2 * a0 * a4;
+    /* Each a_k fits 29 bits (coef_bits = 9 + scale bits <= 29, the config's validation), so their
+     * products are 32 x 32 -> 64-bit multiplies (vpmuldq, one micro-op; vpmullq is three). */
+#define MUL32(x, y) (convert_long8(convert_int8(x)) * convert_long8(convert_int8(y)))
+    const lv det = 4 * MUL32(a0, a1) - MUL32(a2, a2);
+    const lv nu = MUL32(a2, a4) - 2 * MUL32(a1, a3);
+    const lv nv = MUL32(a2, a3) - 2 * MUL32(a0, a4);
+#undef MUL32
     const lv concave = (det > 0) & (a0 < 0);
     const lv d = concave ? det : (lv)1;
     const long qmax = (1L << (QUOT_FRAC + 1)) - 1, qmin = -(1L << (QUOT_FRAC + 1));

@@ -2,9 +2,11 @@
  * ptm_gain.cl). Written per texel, those kernels' work-item loops stayed scalar: PoCL's first pass
  * (SLP) paired their similar 64-bit computations into <2 x i64> values, which its work-item loop
  * vectoriser then refuses ("instruction return type cannot be vectorized"). A work-item takes
- * texels i0 .. i0 + 7; the host launches n / 8 rounded up, and the last work-item's partial vector
- * (count < 8 texels) loads its last texel into the spare lanes and stores lane by lane. Masks are
- * OpenCL's vector comparisons: -1 where true. */
+ * texels i0 .. i0 + 7. The host launches the whole vectors in one launch and, where n is not a
+ * multiple of 8, the last one in a second built with PARTIAL_VECTOR (kernels._normals.launch_by_8):
+ * there the partial vector (count < 8 texels) loads its last texel into the spare lanes and stores
+ * lane by lane; without it count is the constant 8 and that path is not compiled, so the work-item
+ * loop holds the vector path alone. Masks are OpenCL's vector comparisons: -1 where true. */
 typedef long8 lv;
 typedef double8 dv;
 typedef uchar8 __attribute__((aligned(1))) uchar8_unaligned;
@@ -15,7 +17,11 @@ typedef union { int8 v; int a[8]; } ints8;
 typedef union { long8 v; long a[8]; } longs8;
 
 /* The texel count of the work-item at i0. */
+#if PARTIAL_VECTOR
 inline int texels_at(int i0, int n) { return n - i0 < 8 ? n - i0 : 8; }
+#else
+inline int texels_at(int i0, int n) { return 8; }
+#endif
 
 /* A plane's values of 8 texels at i0 widened to long8: one vector load (PoCL's vload8 is a
  * library call), or for a partial vector lane by lane, repeating the last texel. */

@@ -71,3 +71,19 @@ def test_port_model_says_why_it_is_missing(monkeypatch):
     assert "could not model" in port_model(["not an instruction"], "icelake-server")["missing"]
     monkeypatch.setenv("PATH", "")
     assert "not installed" in port_model(["vpaddq zmm0, zmm0, zmm1"], "icelake-server")["missing"]
+
+
+@pytest.mark.parametrize("engine,kernel,texels", [("normals", "normals", 8), ("gain", "gain", 8),
+                                                  ("specular", "specular", 4)])
+def test_reflectance_engines_are_explained_by_their_own_kernel(engine, kernel, texels):
+    """The session builds other kernels beside the engine's (the normals' quotients, the chain's
+    evaluation): the one explained is the engine's own, its loop the vector path alone (8 texels
+    per work-item in long8 for normals and gain, the loop PoCL vectorised for specular)."""
+    e = kernels.explain(engine, 64, seconds=0.02)
+    code = e.engine_code
+    assert code.kernel == kernel
+    sm = e.summary()
+    assert sm["vectorised"] and sm["texels_per_iteration"] >= texels and code.work_item_loop.widest in ("ymm", "zmm")
+    assert "vpinsrb" not in " ".join(code.listing)  # no partial-vector path compiled into the whole-vector build
+    with pytest.raises(kernels.KernelError, match="RGB"):
+        kernels.explain(engine, 64, rgb_ptm=True)
