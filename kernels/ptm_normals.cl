@@ -6,10 +6,8 @@
 #include "ptm_wires.h"
 #include "texels8.h"
 
-/* Eight texels per work-item, written as long8 and double8 values: written per texel, PoCL's
- * first pass (SLP) paired the two divisions and the coefficient products into <2 x i64>
- * values, which its work-item loop vectoriser then refused ("instruction return type cannot be
- * vectorized"), and the loop ran scalar. Masks are OpenCL's vector comparisons: -1 where true. */
+/* Eight texels per work-item in long8 and double8 values (why: texels8.h): written per texel, the
+ * two divisions and the coefficient products were paired by SLP and the loop ran scalar. */
 
 /* n / d for d > 0 rounded by DIV_ROUND, from the floor quotient q and remainder r, clamped to
  * lo..hi (the quotient wire), with *saturated set (-1) in the lanes whose rounded quotient left
