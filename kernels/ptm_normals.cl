@@ -16,7 +16,8 @@
  * exact remainder:
  * - |n| < 2^62 and 0 < d < 2^59 (the host's width checks: num + F <= 63, det <= 60 bits), so
  *   |x| < 2^62 converts to a long, and x = fl(fl(n) / fl(d)) has relative error below 3 2^-53.
- * - Where the true floor Q lies in lo - 1 .. hi + 1 (|Q| <= 2^43 + 1: F <= 42), |x - n/d| < 1, so
+ * - Where the true floor Q lies in lo - 1 .. hi + 1 (|Q| <= 2^21 + 1: the config keeps F <= 20;
+ *   the argument holds to F = 42, which the test exercises), |x - n/d| < 1, so
  *   floor(x) is Q - 1, Q or Q + 1, r = n - floor(x) d lies in -d .. 2d (exact in wrapping 64-bit
  *   arithmetic), and one step gives Q and 0 <= r < d exactly.
  * - Where Q >= hi + 2: below 2^51 the same error bound gives floor(x) >= Q - 1 >= hi + 1, and the
