@@ -8,19 +8,17 @@ gains, and a PTM's texels with the normals datapath's own quotients."""
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import numpy as np
 
 import ptm
-from rtl_model import Format, Rounding
+from rtl_model import Rounding
 from rtl_model import gain as fixed
 from rtl_model import normals as nfixed
 
 from ._check import regenerated_problems, set_values
-from ._generate import TOOL, default_ptm, ptm_digest, write_set
-from ._hexfile import encode_hex
+from ._generate import TOOL, default_ptm, ptm_digest, wire_file, write_set
 from ._normals import normals_config_dict, normals_config_from_dict
 
 __all__ = ["generate_gain", "check_gain_golden", "gain_config_dict", "gain_config_from_dict"]
@@ -102,14 +100,8 @@ def _build(cfg, seed, count, p, command) -> tuple[dict[str, bytes], dict]:
     fmts = {w.stage: w.format() for w in fixed.gain_wires(cfg)}
     out, meta = {}, {}
     for stem, (wire, lane, v) in sorted(files.items()):
-        fmt = fmts[wire]
-        header = [f"ptmsim golden vectors (diffuse-gain stage): {stem}, {'signed' if fmt.signed else 'unsigned'} "
-                  f"{fmt.bits} bits ({fmt}), two's complement masked, one vector per line",
-                  f"command: {command}", f"seed {seed}, datapath {cfg.name}, {n} vectors"]
-        data = encode_hex(v, fmt.bits, header)
-        out[f"{stem}.hex"] = data
-        meta[f"{stem}.hex"] = {"wire": wire, "lane": lane, "bits": fmt.bits, "signed": fmt.signed, "format": str(fmt),
-                               "sha256": hashlib.sha256(data).hexdigest()}
+        out[f"{stem}.hex"], meta[f"{stem}.hex"] = wire_file("diffuse-gain stage", stem, wire, lane, v, fmts[wire], command,
+                                                            f"seed {seed}, datapath {cfg.name}, {n} vectors")
     manifest = {"tool": TOOL, "kind": "gain", "command": command, "seed": seed, "count": count, "vectors": n,
                 "ptm": {"synthetic": p is None, "sha256": ptm_digest(src)}, "datapath": cfg.name,
                 "config": gain_config_dict(cfg), "cases": cases,

@@ -16,7 +16,7 @@ import rtl_model
 from rtl_model import DatapathConfig, Format
 
 from ._cases import Group, corner_groups, ptm_groups, random_groups, threshold_groups
-from ._hexfile import encode_hex_parts
+from ._hexfile import encode_hex, encode_hex_parts
 
 __all__ = ["TOOL", "VectorSet", "build_vectors", "default_ptm", "ptm_digest", "write_golden", "generate"]
 
@@ -200,6 +200,18 @@ def generate(cfg: DatapathConfig, out, seed: int = 0, count: int = 1000, p: ptm.
     manifest = write_golden(vs, out, seed, command or f"golden.generate(datapath={cfg.name}, seed={seed})", found,
                             npz, force, count, source)
     return manifest, time.perf_counter() - t0
+
+
+def wire_file(unit: str, stem: str, wire: str, lane: int, values, fmt, command: str, summary: str
+              ) -> tuple[bytes, dict]:
+    """One wire lane's `$readmemh` file of a golden set (``unit`` names the datapath in its header,
+    ``summary`` is its last header line) and its manifest entry."""
+    header = [f"ptmsim golden vectors ({unit}): {stem}, {'signed' if fmt.signed else 'unsigned'} "
+              f"{fmt.bits} bits ({fmt}), two's complement masked, one vector per line",
+              f"command: {command}", summary]
+    data = encode_hex(values, fmt.bits, header)
+    return data, {"wire": wire, "lane": lane, "bits": fmt.bits, "signed": fmt.signed, "format": str(fmt),
+                  "sha256": hashlib.sha256(data).hexdigest()}
 
 
 def write_set(out, files: dict[str, bytes], manifest: dict, force: bool = False) -> None:

@@ -8,7 +8,6 @@ texels with their maximum all over the disk (a dome), random bytes, and a PTM's 
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -18,8 +17,7 @@ from rtl_model import Format, Rounding
 from rtl_model import normals as fixed
 
 from ._check import regenerated_problems, set_values
-from ._generate import TOOL, default_ptm, ptm_digest, write_set
-from ._hexfile import encode_hex
+from ._generate import TOOL, default_ptm, ptm_digest, wire_file, write_set
 
 __all__ = ["generate_normals", "check_normals_golden", "normals_config_dict", "normals_config_from_dict"]
 
@@ -126,14 +124,9 @@ def _build(cfg, seed, count, p, command) -> tuple[dict[str, bytes], dict]:
     files, cases, n = _stage_files(cfg, _groups(cfg, seed, count, default_ptm(seed) if p is None else p))
     out, meta = {}, {}
     for stem, (wire, lane, v) in sorted(files.items()):
-        fmt = _file_format(cfg, wire)
-        header = [f"ptmsim golden vectors (normals datapath): {stem}, {'signed' if fmt.signed else 'unsigned'} "
-                  f"{fmt.bits} bits ({fmt}), two's complement masked, one vector per line",
-                  f"command: {command}", f"seed {seed}, datapath {cfg.name}, {n} vectors"]
-        data = encode_hex(v, fmt.bits, header)
-        out[f"{stem}.hex"] = data
-        meta[f"{stem}.hex"] = {"wire": wire, "lane": lane, "bits": fmt.bits, "signed": fmt.signed,
-                               "format": str(fmt), "sha256": hashlib.sha256(data).hexdigest()}
+        out[f"{stem}.hex"], meta[f"{stem}.hex"] = wire_file("normals datapath", stem, wire, lane, v,
+                                                            _file_format(cfg, wire), command,
+                                                            f"seed {seed}, datapath {cfg.name}, {n} vectors")
     manifest = {"tool": TOOL, "kind": "normals", "command": command, "seed": seed, "count": count, "vectors": n,
                 "ptm": {"synthetic": p is None, "sha256": ptm_digest(default_ptm(seed) if p is None else p)},
                 "datapath": cfg.name, "config": normals_config_dict(cfg), "cases": cases,

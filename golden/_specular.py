@@ -20,7 +20,7 @@ from rtl_model import normals as nfixed
 from rtl_model import specular as fixed
 
 from ._check import regenerated_problems, set_values
-from ._generate import TOOL, default_ptm, ptm_digest, write_set
+from ._generate import TOOL, default_ptm, ptm_digest, wire_file, write_set
 from ._hexfile import encode_hex
 from ._normals import normals_config_dict, normals_config_from_dict
 
@@ -121,15 +121,9 @@ def _build(cfg, seed, count, p, command) -> tuple[dict[str, bytes], dict]:
         cases.append(case)
         first += k
     for stem, (wire, lane, vs) in sorted(cols.items()):
-        fmt = fmts[wire].format()
-        v = np.concatenate(vs)
-        header = [f"ptmsim golden vectors (specular unit): {stem}, {'signed' if fmt.signed else 'unsigned'} "
-                  f"{fmt.bits} bits ({fmt}), two's complement masked, one vector per line",
-                  f"command: {command}", f"seed {seed}, datapath {cfg.name}, {first} vectors"]
-        data = encode_hex(v, fmt.bits, header)
-        out[f"{stem}.hex"] = data
-        meta[f"{stem}.hex"] = {"wire": wire, "lane": lane, "bits": fmt.bits, "signed": fmt.signed, "format": str(fmt),
-                               "sha256": hashlib.sha256(data).hexdigest()}
+        out[f"{stem}.hex"], meta[f"{stem}.hex"] = wire_file("specular unit", stem, wire, lane, np.concatenate(vs),
+                                                            fmts[wire].format(), command,
+                                                            f"seed {seed}, datapath {cfg.name}, {first} vectors")
     manifest = {"tool": TOOL, "kind": "specular", "command": command, "seed": seed, "count": count, "vectors": first,
                 "ptm": {"synthetic": p is None, "sha256": ptm_digest(src)}, "datapath": cfg.name,
                 "config": specular_config_dict(cfg), "cases": cases, "events": events,

@@ -199,6 +199,21 @@ def setting_changes(settings: list[str], fields: list[str], convert, what: str) 
     return changes
 
 
+def setting_value(key: str, text: str, text_fields: tuple[str, ...] = ()):
+    """A ``--set`` value for the reflectance configs' fields by their names: a rounding mode for
+    ``*_round``, a format for ``*_fmt``, the text itself for ``text_fields``, else an integer."""
+    if key.endswith("_round"):
+        return Rounding.parse(text)
+    if key.endswith("_fmt"):
+        return Format.parse(text)
+    if key in text_fields:
+        return text
+    try:
+        return int(text)
+    except ValueError:
+        raise ConfigError(f"--set {key}={text!r}: not an integer", field=key) from None
+
+
 def apply_settings(cfg: DatapathConfig, settings: list[str]) -> DatapathConfig:
     """``--set field=value`` strings applied to ``cfg`` (validated as a whole)."""
     fields = {f.name: f for f in dataclasses.fields(DatapathConfig)}

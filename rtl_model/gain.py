@@ -79,25 +79,8 @@ class GainConfig:
 
 def apply_gain_settings(cfg: GainConfig, settings: list[str]) -> GainConfig:
     """``--set field=value`` on the gain stage's fields, or ``normals.FIELD=value`` on its normals config."""
-    from ._config import setting_changes
-
-    own = [s for s in settings if not s.startswith("normals.")]
-    theirs = [s[len("normals."):] for s in settings if s.startswith("normals.")]
-    fields = ["gain_frac", "term_frac", "term_round", "out_bits", "out_frac", "out_round"]
-
-    def convert(k, v):
-        return Rounding.parse(v) if k.endswith("_round") else int(v) if v.lstrip("-").isdigit() else _bad(k, v)
-
-    changes = setting_changes(own, fields, convert, "the gain stage (normals.FIELD sets its normals datapath)")
-    if theirs:
-        changes["normals"] = nrm.apply_normals_settings(cfg.normals, theirs)
-    if changes:
-        changes["name"] = cfg.name + "+" + ",".join(settings)
-    return dataclasses.replace(cfg, **changes)
-
-
-def _bad(k, v):
-    raise ConfigError(f"--set {k}={v!r}: not an integer", field=k)
+    return nrm.apply_settings_over_normals(
+        cfg, settings, ["gain_frac", "term_frac", "term_round", "out_bits", "out_frac", "out_round"], "the gain stage")
 
 
 def _dims(cfg: GainConfig) -> tuple[int, int, int, int, int, int]:

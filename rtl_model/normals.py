@@ -336,22 +336,26 @@ def normals_bits(cfg: NormalsConfig) -> int:
 
 def apply_normals_settings(cfg: NormalsConfig, settings: list[str]) -> NormalsConfig:
     """``--set field=value`` strings applied to a normals config (validated as a whole)."""
-    def convert(key: str, t: str):
-        if key.endswith("_round"):
-            return Rounding.parse(t)
-        if key.endswith("_fmt"):
-            return Format.parse(t)
-        if key == "sqrt":
-            return t
-        try:
-            return int(t)
-        except ValueError:
-            raise ConfigError(f"{key}={t!r} is not an integer", field=key) from None
-
-    from ._config import setting_changes
+    from ._config import setting_changes, setting_value
 
     fields = [f.name for f in dataclasses.fields(NormalsConfig) if f.name != "name"]
-    changes = setting_changes(settings, fields, convert, "a normals datapath")
+    changes = setting_changes(settings, fields, lambda k, v: setting_value(k, v, ("sqrt",)), "a normals datapath")
+    if changes:
+        changes["name"] = cfg.name + "+" + ",".join(settings)
+    return dataclasses.replace(cfg, **changes)
+
+
+def apply_settings_over_normals(cfg, settings: list[str], fields: list[str], what: str, text_fields=()):
+    """``--set`` strings applied to a stage that runs after the normals datapath (its config holds one
+    as ``normals``): ``field=value`` on the stage's ``fields``, ``normals.FIELD=value`` on its normals."""
+    from ._config import setting_changes, setting_value
+
+    own = [s for s in settings if not s.startswith("normals.")]
+    theirs = [s[len("normals."):] for s in settings if s.startswith("normals.")]
+    changes = setting_changes(own, fields, lambda k, v: setting_value(k, v, text_fields),
+                              f"{what} (normals.FIELD sets its normals datapath)")
+    if theirs:
+        changes["normals"] = apply_normals_settings(cfg.normals, theirs)
     if changes:
         changes["name"] = cfg.name + "+" + ",".join(settings)
     return dataclasses.replace(cfg, **changes)

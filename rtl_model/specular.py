@@ -84,28 +84,9 @@ def specular_preset(name: str) -> SpecularConfig:
 
 def apply_specular_settings(cfg: SpecularConfig, settings: list[str]) -> SpecularConfig:
     """``--set field=value`` on the unit's fields, or ``normals.FIELD=value`` on its normals config."""
-    from ._config import setting_changes
-
-    own = [s for s in settings if not s.startswith("normals.")]
-    theirs = [s[len("normals."):] for s in settings if s.startswith("normals.")]
-    fields = ["half_frac", "dot_frac", "dot_round", "power", "table_bits", "pow_frac", "pow_round", "coef_frac"]
-
-    def convert(k, v):
-        if k.endswith("_round"):
-            return Rounding.parse(v)
-        if k == "power":
-            return v
-        try:
-            return int(v)
-        except ValueError:
-            raise ConfigError(f"--set {k}={v!r}: not an integer", field=k) from None
-
-    changes = setting_changes(own, fields, convert, "the specular unit (normals.FIELD sets its normals datapath)")
-    if theirs:
-        changes["normals"] = nrm.apply_normals_settings(cfg.normals, theirs)
-    if changes:
-        changes["name"] = cfg.name + "+" + ",".join(settings)
-    return dataclasses.replace(cfg, **changes)
+    return nrm.apply_settings_over_normals(
+        cfg, settings, ["half_frac", "dot_frac", "dot_round", "power", "table_bits", "pow_frac", "pow_round", "coef_frac"],
+        "the specular unit", text_fields=("power",))
 
 
 def _U(bits: int, frac: int) -> Format:
