@@ -305,26 +305,36 @@ def requantise(pipe: Pipeline, src: Format, dst: Format, rounding: Rounding, ove
 def requantise_dynamic(pipe: Pipeline, src: Format, dst_bits: int, dst_signed: bool, shift_bits: int,
                        rounding: Rounding, overflow: Overflow, max_left: int, name: str) -> str:
     """A function ``name(x, s)`` moving the binary point right by the signed run-time amount s (a left
-    shift for s < 0, at most ``max_left``), rounded, then narrowed to ``dst_bits`` with ``overflow``."""
+    shift for s < 0, at most ``max_left``), rounded, then narrowed to ``dst_bits`` with ``overflow``.
+
+    A right shift past B + 1 (B the source's width) is done as one of B + 1: |x| <= 2^(B-1), so
+    x / 2^s lies within +-1/4 for every s >= B + 1, where no rounding mode has a tie and each gives
+    the same value as at B + 1 (0, or -1 for the floor of a negative x). Without the clamp the
+    rounding's half, 2^(s-1), overflowed the working width into its sign for s >= w and every such
+    value rounded up (found by the drawn-config Icarus test: a 12-bit accumulator, F = 15)."""
     dst = Format(dst_bits, 0, dst_signed)
     w = max(src.bits + max_left, dst_bits) + 3
     header = (f"    function automatic {sv_type(dst_bits, dst_signed)} {name}(input {sv_type(src.bits, src.signed)} x, "
               f"input logic signed [{shift_bits - 1}:0] s);")
     names = ["xw", "y"]
-    body = [f"        xw = {w}'({as_signed('x', src.signed)});", "        if (s > 0) begin"]
+    cap = src.bits + 1
+    clamp = cap < 1 << (shift_bits - 1)  # else s cannot exceed it
+    body = [f"        xw = {w}'({as_signed('x', src.signed)});",
+            f"        sr = (s > {shift_bits}'sd{cap}) ? {shift_bits}'sd{cap} : s;" if clamp else "        sr = s;",
+            "        if (s > 0) begin"]
     if rounding is Rounding.TRN:
-        body.append("            y = xw >>> s;")
+        body.append("            y = xw >>> sr;")
     else:
         names += ["q", "r"]
-        body += ["            q = xw >>> s;",
-                 "            r = xw - (q <<< s);"]
+        body += ["            q = xw >>> sr;",
+                 "            r = xw - (q <<< sr);"]
         if rounding is not Rounding.TRN_ZERO:  # toward zero looks at the sign and r only, not the half
             names.append("half")
-            body.append(f"            half = {w}'sd1 <<< (s - 1);")
+            body.append(f"            half = {w}'sd1 <<< (sr - 1);")
         body.append(f"            y = q + {_round_up(rounding, 'xw', 'q', 'r', 'half', w)};")
     body += ["        end else begin", "            y = xw <<< (-s);", "        end"]
     body += _overflow("y", dst, overflow, w, name)
-    decl = [f"        logic signed [{w - 1}:0] {', '.join(names)};"]
+    decl = [f"        logic signed [{w - 1}:0] {', '.join(names)};", f"        logic signed [{shift_bits - 1}:0] sr;"]
     return pipe.function(name, _function(name, header, decl, body, overflow is Overflow.WRAP))
 
 

@@ -154,3 +154,19 @@ def test_every_rounding_and_symmetric_saturation_simulate_bit_exact(tmp_path, ar
     out = _simulate(design, d, tmp_path / "sim")
     n = json.loads((d / "manifest.json").read_text())["vectors"]
     assert f"PASS {n} vectors" in out and "MISMATCH" not in out, out[-2000:]
+
+
+def test_a_run_time_shift_past_the_accumulator_rounds_as_the_model(tmp_path):
+    """vlsi's shifter by the frame's F when F exceeds the accumulator's width: the rounding's half
+    must stay positive in the shifter's working width (it did not: every value rounded up; found by
+    the drawn-config test above with this config)."""
+    R, O = rtl_model.Rounding, rtl_model.Overflow
+    cfg = rtl_model.DatapathConfig(name="wide-shift", arch="vlsi", weight_bits=4, weight_shift=15,
+                                   weight_round=R.TRN, product_round=R.TRN, acc_bits=12, acc_overflow=O.WRAP,
+                                   lum_int_bits=7, lum_frac_bits=0, lum_round=R.RND, lum_overflow=O.WRAP,
+                                   color_norm="div255", color_round=R.TRN)
+    d = tmp_path / "set"
+    golden.generate(cfg, d, seed=9, count=120)
+    out = _simulate(hdl.generate(cfg), d, tmp_path / "sim")
+    n = json.loads((d / "manifest.json").read_text())["vectors"]
+    assert f"PASS {n} vectors" in out and "MISMATCH" not in out, out[-2000:]
