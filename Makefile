@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: run test soak venv clean tools
+.PHONY: run test quick soak venv clean tools
 
 venv: $(STAMP)
 
@@ -23,6 +23,11 @@ run: $(STAMP) tools
 
 test: $(STAMP) tools
 	$(BIN)/python -m pytest -q
+
+# The loop while editing: everything but the tests marked slow (pyproject.toml lists the markers:
+# rtl, synth, cocotb, cluster, slow; e.g. `$(BIN)/python -m pytest -m "not rtl and not synth"`).
+quick: $(STAMP) tools
+	$(BIN)/python -m pytest -q -m "not slow"
 
 # The HDL tests simulate the generated RTL (Icarus Verilog), lint it (Verilator) and synthesise it (Yosys);
 # `ptmsim bench --explain` runs the work-item loop through LLVM's port model (llvm-mca, Debian's llvm):

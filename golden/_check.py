@@ -10,11 +10,12 @@ from pathlib import Path
 import numpy as np
 
 import ptm
-from rtl_model import DatapathConfig, Format, Overflow, Rounding
+from rtl_model import DatapathConfig
 
 from ._hexfile import decode_hex
 
-__all__ = ["check_golden", "config_from_manifest", "read_manifest", "tree_problems", "validate_manifest"]
+__all__ = ["check_golden", "config_from_manifest", "read_manifest", "schema_problems",
+           "set_values", "tree_problems", "validate_manifest"]
 
 
 def read_manifest(directory) -> dict:
@@ -33,55 +34,56 @@ def config_from_manifest(d: dict) -> DatapathConfig:
     """The DatapathConfig a manifest records: give the whole manifest, or its ``config`` object."""
     if isinstance(d, dict) and isinstance(d.get("config"), dict):
         d = d["config"]
-    fields = {}
-    for k, v in d.items():
-        if k.endswith("_round"):
-            v = Rounding.parse(v)
-        elif k.endswith("_overflow"):
-            v = Overflow.parse(v)
-        elif k.endswith("_fmt"):
-            v = Format.parse(v)
-        fields[k] = v
-    try:
-        return DatapathConfig(**fields)
-    except TypeError as e:
-        raise ptm.PtmError(f"the manifest's config is not a datapath config: {e}", field="config") from None
+    return DatapathConfig.from_dict(d)
 
 
 _HEX_META = {"role": str, "stage": str, "lane": int, "bits": int, "signed": bool, "format": str, "sha256": str}
 
 
-def validate_manifest(m) -> list[str]:
-    """The manifest's violations of its schema, each naming the field (empty: valid)."""
+def schema_problems(m, schema: dict) -> list[str]:
+    """``m``'s violations of ``schema`` ({key: (type, check or None, what the check wants)}), each naming
+    the field; a ``cases`` list is checked to hold contiguous cases adding up to ``vectors``."""
     if not isinstance(m, dict):
         return ["manifest.json: not a JSON object"]
     out = []
-
-    def need(key, kind, check=None, what=""):
+    for key, (kind, check, what) in schema.items():
         v = m.get(key)
-        if not isinstance(v, kind) or isinstance(v, bool) and kind is int:
+        if not isinstance(v, kind) or (isinstance(v, bool) and kind is int):
             out.append(f"manifest field {key!r}: missing or not {what or kind.__name__}")
-            return None
-        if check is not None and not check(v):
+        elif check is not None and not check(v):
             out.append(f"manifest field {key!r}: {what}, got {str(v)[:60]!r}")
-            return None
-        return v
+    cases, n = m.get("cases"), m.get("vectors")
+    if "cases" in schema and isinstance(cases, list) and isinstance(n, int) and not isinstance(n, bool):
+        first = 0
+        for i, c in enumerate(cases):
+            if not (isinstance(c, dict) and c.get("first") == first and isinstance(c.get("count"), int)
+                    and not isinstance(c.get("count"), bool) and c["count"] > 0 and isinstance(c.get("kind"), str)):
+                out.append(f"manifest field 'cases'[{i}]: needs kind, first = {first} and a positive count")
+                break
+            first += c["count"]
+        else:
+            if first != n:
+                out.append(f"manifest field 'cases': the cases hold {first} vectors, 'vectors' says {n}")
+    return out
 
-    need("tool", str, lambda v: v.startswith("ptmsim"), "a ptmsim tool name")
-    need("command", str)
-    need("seed", int, lambda v: v >= 0, "a non-negative integer")
-    need("count", int, lambda v: v >= 1, "a positive integer")
-    n = need("vectors", int, lambda v: v >= 1, "a positive integer")
-    need("datapath", str)
-    need("config_hash", str)
-    need("counts", dict)
-    need("thresholds_found", dict)
-    src = need("ptm", dict)
-    if src is not None and not (isinstance(src.get("sha256"), str) and isinstance(src.get("name"), str)
-                                and isinstance(src.get("synthetic"), bool)):
-        out.append("manifest field 'ptm': needs name, sha256 and synthetic")
-    cfg = need("config", dict)
-    if cfg is not None:
+
+_EVALUATION = {"tool": (str, lambda v: v.startswith("ptmsim"), "a ptmsim tool name"), "command": (str, None, ""),
+               "seed": (int, lambda v: v >= 0, "a non-negative integer"),
+               "count": (int, lambda v: v >= 1, "a positive integer"),
+               "vectors": (int, lambda v: v >= 1, "a positive integer"), "datapath": (str, None, ""),
+               "config_hash": (str, None, ""), "counts": (dict, None, ""), "thresholds_found": (dict, None, ""),
+               "ptm": (dict, lambda v: isinstance(v.get("sha256"), str) and isinstance(v.get("name"), str)
+                       and isinstance(v.get("synthetic"), bool), "an object with name, sha256 and synthetic"),
+               "config": (dict, None, ""), "cases": (list, None, ""), "files": (dict, None, "")}
+
+
+def validate_manifest(m) -> list[str]:
+    """An evaluation set's manifest against its schema: every violation, each naming the field (empty: valid)."""
+    out = schema_problems(m, _EVALUATION)
+    if not isinstance(m, dict):
+        return out
+    cfg = m.get("config")
+    if isinstance(cfg, dict):
         try:
             c = config_from_manifest(cfg)
             if m.get("config_hash") != c.config_hash():
@@ -89,20 +91,8 @@ def validate_manifest(m) -> list[str]:
                            f"{c.config_hash()!r}")
         except ptm.PtmError as e:
             out.append(f"manifest field 'config': {e}")
-    cases = need("cases", list)
-    if cases is not None and n is not None:
-        first = 0
-        for i, c in enumerate(cases):
-            if not (isinstance(c, dict) and c.get("first") == first and isinstance(c.get("count"), int)
-                    and c["count"] > 0 and isinstance(c.get("kind"), str)):
-                out.append(f"manifest field 'cases'[{i}]: needs kind, first = {first} and a positive count")
-                break
-            first += c["count"]
-        else:
-            if first != n:
-                out.append(f"manifest field 'cases': the cases hold {first} vectors, 'vectors' says {n}")
-    files = need("files", dict)
-    if files is not None:
+    files = m.get("files")
+    if isinstance(files, dict):
         for name, meta in files.items():
             if not isinstance(meta, dict) or not isinstance(meta.get("sha256"), str):
                 out.append(f"manifest field 'files'[{name!r}]: needs an object with a sha256")
@@ -135,29 +125,6 @@ def set_values(directory: Path, files: dict, stem: str):
 
     meta = files[f"{stem}.hex"]
     return decode_hex((Path(directory) / f"{stem}.hex").read_bytes(), meta["bits"], meta["signed"])
-
-
-def regenerated_problems(directory: Path, manifest: dict, ptm_file, build) -> list[str]:
-    """The checks a non-evaluation set shares: the tree against the manifest, then (for a set made from a PTM)
-    ``ptm_file`` by its content hash, then ``build(p)`` -> (files, manifest), with p that PTM or None for the
-    synthetic one, compared file by file and manifest for manifest."""
-    from ._generate import ptm_digest
-
-    problems = tree_problems(directory, manifest["files"])
-    if problems:
-        return problems
-    p = None
-    if not manifest["ptm"]["synthetic"]:
-        if ptm_file is None:
-            return ["the set was made from a PTM: give it with --ptm to regenerate"]
-        p = ptm.read_ptm(ptm_file)
-        if ptm_digest(p) != manifest["ptm"]["sha256"]:
-            return [f"{ptm_file} is not the PTM the set was made from (content hash differs)"]
-    again, m2 = build(p)
-    problems = [f"regenerated {n} differs" for n, d in again.items() if (directory / n).read_bytes() != d]
-    if m2 != manifest:
-        problems.append("the regenerated manifest differs")
-    return problems
 
 
 def check_golden(directory: str | Path, use_kernel: bool = True, ptm_file: str | Path | None = None) -> list[str]:

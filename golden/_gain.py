@@ -13,30 +13,15 @@ from pathlib import Path
 import numpy as np
 
 import ptm
-from rtl_model import Rounding
+from rtl_model import StageResult
 from rtl_model import gain as fixed
 from rtl_model import normals as nfixed
 
-from ._check import regenerated_problems, set_values
-from ._generate import TOOL, default_ptm, ptm_digest, wire_file, write_set
-from ._normals import normals_config_dict, normals_config_from_dict
+from ._stage_set import CASE_FIELDS, PTM_FIELDS, StageSet, register, run_kernel
 
-__all__ = ["generate_gain", "check_gain_golden", "gain_config_dict", "gain_config_from_dict"]
+__all__ = ["GAIN_SET"]
 
 _GROUP = 4096  # vectors that share one set of registers
-
-
-def gain_config_dict(cfg: fixed.GainConfig) -> dict:
-    return {"name": cfg.name, "normals": normals_config_dict(cfg.normals), "gain_frac": cfg.gain_frac,
-            "term_frac": cfg.term_frac, "term_round": cfg.term_round.name, "out_bits": cfg.out_bits,
-            "out_frac": cfg.out_frac, "out_round": cfg.out_round.name}
-
-
-def gain_config_from_dict(d: dict) -> fixed.GainConfig:
-    return fixed.GainConfig(name=str(d["name"]), normals=normals_config_from_dict(d["normals"]),
-                            gain_frac=int(d["gain_frac"]), term_frac=int(d["term_frac"]),
-                            term_round=Rounding[d["term_round"]], out_bits=int(d["out_bits"]),
-                            out_frac=int(d["out_frac"]), out_round=Rounding[d["out_round"]])
 
 
 def _groups(cfg: fixed.GainConfig, seed: int, count: int, p: ptm.Ptm) -> list[dict]:
@@ -67,87 +52,47 @@ def _groups(cfg: fixed.GainConfig, seed: int, count: int, p: ptm.Ptm) -> list[di
                        "quot": rng.integers(-lim, lim, (k, 2)), "valid": rng.integers(0, 4, k) > 0,
                        "scale": rng.uniform(min(hi, 2.0 ** -sf.frac_bits), hi, 6),
                        "bias": rng.integers(0, 256, 6), "g": float(rng.choice([0.25, 0.5, 1.5, 2.0, 5.0, 37.5]))})
-    nr = nfixed.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
+    nr = nfixed.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, carry=True)
     flat = p.coeffs.reshape(-1, 6)
     idx = rng.choice(flat.shape[0], min(max(1, count // 4), flat.shape[0]), replace=False)
-    groups.append({"kind": "ptm", "coeffs": flat[idx], "quot": nr.quot.reshape(-1, 2)[idx],
+    groups.append({"kind": "ptm", "coeffs": flat[idx], "quot": nr.carry["quot"].reshape(-1, 2)[idx],
                    "valid": nr.valid.reshape(-1)[idx], "scale": p.scale, "bias": p.bias, "g": 2.0})
     return groups
 
 
-def _columns(cfg: fixed.GainConfig, groups) -> tuple[dict, list, int]:
-    """{stem: (wire, lane, values)} over all vectors, the case list, the vector count, the saturated words."""
-    cols: dict[str, list] = {}
-    cases, first, saturated = [], 0, 0
-    for gr in groups:
-        r = fixed.run_gain(cfg, gr["coeffs"], gr["quot"], gr["valid"], gr["scale"], gr["bias"], gr["g"], trace=True)
-        k = gr["coeffs"].shape[0]
-        saturated += r.events["out"]
-        for name, v in r.stages.items():
-            v = np.broadcast_to(np.asarray(v), (k,) + np.asarray(v).shape[1:]).reshape(k, -1)
-            for lane in range(v.shape[1]):
-                stem = f"{name}_{lane}" if v.shape[1] > 1 else name
-                cols.setdefault(stem, [name, lane, []])[2].append(np.asarray(v[:, lane], np.int64))
-        cases.append({"kind": gr["kind"], "first": first, "count": k, "g": gr["g"],
-                      "scale": [float(x) for x in gr["scale"]], "bias": [int(x) for x in gr["bias"]]})
-        first += k
-    return {s: (w, lane, np.concatenate(vs)) for s, (w, lane, vs) in cols.items()}, cases, first, saturated
+class GainSet(StageSet):
+    stage, kinds, groups = fixed.GAIN, ("corner", "random", "ptm"), staticmethod(_groups)
+    fields = {**PTM_FIELDS, **CASE_FIELDS, "saturated_words": (int, lambda v: v >= 0, "a non-negative integer")}
 
+    def run(self, cfg, gr) -> tuple[StageResult, dict]:
+        return fixed.run_gain(cfg, gr["coeffs"], gr["quot"], gr["valid"], gr["scale"], gr["bias"], gr["g"],
+                              trace=True), {}
 
-def _build(cfg, seed, count, p, command) -> tuple[dict[str, bytes], dict]:
-    src = default_ptm(seed) if p is None else p
-    files, cases, n, saturated = _columns(cfg, _groups(cfg, seed, count, src))
-    fmts = {w.stage: w.format() for w in fixed.gain_wires(cfg)}
-    out, meta = {}, {}
-    for stem, (wire, lane, v) in sorted(files.items()):
-        out[f"{stem}.hex"], meta[f"{stem}.hex"] = wire_file("diffuse-gain stage", stem, wire, lane, v, fmts[wire], command,
-                                                            f"seed {seed}, datapath {cfg.name}, {n} vectors")
-    manifest = {"tool": TOOL, "kind": "gain", "command": command, "seed": seed, "count": count, "vectors": n,
-                "ptm": {"synthetic": p is None, "sha256": ptm_digest(src)}, "datapath": cfg.name,
-                "config": gain_config_dict(cfg), "cases": cases,
-                "counts": {k: sum(c["count"] for c in cases if c["kind"] == k) for k in ("corner", "random", "ptm")},
-                "saturated_words": int(saturated), "files": meta}
-    return out, manifest
+    def case(self, j, gr, result) -> dict:
+        return {"g": gr["g"], "scale": [float(x) for x in gr["scale"]], "bias": [int(x) for x in gr["bias"]]}
 
+    def tally(self, results) -> dict:
+        return {"saturated_words": int(sum(r.events["out"] for r in results))}
 
-def generate_gain(cfg: fixed.GainConfig, out, seed: int = 0, count: int = 1000, p: ptm.Ptm | None = None,
-                  command: str = "", force: bool = False) -> dict:
-    """Write a set into ``out`` atomically; return its manifest."""
-    if p is not None and p.kind != "LRGB":
-        raise ptm.PtmError("the diffuse-gain stage takes an LRGB PTM", field="format")
-    files, manifest = _build(cfg, seed, count, p, command or f"golden.generate_gain({cfg.name}, seed={seed})")
-    write_set(out, files, manifest, force)
-    return manifest
+    def summary(self, manifest: dict) -> str:
+        return super().summary(manifest)[:-1] + f"; {manifest['saturated_words']} saturated words)"
 
-
-def check_gain_golden(directory: str | Path, manifest: dict, use_kernel: bool = True,
-                      ptm_file: str | Path | None = None) -> list[str]:
-    """Problems in a gain set: files missing, extra or changed; the set regenerated and compared byte
-    for byte; then the kernel's output words on the set's inputs, group by group."""
-    directory = Path(directory)
-    try:
-        cfg = gain_config_from_dict(manifest["config"])
-        files, seed, count = manifest["files"], int(manifest["seed"]), int(manifest["count"])
-    except (KeyError, TypeError, ValueError) as e:
-        return [f"manifest: {e}"]
-    problems = regenerated_problems(directory, manifest, ptm_file,
-                                    lambda p: _build(cfg, seed, count, p, manifest["command"]))
-    if problems or not use_kernel:
+    def kernel_problems(self, cfg, directory: Path, manifest: dict, p) -> list[str]:
+        """The kernel's output words on the set's inputs, group by group."""
+        val = self.values(directory, manifest)
+        coeffs = np.stack([val(f"in_coef_{i}") for i in range(6)], axis=1).astype(np.uint8)
+        quot = np.stack([val("in_quot_0"), val("in_quot_1")], axis=1)
+        valid = val("in_valid").astype(bool)
+        outs = np.stack([val(f"out_{i}") for i in range(6)], axis=1)
+        problems = []
+        for case in manifest["cases"]:
+            a, k = case["first"], case["count"]
+            r = run_kernel("gain", cfg, coeffs[a:a + k], quot[a:a + k], valid[a:a + k], case["scale"], case["bias"],
+                           case["g"])
+            for i in range(6):
+                if not np.array_equal(r.out[:, i], outs[a:a + k, i]):
+                    problems.append(f"kernel out_{i} differs in the {case['kind']} case at vector {a}")
         return problems
-    import kernels
 
-    def val(stem):
-        return set_values(directory, files, stem)
 
-    coeffs = np.stack([val(f"in_coef_{i}") for i in range(6)], axis=1).astype(np.uint8)
-    quot = np.stack([val("in_quot_0"), val("in_quot_1")], axis=1)
-    valid = val("in_valid").astype(bool)
-    outs = np.stack([val(f"out_{i}") for i in range(6)], axis=1)
-    for case in manifest["cases"]:
-        a, k = case["first"], case["count"]
-        r = kernels.gain_kernel(cfg, coeffs[a:a + k], quot[a:a + k], valid[a:a + k], case["scale"], case["bias"],
-                                case["g"])
-        for i in range(6):
-            if not np.array_equal(r.out[:, i], outs[a:a + k, i]):
-                problems.append(f"kernel out_{i} differs in the {case['kind']} case at vector {a}")
-    return problems
+GAIN_SET = register(GainSet())

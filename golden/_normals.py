@@ -13,28 +13,15 @@ from pathlib import Path
 import numpy as np
 
 import ptm
-from rtl_model import Format, Rounding
+from rtl_model import Format, StageResult
 from rtl_model import normals as fixed
 
-from ._check import regenerated_problems, set_values
-from ._generate import TOOL, default_ptm, ptm_digest, wire_file, write_set
+from ._stage_set import CASE_FIELDS, PTM_FIELDS, StageSet, register, run_kernel
 
-__all__ = ["generate_normals", "check_normals_golden", "normals_config_dict", "normals_config_from_dict"]
+__all__ = ["NORMALS_SET"]
 
 #: Groups of texels share one PTM's registers (scale and bias).
 _GROUP = 4096
-
-
-def normals_config_dict(cfg: fixed.NormalsConfig) -> dict:
-    return {"name": cfg.name, "scale_fmt": str(cfg.scale_fmt), "quot_frac": cfg.quot_frac,
-            "div_round": cfg.div_round.name, "sqrt": cfg.sqrt, "sqrt_round": cfg.sqrt_round.name,
-            "sqrt_table_bits": cfg.sqrt_table_bits}
-
-
-def normals_config_from_dict(d: dict) -> fixed.NormalsConfig:
-    return fixed.NormalsConfig(name=str(d["name"]), scale_fmt=Format.parse(d["scale_fmt"]),
-                               quot_frac=int(d["quot_frac"]), div_round=Rounding[d["div_round"]], sqrt=str(d["sqrt"]),
-                               sqrt_round=Rounding[d["sqrt_round"]], sqrt_table_bits=int(d["sqrt_table_bits"]))
 
 
 def _poly_group(a: np.ndarray) -> ptm.Ptm:
@@ -86,98 +73,48 @@ def _groups(cfg: fixed.NormalsConfig, seed: int, count: int, p: ptm.Ptm) -> list
     return groups
 
 
-def _stage_files(cfg: fixed.NormalsConfig, groups) -> tuple[dict, list, int]:
-    """{stem: (wire, lane, values)} over all vectors, the case list, the vector count."""
-    wires = {w.stage: w for w in fixed.normals_wires(cfg)}
-    cols: dict[str, list] = {}
-    cases, first = [], 0
-    for kind, g in groups:
-        S, b = fixed.registers(cfg, g.scale, g.bias)
-        r = fixed.run_normals(cfg, g.coeffs, g.scale, g.bias, trace=True)
+class NormalsSet(StageSet):
+    stage, kinds = fixed.NORMALS, ("corner", "concave", "random", "ptm")
+    fields = {**PTM_FIELDS, **CASE_FIELDS, "valid": (int, lambda v: v >= 0, "a non-negative integer")}
+
+    def groups(self, cfg, seed, count, p) -> list[dict]:
+        return [{"kind": kind, "ptm": g} for kind, g in _groups(cfg, seed, count, p)]
+
+    def run(self, cfg, group) -> tuple[StageResult, dict]:
+        g = group["ptm"]
         k = g.width * g.height
-        c = g.coeffs.reshape(-1, 6)
-        per = {f"in_coef_{i}": ("in", i, c[:, i].astype(np.int64)) for i in range(5)}
-        per.update({f"reg_scale_{i}": ("scale", i, np.full(k, S[i], np.int64)) for i in range(5)})
-        per.update({f"reg_bias_{i}": ("bias", i, np.full(k, b[i], np.int64)) for i in range(5)})
-        for name, v in r.stages.items():
-            v = v.reshape(k, -1)
-            for lane in range(v.shape[1]):
-                per[f"{name}_{lane}" if v.shape[1] > 1 else name] = (name, lane, v[:, lane])
-        for stem, (wire, lane, v) in per.items():
-            cols.setdefault(stem, [wire, lane, []])[2].append(v)
-        cases.append({"kind": kind, "first": first, "count": k})
-        first += k
-    files = {stem: (wire, lane, np.concatenate(vs)) for stem, (wire, lane, vs) in cols.items()}
-    for stem, (wire, lane, v) in files.items():
-        fmt = Format.u(8) if wire == "in" else wires[wire].format()
-        assert fmt.contains(v), stem  # every value on its wire
-    return files, cases, first
+        r = fixed.run_normals(cfg, g.coeffs.reshape(k, 6), g.scale, g.bias, trace=True)
+        return r, {"in_coef": ("in", g.coeffs.reshape(k, 6)[:, :5]),
+                   "reg_scale": ("scale", np.array(r.registers["scale"])[None, :]),
+                   "reg_bias": ("bias", np.array(r.registers["bias"])[None, :])}
 
+    def file_format(self, cfg, wire: str) -> Format:
+        return Format.u(8) if wire == "in" else super().file_format(cfg, wire)
 
-def _file_format(cfg, wire: str) -> Format:
-    if wire == "in":
-        return Format.u(8)
-    return {w.stage: w.format() for w in fixed.normals_wires(cfg)}[wire]
+    def tally(self, results) -> dict:
+        return {"valid": int(sum(int(r.valid.sum()) for r in results))}
 
+    def summary(self, manifest: dict) -> str:
+        return super().summary(manifest)[:-1] + f"; {manifest['valid']} valid)"
 
-def _build(cfg, seed, count, p, command) -> tuple[dict[str, bytes], dict]:
-    files, cases, n = _stage_files(cfg, _groups(cfg, seed, count, default_ptm(seed) if p is None else p))
-    out, meta = {}, {}
-    for stem, (wire, lane, v) in sorted(files.items()):
-        out[f"{stem}.hex"], meta[f"{stem}.hex"] = wire_file("normals datapath", stem, wire, lane, v,
-                                                            _file_format(cfg, wire), command,
-                                                            f"seed {seed}, datapath {cfg.name}, {n} vectors")
-    manifest = {"tool": TOOL, "kind": "normals", "command": command, "seed": seed, "count": count, "vectors": n,
-                "ptm": {"synthetic": p is None, "sha256": ptm_digest(default_ptm(seed) if p is None else p)},
-                "datapath": cfg.name, "config": normals_config_dict(cfg), "cases": cases,
-                "counts": {k: sum(c["count"] for c in cases if c["kind"] == k)
-                           for k in ("corner", "concave", "random", "ptm")},
-                "valid": int(files["valid"][2].sum()), "files": meta}
-    return out, manifest
-
-
-def generate_normals(cfg: fixed.NormalsConfig, out, seed: int = 0, count: int = 1000, p: ptm.Ptm | None = None,
-                     command: str = "", force: bool = False) -> dict:
-    """Write a set into ``out`` atomically; return its manifest."""
-    if p is not None and p.kind != "LRGB":
-        raise ptm.PtmError("the normals datapath takes an LRGB PTM", field="format")
-    files, manifest = _build(cfg, seed, count, p, command or f"golden.generate_normals({cfg.name}, seed={seed})")
-    write_set(out, files, manifest, force)
-    return manifest
-
-
-def check_normals_golden(directory: str | Path, manifest: dict, use_kernel: bool = True,
-                         ptm_file: str | Path | None = None) -> list[str]:
-    """Problems found in a normals set: files missing, extra or changed; the set regenerated and
-    compared byte for byte; then the kernel's outputs on the set's inputs and registers."""
-    directory = Path(directory)
-    try:
-        cfg = normals_config_from_dict(manifest["config"])
-        files = manifest["files"]
-        seed, count = int(manifest["seed"]), int(manifest["count"])
-    except (KeyError, TypeError, ValueError) as e:
-        return [f"manifest: {e}"]
-    problems = regenerated_problems(directory, manifest, ptm_file,
-                                    lambda p: _build(cfg, seed, count, p, manifest["command"]))
-    if problems or not use_kernel:
+    def kernel_problems(self, cfg, directory: Path, manifest: dict, p) -> list[str]:
+        """The kernel's outputs on the set's inputs and registers, case by case."""
+        val = self.values(directory, manifest)
+        coeffs = np.stack([val(f"in_coef_{i}") for i in range(5)] + [np.zeros(manifest["vectors"], np.int64)], axis=1)
+        scale = np.stack([val(f"reg_scale_{i}") for i in range(5)], axis=1)
+        bias = np.stack([val(f"reg_bias_{i}") for i in range(5)], axis=1)
+        sf = cfg.scale_fmt
+        problems = []
+        for case in manifest["cases"]:
+            a, k = case["first"], case["count"]
+            s_real = [float(x) * 2.0 ** -sf.frac_bits for x in scale[a]]  # exact: the register's own value
+            r = run_kernel("normals", cfg, coeffs[a:a + k].astype(np.uint8), s_real, list(bias[a]))
+            for lane in range(3):
+                if not np.array_equal(r.out[:, lane], val(f"out_{lane}")[a:a + k]):
+                    problems.append(f"kernel out_{lane} differs in the {case['kind']} case at vector {a}")
+            if not np.array_equal(r.valid.astype(np.int64), val("valid")[a:a + k]):
+                problems.append(f"kernel valid differs in the {case['kind']} case at vector {a}")
         return problems
-    import kernels
 
-    def val(stem):
-        return set_values(directory, files, stem)
-    coeffs = np.stack([val(f"in_coef_{i}") for i in range(5)] + [np.zeros(manifest["vectors"], np.int64)], axis=1)
-    scale = np.stack([val(f"reg_scale_{i}") for i in range(5)], axis=1)
-    bias = np.stack([val(f"reg_bias_{i}") for i in range(5)], axis=1)
-    sf = cfg.scale_fmt
-    for case in manifest["cases"]:
-        a, k = case["first"], case["count"]
-        s_real = [float(x) * 2.0 ** -sf.frac_bits for x in scale[a]] + [1.0]  # exact: the register's own value
-        g = ptm.Ptm(coeffs[a:a + k].astype(np.uint8).reshape(1, k, 6), np.zeros((1, k, 3), np.uint8),
-                    np.array(s_real), np.array(list(bias[a]) + [0]))
-        r = kernels.run_normals(g, cfg)
-        for lane in range(3):
-            if not np.array_equal(r.out[0, :, lane], val(f"out_{lane}")[a:a + k]):
-                problems.append(f"kernel out_{lane} differs in the {case['kind']} case at vector {a}")
-        if not np.array_equal(r.valid[0].astype(np.int64), val("valid")[a:a + k]):
-            problems.append(f"kernel valid differs in the {case['kind']} case at vector {a}")
-    return problems
+
+NORMALS_SET = register(NormalsSet())

@@ -1,4 +1,4 @@
-"""Golden vectors for the palette lookup datapaths (rtl_model.palette; docs/palettes.md): both forms
+"""Golden vectors for the palette lookup datapaths (rtl_model.lookup; docs/palettes.md): both forms
 (colour per texel, ``lut.``; colour in the table, ``clut.``) of one palettised PTM, over a set of
 frame lights. Per form: the table (per PTM), each frame's registers, every entry's wires per frame
 (the K evaluations that fill the luminance RAM or the output table), and per frame the wires of a
@@ -9,18 +9,17 @@ OpenCL kernel's outputs for the same texels and frames)."""
 from __future__ import annotations
 
 import hashlib
-from pathlib import Path
 
 import numpy as np
 
 import ptm
-from rtl_model import palette as lookup
+from rtl_model import lookup
 
-from ._check import config_from_manifest, tree_problems
-from ._generate import TOOL, default_ptm, write_set
+from ._generate import TOOL, default_ptm
 from ._hexfile import decode_hex, encode_hex
+from ._stage_set import StageSet, register
 
-__all__ = ["generate_palette", "check_palette_golden", "palette_digest"]
+__all__ = ["PALETTE_SET", "palette_digest"]
 
 #: Frame lights every set has: overhead, inside the disk, its rim, and beyond (where L saturates).
 FIXED_LIGHTS = [(0.0, 0.0), (0.3, 0.2), (-0.6, 0.75), (0.9, -0.4), (1.7, 0.0)]
@@ -94,13 +93,13 @@ def _columns(cfg: lookup.LookupConfig, q: ptm.Ptm, lights, texels) -> tuple[dict
     shifts = []
     for light in lights:
         ev = lookup.run_lookup(q, light, cfg, trace=True)
-        fc = ev.frame
+        fc = ev.registers["frame"]
         shifts.append(fc.shift)
         add("frame_weight_shift", "weight_shift", 0, [fc.shift])
         for i in range(6):
             add(f"frame_weights_{i}", "weights", i, [fc.weights[i]])
         add("frame_bias_constant", "bias_constant", 0, [fc.bias_constant])
-        for name, v in ev.entry_stages.items():
+        for name, v in ev.registers["entries"].items():
             v = np.asarray(v).reshape(pal.entries, -1)
             for lane in range(v.shape[1]):
                 add(f"entry_{name}_{lane}" if v.shape[1] > 1 else f"entry_{name}", name, lane, v[:, lane])
@@ -148,53 +147,49 @@ def _build(cfg: lookup.LookupConfig, seed: int, count: int, p: ptm.Ptm | None, c
     return files, manifest
 
 
-def generate_palette(cfg: lookup.LookupConfig, out, seed: int = 0, count: int = 1000, p: ptm.Ptm | None = None,
-                     command: str = "", force: bool = False) -> dict:
-    """Write a set into ``out`` atomically; return its manifest."""
-    files, manifest = _build(cfg, seed, count, p, command or f"golden.generate_palette({cfg.name}, seed={seed})")
-    write_set(out, files, manifest, force)
-    return manifest
+class PaletteSet(StageSet):
+    """Both forms of one palettised PTM over a set of frames: its own build (per PTM, per frame, per entry
+    and per texel files), the shared checker."""
 
+    stage, kind = lookup.LOOKUP, "palette"
+    fields = {"synthetic": (bool, None, ""), "lights": (list, None, ""), "forms": (dict, None, ""),
+              "layout": (str, None, "")}
 
-def check_palette_golden(directory: str | Path, manifest: dict, use_kernel: bool = True,
-                         ptm_file: str | Path | None = None) -> list[str]:
-    """Problems in a palette set: files missing, extra or changed; the set regenerated and compared
-    byte for byte; then the lookup kernel's outputs for the set's texels and frames."""
-    directory = Path(directory)
-    try:
-        cfg = lookup.LookupConfig(config_from_manifest(manifest), name=str(manifest["datapath"]))
-        files, seed, count = manifest["files"], int(manifest["seed"]), int(manifest["count"])
-        synthetic, lights = bool(manifest["synthetic"]), [tuple(map(float, l)) for l in manifest["lights"]]
-    except (KeyError, TypeError, ValueError, ptm.PtmError) as e:
-        return [f"manifest: {e}"]
-    problems = tree_problems(directory, files)
-    if problems:
+    def build(self, cfg, seed, count, p, command):
+        return _build(cfg, seed, count, p, command)
+
+    def config(self, manifest: dict):
+        return self.stage.config_from_dict(manifest["config"], name=str(manifest["datapath"]))
+
+    def source_synthetic(self, manifest: dict) -> bool:
+        return bool(manifest["synthetic"])
+
+    def source_matches(self, manifest: dict, p: ptm.Ptm) -> bool:
+        """An unpalettised PTM is palettised alike every time (its regenerated set is the check)."""
+        digests = [f.get("ptm_sha256") for f in manifest["forms"].values() if isinstance(f, dict)]
+        return p.palette is None or palette_digest(p) in digests
+
+    def summary(self, manifest: dict) -> str:
+        return f"{len(manifest['lights'])} frames of both forms (" + "; ".join(
+            f"{k}: {v['entries']} entries, {v['texels_per_frame']} texels" for k, v in manifest["forms"].items()) + ")"
+
+    def kernel_problems(self, cfg, directory, manifest: dict, p) -> list[str]:
+        """The lookup kernel's outputs for the set's texels and frames."""
+        import engines
+
+        forms = _inputs(int(manifest["seed"]), p)
+        lights = [tuple(map(float, l)) for l in manifest["lights"]]
+        problems = []
+        for prefix, in_table in _FORMS:
+            texels = np.array(manifest["forms"][prefix]["texels"], np.int64)
+            want = {c: decode_hex((directory / f"{prefix}.texel_out_{c}.hex").read_bytes(), 8, False) for c in range(3)}
+            t = texels.size
+            for j, light in enumerate(lights):
+                image = engines.lookup(forms[in_table], light, cfg, "opencl")[0].reshape(-1, 3)[texels]
+                for c in range(3):
+                    if not np.array_equal(image[:, c], want[c][j * t:(j + 1) * t]):
+                        problems.append(f"kernel {prefix} out_{c} differs in frame {j} (light {light})")
         return problems
-    p = None
-    if not synthetic:
-        if ptm_file is None:
-            return ["the set was made from a PTM: give it with --ptm to regenerate"]
-        p = ptm.read_ptm(ptm_file)
-        if p.palette is not None and palette_digest(p) not in [f.get("ptm_sha256") for f in manifest["forms"].values()]:
-            return [f"{ptm_file} is not the PTM the set was made from (its palette's content hash differs)"]
-    again, m2 = _build(cfg, seed, count, p, manifest["command"])
-    problems += [f"regenerated {n} differs" for n, d in again.items() if (directory / n).read_bytes() != d]
-    if m2 != manifest:
-        problems.append("the regenerated manifest differs (a different PTM or palette?)")
-    if problems or not use_kernel:
-        return problems
-    import kernels
 
-    forms = _inputs(seed, p)
-    for prefix, in_table in _FORMS:
-        fm = manifest["forms"][prefix]
-        texels = np.array(fm["texels"], np.int64)
-        session = kernels.PaletteSession(forms[in_table])
-        want = {c: decode_hex((directory / f"{prefix}.texel_out_{c}.hex").read_bytes(), 8, False) for c in range(3)}
-        t = texels.size
-        for j, light in enumerate(lights):
-            image = session.run(light, cfg)[0].reshape(-1, 3)[texels]
-            for c in range(3):
-                if not np.array_equal(image[:, c], want[c][j * t:(j + 1) * t]):
-                    problems.append(f"kernel {prefix} out_{c} differs in frame {j} (light {light})")
-    return problems
+
+PALETTE_SET = register(PaletteSet())

@@ -15,33 +15,16 @@ import numpy as np
 
 import ptm
 import rtl_model
-from rtl_model import Rounding
+from rtl_model import StageResult
 from rtl_model import normals as nfixed
 from rtl_model import specular as fixed
 
-from ._check import regenerated_problems, set_values
-from ._generate import TOOL, default_ptm, ptm_digest, wire_file, write_set
 from ._hexfile import encode_hex
-from ._normals import normals_config_dict, normals_config_from_dict
+from ._stage_set import CASE_FIELDS, PTM_FIELDS, StageSet, register, run_kernel
 
-__all__ = ["generate_specular", "check_specular_golden", "specular_config_dict", "specular_config_from_dict"]
+__all__ = ["SPECULAR_SET"]
 
 _GROUP = 4096
-
-
-def specular_config_dict(cfg: fixed.SpecularConfig) -> dict:
-    return {"name": cfg.name, "normals": normals_config_dict(cfg.normals), "half_frac": cfg.half_frac,
-            "dot_frac": cfg.dot_frac, "dot_round": cfg.dot_round.name, "power": cfg.power,
-            "table_bits": cfg.table_bits, "pow_frac": cfg.pow_frac, "pow_round": cfg.pow_round.name,
-            "coef_frac": cfg.coef_frac}
-
-
-def specular_config_from_dict(d: dict) -> fixed.SpecularConfig:
-    return fixed.SpecularConfig(name=str(d["name"]), normals=normals_config_from_dict(d["normals"]),
-                                half_frac=int(d["half_frac"]), dot_frac=int(d["dot_frac"]),
-                                dot_round=Rounding[d["dot_round"]], power=str(d["power"]),
-                                table_bits=int(d["table_bits"]), pow_frac=int(d["pow_frac"]),
-                                pow_round=Rounding[d["pow_round"]], coef_frac=int(d["coef_frac"]))
 
 
 def _groups(cfg: fixed.SpecularConfig, seed: int, count: int, p: ptm.Ptm) -> list[dict]:
@@ -78,98 +61,66 @@ def _groups(cfg: fixed.SpecularConfig, seed: int, count: int, p: ptm.Ptm) -> lis
                        "valid": rng.integers(0, 8, k) > 0, "diffuse": rng.integers(0, 256, (k, 3)),
                        "light": (r * np.cos(t), r * np.sin(t)), "kd": float(rng.uniform(0, 2)),
                        "ks": float(rng.uniform(0, 2)), "n": n})
-    nr = nfixed.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
+    nr = nfixed.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, carry=True)
     diffuse = rtl_model.evaluate(p, light, rtl_model.preset("vlsi"))
     idx = rng.choice(p.width * p.height, min(max(1, count // 4), p.width * p.height), replace=False)
-    groups.append({"kind": "ptm", "quot": nr.quot.reshape(-1, 2)[idx], "z": nr.z.reshape(-1)[idx],
+    groups.append({"kind": "ptm", "quot": nr.carry["quot"].reshape(-1, 2)[idx], "z": nr.carry["z"].reshape(-1)[idx],
                    "valid": nr.valid.reshape(-1)[idx], "diffuse": diffuse.reshape(-1, 3)[idx].astype(np.int64),
                    "light": light, "kd": 1.0, "ks": 0.5, "n": 20.0})
     return groups
 
 
-def _build(cfg, seed, count, p, command) -> tuple[dict[str, bytes], dict]:
-    src = default_ptm(seed) if p is None else p
-    fmts = {w.stage: w for w in fixed.specular_wires(cfg)}
-    cols: dict[str, list] = {}
-    cases, first, events = [], 0, {"ndoth": 0, "out": 0}
-    out, meta = {}, {}
-    for j, gr in enumerate(_groups(cfg, seed, count, src)):
-        fr = fixed.specular_frame(cfg, gr["light"], gr["kd"], gr["ks"], gr["n"])
+class SpecularSet(StageSet):
+    stage, kinds, groups = fixed.SPECULAR, ("corner", "random", "ptm"), staticmethod(_groups)
+    fields = {**PTM_FIELDS, **CASE_FIELDS, "events": (dict, None, "")}
+
+    def run(self, cfg, gr) -> tuple[StageResult, dict]:
         r = fixed.run_specular(cfg, gr["quot"], gr["z"], gr["valid"], gr["diffuse"], gr["light"], gr["kd"], gr["ks"],
                                gr["n"], trace=True)
-        k = gr["quot"].shape[0]
-        for key in events:
-            events[key] += r.events[key]
-        regs = {"half": np.tile(np.array(fr.half, np.int64), (k, 1)), "kd": np.full(k, fr.kd, np.int64),
-                "ks": np.full(k, fr.ks, np.int64)}
-        for name, v in list(regs.items()) + list(r.stages.items()):
-            v = np.asarray(v).reshape(k, -1)
-            for lane in range(v.shape[1]):
-                stem = f"{name}_{lane}" if v.shape[1] > 1 else name
-                cols.setdefault(stem, [name, lane, []])[2].append(v[:, lane].astype(np.int64))
-        case = {"kind": gr["kind"], "first": first, "count": k, "light": [float(x) for x in gr["light"]],
-                "kd": gr["kd"], "ks": gr["ks"], "n": gr["n"]}
-        if fr.table is not None:  # the frame's ROM, as a testbench loads it
-            name = f"pow_table_{j:03d}.hex"
-            data = encode_hex(fr.table, fmts["pow"].bits, [f"ptmsim golden vectors (specular unit): the power table of "
-                                                          f"case {j}, 2^{cfg.table_bits} + 1 entries u({fmts['pow'].bits})."
-                                                          f"{cfg.pow_frac}", f"command: {command}"])
-            out[name] = data
-            meta[name] = {"wire": "pow_table", "lane": 0, "bits": fmts["pow"].bits, "signed": False,
-                          "format": str(fmts["pow"].format()), "sha256": hashlib.sha256(data).hexdigest()}
-            case["table"] = name
-        cases.append(case)
-        first += k
-    for stem, (wire, lane, vs) in sorted(cols.items()):
-        out[f"{stem}.hex"], meta[f"{stem}.hex"] = wire_file("specular unit", stem, wire, lane, np.concatenate(vs),
-                                                            fmts[wire].format(), command,
-                                                            f"seed {seed}, datapath {cfg.name}, {first} vectors")
-    manifest = {"tool": TOOL, "kind": "specular", "command": command, "seed": seed, "count": count, "vectors": first,
-                "ptm": {"synthetic": p is None, "sha256": ptm_digest(src)}, "datapath": cfg.name,
-                "config": specular_config_dict(cfg), "cases": cases, "events": events,
-                "counts": {k: sum(c["count"] for c in cases if c["kind"] == k) for k in ("corner", "random", "ptm")},
-                "files": meta}
-    return out, manifest
+        fr = r.registers["frame"]
+        return r, {"half": ("half", np.array(fr.half)[None, :]), "kd": ("kd", fr.kd), "ks": ("ks", fr.ks)}
 
+    def case(self, j, gr, result) -> dict:
+        case = {"light": [float(x) for x in gr["light"]], "kd": gr["kd"], "ks": gr["ks"], "n": gr["n"]}
+        if result.registers["frame"].table is not None:
+            case["table"] = _table_name(j)
+        return case
 
-def generate_specular(cfg: fixed.SpecularConfig, out, seed: int = 0, count: int = 1000, p: ptm.Ptm | None = None,
-                      command: str = "", force: bool = False) -> dict:
-    """Write a set into ``out`` atomically; return its manifest."""
-    if p is not None and p.kind != "LRGB":
-        raise ptm.PtmError("the specular unit takes an LRGB PTM's normals", field="format")
-    files, manifest = _build(cfg, seed, count, p, command or f"golden.generate_specular({cfg.name}, seed={seed})")
-    write_set(out, files, manifest, force)
-    return manifest
+    def extra_files(self, cfg, j, gr, result, command) -> dict:
+        """The frame's power table, as a testbench loads the ROM (a table config)."""
+        table = result.registers["frame"].table
+        if table is None:
+            return {}
+        pw = self.stage.formats(cfg)["pow"]
+        data = encode_hex(table, pw.bits, [f"ptmsim golden vectors (specular unit): the power table of case {j}, "
+                                           f"2^{cfg.table_bits} + 1 entries u({pw.bits}).{cfg.pow_frac}",
+                                           f"command: {command}"])
+        return {_table_name(j): (data, {"wire": "pow_table", "lane": 0, "bits": pw.bits, "signed": False,
+                                        "format": str(pw), "sha256": hashlib.sha256(data).hexdigest()})}
 
+    def tally(self, results) -> dict:
+        return {"events": {key: int(sum(r.events[key] for r in results)) for key in ("ndoth", "out")}}
 
-def check_specular_golden(directory: str | Path, manifest: dict, use_kernel: bool = True,
-                          ptm_file: str | Path | None = None) -> list[str]:
-    """Problems in a specular set: files missing, extra or changed; the set regenerated and compared byte
-    for byte; then the kernel's output bytes on the set's inputs, case by case."""
-    directory = Path(directory)
-    try:
-        cfg = specular_config_from_dict(manifest["config"])
-        files, seed, count = manifest["files"], int(manifest["seed"]), int(manifest["count"])
-    except (KeyError, TypeError, ValueError) as e:
-        return [f"manifest: {e}"]
-    problems = regenerated_problems(directory, manifest, ptm_file,
-                                    lambda p: _build(cfg, seed, count, p, manifest["command"]))
-    if problems or not use_kernel:
+    def kernel_problems(self, cfg, directory: Path, manifest: dict, p) -> list[str]:
+        """The kernel's output bytes on the set's inputs, case by case."""
+        val = self.values(directory, manifest)
+        quot = np.stack([val("in_quot_0"), val("in_quot_1")], axis=1)
+        z, valid = val("in_z"), val("in_valid").astype(bool)
+        diffuse = np.stack([val(f"in_diffuse_{c}") for c in range(3)], axis=1)
+        outs = np.stack([val(f"out_{c}") for c in range(3)], axis=1)
+        problems = []
+        for case in manifest["cases"]:
+            a, k = case["first"], case["count"]
+            r = run_kernel("specular", cfg, quot[a:a + k], z[a:a + k], valid[a:a + k], diffuse[a:a + k],
+                           tuple(case["light"]), case["kd"], case["ks"], case["n"])
+            for c in range(3):
+                if not np.array_equal(r.out[:, c], outs[a:a + k, c]):
+                    problems.append(f"kernel out_{c} differs in the {case['kind']} case at vector {a}")
         return problems
-    import kernels
 
-    def val(stem):
-        return set_values(directory, files, stem)
 
-    quot = np.stack([val("in_quot_0"), val("in_quot_1")], axis=1)
-    z, valid = val("in_z"), val("in_valid").astype(bool)
-    diffuse = np.stack([val(f"in_diffuse_{c}") for c in range(3)], axis=1)
-    outs = np.stack([val(f"out_{c}") for c in range(3)], axis=1)
-    for case in manifest["cases"]:
-        a, k = case["first"], case["count"]
-        r = kernels.specular_kernel(cfg, quot[a:a + k], z[a:a + k], valid[a:a + k], diffuse[a:a + k],
-                                    tuple(case["light"]), case["kd"], case["ks"], case["n"])
-        for c in range(3):
-            if not np.array_equal(r.out[:, c], outs[a:a + k, c]):
-                problems.append(f"kernel out_{c} differs in the {case['kind']} case at vector {a}")
-    return problems
+def _table_name(j: int) -> str:
+    return f"pow_table_{j:03d}.hex"
+
+
+SPECULAR_SET = register(SpecularSet())

@@ -1,14 +1,16 @@
 """hdl: SystemVerilog for every datapath, generated from its config's wire table; testbenches and tools.
 
-`generate(cfg)` builds the RTL of any valid config (one builder per architecture in `hdl.arch`);
+`generate(cfg)` builds the RTL of any valid config (one builder per architecture in `hdl.arch`, each
+registered in the one registry `BUILDERS` by the architecture or stage it builds);
 `write_design` writes it with its port map and a plain SystemVerilog testbench for golden sets.
 Imports rtl_model and golden.
 """
 
+from .arch import BUILDERS, builder
 from ._cocotb import run_cocotb
 from ._design import Design, generate, write_design
 from ._lint import lint
 from ._synth import FLOWS, synthesise, synthesise_many, yosys_version
 
-__all__ = ["Design", "FLOWS", "generate", "lint", "run_cocotb", "synthesise", "synthesise_many", "write_design",
+__all__ = ["BUILDERS", "builder", "Design", "FLOWS", "generate", "lint", "run_cocotb", "synthesise", "synthesise_many", "write_design",
            "yosys_version"]

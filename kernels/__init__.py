@@ -3,18 +3,23 @@
 Sources are ``*.cl`` files beside this module; ``ptm_datapath.h`` includes the
 shared wire operations and one header per architecture (``arch_*.h``), and
 integer kernels are specialised by ``-D`` options derived from a
-`DatapathConfig` through its architecture module. Imports rtl_model, ptm and
-pyopencl.
+`DatapathConfig` through its architecture module. Every session derives from
+`DeviceSession`; the stages' kernels are registered by stage name in
+`STAGE_KERNELS`. Imports rtl_model, ptm and pyopencl.
 """
 
 from ._build import build_options
 from ._explain import ENGINES, Explanation, explain
-from ._host import KERNEL_DIR, RESIDENT_LIGHT, KernelError, Session, compare, evaluate, get_context
-from ._normals import NormalsSession, normals_quotients, run_normals
-from ._gain import GainSession, gain_kernel, run_gain
+from ._gain import GainSession, run_gain, run_gain_ptm
+from ._host import RESIDENT_LIGHT, Session, compare, evaluate
+from ._normals import NormalsSession, run_normals, run_normals_ptm
 from ._palette import PaletteSession, run_lookup
-from ._specular import SpecularSession, specular_kernel
+from ._session import (KERNEL_DIR, PROGRAM_CACHE_SIZE, DeviceSession, KernelError, get_context, kernel, program)
+from ._specular import SpecularSession, run_specular, run_specular_ptm
+from ._stages import STAGE_KERNELS, StageKernel, stage_kernel
 
-__all__ = ["ENGINES", "KERNEL_DIR", "RESIDENT_LIGHT", "Explanation", "KernelError", "Session", "build_options", "compare",
-           "evaluate", "explain", "get_context", "NormalsSession", "normals_quotients", "run_normals", "PaletteSession", "run_lookup",
-           "GainSession", "gain_kernel", "run_gain", "SpecularSession", "specular_kernel"]
+__all__ = ["ENGINES", "KERNEL_DIR", "PROGRAM_CACHE_SIZE", "RESIDENT_LIGHT", "DeviceSession", "Explanation",
+           "KernelError", "Session", "build_options", "compare", "evaluate", "explain", "get_context", "kernel",
+           "program", "NormalsSession", "GainSession", "SpecularSession", "PaletteSession", "STAGE_KERNELS",
+           "StageKernel", "stage_kernel", "run_gain", "run_gain_ptm", "run_normals", "run_normals_ptm", "run_lookup",
+           "run_specular", "run_specular_ptm"]

@@ -30,19 +30,23 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ._host import KernelError
+import rtl_model
+
+from ._session import KernelError
+from ._stages import STAGE_KERNELS
 
 __all__ = ["ENGINES", "LoopCount", "KernelCode", "Explanation", "explain", "issue_bounds", "nominal_ghz", "port_model"]
 
 #: Engines `explain` knows: every preset, the float32 kernel, the roofline probe and the reflectance
 #: kernels (the normals datapath, the diffuse-gain stage, the specular unit: the unit alone, against its
 #: own bytes' probe, where `ptmsim bench` times the chain vlsi + unit).
-ENGINES = ("mmx", "mmx-wide", "mmx16", "vlsi", "vlsi-texel", "float32", "probe", "normals", "gain", "specular")
+_STAGE_ENGINES = tuple(name for name, k in STAGE_KERNELS.items() if k.bench is not None)
+ENGINES = tuple(rtl_model.ARCHITECTURES) + ("float32", "probe") + _STAGE_ENGINES
 #: The kernel that is each engine's own, where it is not eval_ptm (the session builds others beside it:
 #: the specular chain's evaluation, the normals kernel whose quotients the gain and specular stages read).
-_ENGINE_KERNEL = {"float32": "eval_float", "normals": "normals", "gain": "gain", "specular": "specular"}
+_ENGINE_KERNEL = {"float32": "eval_float", **{name: STAGE_KERNELS[name].function for name in _STAGE_ENGINES}}
 #: Engines with no RGB-PTM kernel.
-_LRGB_ONLY = ("vlsi-texel", "normals", "gain", "specular")
+_LRGB_ONLY = tuple(n for n, a in rtl_model.ARCHITECTURES.items() if a.texel_light) + _STAGE_ENGINES
 #: Texels one work-item evaluates where the kernel is written as vectors (8 lanes): PoCL's work-item
 #: loop runs one work-item per iteration there, so an iteration is that many texels.
 _WORK_ITEM_TEXELS = {"vlsi-texel": 8, "normals": 8, "gain": 8}

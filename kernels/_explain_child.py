@@ -21,10 +21,8 @@ def clock_ghz(s) -> float:
     fastest of 5 runs of 2^26 steps."""
     import pyopencl as cl
 
-    from kernels._host import _kernel
-
     buf = cl.Buffer(s.ctx, cl.mem_flags.READ_WRITE | cl.mem_flags.COPY_HOST_PTR, hostbuf=np.ones(1, np.uint32))
-    kern = _kernel(s.ctx, "ptm_copy.cl", "clock_chain", ())
+    kern = s.kernel("ptm_copy.cl", "clock_chain")
     steps = 1 << 26
     kern(s.queue, (1,), (1,), buf, np.uint32(1 << 10))
     s.finish()
@@ -37,28 +35,10 @@ def clock_ghz(s) -> float:
     return 3 * steps / best / 1e9
 
 
-def _reflectance_session(engine: str, p, lights):
-    """The session and frame of a reflectance engine, with the presets `ptmsim bench` uses."""
-    import kernels
-    import rtl_model
-
-    if engine == "normals":
-        s = kernels.NormalsSession(p)
-        cfg = rtl_model.normals.normals_preset("normals")
-        return s, lambda i: s.launch(cfg)
-    if engine == "gain":
-        s = kernels.GainSession(p, rtl_model.gain.gain_preset("gain"))
-        return s, lambda i: s.launch(2.0 + 0.01 * (i % 7))
-    # The unit alone (the chain's evaluation is the vlsi engine's): on the image of a first frame.
-    s = kernels.SpecularSession(p, rtl_model.specular.specular_preset("specular"), rtl_model.preset("vlsi"))
-    s.launch(lights[0], 1.0, 0.5, 20)
-    return s, lambda i: s.launch(lights[i % 64], 1.0, 0.5, 20, unit_only=True)
-
-
 def main(argv: list[str]) -> int:
     import ptm
     import rtl_model
-    from kernels import RESIDENT_LIGHT, Session
+    from kernels import RESIDENT_LIGHT, STAGE_KERNELS, Session
 
     engine, size, rgb_ptm, seconds, out = argv[0], int(argv[1]), bool(int(argv[2])), float(argv[3]), argv[4]
     rng = np.random.default_rng(0)  # the benchmark's PTM: random bytes, HP's tablet scale and bias
@@ -68,9 +48,9 @@ def main(argv: list[str]) -> int:
                 np.full(6, 2.0), np.array([160, 160, 160, 127, 127, 0]))
     lights = [(0.6 * float(np.cos(0.7 * i)), 0.6 * float(np.sin(0.7 * i))) for i in range(64)]
     texel = engine in rtl_model.PRESETS and rtl_model.preset(engine).texel_light
-    if engine in ("normals", "gain", "specular"):  # the reflectance kernels, against their own probes
-        s, frame = _reflectance_session(engine, p, lights)
-        probe = (lambda i: s.launch_copy(unit_only=True)) if engine == "specular" else (lambda i: s.launch_copy())
+    if engine in STAGE_KERNELS:  # the stage kernels alone, against their own probes
+        bench = STAGE_KERNELS[engine].bench(p, lights, alone=True)
+        s, frame, probe = bench.session, bench.frame, bench.probe
     else:
         s = Session(p)
         probe = lambda i: s.launch_copy(with_light=texel)  # noqa: E731

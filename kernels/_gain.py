@@ -6,14 +6,15 @@ from __future__ import annotations
 import numpy as np
 
 import ptm
+from rtl_model import StageResult
 from rtl_model import gain as fixed
 from rtl_model import normals as nfixed
 from rtl_model.arch._base import ROUND_CODE
 
-from ._host import _cl, _kernel, get_context
-from ._normals import launch_by_8, launch_quotients
+from ._normals import NormalsSession
+from ._session import DeviceSession, cl
 
-__all__ = ["gain_options", "gain_kernel", "GainSession", "run_gain"]
+__all__ = ["gain_options", "run_gain", "GainSession", "run_gain_ptm"]
 
 
 def gain_options(cfg: fixed.GainConfig) -> tuple[str, ...]:
@@ -23,102 +24,85 @@ def gain_options(cfg: fixed.GainConfig) -> tuple[str, ...]:
     return tuple(f"-D{k}={v}" for k, v in sorted(d.items()))
 
 
-def _enqueue_gain(ctx, queue, cfg, bufs: dict, n: int, scale, bias, g) -> None:
-    """The gain kernel on resident buffers (coef, quot, valid -> out, sat: a count per texel)."""
-    cl = _cl()
-    S, b = fixed.gain_registers(cfg, scale, bias)
-    G = fixed.gain_register(cfg, g)
-    s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
-    s8[:6], b8[:6] = S, b
-    launch_by_8(ctx, queue, "ptm_gain.cl", "gain", gain_options(cfg), n, bufs["coef"], bufs["quot"], bufs["valid"], s8.view(cl.cltypes.long8)[0],
-      b8.view(cl.cltypes.int8)[0], np.int64(G), bufs["out"], bufs["sat"], np.int32(n))
+class _GainUnit(DeviceSession):
+    """The gain kernel's buffers on a session: coefficient planes, quotients (three int planes: u0, v0,
+    z), valid bytes in; words and a saturation count per texel out."""
+
+    def _unit_buffers(self, coef_buf=None) -> None:
+        self.coef_buf = self.coefficient_planes() if coef_buf is None else coef_buf
+        self.quot_buf = self.buffer(12 * self.n)
+        self.valid_buf = self.buffer(self.n)
+        self.out_buf = self.buffer(8 * 6 * self.n, "w")
+        self.sat_buf = self.buffer(self.n)  # saturated words per texel
+
+    def launch_gain(self, cfg: fixed.GainConfig, scale, bias, g: float) -> None:
+        S, b = fixed.gain_registers(cfg, scale, bias)
+        G = fixed.gain_register(cfg, g)
+        s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
+        s8[:6], b8[:6] = S, b
+        types = cl().cltypes
+        self.launch_by_8("ptm_gain.cl", "gain", gain_options(cfg), self.coef_buf, self.quot_buf, self.valid_buf,
+                         s8.view(types.long8)[0], b8.view(types.int8)[0], np.int64(G), self.out_buf, self.sat_buf,
+                         np.int32(self.n))
+
+    def read_gain(self, cfg: fixed.GainConfig, scale, bias, g: float, valid: np.ndarray) -> StageResult:
+        out = self.read(self.out_buf, (6, self.n), np.int64).T
+        sat = int(self.read(self.sat_buf, self.n, np.uint8).sum(dtype=np.int64))
+        S, b = fixed.gain_registers(cfg, scale, bias)
+        return StageResult(out.reshape(valid.shape + (6,)).copy(), {"out": sat, "invalid": int(np.count_nonzero(~valid))},
+                           {}, {"scale": S, "bias": b, "gain": fixed.gain_register(cfg, g)})
 
 
-def _read_gain(queue, bufs: dict, n: int) -> tuple[np.ndarray, int]:
-    cl = _cl()
-    out, sat = np.empty((6, n), np.int64), np.empty(n, np.uint8)
-    cl.enqueue_copy(queue, out, bufs["out"])
-    cl.enqueue_copy(queue, sat, bufs["sat"])
-    queue.finish()
-    return out.T.copy(), int(sat.sum(dtype=np.int64))
-
-
-def _buffers(ctx, n: int, **host) -> dict:
-    cl = _cl()
-    mf = cl.mem_flags
-    bufs = {k: cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(v)) for k, v in host.items()}
-    bufs["out"] = cl.Buffer(ctx, mf.WRITE_ONLY, 8 * 6 * n)
-    bufs["sat"] = cl.Buffer(ctx, mf.READ_WRITE, n)  # saturated words per texel
-    return bufs
-
-
-def gain_kernel(cfg: fixed.GainConfig, coeffs: np.ndarray, quot: np.ndarray, valid: np.ndarray, scale, bias, g,
-                context=None) -> fixed.GainResult:
+def run_gain(cfg: fixed.GainConfig, coeffs, quot, valid, scale, bias, g, context=None) -> StageResult:
     """The gain kernel alone on given inputs (k, 6) bytes, (k, 2) quotients, (k,) valid (golden sets,
-    tests): the same as `rtl_model.gain.run_gain` untraced."""
-    cl = _cl()
+    tests): as `rtl_model.gain.run_gain` untraced."""
     fixed.gain_registers(cfg, scale, bias)
     fixed.gain_register(cfg, g)  # refused before anything is uploaded
-    ctx = context or get_context()
-    queue = cl.CommandQueue(ctx)
-    c = np.asarray(coeffs, np.uint8).reshape(-1, 6).T
-    n = c.shape[1]
-    ok = np.asarray(valid).reshape(-1).astype(np.uint8)
-    bufs = _buffers(ctx, n, coef=c, quot=np.asarray(quot, np.int64).reshape(-1, 2).T.astype(np.int32), valid=ok)
-    _enqueue_gain(ctx, queue, cfg, bufs, n, scale, bias, g)
-    out, sat = _read_gain(queue, bufs, n)
-    return fixed.GainResult(out, {}, {"out": sat, "invalid": int(np.count_nonzero(ok == 0))})
+    c = np.asarray(coeffs, np.uint8).reshape(-1, 6)
+    ok = np.asarray(valid).reshape(-1).astype(bool)
+    s = _GainUnit(None, context, n=c.shape[0])
+    s._unit_buffers(s.upload(c.T))
+    q = np.asarray(quot, np.int64).reshape(-1, 2)
+    s.write(s.quot_buf, np.concatenate([q.T, np.zeros((1, s.n), np.int64)]).astype(np.int32))
+    s.write(s.valid_buf, ok.astype(np.uint8))
+    s.launch_gain(cfg, scale, bias, g)
+    return s.read_gain(cfg, scale, bias, g, ok)
 
 
-class GainSession:
+class GainSession(_GainUnit):
     """An LRGB PTM resident on the device with its normals datapath's quotients and valid map, computed once
     (they do not depend on g); the gain stage per frame."""
 
     def __init__(self, p: ptm.Ptm, cfg: fixed.GainConfig, context=None):
-        cl = _cl()
         nfixed.registers(cfg.normals, p.scale, p.bias)
         fixed.gain_registers(cfg, p.scale, p.bias)  # every refusal before anything is uploaded
-        self.ptm, self.cfg = p, cfg
-        self.ctx = context or get_context()
-        self.queue = cl.CommandQueue(self.ctx)
-        self.n = n = p.width * p.height
-        self.bufs = _buffers(self.ctx, n, coef=p.coeffs.reshape(n, 6).T)
-        self.bufs["quot"] = cl.Buffer(self.ctx, cl.mem_flags.READ_WRITE, 12 * n)  # u0, v0, z
-        self.bufs["valid"] = cl.Buffer(self.ctx, cl.mem_flags.READ_WRITE, n)
-        self.quot_saturations = launch_quotients(self.ctx, self.queue, cfg.normals, p, self.bufs["coef"],
-                                                 self.bufs["quot"], self.bufs["valid"])
+        super().__init__(p, context)
+        self.cfg = cfg
+        self.normals = NormalsSession(p, share=self)
+        self._unit_buffers(self.normals.coef_buf)
+        self.quot_saturations = self.normals.launch_quotients(cfg.normals, self.quot_buf, self.valid_buf)
+        self.valid = self.read(self.valid_buf, self.shape, np.uint8).astype(bool)
 
     def launch(self, g: float) -> None:
-        _enqueue_gain(self.ctx, self.queue, self.cfg, self.bufs, self.n, self.ptm.scale, self.ptm.bias, g)
+        self.launch_gain(self.cfg, self.ptm.scale, self.ptm.bias, g)
 
     def launch_copy(self) -> None:
         """The roofline probe: the stage's bytes moved (15 read, 49 written per texel), no arithmetic."""
-        b = self.bufs
-        k = _kernel(self.ctx, "ptm_copy.cl", "copy_gain", ())
-        k(self.queue, (self.n,), None, b["coef"], b["quot"], b["valid"], b["out"], b["sat"], np.int32(self.n))
+        k = self.kernel("ptm_copy.cl", "copy_gain")
+        k(self.queue, (self.n,), None, self.coef_buf, self.quot_buf, self.valid_buf, self.out_buf, self.sat_buf,
+          np.int32(self.n))
 
-    def finish(self) -> None:
-        self.queue.finish()
-
-    def run(self, g: float) -> tuple[fixed.GainResult, np.ndarray]:
-        """(the gain result, (H, W, 6) words; the normals datapath's valid map (H, W))."""
-        cl = _cl()
+    def run(self, g: float) -> StageResult:
+        """As `rtl_model.gain.GAIN.run_ptm`: the (H, W, 6) words, ``valid`` the normals datapath's map,
+        events both stages' ("quot": the normals' saturated quotients)."""
         self.launch(g)
-        out, sat = _read_gain(self.queue, self.bufs, self.n)
-        valid = np.empty(self.n, np.uint8)
-        cl.enqueue_copy(self.queue, valid, self.bufs["valid"])
-        self.queue.finish()
-        h, w = self.ptm.height, self.ptm.width
-        v = valid.reshape(h, w).astype(bool)
-        return fixed.GainResult(out.reshape(h, w, 6), {}, {"out": sat, "invalid": int(np.count_nonzero(~v))}), v
+        r = self.read_gain(self.cfg, self.ptm.scale, self.ptm.bias, g, self.valid)
+        return StageResult(r.out, dict(r.events, quot=self.quot_saturations), {}, r.registers, self.valid)
 
 
-def run_gain(p: ptm.Ptm, cfg: fixed.GainConfig, g: float, context=None) -> tuple[fixed.GainResult, nfixed.NormalsResult]:
-    """An LRGB PTM through the normals kernel and the gain kernel: (the gain result, the normals result with
-    its valid map and quotient saturations)."""
+def run_gain_ptm(cfg: fixed.GainConfig, p: ptm.Ptm, g: float, context=None) -> StageResult:
+    """An LRGB PTM through the normals kernel and the gain kernel (`GAIN.run_ptm`'s refusals first)."""
+    if p.kind != "LRGB":
+        raise ptm.PtmError("the gain stage transforms an LRGB PTM's luminance coefficients", field="kind")
     fixed.gain_register(cfg, g)
-    s = GainSession(p, cfg, context)
-    res, v = s.run(g)
-    h, w = p.height, p.width
-    return res, nfixed.NormalsResult(np.zeros((h, w, 3), np.uint8), v, {},
-                                     {"quot": s.quot_saturations, "invalid": int(np.count_nonzero(~v))})
+    return GainSession(p, cfg, context).run(g)

@@ -1,10 +1,9 @@
-"""Host side: device choice, program cache, resident PTMs, launches."""
+"""The evaluation datapaths' host side: a PTM resident on the device, evaluated under any light and
+config (`Session`), and the comparison with the model."""
 
 from __future__ import annotations
 
-import os
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -13,79 +12,15 @@ import rtl_model
 from rtl_model import ConfigError, DatapathConfig
 
 from ._build import STUDY_BLOCK, STUDY_NSTAT, WG_SIZE, build_options, event_names, event_slots, frame_params
+from ._session import DeviceSession, cl
 
-__all__ = ["KernelError", "RESIDENT_LIGHT", "get_context", "Session", "compare", "evaluate", "KERNEL_DIR"]
-
-KERNEL_DIR = Path(__file__).resolve().parent
-_INSTALL_HINT = ("install PoCL's CPU driver with the project's dependency: pip install 'pyopencl[pocl]' "
-                 "(make test does this)")
-
-
-class KernelError(ptm.PtmError):
-    """No usable OpenCL device, or a build failure; the message says what to do."""
-
+__all__ = ["RESIDENT_LIGHT", "Session", "compare", "evaluate"]
 
 #: Pass as the light to launch vlsi-texel on the light maps `Session.upload_light` made resident.
 RESIDENT_LIGHT = object()
-_CONTEXT = None
-_PROGRAMS: dict = {}
 
 
-def _cl():
-    try:
-        import pyopencl as cl
-    except ImportError as e:
-        raise KernelError(f"pyopencl is not installed ({e}); {_INSTALL_HINT}") from None
-    return cl
-
-
-def get_context():
-    """The OpenCL context: ``PYOPENCL_CTX`` if set, else the first PoCL CPU device."""
-    global _CONTEXT
-    if _CONTEXT is not None:
-        return _CONTEXT
-    cl = _cl()
-    try:
-        platforms = cl.get_platforms()
-    except cl.Error as e:
-        raise KernelError(f"no OpenCL platform found ({e}); {_INSTALL_HINT}") from None
-    if os.environ.get("PYOPENCL_CTX"):
-        _CONTEXT = cl.create_some_context(interactive=False)
-        return _CONTEXT
-    for p in platforms:
-        if "Portable Computing Language" in p.name or "pocl" in p.name.lower():
-            cpus = [d for d in p.get_devices() if d.type & cl.device_type.CPU]
-            if cpus:
-                _CONTEXT = cl.Context([cpus[0]])
-                return _CONTEXT
-    names = ", ".join(p.name for p in platforms) or "none"
-    raise KernelError(f"no PoCL CPU device among the OpenCL platforms ({names}); {_INSTALL_HINT}, or choose a "
-                      "device with PYOPENCL_CTX")
-
-
-def _program(ctx, source: str, options: tuple[str, ...]):
-    key = (ctx.int_ptr, source, options)
-    prog = _PROGRAMS.get(key)
-    if prog is None:
-        cl = _cl()
-        text = (KERNEL_DIR / source).read_text()
-        try:
-            prog = cl.Program(ctx, text).build(options=list(options) + [f"-I{KERNEL_DIR}"])
-        except cl.RuntimeError as e:
-            raise KernelError(f"building {source} with {' '.join(options)} failed: {e}") from None
-        _PROGRAMS[key] = prog
-    return prog
-
-
-def _kernel(ctx, source: str, name: str, options: tuple[str, ...]):
-    prog = _program(ctx, source, options)
-    cache = prog.__dict__.setdefault("_ptmsim_kernels", {})
-    if name not in cache:
-        cache[name] = getattr(prog, name)
-    return cache[name]
-
-
-class Session:
+class Session(DeviceSession):
     """A PTM resident on the device, evaluated under any light and config.
 
     Coefficients are uploaded once as planes (NPOLY x 6 planes of H*W bytes),
@@ -95,21 +30,14 @@ class Session:
     speed); it is interleaved into an (H, W, 3) image only when read back.
     """
 
-    def __init__(self, p: ptm.Ptm, context=None, extra_options: tuple[str, ...] = ()):
-        cl = _cl()
-        self.ptm = p
+    def __init__(self, p: ptm.Ptm, context=None, extra_options: tuple[str, ...] = (), share: DeviceSession | None = None):
+        super().__init__(p, context, share=share)
         # e.g. ("-cl-opt-disable",) for Oclgrind, whose interpreter lacks some LLVM intrinsics
         self.extra_options = tuple(extra_options)
-        self.ctx = context or get_context()
-        self.queue = cl.CommandQueue(self.ctx)
-        self.n = p.height * p.width
-        mf = cl.mem_flags
         start = time.perf_counter()
-        coef = p.coeffs.reshape(self.n, -1).T  # (NPOLY*6, n): RGB PTMs channel-major
-        rgb = np.zeros((3, self.n), np.uint8) if p.rgb is None else p.rgb.reshape(self.n, 3).T
-        self.coef_buf = cl.Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(coef))
-        self.rgb_buf = cl.Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(rgb))
-        self.out_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, 3 * self.n)
+        self.coef_buf = self.coefficient_planes(3 if p.kind == "RGB" else 1)
+        self.rgb_buf = self.upload(np.zeros((3, self.n), np.uint8) if p.rgb is None else p.rgb.reshape(self.n, 3).T)
+        self.out_buf = self.buffer(3 * self.n, "w")
         self.ev_buf = None  # event counters, sized per architecture at launch
         self.light_buf = None
         self._resident_light = None  # (light_fmt, saturations) of the maps in light_buf
@@ -125,7 +53,6 @@ class Session:
         (read back by `run`); without it the kernel computes the image only.
         ``debug``: a device buffer of int64 (one per texel and polynomial) that
         receives the luminance wire, for mismatch reports."""
-        cl = _cl()
         p = self.ptm
         lu, lv, per_texel = (None, None, True) if light is RESIDENT_LIGHT else ptm.parse_light(p, light)
         host_events = {}
@@ -148,19 +75,19 @@ class Session:
         vt = vt if not count_events and debug is None and p.kind != "RGB" else 1
         options = build_options(cfg, p.kind == "RGB", [consts]) + (("-DCOUNT_EVENTS=1",) if count_events else ()) \
             + (("-DDEBUG_LUM=1",) if debug is not None else ()) + ((f"-DVECTOR_TEXELS={vt}",) if vt > 1 else ())
-        kern = _kernel(self.ctx, "ptm_eval.cl", "eval_ptm", options + self.extra_options)
+        kern = self.kernel("ptm_eval.cl", "eval_ptm", options + self.extra_options)
         fp = frame_params(cfg, p, consts)
         if cfg.texel_light:
             args = (self.coef_buf, self.rgb_buf, self.light_buf, self.out_buf)
         else:
             args = (self.coef_buf, self.rgb_buf, self.out_buf)
-        long8 = cl.cltypes.long8
+        long8 = cl().cltypes.long8
         frame_args = tuple(np.ascontiguousarray(fp[k:k + 8]).view(long8)[0] for k in (0, 8, 16))
         n_ev = event_slots(cfg)
         if self.ev_buf is None or self.ev_buf.size < 4 * n_ev:
-            self.ev_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_WRITE, 4 * n_ev)
+            self.ev_buf = self.buffer(4 * n_ev)
         # Zeroed by a copy, not clEnqueueFillBuffer, which Oclgrind does not count as initialising.
-        cl.enqueue_copy(self.queue, self.ev_buf, np.zeros(n_ev, np.int32))
+        self.write(self.ev_buf, np.zeros(n_ev, np.int32))
         grid = ((self.global_size,), (WG_SIZE,)) if count_events else ((-(-self.n // vt),), None)
         kern(self.queue, *grid, *args, *frame_args, np.int32(self.n), self.ev_buf,
              *(() if debug is None else (debug,)))
@@ -172,32 +99,24 @@ class Session:
         return self._upload_light_maps(cfg, rtl_model.prepare(cfg, self.ptm, light))
 
     def _upload_light_maps(self, cfg: DatapathConfig, regs: rtl_model.TexelRegisters) -> int:
-        cl = _cl()
-        planes = np.ascontiguousarray(np.stack([regs.lu.reshape(-1), regs.lv.reshape(-1)]).astype(np.int32))
+        planes = np.stack([regs.lu.reshape(-1), regs.lv.reshape(-1)]).astype(np.int32)
         if self.light_buf is None:
-            self.light_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY, planes.nbytes)
-        cl.enqueue_copy(self.queue, self.light_buf, planes)
+            self.light_buf = self.buffer(planes.nbytes, "r")
+        self.write(self.light_buf, planes)
         self._resident_light = (cfg.light_fmt, regs.light_saturations)
         return regs.light_saturations
 
     def run(self, light, cfg: DatapathConfig) -> tuple[np.ndarray, dict]:
         """The uint8 (H, W, 3) image and the overflow events per stage."""
-        cl = _cl()
         events = self.launch(light, cfg)
-        names = event_names(cfg)
-        dev_events = np.empty(event_slots(cfg), np.int32)
-        cl.enqueue_copy(self.queue, dev_events, self.ev_buf)
+        dev_events = self.read(self.ev_buf, event_slots(cfg), np.int32)
         out = self.read_image()
-        events.update({name: int(v) for name, v in zip(names, dev_events) if v})
+        events.update({name: int(v) for name, v in zip(event_names(cfg), dev_events) if v})
         return out, events
 
-    def read_image(self) -> np.ndarray:
-        """The last evaluation's planar output as an (H, W, 3) image."""
-        cl = _cl()
-        planar = np.empty((3, self.ptm.height, self.ptm.width), np.uint8)
-        cl.enqueue_copy(self.queue, planar, self.out_buf)
-        self.queue.finish()
-        return np.ascontiguousarray(planar.transpose(1, 2, 0))
+    def read_image(self, buf=None) -> np.ndarray:
+        """The last evaluation's planar output (or ``buf``'s) as an (H, W, 3) image."""
+        return super().read_image(self.out_buf if buf is None else buf)
 
     def evaluate(self, light, cfg: DatapathConfig, count_events: bool = True) -> np.ndarray:
         """The uint8 (H, W, 3) image, from the counting build or (``count_events=False``) from
@@ -210,13 +129,10 @@ class Session:
 
     def luminance(self, light, cfg: DatapathConfig) -> np.ndarray:
         """The kernel's luminance wire: (H, W) for LRGB, (H, W, 3) for RGB PTMs (debug build)."""
-        cl = _cl()
         polys = 3 if self.ptm.kind == "RGB" else 1
-        dbg = cl.Buffer(self.ctx, cl.mem_flags.WRITE_ONLY, 8 * self.n * polys)
+        dbg = self.buffer(8 * self.n * polys, "w")
         self.launch(light, cfg, count_events=False, debug=dbg)
-        lum = np.empty(self.n * polys, np.int64)
-        cl.enqueue_copy(self.queue, lum, dbg)
-        self.queue.finish()
+        lum = self.read(dbg, self.n * polys, np.int64)
         shape = (self.ptm.height, self.ptm.width) + ((3,) if polys == 3 else ())
         return lum.reshape(shape)
 
@@ -225,7 +141,6 @@ class Session:
         """The float32 shader path. The frame's uniforms are set up as a viewer sets them on the
         CPU: the light terms in float64 from the float32 light, w_k = scale_k * m_k and
         k = sum bias_k w_k, each rounded once to float32."""
-        cl = _cl()
         lu, lv, per_texel = ptm.parse_light(self.ptm, light)
         if per_texel:
             raise ConfigError("the float32 kernel takes a frame light")
@@ -235,10 +150,9 @@ class Session:
         uniforms = np.zeros(8, np.float32)
         uniforms[:6] = weights
         uniforms[6] = float(np.dot(self.ptm.bias.astype(np.float64), weights))
-        kern = _kernel(self.ctx, "ptm_float.cl", "eval_float",
-                       (f"-DPTM_RGB={int(self.ptm.kind == 'RGB')}",) + self.extra_options)
+        kern = self.kernel("ptm_float.cl", "eval_float", (f"-DPTM_RGB={int(self.ptm.kind == 'RGB')}",) + self.extra_options)
         kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.out_buf,
-             uniforms.view(cl.cltypes.float8)[0], np.int32(self.n))
+             uniforms.view(cl().cltypes.float8)[0], np.int32(self.n))
 
     def evaluate_float(self, light) -> np.ndarray:
         self.launch_float(light)
@@ -247,26 +161,23 @@ class Session:
     def launch_copy(self, with_light: bool = False) -> None:
         """The roofline probe: the bytes of one frame (and of the light maps) moved, no arithmetic.
         For an RGB PTM the frame is its 18 coefficient planes read and 3 written."""
-        cl = _cl()
         if self.ptm.kind == "RGB" and not with_light:
-            kern = _kernel(self.ctx, "ptm_copy.cl", "copy_frame_rgb", self.extra_options)
+            kern = self.kernel("ptm_copy.cl", "copy_frame_rgb", self.extra_options)
             kern(self.queue, (self.n,), None, self.coef_buf, self.out_buf, np.int32(self.n))
             return
         if not with_light:
-            kern = _kernel(self.ctx, "ptm_copy.cl", "copy_frame", self.extra_options)
+            kern = self.kernel("ptm_copy.cl", "copy_frame", self.extra_options)
             kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.out_buf, np.int32(self.n))
             return
         if self.light_buf is None:
-            self.light_buf = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR,
-                                       hostbuf=np.zeros(2 * self.n, np.int32))
-        kern = _kernel(self.ctx, "ptm_copy.cl", "copy_frame_texel", self.extra_options)
+            self.light_buf = self.upload(np.zeros(2 * self.n, np.int32))
+        kern = self.kernel("ptm_copy.cl", "copy_frame_texel", self.extra_options)
         kern(self.queue, (self.n,), None, self.coef_buf, self.rgb_buf, self.light_buf, self.out_buf, np.int32(self.n))
 
     # -- fused study kernel ----------------------------------------------------------
     def study(self, cfg: DatapathConfig, lights) -> list[rtl_model.ErrorStats]:
         """Error statistics of ``cfg`` against the canonical reference, one per frame light,
         all lights in one pass, no image written."""
-        cl = _cl()
         p = self.ptm
         lights = [tuple(float(v) for v in light) for light in lights]
         frames = np.zeros((len(lights), 24), np.int64)
@@ -279,26 +190,20 @@ class Session:
             if cfg.texel_light:  # the study kernel takes the quantised light in fa.s0, fa.s1
                 frames[j, 0], frames[j, 1] = int(consts.lu[0, 0]), int(consts.lv[0, 0])
         sb = np.concatenate([p.scale, p.bias.astype(np.float64)])
-        mf = cl.mem_flags
-        bufs = [cl.Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(a))
-                for a in (frames, np.array(lights, np.float64), sb)]
+        bufs = [self.upload(a) for a in (frames, np.array(lights, np.float64), sb)]
         nblocks = -(-self.n // STUDY_BLOCK)
-        partial = np.empty((len(lights), nblocks, STUDY_NSTAT), np.int64)
-        part_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, partial.nbytes)
+        shape = (len(lights), nblocks, STUDY_NSTAT)
+        part_buf = self.buffer(8 * int(np.prod(shape)), "w")
         options = build_options(cfg, p.kind == "RGB", all_consts) + self.extra_options
-        kern = _kernel(self.ctx, "ptm_study.cl", "study", options)
+        kern = self.kernel("ptm_study.cl", "study", options)
         kern(self.queue, (nblocks, len(lights)), None, self.coef_buf, self.rgb_buf, *bufs, np.int32(self.n), part_buf)
-        cl.enqueue_copy(self.queue, partial, part_buf)
-        self.queue.finish()
+        partial = self.read(part_buf, shape, np.int64)
         out = []
         for j in range(len(lights)):
             t = partial[j]
             out.append(rtl_model.ErrorStats(3 * self.n, int(t[:, 0].max()), int(t[:, 1].sum()), int(t[:, 2].sum()),
                                             int(t[:, 3].sum()), tuple(int(v) for v in t[:, 4:].sum(axis=0))))
         return out
-
-    def finish(self) -> None:
-        self.queue.finish()
 
 
 def compare(session: Session, light, cfg: DatapathConfig) -> str | None:

@@ -6,24 +6,13 @@ from __future__ import annotations
 import numpy as np
 
 import ptm
+from rtl_model import ConfigError, StageResult
 from rtl_model import normals as fixed
 from rtl_model.arch._base import ROUND_CODE
 
-from ._host import _cl, _kernel, get_context
+from ._session import DeviceSession, cl
 
-__all__ = ["normals_options", "NormalsSession", "run_normals", "normals_quotients", "launch_quotients"]
-
-
-def launch_by_8(ctx, queue, source: str, name: str, options: tuple[str, ...], n: int, *args) -> None:
-    """Enqueue a kernel that evaluates 8 texels per work-item (texels8.h): one launch over the whole
-    vectors, built without the partial-vector path (its loads and stores are whole vectors), and for
-    n not a multiple of 8 one work-item more, at the last vector, built with it (PARTIAL_VECTOR)."""
-    whole, rest = divmod(n, 8)
-    if whole:
-        _kernel(ctx, source, name, options)(queue, (whole,), None, *args)
-    if rest:
-        _kernel(ctx, source, name, options + ("-DPARTIAL_VECTOR=1",))(queue, (1,), None, *args,
-                                                                        global_offset=(whole,))
+__all__ = ["normals_options", "NormalsSession", "run_normals", "run_normals_ptm"]
 
 
 def normals_options(cfg: fixed.NormalsConfig) -> tuple[str, ...]:
@@ -32,106 +21,92 @@ def normals_options(cfg: fixed.NormalsConfig) -> tuple[str, ...]:
     return tuple(f"-D{k}={v}" for k, v in sorted(d.items()))
 
 
-class NormalsSession:
-    """An LRGB PTM's coefficient planes resident on the device, its normals computed by any config."""
+class NormalsSession(DeviceSession):
+    """An LRGB PTM's coefficient planes resident on the device (its own, or ``coef_buf`` of the session it
+    shares), its normals computed by any config."""
 
-    def __init__(self, p: ptm.Ptm, context=None):
+    def __init__(self, p: ptm.Ptm, context=None, share: DeviceSession | None = None, coef_buf=None):
         if p.kind != "LRGB":
             raise ptm.PtmError("the normals datapath takes an LRGB PTM's luminance coefficients", field="format")
-        cl = _cl()
-        self.ptm, self.ctx = p, context or get_context()
-        self.queue = cl.CommandQueue(self.ctx)
-        self.n = n = p.height * p.width
-        mf = cl.mem_flags
-        self.coef_buf = cl.Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR,
-                                  hostbuf=np.ascontiguousarray(p.coeffs.reshape(n, 6).T))
-        self.out_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, 3 * n)
-        self.valid_buf = cl.Buffer(self.ctx, mf.WRITE_ONLY, n)
-        self.sat_buf = cl.Buffer(self.ctx, mf.READ_WRITE, n)  # a flag per texel: quotient saturated
+        super().__init__(p, context, share=share)
+        self.coef_buf = self.coefficient_planes() if coef_buf is None else coef_buf
+        self.out_buf = self.buffer(3 * self.n, "w")
+        self.valid_buf = self.buffer(self.n)
+        self.sat_buf = self.buffer(self.n)  # a flag per texel: quotient saturated
         self._tables: dict = {}
+
+    def _launch(self, cfg: fixed.NormalsConfig, options: tuple[str, ...] = (), *quot_buf) -> None:
+        S, b = fixed.registers(cfg, self.ptm.scale, self.ptm.bias)  # refused as the model refuses them
+        key = (cfg.quot_frac, cfg.sqrt, cfg.sqrt_table_bits)
+        if key not in self._tables:
+            self._tables[key] = self.upload(fixed.sqrt_table(cfg).astype(np.int64) if cfg.sqrt == "table"
+                                            else np.zeros(1, np.int64))
+        s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
+        s8[:5], b8[:5] = S, b
+        types = cl().cltypes
+        self.launch_by_8("ptm_normals.cl", "normals", normals_options(cfg) + options, self.coef_buf,
+                         s8.view(types.long8)[0], b8.view(types.int8)[0], self._tables[key], self.out_buf,
+                         self.valid_buf, self.sat_buf, np.int32(self.n), *quot_buf)
 
     def launch(self, cfg: fixed.NormalsConfig) -> None:
         """Enqueue the kernel (the registers refused as the model refuses them)."""
-        cl = _cl()
-        S, b = fixed.registers(cfg, self.ptm.scale, self.ptm.bias)
-        key = (cfg.quot_frac, cfg.sqrt, cfg.sqrt_table_bits)
-        if key not in self._tables:
-            table = fixed.sqrt_table(cfg).astype(np.int64) if cfg.sqrt == "table" else np.zeros(1, np.int64)
-            self._tables[key] = cl.Buffer(self.ctx, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=table)
-        s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
-        s8[:5], b8[:5] = S, b
-        launch_by_8(self.ctx, self.queue, "ptm_normals.cl", "normals", normals_options(cfg), self.n, self.coef_buf,
-                    s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0],
-          self._tables[key], self.out_buf, self.valid_buf, self.sat_buf, np.int32(self.n))
+        self._launch(cfg)
+
+    def launch_quotients(self, cfg: fixed.NormalsConfig, quot_buf, valid_buf=None) -> int:
+        """The kernel built with QUOT_OUT: u0, v0 and z into ``quot_buf`` (three int planes), the valid map
+        into this session's ``valid_buf`` (and copied to ``valid_buf`` when given); waits, and returns the
+        quotient saturations (the diffuse-gain stage's and the specular unit's inputs stay on the device)."""
+        self._launch(cfg, ("-DQUOT_OUT=1",), quot_buf)
+        if valid_buf is not None:
+            cl().enqueue_copy(self.queue, valid_buf, self.valid_buf)
+        return int(np.count_nonzero(self.read(self.sat_buf, self.n, np.uint8)))
 
     def launch_copy(self) -> None:
         """The roofline probe: the kernel's bytes moved (five planes read, five written), no arithmetic."""
-        k = _kernel(self.ctx, "ptm_copy.cl", "copy_normals", ())
+        k = self.kernel("ptm_copy.cl", "copy_normals")
         k(self.queue, (self.n,), None, self.coef_buf, self.out_buf, self.valid_buf, self.sat_buf, np.int32(self.n))
 
-    def finish(self) -> None:
-        self.queue.finish()
-
-    def run(self, cfg: fixed.NormalsConfig) -> fixed.NormalsResult:
-        """out (H, W, 3) uint8, valid (H, W) bool, events {"quot", "invalid"}."""
-        cl = _cl()
-        self.launch(cfg)
-        out, valid, sat = np.empty((3, self.n), np.uint8), np.empty(self.n, np.uint8), np.empty(self.n, np.uint8)
-        cl.enqueue_copy(self.queue, out, self.out_buf)
-        cl.enqueue_copy(self.queue, valid, self.valid_buf)
-        cl.enqueue_copy(self.queue, sat, self.sat_buf)
-        self.queue.finish()
-        h, w = self.ptm.height, self.ptm.width
-        v = valid.reshape(h, w).astype(bool)
-        return fixed.NormalsResult(out.T.reshape(h, w, 3).copy(), v, {},
-                                   {"quot": int(np.count_nonzero(sat)), "invalid": int(np.count_nonzero(~v))})
-
-
-def run_normals(p: ptm.Ptm, cfg: fixed.NormalsConfig, context=None) -> fixed.NormalsResult:
-    """One PTM, one config: `NormalsSession(p).run(cfg)` (the session refuses other kinds before uploading)."""
-    fixed.registers(cfg, p.scale, p.bias)  # refused before anything is uploaded
-    return NormalsSession(p, context).run(cfg)
+    def run(self, cfg: fixed.NormalsConfig, carry: bool = False) -> StageResult:
+        """As `rtl_model.normals.run_normals` untraced: out (H, W, 3) uint8, valid (H, W) bool, events
+        {"quot", "invalid"}; with ``carry`` the quotients (H, W, 2) and z (H, W) raw."""
+        if carry:
+            quot_buf = self.buffer(12 * self.n)
+            sat = self.launch_quotients(cfg, quot_buf)
+        else:
+            self.launch(cfg)
+        out = self.read_image(self.out_buf)
+        v = self.read(self.valid_buf, self.shape, np.uint8).astype(bool)
+        if not carry:
+            sat = int(np.count_nonzero(self.read(self.sat_buf, self.n, np.uint8)))
+        kept = {}
+        if carry:
+            planes = self.read(quot_buf, (3, self.n), np.int32).astype(np.int64)
+            kept = {"quot": planes[:2].T.reshape(self.shape + (2,)), "z": planes[2].reshape(self.shape)}
+        return StageResult(out, {"quot": sat, "invalid": int(np.count_nonzero(~v))}, {},
+                           {"scale": fixed.registers(cfg, self.ptm.scale, self.ptm.bias)[0]}, v, kept)
 
 
-def launch_quotients(ctx, queue, cfg: fixed.NormalsConfig, p: ptm.Ptm, coef_buf, quot_buf, valid_buf) -> int:
-    """The normals kernel built with QUOT_OUT on resident coefficient planes (6 of n bytes): u0, v0 and z
-    into ``quot_buf`` (three int planes), the valid map into ``valid_buf``; waits, and returns the
-    quotient saturations."""
-    cl = _cl()
-    S, b = fixed.registers(cfg, p.scale, p.bias)
-    n = p.width * p.height
-    mf = cl.mem_flags
-    table = fixed.sqrt_table(cfg).astype(np.int64) if cfg.sqrt == "table" else np.zeros(1, np.int64)
-    table_buf = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=table)
-    out_buf = cl.Buffer(ctx, mf.WRITE_ONLY, 3 * n)  # the normal-map bytes, not needed here
-    sat = np.empty(n, np.uint8)  # a flag per texel: quotient saturated
-    sat_buf = cl.Buffer(ctx, mf.READ_WRITE, n)
-    s8, b8 = np.zeros(8, np.int64), np.zeros(8, np.int32)
-    s8[:5], b8[:5] = S, b
-    launch_by_8(ctx, queue, "ptm_normals.cl", "normals", normals_options(cfg) + ("-DQUOT_OUT=1",), n, coef_buf,
-                s8.view(cl.cltypes.long8)[0], b8.view(cl.cltypes.int8)[0], table_buf, out_buf,
-      valid_buf, sat_buf, np.int32(n), quot_buf)
-    cl.enqueue_copy(queue, sat, sat_buf)
-    queue.finish()
-    return int(np.count_nonzero(sat))
+def run_normals_ptm(cfg: fixed.NormalsConfig, p: ptm.Ptm, carry: bool = False, context=None) -> StageResult:
+    """One PTM, one config: `NormalsSession(p).run(cfg)` (every refusal before anything is uploaded)."""
+    if p.kind != "LRGB":
+        raise ConfigError("the normals datapath takes an LRGB PTM's luminance coefficients", field="format")
+    fixed.registers(cfg, p.scale, p.bias)
+    return NormalsSession(p, context).run(cfg, carry)
 
 
-def normals_quotients(p: ptm.Ptm, cfg: fixed.NormalsConfig, context=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The normals kernel built with QUOT_OUT: its quotients (H, W, 2) and z (H, W) raw (int64) and valid
-    (H, W) bool, the inputs of the diffuse-gain stage and the specular unit."""
-    cl = _cl()
-    fixed.registers(cfg, p.scale, p.bias)  # refused before anything is uploaded
-    ctx = context or get_context()
-    queue = cl.CommandQueue(ctx)
-    n = p.width * p.height
-    mf = cl.mem_flags
-    coef = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(p.coeffs.reshape(n, 6).T))
-    quot_buf, valid_buf = cl.Buffer(ctx, mf.READ_WRITE, 12 * n), cl.Buffer(ctx, mf.READ_WRITE, n)
-    launch_quotients(ctx, queue, cfg, p, coef, quot_buf, valid_buf)
-    planes, valid = np.empty((3, n), np.int32), np.empty(n, np.uint8)
-    cl.enqueue_copy(queue, planes, quot_buf)
-    cl.enqueue_copy(queue, valid, valid_buf)
-    queue.finish()
-    h, w = p.height, p.width
-    return (planes[:2].T.reshape(h, w, 2).astype(np.int64), planes[2].reshape(h, w).astype(np.int64),
-            valid.reshape(h, w).astype(bool))
+def run_normals(cfg: fixed.NormalsConfig, coeffs, scale, bias, carry: bool = False, context=None) -> StageResult:
+    """The kernel on given inputs, as `rtl_model.normals.run_normals` untraced: coefficient bytes (..., 6)
+    with one scale and bias."""
+    c = np.asarray(coeffs, np.uint8)
+    shape = c.shape[:-1]
+    flat = c.reshape(1, -1, 6)
+    k = flat.shape[1]
+    # the five coefficients' registers; the sixth (unused by the datapath) is any valid value
+    p = ptm.Ptm(flat, np.zeros((1, k, 3), np.uint8), np.array([float(x) for x in list(scale)[:5]] + [1.0]),
+                np.array([int(x) for x in list(bias)[:5]] + [0]))
+    r = run_normals_ptm(cfg, p, carry, context)
+
+    def back(a):
+        return a.reshape(shape + a.shape[2:])
+
+    return StageResult(back(r.out), r.events, {}, r.registers, back(r.valid), {k_: back(v) for k_, v in r.carry.items()})

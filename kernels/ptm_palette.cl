@@ -1,4 +1,4 @@
-/* The palette lookup datapaths (rtl_model.palette, docs/palettes.md): the base datapath's
+/* The palette lookup datapaths (rtl_model.lookup, docs/palettes.md): the base datapath's
  * header (ARCH_HEADER) evaluates the K table entries once per frame; each texel then reads
  * its entry's luminance (PTM_LUT) or output bytes (PTM_C_LUT) by its index.
  *

@@ -33,7 +33,7 @@ TEXEL_BYTES = 20
 RGB_FRAME_BYTES = 21
 #: The normals datapath reads five coefficient planes and writes three bytes and a valid flag; the
 #: float64 normals read five and write three float64s (counted as the map's three bytes).
-NORMALS_BYTES = 9
+NORMALS_BYTES = rtl_model.STAGES["normals"].bench_bytes
 #: Normals in numpy are slow (measured on the random bench PTM, most of whose texels take the rim
 #: search: float64 0.2 Mtexel/s, the model 1.3-3.6): measured up to these sizes only.
 FLOAT_NORMALS_LIMIT = 256
@@ -47,13 +47,8 @@ MIP_BYTES = 11
 #: The diffuse-gain stage reads six coefficient bytes, two int32 quotients and a valid byte, and writes six
 #: int64 words; the specular unit reads the normal (two int32 quotients, z, valid) and three colour bytes and
 #: writes three (the numpy model's int64 inputs are counted at the wires' bytes).
-GAIN_BYTES = 63
-SPECULAR_BYTES = 18
-#: The OpenCL kernels also write their events as a byte per texel (normals: a saturation flag; gain: the
-#: saturated words; specular: N.H and output saturations), which their roofline probes move too.
-NORMALS_KERNEL_BYTES = NORMALS_BYTES + 1
-GAIN_KERNEL_BYTES = GAIN_BYTES + 1
-SPECULAR_KERNEL_BYTES = SPECULAR_BYTES + 1
+GAIN_BYTES = rtl_model.STAGES["gain"].bench_bytes
+SPECULAR_BYTES = rtl_model.STAGES["specular"].bench_bytes
 #: The float64 diffuse gain and specular enhancement compute the float normals (the rim search): measured up
 #: to this size only.
 FLOAT_REFLECTANCE_LIMIT = 256
@@ -172,13 +167,13 @@ def engines_for(p: ptm.Ptm, opencl: bool = True, storage: bool = True) -> tuple[
                                   (lambda c: lambda i: rtl_model.evaluate(p, maps, c))(cfg)))
         engines.append(Engine(f"numpy model {name}", FRAME_BYTES,  # vlsi-texel: the frame's light at every texel
                               (lambda c: lambda i: rtl_model.evaluate(p, _light(i), c))(cfg)))
-    lookup = rtl_model.palette
+    lookup = rtl_model.lookup
     palettes = {form: bench_palette(p, form == "C_LUT") for form in ("LUT", "C_LUT")}
     for form, q in palettes.items():
         per = LUT_BYTES if form == "LUT" else C_LUT_BYTES
         for name in ("mmx-lut", "vlsi-lut"):
             engines.append(Engine(f"numpy model {name} {form}", per,
-                                  (lambda q, c: lambda i: lookup.run_lookup(q, _light(i), c))(q, lookup.lookup_preset(name))))
+                                  (lambda q, c: lambda i: lookup.run_lookup(q, _light(i), c))(q, lookup.LOOKUP.preset(name))))
     if storage and size <= STORE_LIMIT:
         engines.append(Engine("ptm palettise (256 entries)", STORE_BYTES, lambda i: ptm.palettise(p, 256)))
         jls = ptm.encode_ptm(p, "JPEGLS_LRGB", near=0)
@@ -192,17 +187,11 @@ def engines_for(p: ptm.Ptm, opencl: bool = True, storage: bool = True) -> tuple[
     if size <= FLOAT_REFLECTANCE_LIMIT:
         engines.append(Engine("numpy float64 diffuse gain", GAIN_BYTES, lambda i: ptm.diffuse_gain(p, 2.0)))
         engines.append(Engine("numpy float64 specular", SPECULAR_BYTES, lambda i: ptm.specular(p, _light(i), 1.0, 0.5, 20)))
-    gcfg, scfg = rtl_model.gain.gain_preset("gain"), rtl_model.specular.specular_preset("specular")
-    nres = rtl_model.normals.run_normals(gcfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
-    diffuse = p.rgb  # any bytes: the unit's work does not depend on them
-    engines.append(Engine("numpy model gain stage", GAIN_BYTES, lambda i: rtl_model.gain.run_gain(
-        gcfg, p.coeffs, nres.quot, nres.valid, p.scale, p.bias, 2.0 + 0.01 * (i % 7))))
-    engines.append(Engine("numpy model specular unit", SPECULAR_BYTES, lambda i: rtl_model.specular.run_specular(
-        scfg, nres.quot, nres.z, nres.valid, diffuse, _light(i), 1.0, 0.5, 20)))
-    ncfg = rtl_model.normals.normals_preset("normals")
-    if size <= MODEL_NORMALS_LIMIT:
-        engines.append(Engine("numpy model normals", NORMALS_BYTES,
-                              lambda i: rtl_model.normals.run_normals(ncfg, p.coeffs, p.scale, p.bias)))
+    shared: dict = {}  # the normals' quotients, made once for the stages after them
+    for stage in rtl_model.STAGES.values():  # each stage's model alone, on its own inputs
+        bench = stage.bench(p, _light, MODEL_NORMALS_LIMIT, shared)
+        if bench is not None:
+            engines.append(Engine(f"numpy model {bench.label}", bench.bytes, bench.frame))
     facts = {}
     if opencl:
         import kernels
@@ -250,23 +239,13 @@ def engines_for(p: ptm.Ptm, opencl: bool = True, storage: bool = True) -> tuple[
             for name in ("mmx-lut", "vlsi-lut"):
                 engines.append(Engine(f"opencl {name} {form}", LUT_BYTES if form == "LUT" else C_LUT_BYTES,
                                       (lambda s, c: lambda i: s.launch(_light(i), c, count_events=False))(
-                                          ps, lookup.lookup_preset(name)), probe, ps.finish))
-        gs = kernels.GainSession(p, gcfg)  # the normals' quotients resident
-        engines.append(Engine("opencl roofline probe (gain)", GAIN_KERNEL_BYTES, lambda i: gs.launch_copy(),
-                              sync=gs.finish))
-        engines.append(Engine("opencl gain stage", GAIN_KERNEL_BYTES, lambda i: gs.launch(2.0 + 0.01 * (i % 7)),
-                              "opencl roofline probe (gain)", gs.finish))
-        ss = kernels.SpecularSession(p, scfg, rtl_model.preset("vlsi"))
-        both = FRAME_BYTES + SPECULAR_KERNEL_BYTES
-        engines.append(Engine("opencl roofline probe (vlsi + specular)", both, lambda i: ss.launch_copy(),
-                              sync=ss.finish))
-        engines.append(Engine("opencl vlsi + specular unit", both, lambda i: ss.launch(_light(i), 1.0, 0.5, 20),
-                              "opencl roofline probe (vlsi + specular)", ss.finish))
-        ns = kernels.NormalsSession(p)
-        engines.append(Engine("opencl roofline probe (normals)", NORMALS_KERNEL_BYTES, lambda i: ns.launch_copy(),
-                              sync=ns.finish))
-        engines.append(Engine("opencl normals", NORMALS_KERNEL_BYTES, lambda i: ns.launch(ncfg),
-                              "opencl roofline probe (normals)", ns.finish))
+                                          ps, lookup.LOOKUP.preset(name)), probe, ps.finish))
+        lights = [_light(i) for i in range(64)]
+        for k in kernels.STAGE_KERNELS.values():  # each stage's kernel against its own probe
+            if k.bench is not None:
+                b = k.bench(p, lights, alone=False)
+                engines.append(Engine(k.probe_label, k.bytes, b.probe, sync=b.session.finish))
+                engines.append(Engine(k.label, k.bytes, b.frame, k.probe_label, b.session.finish))
     return engines, facts
 
 

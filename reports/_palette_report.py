@@ -51,9 +51,9 @@ def palette_section(name: str, p: ptm.Ptm, tmp: Path) -> dict | None:
                                  ptm.relight(q, SHOW_LIGHT).image))
             if k == 64:  # the lookup datapaths against their base, on this palette
                 for name_ in ("mmx-lut", "vlsi-lut"):
-                    cfg = rtl_model.palette.lookup_preset(name_)
+                    cfg = rtl_model.lookup.LOOKUP.preset(name_)
                     for l in lights:
-                        lookup_equal &= bool(np.array_equal(rtl_model.palette.run_lookup(q, l, cfg).image,
+                        lookup_equal &= bool(np.array_equal(rtl_model.lookup.run_lookup(q, l, cfg).out,
                                                             rtl_model.evaluate(q, l, cfg.base)))
     plot = picture_strip(pictures, tmp / f"palette_{name}.png", f"{name}: palettes under light {SHOW_LIGHT}")
     return {"lights": len(lights), "rows": rows, "lookup_bit_exact": lookup_equal, "plot": plot,

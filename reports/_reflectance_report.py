@@ -62,7 +62,7 @@ def reflectance_section(name: str, p: ptm.Ptm, fit_input: FitInput | None, tmp: 
 def study_configs() -> list:
     """The normals datapath's precision study: quotient fraction bits x square root x division rounding."""
     from rtl_model import Rounding
-    from rtl_model.normals import NormalsConfig
+    from rtl_model.stage.normals import NormalsConfig
 
     configs = []
     for f in (4, 6, 8, 10, 12):  # 12 is the most a u4.12 scale register leaves room for (51 + F <= 63 bits)
@@ -100,7 +100,7 @@ def normals_study(p: ptm.Ptm, nrm: ptm.Normals) -> dict:
         raw /= np.linalg.norm(raw, axis=1, keepdims=True)
         ang = ptm.angular_error(raw, nrm.normals.reshape(-1, 3))[v.reshape(-1)]
         rom = ((1 << cfg.sqrt_table_bits) + 1) * (cfg.quot_frac + 1) if cfg.sqrt == "table" else 0
-        rows.append({"name": cfg.name, "bits": fixed.normals_bits(cfg), "rom_bits": rom, "valid": int(v.sum()),
+        rows.append({"name": cfg.name, "bits": fixed.NORMALS.bits(cfg), "rom_bits": rom, "valid": int(v.sum()),
                      "max_byte_diff": [int(x) for x in diff.max(axis=0)], "exact": float((diff == 0).all(axis=1).mean()),
                      "mean_angle": float(ang.mean()), "max_angle": float(ang.max())})
     within = [r for r in rows if max(r["max_byte_diff"]) <= 1]
@@ -111,7 +111,7 @@ def normals_study(p: ptm.Ptm, nrm: ptm.Normals) -> dict:
 def gain_study_configs() -> list:
     """The diffuse-gain stage's precision study: gain, term and output fraction bits x the quotients' F."""
     from rtl_model import gain as fixed
-    from rtl_model.normals import NormalsConfig
+    from rtl_model.stage.normals import NormalsConfig
 
     configs = []
     for f in (6, 8, 10, 12):
@@ -143,8 +143,8 @@ def gain_study(p: ptm.Ptm, g: float) -> dict:
     rows, refused = [], []
     for cfg in gain_study_configs():
         try:
-            nr = nfixed.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
-            r = fixed.run_gain(cfg, p.coeffs, nr.quot, nr.valid, p.scale, p.bias, g)
+            nr = nfixed.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, carry=True)
+            r = fixed.run_gain(cfg, p.coeffs, nr.carry["quot"], nr.valid, p.scale, p.bias, g)
         except ConfigError as e:
             refused.append({"name": cfg.name, "reason": str(e)})
             continue
@@ -156,7 +156,7 @@ def gain_study(p: ptm.Ptm, g: float) -> dict:
         relit = [np.abs(ptm.evaluate_polynomial(words, *l) - ptm.evaluate_polynomial(want, *l))[v][:, None] * rgb[v]
                  for l in lights]
         relit = np.concatenate([x.ravel() for x in relit])
-        rows.append({"name": cfg.name, "bits": fixed.gain_bits(cfg), "valid": int(v.sum()), "saturated": r.events["out"],
+        rows.append({"name": cfg.name, "bits": fixed.GAIN.bits(cfg), "valid": int(v.sum()), "saturated": r.events["out"],
                      "curvature": float(err[:3].max()), "slope": float(err[3:5].max()), "constant": float(err[5]),
                      "relit_max": float(relit.max()), "relit_mean": float(relit.mean())})
     within = [r for r in rows if r["relit_max"] <= 0.5]
@@ -172,7 +172,7 @@ STUDY_SPECULAR = ((20.0, (0.3, 0.2)), (64.0, (0.3, 0.2)), (20.0, (0.8, -0.3)), (
 def specular_study_configs() -> list:
     from rtl_model import Format
     from rtl_model import specular as fixed
-    from rtl_model.normals import NormalsConfig
+    from rtl_model.stage.normals import NormalsConfig
 
     configs = []
     for f in (8, 12):
@@ -209,11 +209,11 @@ def specular_study(p: ptm.Ptm) -> dict:
         try:
             key = cfg.normals
             if key not in cache:
-                cache[key] = nfixed.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
+                cache[key] = nfixed.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, carry=True)
             nr = cache[key]
             errs = []
             for n, light in STUDY_SPECULAR:
-                r = fixed.run_specular(cfg, nr.quot, nr.z, nr.valid, zero, light, 0.0, 1.0, n, trace=True)
+                r = fixed.run_specular(cfg, nr.carry["quot"], nr.carry["z"], nr.valid, zero, light, 0.0, 1.0, n, trace=True)
                 got = r.stages["spec"] / 2.0 ** (cfg.coef_frac + cfg.pow_frac)
                 want = 255.0 * np.clip(normals @ fixed.half_vector(*light), 0.0, None) ** n
                 errs.append(np.abs(got - want)[nr.valid])
@@ -222,7 +222,7 @@ def specular_study(p: ptm.Ptm) -> dict:
             continue
         e = np.concatenate(errs)
         rom = ((1 << cfg.table_bits) + 1) * (cfg.pow_frac + 1) if cfg.power == "table" else 0
-        rows.append({"name": cfg.name, "bits": fixed.specular_bits(cfg), "rom_bits": rom, "valid": int(nr.valid.sum()),
+        rows.append({"name": cfg.name, "bits": fixed.SPECULAR.bits(cfg), "rom_bits": rom, "valid": int(nr.valid.sum()),
                      "max": float(e.max()), "mean": float(e.mean())})
     def cheapest(limit):
         within = [r for r in rows if r["max"] <= limit]

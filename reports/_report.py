@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
+import engines
 import ptm
 import rtl_model
-import sweep
 from rtl_model import ConfigError, Overflow, Rounding
 
 from . import _plots
@@ -108,28 +108,6 @@ def sweep_configs(quick: bool) -> list[rtl_model.DatapathConfig]:
     return unique
 
 
-class _Engine:
-    """Error statistics per light: the fused study kernel, or rtl_model where no device exists."""
-
-    def __init__(self, p: ptm.Ptm):
-        self.p = p
-        try:
-            import kernels
-
-            self.session = kernels.Session(p)
-            self.name = "OpenCL fused study kernel"
-        except ptm.PtmError:
-            self.session = None
-            self.name = "rtl_model (no OpenCL device)"
-
-    def stats(self, cfg, lights) -> list[rtl_model.ErrorStats]:
-        """Per light; raises the config's ConfigError. The same function as `ptmsim sweep`'s tasks."""
-        (result,) = sweep.study_configs(self.p, [cfg], lights, self.session)
-        if isinstance(result, str):
-            raise ConfigError(result)
-        return result
-
-
 def _summary(stats: list[rtl_model.ErrorStats]) -> dict:
     total = stats[0]
     for st in stats[1:]:
@@ -161,7 +139,7 @@ def _environment(configs) -> dict:
     return env
 
 
-def _budget(inp: ReportInput, engine: _Engine, lights, progress) -> dict:
+def _budget(inp: ReportInput, engine: engines.Study, lights, progress) -> dict:
     p = inp.ptm
     out = {}
     if inp.fitted is not None:
@@ -208,7 +186,7 @@ def _mmx_pair(p: ptm.Ptm, lights) -> dict:
     return result
 
 
-def _sweep(inputs, engines, configs, lights, progress) -> list[dict]:
+def _sweep(inputs, studies, configs, lights, progress) -> list[dict]:
     """Per config and input, error statistics over the hemisphere (|l| <= 1) and over all lights
     (with the extrapolated ring); per config, the worst input."""
     rows = []
@@ -219,7 +197,7 @@ def _sweep(inputs, engines, configs, lights, progress) -> list[dict]:
                "inputs": {}}
         usable = [l for l in lights if not (cfg.texel_light and max(map(abs, l)) >= 2)]
         hemi = [i for i, l in enumerate(usable) if l[0] ** 2 + l[1] ** 2 <= 1 + 1e-12]
-        for inp, eng in zip(inputs, engines):
+        for inp, eng in zip(inputs, studies):
             try:
                 stats = eng.stats(cfg, usable)
             except ConfigError as e:
@@ -340,9 +318,9 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
     results = {"environment": _environment(configs + [rtl_model.preset(n) for n in rtl_model.PRESETS]),
                "quick": quick, "lights": {"dense": len(lights), "heat_axis": axis.tolist()}, "inputs": []}
     with ptm.atomic_directory(out, "report", force) as tmp:
-        engines = [_Engine(inp.ptm) for inp in inputs]
-        results["study_engine"] = engines[0].name
-        for inp, eng in zip(inputs, engines):
+        studies = [engines.Study(inp.ptm) for inp in inputs]
+        results["study_engine"] = studies[0].name
+        for inp, eng in zip(inputs, studies):
             entry = {"name": inp.name, "kind": inp.ptm.kind, "width": inp.ptm.width, "height": inp.ptm.height,
                      "scale": inp.ptm.scale.tolist(), "bias": inp.ptm.bias.tolist()}
             if inp.fit_input is not None:
@@ -368,7 +346,7 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
             entry["heat"] = heat
             entry["heat_plot"] = _plots.heat_maps(heat, axis, tmp / f"heat_{inp.name}.png", inp.name)
             results["inputs"].append(entry)
-        results["sweep"] = _sweep(inputs, engines, configs, lights, progress)
+        results["sweep"] = _sweep(inputs, studies, configs, lights, progress)
         if area is None:
             import shutil
 
@@ -387,13 +365,13 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
         results["pareto_plot"] = _plots.pareto(results["sweep"], tmp / "pareto.png")
         sizes = bench_sizes or ([256, 1024] if quick else [256, 1024, 4096])
         figures = iter(range(1, 1 << 30))
-        bench = run_bench(sizes, 0.05 if quick else 0.3, opencl=engines[0].session is not None,
+        bench = run_bench(sizes, 0.05 if quick else 0.3, opencl=studies[0].session is not None,
                           progress=(lambda fig: progress("throughput", next(figures), None)) if progress else None,
                           storage=not quick)
         results["throughput"] = {"machine": bench["machine"], "seed_mpixels_per_s": SEED_MPIXELS,
                                  "figures": [f.as_dict() for f in bench["figures"]],
                                  "upload_seconds": {str(k): v for k, v in bench["upload_seconds"].items()},
-                                 "lights_per_pass": _lights_per_pass(engines[0], quick)}
+                                 "lights_per_pass": _lights_per_pass(studies[0], quick)}
         results["throughput_plots"] = _plots.throughput(results["throughput"], tmp)
         results["claims"] = _claims(results)
         (tmp / "results.json").write_text(json.dumps(results, indent=1, allow_nan=False) + "\n")
@@ -401,7 +379,7 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
     return results
 
 
-def _lights_per_pass(engine: _Engine, quick: bool) -> list[dict]:
+def _lights_per_pass(engine: engines.Study, quick: bool) -> list[dict]:
     """Study-kernel throughput against lights per pass (texel-lights per second)."""
     import time
 

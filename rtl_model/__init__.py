@@ -2,8 +2,9 @@
 
 Number formats and requantise, exact float-to-fixed conversion, SIMD
 instruction semantics, `DatapathConfig` and presets, one module per
-architecture (`rtl_model.arch`), the naive scalar oracle and the error bounds
-(docs/datapath.md is the design). Imports `ptm` and numpy only.
+architecture (`rtl_model.arch`), one module per datapath stage that is not an evaluator
+(`rtl_model.stage`: normals, diffuse gain, specular, the byte mip, the palette lookups), the naive
+scalar oracle and the error bounds (docs/datapath.md is the design). Imports `ptm` and numpy only.
 """
 
 from ._bound import ErrorBound, error_bound
@@ -15,7 +16,7 @@ from ._stats import HIST_HALF, ErrorStats, error_stats
 from ._wires import Wire, datapath_bits, wire_formats, wire_table
 from .arch import ARCHITECTURES, Architecture, architecture
 from .arch.vlsi_texel import quantise_light, scale_register
-from . import gain, mip, normals, palette, specular
+from .stage import STAGES, Stage, StageConfig, StageResult, gain, lookup, mip, normals, specular, stage, stage_of
 
 __all__ = [
     "ErrorBound", "error_bound",
@@ -26,5 +27,6 @@ __all__ = [
     "HIST_HALF", "ErrorStats", "error_stats",
     "Wire", "datapath_bits", "wire_formats", "wire_table",
     "ARCHITECTURES", "Architecture", "architecture",
-    "quantise_light", "scale_register", "gain", "mip", "normals", "palette", "specular",
+    "quantise_light", "scale_register",
+    "STAGES", "Stage", "StageConfig", "StageResult", "stage", "stage_of", "gain", "lookup", "mip", "normals", "specular",
 ]

@@ -89,7 +89,7 @@ class DatapathConfig:
         out = {}
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            out[f.name] = _show(v)
+            out[f.name] = show_value(v)
         return out
 
     def config_hash(self) -> str:
@@ -101,8 +101,26 @@ class DatapathConfig:
     def replace(self, **changes) -> "DatapathConfig":
         return dataclasses.replace(self, **changes)
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "DatapathConfig":
+        """The config `as_dict` gave (a golden manifest's ``config``); ConfigError if it is not one."""
+        fields = {}
+        for k, v in d.items():
+            if k.endswith("_round"):
+                v = Rounding.parse(v)
+            elif k.endswith("_overflow"):
+                v = Overflow.parse(v)
+            elif k.endswith("_fmt"):
+                v = Format.parse(v)
+            fields[k] = v
+        try:
+            return cls(**fields)
+        except TypeError as e:
+            raise ConfigError(f"not a datapath config: {e}", field="config") from None
 
-def _show(v):
+
+def show_value(v):
+    """A config field as JSON holds it: formats and modes by name, the rest as it is."""
     if isinstance(v, (Rounding, Overflow)):
         return v.name
     if isinstance(v, Format):
@@ -197,21 +215,6 @@ def setting_changes(settings: list[str], fields: list[str], convert, what: str) 
             raise ConfigError(f"--set {key!r}: no such field of {what}; fields: {', '.join(fields)}")
         changes[key] = convert(key, value.strip())
     return changes
-
-
-def setting_value(key: str, text: str, text_fields: tuple[str, ...] = ()):
-    """A ``--set`` value for the reflectance configs' fields by their names: a rounding mode for
-    ``*_round``, a format for ``*_fmt``, the text itself for ``text_fields``, else an integer."""
-    if key.endswith("_round"):
-        return Rounding.parse(text)
-    if key.endswith("_fmt"):
-        return Format.parse(text)
-    if key in text_fields:
-        return text
-    try:
-        return int(text)
-    except ValueError:
-        raise ConfigError(f"--set {key}={text!r}: not an integer", field=key) from None
 
 
 def apply_settings(cfg: DatapathConfig, settings: list[str]) -> DatapathConfig:

@@ -7,9 +7,9 @@ Imports `ptm`, `rtl_model`, `kernels` (and `hdl` for area); docs/sweep.md descri
 from ._run import SweepResult, bench_sweep, prepare_inputs, run_sweep
 from ._spec import METRICS, InputSpec, LightSpec, Spec, SpecError, expand_configs, light_list, load_spec, parse_spec, \
     study_lights
-from ._tasks import Task, input_digest, make_tasks, run_task, study_configs
+from ._tasks import Task, input_digest, make_tasks, run_task
 
 __all__ = ["SweepResult", "bench_sweep", "prepare_inputs", "run_sweep",
            "METRICS", "InputSpec", "LightSpec", "Spec", "SpecError", "expand_configs", "light_list", "load_spec",
            "parse_spec", "study_lights",
-           "Task", "input_digest", "make_tasks", "run_task", "study_configs"]
+           "Task", "input_digest", "make_tasks", "run_task"]

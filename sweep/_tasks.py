@@ -2,9 +2,9 @@
 batch of configs. A task is a plain picklable value with a content key, and `run_task` a plain
 function, so that the same code runs in this process, on a LocalCluster or on a remote worker.
 
-A worker keeps each input resident: the PTM arrives once (scattered by the client) and its OpenCL
-session is built on first use and kept for every later task on that input. Where a worker has no
-OpenCL device the numpy model computes the same statistics (bit-exact with the kernel).
+A worker keeps each input resident: the PTM arrives once (scattered by the client) and its study
+(`engines.Study`: an OpenCL session, or the numpy model where the worker has no device, the same
+statistics bit for bit) is made on first use and kept for every later task on that input.
 """
 
 from __future__ import annotations
@@ -13,11 +13,11 @@ import dataclasses
 import hashlib
 import json
 
+import engines
 import ptm
-import rtl_model
-from rtl_model import ConfigError, DatapathConfig, ErrorStats
+from rtl_model import DatapathConfig, ErrorStats
 
-__all__ = ["Task", "make_tasks", "run_task", "study_configs", "input_digest"]
+__all__ = ["Task", "make_tasks", "run_task", "input_digest"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,39 +63,14 @@ def make_tasks(configs: list[DatapathConfig], digests: list[str], lights: list[t
     return tasks
 
 
-def study_configs(p: ptm.Ptm, configs, lights, session=None) -> list[list[ErrorStats] | str]:
-    """Per config, the error statistics per light against the canonical reference, or the refusal's
-    message. With an OpenCL ``session`` on ``p`` the fused study kernel computes them (all lights in
-    one pass); without, the numpy model. The report's precision sweep calls this too."""
-    out = []
-    refs = None
-    for cfg in configs:
-        try:
-            if session is not None:
-                out.append(session.study(cfg, lights))
-                continue
-            if refs is None:
-                refs = [ptm.relight(p, light).image for light in lights]
-            out.append([rtl_model.error_stats(rtl_model.evaluate(p, light, cfg), ref) for light, ref in zip(lights, refs)])
-        except ConfigError as e:
-            out.append(e.detail)
-    return out
+#: Per worker process: input digest -> the input's resident study (the PTM, its OpenCL session or None).
+_RESIDENT: dict[str, engines.Study] = {}
 
 
-#: Per worker process: input digest -> (PTM, OpenCL session or None).
-_RESIDENT: dict[str, tuple[ptm.Ptm, object]] = {}
-
-
-def _session(digest: str, p: ptm.Ptm):
+def _study(digest: str, p: ptm.Ptm) -> engines.Study:
     if digest not in _RESIDENT:
-        try:
-            import kernels
-
-            session = kernels.Session(p)
-        except (ImportError, ptm.PtmError):  # no OpenCL here: the numpy model gives the same figures
-            session = None
-        _RESIDENT[digest] = (p, session)
-    return _RESIDENT[digest][1]
+        _RESIDENT[digest] = engines.Study(p)
+    return _RESIDENT[digest]
 
 
 def _total(stats: list[ErrorStats]) -> dict:
@@ -119,8 +94,8 @@ def run_task(task: Task, p: ptm.Ptm | None = None) -> dict:
             except ptm.PtmError as e:
                 results.append({"refused": f"synthesis: {e}"})
         return {"key": task.key, "kind": "area", "results": results}
-    session = _session(task.input_digest, p)
-    per_config = study_configs(p, task.configs, list(task.lights), session)
+    study = _study(task.input_digest, p)
+    per_config = study.configs(task.configs, list(task.lights))
     results = [{"refused": r} if isinstance(r, str) else _total(r) for r in per_config]
-    return {"key": task.key, "kind": "study", "engine": "opencl" if session is not None else "numpy",
+    return {"key": task.key, "kind": "study", "engine": "opencl" if study.engine == "opencl" else "numpy",
             "results": results}

@@ -39,6 +39,33 @@ def _read_only(p: ptm.Ptm) -> ptm.Ptm:
 
 
 @pytest.fixture(scope="session")
+def golden_sets(tmp_path_factory):
+    """One golden set per evaluation preset (seed 7, 600 random vectors), made once per run and shared by
+    the golden and RTL tests: {preset: directory}. Read-only by convention: copy one to damage it."""
+    import golden
+    import rtl_model
+
+    out = {}
+    for name in rtl_model.PRESETS:
+        d = tmp_path_factory.mktemp(name.replace("-", "_")) / "set"
+        golden.generate(rtl_model.preset(name), d, seed=7, count=600)
+        out[name] = d
+    return out
+
+
+@pytest.fixture(scope="session")
+def synth_cache_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("synth_cache")
+
+
+@pytest.fixture
+def synth_cache(synth_cache_dir, monkeypatch):
+    """PTMSIM_CACHE for one test, on the run's one Yosys cache: each design is synthesised once per run."""
+    monkeypatch.setenv("PTMSIM_CACHE", str(synth_cache_dir))
+    return synth_cache_dir
+
+
+@pytest.fixture(scope="session")
 def ctx():
     # pyopencl[pocl] is a dependency: a machine without a device fails here, it does not skip.
     return kernels.get_context()

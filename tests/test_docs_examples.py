@@ -11,6 +11,8 @@ import golden
 import rtl_model
 from tests.helpers import REPO
 
+pytestmark = pytest.mark.cocotb
+
 EXAMPLE = REPO / "docs" / "examples" / "own_rtl"
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 
 import numpy as np
@@ -39,7 +40,7 @@ def test_a_set_checks_and_holds_its_cases(gain_set, capsys):
 
 def test_the_out_files_are_the_oracles(gain_set):
     m = golden.read_manifest(gain_set)
-    cfg = golden.gain_config_from_dict(m["config"])
+    cfg = G.GAIN.config_from_dict(m["config"])
 
     def val(stem):
         f = m["files"][f"{stem}.hex"]
@@ -63,16 +64,16 @@ def test_damage_and_a_wrong_kernel_are_found(gain_set, tmp_path, monkeypatch, ca
     f.write_bytes(f.read_bytes().replace(b"\n0", b"\n1", 1))
     assert main(["golden", "check", str(d)]) == 1
     assert "changed file (sha256 differs): lin3.hex" in capsys.readouterr().out
-    real = kernels.gain_kernel
+    real = kernels.STAGE_KERNELS["gain"]
 
     def wrong(*args, **kw):
-        r = real(*args, **kw)
+        r = real.run(*args, **kw)
         out = r.out.copy()
         out[0, 5] += 1
-        return G.GainResult(out, r.stages, r.events)
+        return dataclasses.replace(r, out=out)
 
-    monkeypatch.setattr(kernels, "gain_kernel", wrong)
-    problems = golden.check_gain_golden(gain_set, golden.read_manifest(gain_set))
+    monkeypatch.setitem(kernels.STAGE_KERNELS, "gain", dataclasses.replace(real, run=wrong))
+    problems = golden.check(gain_set)
     assert problems and all("kernel out_5 differs" in p for p in problems)
 
 

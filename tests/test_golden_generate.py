@@ -20,14 +20,9 @@ def _digests(d):
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(d.iterdir())}
 
 
-@pytest.fixture(scope="module")
-def sets(tmp_path_factory):
-    out = {}
-    for name in rtl_model.PRESETS:
-        d = tmp_path_factory.mktemp(name.replace("-", "_")) / "set"
-        golden.generate(rtl_model.preset(name), d, seed=7, count=600)
-        out[name] = d
-    return out
+@pytest.fixture
+def sets(golden_sets):
+    return golden_sets
 
 
 @pytest.mark.parametrize("name", list(rtl_model.PRESETS))

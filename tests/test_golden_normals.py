@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import golden
-from golden import _normals as G
 from rtl_model import normals as N
 from ptmsim.cli import main
 
@@ -17,19 +16,19 @@ from ptmsim.cli import main
 @pytest.fixture(scope="module")
 def normals_set(tmp_path_factory):
     d = tmp_path_factory.mktemp("gn") / "set"
-    m = G.generate_normals(N.NormalsConfig(), d, seed=3, count=600)
+    m = golden.generate_stage_set("normals", N.NormalsConfig(), d, seed=3, count=600)
     return d, m
 
 
 def test_a_set_is_deterministic_and_complete(normals_set, tmp_path):
     d, m = normals_set
-    again = G.generate_normals(N.NormalsConfig(), tmp_path / "again", seed=3, count=600)
+    again = golden.generate_stage_set("normals", N.NormalsConfig(), tmp_path / "again", seed=3, count=600)
     assert again == m
     for name in m["files"]:
         assert (d / name).read_bytes() == (tmp_path / "again" / name).read_bytes()
     assert m["counts"]["corner"] > 0 and m["counts"]["concave"] == 300 and m["counts"]["random"] == 300
     assert 0 < m["valid"] < m["vectors"]
-    assert G.check_normals_golden(d, m) == []
+    assert golden.check(d) == []
 
 
 def test_every_file_is_the_model_on_its_inputs(normals_set):
@@ -66,7 +65,7 @@ def test_damage_is_found(normals_set, tmp_path):
     lines[i] = "0fff" if lines[i] != "0fff" else "0000"
     (bad / "z.hex").write_text("\n".join(lines) + "\n")
     (bad / "extra.hex").write_text("00\n")
-    problems = G.check_normals_golden(bad, m)
+    problems = golden.check(bad)
     assert "changed file (sha256 differs): z.hex" in problems and "extra file not in the manifest: extra.hex" in problems
 
 

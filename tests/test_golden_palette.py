@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -12,7 +13,7 @@ import kernels
 import ptm
 from golden._hexfile import decode_hex
 from ptmsim.cli import main
-from rtl_model import palette as L
+from rtl_model import lookup as L
 
 
 @pytest.fixture(scope="module")
@@ -37,16 +38,16 @@ def test_a_set_checks_and_regenerates(golden_set, capsys):
 def test_the_files_are_the_model(golden_set):
     m = json.loads((golden_set / "manifest.json").read_text())
     q = golden._palette._inputs(0, None)[False]
-    cfg = L.lookup_preset("vlsi-lut")
+    cfg = L.LOOKUP.preset("vlsi-lut")
     texels = np.array(m["forms"]["lut"]["texels"])
     t = texels.size
     lum = decode_hex((golden_set / "lut.texel_lum_lookup.hex").read_bytes(), 13, False)
     out0 = decode_hex((golden_set / "lut.texel_out_0.hex").read_bytes(), 8, False)
     for j, light in enumerate(m["lights"]):
         ev = L.run_lookup(q, tuple(light), cfg)
-        img = ev.image.reshape(-1, 3)[texels]
+        img = ev.out.reshape(-1, 3)[texels]
         assert np.array_equal(out0[j * t:(j + 1) * t], img[:, 0])
-        assert np.array_equal(lum[j * t:(j + 1) * t], ev.entry_stages["lum_table"][q.palette.index.reshape(-1)[texels]])
+        assert np.array_equal(lum[j * t:(j + 1) * t], ev.registers["entries"]["lum_table"][q.palette.index.reshape(-1)[texels]])
 
 
 def test_damage_is_found(golden_set, tmp_path, capsys):
@@ -66,16 +67,16 @@ def test_the_kernel_check_finds_a_wrong_kernel(golden_set, monkeypatch):
     real = kernels.PaletteSession.run
 
     def wrong(self, light, cfg):
-        image, e, t = real(self, light, cfg)
-        image = image.copy()
+        r = real(self, light, cfg)
+        image = r.out.copy()
         image[0, 0, 2] ^= 1
-        return image, e, t
+        return dataclasses.replace(r, out=image)
 
     monkeypatch.setattr(kernels.PaletteSession, "run", wrong)
     m = golden.read_manifest(golden_set)
     texels = m["forms"]["lut"]["texels"]
     assert 0 in texels  # texel 0 is the first of its entry's texels: always among them
-    problems = golden.check_palette_golden(golden_set, m)
+    problems = golden.check(golden_set)
     assert problems and all("out_2 differs in frame" in p for p in problems)
 
 

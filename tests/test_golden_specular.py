@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 
 import numpy as np
@@ -25,7 +26,7 @@ def test_a_set_checks_and_is_the_oracle(spec_set, capsys):
     assert main(["golden", "check", str(spec_set)]) == 0
     assert "every output re-evaluated by the OpenCL kernel agrees" in capsys.readouterr().out
     m = golden.read_manifest(spec_set)
-    cfg = golden.specular_config_from_dict(m["config"])
+    cfg = SP.SPECULAR.config_from_dict(m["config"])
     assert m["kind"] == "specular" and m["counts"]["random"] == 300
 
     def val(stem):
@@ -53,14 +54,14 @@ def test_damage_and_a_wrong_kernel_are_found(spec_set, tmp_path, monkeypatch, ca
     f.write_bytes(f.read_bytes().replace(b"\n0", b"\n1", 1))
     assert main(["golden", "check", str(d)]) == 1
     assert "changed file (sha256 differs): ndoth.hex" in capsys.readouterr().out
-    real = kernels.specular_kernel
+    real = kernels.STAGE_KERNELS["specular"]
 
     def wrong(*args, **kw):
-        r = real(*args, **kw)
+        r = real.run(*args, **kw)
         out = r.out.copy()
         out[0, 1] ^= 1
-        return SP.SpecularResult(out, r.stages, r.events)
+        return dataclasses.replace(r, out=out)
 
-    monkeypatch.setattr(kernels, "specular_kernel", wrong)
-    problems = golden.check_specular_golden(spec_set, golden.read_manifest(spec_set))
+    monkeypatch.setitem(kernels.STAGE_KERNELS, "specular", dataclasses.replace(real, run=wrong))
+    problems = golden.check(spec_set)
     assert problems and all("kernel out_1 differs" in p for p in problems)

@@ -10,6 +10,8 @@ import hdl
 import rtl_model
 from tests.test_hdl_rtl import mutant
 
+pytestmark = [pytest.mark.cocotb, pytest.mark.rtl]
+
 
 @pytest.mark.parametrize("name", list(rtl_model.PRESETS))
 def test_both_scoreboards_pass(tmp_path, name):

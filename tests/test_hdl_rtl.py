@@ -16,15 +16,13 @@ import rtl_model
 from tests.helpers import examples
 from tests.strategies import mmx_configs, texel_configs, vlsi_configs
 
+pytestmark = pytest.mark.rtl
 
-@pytest.fixture(scope="module")
-def sets(tmp_path_factory):
-    out = {}
-    for name in rtl_model.PRESETS:
-        d = tmp_path_factory.mktemp(name.replace("-", "_")) / "set"
-        golden.generate(rtl_model.preset(name), d, seed=5, count=400)
-        out[name] = d
-    return out
+
+@pytest.fixture
+def sets(golden_sets):
+    """The run's shared sets (conftest.golden_sets): made once for the golden and the RTL tests."""
+    return golden_sets
 
 
 def _tool(name):

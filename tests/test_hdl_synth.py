@@ -8,11 +8,12 @@ import pytest
 import hdl
 import rtl_model
 
+pytestmark = pytest.mark.synth
+
 
 @pytest.fixture
-def cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("PTMSIM_CACHE", str(tmp_path / "cache"))
-    return tmp_path / "cache"
+def cache(synth_cache):
+    return synth_cache
 
 
 def test_generic_flow_splits_into_stages_and_is_cached(cache):

@@ -67,6 +67,7 @@ def test_shift_counts_at_their_edges(ctx, cfg):
         _exact(s, light, cfg)  # every frame here is evaluable: shifts that do not fit saturate, counted
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(40), deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                            HealthCheck.function_scoped_fixture])
 @given(cfg=st.one_of(mmx_configs(), vlsi_configs(), texel_configs()), p=small_ptms(h=4, w=5), light=LIGHTS)
@@ -192,7 +193,6 @@ def test_vlsi_colour_stage_on_every_pair(ctx, norm, rounding):
     0..12 (shift8, whose code the /255 change did not touch: 0, 4 and 12) and every (L, R) pair
     while L has at most 13 bits (docs/kernels.md)."""
     import pyopencl as cl
-    from kernels._host import KERNEL_DIR
     from pathlib import Path
 
     from rtl_model.arch import vlsi
@@ -204,8 +204,8 @@ def test_vlsi_colour_stage_on_every_pair(ctx, norm, rounding):
         cfg = rtl_model.preset("vlsi").replace(color_norm=norm, color_round=rtl_model.Rounding[rounding],
                                               lum_frac_bits=frac)
         defines = dict(vlsi.output_defines(cfg), COUNT_EVENTS=1, EV_OUT=0, EV_LEN=1)
-        prog = cl.Program(ctx, source).build(options=[f"-D{k}={v}" for k, v in sorted(defines.items())]
-                                             + [f"-I{KERNEL_DIR}"])
+        prog = kernels.program(ctx, "oracle/colour_grid.cl", tuple(f"-D{k}={v}" for k, v in sorted(defines.items())),
+                               text=source)
         lum, r = _colour_pairs(cfg, rng)
         mf = cl.mem_flags
         bufs = [cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=a) for a in (lum.astype(np.int32), r)]

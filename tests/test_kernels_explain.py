@@ -8,6 +8,8 @@ import kernels
 from kernels._explain import _loops
 from ptmsim.cli import main
 
+pytestmark = pytest.mark.slow
+
 
 def test_loop_finder_reads_the_induction_step():
     ins = [(0x10, "vmovdqu8", "ymm1, ymmword ptr [rdi + rax]"), (0x16, "vpaddb", "zmm1, zmm1, zmm2"),

@@ -20,7 +20,7 @@ from tests.test_rtl_model_normals import _dome, normals_configs
 
 def _same(p, cfg, ctx):
     m = N.run_normals(cfg, p.coeffs, p.scale, p.bias)
-    k = kernels.run_normals(p, cfg, ctx)
+    k = kernels.run_normals_ptm(cfg, p, context=ctx)
     assert np.array_equal(k.out, m.out) and np.array_equal(k.valid, m.valid)
     assert k.events == m.events
     return m
@@ -45,6 +45,7 @@ def test_saturation_is_counted_alike(ctx):
     assert m.events["quot"] == 1
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(20), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(cfg=normals_configs(), seed=st.integers(0, 2**32 - 1))
 def test_drawn_configs(ctx, cfg, seed):
@@ -58,9 +59,9 @@ def test_drawn_configs(ctx, cfg, seed):
 def test_refusals_are_the_models(ctx):
     p = random_ptm(np.random.default_rng(1), 2, 2)
     with pytest.raises(ConfigError, match="bias"):
-        kernels.run_normals(p.replace(bias=np.array([0, 0, 300, 0, 0, 0])), N.NormalsConfig(), ctx)
+        kernels.run_normals_ptm(N.NormalsConfig(), p.replace(bias=np.array([0, 0, 300, 0, 0, 0])), context=ctx)
     with pytest.raises(ptm.PtmError, match="LRGB"):
-        kernels.run_normals(random_ptm(np.random.default_rng(1), 2, 2, "RGB"), N.NormalsConfig(), ctx)
+        kernels.run_normals_ptm(N.NormalsConfig(), random_ptm(np.random.default_rng(1), 2, 2, "RGB"), context=ctx)
 
 
 def _rounded_quotient(n: int, d: int, mode: Rounding) -> int:
@@ -81,16 +82,14 @@ def test_division_by_double_and_one_correction_is_exact(ctx, rounding):
     d - 1), and random pairs."""
     import pyopencl as cl
 
-    from kernels._host import KERNEL_DIR
-
     source = (Path(__file__).parent / "oracle" / "div_grid.cl").read_text()
     rng = np.random.default_rng(list(Rounding).index(rounding))
     queue = cl.CommandQueue(ctx)
     for f in (0, 2, 10, 20, 42):
         lo, hi = -(1 << (f + 1)), (1 << (f + 1)) - 1
         options = [f"-DQUOT_FRAC={f}", f"-DDIV_ROUND={ROUND_CODE[rounding.name]}", "-DSQRT_TABLE=0", "-DSQRT_RND=0",
-                   "-DSQRT_TABLE_BITS=1", f"-I{KERNEL_DIR}"]
-        prog = cl.Program(ctx, source).build(options=options)
+                   "-DSQRT_TABLE_BITS=1"]
+        prog = kernels.program(ctx, "oracle/div_grid.cl", tuple(options), text=source)
         pairs = []
         for d in [1, 2, 3, 254, 255, 256, (1 << 59) - 1, 1 << 58] + [int(x) for x in np.exp2(rng.uniform(0, 59, 40))]:
             d = max(1, min(d, (1 << 59) - 1))

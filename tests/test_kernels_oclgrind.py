@@ -10,6 +10,8 @@ import pytest
 
 from tests.helpers import REPO
 
+pytestmark = pytest.mark.slow
+
 
 def test_kernels_are_memory_clean_under_oclgrind():
     try:

@@ -1,4 +1,4 @@
-"""The palette lookup kernels (ptm_palette.cl) equal rtl_model.palette bit for bit, events included."""
+"""The palette lookup kernels (ptm_palette.cl) equal rtl_model.lookup bit for bit, events included."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import pytest
 import kernels
 import ptm
 from rtl_model import ConfigError
-from rtl_model import palette as L
+from rtl_model import lookup as L
 from tests.helpers import random_ptm
 from tests.test_rtl_model_palette import LIGHTS
 
@@ -34,12 +34,12 @@ def test_kernel_equals_model(sessions, name, in_table):
     counted = False
     for light in LIGHTS:
         m = L.run_lookup(q, light, cfg)
-        image, entry_events, texel_events = s.run(light, cfg)
-        assert np.array_equal(image, m.image), light
-        assert entry_events == _nonzero(m.entry_events) and texel_events == _nonzero(m.events), light
+        k = s.run(light, cfg)
+        assert np.array_equal(k.out, m.out), light
+        assert k.events == _nonzero(m.events), light  # the same names, per entry and per texel
         s.launch(light, cfg, count_events=False)  # the image-only build the bench times
-        assert np.array_equal(s.read_image(), m.image), light
-        counted |= bool(entry_events or texel_events)
+        assert np.array_equal(s.read_image(), m.out), light
+        counted |= bool(k.events)
     assert counted
 
 
@@ -47,7 +47,7 @@ def test_a_per_texel_light_is_refused(sessions):
     q, s = sessions[False]
     maps = (np.zeros(q.coeffs.shape[:2]), np.zeros(q.coeffs.shape[:2]))
     with pytest.raises(ConfigError, match="frame-light"):
-        s.run(maps, L.lookup_preset("mmx-lut"))
+        s.run(maps, L.LOOKUP.preset("mmx-lut"))
 
 
 def test_an_unpalettised_ptm_is_refused(rng, ctx):

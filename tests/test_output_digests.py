@@ -6,7 +6,11 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from tests import output_digests
+
+pytestmark = pytest.mark.slow
 
 
 def test_every_output_is_as_recorded(tmp_path):

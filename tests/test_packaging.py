@@ -7,8 +7,11 @@ import subprocess
 import sys
 import tarfile
 
+import pytest
+
 from tests.helpers import REPO
 
+pytestmark = pytest.mark.slow
 SUBSET = ["tests/test_ptm_container.py", "tests/test_ptm_lp.py", "tests/test_rtl_model_config.py",
           "tests/test_rtl_model_formats.py", "tests/test_golden_generate.py", "tests/test_hdl_rtl.py::"
           "test_drawn_configs_generate_lint_clean_rtl", "tests/test_docs_examples.py"]

@@ -59,6 +59,7 @@ def test_a_capped_encoding_stops_once_it_is_larger(fitted):
     assert ptm.encode_ptm(p, "JPEGLS_LRGB", near=1, max_error=1, max_bytes=len(near) // 2) is None
 
 
+@pytest.mark.slow
 def test_the_search_holds_a_few_copies_of_the_ptm_at_most():
     """Memory (issue 11): compressing must not hold more than a few copies of the PTM; tracemalloc's peak
     over a 512^2 PTM's own 9 bytes per texel, every candidate encoded, decoded and relit."""

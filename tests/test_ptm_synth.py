@@ -60,6 +60,7 @@ def _lights_with_ties():
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("size,seed", [((256, 192), 0), ((61, 37), 3), ((40, 90), 8)])
 def test_shadow_mask_equals_every_step_of_every_march(size, seed):
     from tests.oracle.shadow_march import shadow_mask_every_step

@@ -73,13 +73,13 @@ def test_the_reference_engine_refuses_datapath_options(ptm_file, tmp_path, capsy
 def test_a_library_warning_is_one_line_of_ours(capsys, monkeypatch):
     import warnings
 
-    import ptmsim.cli as cli
+    from ptmsim.commands import datapath
 
     def warns(a):
         warnings.warn("something\ndeep inside", RuntimeWarning)
         return 0
 
-    monkeypatch.setattr(cli, "_cmd_datapath_list", warns)
+    monkeypatch.setattr(datapath, "run_list", warns)
     code, _, err = _cli(capsys, "datapath", "list")
     assert code == 0 and err == "ptmsim: warning: RuntimeWarning: something\n"
 

@@ -94,6 +94,7 @@ def test_usage_errors_exit_2():
         assert e.value.code == 2
 
 
+@pytest.mark.slow
 def test_report_quick(tmp_path):
     """The main job in quick mode: every section, every figure rendered from results.json."""
     out = tmp_path / "rep"

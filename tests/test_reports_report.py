@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 import reports
 import rtl_model
@@ -19,6 +20,7 @@ def test_sweep_configs_are_valid_and_distinct():
     assert all(rtl_model.datapath_bits(c) > 0 for c in configs)
 
 
+@pytest.mark.slow
 def test_report_on_a_ptm_without_opencl(tmp_path, monkeypatch):
     """Where no OpenCL device exists, sweeps fall back to rtl_model and the report still builds."""
     import kernels
@@ -42,9 +44,10 @@ def test_report_on_a_ptm_without_opencl(tmp_path, monkeypatch):
     assert "rtl_model (no OpenCL device)" in index and "## Precision sweep" in index
 
 
-def test_report_with_synthesised_area(tmp_path, monkeypatch):
+@pytest.mark.slow
+@pytest.mark.synth
+def test_report_with_synthesised_area(tmp_path, monkeypatch, synth_cache):
     """Every swept config synthesised: areas in results.json, the Pareto plot on area, the cheapest by area."""
-    monkeypatch.setenv("PTMSIM_CACHE", str(tmp_path / "cache"))
     p = random_ptm(np.random.default_rng(0), 12, 16).replace(bias=np.array([160, 160, 160, 127, 127, 0]),
                                                               scale=np.full(6, 2.0))
     configs = [rtl_model.preset("vlsi"), rtl_model.preset("vlsi").replace(name="shift8", color_norm="shift8"),

@@ -1,4 +1,3 @@
-import ptm
 import reports
 
 

@@ -7,7 +7,6 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-import ptm
 import rtl_model
 from rtl_model import ConfigError
 from tests.helpers import examples, random_ptm

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import engines
 import kernels
 import ptm
 from rtl_model import ConfigError, Format, Rounding
@@ -84,10 +85,10 @@ def test_drawn_configs_equal_both_oracles(cfg, seed, g):
 
 def test_the_preset_is_the_float_gain_within_its_steps(fitted):
     p = fitted["LRGB"]
-    cfg = G.gain_preset("gain")
-    nr = N.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
+    cfg = G.GAIN.preset("gain")
+    nr = N.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, carry=True)
     for g in (0.25, 1.0, 3.0, 20.0):
-        r = G.run_gain(cfg, p.coeffs, nr.quot, nr.valid, p.scale, p.bias, g)
+        r = G.run_gain(cfg, p.coeffs, nr.carry["quot"], nr.valid, p.scale, p.bias, g)
         words = r.out / 2.0 ** cfg.out_frac
         want = ptm.diffuse_gain(p, g).coeffs
         v = nr.valid
@@ -111,7 +112,7 @@ def test_gain_ptm_renders_like_the_float_gain(fitted):
     p = fitted["LRGB"]
     cfg = G.GainConfig()
     for g in (0.5, 2.0):
-        q, ev = G.gain_ptm(cfg, p, g)
+        q, ev = engines.gain_ptm(p, cfg, g, "model")
         ref = ptm.diffuse_gain_ptm(p, g)
         worst = max(int(np.abs(ptm.relight(q, l).image.astype(int) - ptm.relight(ref, l).image).max())
                     for l in ptm.compression_lights())
@@ -125,13 +126,13 @@ def test_invalid_texels_pass_through_and_are_filled_from_float(fitted):
     assert p.bias[1] == 255 and p.bias[2] < 200
     coeffs[0, :8] = [0, 255, 200, 127, 127, 200]  # a1 = 0, a2 != 0: 4 a0 a1 - a2^2 < 0, a saddle
     q = p.replace(coeffs=coeffs)
-    nr = N.run_normals(cfg.normals, q.coeffs, q.scale, q.bias, quotients=True)
+    nr = N.run_normals(cfg.normals, q.coeffs, q.scale, q.bias, carry=True)
     assert not nr.valid[0, :8].any()
-    r = G.run_gain(cfg, q.coeffs, nr.quot, nr.valid, q.scale, q.bias, 4.0)
+    r = G.run_gain(cfg, q.coeffs, nr.carry["quot"], nr.valid, q.scale, q.bias, 4.0)
     S, b = G.gain_registers(cfg, q.scale, q.bias)
     a = (coeffs[0, :8].astype(np.int64) - np.array(b)) * np.array(S)
     assert np.array_equal(r.out[0, :8], (a + (1 << 3)) >> 4)  # sf 12 to FO 8, RND: the coefficients themselves
-    _, ev = G.gain_ptm(cfg, q, 4.0)
+    _, ev = engines.gain_ptm(q, cfg, 4.0, "model")
     assert ev["invalid"] == int(np.count_nonzero(~nr.valid))
 
 
@@ -140,16 +141,15 @@ def test_the_kernel_equals_the_model(fitted, ctx, g):
     p = fitted["LRGB"]
     for cfg in (G.GainConfig(), G.GainConfig(out_bits=14, term_frac=6, term_round=Rounding.TRN,
                                              out_round=Rounding.RND_CONV)):
-        nr = N.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
-        m = G.run_gain(cfg, p.coeffs, nr.quot, nr.valid, p.scale, p.bias, g)
-        k, kn = kernels.run_gain(p, cfg, g, ctx)
-        assert np.array_equal(k.out, m.out) and k.events == m.events and np.array_equal(kn.valid, nr.valid)
+        m = G.GAIN.run_ptm(cfg, p, g)
+        k = kernels.run_gain_ptm(cfg, p, g, ctx)
+        assert np.array_equal(k.out, m.out) and k.events == m.events and np.array_equal(k.valid, m.valid)
         rng = np.random.default_rng(int(g * 10))
         for count in (3001, 7, 2):  # the kernel takes 8 texels per work-item: whole and partial vectors
             c, q, valid = _inputs(rng, cfg, count)
             scale, bias = _scales(rng, cfg), rng.integers(0, 256, 6)
             m = G.run_gain(cfg, c, q, valid, scale, bias, g)
-            k = kernels.gain_kernel(cfg, c, q, valid, scale, bias, g, ctx)
+            k = kernels.run_gain(cfg, c, q, valid, scale, bias, g, ctx)
             assert np.array_equal(k.out, m.out) and k.events == m.events, count
 
 
@@ -165,7 +165,7 @@ def test_the_kernel_equals_the_model_on_drawn_configs(ctx, cfg, seed, g):
     except ConfigError as e:
         assert e.field == "gain"  # g below the register's LSB
         return
-    k = kernels.gain_kernel(cfg, c, q, valid, scale, bias, g, ctx)
+    k = kernels.run_gain(cfg, c, q, valid, scale, bias, g, ctx)
     assert np.array_equal(k.out, m.out) and k.events == m.events
 
 
@@ -186,5 +186,5 @@ def test_refusals():
         G.run_gain(G.GainConfig(), np.zeros((1, 6), np.uint8), np.zeros((1, 2), int), np.ones(1, bool),
                    np.ones(6), [0, 0, 0, 0, 0, 300], 2.0)
     assert e.value.field == "bias"
-    cfg = G.apply_gain_settings(G.gain_preset("gain"), ["term_frac=10", "normals.quot_frac=10"])
+    cfg = G.GAIN.configure("gain", ["term_frac=10", "normals.quot_frac=10"])
     assert cfg.term_frac == 10 and cfg.normals.quot_frac == 10 and cfg.name.startswith("gain+")

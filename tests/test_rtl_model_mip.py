@@ -20,7 +20,7 @@ def test_every_sum_equals_the_oracle(rounding):
     cfg = M.MipConfig(rounding=rounding)
     sums = np.arange(1021)
     quads = np.stack([(sums + k) // 4 for k in range(4)], axis=1).astype(np.uint8)
-    st = M.run_mip(cfg, quads)
+    st = M.run_mip(cfg, quads).stages
     assert np.array_equal(st["sum"], sums)
     want = [M.oracle_quad(cfg, list(q))[1] for q in quads]
     assert st["out"].tolist() == want
@@ -38,7 +38,7 @@ def test_ptms_bytes_method_is_this_datapath(rng, rounding):
 
     pad = _pad_even(p.coeffs)  # 9 x 7: the last row and column repeated
     blocks = np.stack([pad[0::2, 0::2], pad[1::2, 0::2], pad[0::2, 1::2], pad[1::2, 1::2]], axis=-1)  # (5, 4, 6, 4)
-    st = M.run_mip(M.MipConfig(rounding=Rounding[rounding]), blocks.reshape(-1, 4))
+    st = M.run_mip(M.MipConfig(rounding=Rounding[rounding]), blocks.reshape(-1, 4)).stages
     assert np.array_equal(st["out"].reshape(q.coeffs.shape), q.coeffs)
 
 
@@ -64,7 +64,7 @@ def test_golden_set_generates_checks_and_finds_damage(tmp_path, capsys):
 def test_refusals():
     with pytest.raises(ConfigError, match="uint8"):
         M.run_mip(M.MipConfig(), np.zeros((3, 4), np.int64))
-    with pytest.raises(ConfigError, match="one field"):
-        M.apply_mip_settings(M.MipConfig(), ["bits=9"])
+    with pytest.raises(ConfigError, match="no such field of the byte mip datapath; fields: rounding"):
+        M.MIP.apply_settings(M.MipConfig(), ["bits=9"])
     with pytest.raises(ConfigError, match="unknown mip datapath"):
-        M.mip_preset("vlsi")
+        M.MIP.preset("vlsi")

@@ -67,7 +67,7 @@ def _dome(h=24, w=32, k=-90):
 
 @pytest.mark.parametrize("name", list(N.NORMALS_PRESETS))
 def test_presets_on_a_dome_equal_the_oracle_and_the_float_normals(name):
-    cfg = N.normals_preset(name)
+    cfg = N.NORMALS.preset(name)
     p = _dome()
     r = _check_against_oracle(cfg, p.coeffs, p.scale, p.bias)
     fl = ptm.normals(p)
@@ -125,7 +125,7 @@ def test_bad_ptms_are_refused():
         N.run_normals(N.NormalsConfig(), c, [1, 1, 1, 99, 1, 1], np.zeros(6))
     assert e.value.field == "scale"
     with pytest.raises(ConfigError, match="unknown normals datapath"):
-        N.normals_preset("vlsi")
+        N.NORMALS.preset("vlsi")
 
 
 @settings(max_examples=examples(25), deadline=None, suppress_health_check=[HealthCheck.too_slow])

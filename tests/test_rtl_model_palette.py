@@ -1,4 +1,4 @@
-"""The palette lookup datapaths (rtl_model.palette): bit for bit the base datapath on the expanded PTM,
+"""The palette lookup datapaths (rtl_model.lookup): bit for bit the base datapath on the expanded PTM,
 against the stage model, the scalar oracle and hypothesis; events counted per entry and per texel."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 import ptm
 import rtl_model
 from rtl_model import ConfigError
-from rtl_model import palette as L
+from rtl_model import lookup as L
 from tests.helpers import examples, random_ptm
 
 LIGHTS = [(0.0, 0.0), (0.3, 0.2), (0.9, -0.4), (-0.6, 0.75), (1.7, 0.0), (-2.5, 1.5)]
@@ -40,21 +40,22 @@ def test_lookup_is_the_base_datapath_on_the_expanded_ptm(palettised, name, in_ta
         ref = rtl_model.run(q, light, cfg.base, trace=True)
         fast = L.run_lookup(q, light, cfg)
         slow = L.run_lookup(q, light, cfg, trace=True)
-        assert np.array_equal(fast.image, ref.image) and np.array_equal(slow.image, ref.image)
+        assert np.array_equal(fast.out, ref.image) and np.array_equal(slow.out, ref.image)
+        (fast_entry, fast_texel), (slow_entry, slow_texel) = (L.split_events(cfg, in_table, r.events) for r in (fast, slow))
         if not in_table:
             assert np.array_equal(slow.stages["lum_lookup"], ref.stages[arch.lum_stage])
-            assert fast.events == slow.events
+            assert fast_texel == slow_texel
             # per texel, the colour stage counts exactly what the base counts there
-            for k, v in slow.events.items():
+            for k, v in slow_texel.items():
                 assert v == ref.events.get(k, 0), k
-        assert fast.entry_events == slow.entry_events
+        assert fast_entry == slow_entry
         # a luminance overflow in some texel is one in its entry, and the other way round for used entries
-        lum_events = sum(v for k, v in fast.entry_events.items() if k != "weights" and k in L.entry_wire_names(cfg, False))
+        lum_events = sum(v for k, v in fast_entry.items() if k != "weights" and k in L.entry_wire_names(cfg, False))
         used = np.unique(q.palette.index)
         assert (lum_events > 0) >= (_lum_event_texels(cfg, q, light) > 0)
         if len(used) == q.palette.entries:
             assert (lum_events > 0) == (_lum_event_texels(cfg, q, light) > 0)
-        seen_events |= any(v for k, v in fast.entry_events.items() if k != "weights") or any(fast.events.values())
+        seen_events |= any(v for k, v in fast_entry.items() if k != "weights") or any(fast_texel.values())
     assert seen_events  # the lights include ones that saturate L (mmx-wide: clamp a negative L)
 
 
@@ -64,7 +65,7 @@ def test_sampled_texels_equal_the_scalar_oracle(palettised, name):
     rng = np.random.default_rng(7)
     for in_table, q in palettised.items():
         for light in ((0.3, 0.2), (1.7, 0.0)):
-            img = L.run_lookup(q, light, cfg).image
+            img = L.run_lookup(q, light, cfg).out
             for y, x in zip(rng.integers(0, q.height, 12), rng.integers(0, q.width, 12)):
                 o = L.oracle_texel(cfg, q, int(y), int(x), light)
                 assert o["index"] == q.palette.index[y, x]
@@ -91,15 +92,15 @@ def test_random_palettes_under_random_lights(seed, k, name, in_table, lu, lv):
         with pytest.raises(ConfigError, match=str(e)[:30]):
             L.run_lookup(q, (lu, lv), cfg)
         return
-    assert np.array_equal(L.run_lookup(q, (lu, lv), cfg).image, ref.image)
-    assert np.array_equal(L.run_lookup(q, (lu, lv), cfg, trace=True).image, ref.image)
+    assert np.array_equal(L.run_lookup(q, (lu, lv), cfg).out, ref.image)
+    assert np.array_equal(L.run_lookup(q, (lu, lv), cfg, trace=True).out, ref.image)
 
 
 def test_settings_reach_the_base(palettised):
-    cfg = L.apply_lookup_settings(L.lookup_preset("vlsi-lut"), ["lum_int_bits=8", "color_norm=shift8"])
+    cfg = L.LOOKUP.configure("vlsi-lut", ["lum_int_bits=8", "color_norm=shift8"])
     assert cfg.base.lum_int_bits == 8 and cfg.base.color_norm == "shift8" and cfg.name.startswith("vlsi-lut+")
     q = palettised[False]
-    assert np.array_equal(L.run_lookup(q, (0.4, 0.1), cfg).image, rtl_model.evaluate(q, (0.4, 0.1), cfg.base))
+    assert np.array_equal(L.run_lookup(q, (0.4, 0.1), cfg).out, rtl_model.evaluate(q, (0.4, 0.1), cfg.base))
 
 
 def test_wire_tables(palettised):
@@ -114,8 +115,8 @@ def test_wire_tables(palettised):
                 assert texel == ["index", "out"]
             # every traced wire fits its format
             ev = L.run_lookup(palettised[in_table], (0.3, 0.2), cfg, trace=True)
-            for k, v in {**ev.entry_stages, **ev.stages}.items():
-                assert ev.formats[k].contains(np.asarray(v)), k
+            for k, v in {**ev.registers["entries"], **ev.stages}.items():
+                assert ev.registers["formats"][k].contains(np.asarray(v)), k
 
 
 def test_refusals(rng, palettised):
@@ -123,9 +124,9 @@ def test_refusals(rng, palettised):
         L.LookupConfig(rtl_model.preset("vlsi-texel"))
     assert e.value.field == "base"
     with pytest.raises(ConfigError, match="no palette"):
-        L.run_lookup(random_ptm(rng), (0, 0), L.lookup_preset("mmx-lut"))
+        L.run_lookup(random_ptm(rng), (0, 0), L.LOOKUP.preset("mmx-lut"))
     q = palettised[False]
     with pytest.raises(ConfigError, match="one \\(lu, lv\\)"):
-        L.run_lookup(q, (np.zeros(q.coeffs.shape[:2]), np.zeros(q.coeffs.shape[:2])), L.lookup_preset("mmx-lut"))
+        L.run_lookup(q, (np.zeros(q.coeffs.shape[:2]), np.zeros(q.coeffs.shape[:2])), L.LOOKUP.preset("mmx-lut"))
     with pytest.raises(ConfigError, match="unknown lookup datapath"):
-        L.lookup_preset("mmx")
+        L.LOOKUP.preset("mmx")

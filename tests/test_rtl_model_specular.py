@@ -8,6 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import engines
 import ptm
 import rtl_model
 from ptmsim.cli import main
@@ -57,9 +58,9 @@ def test_drawn_configs_equal_the_oracle(cfg, seed, lu, lv, kd, ks, n_int, n_real
 
 
 def _highlights(cfg, p, light, ks, n):
-    nr = N.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
+    nr = N.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, carry=True)
     diffuse = np.zeros(p.coeffs.shape[:2] + (3,), np.uint8)
-    r = SP.run_specular(cfg, nr.quot, nr.z, nr.valid, diffuse, light, 0.0, ks, n, trace=True)
+    r = SP.run_specular(cfg, nr.carry["quot"], nr.carry["z"], nr.valid, diffuse, light, 0.0, ks, n, trace=True)
     fixed = r.stages["spec"] / 2.0 ** (cfg.coef_frac + cfg.pow_frac)
     nf = ptm.normals(p).normals
     want = 255 * ks * np.clip(nf @ SP.half_vector(*light), 0, None) ** n
@@ -69,7 +70,7 @@ def _highlights(cfg, p, light, ks, n):
 @pytest.mark.parametrize("name", list(SP.SPECULAR_PRESETS))
 def test_the_presets_highlight_is_the_float_highlight_within_its_steps(fitted, name):
     p = fitted["LRGB"]
-    cfg = SP.specular_preset(name)
+    cfg = SP.SPECULAR.preset(name)
     f, d, k, pf = cfg.normals.quot_frac, cfg.dot_frac, cfg.table_bits, cfg.pow_frac
     for light, ks, n in (((0.3, 0.2), 1.0, 20), ((0.8, -0.3), 0.5, 64), ((0.0, 0.0), 2.0, 5)):
         err = _highlights(cfg, p, light, ks, n)
@@ -82,18 +83,18 @@ def test_the_presets_highlight_is_the_float_highlight_within_its_steps(fitted, n
 
 def test_the_image_is_the_datapath_plus_the_highlight(fitted):
     p = fitted["LRGB"]
-    cfg = SP.specular_preset("specular")
+    cfg = SP.SPECULAR.preset("specular")
     dcfg = rtl_model.preset("vlsi")
-    img, ev = SP.specular_image(cfg, p, (0.3, 0.2), 1.0, 0.5, 20, dcfg)
+    img, ev = engines.specular_image(p, cfg, (0.3, 0.2), 1.0, 0.5, 20, dcfg, "model")
     ref = ptm.specular(p, (0.3, 0.2), 1.0, 0.5, 20)
     assert np.abs(img.astype(int) - ref).max() <= 3
     # ks = 0: the datapath's own image, kd = 1 exactly representable
-    img0, _ = SP.specular_image(cfg, p, (0.3, 0.2), 1.0, 0.0, 20, dcfg)
+    img0, _ = engines.specular_image(p, cfg, (0.3, 0.2), 1.0, 0.0, 20, dcfg, "model")
     assert np.array_equal(img0, rtl_model.evaluate(p, (0.3, 0.2), dcfg))
 
 
 def test_refusals():
-    cfg = SP.specular_preset("specular-squaring")
+    cfg = SP.SPECULAR.preset("specular-squaring")
     with pytest.raises(ConfigError, match="integer 1..1024") as e:
         SP.specular_frame(cfg, (0, 0), 1, 1, 2.5)
     assert e.value.field == "specular"
@@ -104,7 +105,7 @@ def test_refusals():
     with pytest.raises(ConfigError) as e:
         SP.SpecularConfig(power="cordic")
     assert e.value.field == "power"
-    cfg = SP.apply_specular_settings(SP.specular_preset("specular"), ["table_bits=6", "normals.quot_frac=10"])
+    cfg = SP.SPECULAR.configure("specular", ["table_bits=6", "normals.quot_frac=10"])
     assert cfg.table_bits == 6 and cfg.normals.quot_frac == 10
 
 
@@ -121,8 +122,8 @@ def test_command_line(tmp_path, fitted, capsys):
         assert "by the fixed-point unit specular" in capsys.readouterr().out
         imgs[engine] = np.asarray(Image.open(png))
     assert np.array_equal(imgs["model"], imgs["opencl"])
-    want, _ = SP.specular_image(SP.specular_preset("specular"), fitted["LRGB"], (0.3, 0.2), 1, 0.5, 20,
-                                rtl_model.preset("vlsi"))
+    want, _ = engines.specular_image(fitted["LRGB"], SP.SPECULAR.preset("specular"), (0.3, 0.2), 1, 0.5, 20,
+                                     rtl_model.preset("vlsi"), "model")
     assert np.array_equal(imgs["model"], want)
     assert main(["relight", str(src), "--light", "0", "0", "--specular-datapath", "specular", "-o",
                  str(tmp_path / "x.png")]) == 1
@@ -134,18 +135,19 @@ def test_the_kernel_equals_the_model(fitted, ctx, name):
     import kernels
 
     p = fitted["LRGB"]
-    base = SP.specular_preset(name)
+    base = SP.SPECULAR.preset(name)
     cfgs = [base, base.replace(dot_frac=7, dot_round=Rounding.TRN, table_bits=9, pow_frac=9, pow_round=Rounding.RND_CONV,
                                coef_frac=5)]
     for cfg in cfgs:
-        nr = N.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
-        quot, z, valid = kernels.normals_quotients(p, cfg.normals, ctx)
-        assert np.array_equal(valid, nr.valid) and np.array_equal(quot[valid], nr.quot[valid])
-        assert np.array_equal(z, np.where(nr.valid, nr.z, 0))
+        nr = N.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, carry=True)
+        kn = kernels.run_normals_ptm(cfg.normals, p, carry=True, context=ctx)
+        valid = kn.valid
+        assert np.array_equal(valid, nr.valid) and np.array_equal(kn.carry["quot"][valid], nr.carry["quot"][valid])
+        assert np.array_equal(kn.carry["z"], np.where(nr.valid, nr.carry["z"], 0))
         diffuse = rtl_model.evaluate(p, (0.3, 0.2), rtl_model.preset("vlsi"))
         for light, kd, ks, n in (((0.3, 0.2), 1.0, 0.5, 20), ((0.9, -0.2), 0.7, 3.0, 64), ((1.5, 0.3), 1.2, 0.3, 5)):
-            m = SP.run_specular(cfg, nr.quot, nr.z, nr.valid, diffuse, light, kd, ks, n)
-            k = kernels.specular_kernel(cfg, nr.quot, nr.z, nr.valid, diffuse, light, kd, ks, n, ctx)
+            m = SP.run_specular(cfg, nr.carry["quot"], nr.carry["z"], nr.valid, diffuse, light, kd, ks, n)
+            k = kernels.run_specular(cfg, nr.carry["quot"], nr.carry["z"], nr.valid, diffuse, light, kd, ks, n, ctx)
             assert np.array_equal(k.out, m.out) and k.events == m.events, light
         # random normals, valid bits and colours, the wires' ends among them
         rng = np.random.default_rng(5)
@@ -155,5 +157,5 @@ def test_the_kernel_equals_the_model(fitted, ctx, name):
         v = rng.integers(0, 2, 4000).astype(bool)
         dif = rng.integers(0, 256, (4000, 3))
         m = SP.run_specular(cfg, q, zz, v, dif, (-0.4, 0.7), 2.0, 1.5, 9)
-        k = kernels.specular_kernel(cfg, q, zz, v, dif, (-0.4, 0.7), 2.0, 1.5, 9, ctx)
+        k = kernels.run_specular(cfg, q, zz, v, dif, (-0.4, 0.7), 2.0, 1.5, 9, ctx)
         assert np.array_equal(k.out, m.out) and k.events == m.events

@@ -16,6 +16,8 @@ import pytest
 
 import sweep
 
+pytestmark = [pytest.mark.cluster, pytest.mark.slow]
+
 DASK = Path(sys.executable).parent / "dask"
 SPEC = '''
 base = "vlsi"

@@ -146,6 +146,7 @@ def test_the_command_line(tmp_path, capsys):
     assert "give --out DIR" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_the_shipped_small_example_runs(tmp_path):
     """examples/sweep-small.toml, as the README runs it (in this process here, to keep the suite quick)."""
     from tests.helpers import REPO, require_real_capture

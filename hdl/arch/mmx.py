@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from rtl_model import Format
 
+from .._registry import builds
 from .._emit import Pipeline, clamp_fn
 from ._common import coefficient_inputs, doc_header, frame_registers, module_name, wires
 
@@ -49,6 +49,7 @@ def mmx_colour(pipe: Pipeline, w: dict, lum: str) -> None:
     pipe.stage("out", out, 3, lambda r: [f"{pack}({r('color_shifted', i)})" for i in range(3)])
 
 
+@builds("mmx")
 def build_mmx(cfg) -> Pipeline:
     w = wires(cfg)
     pipe = Pipeline(module_name(cfg), doc_header(cfg, "mmx: the seed's MMX datapath (PMADDWD into s32, L clamped "
@@ -61,6 +62,7 @@ def build_mmx(cfg) -> Pipeline:
     return pipe
 
 
+@builds("mmx-wide")
 def build_mmx_wide(cfg) -> Pipeline:
     w = wires(cfg)
     pipe = Pipeline(module_name(cfg), doc_header(cfg, "mmx-wide: mmx's luminance kept as s16; PMAXSW 0, PSLLW 1, "

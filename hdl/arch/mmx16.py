@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .._registry import builds
 from .._emit import Pipeline, clamp_fn
 from ._common import coefficient_inputs, doc_header, frame_registers, module_name, wires
 from .mmx import mmx_colour
@@ -9,6 +10,7 @@ from .mmx import mmx_colour
 __all__ = ["build_mmx16"]
 
 
+@builds("mmx16")
 def build_mmx16(cfg) -> Pipeline:
     w = wires(cfg)
     pipe = Pipeline(module_name(cfg), doc_header(cfg, "mmx16: sixteen-bit lanes only (PMULHW products, PADDSW "

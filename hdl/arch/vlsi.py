@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from rtl_model import Format, Overflow, Rounding
 
+from .._registry import builds
 from .._emit import Pipeline, requantise, requantise_dynamic
 from ._common import coefficient_inputs, doc_header, frame_registers, module_name, wires
 
@@ -62,6 +63,7 @@ def colour_stages(pipe: Pipeline, cfg, w: dict) -> None:
     pipe.stage("out", out, 3, lambda r: [f"{fn}({r('color_product', i)})" for i in range(3)])
 
 
+@builds("vlsi")
 def build_vlsi(cfg) -> Pipeline:
     w = wires(cfg)
     pipe = Pipeline(module_name(cfg), doc_header(cfg, "vlsi: six u8 x weight products, the bias constant folded per "

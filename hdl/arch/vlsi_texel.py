@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from rtl_model import Format, Overflow, Rounding
 
+from .._registry import builds
 from .._emit import Pipeline, as_signed, requantise
 from ._common import coefficient_inputs, doc_header, module_name, wires
 from .vlsi import colour_stages
@@ -11,6 +12,7 @@ from .vlsi import colour_stages
 __all__ = ["build_vlsi_texel"]
 
 
+@builds("vlsi-texel")
 def build_vlsi_texel(cfg) -> Pipeline:
     w = wires(cfg)
     pipe = Pipeline(module_name(cfg), doc_header(cfg, "vlsi-texel: the light arrives per texel (quantised to "

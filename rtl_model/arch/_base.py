@@ -127,7 +127,7 @@ class Architecture:
                       keep: bool) -> np.ndarray:
         """The LRGB stages after the luminance wire (``lum``, raw, the `lum_stage` wire's values (...,)) to the
         output bytes (..., 3): `stages` is the luminance stages, then this. The palette lookup datapaths
-        (rtl_model.palette) look ``lum`` up per texel and run this."""
+        (rtl_model.lookup) look ``lum`` up per texel and run this."""
         raise NotImplementedError
 
     def fast_colour_stages(self, cfg: "DatapathConfig", lum: np.ndarray, rgb_chunk: np.ndarray,

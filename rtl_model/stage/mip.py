@@ -10,50 +10,29 @@ from fractions import Fraction
 
 import numpy as np
 
-from ._formats import ConfigError, Format, Overflow, Rounding, requantise
-from ._wires import Wire, wire
+from .._formats import ConfigError, Format, Overflow, Rounding, requantise
+from .._wires import Wire, wire
+from ._base import Stage, StageConfig, StageResult
+from ._oracle import round_fraction
 
-__all__ = ["MipConfig", "MIP_PRESETS", "mip_preset", "mip_wires", "run_mip", "oracle_quad", "apply_mip_settings"]
+__all__ = ["MipConfig", "MIP_PRESETS", "MIP", "MipStage", "mip_wires", "run_mip", "oracle_quad"]
 
 SUM = Format(10, 2, False)  # the sum of four bytes read as their mean: u10 with two fraction bits
 U8 = Format.u(8)
 
 
 @dataclasses.dataclass(frozen=True)
-class MipConfig:
+class MipConfig(StageConfig):
     """``rounding``: how the mean of four bytes (a multiple of 1/4) becomes a byte."""
 
     name: str = "mip"
     rounding: Rounding = Rounding.RND
 
     def __post_init__(self) -> None:
-        if not isinstance(self.rounding, Rounding):
-            raise ConfigError(f"{self.name}: rounding {self.rounding!r} is not a rounding mode", field="rounding")
-
-    def replace(self, **changes) -> "MipConfig":
-        return dataclasses.replace(self, **changes)
+        self.need(isinstance(self.rounding, Rounding), "rounding", f"rounding {self.rounding!r} is not a rounding mode")
 
 
 MIP_PRESETS = {"mip": MipConfig(), "mip-trn": MipConfig(name="mip-trn", rounding=Rounding.TRN)}
-
-
-def mip_preset(name: str) -> MipConfig:
-    try:
-        return MIP_PRESETS[name]
-    except KeyError:
-        raise ConfigError(f"unknown mip datapath {name!r}; choose one of {', '.join(MIP_PRESETS)}",
-                          field="datapath") from None
-
-
-def apply_mip_settings(cfg: MipConfig, settings: list[str]) -> MipConfig:
-    """``--set rounding=MODE`` applied to a mip config."""
-    from ._config import setting_changes
-
-    changes = setting_changes(settings, ["rounding"], lambda k, v: Rounding.parse(v),
-                              "the mip datapath, which has one field")
-    if changes:
-        changes["name"] = cfg.name + "+" + ",".join(settings)
-    return dataclasses.replace(cfg, **changes)
 
 
 def mip_wires(cfg: MipConfig) -> list[Wire]:
@@ -64,20 +43,32 @@ def mip_wires(cfg: MipConfig) -> list[Wire]:
     ]
 
 
-def run_mip(cfg: MipConfig, quads: np.ndarray) -> dict[str, np.ndarray]:
-    """Every wire for blocks ``quads`` (k, 4) uint8: ``in`` (k, 4), ``sum`` (k,), ``out`` (k,)."""
+def run_mip(cfg: MipConfig, quads: np.ndarray, trace: bool = True) -> StageResult:
+    """Blocks ``quads`` (k, 4) uint8: ``out`` (k,) int64, ``stages`` every wire: ``in`` (k, 4), ``sum`` (k,),
+    ``out`` (k,) (the datapath is three wires: they are always kept)."""
     q = np.asarray(quads)
     if q.dtype != np.uint8 or q.ndim != 2 or q.shape[1] != 4:
         raise ConfigError(f"quads must be uint8 (k, 4), got {q.dtype} {q.shape}", field="quads")
     s = q.astype(np.int64).sum(axis=1)
     out, n = requantise(s, SUM, U8, cfg.rounding, Overflow.SAT)
     assert n == 0  # the mean of four bytes is a byte
-    return {"in": q.astype(np.int64), "sum": s, "out": out}
+    return StageResult(out, {}, {"in": q.astype(np.int64), "sum": s, "out": out})
 
 
 def oracle_quad(cfg: MipConfig, b: list[int]) -> tuple[int, int]:
     """(sum, out) of one block, from the document with an exact rational mean."""
-    from .normals import _round_fraction
-
     s = sum(int(x) for x in b)
-    return s, _round_fraction(Fraction(s, 4), cfg.rounding)
+    return s, round_fraction(Fraction(s, 4), cfg.rounding)
+
+
+class MipStage(Stage):
+    """A 2x2 block of bytes to one: the byte way of building a mip level (scale and bias kept)."""
+
+    name, title, config_type, presets = "mip", "byte mip datapath", MipConfig, MIP_PRESETS
+    doc = ("docs/mipmaps.md", "The byte way as a datapath")
+    no_kernel = "no kernel yet: a mip level is built once per PTM, not per frame (ptm.mip_levels runs it in numpy)"
+    no_rtl, takes = "no RTL yet (issue 23)", ""  # it takes blocks of bytes, not a PTM
+    wires, run, oracle = staticmethod(mip_wires), staticmethod(run_mip), staticmethod(oracle_quad)
+
+
+MIP = MipStage()

@@ -21,23 +21,24 @@ import dataclasses
 import numpy as np
 
 import ptm as ptm_mod
-from ._config import PRESETS, DatapathConfig, apply_settings
-from ._errors import ConfigError
-from ._evaluation import Evaluation, FrameConstants
-from ._fast import map_chunks
-from ._formats import Format
-from ._wires import Wire, wire
-from .arch import FrameArchitecture, architecture
+from .._config import PRESETS, DatapathConfig, apply_settings
+from .._errors import ConfigError
+from .._evaluation import Evaluation
+from .._fast import map_chunks
+from .._formats import Format
+from .._wires import Wire, wire
+from ..arch import FrameArchitecture, architecture
+from ._base import Stage, StageConfig, StageResult
 
-__all__ = ["LookupConfig", "LOOKUP_PRESETS", "lookup_preset", "apply_lookup_settings", "LookupEvaluation",
-           "lookup_wires", "run_lookup", "oracle_texel", "entry_wire_names"]
+__all__ = ["LookupConfig", "LOOKUP_PRESETS", "LOOKUP", "LookupStage", "lookup_wires", "run_lookup", "oracle_texel",
+           "entry_wire_names", "split_events"]
 
 U8 = Format.u(8)
 _CHUNK = 1 << 18  # texels per chunk of the per-texel half (the frame-light fast paths' size)
 
 
 @dataclasses.dataclass(frozen=True)
-class LookupConfig:
+class LookupConfig(StageConfig):
     """``base``: the frame-light datapath whose luminance fills the table and whose colour stage runs
     per texel; ``name`` defaults to the base's name with ``-lut``."""
 
@@ -54,28 +55,10 @@ class LookupConfig:
         if not self.name:
             object.__setattr__(self, "name", f"{self.base.name}-lut")
 
-    def replace(self, **changes) -> "LookupConfig":
-        return dataclasses.replace(self, **changes)
-
 
 #: One lookup preset per frame-light preset: ``mmx-lut``, ``mmx-wide-lut``, ``mmx16-lut``, ``vlsi-lut``.
 LOOKUP_PRESETS: dict[str, LookupConfig] = {
     f"{name}-lut": LookupConfig(cfg) for name, cfg in PRESETS.items() if isinstance(architecture(cfg), FrameArchitecture)}
-
-
-def lookup_preset(name: str) -> LookupConfig:
-    try:
-        return LOOKUP_PRESETS[name]
-    except KeyError:
-        raise ConfigError(f"unknown lookup datapath {name!r}; choose one of {', '.join(LOOKUP_PRESETS)}",
-                          field="datapath") from None
-
-
-def apply_lookup_settings(cfg: LookupConfig, settings: list[str]) -> LookupConfig:
-    """``--set field=value`` applied to the base datapath (the lookup adds no fields of its own)."""
-    if not settings:
-        return cfg
-    return LookupConfig(apply_settings(cfg.base, settings), name=cfg.name + "+" + ",".join(settings))
 
 
 def entry_wire_names(cfg: LookupConfig, colour_in_table: bool) -> list[str]:
@@ -118,24 +101,6 @@ def lookup_wires(cfg: LookupConfig, colour_in_table: bool) -> list[Wire]:
     return out
 
 
-@dataclasses.dataclass
-class LookupEvaluation:
-    """One frame of a lookup datapath: ``image`` uint8 (H, W, 3); ``frame`` the base's frame constants;
-    ``formats`` each wire's concrete format this frame; ``entry_stages`` the per-entry wires, (K, ...)
-    each, with ``lum_table`` (LUT) or ``out_table`` (C_LUT); ``entry_events`` their overflows, counted
-    per entry (``weights``: the frame's saturated weights); ``stages`` the per-texel wires (with a
-    trace: ``index``, ``lum_lookup`` and the colour wires, or ``out``); ``events`` the per-texel
-    overflows (LUT's colour stage)."""
-
-    image: np.ndarray
-    frame: FrameConstants
-    formats: dict[str, Format]
-    entry_stages: dict[str, np.ndarray]
-    entry_events: dict[str, int]
-    stages: dict[str, np.ndarray]
-    events: dict[str, int]
-
-
 def _palette(p: ptm_mod.Ptm) -> ptm_mod.Palette:
     if p.palette is None:
         raise ConfigError("a lookup datapath evaluates a palettised PTM (ptmsim palettise, or a PTM_LUT / "
@@ -143,8 +108,13 @@ def _palette(p: ptm_mod.Ptm) -> ptm_mod.Palette:
     return p.palette
 
 
-def run_lookup(p: ptm_mod.Ptm, light, cfg: LookupConfig, trace: bool = False, fast: bool = True) -> LookupEvaluation:
-    """Evaluate palettised ``p`` under a frame light. Without ``trace`` the per-texel colour stage runs
+def run_lookup(p: ptm_mod.Ptm, light, cfg: LookupConfig, trace: bool = False, fast: bool = True) -> StageResult:
+    """Evaluate palettised ``p`` under a frame light: ``out`` uint8 (H, W, 3); ``registers`` {"frame": the
+    base's frame constants, "formats": each wire's concrete format this frame, "entries": the per-entry
+    wires, (K, ...) each, with ``lum_table`` (LUT) or ``out_table`` (C_LUT)}; ``stages`` the per-texel
+    wires (traced: ``index``, ``lum_lookup`` and the colour wires, or ``out``); ``events`` the per-entry
+    overflows (``weights``: the frame's saturated weights), then the per-texel ones (LUT's colour stage):
+    `split_events` tells them apart by the wire table. Without ``trace`` the per-texel colour stage runs
     by the base's fast colour stage (bit-exact with the stage model, events included, tested);
     ``fast=False`` forces the stage model."""
     pal = _palette(p)
@@ -171,21 +141,35 @@ def run_lookup(p: ptm_mod.Ptm, light, cfg: LookupConfig, trace: bool = False, fa
         entry_stages["out_table"] = out_table
         image = _read_out_table(out_table, index)
         stages = {"index": index.astype(np.int64), "out": image.astype(np.int64)} if trace else {}
-        return LookupEvaluation(image, fc, formats, entry_stages, entry_events, stages, {})
+        return _result(image, fc, formats, entry_stages, entry_events, stages, {})
     lum_table = entry_stages[arch.lum_stage]
     entry_stages["lum_table"] = lum_table
     if fast and not trace:
         image, counted = _fast_colour(cfg, arch, lum_table, index, p.rgb)
         events = {w.stage: counted.get(w.stage, 0) for w in lookup_wires(cfg, False) if w.when == "texel"
                   and w.stage not in ("index", "lum_lookup")}
-        return LookupEvaluation(image, fc, formats, entry_stages, entry_events, {}, events)
+        return _result(image, fc, formats, entry_stages, entry_events, {}, events)
     ev_t = Evaluation(image=None, stages={}, formats=formats, events={}, frame=fc)
     ev_t.record("index", index.astype(np.int64), keep=trace)
     lum = lum_table[index]
     ev_t.record("lum_lookup", lum, keep=trace)
     out = arch.colour_stages(base, lum, p.rgb.astype(np.int64), fc, ev_t, trace)
     events = {k: v for k, v in ev_t.events.items() if k not in ("index", "lum_lookup")}
-    return LookupEvaluation(out.astype(np.uint8), fc, formats, entry_stages, entry_events, ev_t.stages, events)
+    return _result(out.astype(np.uint8), fc, formats, entry_stages, entry_events, ev_t.stages, events)
+
+
+def _result(image, fc, formats, entry_stages, entry_events, stages, events) -> StageResult:
+    # the entry wires and the texel wires have distinct names (C_LUT's entry "out" is "entry_out")
+    assert not entry_events.keys() & events.keys()
+    return StageResult(image, {**entry_events, **events}, stages,
+                       {"frame": fc, "formats": formats, "entries": entry_stages})
+
+
+def split_events(cfg: LookupConfig, colour_in_table: bool, events: dict) -> tuple[dict, dict]:
+    """A lookup run's events as (counted once per table entry or frame, counted per texel), by each
+    wire's ``when`` in the form's wire table (dict order kept)."""
+    texel = {w.stage for w in lookup_wires(cfg, colour_in_table) if w.when == "texel"}
+    return ({k: v for k, v in events.items() if k not in texel}, {k: v for k, v in events.items() if k in texel})
 
 
 def _read_out_table(out_table: np.ndarray, index: np.ndarray) -> np.ndarray:
@@ -223,7 +207,7 @@ def oracle_texel(cfg: LookupConfig, p: ptm_mod.Ptm, y: int, x: int, light) -> di
     """Texel (y, x) from the document's naive scalar oracle (rtl_model._scalar, no code shared with
     the stage models): its entry's luminance evaluated alone, then the colour stage with the texel's
     colour (LUT) or the entry's (C_LUT); {"index", "out", and the scalar oracle's stages}."""
-    from ._scalar import texel_stages
+    from .._scalar import texel_stages
 
     pal = _palette(p)
     e = int(pal.index[y, x])
@@ -231,3 +215,48 @@ def oracle_texel(cfg: LookupConfig, p: ptm_mod.Ptm, y: int, x: int, light) -> di
     st = texel_stages(cfg.base, [int(v) for v in pal.table[e]], [int(v) for v in colour], p.scale, p.bias, light)
     st["index"] = e
     return st
+
+
+class LookupStage(Stage):
+    """A frame-light datapath (its base) on a palettised PTM: the luminance stages once per table entry
+    per frame, one lookup and the colour stage per texel (or, colour in the table, one read)."""
+
+    name, title, config_type, presets = "lookup", "palette lookup datapath", LookupConfig, LOOKUP_PRESETS
+    doc = ("docs/palettes.md", "The lookup datapaths")
+    kernel, takes = "ptm_palette.cl", "palette"
+    no_rtl = "no RTL yet (issue 23: the K-entry RAM filled per frame by the base's luminance stages)"
+    oracle = staticmethod(oracle_texel)
+
+    def preset(self, name: str | None = None):
+        return super().preset(name or "mmx-lut")
+
+    def settable(self) -> list[str]:
+        return [f.name for f in dataclasses.fields(DatapathConfig) if f.name != "arch"]
+
+    def apply_settings(self, cfg: LookupConfig, settings: list[str]) -> LookupConfig:
+        """``--set field=value`` applied to the base datapath (the lookup adds no fields of its own)."""
+        if not settings:
+            return cfg
+        return LookupConfig(apply_settings(cfg.base, settings), name=cfg.name + "+" + ",".join(settings))
+
+    def config_dict(self, cfg: LookupConfig) -> dict:
+        """The base datapath's config (a manifest's ``datapath`` names the lookup)."""
+        return cfg.base.as_dict()
+
+    def config_from_dict(self, d: dict, name: str = "") -> LookupConfig:
+        return LookupConfig(DatapathConfig.from_dict(d), name=name)
+
+    def wires(self, cfg: LookupConfig, colour_in_table: bool = False) -> list[Wire]:
+        return lookup_wires(cfg, colour_in_table)
+
+    def bits(self, cfg: LookupConfig) -> int:
+        return sum(w.bits * w.lanes for w in lookup_wires(cfg, False) if w.when == "texel")
+
+    def run(self, cfg: LookupConfig, p, light, trace: bool = False) -> StageResult:
+        return run_lookup(p, light, cfg, trace)
+
+    def run_ptm(self, cfg: LookupConfig, p, light) -> StageResult:
+        return run_lookup(p, light, cfg)
+
+
+LOOKUP = LookupStage()

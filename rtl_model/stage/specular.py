@@ -1,7 +1,8 @@
 """The specular unit: the seed's I = kd D + 255 ks (N.H)^n in fixed point, per texel after the normals
 datapath and an evaluation datapath (docs/reflectance.md, "Fixed point: the specular unit"). Its own
 config, stage model (`run_specular`), scalar oracle (`oracle_texel`) and wire table
-(`specular_wires`); `specular_image` runs the whole chain on a PTM."""
+(`specular_wires`); `SPECULAR.run_ptm` runs the whole chain on a PTM (the evaluation datapath's image as
+the diffuse bytes, the normals datapath's N, this unit)."""
 
 from __future__ import annotations
 
@@ -12,14 +13,15 @@ from fractions import Fraction
 import numpy as np
 
 import ptm as ptm_mod
-from ._exact import dyadic, round_dyadic
-from ._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise
-from ._wires import Wire, wire
+from .._exact import dyadic, round_dyadic
+from .._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise
+from .._wires import Wire, wire
 from . import normals as nrm
+from ._base import Stage, StageBench, StageConfig, StageResult
+from ._oracle import round_fraction
 
-__all__ = ["SpecularConfig", "SPECULAR_PRESETS", "specular_preset", "apply_specular_settings", "SpecularFrame",
-           "SpecularResult", "specular_wires", "specular_frame", "power_table", "run_specular", "oracle_texel",
-           "specular_image", "specular_bits", "POWERS"]
+__all__ = ["SpecularConfig", "SPECULAR_PRESETS", "SPECULAR", "SpecularStage", "SpecularFrame", "specular_wires",
+           "specular_frame", "power_table", "half_vector", "run_specular", "oracle_texel", "chain_light", "POWERS"]
 
 POWERS = ("table", "squaring")
 #: The exponents squaring takes: integers 1..1024 (ten squarings at most).
@@ -27,7 +29,7 @@ MAX_SQUARING_N = 1024
 
 
 @dataclasses.dataclass(frozen=True)
-class SpecularConfig:
+class SpecularConfig(StageConfig):
     """``normals`` (where N comes from), ``half_frac`` FH, ``dot_frac`` D and ``dot_round``, ``power``
     ("table": ``table_bits`` k; "squaring": integer n), ``pow_frac`` P and ``pow_round`` (squaring's
     products), ``coef_frac`` FK (the kd and ks registers)."""
@@ -44,49 +46,22 @@ class SpecularConfig:
     coef_frac: int = 8
 
     def __post_init__(self) -> None:
-        def need(ok, field, msg):
-            if not ok:
-                raise ConfigError(f"{self.name}: {msg}", field=field)
-
-        def in_range(field, lo, hi):
-            v = getattr(self, field)
-            need(isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi, field,
-                 f"{field} {v!r} is outside {lo}..{hi}")
-
-        need(isinstance(self.normals, nrm.NormalsConfig), "normals", "normals must be a NormalsConfig")
-        in_range("half_frac", 4, 20)
-        in_range("dot_frac", 2, 20)
-        in_range("table_bits", 1, 16)
-        in_range("pow_frac", 1, 20)
-        in_range("coef_frac", 1, 16)
-        need(self.power in POWERS, "power", f"power {self.power!r} is not one of {', '.join(POWERS)}")
+        self.need(isinstance(self.normals, nrm.NormalsConfig), "normals", "normals must be a NormalsConfig")
+        self.need_int("half_frac", 4, 20)
+        self.need_int("dot_frac", 2, 20)
+        self.need_int("table_bits", 1, 16)
+        self.need_int("pow_frac", 1, 20)
+        self.need_int("coef_frac", 1, 16)
+        self.need(self.power in POWERS, "power", f"power {self.power!r} is not one of {', '.join(POWERS)}")
         for f in ("dot_round", "pow_round"):
-            need(isinstance(getattr(self, f), Rounding), f, f"{f} must be a rounding mode")
+            self.need(isinstance(getattr(self, f), Rounding), f, f"{f} must be a rounding mode")
         widest = max(self.normals.quot_frac + self.half_frac + 5, 2 * self.pow_frac + 2,
                      17 + self.coef_frac + self.pow_frac)
-        need(widest <= HOST_BITS, "pow_frac", f"a wire needs {widest} bits, beyond the model's {HOST_BITS}")
-
-    def replace(self, **changes) -> "SpecularConfig":
-        return dataclasses.replace(self, **changes)
+        self.need(widest <= HOST_BITS, "pow_frac", f"a wire needs {widest} bits, beyond the model's {HOST_BITS}")
 
 
 SPECULAR_PRESETS = {"specular": SpecularConfig(),
                     "specular-squaring": SpecularConfig(name="specular-squaring", power="squaring")}
-
-
-def specular_preset(name: str) -> SpecularConfig:
-    try:
-        return SPECULAR_PRESETS[name]
-    except KeyError:
-        raise ConfigError(f"unknown specular datapath {name!r}; choose one of {', '.join(SPECULAR_PRESETS)}",
-                          field="datapath") from None
-
-
-def apply_specular_settings(cfg: SpecularConfig, settings: list[str]) -> SpecularConfig:
-    """``--set field=value`` on the unit's fields, or ``normals.FIELD=value`` on its normals config."""
-    return nrm.apply_settings_over_normals(
-        cfg, settings, ["half_frac", "dot_frac", "dot_round", "power", "table_bits", "pow_frac", "pow_round", "coef_frac"],
-        "the specular unit", text_fields=("power",))
 
 
 def _U(bits: int, frac: int) -> Format:
@@ -124,11 +99,6 @@ def specular_wires(cfg: SpecularConfig) -> list[Wire]:
         wire("out", "texel", Format.u(8), rounding="RND (half up)", overflow="SAT (counted)", lanes=3),
     ]
     return out
-
-
-def specular_bits(cfg: SpecularConfig) -> int:
-    """The per-texel wires' bits x lanes, inputs excluded; the table's ROM is counted apart."""
-    return sum(w.bits * w.lanes for w in specular_wires(cfg) if w.when == "texel" and not w.stage.startswith("in_"))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -182,15 +152,6 @@ def specular_frame(cfg: SpecularConfig, light, kd: float, ks: float, n: float) -
     return SpecularFrame(half, _coef_register(cfg, "kd", kd), _coef_register(cfg, "ks", ks), n, table)
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
-class SpecularResult:
-    """``out`` uint8 (..., 3); ``stages`` every wire (traced); ``events`` {"ndoth", "out", "invalid"}."""
-
-    out: np.ndarray
-    stages: dict
-    events: dict
-
-
 def _stages(cfg: SpecularConfig, fr: SpecularFrame, quot, z, valid, diffuse) -> tuple[dict, dict]:
     f, fh, d, k, p, fk = (cfg.normals.quot_frac, cfg.half_frac, cfg.dot_frac, cfg.table_bits, cfg.pow_frac,
                           cfg.coef_frac)
@@ -232,9 +193,10 @@ def _stages(cfg: SpecularConfig, fr: SpecularFrame, quot, z, valid, diffuse) -> 
 
 
 def run_specular(cfg: SpecularConfig, quot, z, valid, diffuse, light, kd: float, ks: float, n: float,
-                 trace: bool = False) -> SpecularResult:
+                 trace: bool = False) -> StageResult:
     """The unit on normals (quot (..., 2), z (...), valid (...), the normals datapath's raw values) and
-    diffuse bytes (..., 3), for one frame."""
+    diffuse bytes (..., 3), for one frame: ``out`` uint8 (..., 3); ``events`` {"ndoth", "out", "invalid"};
+    ``registers`` {"frame": the `SpecularFrame`}."""
     fr = specular_frame(cfg, light, kd, ks, n)
     qt = np.asarray(quot).reshape(-1, 2).astype(np.int64)
     shape = np.asarray(valid).shape
@@ -242,7 +204,7 @@ def run_specular(cfg: SpecularConfig, quot, z, valid, diffuse, light, kd: float,
     ok = np.asarray(valid).reshape(-1).astype(bool)
     dif = np.asarray(diffuse).reshape(-1, 3).astype(np.int64)
     if not trace:  # in chunks on every core: the same operations
-        from ._fast import map_chunks
+        from .._fast import map_chunks
 
         out = np.empty((qt.shape[0], 3), np.uint8)
 
@@ -253,15 +215,11 @@ def run_specular(cfg: SpecularConfig, quot, z, valid, diffuse, light, kd: float,
 
         events = map_chunks(qt.shape[0], chunk, 1 << 15)
         events = {k: events.get(k, 0) for k in ("ndoth", "out", "invalid")}
-        return SpecularResult(out.reshape(shape + (3,)), {}, events)
+        return StageResult(out.reshape(shape + (3,)), events, {}, {"frame": fr})
     st, events = _stages(cfg, fr, qt, zz, ok, dif)
-    stages = {}
-    if trace:
-        fmts = {w.stage: w.format() for w in specular_wires(cfg)}
-        for name, v in st.items():
-            assert fmts[name].contains(np.asarray(v)), name  # the model agrees with its own wire table
-        stages = {name: np.asarray(v).reshape(shape + np.asarray(v).shape[1:]) for name, v in st.items()}
-    return SpecularResult(st["out"].astype(np.uint8).reshape(shape + (3,)), stages, events)
+    SPECULAR.check_wires(cfg, st)
+    stages = {name: np.asarray(v).reshape(shape + np.asarray(v).shape[1:]) for name, v in st.items()}
+    return StageResult(st["out"].astype(np.uint8).reshape(shape + (3,)), events, stages, {"frame": fr})
 
 
 # ---------------------------------------------------------------------------
@@ -270,7 +228,7 @@ def run_specular(cfg: SpecularConfig, quot, z, valid, diffuse, light, kd: float,
 def oracle_texel(cfg: SpecularConfig, u0: int, v0: int, z: int, valid: bool, diffuse, light, kd, ks, n) -> list[int]:
     """One texel's output bytes, read from docs/reflectance.md with exact rationals (the half vector and the
     table's powers from float64 as the document says)."""
-    rnd = nrm._round_fraction
+    rnd = round_fraction
     f, fh, d, k, p, fk = (cfg.normals.quot_frac, cfg.half_frac, cfg.dot_frac, cfg.table_bits, cfg.pow_frac,
                           cfg.coef_frac)
     hv = half_vector(*light)
@@ -296,39 +254,48 @@ def oracle_texel(cfg: SpecularConfig, u0: int, v0: int, z: int, valid: bool, dif
     return [min(255, math.floor(kdv * int(dc) + spec + Fraction(1, 2))) for dc in diffuse]
 
 
-# ---------------------------------------------------------------------------
-# host side
-# ---------------------------------------------------------------------------
-def specular_image(cfg: SpecularConfig, p: ptm_mod.Ptm, light, kd: float, ks: float, n: float, datapath,
-                   engine: str = "model") -> tuple[np.ndarray, dict]:
-    """An LRGB PTM's specular enhancement in fixed point: the evaluation ``datapath``'s image (``engine``
-    "model" or "opencl") as the diffuse bytes, the normals datapath's N, this unit; texels without an
-    interior maximum from `ptm.specular`'s float64 highlight on the same diffuse bytes. Returns (uint8
-    (H, W, 3), events: this unit's, "diffuse": the datapath's)."""
-    from ._run import run
+class SpecularStage(Stage):
+    """After the normals datapath and an evaluation datapath: the seed's highlight added to the diffuse
+    bytes, by a power table (a ROM per frame) or repeated squaring."""
 
+    name, title, config_type, presets = "specular", "specular unit", SpecularConfig, SPECULAR_PRESETS
+    doc = ("docs/reflectance.md", "Fixed point: the specular unit")
+    kernel = "ptm_specular.cl"
+    no_rtl = "no RTL yet (issue 23: the power table as a ROM loaded per frame, or the squaring chain)"
+    wires, run, oracle = staticmethod(specular_wires), staticmethod(run_specular), staticmethod(oracle_texel)
+
+    def run_ptm(self, cfg: SpecularConfig, p, light, kd: float, ks: float, n: float, datapath) -> StageResult:
+        """The chain on an LRGB PTM under one light: the evaluation ``datapath``'s image as the diffuse
+        bytes (``carry["diffuse"]``, its events as ``carry["diffuse_events"]``), the normals datapath's
+        N (``valid``: where it has one; elsewhere the diffuse term alone), this unit."""
+        from .._run import run
+
+        lu, lv = chain_light(cfg, p, light, kd, ks, n)
+        ev = run(p, (lu, lv), datapath)
+        nres = nrm.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, carry=True)
+        res = run_specular(cfg, nres.carry["quot"], nres.carry["z"], nres.valid, ev.image, (lu, lv), kd, ks, n)
+        return dataclasses.replace(res, valid=nres.valid, carry={"diffuse": ev.image, "diffuse_events": ev.events})
+
+    #: A frame reads the normal (two int32 quotients, z, valid) and three colour bytes, and writes three.
+    bench_bytes = 18
+
+    def bench(self, p, light, limit: int, cache: dict) -> StageBench:
+        cfg = self.preset()
+        nres = nrm.carried(cfg.normals, p, cache)
+        # any diffuse bytes: the unit's work does not depend on them
+        return StageBench("specular unit", self.bench_bytes, lambda i: run_specular(
+            cfg, nres.carry["quot"], nres.carry["z"], nres.valid, p.rgb, light(i), 1.0, 0.5, 20))
+
+
+def chain_light(cfg: SpecularConfig, p, light, kd, ks, n) -> tuple[float, float]:
+    """The frame light of the chain on ``p``, every refusal raised before any work."""
     if p.kind != "LRGB":
         raise ConfigError("the specular unit takes an LRGB PTM (its normals datapath reads the luminance)", field="kind")
     lu, lv, per_texel = ptm_mod.parse_light(p, light)
     if per_texel:
         raise ConfigError("specular enhancement takes one light (lu, lv)", field="light")
-    specular_frame(cfg, (lu, lv), kd, ks, n)  # refused before any work
-    if engine == "opencl":  # every stage on the device: the datapath, the normals kernel, the unit's kernel
-        import kernels
+    specular_frame(cfg, (lu, lv), kd, ks, n)
+    return float(lu), float(lv)
 
-        out, diffuse, valid, events = kernels.SpecularSession(p, cfg, datapath).run((lu, lv), kd, ks, n)
-        res, dev = SpecularResult(out, {}, events), {}
-    else:
-        ev = run(p, (lu, lv), datapath)
-        diffuse, dev = ev.image, ev.events
-        nres = nrm.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
-        valid = nres.valid
-        res = run_specular(cfg, nres.quot, nres.z, valid, diffuse, (lu, lv), kd, ks, n)
-    image = res.out.copy()
-    invalid = ~valid
-    if invalid.any():
-        normals = ptm_mod.normals(p).normals
-        hl = 255.0 * ks * np.clip(normals @ half_vector(lu, lv), 0.0, None) ** n
-        fill = np.floor(kd * diffuse.astype(np.float64) + hl[..., None] + 0.5)
-        image[invalid] = np.clip(fill, 0, 255).astype(np.uint8)[invalid]
-    return image, dict(res.events, diffuse={k: v for k, v in dev.items() if v})
+
+SPECULAR = SpecularStage()

@@ -1,8 +1,9 @@
 """The diffuse-gain stage: the seed's coefficient transform in fixed point, per texel after the
 normals datapath (docs/reflectance.md, "Fixed point: the diffuse-gain stage"). Not an evaluation
 architecture (it outputs coefficients, not an image): its own config, stage model (`run_gain`),
-scalar oracle (`oracle_texel`), wire table (`gain_wires`); `gain_ptm` runs it with the normals
-datapath on a PTM and makes an 8-bit PTM of its output for any evaluation datapath."""
+scalar oracle (`oracle_texel`), wire table (`gain_wires`). `GAIN.run_ptm` runs it after the
+normals datapath on a PTM; the engines room makes an 8-bit PTM of its words for any evaluation
+datapath."""
 
 from __future__ import annotations
 
@@ -12,13 +13,15 @@ from fractions import Fraction
 import numpy as np
 
 import ptm as ptm_mod
-from ._exact import dyadic, round_dyadic
-from ._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise, requantise_mask
-from ._wires import Wire, wire
+from .._exact import dyadic, round_dyadic
+from .._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise, requantise_mask
+from .._wires import Wire, wire
 from . import normals as nrm
+from ._base import Stage, StageBench, StageConfig, StageResult, scale_bias_registers
+from ._oracle import round_fraction
 
-__all__ = ["gain_bits", "GainConfig", "GAIN_PRESETS", "gain_preset", "apply_gain_settings", "GainResult", "gain_wires",
-           "gain_registers", "gain_register", "run_gain", "oracle_texel", "gain_ptm", "MAX_GAIN"]
+__all__ = ["GainConfig", "GAIN_PRESETS", "GAIN", "GainStage", "gain_wires", "gain_registers", "gain_register",
+           "run_gain", "oracle_texel", "MAX_GAIN"]
 
 #: g in 0 < g <= 100 (ptm.MAX_DIFFUSE_GAIN): the gain register's 7 integer bits hold it.
 MAX_GAIN = ptm_mod.MAX_DIFFUSE_GAIN
@@ -27,7 +30,7 @@ _CHUNK = 1 << 15  # texels per chunk of the untraced model
 
 
 @dataclasses.dataclass(frozen=True)
-class GainConfig:
+class GainConfig(StageConfig):
     """``normals``: where the quotients come from; ``gain_frac`` FG; ``term_frac`` FT and ``term_round``
     (p3, p4, q before they meet 1 - g); ``out_bits``, ``out_frac`` FO, ``out_round`` (the output words)."""
 
@@ -41,46 +44,26 @@ class GainConfig:
     out_round: Rounding = Rounding.RND
 
     def __post_init__(self) -> None:
-        def need(ok, field, msg):
-            if not ok:
-                raise ConfigError(f"{self.name}: {msg}", field=field)
-
-        def is_int(v):
-            return isinstance(v, int) and not isinstance(v, bool)
-
-        need(isinstance(self.normals, nrm.NormalsConfig), "normals", "normals must be a NormalsConfig")
+        self.need(isinstance(self.normals, nrm.NormalsConfig), "normals", "normals must be a NormalsConfig")
         sfmt = self.normals.scale_fmt
-        need(sfmt.frac_bits <= sfmt.bits, "normals",
-             f"the scale registers' fraction ({sfmt.frac_bits} bits) must not exceed their width ({sfmt.bits}): the "
-             "table's widths are bounds only then")
-        need(is_int(self.gain_frac) and 1 <= self.gain_frac <= 16, "gain_frac",
-             f"gain_frac {self.gain_frac!r} is outside 1..16")
-        need(is_int(self.term_frac) and 0 <= self.term_frac <= 40, "term_frac",
-             f"term_frac {self.term_frac!r} is outside 0..40")
-        need(is_int(self.out_bits) and 8 <= self.out_bits <= _HOST_BITS, "out_bits",
-             f"out_bits {self.out_bits!r} is outside 8..{_HOST_BITS}")
-        need(is_int(self.out_frac) and 0 <= self.out_frac <= 40, "out_frac",
-             f"out_frac {self.out_frac!r} is outside 0..40")
+        self.need(sfmt.frac_bits <= sfmt.bits, "normals",
+                  f"the scale registers' fraction ({sfmt.frac_bits} bits) must not exceed their width ({sfmt.bits}): "
+                  "the table's widths are bounds only then")
+        self.need_int("gain_frac", 1, 16)
+        self.need_int("term_frac", 0, 40)
+        self.need_int("out_bits", 8, _HOST_BITS)
+        self.need_int("out_frac", 0, 40)
         for f in ("term_round", "out_round"):
-            need(isinstance(getattr(self, f), Rounding), f, f"{f} must be a rounding mode")
+            self.need(isinstance(getattr(self, f), Rounding), f, f"{f} must be a rounding mode")
         sf = self.normals.scale_fmt.frac_bits
-        need(self.term_frac + self.gain_frac >= sf, "term_frac",
-             f"term_frac + gain_frac = {self.term_frac + self.gain_frac} must be at least the scale registers' "
-             f"{sf} fraction bits (a3, a4, a5 are aligned to them by a left shift)")
-        widths = _widths(self)
-        for stage, bits in widths.items():
+        self.need(self.term_frac + self.gain_frac >= sf, "term_frac",
+                  f"term_frac + gain_frac = {self.term_frac + self.gain_frac} must be at least the scale registers' "
+                  f"{sf} fraction bits (a3, a4, a5 are aligned to them by a left shift)")
+        for stage, bits in _widths(self).items():
             field = "normals" if stage in ("p3", "p4", "q") else "out_bits" if stage == "out" else "term_frac"
-            need(bits <= _HOST_BITS, field, f"wire {stage} needs {bits} bits, beyond the host's {_HOST_BITS} (the model "
-                 "computes in int64); narrow the normals datapath's scale_fmt or quot_frac, term_frac or gain_frac")
-
-    def replace(self, **changes) -> "GainConfig":
-        return dataclasses.replace(self, **changes)
-
-
-def apply_gain_settings(cfg: GainConfig, settings: list[str]) -> GainConfig:
-    """``--set field=value`` on the gain stage's fields, or ``normals.FIELD=value`` on its normals config."""
-    return nrm.apply_settings_over_normals(
-        cfg, settings, ["gain_frac", "term_frac", "term_round", "out_bits", "out_frac", "out_round"], "the gain stage")
+            self.need(bits <= _HOST_BITS, field, f"wire {stage} needs {bits} bits, beyond the host's {_HOST_BITS} (the "
+                      "model computes in int64); narrow the normals datapath's scale_fmt or quot_frac, term_frac or "
+                      "gain_frac")
 
 
 def _dims(cfg: GainConfig) -> tuple[int, int, int, int, int, int]:
@@ -137,37 +120,12 @@ def gain_wires(cfg: GainConfig) -> list[Wire]:
     ]
 
 
-def gain_bits(cfg: GainConfig) -> int:
-    """The per-texel wires' bits x lanes, inputs excluded: the cost a precision study trades against error."""
-    return sum(w.bits * w.lanes for w in gain_wires(cfg) if w.when == "texel" and not w.stage.startswith("in_"))
-
-
 GAIN_PRESETS = {"gain": GainConfig()}
-
-
-def gain_preset(name: str) -> GainConfig:
-    try:
-        return GAIN_PRESETS[name]
-    except KeyError:
-        raise ConfigError(f"unknown gain datapath {name!r}; choose one of {', '.join(GAIN_PRESETS)}",
-                          field="datapath") from None
 
 
 def gain_registers(cfg: GainConfig, scale, bias) -> tuple[tuple[int, ...], tuple[int, ...]]:
     """The per-PTM registers S_0..S_5 (the normals datapath's rule, six of them) and b_0..b_5."""
-    b = tuple(int(x) for x in bias)
-    bad = [i for i, x in enumerate(b) if not 0 <= x <= 255]
-    if bad:
-        raise ConfigError(f"{cfg.name} centres c - b in s9 and needs every bias in 0..255; bias[{bad[0]}] = "
-                          f"{b[bad[0]]}", field="bias")
-    sf = cfg.normals.scale_fmt
-    S = []
-    for i, s in enumerate(scale):
-        r = round_dyadic(dyadic(float(s)), sf.frac_bits, Rounding.RND)
-        if not sf.min_raw <= r <= sf.max_raw:
-            raise ConfigError(f"{cfg.name}: scale[{i}] = {float(s):g} does not fit scale_fmt {sf}", field="scale")
-        S.append(r)
-    return tuple(S), b
+    return scale_bias_registers(cfg.name, cfg.normals.scale_fmt, scale, bias, 6)
 
 
 def gain_register(cfg: GainConfig, g: float) -> int:
@@ -180,16 +138,6 @@ def gain_register(cfg: GainConfig, g: float) -> int:
         raise ConfigError(f"{cfg.name}: g = {g:g} rounds to 0 in the gain register u{7 + cfg.gain_frac}.{cfg.gain_frac}"
                           " (raise gain_frac)", field="gain")
     return G
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class GainResult:
-    """``out`` int64 (..., 6): the output words (s(out_bits).FO raw); ``stages`` every wire (traced);
-    ``events`` {"out": saturated words, "invalid": texels passed through}."""
-
-    out: np.ndarray
-    stages: dict
-    events: dict
 
 
 def _stages(cfg: GainConfig, c, quot, valid, S, b, G) -> tuple[dict, int]:
@@ -228,11 +176,13 @@ def _stages(cfg: GainConfig, c, quot, valid, S, b, G) -> tuple[dict, int]:
 
 
 def run_gain(cfg: GainConfig, coeffs: np.ndarray, quot: np.ndarray, valid: np.ndarray, scale, bias, g: float,
-             trace: bool = False) -> GainResult:
+             trace: bool = False) -> StageResult:
     """The stage on coefficient bytes (..., 6), quotients (..., 2) raw (s(F+2).F) and valid (...) with
-    the PTM's scale and bias and the frame's g."""
+    the PTM's scale and bias and the frame's g: ``out`` int64 (..., 6), the output words (s(out_bits).FO
+    raw); ``events`` {"out": saturated words, "invalid": texels passed through}."""
     S, b = gain_registers(cfg, scale, bias)
     G = gain_register(cfg, g)
+    regs = {"scale": S, "bias": b, "gain": G}
     shape = coeffs.shape[:-1]
     c = np.asarray(coeffs).reshape(-1, 6).astype(np.int64)
     qt = np.asarray(quot).reshape(-1, 2).astype(np.int64)
@@ -243,7 +193,7 @@ def run_gain(cfg: GainConfig, coeffs: np.ndarray, quot: np.ndarray, valid: np.nd
                           field="quot")
     events = {"invalid": int(np.count_nonzero(~ok))}
     if not trace:  # in chunks on every core: the same operations, int64 temporaries kept in cache
-        from ._fast import map_chunks
+        from .._fast import map_chunks
 
         out = np.empty((c.shape[0], 6), np.int64)
 
@@ -253,14 +203,13 @@ def run_gain(cfg: GainConfig, coeffs: np.ndarray, quot: np.ndarray, valid: np.nd
             return {"out": n_sat}
 
         events["out"] = map_chunks(c.shape[0], chunk, _CHUNK).get("out", 0)
-        return GainResult(out.reshape(shape + (6,)), {}, {"out": events["out"], "invalid": events["invalid"]})
+        return StageResult(out.reshape(shape + (6,)), {"out": events["out"], "invalid": events["invalid"]},
+                           {}, regs)
     st, sat = _stages(cfg, c, qt, ok, S, b, G)
     events = {"out": sat, "invalid": events["invalid"]}
-    fmts = {w.stage: w.format() for w in gain_wires(cfg)}
-    for k, v in st.items():
-        assert fmts[k].contains(np.asarray(v)), k  # a model that disagrees with its own wire table stops here
+    GAIN.check_wires(cfg, st)
     stages = {k: np.asarray(v).reshape(shape + np.asarray(v).shape[1:]) for k, v in st.items()}
-    return GainResult(st["out"].reshape(shape + (6,)), stages, events)
+    return StageResult(st["out"].reshape(shape + (6,)), events, stages, regs)
 
 
 # ---------------------------------------------------------------------------
@@ -268,9 +217,9 @@ def run_gain(cfg: GainConfig, coeffs: np.ndarray, quot: np.ndarray, valid: np.nd
 # ---------------------------------------------------------------------------
 def oracle_texel(cfg: GainConfig, c, u0: int, v0: int, valid: bool, scale, bias, g: float) -> tuple[list[int], int]:
     """One texel's output words and saturations, read from docs/reflectance.md: exact rationals, each
-    rounding of the table applied once (`normals._round_fraction`), the widths taken from the table."""
+    rounding of the table applied once (`round_fraction`), the widths taken from the table."""
     sf, f, fg, ft, fo = cfg.normals.scale_fmt.frac_bits, cfg.normals.quot_frac, cfg.gain_frac, cfg.term_frac, cfg.out_frac
-    rnd = nrm._round_fraction
+    rnd = round_fraction
     S = [rnd(Fraction(float(s)) * 2 ** sf, Rounding.RND) for s in scale]
     G = rnd(Fraction(float(g)) * 2 ** fg, Rounding.RND)
     a = [Fraction((int(c[i]) - int(bias[i])) * S[i], 2 ** sf) for i in range(6)]
@@ -293,26 +242,34 @@ def oracle_texel(cfg: GainConfig, c, u0: int, v0: int, valid: bool, scale, bias,
     return out, sat
 
 
-# ---------------------------------------------------------------------------
-# host side
-# ---------------------------------------------------------------------------
-def gain_ptm(cfg: GainConfig, p: ptm_mod.Ptm, g: float, engine: str = "model") -> tuple[ptm_mod.Ptm, dict]:
-    """An LRGB PTM's diffuse gain through the normals datapath and this stage (``engine`` "model" or
-    "opencl"), the texels out of the hardware's scope filled from `ptm.diffuse_gain`, quantised to
-    8 bits (`ptm.quantise`); returns (the PTM, events {"out", "invalid", "quot"})."""
-    if p.kind != "LRGB":
-        raise ConfigError("the gain stage transforms an LRGB PTM's luminance coefficients", field="kind")
-    gain_register(cfg, g)  # refused before any work
-    if engine == "opencl":
-        import kernels
+class GainStage(Stage):
+    """After the normals datapath: each texel's coefficients transformed about its normal, in words wide
+    enough for any g the register holds."""
 
-        res, nres = kernels.run_gain(p, cfg, g)
-    else:
-        nres = nrm.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, quotients=True)
-        res = run_gain(cfg, p.coeffs, nres.quot, nres.valid, p.scale, p.bias, g)
-    words = res.out.astype(np.float64) / 2.0 ** cfg.out_frac  # exact: |out| < 2^62
-    invalid = ~nres.valid
-    if invalid.any():
-        words[invalid] = ptm_mod.diffuse_gain(p, g).coeffs[invalid]
-    events = dict(res.events, quot=nres.events["quot"])
-    return ptm_mod.quantise(ptm_mod.FloatPtm(words, p.rgb.astype(np.float64))), events
+    name, title, config_type, presets = "gain", "diffuse-gain stage", GainConfig, GAIN_PRESETS
+    doc = ("docs/reflectance.md", "Fixed point: the diffuse-gain stage")
+    kernel, no_rtl = "ptm_gain.cl", "no RTL yet (issue 23)"
+    wires, run, oracle = staticmethod(gain_wires), staticmethod(run_gain), staticmethod(oracle_texel)
+
+    def run_ptm(self, cfg: GainConfig, p, g: float) -> StageResult:
+        """The normals datapath, then this stage, on an LRGB PTM: ``valid`` is the normals' (where
+        invalid, the words are the coefficients passed through), ``events`` both stages' ("quot":
+        the normals' saturated quotients)."""
+        if p.kind != "LRGB":
+            raise ConfigError("the gain stage transforms an LRGB PTM's luminance coefficients", field="kind")
+        gain_register(cfg, g)  # refused before any work
+        nres = nrm.run_normals(cfg.normals, p.coeffs, p.scale, p.bias, carry=True)
+        res = run_gain(cfg, p.coeffs, nres.carry["quot"], nres.valid, p.scale, p.bias, g)
+        return dataclasses.replace(res, valid=nres.valid, events=dict(res.events, quot=nres.events["quot"]))
+
+    #: A frame reads six coefficient bytes, two int32 quotients and a valid byte, and writes six int64 words.
+    bench_bytes = 63
+
+    def bench(self, p, light, limit: int, cache: dict) -> StageBench:
+        cfg = self.preset()
+        nres = nrm.carried(cfg.normals, p, cache)
+        return StageBench("gain stage", self.bench_bytes, lambda i: run_gain(
+            cfg, p.coeffs, nres.carry["quot"], nres.valid, p.scale, p.bias, 2.0 + 0.01 * (i % 7)))
+
+
+GAIN = GainStage()

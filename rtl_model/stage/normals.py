@@ -18,14 +18,13 @@ from fractions import Fraction
 
 import numpy as np
 
-from ._exact import dyadic, round_dyadic
-from ._formats import ConfigError, Format, Rounding, round_up
-from ._wires import Wire, wire
+from .._formats import Format, Rounding, round_up
+from .._wires import Wire, wire
+from ._base import Stage, StageBench, StageConfig, StageResult, scale_bias_registers
+from ._oracle import round_fraction
 
-__all__ = ["NormalsConfig", "NORMALS_PRESETS", "normals_preset", "NormalsResult", "run_normals", "oracle_texel",
-           "normals_wires", "scale_registers", "registers", "sqrt_table", "coef_bits", "numerator_bits", "normals_bits",
-           "apply_normals_settings",
-           "det_bits"]
+__all__ = ["NormalsConfig", "NORMALS_PRESETS", "NORMALS", "NormalsStage", "run_normals", "oracle_texel",
+           "normals_wires", "registers", "sqrt_table", "coef_bits", "numerator_bits", "det_bits"]
 
 SQRT_MODES = ("exact", "table")
 #: The largest root table (2^20 + 1 entries): beyond it the table is no cheaper than the recurrence.
@@ -33,7 +32,7 @@ MAX_TABLE_BITS = 20
 
 
 @dataclasses.dataclass(frozen=True)
-class NormalsConfig:
+class NormalsConfig(StageConfig):
     """``scale_fmt``: the unsigned scale registers; ``quot_frac``: the quotients' fraction bits F
     (wires s2.F), rounded with ``div_round``; ``sqrt``: "exact" (a digit recurrence: floor or,
     with ``sqrt_round`` RND, nearest) or "table" (2^``sqrt_table_bits`` + 1 entries over
@@ -49,27 +48,20 @@ class NormalsConfig:
 
     def __post_init__(self) -> None:
         sf, f = self.scale_fmt, self.quot_frac
-        if sf.signed or sf.bits < 1 or sf.bits > 20:
-            raise ConfigError(f"{self.name}: scale_fmt {sf} must be unsigned, 1..20 bits (the numerators' "
-                              "products must fit the host's 62 bits)", field="scale_fmt")
-        if not (isinstance(f, int) and 1 <= f <= 20):
-            raise ConfigError(f"{self.name}: quot_frac {f!r} is outside 1..20", field="quot_frac")
-        if numerator_bits(self) + f > 63:
-            raise ConfigError(f"{self.name}: a numerator ({numerator_bits(self)} bits) shifted by quot_frac {f} "
-                              "exceeds the host's 63 bits; narrow scale_fmt or quot_frac", field="quot_frac")
-        if self.sqrt not in SQRT_MODES:
-            raise ConfigError(f"{self.name}: sqrt {self.sqrt!r} is not one of {', '.join(SQRT_MODES)}", field="sqrt")
-        if self.sqrt_round not in (Rounding.TRN, Rounding.RND):
-            raise ConfigError(f"{self.name}: sqrt_round {self.sqrt_round.name}: the recurrence floors (TRN) or "
-                              "rounds to nearest (RND; a tie cannot occur)", field="sqrt_round")
+        self.need(not sf.signed and 1 <= sf.bits <= 20, "scale_fmt",
+                  f"scale_fmt {sf} must be unsigned, 1..20 bits (the numerators' products must fit the host's 62 bits)")
+        self.need_int("quot_frac", 1, 20)
+        self.need(numerator_bits(self) + f <= 63, "quot_frac",
+                  f"a numerator ({numerator_bits(self)} bits) shifted by quot_frac {f} exceeds the host's 63 bits; "
+                  "narrow scale_fmt or quot_frac")
+        self.need(self.sqrt in SQRT_MODES, "sqrt", f"sqrt {self.sqrt!r} is not one of {', '.join(SQRT_MODES)}")
+        self.need(self.sqrt_round in (Rounding.TRN, Rounding.RND), "sqrt_round",
+                  f"sqrt_round {getattr(self.sqrt_round, 'name', self.sqrt_round)}: the recurrence floors (TRN) or "
+                  "rounds to nearest (RND; a tie cannot occur)")
         k_max = min(2 * f, MAX_TABLE_BITS)
-        if not (isinstance(self.sqrt_table_bits, int) and 1 <= self.sqrt_table_bits <= k_max):
-            raise ConfigError(f"{self.name}: sqrt_table_bits {self.sqrt_table_bits!r} is outside 1..{k_max} (at most "
-                              f"2 quot_frac, and a ROM of 2^{MAX_TABLE_BITS} + 1 entries at most)",
-                              field="sqrt_table_bits")
-
-    def replace(self, **changes) -> "NormalsConfig":
-        return dataclasses.replace(self, **changes)
+        self.need(isinstance(self.sqrt_table_bits, int) and 1 <= self.sqrt_table_bits <= k_max, "sqrt_table_bits",
+                  f"sqrt_table_bits {self.sqrt_table_bits!r} is outside 1..{k_max} (at most 2 quot_frac, and a ROM "
+                  f"of 2^{MAX_TABLE_BITS} + 1 entries at most)")
 
 
 def coef_bits(cfg: NormalsConfig) -> int:
@@ -92,14 +84,6 @@ NORMALS_PRESETS = {
     "normals": NormalsConfig(),
     "normals-table": NormalsConfig(name="normals-table", quot_frac=10, sqrt="table", sqrt_table_bits=8),
 }
-
-
-def normals_preset(name: str) -> NormalsConfig:
-    try:
-        return NORMALS_PRESETS[name]
-    except KeyError:
-        raise ConfigError(f"unknown normals datapath {name!r}; choose one of {', '.join(NORMALS_PRESETS)}",
-                          field="datapath") from None
 
 
 def normals_wires(cfg: NormalsConfig) -> list[Wire]:
@@ -129,44 +113,10 @@ def normals_wires(cfg: NormalsConfig) -> list[Wire]:
     ]
 
 
-def scale_registers(cfg: NormalsConfig, scale) -> tuple[int, ...]:
-    """RND(scale_i 2^frac) exactly for the five curvature and slope coefficients; refused if it does
-    not fit or is 0 for a coefficient that matters (a zero scale makes the texel's polynomial lose it)."""
-    sf = cfg.scale_fmt
-    raw = []
-    for i, s in enumerate(list(scale)[:5]):
-        r = round_dyadic(dyadic(float(s)), sf.frac_bits, Rounding.RND)
-        if not sf.min_raw <= r <= sf.max_raw:
-            raise ConfigError(f"{cfg.name}: scale[{i}] = {float(s):g} does not fit scale_fmt {sf} "
-                              f"({sf.real(sf.min_raw):g}..{sf.real(sf.max_raw):g})", field="scale")
-        raw.append(r)
-    return tuple(raw)
-
-
 def registers(cfg: NormalsConfig, scale, bias) -> tuple[tuple[int, ...], tuple[int, ...]]:
     """The per-PTM registers (scale S_0..S_4 raw, biases b_0..b_4); ConfigError where the datapath
     cannot take this PTM (any engine refuses alike)."""
-    b = tuple(int(x) for x in list(bias)[:5])
-    bad = [i for i, x in enumerate(b) if not 0 <= x <= 255]
-    if bad:
-        raise ConfigError(f"{cfg.name} centres c - b in s9 and needs every bias in 0..255; bias[{bad[0]}] = "
-                          f"{b[bad[0]]}", field="bias")
-    return scale_registers(cfg, scale), b
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class NormalsResult:
-    """``out`` uint8 (H, W, 3) normal-map bytes (valid texels; (128, 128, 255) elsewhere), ``valid``
-    bool (H, W), ``stages`` every wire's raw values when traced, ``events`` saturations."""
-
-    out: np.ndarray
-    valid: np.ndarray
-    stages: dict
-    events: dict
-    #: The quotients u0, v0 (H, W, 2) and z (H, W), int64 raw, when asked for (the diffuse-gain stage's and
-    #: the specular unit's inputs).
-    quot: np.ndarray | None = None
-    z: np.ndarray | None = None
+    return scale_bias_registers(cfg.name, cfg.scale_fmt, scale, bias, 5)
 
 
 def _round_div(n: np.ndarray, d: np.ndarray, mode: Rounding) -> np.ndarray:
@@ -244,72 +194,60 @@ _CHUNK = 1 << 15
 
 
 def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool = False,
-                quotients: bool = False) -> NormalsResult:
-    """The datapath on coefficient bytes (H, W, 6) (an LRGB PTM's; five are used) with the PTM's
-    scale and bias. Without ``trace`` it runs in chunks on every core (the same operations);
-    ``quotients`` keeps the quot wire (``NormalsResult.quot``)."""
-    from ._fast import map_chunks
+                carry: bool = False) -> StageResult:
+    """The datapath on coefficient bytes (..., 6) (an LRGB PTM's; five are used) with the PTM's scale and
+    bias: ``out`` uint8 (..., 3) normal-map bytes (valid texels; (128, 128, 255) elsewhere), ``valid``
+    bool (...), ``carry`` the quot wire (..., 2) and z (...) raw int64 (the diffuse-gain stage's and the
+    specular unit's inputs; kept untraced only with ``carry``), ``events`` {"quot": saturated quotients,
+    "invalid": texels not valid}. Without ``trace`` it runs in chunks on every core (the same operations)."""
+    from .._fast import map_chunks
 
     S, b = registers(cfg, scale, bias)
-    h, w = coeffs.shape[:2]
+    shape = coeffs.shape[:-1]
     c = coeffs.reshape(-1, 6)[:, :5]
+    regs = {"scale": S, "bias": b}
     if trace:
         st = _stages(cfg, c.astype(np.int64), S, b)
         sat = st.pop("_saturated")
         out, valid = st["out"].astype(np.uint8), st["valid"].astype(bool)
-        return NormalsResult(out.reshape(h, w, 3), valid.reshape(h, w), st,
-                             {"quot": int(np.count_nonzero(sat)), "invalid": int(np.count_nonzero(~valid))},
-                             st["quot"].reshape(h, w, 2) if quotients else None,
-                             st["z"].reshape(h, w) if quotients else None)
-    n = h * w
+        return StageResult(out.reshape(shape + (3,)), {"quot": int(np.count_nonzero(sat)),
+                                                       "invalid": int(np.count_nonzero(~valid))},
+                           st, regs, valid.reshape(shape),
+                           {"quot": st["quot"].reshape(shape + (2,)), "z": st["z"].reshape(shape)})
+    n = c.shape[0]
     out, valid = np.empty((n, 3), np.uint8), np.empty(n, bool)
-    quot = np.empty((n, 2), np.int64) if quotients else None
-    zs = np.empty(n, np.int64) if quotients else None
+    quot = np.empty((n, 2), np.int64) if carry else None
+    zs = np.empty(n, np.int64) if carry else None
 
     def chunk(s0, s1):
         st = _stages(cfg, c[s0:s1].astype(np.int64), S, b)
         out[s0:s1] = st["out"]
         valid[s0:s1] = st["valid"].astype(bool)
-        if quot is not None:
+        if carry:
             quot[s0:s1] = st["quot"]
             zs[s0:s1] = st["z"]
         return {"quot": int(np.count_nonzero(st["_saturated"]))}
 
     events = map_chunks(n, chunk, _CHUNK)
-    return NormalsResult(out.reshape(h, w, 3), valid.reshape(h, w), {},
-                         {"quot": events.get("quot", 0), "invalid": int(np.count_nonzero(~valid))},
-                         None if quot is None else quot.reshape(h, w, 2), None if zs is None else zs.reshape(h, w))
+    kept = {"quot": quot.reshape(shape + (2,)), "z": zs.reshape(shape)} if carry else {}
+    return StageResult(out.reshape(shape + (3,)), {"quot": events.get("quot", 0),
+                                                   "invalid": int(np.count_nonzero(~valid))},
+                       {}, regs, valid.reshape(shape), kept)
 
 
 # ---------------------------------------------------------------------------
 # the scalar oracle: one texel, Python integers and Fractions, from the document
 # ---------------------------------------------------------------------------
-def _round_fraction(x: Fraction, mode: Rounding) -> int:
-    """x rounded to an integer: floor, toward zero, or nearest with the mode's ties."""
-    fl = math.floor(x)
-    rem = x - fl  # in [0, 1)
-    if mode is Rounding.TRN:
-        return fl
-    if mode is Rounding.TRN_ZERO:
-        return fl + (1 if x < 0 and rem else 0)
-    half = Fraction(1, 2)
-    if rem != half:
-        return fl + (1 if rem > half else 0)
-    up = {Rounding.RND: True, Rounding.RND_ZERO: x < 0, Rounding.RND_INF: x > 0, Rounding.RND_MIN_INF: False,
-          Rounding.RND_CONV: fl % 2 == 1}[mode]
-    return fl + (1 if up else 0)
-
-
 def oracle_texel(cfg: NormalsConfig, c: list[int], scale, bias) -> tuple[tuple[int, int, int], bool]:
     """One texel's (out bytes, valid), read from docs/reflectance.md with exact rationals."""
     sf, f = cfg.scale_fmt, cfg.quot_frac
-    S = [_round_fraction(Fraction(float(s)) * 2 ** sf.frac_bits, Rounding.RND) for s in list(scale)[:5]]
+    S = [round_fraction(Fraction(float(s)) * 2 ** sf.frac_bits, Rounding.RND) for s in list(scale)[:5]]
     a = [Fraction((int(c[i]) - int(bias[i])) * S[i], 2 ** sf.frac_bits) for i in range(5)]
     det = 4 * a[0] * a[1] - a[2] ** 2
     if not (det > 0 and a[0] < 0):
         return (128, 128, 255), False
-    lu = _round_fraction((a[2] * a[4] - 2 * a[1] * a[3]) / det * 2 ** f, cfg.div_round)
-    lv = _round_fraction((a[2] * a[3] - 2 * a[0] * a[4]) / det * 2 ** f, cfg.div_round)
+    lu = round_fraction((a[2] * a[4] - 2 * a[1] * a[3]) / det * 2 ** f, cfg.div_round)
+    lv = round_fraction((a[2] * a[3] - 2 * a[0] * a[4]) / det * 2 ** f, cfg.div_round)
     lim = 2 ** (f + 1)
     if not (-lim <= lu < lim and -lim <= lv < lim) or lu * lu + lv * lv > 4 ** f:
         return (128, 128, 255), False
@@ -325,37 +263,38 @@ def oracle_texel(cfg: NormalsConfig, c: list[int], scale, bias) -> tuple[tuple[i
         y = idx << shift
         s = math.isqrt(y)
         z = s + 1 if (2 * s + 1) ** 2 <= 4 * y else s
-    byte = lambda x: min(255, max(0, _round_fraction(Fraction(255 * (x + 2 ** f), 2 ** (f + 1)), Rounding.RND)))
+    byte = lambda x: min(255, max(0, round_fraction(Fraction(255 * (x + 2 ** f), 2 ** (f + 1)), Rounding.RND)))
     return (byte(lu), byte(lv), byte(z)), True
 
 
-def normals_bits(cfg: NormalsConfig) -> int:
-    """Total width of the per-texel wires (bits x lanes): the cost a precision study trades against error."""
-    return sum(w.bits * w.lanes for w in normals_wires(cfg) if w.when == "texel")
+class NormalsStage(Stage):
+    """Not an evaluation architecture (it takes no light): a texel's surface normal from its luminance
+    polynomial."""
+
+    name, title, config_type, presets = "normals", "normals datapath", NormalsConfig, NORMALS_PRESETS
+    doc = ("docs/reflectance.md", "Fixed point: the normals datapath")
+    kernel = "ptm_normals.cl"
+    no_rtl = "no RTL yet (issue 23: a pipelined divider, the root by table or digit recurrence)"
+    wires, run, oracle = staticmethod(normals_wires), staticmethod(run_normals), staticmethod(oracle_texel)
+
+    def run_ptm(self, cfg: NormalsConfig, p, trace: bool = False, carry: bool = False) -> StageResult:
+        return run_normals(cfg, p.coeffs, p.scale, p.bias, trace, carry)
+
+    #: A frame reads five coefficient planes and writes three bytes and a valid flag.
+    bench_bytes = 9
+
+    def bench(self, p, light, limit: int, cache: dict) -> StageBench | None:
+        cfg = self.preset()
+        if p.width > limit:  # most texels of the random PTM take the slow path (measured 1.3-3.6 Mtexel/s)
+            return None
+        return StageBench("normals", self.bench_bytes, lambda i: run_normals(cfg, p.coeffs, p.scale, p.bias))
 
 
-def apply_normals_settings(cfg: NormalsConfig, settings: list[str]) -> NormalsConfig:
-    """``--set field=value`` strings applied to a normals config (validated as a whole)."""
-    from ._config import setting_changes, setting_value
-
-    fields = [f.name for f in dataclasses.fields(NormalsConfig) if f.name != "name"]
-    changes = setting_changes(settings, fields, lambda k, v: setting_value(k, v, ("sqrt",)), "a normals datapath")
-    if changes:
-        changes["name"] = cfg.name + "+" + ",".join(settings)
-    return dataclasses.replace(cfg, **changes)
+def carried(cfg: NormalsConfig, p, cache: dict) -> StageResult:
+    """The normals of ``p`` with their quotients, once per config (the gain and specular benchmarks' inputs)."""
+    if cfg not in cache:
+        cache[cfg] = run_normals(cfg, p.coeffs, p.scale, p.bias, carry=True)
+    return cache[cfg]
 
 
-def apply_settings_over_normals(cfg, settings: list[str], fields: list[str], what: str, text_fields=()):
-    """``--set`` strings applied to a stage that runs after the normals datapath (its config holds one
-    as ``normals``): ``field=value`` on the stage's ``fields``, ``normals.FIELD=value`` on its normals."""
-    from ._config import setting_changes, setting_value
-
-    own = [s for s in settings if not s.startswith("normals.")]
-    theirs = [s[len("normals."):] for s in settings if s.startswith("normals.")]
-    changes = setting_changes(own, fields, lambda k, v: setting_value(k, v, text_fields),
-                              f"{what} (normals.FIELD sets its normals datapath)")
-    if theirs:
-        changes["normals"] = apply_normals_settings(cfg.normals, theirs)
-    if changes:
-        changes["name"] = cfg.name + "+" + ",".join(settings)
-    return dataclasses.replace(cfg, **changes)
+NORMALS = NormalsStage()

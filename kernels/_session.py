@@ -1,0 +1,169 @@
+"""What every OpenCL session shares: the device context, a bounded program cache, resident buffers,
+upload, read-back and finish (`DeviceSession`). Every session (evaluation, normals, gain, specular,
+palette lookups) derives from it and returns the model's result types."""
+
+from __future__ import annotations
+
+import os
+from collections import OrderedDict
+from pathlib import Path
+
+import numpy as np
+
+import ptm
+
+__all__ = ["DeviceSession", "KernelError", "get_context", "kernel", "program", "PROGRAM_CACHE_SIZE", "KERNEL_DIR",
+           "cl"]
+
+KERNEL_DIR = Path(__file__).resolve().parent
+_INSTALL_HINT = ("install PoCL's CPU driver with the project's dependency: pip install 'pyopencl[pocl]' "
+                 "(make test does this)")
+#: Programs kept per context, least recently used dropped first: a specular squaring build is one
+#: program per exponent, a sweep one per config, and each holds PoCL's compiled code.
+PROGRAM_CACHE_SIZE = 96
+
+
+class KernelError(ptm.PtmError):
+    """No usable OpenCL device, or a build failure; the message says what to do."""
+
+
+_CONTEXT = None
+#: Per context (by its pointer): (source, options) -> built program, in use order.
+_PROGRAMS: dict[int, OrderedDict] = {}
+
+
+def cl():
+    """pyopencl, imported when a kernel first runs (rtl_model and the command line's parsing never need it)."""
+    try:
+        import pyopencl
+    except ImportError as e:
+        raise KernelError(f"pyopencl is not installed ({e}); {_INSTALL_HINT}") from None
+    return pyopencl
+
+
+def get_context():
+    """The OpenCL context: ``PYOPENCL_CTX`` if set, else the first PoCL CPU device."""
+    global _CONTEXT
+    if _CONTEXT is not None:
+        return _CONTEXT
+    pcl = cl()
+    try:
+        platforms = pcl.get_platforms()
+    except pcl.Error as e:
+        raise KernelError(f"no OpenCL platform found ({e}); {_INSTALL_HINT}") from None
+    if os.environ.get("PYOPENCL_CTX"):
+        _CONTEXT = pcl.create_some_context(interactive=False)
+        return _CONTEXT
+    for p in platforms:
+        if "Portable Computing Language" in p.name or "pocl" in p.name.lower():
+            cpus = [d for d in p.get_devices() if d.type & pcl.device_type.CPU]
+            if cpus:
+                _CONTEXT = pcl.Context([cpus[0]])
+                return _CONTEXT
+    names = ", ".join(p.name for p in platforms) or "none"
+    raise KernelError(f"no PoCL CPU device among the OpenCL platforms ({names}); {_INSTALL_HINT}, or choose a "
+                      "device with PYOPENCL_CTX")
+
+
+def program(ctx, source: str, options: tuple[str, ...] = (), text: str | None = None):
+    """``source`` (a file in kernels/, or ``text`` under that name) built with ``options`` for ``ctx``,
+    from the cache when it was built before."""
+    cache = _PROGRAMS.setdefault(ctx.int_ptr, OrderedDict())
+    key = (source, tuple(options), text)
+    prog = cache.get(key)
+    if prog is not None:
+        cache.move_to_end(key)
+        return prog
+    pcl = cl()
+    body = (KERNEL_DIR / source).read_text() if text is None else text
+    try:
+        prog = pcl.Program(ctx, body).build(options=list(options) + [f"-I{KERNEL_DIR}"])
+    except pcl.RuntimeError as e:
+        raise KernelError(f"building {source} with {' '.join(options)} failed: {e}") from None
+    cache[key] = prog
+    while len(cache) > PROGRAM_CACHE_SIZE:
+        cache.popitem(last=False)
+    return prog
+
+
+def kernel(ctx, source: str, name: str, options: tuple[str, ...] = (), text: str | None = None):
+    """One kernel of a cached program (pyopencl makes a new Kernel object per attribute access)."""
+    prog = program(ctx, source, options, text)
+    kernels = prog.__dict__.setdefault("_ptmsim_kernels", {})
+    if name not in kernels:
+        kernels[name] = getattr(prog, name)
+    return kernels[name]
+
+
+class DeviceSession:
+    """A device queue with a PTM's data resident on it (``ptm`` may be None for a session over raw
+    stage inputs); ``n`` texels. Subclasses upload what they keep in their constructor and launch
+    their kernels through `kernel`, reading results back with `read` and `read_image`. With ``share``
+    the session works on that session's context and queue (a chain of stages whose buffers pass from
+    one kernel to the next)."""
+
+    def __init__(self, p: ptm.Ptm | None, context=None, n: int | None = None, share: "DeviceSession | None" = None):
+        self.ptm = p
+        if share is not None:
+            self.ctx, self.queue = share.ctx, share.queue
+        else:
+            self.ctx = context or get_context()
+            self.queue = cl().CommandQueue(self.ctx)
+        self.n = p.height * p.width if n is None else n
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The texels' shape: (H, W) of the PTM, or (n,)."""
+        return (self.ptm.height, self.ptm.width) if self.ptm is not None else (self.n,)
+
+    # -- buffers -----------------------------------------------------------------
+    def upload(self, array: np.ndarray):
+        """A read-only device copy of ``array`` (made contiguous)."""
+        mf = cl().mem_flags
+        return cl().Buffer(self.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(array))
+
+    def buffer(self, nbytes: int, access: str = "rw"):
+        """An uninitialised device buffer: ``access`` "rw", "w" (the kernel only writes it) or "r"."""
+        mf = cl().mem_flags
+        flags = {"rw": mf.READ_WRITE, "w": mf.WRITE_ONLY, "r": mf.READ_ONLY}[access]
+        return cl().Buffer(self.ctx, flags, max(1, int(nbytes)))
+
+    def coefficient_planes(self, polynomials: int = 1):
+        """The PTM's coefficients resident as planes (``polynomials`` x 6 planes of n bytes; an RGB PTM's
+        channel-major), as a viewer keeps a texture."""
+        return self.upload(self.ptm.coeffs.reshape(self.n, 6 * polynomials).T)
+
+    def write(self, buf, array: np.ndarray) -> None:
+        """Copy ``array`` into an existing device buffer (enqueued on this session's queue)."""
+        cl().enqueue_copy(self.queue, buf, np.ascontiguousarray(array))
+
+    def read(self, buf, shape, dtype) -> np.ndarray:
+        """A device buffer back as a host array of ``shape`` and ``dtype``, after the queue's work."""
+        host = np.empty(shape, dtype)
+        cl().enqueue_copy(self.queue, host, buf)
+        self.queue.finish()
+        return host
+
+    def read_image(self, buf) -> np.ndarray:
+        """Three planes of n bytes as an (H, W, 3) image."""
+        planar = self.read(buf, (3,) + self.shape, np.uint8)
+        return np.ascontiguousarray(np.moveaxis(planar, 0, -1))
+
+    # -- launches ----------------------------------------------------------------
+    def kernel(self, source: str, name: str, options: tuple[str, ...] = ()):
+        return kernel(self.ctx, source, name, tuple(options))
+
+    def launch_by_8(self, source: str, name: str, options: tuple[str, ...], *args) -> None:
+        """Enqueue a kernel that evaluates 8 texels per work-item (texels8.h) over this session's n texels:
+        one launch over the whole vectors, built without the partial-vector path (its loads and stores
+        are whole vectors), and for n not a multiple of 8 one work-item more, at the last vector, built
+        with it (PARTIAL_VECTOR)."""
+        whole, rest = divmod(self.n, 8)
+        if whole:
+            self.kernel(source, name, options)(self.queue, (whole,), None, *args)
+        if rest:
+            self.kernel(source, name, options + ("-DPARTIAL_VECTOR=1",))(self.queue, (1,), None, *args,
+                                                                         global_offset=(whole,))
+
+    def finish(self) -> None:
+        self.queue.finish()

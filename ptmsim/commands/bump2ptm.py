@@ -1,0 +1,51 @@
+"""`ptmsim bump2ptm`: a bump map (normal map or height map) as a PTM."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import ptm
+
+from .._args import EXIT_OK, bounded_float
+
+NAME = "bump2ptm"
+HELP = "a bump map (normal map or height map) as a PTM"
+DESCRIPTION = ("The seed's bump maps as PTMs (docs/bumpmaps.md): for every quantised normal the biquadratic that best "
+               "fits max(N.L, 0) (plus (N.H)^N with --specular) over a dense hemisphere of lights, built once as a "
+               "table over the normal map's x and y bytes, then looked up per texel. An RGB image is read as a normal "
+               "map (N = 2 b / 255 - 1; x right, y up), a grey one as a height map (normals by central differences). "
+               "Prints the fit error against direct shading.")
+
+
+def add_arguments(s) -> None:
+    s.add_argument("file", metavar="NORMALS.png|HEIGHT.png")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.ptm")
+    s.add_argument("--specular", type=bounded_float("--specular", 1e-3, 1000.0), default=None, metavar="N",
+                   help="add a Blinn highlight (N.H)^N, 0 < N <= 1000")
+    s.add_argument("--height-scale", type=bounded_float("--height-scale", 1e-6, 1e6), default=1.0, metavar="S",
+                   help="a height map's units per grey level, relative to a pixel (default 1)")
+
+
+def run(a) -> int:
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(a.file) as im:
+            im.load()
+            mode = im.mode
+            img = np.asarray(im.convert("RGB") if mode in ("RGB", "RGBA", "P") else im)
+    except (OSError, UnidentifiedImageError) as e:
+        raise ptm.PtmError(f"cannot read the image: {e}", file=str(a.file)) from None
+    if img.ndim == 3:
+        nb = img[..., :3].astype(np.uint8)
+        what = "normal map"
+    else:
+        nb = ptm.normal_map_bytes(ptm.normals_from_height(img, a.height_scale))
+        what = f"height map ({mode}, scale {a.height_scale:g})"
+    p = ptm.bump_ptm(nb, a.specular)
+    ptm.write_ptm(p, a.output)
+    e = ptm.bump_fit_error(p, nb, a.specular)
+    print(f"wrote {a.output}: {p.width}x{p.height} from a {what}; fit error against direct shading over "
+          f"{e['lights']} lights: mean {e['mean']:.2f}, max {e['max']:.2f} grey levels (lights 30 degrees and higher: "
+          f"mean {e['mean_high']:.2f}, max {e['max_high']:.2f})")
+    return EXIT_OK

@@ -1,0 +1,126 @@
+"""`ptmsim hdl`: SystemVerilog of a datapath: generate it, lint it, test it, cost it."""
+
+from __future__ import annotations
+
+import json
+
+import ptm
+
+from .._args import EXIT_BAD_INPUT, EXIT_OK, Parser, bounded_int, config, datapath_args, force_arg
+
+NAME = "hdl"
+HELP = "SystemVerilog of a datapath: generate it, lint it, test it, cost it"
+DESCRIPTION = ('RTL for any valid datapath config, generated from the same wire table the model uses (docs/hdl.md): one '
+               'top module with a valid-in/valid-out pipeline (one register per stage), frame registers, and an '
+               'observation port per stage named as the golden files name it.')
+
+
+def add_arguments(s) -> None:
+    hsub = s.add_subparsers(dest="hdl_command", metavar="ACTION", required=True, parser_class=Parser)
+    h = hsub.add_parser("generate", help="write <top>.sv, its port map <top>.json and tb_<top>.sv",
+                        description="Write the design, its port map (each port's role, stage, lane and latency) and "
+                                    "a plain SystemVerilog testbench that checks a golden set with $readmemh (run it "
+                                    "in the set's directory with -Ptb_<top>.N=<vectors>). Atomic: the directory "
+                                    "appears whole or not at all.")
+    datapath_args(h)
+    h.add_argument("-o", "--out", required=True, metavar="DIR")
+    force_arg(h)
+    h.set_defaults(run=run_generate)
+    h = hsub.add_parser("lint", help="Verilator --lint-only -Wall on the generated design")
+    datapath_args(h)
+    h.set_defaults(run=run_lint)
+    h = hsub.add_parser("test", help="run the cocotb scoreboards on the generated design (Icarus Verilog)",
+                        description="Random transactions against the scalar oracle (golden.expected_stages), and, "
+                                    "with --golden, every vector of a golden set: every stage compared at its "
+                                    "latency. Exit status 0 only if nothing differs.")
+    datapath_args(h)
+    h.add_argument("--golden", metavar="DIR", help="a set written by `ptmsim golden generate` for the same config")
+    h.add_argument("--random", type=bounded_int("--random", 0, 10**6), default=2000, metavar="N",
+                   help="random transactions, 0..10^6 (default 2000)")
+    h.add_argument("--seed", type=bounded_int("--seed", 0, 2**63 - 1), default=0, help="0..2^63-1 (default 0)")
+    h.set_defaults(run=run_test)
+    h = hsub.add_parser("cost", help="synthesised area with Yosys, per stage",
+                        description="Yosys `synth` and `stat -tech cmos` (transistors; a gate equivalent is a NAND2, "
+                                    "4 transistors), split into each stage's logic and the registers; with --fpga, "
+                                    "`synth_ice40 -dsp` (LUT4s, carries, flip-flops, DSPs). Cached by the RTL's hash.")
+    datapath_args(h)
+    h.add_argument("--fpga", action="store_true", help="also the iCE40 flow")
+    h.add_argument("--json", action="store_true", help="print the result as JSON")
+    h.set_defaults(run=run_cost)
+
+
+def run_generate(a) -> int:
+    import hdl
+
+    design = hdl.generate(config(a.datapath, a.settings))
+    files = hdl.write_design(design, a.out, a.force)
+    print(f"wrote {', '.join(str(f) for f in files)}: {design.top}, {design.latency} pipeline stages, "
+          f"{sum(p.role == 'expected' for p in design.ports)} observation ports")
+    return EXIT_OK
+
+
+def run_lint(a) -> int:
+    import hdl
+
+    design = hdl.generate(config(a.datapath, a.settings))
+    problems = hdl.lint(design)
+    for line in problems:
+        print(line)
+    if problems:
+        return EXIT_BAD_INPUT
+    print(f"{design.top}: verilator --lint-only -Wall is clean")
+    return EXIT_OK
+
+
+def run_test(a) -> int:
+    import hdl
+
+    cfg = config(a.datapath, a.settings)
+    if a.golden:
+        import golden
+
+        m = golden.read_manifest(a.golden)
+        if golden.config_from_manifest(m).config_hash() != cfg.config_hash():
+            raise ptm.PtmError(f"{a.golden} holds vectors for config {m.get('datapath')} "
+                               f"({m.get('config_hash')}), not {cfg.name} ({cfg.config_hash()})")
+    result = hdl.run_cocotb(hdl.generate(cfg), golden_dir=a.golden, random=a.random, seed=a.seed)
+    for name in ("random_transactions", "golden_files"):
+        if name in result:
+            r = result[name]
+            print(f"{name}: {r['transactions']} transactions, {r['comparisons']} stage comparisons, "
+                  f"{r['mismatches']} mismatches")
+            for line in r["first"]:
+                print(f"  {line}")
+    if not result["passed"]:
+        print(f"FAIL (simulator log: {result['log']})")
+        return EXIT_BAD_INPUT
+    print("PASS")
+    return EXIT_OK
+
+
+def run_cost(a) -> int:
+    import hdl
+
+    design = hdl.generate(config(a.datapath, a.settings))
+    results = [hdl.synthesise(design)] + ([hdl.synthesise(design, "ice40")] if a.fpga else [])
+    if a.json:
+        print(json.dumps(results if a.fpga else results[0], indent=2))
+        return EXIT_OK
+    g = results[0]
+    print(f"{design.top} ({design.cfg.name}, config hash {design.cfg.config_hash()}), {g['yosys']}")
+    print(f"generic flow ({g['script']}): {g['transistors']} transistors = {g['gate_equivalents']:.0f} gate "
+          f"equivalents (NAND2), {g['cells']} cells, {g['flip_flops']} flip-flops")
+    print(f"{'stage':<16} {'transistors':>12} {'GE':>9} {'share':>7}")
+    rows = list(g["stages"].items()) + [("(registers)", g["registers"])]
+    for name, st in rows:
+        t = st["transistors"] or 0
+        print(f"{name:<16} {t:>12} {t / 4:>9.0f} {100 * t / max(1, g['transistors']):>6.1f}%")
+    if a.fpga:
+        f = results[1]
+        print(f"iCE40 flow ({f['script']}): {f['luts']} LUT4, {f['carries']} carries, {f['flip_flops']} flip-flops, "
+              f"{f['dsps']} SB_MAC16")
+    return EXIT_OK
+
+
+def run(a) -> int:
+    return {"generate": run_generate, "lint": run_lint, "test": run_test, "cost": run_cost}[a.hdl_command](a)

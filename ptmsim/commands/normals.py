@@ -1,0 +1,112 @@
+"""`ptmsim normals`: surface normals of a PTM (or by photometric stereo) as a normal map."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+import engines
+import ptm
+import rtl_model
+
+from .._args import BARS, EXIT_OK
+
+NAME = "normals"
+HELP = "surface normals of a PTM (or by photometric stereo) as a normal map"
+DESCRIPTION = ("Each texel's normal: where the PTM's polynomial is largest over the unit disk (--method ptm: the "
+               "seed's stationary point where it is a maximum inside the disk, else the maximum on its rim), or "
+               "least-squares photometric stereo from the capture's photographs (--method ps). Written as a normal "
+               "map (x toward image right, y toward image top, z toward the viewer; RGB = round(m (N + 1) / 2)), "
+               "optionally as float32 .npy; prints how many texels took each path.")
+
+
+def add_arguments(s) -> None:
+    stage = rtl_model.STAGES["normals"]
+    s.add_argument("file", metavar="FILE.ptm")
+    s.add_argument("-o", "--output", required=True, metavar="OUT.png")
+    s.add_argument("--method", default="ptm", choices=["ptm", "ps"],
+                   help="ptm: from the PTM's polynomials (default); ps: photometric stereo from --capture")
+    s.add_argument("--capture", metavar="CAPTURE.lp", help="the capture's light file (--method ps); its images "
+                                                         "must be the PTM's size")
+    s.add_argument("--npy", metavar="FILE.npy", help="also write the normals as float32 (H, W, 3), top-down")
+    s.add_argument("--bits", type=int, choices=[8, 16], default=8, help="PNG bits per channel (default 8)")
+    s.add_argument("--truth", metavar="NORMALS.npy",
+                   help="ground-truth normals (ptmsim synth writes normals.npy): print the angular error")
+    s.add_argument("--engine", default="reference", choices=list(engines.ENGINES),
+                   help="--method ptm: reference, float64 (default); model: the fixed-point normals datapath "
+                        "(rtl_model.normals, LRGB PTMs), its rim texels (out of the hardware's scope) from the "
+                        "float64 rim maximum; opencl: the same datapath as an OpenCL kernel (bit-exact)")
+    s.add_argument("--datapath", metavar="NAME", help="normals datapath preset for --engine model: "
+                                                      + ", ".join(stage.presets) + " (default normals)")
+    s.add_argument("--set", dest="settings", action="append", default=[], metavar="FIELD=VALUE",
+                   help="change one field of the normals datapath (" + ", ".join(stage.settable()) + "); repeatable")
+
+
+def _float_normals(a, p: ptm.Ptm) -> tuple[np.ndarray, str]:
+    """The float64 normals (photometric stereo or the PTM's) and how they were found."""
+    if a.method == "ps":
+        if not a.capture:
+            raise ptm.PtmError("--method ps needs the capture: --capture CAPTURE.lp")
+        capture = ptm.load_capture(a.capture, progress=BARS)
+        shape = capture.images.shape[1:3]
+        if shape != (p.height, p.width):
+            raise ptm.PtmError(f"the capture's images are {shape[1]}x{shape[0]}, the PTM {p.width}x{p.height}",
+                               field="capture")
+        return ptm.photometric_stereo(capture), f"photometric stereo from {len(capture.lights)} images"
+    if a.capture:
+        raise ptm.PtmError("--capture is for --method ps; --method ptm reads the PTM only")
+    nrm = ptm.normals(p, progress=BARS)
+    return nrm.normals, "from the PTM: " + ", ".join(f"{k} {v}" for k, v in nrm.counts.items())
+
+
+def _refuse_datapath(a, p: ptm.Ptm) -> None:
+    if (a.datapath or a.settings) and a.engine == "reference":
+        raise ptm.PtmError("--datapath and --set configure the normals datapath: add --engine model")
+    if a.engine == "reference":
+        return
+    if a.method != "ptm":
+        raise ptm.PtmError("--engine model is the PTM's normals datapath; photometric stereo has none")
+    if p.kind != "LRGB":
+        raise ptm.PtmError("the normals datapath takes an LRGB PTM's luminance coefficients; for an RGB PTM "
+                           "use the reference engine", field="format")
+    if a.bits == 16:
+        raise ptm.PtmError("the normals datapath writes 8-bit normal-map bytes; leave out --bits 16")
+
+
+def _truth(a, shape) -> np.ndarray | None:
+    if not a.truth:
+        return None
+    try:
+        truth = np.load(a.truth)
+    except (OSError, ValueError) as e:
+        raise ptm.PtmError(f"cannot read {a.truth}: {e}", field="truth") from None
+    if truth.shape != shape:
+        raise ptm.PtmError(f"{a.truth} holds {truth.shape}, the normals are {shape}", field="truth")
+    return truth
+
+
+def run(a) -> int:
+    p = ptm.read_ptm(a.file)
+    n, how = _float_normals(a, p)
+    _refuse_datapath(a, p)
+    image = None
+    if a.engine != "reference":
+        cfg = rtl_model.STAGES["normals"].configure(a.datapath, a.settings)
+        m = engines.normals_map(p, cfg, a.engine, n)
+        image, n = m.image, m.normals
+        how = (f"normals datapath {cfg.name} ({a.engine}): {int(m.valid.sum())} texels in fixed point, "
+               f"{int((~m.valid).sum())} from the float64 rim maximum"
+               + (f", {m.events['quot']} quotients saturated" if m.events["quot"] else ""))
+    truth = _truth(a, n.shape)
+    ptm.write_png(ptm.normal_map_bytes(n, a.bits) if image is None else image, a.output)
+    if a.npy:
+        buf = io.BytesIO()
+        np.save(buf, n.astype(np.float32))
+        ptm.atomic_write_bytes(a.npy, buf.getvalue())
+    print(f"wrote {a.output}{' and ' + a.npy if a.npy else ''}: {p.width}x{p.height} normals, {how}")
+    if truth is not None:
+        err = ptm.angular_error(n, truth)
+        print(f"angular error against {a.truth}: mean {err.mean():.2f}, median {np.median(err):.2f}, "
+              f"95th percentile {np.percentile(err, 95):.2f} degrees")
+    return EXIT_OK

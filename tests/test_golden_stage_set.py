@@ -1,0 +1,85 @@
+"""The one writer and checker of the stages' golden sets: every kind's manifest is held to its schema (a
+missing or mistyped field, cases that do not add up, a config that is not one: each named, no traceback),
+and every kind regenerates byte for byte."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+import golden
+import rtl_model
+
+#: One preset per registered stage, a small set of each (session-scoped: made once).
+PRESETS = {"normals": "normals", "gain": "gain", "specular": "specular", "mip": "mip", "lookup": "mmx-lut"}
+
+
+@pytest.fixture(scope="session")
+def stage_sets(tmp_path_factory):
+    root = tmp_path_factory.mktemp("stage_sets")
+    out = {}
+    for name, preset in PRESETS.items():
+        cfg = rtl_model.STAGES[name].preset(preset)
+        golden.generate_stage_set(name, cfg, root / name, seed=5, count=40)
+        out[name] = root / name
+    return out
+
+
+def test_every_stage_has_a_set_here():
+    assert set(PRESETS) == set(rtl_model.STAGES)
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_each_set_checks(stage_sets, name):
+    assert golden.check(stage_sets[name], use_kernel=name != "specular") == []
+
+
+def _broken(src, tmp_path, change) -> list[str]:
+    d = tmp_path / "broken"
+    shutil.copytree(src, d)
+    m = json.loads((d / "manifest.json").read_text())
+    change(m)
+    (d / "manifest.json").write_text(json.dumps(m))
+    return golden.check(d)
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+@pytest.mark.parametrize("field, value, says", [
+    ("seed", None, "manifest field 'seed': missing or not a non-negative integer"),
+    ("seed", -1, "manifest field 'seed': a non-negative integer"),
+    ("count", "ten", "manifest field 'count': missing or not a positive integer"),
+    ("vectors", True, "manifest field 'vectors': missing or not a positive integer"),
+    ("files", [], "manifest field 'files': missing or not dict"),
+    ("config", {"name": "x"}, "manifest field 'config': not a"),
+    ("kind", "bogus", "manifest field 'kind'"),
+])
+def test_a_broken_manifest_is_named(stage_sets, tmp_path, name, field, value, says):
+    def change(m):
+        if value is None:
+            m.pop(field)
+        else:
+            m[field] = value
+
+    problems = _broken(stage_sets[name], tmp_path, change)
+    assert problems and any(says in p for p in problems), problems
+
+
+@pytest.mark.parametrize("name", [n for n in PRESETS if n != "lookup"])
+def test_cases_that_do_not_add_up_are_named(stage_sets, tmp_path, name):
+    def change(m):
+        m["cases"][0]["count"] += 1
+
+    problems = _broken(stage_sets[name], tmp_path, change)
+    assert any("manifest field 'cases'" in p for p in problems), problems
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_a_hex_entry_without_its_width_is_named(stage_sets, tmp_path, name):
+    def change(m):
+        first = sorted(k for k in m["files"] if k.endswith(".hex"))[0]
+        del m["files"][first]["bits"]
+
+    problems = _broken(stage_sets[name], tmp_path, change)
+    assert any("['bits']: missing or not int" in p for p in problems), problems
