@@ -93,9 +93,9 @@ class StageSet:
         return []
 
     def summary(self, manifest: dict) -> str:
-        """What `ptmsim golden generate` says it wrote."""
-        counts = ", ".join(f"{k} {v}" for k, v in manifest["counts"].items())
-        return f"{manifest['vectors']} vectors ({counts})"
+        """What `ptmsim golden generate` says it wrote: the vectors, and per case kind where it counts them."""
+        counts = ", ".join(f"{k} {v}" for k, v in manifest.get("counts", {}).items())
+        return f"{manifest['vectors']} vectors" + (f" ({counts})" if counts else "")
 
     def config(self, manifest: dict):
         return self.stage.config_from_dict(manifest["config"])

@@ -83,3 +83,13 @@ def test_a_hex_entry_without_its_width_is_named(stage_sets, tmp_path, name):
 
     problems = _broken(stage_sets[name], tmp_path, change)
     assert any("['bits']: missing or not int" in p for p in problems), problems
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_each_set_says_what_it_wrote(stage_sets, name):
+    m = golden.read_manifest(stage_sets[name])
+    said = golden.stage_set(name).summary(m)
+    assert (f"{len(m['lights'])} frames" if name == "lookup" else f"{m['vectors']} vectors") in said
+    plain = dict(m)
+    plain.pop("counts", None)  # a kind that counts no case kinds still says how many vectors
+    assert golden.StageSet.summary(golden.stage_set(name), plain).startswith(f"{m['vectors']} vectors")
