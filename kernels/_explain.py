@@ -183,11 +183,33 @@ def _llvm_mca() -> str | None:
     return found[-1][1] if found else None
 
 
-def target_cpu(device: str) -> str | None:
+def llvm_cpus() -> tuple[str, ...]:
+    """The CPU names llvm-mca knows for its default target (``llvm-mca -mcpu=help``), or () without it."""
+    mca = _llvm_mca()
+    if mca is None:
+        return ()
+    try:
+        r = subprocess.run([mca, "-mcpu=help"], stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return ()
+    return tuple(m.group(1) for m in re.finditer(r"^\s+(\S+)\s+- Select the ", r.stdout + r.stderr, re.M))
+
+
+def target_cpu(device: str, known: tuple[str, ...] | None = None) -> str | None:
     """The LLVM CPU PoCL compiles for, from its device version string ("... HSTR:
-    pthread-x86_64-unknown-linux-gnu-rocketlake")."""
-    m = re.search(r"HSTR:\s*\S*-([a-z0-9_]+)\s*$", device.strip())
-    return m.group(1) if m else None
+    pthread-x86_64-unknown-linux-gnu-skylake-avx512"): the longest CPU name LLVM knows (``known``, by
+    default llvm-mca's list) that ends the string after a hyphen, since LLVM's names hold hyphens
+    themselves (skylake-avx512, icelake-server, x86-64-v4); without such a list, what follows the
+    four-part target triple."""
+    m = re.search(r"HSTR:\s*(\S+)\s*$", device.strip())
+    if m is None:
+        return None
+    hstr = m.group(1)
+    for name in sorted(llvm_cpus() if known is None else known, key=len, reverse=True):
+        if hstr.endswith("-" + name):
+            return name
+    parts = hstr.split("-", 5)  # pthread, arch, vendor, os, environment, cpu
+    return parts[5] if len(parts) == 6 and parts[5] else None
 
 
 _MCA_ITERATIONS = 200

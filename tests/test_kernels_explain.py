@@ -39,7 +39,40 @@ def test_explain_command(capsys):
     out = capsys.readouterr().out
     assert "work-item loop:" in out and "vectorised" in out and "of its roofline probe" in out
     assert "vpmulhw" in out  # mmx16's PMULHW as the 16-bit multiply-high, not a 32-bit multiply and shift
-    assert "port model (llvm-mca" in out and "x the port model" in out and "on one core (PoCL on one thread)" in out
+    assert "on one core (PoCL on one thread)" in out
+    from kernels._explain import llvm_cpus, target_cpu
+
+    cpu = target_cpu(kernels.get_context().devices[0].version)
+    if cpu not in llvm_cpus():  # this host's CPU is newer than the installed LLVM: the line says so
+        assert "  port model: none (" in out
+        pytest.skip(f"PoCL's target CPU {cpu!r} is not among the CPUs the installed llvm-mca models; the port "
+                    "model's absence was printed with its reason")
+    assert f"port model (llvm-mca -mcpu={cpu}:" in out and "x the port model" in out
+
+
+#: PoCL's device strings on the CPUs the project has met, and the LLVM CPU each names.
+DEVICES = {"OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-rocketlake": "rocketlake",
+           "OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-skylake-avx512": "skylake-avx512",
+           "OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-icelake-server": "icelake-server",
+           "OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-znver3": "znver3",
+           "OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-x86-64-v4": "x86-64-v4",
+           "OpenCL 3.0 PoCL HSTR: pthread-x86_64-pc-linux-gnu-x86-64": "x86-64",
+           "OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-generic": "generic"}
+
+
+@pytest.mark.parametrize("device, cpu", list(DEVICES.items()))
+def test_the_target_cpu_is_the_name_llvm_knows(device, cpu):
+    """LLVM's CPU names hold hyphens (skylake-avx512, x86-64-v4): the longest known name that ends the device
+    string, from llvm-mca's own list; without one, what follows the four-part target triple."""
+    from kernels._explain import llvm_cpus, target_cpu
+
+    known = llvm_cpus()
+    assert {"skylake-avx512", "icelake-server", "x86-64", "rocketlake"} <= set(known)  # `make` installs llvm
+    assert target_cpu(device) == cpu
+    assert target_cpu(device, known=()) == cpu
+    # "skylake" is a name too: the longer one wins
+    assert target_cpu("PoCL HSTR: pthread-x86_64-unknown-linux-gnu-skylake-avx512", ("skylake", "avx512",
+                                                                                      "skylake-avx512")) == "skylake-avx512"
 
 
 def test_explain_refuses_what_it_cannot_explain(capsys):
@@ -62,6 +95,16 @@ def test_port_model_of_a_known_loop():
     assert 7.5 <= chain["cycles_per_iteration"] <= 9, chain
     parallel = port_model([f"vpaddq zmm{i}, zmm{i}, zmm9" for i in range(8)], "icelake-server")
     assert parallel["cycles_per_iteration"] <= 4.5, parallel  # two ports: half the chain's time
+
+
+def test_the_text_says_why_there_is_no_port_model(monkeypatch, capsys):
+    """Whatever stops the port model (here: llvm-mca cannot read the CPU name), the table says why."""
+    import kernels._explain as ex
+
+    monkeypatch.setattr(ex, "target_cpu", lambda device, known=None: "avx512")
+    assert main(["bench", "--explain", "mmx16", "--sizes", "64", "--seconds", "0.05"]) == 0
+    out = capsys.readouterr().out
+    assert "  port model: none (llvm-mca could not model the loop: " in out and "'avx512'" in out
 
 
 def test_port_model_says_why_it_is_missing(monkeypatch):

@@ -137,7 +137,9 @@ def _print_rates(e, sm: dict) -> None:
               f"measured {sm['cycles_per_iteration']:.1f} is {sm['cycles_per_iteration'] / sm['bound_cycles']['max']:.2f}x "
               "the largest (near 1: bound by that stream; well above: by memory or latency)")
     pm = e.port_model or {}
-    if "cycles_per_iteration" in pm:
+    if "cycles_per_iteration" not in pm:  # always say why: the reason is otherwise only in --json
+        print(f"  port model: none ({pm.get('missing', 'not run')})")
+    else:
         busiest = ", ".join(f"{k} {v:.1f}" for k, v in list(pm["ports"].items())[:3])
         line = (f"  port model ({pm['tool']} -mcpu={pm['cpu']}: ports, latencies and dependencies, memory ideal): "
                 f"{pm['cycles_per_iteration']:.1f} cycles per iteration; busiest resources per iteration: {busiest}")
@@ -151,5 +153,3 @@ def _print_rates(e, sm: dict) -> None:
         if "cycles_per_iteration" in pm:
             line += f", {sm['one_core_cycles_per_iteration'] / pm['cycles_per_iteration']:.2f}x the port model"
         print(line + f"; two cores ran {e.mpixels_per_s / e.one_core_mpixels_per_s:.2f}x one")
-    elif pm:
-        print(f"  port model: none ({pm['missing']})")
