@@ -195,14 +195,21 @@ def _write_table(rows: list[dict], out: Path) -> None:
     ptm.atomic_write_bytes(out / "rows.csv", sink.getvalue())
 
 
-def run_sweep(spec: Spec, out: str | os.PathLike | None, *, scheduler: str | None = None, workers: int | None = None,
-              in_process: bool = False, force: bool = False, progress=None) -> SweepResult:
-    """Run ``spec``; with ``out``, results are stored in it as they arrive (a rerun resumes) and
-    the rows, plot and index written at the end. ``progress(stage, done, total)``."""
+def valid_configs(spec: Spec) -> tuple[list, list[dict]]:
+    """The spec's valid configs and the points skipped as invalid; refused, naming the first reasons,
+    when no point is valid (a run and a benchmark alike, before anything is timed or written)."""
     configs, skipped = expand_configs(spec)
     if not configs:
         raise ptm.PtmError("no point of the spec makes a valid datapath: "
                            + "; ".join(f"{s['config']}: {s['reason']}" for s in skipped[:3]), file=spec.source)
+    return configs, skipped
+
+
+def run_sweep(spec: Spec, out: str | os.PathLike | None, *, scheduler: str | None = None, workers: int | None = None,
+              in_process: bool = False, force: bool = False, progress=None) -> SweepResult:
+    """Run ``spec``; with ``out``, results are stored in it as they arrive (a rerun resumes) and
+    the rows, plot and index written at the end. ``progress(stage, done, total)``."""
+    configs, skipped = valid_configs(spec)
     lights = light_list(spec.lights)
     out = Path(out) if out is not None else None
     store = _Store(out, spec, force) if out is not None else None
@@ -255,7 +262,7 @@ def bench_sweep(spec: Spec, workers: int = 2, progress=None) -> dict:
     efficiency, the CPU-bound ceiling, and the scheduler's overhead per task, from no-op tasks."""
     from distributed import Client, wait
 
-    configs, _ = expand_configs(spec)
+    configs, _ = valid_configs(spec)
     lights = light_list(spec.lights)
     inputs = prepare_inputs(spec, progress)
     digests = [input_digest(p) for _, p in inputs]
