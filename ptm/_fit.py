@@ -258,6 +258,9 @@ def quantise(f: FloatPtm, *, pow2_scale: bool = False, include_zero: bool = True
             s = (hi[i] - lo[i]) / 255.0
         if pow2_scale:
             s = 2.0 ** np.ceil(np.log2(s))
+        if not (np.isfinite(s) and s >= np.finfo(np.float64).tiny):  # e.g. a mip level of scale-5e-324 bytes
+            raise PtmError(f"coefficient {i} spans {lo[i]:g}..{hi[i]:g}: its quantisation step {s:g} is outside "
+                           "float64's normal range", field="coeffs")
         scale[i] = s
         if constant:  # raw 255 (or 0 for a negative plane) with bias 0 (or 255)
             bias[i] = 0 if lo[i] >= 0 else 255

@@ -101,6 +101,18 @@ class Palette:
         return None
 
 
+def _weights(scale) -> np.ndarray:
+    """float32 (9,): |scale_i| (1e-6 for a zero scale) for the coefficients, 1 for the colour. Scales
+    beyond float32's range (a header may hold 1e300 or 5e-324) are brought within it by a power of two,
+    which K-means does not see (every distance scales alike, exactly); a weight still below 2^-60 of
+    the largest, which float32 features could not hold, is raised to that: it counts for nothing."""
+    w = np.concatenate([np.where(scale == 0, 1e-6, np.abs(scale)), np.ones(3)]).astype(np.float64)
+    top = float(w.max())
+    if not 2.0 ** -60 <= top <= 2.0 ** 60:  # 255 x weight must stay a finite, normal float32
+        w = np.ldexp(w, -np.frexp(top)[1])
+    return np.maximum(w, w.max() * 2.0 ** -60).astype(np.float32)
+
+
 def _features(coeffs: np.ndarray, rgb: np.ndarray | None, weight: np.ndarray) -> np.ndarray:
     """float32 (k, 6 or 9): raw bytes times ``weight`` (|scale_i| for coefficients, 1 for colour)."""
     parts = coeffs.reshape(-1, 6).astype(np.float32) * weight[:6]
@@ -137,7 +149,7 @@ def palettise(p, entries: int, colour_in_table: bool = False, seed: int = 0, pro
     h, w = p.height, p.width
     n = h * w
     dims = 9 if colour_in_table else 6
-    weight = np.concatenate([np.where(p.scale == 0, 1e-6, np.abs(p.scale)), np.ones(3)]).astype(np.float32)
+    weight = _weights(p.scale)
     flat_c = p.coeffs.reshape(-1, 6)
     flat_rgb = p.rgb.reshape(-1, 3)
     pick = (np.arange(n) if n <= PALETTE_SAMPLE

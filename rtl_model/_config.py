@@ -9,6 +9,7 @@ means on the wire.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import typing
@@ -170,8 +171,15 @@ def preset(name: str) -> DatapathConfig:
         raise ConfigError(f"unknown datapath preset {name!r}; choose one of {', '.join(PRESETS)}") from None
 
 
+@functools.lru_cache(maxsize=None)
+def field_types(cls) -> dict:
+    """A config dataclass's field types, resolved once (`typing.get_type_hints` is 0.4 ms a call: a
+    sweep's expansion called it for every value of every point)."""
+    return typing.get_type_hints(cls)
+
+
 def _convert(field: dataclasses.Field, text: str):
-    hint = typing.get_type_hints(DatapathConfig)[field.name]
+    hint = field_types(DatapathConfig)[field.name]
     t = text.strip()
     if hint is Rounding or field.name.endswith("_round"):
         return Rounding.parse(t)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 
-__all__ = ["pareto_front", "pareto_png", "render_index"]
+__all__ = ["error_metric", "pareto_front", "pareto_png", "render_index"]
 
 
 def _cost_key(data: dict) -> str:
@@ -13,15 +13,31 @@ def _cost_key(data: dict) -> str:
     return "area_ge" if rows and all(r.get("area_ge") is not None for r in rows) else "bits"
 
 
+#: The metric a front trades against cost, the first the spec measures, and how bad a value is (lower is
+#: better for an error, higher for the exact share and the PSNR).
+_ERROR_AXES = {"rms": lambda v: v, "max_abs": lambda v: v, "mean": abs, "exact": lambda v: -v,
+               "psnr_db": lambda v: -v}
+
+
+def error_metric(metrics) -> str | None:
+    """The metric the Pareto front is drawn on: the first of rms, max_abs, mean, exact, psnr_db measured
+    (None when the spec measures none of them, only the histogram)."""
+    return next((m for m in _ERROR_AXES if m in metrics), None)
+
+
 def pareto_front(rows: list[dict], cost: str, error: str = "rms") -> list[dict]:
-    """The rows no other row beats on both cost and error (ties on both keep the first), by cost."""
+    """The rows no other row beats on both cost and ``error`` (ties on both keep the first), by cost; none
+    without an error metric."""
+    if error is None:
+        return []
+    bad = _ERROR_AXES[error]
     ok = sorted((r for r in rows if r.get("refused") is None and r.get(error) is not None),
-                key=lambda r: (r[cost], r[error]))
+                key=lambda r: (r[cost], bad(r[error])))
     front, best = [], None
     for r in ok:
-        if best is None or r[error] < best:
+        if best is None or bad(r[error]) < best:
             front.append(r)
-            best = r[error]
+            best = bad(r[error])
     return front
 
 
@@ -32,10 +48,10 @@ def pareto_png(data: dict) -> bytes:
     import matplotlib.pyplot as plt
 
     cost = _cost_key(data)
-    error = "rms" if "rms" in data["spec"]["metrics"] else "max_abs"
+    error = error_metric(data["spec"]["metrics"])
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
     plotted = False
-    for name in data["inputs"]:
+    for name in data["inputs"] if error is not None else ():
         rows = [r for r in data["rows"] if r["input"] == name and r.get("refused") is None]
         if not rows:
             continue
@@ -44,7 +60,8 @@ def pareto_png(data: dict) -> bytes:
         front = pareto_front(rows, cost, error)
         ax.step([r[cost] for r in front], [r[error] for r in front], where="post", color=pts.get_facecolor()[0])
     ax.set_xlabel("synthesised area (gate equivalents)" if cost == "area_ge" else "datapath wire bits")
-    ax.set_ylabel(f"{error} error (output LSB)")
+    ax.set_ylabel({"exact": "exact share of the output bytes", "psnr_db": "PSNR (dB)"}.get(
+        error, f"{error} error (output LSB)"))
     values = [r[error] for r in data["rows"] if r.get("refused") is None and r.get(error) is not None]
     if values and min(values) > 0 and max(values) / min(values) > 3:  # errors span decades: log, labelled
         from matplotlib.ticker import FormatStrFormatter
@@ -57,7 +74,8 @@ def pareto_png(data: dict) -> bytes:
     if plotted:
         ax.legend(fontsize=8)
     else:
-        ax.text(0.5, 0.5, "every config was refused on every input", ha="center", transform=ax.transAxes)
+        ax.text(0.5, 0.5, "every config was refused on every input" if error is not None else
+                "the spec measures no error to plot (only the histogram)", ha="center", transform=ax.transAxes)
     buf = io.BytesIO()
     fig.tight_layout()
     fig.savefig(buf, format="png")
@@ -82,13 +100,14 @@ def render_index(data: dict) -> str:
              "Errors are output minus the canonical float64 reference in 8-bit output LSBs over every channel of "
              "every texel and light. Every figure here is read from `rows.json` (also `rows.parquet`, `rows.csv`).",
              "", "![Pareto front](pareto.png)", ""]
-    error = "rms" if "rms" in metrics else "max_abs"
+    error = error_metric(metrics)
     for name in data["inputs"]:
         rows = [r for r in data["rows"] if r["input"] == name]
         refused = [r for r in rows if r.get("refused")]
         front = pareto_front(rows, cost, error)
         lines += [f"## {name}", "", f"Pareto front on {cost.replace('_ge', ' (GE)')} and {error} "
-                  f"({len(front)} of {len(rows) - len(refused)} configs):", "",
+                  f"({len(front)} of {len(rows) - len(refused)} configs):" if error is not None else
+                  "No Pareto front: the spec measures no error but the histogram (rows.json).", "",
                   "| config | " + cost + " | " + " | ".join(metrics) + " |",
                   "|---|---:|" + "---:|" * len(metrics)]
         for r in front:

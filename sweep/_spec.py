@@ -30,7 +30,12 @@ __all__ = ["SpecError", "Spec", "InputSpec", "LightSpec", "METRICS", "load_spec"
 #: What a row can carry beyond its config and input: the report's statistics, and the synthesised area.
 METRICS = ("max_abs", "mean", "rms", "exact", "psnr_db", "hist", "area")
 _DEFAULT_METRICS = ("max_abs", "mean", "rms", "exact", "psnr_db")
-_MAX_POINTS = 1_000_000  # a grid larger than this is a typo, not a study
+#: A grid study evaluates every point: above this many (about 7 s of validation alone here), a typo or a
+#: job for random mode. Random mode draws up to this many from a grid of up to 2^62 points (never built).
+_MAX_POINTS = 100_000
+_MAX_RANDOM_GRID = 2**62
+#: Values of one field: a range of more is a typo (no datapath field has a thousand meaningful values).
+_MAX_VALUES = 10_000
 _MAX_LIGHTS = 100_000
 
 
@@ -131,6 +136,7 @@ def parse_spec(text: str, base_dir: str | Path = ".", source: str = "<spec>") ->
     if mode == "grid" and "samples" in doc:
         raise SpecError("samples applies to mode = \"random\" only", field="samples")
     fields = _fields(doc.get("fields", {}))
+    _check_grid(fields, mode)
     metrics = doc.get("metrics", list(_DEFAULT_METRICS))
     if not isinstance(metrics, list) or not metrics or any(m not in METRICS for m in metrics):
         raise SpecError(f"a non-empty list drawn from {', '.join(METRICS)}, got {metrics!r}", field="metrics")
@@ -180,6 +186,9 @@ def _fields(table) -> dict:
             lo = _int(value, "from", -(2**31), 2**31, where=f"fields.{key}.")
             hi = _int(value, "to", lo, 2**31, where=f"fields.{key}.")
             step = _int(value, "step", 1, 2**31, default=1, where=f"fields.{key}.")
+            count = (hi - lo) // step + 1  # counted before any value is made
+            if count > _MAX_VALUES:
+                raise SpecError(f"the range holds {count:,} values, more than {_MAX_VALUES:,}", field=f"fields.{key}")
             values = list(range(lo, hi + 1, step))
         elif isinstance(value, list) and value:
             values = value
@@ -196,10 +205,17 @@ def _fields(table) -> dict:
         if len(set(map(str, values))) != len(values):
             raise SpecError(f"repeats a value: {values!r}", field=f"fields.{key}")
         out[key] = values
-    if math.prod(len(v) for v in out.values()) > _MAX_POINTS:
-        raise SpecError(f"the grid has more than {_MAX_POINTS:,} points; use mode = \"random\" with samples",
-                        field="fields")
     return out
+
+
+def _check_grid(fields: dict, mode: str) -> None:
+    """Refuse, saying the count, a grid larger than its mode evaluates (before any point is made)."""
+    points = math.prod(len(v) for v in fields.values())
+    if mode == "grid" and points > _MAX_POINTS:
+        raise SpecError(f"the grid has {points:,} points, more than {_MAX_POINTS:,}; use mode = \"random\" with "
+                        "samples", field="fields")
+    if points > _MAX_RANDOM_GRID:
+        raise SpecError(f"the grid has {points:.3g} points, more than random mode draws from (2^62)", field="fields")
 
 
 def _inputs(items, base_dir: Path) -> tuple[InputSpec, ...]:
@@ -236,10 +252,7 @@ def _inputs(items, base_dir: Path) -> tuple[InputSpec, ...]:
             if "kind" in item and src == "ptm":
                 raise SpecError("kind applies to synthetic and capture inputs (a .ptm file has its own)",
                                 field=f"{where}kind")
-            rel = _get(item, src, str, "a file path", where)
-            path = (base_dir / rel).resolve()
-            if not path.is_file():
-                raise SpecError(f"no such file: {path}", field=f"{where}{src}")
+            path = _file(base_dir, _get(item, src, str, "a file path", where), f"{where}{src}")
             params = {"ptm_kind": kind} if src == "capture" else {}
             default_name = path.stem if src == "ptm" else path.parent.name
         name = item.get("name", default_name)
@@ -248,6 +261,20 @@ def _inputs(items, base_dir: Path) -> tuple[InputSpec, ...]:
         names.add(name)
         out.append(InputSpec(name, src, path, params))
     return tuple(out)
+
+
+def _file(base_dir: Path, rel: str, field: str) -> Path:
+    """A file the spec names (relative to its folder), refused by name if it is not a regular file."""
+    if "\0" in rel:
+        raise SpecError(f"a path holds no NUL byte, got {rel[:60]!r}", field=field)
+    path = (base_dir / rel).resolve()
+    try:
+        regular = path.is_file()
+    except (OSError, ValueError):
+        regular = False
+    if not regular:
+        raise SpecError(f"no such file: {path}", field=field)
+    return path
 
 
 def _lights(t, base_dir: Path) -> LightSpec:
@@ -259,9 +286,7 @@ def _lights(t, base_dir: Path) -> LightSpec:
         return LightSpec("study", radius=_float(t, "radius", 2.0))
     if kind == "lp":
         _only(t, {"kind", "file"}, "lights.")
-        path = (base_dir / _get(t, "file", str, "a .lp file path", "lights.")).resolve()
-        if not path.is_file():
-            raise SpecError(f"no such file: {path}", field="lights.file")
+        path = _file(base_dir, _get(t, "file", str, "a .lp file path", "lights."), "lights.file")
         return LightSpec("lp", path=path)
     if kind == "random":
         _only(t, {"kind", "count", "seed", "radius"}, "lights.")
@@ -284,11 +309,13 @@ def expand_configs(spec: Spec) -> tuple[list[DatapathConfig], list[dict]]:
     config) keep the first."""
     base = rtl_model.preset(spec.base)
     keys = list(spec.fields)
-    grid = list(itertools.product(*(spec.fields[k] for k in keys)))
-    if spec.mode == "random":
+    grid = itertools.product(*(spec.fields[k] for k in keys))
+    if spec.mode == "random":  # points drawn by their index in the grid, which is never built
+        sizes = [len(spec.fields[k]) for k in keys]
+        total = math.prod(sizes)
         rng = np.random.default_rng(spec.seed)
-        take = min(spec.samples, len(grid))
-        grid = [grid[i] for i in sorted(rng.choice(len(grid), size=take, replace=False))]
+        take = min(spec.samples, total)
+        grid = [_point(spec.fields, keys, sizes, int(i)) for i in sorted(rng.choice(total, size=take, replace=False))]
     configs, skipped, seen = [], [], set()
     for point in grid:
         settings = [f"{k}={v}" for k, v in zip(keys, point)]
@@ -304,6 +331,15 @@ def expand_configs(spec: Spec) -> tuple[list[DatapathConfig], list[dict]]:
         seen.add(h)
         configs.append(cfg)
     return configs, skipped
+
+
+def _point(fields: dict, keys: list, sizes: list[int], index: int) -> tuple:
+    """The grid's point at ``index`` (the last field varying fastest, as `itertools.product` orders it)."""
+    values = []
+    for k, n in zip(reversed(keys), reversed(sizes)):
+        index, r = divmod(index, n)
+        values.append(fields[k][r])
+    return tuple(reversed(values))
 
 
 def light_list(spec: LightSpec) -> list[tuple[float, float]]:

@@ -105,3 +105,24 @@ def test_a_plane_with_an_mpf_segment_reads_without_a_printed_warning(tmp_path, c
     assert code == 0 and err == ""
     p = ptm.read_ptm(f)
     assert int(p.coeffs.min()) == int(p.coeffs.max()) == 100
+
+
+@pytest.mark.parametrize("scale", [1e300, -1e300, 5e-324])
+def test_extreme_header_scales_palettise_and_mip_or_are_refused_by_name(tmp_path, capsys, scale):
+    """Scales a header may hold but float32 cannot (once scikit-learn's "Input X contains NaN" and
+    "OverflowError: cannot convert float infinity to integer")."""
+    p = random_ptm(np.random.default_rng(2), 9, 7).replace(scale=np.array([scale, 1.0, 2.0, scale, 0.5, 1.0]))
+    f = tmp_path / "p.ptm"
+    ptm.write_ptm(p, f)
+    code, out, err = _cli(capsys, "palettise", str(f), "-o", str(tmp_path / "q.ptm"), "--entries", "4")
+    assert code == 0 and err == "" and "4 entries" in out
+    q = ptm.read_ptm(tmp_path / "q.ptm")
+    assert q.palette.entries == 4 and np.array_equal(q.scale, p.scale)
+    code, out, err = _cli(capsys, "mip", str(f), "-o", str(tmp_path / "m"), "--method", "bytes")
+    assert code == 0 and err == ""
+    code, out, err = _cli(capsys, "mip", str(f), "-o", str(tmp_path / "m2"))
+    if abs(scale) < 1e-300:  # a level's step would be below float64's normal range: refused by name
+        assert code == 1 and err.count("\n") == 1 and "quantisation step" in err and "Traceback" not in err
+        assert not (tmp_path / "m2").exists()
+    else:
+        assert code == 0 and err == ""

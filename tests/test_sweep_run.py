@@ -157,3 +157,17 @@ def test_the_shipped_small_example_runs(tmp_path):
     wide = sweep.load_spec(REPO / "examples" / "sweep-wide.toml")  # parses; its run is the user's
     configs, skipped = sweep.expand_configs(wide)
     assert len(configs) + len(skipped) == 600
+
+
+@pytest.mark.parametrize("metrics", [["exact"], ["psnr_db"], ["mean", "hist"], ["hist"]])
+def test_any_set_of_metrics_renders(tmp_path, metrics):
+    """The front and plot take the first error metric the spec measures (once: KeyError 'max_abs' with
+    metrics = ["exact"]); with none but the histogram there is no front, and the index says so."""
+    text = SPEC.replace('metrics = ["max_abs", "mean", "rms", "exact", "psnr_db", "hist"]', f"metrics = {metrics}")
+    result = sweep.run_sweep(sweep.parse_spec(text), tmp_path / "out", in_process=True)
+    index = (tmp_path / "out" / "index.md").read_text()
+    assert result.rows and (tmp_path / "out" / "pareto.png").stat().st_size > 0
+    if metrics == ["hist"]:
+        assert "No Pareto front" in index
+    else:
+        assert f"Pareto front on bits and {metrics[0]}" in index

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 
 import ptm
@@ -60,9 +62,31 @@ def test_not_toml():
 def test_a_huge_grid_is_refused_before_it_is_built():
     fields = "\n".join(f"{k} = {{from = 0, to = 20}}" for k in ("weight_bits", "lum_frac_bits", "lum_int_bits",
                                                                "product_bits", "acc_bits"))
-    with pytest.raises(sweep.SpecError, match="more than 1,000,000 points") as e:
+    with pytest.raises(sweep.SpecError, match="the grid has 4,084,101 points, more than 100,000") as e:
         _spec("base = 'vlsi'\n[fields]\n" + fields)
     assert e.value.field == "fields"
+    # random mode draws from it without building it, in well under a second
+    spec = _spec("base = 'vlsi'\nmode = 'random'\nsamples = 5\n[fields]\n" + fields)
+    configs, skipped = sweep.expand_configs(spec)
+    assert len(configs) + len(skipped) == 5
+
+
+@pytest.mark.parametrize("field", [
+    "product_bits = {from = -2147483648, to = 2147483648, step = 1}",  # once a MemoryError
+    "weight_bits = {from = 0, to = 1000001}",  # once minutes of validation before a word
+])
+def test_a_huge_range_is_counted_and_refused_before_it_is_built(field):
+    with pytest.raises(sweep.SpecError, match="values, more than 10,000") as e:
+        _spec("base = 'vlsi'\n[fields]\n" + field)
+    assert e.value.field == "fields." + field.split()[0] and "holds" in e.value.detail
+
+
+def test_a_random_point_is_the_grids_point_at_its_index():
+    from sweep._spec import _point
+
+    fields = {"a": [1, 2, 3], "b": ["x", "y"], "c": [7, 8, 9, 10]}
+    grid = list(itertools.product(*fields.values()))
+    assert [_point(fields, list(fields), [3, 2, 4], i) for i in range(len(grid))] == grid
 
 
 def test_the_grid_in_written_order_last_field_fastest():
@@ -124,3 +148,14 @@ def test_the_command_line_names_file_and_key(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and str(bad) in err and "fields.lum_round[1]" in err and "Traceback" not in err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("text, field", [
+    ("[[inputs]]\nptm = \"a\\u0000b.ptm\"", "inputs[0].ptm"),  # once ValueError: embedded null byte
+    ("[[inputs]]\ncapture = \"x\\u0000.lp\"", "inputs[0].capture"),
+    ("[lights]\nkind = \"lp\"\nfile = \"\\u0000\"", "lights.file"),
+])
+def test_a_path_with_a_nul_byte_is_refused_by_name(text, field):
+    with pytest.raises(sweep.SpecError, match="no NUL byte") as e:
+        _spec("base = 'vlsi'\n" + text)
+    assert e.value.field == field

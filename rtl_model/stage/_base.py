@@ -10,12 +10,11 @@ the manifest form of a config, the per-texel bit count, the wire-table check of 
 from __future__ import annotations
 
 import dataclasses
-import typing
 from typing import Callable
 
 import numpy as np
 
-from .._config import setting_changes, show_value
+from .._config import field_types, setting_changes, show_value
 from .._errors import ConfigError
 from .._exact import dyadic, round_dyadic
 from .._formats import Format, Overflow, Rounding
@@ -138,7 +137,7 @@ class Stage:
     def apply_settings(self, cfg, settings: list[str]):
         """``field=value`` on the config's own fields; ``FIELD.SUB=value`` on a nested stage config
         (the gain stage's ``normals.quot_frac=10``)."""
-        hints = typing.get_type_hints(self.config_type)
+        hints = field_types(self.config_type)
         nested = [k for k in self.settable() if _BY_CONFIG.get(hints[k]) is not None]
         own = [s for s in settings if not any(s.startswith(k + ".") for k in nested)]
         what = f"the {self.title}" + (f" ({', '.join(f'{k}.FIELD sets its {k} datapath' for k in nested)})"
@@ -161,7 +160,7 @@ class Stage:
     def config_from_dict(self, d: dict):
         """The config a manifest's ``config`` object records; ConfigError, KeyError, TypeError or
         ValueError if it cannot be one."""
-        hints = typing.get_type_hints(self.config_type)
+        hints = field_types(self.config_type)
         fields = {f.name: _read(hints[f.name], d[f.name]) for f in dataclasses.fields(self.config_type)}
         return self.config_type(**fields)
 
