@@ -15,15 +15,15 @@ from rtl_model import DatapathConfig
 from ._hexfile import decode_hex
 
 __all__ = ["check_golden", "config_from_manifest", "read_manifest", "schema_problems",
-           "set_values", "tree_problems", "validate_manifest"]
+           "set_values", "tree_problems", "validate_manifest", "file_entry_problems"]
 
 
 def read_manifest(directory) -> dict:
     """A set's manifest.json, or a PtmError naming the file and what is wrong with it."""
     path = Path(directory) / "manifest.json"
     try:
-        m = json.loads(path.read_text())
-    except (OSError, ValueError) as e:
+        m = json.loads(ptm.read_regular(path, "a manifest.json", label="the manifest"))
+    except ValueError as e:
         raise ptm.PtmError(f"cannot read the manifest: {e}", file=str(path)) from None
     if not isinstance(m, dict) or not isinstance(m.get("config"), dict):
         raise ptm.PtmError("not a golden-set manifest (no config object)", file=str(path))
@@ -93,16 +93,28 @@ def validate_manifest(m) -> list[str]:
             out.append(f"manifest field 'config': {e}")
     files = m.get("files")
     if isinstance(files, dict):
-        for name, meta in files.items():
-            if not isinstance(meta, dict) or not isinstance(meta.get("sha256"), str):
-                out.append(f"manifest field 'files'[{name!r}]: needs an object with a sha256")
-                continue
-            if name.endswith(".hex"):
-                for key, kind in _HEX_META.items():
-                    v = meta.get(key)
-                    if not isinstance(v, kind) or (kind is int and isinstance(v, bool)):
-                        out.append(f"manifest field 'files'[{name!r}][{key!r}]: missing or not {kind.__name__}")
+        out += file_entry_problems(files, _HEX_META)
     return out
+
+
+def file_entry_problems(files: dict, hex_fields: dict) -> list[str]:
+    """The ``files`` object's violations: every entry an object with a sha256 (a hex file's with
+    ``hex_fields`` too), every name a plain relative path inside the set (the checker opens no other)."""
+    out = []
+    for name, meta in files.items():
+        parts = name.replace("\\", "/").split("/")
+        if not name or "\0" in name or name.startswith("/") or any(x in ("", ".", "..") for x in parts):
+            out.append(f"manifest field 'files'[{name[:60]!r}]: not a file inside the set's directory")
+            continue
+        if not isinstance(meta, dict) or not isinstance(meta.get("sha256"), str):
+            out.append(f"manifest field 'files'[{name!r}]: needs an object with a sha256")
+            continue
+        if name.endswith(".hex"):
+            for key, kind in hex_fields.items():
+                v = meta.get(key)
+                if not isinstance(v, kind) or (kind is int and isinstance(v, bool)):
+                    out.append(f"manifest field 'files'[{name!r}][{key!r}]: missing or not {kind.__name__}")
+    return out[:20]
 
 
 def tree_problems(directory: Path, files: dict) -> list[str]:
@@ -114,7 +126,10 @@ def tree_problems(directory: Path, files: dict) -> list[str]:
     problems = [f"missing file: {name}" for name in sorted(listed - present)]
     problems += [f"extra file not in the manifest: {name}" for name in sorted(present - listed)]
     for name in sorted(listed & present):
-        if hashlib.sha256((directory / name).read_bytes()).hexdigest() != files[name].get("sha256"):
+        path = directory / name
+        if path.is_symlink() or not path.is_file():  # a set's files are its own: nothing outside is opened
+            problems.append(f"not a regular file of the set: {name}")
+        elif hashlib.sha256(path.read_bytes()).hexdigest() != files[name].get("sha256"):
             problems.append(f"changed file (sha256 differs): {name}")
     return problems
 

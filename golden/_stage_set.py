@@ -17,7 +17,7 @@ import numpy as np
 import ptm
 from rtl_model import ConfigError, Format, Stage, StageResult
 
-from ._check import schema_problems, set_values, tree_problems
+from ._check import file_entry_problems, schema_problems, set_values, tree_problems
 from ._generate import TOOL, default_ptm, ptm_digest, wire_file, write_set
 
 __all__ = ["StageSet", "STAGE_SETS", "SCHEMAS", "register", "stage_set", "generate_stage_set", "check_stage_set",
@@ -189,11 +189,7 @@ def check_stage_set(directory: str | Path, manifest: dict, use_kernel: bool = Tr
         return [f"manifest field 'kind': {str(kind)[:40]!r} is not one of {', '.join(s.kind for s in STAGE_SETS.values())}"]
     problems = schema_problems(manifest, SCHEMAS[kind])
     if not problems:
-        problems = [f"manifest field 'files'[{name!r}][{key!r}]: missing or not {t.__name__}"
-                    for name, entry in manifest["files"].items() if name.endswith(".hex")
-                    for key, t in _HEX_ENTRY.items()
-                    if not isinstance(entry, dict) or not isinstance(entry.get(key), t)
-                    or (t is int and isinstance(entry.get(key), bool))][:10]
+        problems = file_entry_problems(manifest["files"], _HEX_ENTRY)
     if problems:
         return problems
     try:

@@ -9,6 +9,7 @@ Knows nothing of fixed point; imports numpy and Pillow, and the codec and cluste
 from ._atomic import OUTPUT_MARKER, atomic_directory, atomic_path, claim_directory, atomic_write_bytes, write_png
 from ._container import N_COEFFS, TERM_NAMES, Ptm
 from ._errors import PtmError
+from ._files import open_regular, read_regular
 from ._fit import MAX_CONDITION, Capture, FloatPtm, LightSolver, fit, fit_ptm, light_terms, load_capture, quantise
 from ._lp import LightSet, parse_lp, read_lp, write_lp
 from ._ptmfile import (
@@ -36,6 +37,7 @@ from ._relight import MAX_LIGHT, PROFILES, Relighting, evaluate_polynomial, pars
 from ._synth import SYNTH_EXPOSURE, Surface, dome_lights, render_capture, shadow_mask, specular_term, synth_capture, synth_surface, write_capture
 
 __all__ = [
+    "open_regular", "read_regular",
     "N_COEFFS", "TERM_NAMES", "Ptm", "PtmError",
     "OUTPUT_MARKER", "atomic_directory", "atomic_path", "claim_directory", "atomic_write_bytes", "write_png",
     "Capture", "FloatPtm", "LightSolver", "MAX_CONDITION", "fit", "fit_ptm", "light_terms", "load_capture", "quantise",

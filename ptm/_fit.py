@@ -17,6 +17,7 @@ import numpy as np
 
 from ._container import N_COEFFS, Ptm
 from ._errors import PtmError
+from ._files import open_regular
 from ._lp import LightSet, read_lp
 
 __all__ = [
@@ -61,6 +62,18 @@ class Capture:
             raise PtmError(f"{im.shape[0]} images but {len(self.lights)} lights", field="images")
 
 
+def _read_image(f, name: str, lp_file: str) -> np.ndarray:
+    """One capture image, RGB uint8, from an open file (Pillow's errors for unreadable images vary; a
+    decompression bomb is refused before it is decoded)."""
+    from PIL import Image
+
+    try:
+        with Image.open(f) as im:
+            return np.asarray(im.convert("RGB"), dtype=np.uint8)
+    except Exception as e:
+        raise PtmError(f"image {name!r} cannot be read: {e}", file=lp_file) from None
+
+
 def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress=None) -> Capture:
     """Load the images an `.lp` file names (paths relative to its folder).
 
@@ -68,8 +81,6 @@ def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress=N
     bytes they go to an anonymous temporary file mapped into memory, so a
     capture larger than RAM still fits band by band.
     """
-    from PIL import Image
-
     lp_path = Path(lp_path)
     lights = read_lp(lp_path)
     if lights.paths is None:
@@ -79,13 +90,10 @@ def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress=N
     for i in range(len(files)):
         if progress:  # a callback (stage, done, total): only the command line draws bars
             progress("loading images", i, len(files))
-        try:
-            with Image.open(files[i]) as im:
-                arr = np.asarray(im.convert("RGB"), dtype=np.uint8)
-        except FileNotFoundError:
-            raise PtmError(f"image {lights.paths[i]!r} (light {i + 1}) not found", file=str(lp_path)) from None
-        except Exception as e:  # Pillow's errors for unreadable images vary
-            raise PtmError(f"image {lights.paths[i]!r} cannot be read: {e}", file=str(lp_path)) from None
+        # a device (/dev/zero) or a pipe is refused by name before a byte is read
+        with open_regular(files[i], "an image file", error_file=str(lp_path),
+                          label=f"image {lights.paths[i]!r} (light {i + 1})") as f:
+            arr = _read_image(f, lights.paths[i], str(lp_path))
         if images is None:
             shape = (len(files),) + arr.shape
             if np.prod(shape) > memmap_above:

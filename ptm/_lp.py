@@ -10,6 +10,7 @@ import numpy as np
 
 from ._atomic import atomic_write_bytes
 from ._errors import PtmError
+from ._files import read_regular
 
 __all__ = ["LightSet", "read_lp", "parse_lp", "write_lp"]
 
@@ -92,10 +93,7 @@ def parse_lp(text: str, name: str = "<lp>") -> LightSet:
 
 def read_lp(path: str | Path) -> LightSet:
     """Read an `.lp` file (see `parse_lp`)."""
-    try:
-        data = Path(path).read_bytes()
-    except OSError as e:
-        raise PtmError(f"cannot read: {e.strerror or e}", file=str(path)) from None
+    data = read_regular(path, "an .lp file")
     try:
         text = data.decode("utf-8-sig")  # a byte-order mark (some Windows editors write one) is not text
     except UnicodeDecodeError as e:

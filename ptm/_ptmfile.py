@@ -386,14 +386,12 @@ def _read_file(path, limit: int | None, whole: bool) -> tuple[PtmHeader, bytes |
     """The header, checked against the file's size, and (``whole``) the file's bytes: a file that is
     not a regular file, or whose size its header does not account for, is refused before it is read."""
     import os
-    import stat
+
+    from ._files import open_regular
 
     try:
-        with open(path, "rb") as f:
+        with open_regular(path, "a .ptm file") as f:
             st = os.fstat(f.fileno())
-            if not stat.S_ISREG(st.st_mode):
-                raise PtmError("is not a regular file (a device, a pipe or a directory); give a .ptm file",
-                               file=str(path))
             head = f.read(min(st.st_size, _MAX_HEADER_BYTES))
             try:
                 hd = _parse_header(head, st.st_size, limit)

@@ -107,9 +107,11 @@ def study_lights(radius: float = 2.0) -> list[tuple[float, float]]:
 def load_spec(path: str | Path) -> Spec:
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise SpecError(f"cannot read the spec: {getattr(e, 'strerror', None) or e}", file=str(path)) from None
+        text = ptm.read_regular(path, "a .toml spec").decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise SpecError(f"cannot read the spec: {e}", file=str(path)) from None
+    except ptm.PtmError as e:
+        raise SpecError(f"the spec {e.detail}", file=str(path)) from None
     try:
         return parse_spec(text, base_dir=path.parent, source=str(path))
     except SpecError as e:

@@ -93,3 +93,34 @@ def test_each_set_says_what_it_wrote(stage_sets, name):
     plain = dict(m)
     plain.pop("counts", None)  # a kind that counts no case kinds still says how many vectors
     assert golden.StageSet.summary(golden.stage_set(name), plain).startswith(f"{m['vectors']} vectors")
+
+
+#: A manifest's ``files`` entries a hostile hand wrote (once AttributeError: 'int' object has no attribute 'get').
+BAD_ENTRIES = [("notes.txt", 1), ("a.hex", "x"), ("b.hex", [1]), ("c.hex", True), ("../../etc/passwd", {"sha256": ""}),
+               ("/etc/passwd", {"sha256": ""}), ("sub/../x.hex", {"sha256": ""})]
+
+
+@pytest.mark.parametrize("name", list(PRESETS) + ["evaluation"])
+@pytest.mark.parametrize("entry, value", BAD_ENTRIES)
+def test_a_hostile_files_entry_is_named_and_nothing_outside_is_opened(stage_sets, golden_sets, tmp_path, name, entry,
+                                                                      value):
+    src = golden_sets["mmx"] if name == "evaluation" else stage_sets[name]
+
+    def change(m):
+        m["files"][entry] = value
+
+    problems = _broken(src, tmp_path, change)
+    assert problems and any(f"'files'[{entry[:60]!r}]" in p for p in problems), problems
+
+
+@pytest.mark.parametrize("name", ["mip", "evaluation"])
+def test_a_symlink_in_a_set_is_not_followed(stage_sets, golden_sets, tmp_path, name):
+    d = tmp_path / "set"
+    shutil.copytree(golden_sets["mmx"] if name == "evaluation" else stage_sets[name], d)
+    victim = next(p for p in sorted(d.iterdir()) if p.suffix == ".hex")
+    outside = tmp_path / "outside.hex"
+    outside.write_bytes(victim.read_bytes())
+    victim.unlink()
+    victim.symlink_to(outside)
+    problems = golden.check(d)
+    assert f"not a regular file of the set: {victim.name}" in problems

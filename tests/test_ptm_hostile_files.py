@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import io
+import os
+import threading
 import time
 import tracemalloc
 import warnings
@@ -126,3 +129,53 @@ def test_extreme_header_scales_palettise_and_mip_or_are_refused_by_name(tmp_path
         assert not (tmp_path / "m2").exists()
     else:
         assert code == 0 and err == ""
+
+
+@contextlib.contextmanager
+def _unblocked_after(fifo, seconds: float = 10.0):
+    """If a reader is stuck in open() on ``fifo`` (the bug), a writer appears after ``seconds`` and frees it,
+    so the test fails on time instead of hanging the suite."""
+    done = threading.Event()
+
+    def writer():
+        if not done.wait(seconds):
+            with open(fifo, "wb"):
+                pass
+
+    t = threading.Thread(target=writer, daemon=True)
+    t.start()
+    try:
+        yield
+    finally:
+        done.set()
+
+
+def test_named_pipes_and_devices_are_refused_without_blocking(tmp_path, capsys, synthetic):
+    """Every path ptmsim reads is checked before it blocks (issue 33): a FIFO as a .ptm, an .lp, a sweep
+    spec, an image a capture names, a golden manifest; /dev/zero as an image (issue 28: 5.4 GB resident)."""
+    cap = tmp_path / "cap"
+    ptm.write_capture(synthetic[0], cap)
+    fifo = tmp_path / "f.fifo"
+    os.mkfifo(fifo)
+    lp = cap / "capture.lp"
+    lines = lp.read_text().splitlines()
+    for image, name in ((str(fifo), "fifo_image.lp"), ("/dev/zero", "device_image.lp")):
+        (cap / name).write_text("\n".join([lines[0], f"{image} {lines[1].split(maxsplit=1)[1]}"] + lines[2:]) + "\n")
+    golden_dir = tmp_path / "g"
+    golden_dir.mkdir()
+    os.mkfifo(golden_dir / "manifest.json")
+    cases = [(["info", str(fifo)], "named pipe"), (["relight", str(fifo), "--light", "0", "0", "-o", str(tmp_path / "x.png")],
+                                                    "named pipe"),
+             (["fit", str(fifo), "-o", str(tmp_path / "x.ptm")], "named pipe"),
+             (["sweep", str(fifo), "--out", str(tmp_path / "s")], "named pipe"),
+             (["fit", str(cap / "fifo_image.lp"), "-o", str(tmp_path / "y.ptm")], "named pipe"),
+             (["fit", str(cap / "device_image.lp"), "-o", str(tmp_path / "z.ptm")], "a device"),
+             (["golden", "check", str(golden_dir)], "named pipe"),
+             (["bump2ptm", str(fifo), "-o", str(tmp_path / "b.ptm")], "named pipe")]
+    for argv, says in cases:
+        t0 = time.perf_counter()
+        with _unblocked_after(fifo), _unblocked_after(golden_dir / "manifest.json"):
+            code, _, err = _cli(capsys, *argv)
+        assert time.perf_counter() - t0 < 5, argv
+        assert code == 1 and says in err and err.count("\n") == 1 and "Traceback" not in err, (argv, err)
+    assert not any((tmp_path / n).exists() for n in ("x.png", "x.ptm", "y.ptm", "z.ptm", "b.ptm", "s"))

@@ -30,7 +30,7 @@ def run(a) -> int:
     from PIL import Image, UnidentifiedImageError
 
     try:
-        with Image.open(a.file) as im:
+        with ptm.open_regular(a.file, "an image file") as f, Image.open(f) as im:
             im.load()
             mode = im.mode
             img = np.asarray(im.convert("RGB") if mode in ("RGB", "RGBA", "P") else im)

@@ -78,7 +78,8 @@ def _truth(a, shape) -> np.ndarray | None:
     if not a.truth:
         return None
     try:
-        truth = np.load(a.truth)
+        with ptm.open_regular(a.truth, "a .npy file") as f:
+            truth = np.load(f)
     except (OSError, ValueError) as e:
         raise ptm.PtmError(f"cannot read {a.truth}: {e}", field="truth") from None
     if truth.shape != shape:
