@@ -11,6 +11,11 @@ leaves half a file where a user expects a result:
   less the umask, an overwritten file keeps its mode;
 - a directory output replaces an existing directory only if it is empty or a previous output of
   the same command (its ``.ptmsim-output.json`` says so), or with ``force``; never a regular file;
+- a file output (`check_output`) is never an input of the same command (by path and by inode: a
+  symlink or hard link to an input counts), whatever ``force`` says; it replaces an existing file only
+  when that file is of the kind written (a .ptm by its magic line, a PNG by its signature, a .npy by
+  its header) or empty, or with ``force``; it is never written through a symbolic link, and replaces
+  the link itself only with ``force``;
 - an OSError (a full disk, a read-only directory) becomes a `PtmError` naming the user's path.
 """
 
@@ -30,11 +35,64 @@ import numpy as np
 from ._errors import PtmError
 
 __all__ = ["atomic_write_bytes", "atomic_path", "atomic_directory", "claim_directory", "write_png", "OUTPUT_MARKER",
-           "clean_stale_temporaries"]
+           "clean_stale_temporaries", "check_output", "OUTPUT_KINDS"]
 
 #: Written into every output directory: which command made it.
 OUTPUT_MARKER = ".ptmsim-output.json"
 _TAG = "ptmsim-"
+
+
+#: What each kind of file output begins with (what it is called in a message, its leading bytes).
+OUTPUT_KINDS = {"ptm": ("a .ptm file", (b"PTM_1.0\n", b"PTM_1.1\n", b"PTM_1.2\n", b"PTM_1.0\r\n", b"PTM_1.1\r\n",
+                                        b"PTM_1.2\r\n")),
+                "png": ("a PNG image", (b"\x89PNG\r\n\x1a\n",)),
+                "npy": ("a .npy array", (b"\x93NUMPY",))}
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    """Whether two paths name one file: the same resolved path, or the same inode (a hard link)."""
+    try:
+        if a.resolve() == b.resolve():
+            return True
+        sa, sb = os.stat(a), os.stat(b)
+    except (OSError, ValueError, RuntimeError):
+        return False
+    return (sa.st_dev, sa.st_ino) == (sb.st_dev, sb.st_ino)
+
+
+def check_output(target: str | os.PathLike, kind: str, inputs=(), force: bool = False) -> None:
+    """Refuse, naming the file and why, a file output ``target`` of ``kind`` (`OUTPUT_KINDS`) that would
+    destroy what ptmsim did not write: any of ``inputs`` (whatever ``force`` says), a symbolic link (its
+    target is never written; with ``force`` the link itself is replaced), a file of another kind (unless
+    ``force``), or anything that is not a regular file. Call it before the work, and writers again before
+    they write."""
+    target = Path(target)
+    what, signatures = OUTPUT_KINDS[kind]
+    for inp in inputs:
+        if inp is not None and (target.exists() or target.is_symlink()) and _same_file(target, Path(inp)):
+            raise PtmError(f"is an input of this command ({inp}); choose another output name", file=str(target))
+    if target.is_symlink():
+        if not force:
+            raise PtmError(f"is a symbolic link (to {os.readlink(target)}); ptmsim does not write through it: choose "
+                           "another name, or pass --force to replace the link itself", file=str(target))
+        return
+    if not target.exists():
+        return
+    if target.is_dir():
+        raise PtmError("is a directory; give a file name", file=str(target))
+    if not target.is_file():
+        raise PtmError("exists and is not a regular file (a pipe, a device or a socket); choose another name",
+                       file=str(target))
+    if force:
+        return
+    try:
+        with open(target, "rb") as f:
+            head = f.read(16)
+    except OSError as e:
+        raise PtmError(f"exists and cannot be read to tell what it is: {e.strerror or e}", file=str(target)) from None
+    if head and not any(head.startswith(sig) for sig in signatures):  # an empty file holds nothing to lose
+        raise PtmError(f"exists and is not {what} (ptmsim replaces only {what} there); choose another name, or pass "
+                       "--force to replace it", file=str(target))
 
 
 def _umask() -> int:
@@ -122,8 +180,10 @@ def atomic_path(target: str | os.PathLike) -> Iterator[Path]:
         raise
 
 
-def atomic_write_bytes(target: str | os.PathLike, data: bytes) -> None:
-    """Write `data` to `target` atomically."""
+def atomic_write_bytes(target: str | os.PathLike, data: bytes, kind: str | None = None, force: bool = False) -> None:
+    """Write `data` to `target` atomically; with ``kind``, only where `check_output` allows."""
+    if kind is not None:
+        check_output(target, kind, force=force)
     with atomic_path(target) as tmp:
         with open(tmp, "wb") as f:
             f.write(data)
@@ -131,13 +191,15 @@ def atomic_write_bytes(target: str | os.PathLike, data: bytes) -> None:
             os.fsync(f.fileno())
 
 
-def write_png(img, target: str | os.PathLike, compress_level: int = 6) -> None:
+def write_png(img, target: str | os.PathLike, compress_level: int = 6, force: bool = False) -> None:
     """An 8- or 16-bit image (H, W) or (H, W, 3) as a PNG file, written atomically (zlib level
-    ``compress_level``, 0..9). Through imagecodecs' PNG codec (libpng): Pillow cannot write
+    ``compress_level``, 0..9) where `check_output` allows (``force``: over a file of another kind, or a
+    symbolic link itself). Through imagecodecs' PNG codec (libpng): Pillow cannot write
     16-bit RGB, and at zlib level 1 libpng encoded a 2048^2 capture image in 0.18 s where
     Pillow took 0.28 s, for the same size within 3%."""
     import imagecodecs
 
+    check_output(target, "png", force=force)
     atomic_write_bytes(target, imagecodecs.png_encode(np.ascontiguousarray(img), level=compress_level))
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._atomic import atomic_write_bytes
+from ._atomic import atomic_write_bytes, check_output
 from ._container import N_COEFFS, Ptm
 from ._errors import PtmError
 
@@ -783,6 +783,10 @@ def _encode_jpeg_planes(planes, codec, predict, max_error, max_bytes=None):
     return extra, body
 
 
-def write_ptm(ptm: Ptm, path: str | Path, format: str | None = None, version: str = "PTM_1.2", **jpeg_options) -> None:
-    """Write `ptm` to `path` atomically (see `encode_ptm` for the options)."""
+def write_ptm(ptm: Ptm, path: str | Path, format: str | None = None, version: str = "PTM_1.2", force: bool = False,
+              **jpeg_options) -> None:
+    """Write `ptm` to `path` atomically (see `encode_ptm` for the options), where `check_output` allows:
+    over nothing or a .ptm file, never through a symbolic link (``force``: over a file of another kind,
+    or the link itself)."""
+    check_output(path, "ptm", force=force)
     atomic_write_bytes(path, encode_ptm(ptm, format, version, **jpeg_options))

@@ -10,7 +10,7 @@ import sys
 
 import rtl_model
 
-__all__ = ["Parser", "bounded_int", "bounded_float", "force_arg", "datapath_args", "config", "BARS", "Bars", "warn",
+__all__ = ["Parser", "bounded_int", "bounded_float", "force_arg", "file_force_arg", "datapath_args", "config", "BARS", "Bars", "warn",
            "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_USAGE"]
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_USAGE = 0, 1, 2
@@ -59,6 +59,12 @@ def force_arg(s) -> None:
     s.add_argument("--force", action="store_true",
                    help="replace the output directory even if it is not empty and not an earlier output of this "
                         "command (what it holds is deleted); without it such a directory is refused")
+
+
+def file_force_arg(s) -> None:
+    s.add_argument("--force", action="store_true",
+                   help="replace an existing output file that is not of the kind this command writes, or a symbolic "
+                        "link itself (never the file behind it); an input of the command is never replaced")
 
 
 def datapath_args(s, preset_flag: bool = True) -> None:

@@ -6,7 +6,7 @@ import numpy as np
 
 import ptm
 
-from .._args import EXIT_OK, bounded_float
+from .._args import EXIT_OK, bounded_float, file_force_arg
 
 NAME = "bump2ptm"
 HELP = "a bump map (normal map or height map) as a PTM"
@@ -24,11 +24,13 @@ def add_arguments(s) -> None:
                    help="add a Blinn highlight (N.H)^N, 0 < N <= 1000")
     s.add_argument("--height-scale", type=bounded_float("--height-scale", 1e-6, 1e6), default=1.0, metavar="S",
                    help="a height map's units per grey level, relative to a pixel (default 1)")
+    file_force_arg(s)
 
 
 def run(a) -> int:
     from PIL import Image, UnidentifiedImageError
 
+    ptm.check_output(a.output, "ptm", [a.file], a.force)
     try:
         with ptm.open_regular(a.file, "an image file") as f, Image.open(f) as im:
             im.load()
@@ -43,7 +45,7 @@ def run(a) -> int:
         nb = ptm.normal_map_bytes(ptm.normals_from_height(img, a.height_scale))
         what = f"height map ({mode}, scale {a.height_scale:g})"
     p = ptm.bump_ptm(nb, a.specular)
-    ptm.write_ptm(p, a.output)
+    ptm.write_ptm(p, a.output, force=a.force)
     e = ptm.bump_fit_error(p, nb, a.specular)
     print(f"wrote {a.output}: {p.width}x{p.height} from a {what}; fit error against direct shading over "
           f"{e['lights']} lights: mean {e['mean']:.2f}, max {e['max']:.2f} grey levels (lights 30 degrees and higher: "

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import ptm
 
-from .._args import BARS, EXIT_OK, bounded_int
+from .._args import BARS, EXIT_OK, bounded_int, file_force_arg
 
 NAME = "compress"
 HELP = "the smallest stored form whose relit error stays within K grey levels"
@@ -19,12 +19,14 @@ def add_arguments(s) -> None:
     s.add_argument("-o", "--output", required=True, metavar="OUT.ptm")
     s.add_argument("--max-error", type=bounded_int("--max-error", 0, 255), required=True, metavar="K",
                    help="largest relit error allowed, grey levels 0..255")
+    file_force_arg(s)
 
 
 def run(a) -> int:
     p = ptm.read_ptm(a.file)
+    ptm.check_output(a.output, "ptm", [a.file], a.force)
     data, best, tried = ptm.smallest_encoding(p, a.max_error, progress=BARS)
-    ptm.atomic_write_bytes(a.output, data)
+    ptm.atomic_write_bytes(a.output, data, "ptm", a.force)
     BARS.close()
     raw = len(ptm.encode_ptm(p, "RGB" if p.kind == "RGB" else "LRGB"))
     print(f"wrote {a.output}: {best['encoding']} ({best['format']}), {best['bits_per_texel']:.2f} bits per texel "

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import ptm
 
-from .._args import BARS, EXIT_OK, bounded_int
+from .._args import BARS, EXIT_OK, bounded_int, file_force_arg
 
 NAME = "fit"
 HELP = "fit a PTM to a capture (images + .lp light file) by SVD"
@@ -29,9 +31,13 @@ def add_arguments(s) -> None:
     s.add_argument("--max-error", type=bounded_int("--max-error", 0, 255), default=8,
                    help="JPEG formats: texels decoded more than this many LSB off are stored exactly (default 8)")
     s.add_argument("--no-predict", action="store_true", help="JPEG formats: do not code planes against each other")
+    file_force_arg(s)
 
 
 def run(a) -> int:
+    lights = ptm.read_lp(a.capture)  # the capture's files are inputs: never the output
+    images = [Path(a.capture).parent / p for p in lights.paths or ()]
+    ptm.check_output(a.output, "ptm", [a.capture, *images], a.force)
     capture = ptm.load_capture(a.capture, progress=BARS)
     kind = "RGB" if a.format in ("RGB", "JPEG_RGB", "JPEGLS_RGB") else "LUM" if a.format == "LUM" else "LRGB"
     try:
@@ -43,6 +49,6 @@ def run(a) -> int:
         options = {"near": a.near, "max_error": a.max_error, "predict": not a.no_predict}
     elif a.format.startswith("JPEG"):
         options = {"quality": a.quality, "max_error": a.max_error, "predict": not a.no_predict}
-    ptm.write_ptm(p, a.output, a.format, a.version_tag, **options)
+    ptm.write_ptm(p, a.output, a.format, a.version_tag, force=a.force, **options)
     print(f"wrote {a.output}: {a.format} {p.width}x{p.height} from {len(capture.lights)} lights")
     return EXIT_OK

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+from pathlib import Path
 
 import numpy as np
 
@@ -10,7 +11,7 @@ import engines
 import ptm
 import rtl_model
 
-from .._args import BARS, EXIT_OK
+from .._args import BARS, EXIT_OK, file_force_arg
 
 NAME = "normals"
 HELP = "surface normals of a PTM (or by photometric stereo) as a normal map"
@@ -41,6 +42,7 @@ def add_arguments(s) -> None:
                                                       + ", ".join(stage.presets) + " (default normals)")
     s.add_argument("--set", dest="settings", action="append", default=[], metavar="FIELD=VALUE",
                    help="change one field of the normals datapath (" + ", ".join(stage.settable()) + "); repeatable")
+    file_force_arg(s)
 
 
 def _float_normals(a, p: ptm.Ptm) -> tuple[np.ndarray, str]:
@@ -87,8 +89,21 @@ def _truth(a, shape) -> np.ndarray | None:
     return truth
 
 
+def _refuse_outputs(a) -> None:
+    """The PNG and the .npy: neither an input (the PTM, the capture and its images, the truth), nor each other."""
+    inputs = [a.file, a.truth, a.capture]
+    if a.capture:
+        inputs += [Path(a.capture).parent / q for q in ptm.read_lp(a.capture).paths or ()]
+    ptm.check_output(a.output, "png", inputs, a.force)
+    if a.npy:
+        if Path(a.npy).resolve() == Path(a.output).resolve():
+            raise ptm.PtmError("is also the PNG's name; give the .npy another", file=a.npy)
+        ptm.check_output(a.npy, "npy", inputs, a.force)
+
+
 def run(a) -> int:
     p = ptm.read_ptm(a.file)
+    _refuse_outputs(a)
     n, how = _float_normals(a, p)
     _refuse_datapath(a, p)
     image = None
@@ -100,11 +115,11 @@ def run(a) -> int:
                f"{int((~m.valid).sum())} from the float64 rim maximum"
                + (f", {m.events['quot']} quotients saturated" if m.events["quot"] else ""))
     truth = _truth(a, n.shape)
-    ptm.write_png(ptm.normal_map_bytes(n, a.bits) if image is None else image, a.output)
+    ptm.write_png(ptm.normal_map_bytes(n, a.bits) if image is None else image, a.output, force=a.force)
     if a.npy:
         buf = io.BytesIO()
         np.save(buf, n.astype(np.float32))
-        ptm.atomic_write_bytes(a.npy, buf.getvalue())
+        ptm.atomic_write_bytes(a.npy, buf.getvalue(), "npy", a.force)
     print(f"wrote {a.output}{' and ' + a.npy if a.npy else ''}: {p.width}x{p.height} normals, {how}")
     if truth is not None:
         err = ptm.angular_error(n, truth)

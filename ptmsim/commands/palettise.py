@@ -6,7 +6,7 @@ import numpy as np
 
 import ptm
 
-from .._args import BARS, EXIT_OK, bounded_int
+from .._args import BARS, EXIT_OK, bounded_int, file_force_arg
 
 NAME = "palettise"
 HELP = "a palettised PTM: K-means table of coefficient vectors, one index per texel"
@@ -26,14 +26,16 @@ def add_arguments(s) -> None:
                    help="cluster coefficients and colour together, one index per texel (PTM_C_LUT)")
     s.add_argument("--seed", type=bounded_int("--seed", 0, 2**31 - 1), default=0,
                    help="K-means seed (default 0): the same seed gives the same file")
+    file_force_arg(s)
 
 
 def run(a) -> int:
     p = ptm.read_ptm(a.file)
+    ptm.check_output(a.output, "ptm", [a.file], a.force)
     q = ptm.palettise(p, a.entries, a.colour_in_table, a.seed, progress=BARS)
     fmt = "PTM_C_LUT" if a.colour_in_table else "PTM_LUT"
     data = ptm.encode_ptm(q, fmt)
-    ptm.atomic_write_bytes(a.output, data)
+    ptm.atomic_write_bytes(a.output, data, "ptm", a.force)
     BARS.close()
     coef = int(np.abs(q.coeffs.astype(np.int16) - p.coeffs).max())
     colour = int(np.abs(q.rgb.astype(np.int16) - p.rgb).max())

@@ -6,7 +6,7 @@ import engines
 import ptm
 import rtl_model
 
-from .._args import EXIT_OK, bounded_float, config, datapath_args
+from .._args import EXIT_OK, bounded_float, config, datapath_args, file_force_arg
 
 NAME = "relight"
 HELP = "relight a PTM under a light and write a PNG"
@@ -43,6 +43,7 @@ def add_arguments(s) -> None:
                    help="the specular unit's preset for --specular on a datapath engine (default specular: a power "
                         "table; specular-squaring: repeated squaring, integer N)")
     datapath_args(s)
+    file_force_arg(s)
 
 
 def _refuse_combinations(a) -> None:
@@ -69,6 +70,7 @@ def _refuse_combinations(a) -> None:
 def run(a) -> int:
     p = ptm.read_ptm(a.file)
     _refuse_combinations(a)
+    ptm.check_output(a.output, "png", [a.file], a.force)
     cfg = gain_cfg = specular_cfg = None
     if a.engine != "reference":
         lookup = rtl_model.STAGES["lookup"]
@@ -88,6 +90,6 @@ def run(a) -> int:
             gain_cfg = rtl_model.STAGES["gain"].preset(a.gain_datapath)
     r = engines.relight(p, tuple(a.light), a.engine, cfg, a.profile, a.diffuse_gain, gain_cfg, a.specular,
                         specular_cfg)
-    ptm.write_png(r.image, a.output)
+    ptm.write_png(r.image, a.output, force=a.force)
     print(f"wrote {a.output}: {r.ptm.width}x{r.ptm.height}, light ({a.light[0]:g}, {a.light[1]:g}), {r.how}")
     return EXIT_OK
