@@ -7,7 +7,7 @@ Knows nothing of fixed point; imports numpy and Pillow, and the codec and cluste
 """
 
 from ._atomic import (OUTPUT_KINDS, OUTPUT_MARKER, atomic_directory, atomic_path, atomic_write_bytes, check_output,
-                      claim_directory, write_png)
+                      claim_directory, refuse_inputs_inside, write_png)
 from ._container import N_COEFFS, TERM_NAMES, Ptm
 from ._errors import PtmError
 from ._files import open_regular, read_regular
@@ -38,7 +38,7 @@ from ._relight import MAX_LIGHT, PROFILES, Relighting, evaluate_polynomial, pars
 from ._synth import SYNTH_EXPOSURE, Surface, dome_lights, render_capture, shadow_mask, specular_term, synth_capture, synth_surface, write_capture
 
 __all__ = [
-    "OUTPUT_KINDS", "check_output",
+    "OUTPUT_KINDS", "check_output", "refuse_inputs_inside",
     "open_regular", "read_regular",
     "N_COEFFS", "TERM_NAMES", "Ptm", "PtmError",
     "OUTPUT_MARKER", "atomic_directory", "atomic_path", "claim_directory", "atomic_write_bytes", "write_png",

@@ -35,7 +35,7 @@ import numpy as np
 from ._errors import PtmError
 
 __all__ = ["atomic_write_bytes", "atomic_path", "atomic_directory", "claim_directory", "write_png", "OUTPUT_MARKER",
-           "clean_stale_temporaries", "check_output", "OUTPUT_KINDS"]
+           "clean_stale_temporaries", "check_output", "OUTPUT_KINDS", "refuse_inputs_inside"]
 
 #: Written into every output directory: which command made it.
 OUTPUT_MARKER = ".ptmsim-output.json"
@@ -211,16 +211,32 @@ def _previous_output(target: Path, kind: str) -> bool:
     return isinstance(marker, dict) and marker.get("command") == kind
 
 
+def refuse_inputs_inside(target: Path, inputs) -> None:
+    """A directory output that would hold (and so replace) one of the command's inputs is refused."""
+    for inp in inputs:
+        if inp is None:
+            continue
+        try:
+            inside = Path(inp).resolve().is_relative_to(target.resolve())
+        except (OSError, ValueError, RuntimeError):
+            inside = False
+        if inside:
+            raise PtmError(f"holds an input of this command ({inp}), which replacing it would delete; choose another "
+                           "output directory", file=str(target))
+
+
 @contextlib.contextmanager
-def atomic_directory(target: str | os.PathLike, kind: str, force: bool = False) -> Iterator[Path]:
+def atomic_directory(target: str | os.PathLike, kind: str, force: bool = False, inputs=()) -> Iterator[Path]:
     """Yield an empty temporary directory beside `target`; swap it in on success.
 
     ``kind`` names the command (``report``, ``golden``, ``synth``, ``hdl``), recorded in the
     directory's `OUTPUT_MARKER`. An existing `target` is replaced, only after the new one is
     complete, if it is an empty directory or a previous ``kind`` output, or with ``force``;
-    otherwise nothing is written and a PtmError says why.
+    otherwise nothing is written and a PtmError says why. A `target` that holds one of ``inputs``
+    is refused whatever ``force`` says.
     """
     target = Path(target)
+    refuse_inputs_inside(target, inputs)
     if target.exists() or target.is_symlink():
         if not target.is_dir() or target.is_symlink():
             raise PtmError("exists and is not a directory; choose a directory name", file=str(target))
@@ -257,7 +273,7 @@ def atomic_directory(target: str | os.PathLike, kind: str, force: bool = False) 
         raise
 
 
-def claim_directory(target: str | os.PathLike, kind: str, identity: dict, force: bool = False) -> bool:
+def claim_directory(target: str | os.PathLike, kind: str, identity: dict, force: bool = False, inputs=()) -> bool:
     """Make `target` the home of an output written piece by piece (each piece atomically), which a
     later run of the same job resumes. ``identity`` (JSON) says what job it holds.
 
@@ -266,6 +282,7 @@ def claim_directory(target: str | os.PathLike, kind: str, identity: dict, force:
     a ``kind`` output of another identity, or anything else, is refused unless ``force``, which
     empties it first (as other outputs replace a directory with ``--force``)."""
     target = Path(target)
+    refuse_inputs_inside(target, inputs)
     marker = {"command": kind, "tool": "ptmsim", "identity": identity}
     if target.exists() or target.is_symlink():
         if not target.is_dir() or target.is_symlink():

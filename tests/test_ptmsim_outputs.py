@@ -113,3 +113,20 @@ def test_the_api_writers_keep_the_rules(work, tmp_path):
     assert user.read_bytes() == USER_TEXT
     ptm.write_ptm(p, link, force=True)
     assert not link.is_symlink() and user.read_bytes() == USER_TEXT
+
+
+def test_a_directory_output_never_holds_an_input(work, tmp_path, capsys):
+    """Replacing a directory that holds an input would delete it: refused, --force or not."""
+    d = tmp_path / "out"
+    d.mkdir()
+    src = d / "in.ptm"
+    src.write_bytes((work / "in.ptm").read_bytes())
+    spec = d / "spec.toml"
+    spec.write_text(f'base = "vlsi"\n[fields]\nweight_bits = [8]\n[[inputs]]\nptm = "{src}"\n[lights]\nkind = "random"\n'
+                    "count = 1\n")
+    for argv in (["mip", src, "-o", d], ["golden", "generate", "--ptm", src, "--count", "5", "--out", d],
+                 ["report", "--ptm", src, "--quick", "--no-synthetic", "--out", d], ["sweep", spec, "--out", d]):
+        for force in ([], ["--force"]):
+            code, err = _run(capsys, argv + force)
+            assert code == 1 and "holds an input of this command" in err, (argv, err)
+    assert src.read_bytes() == (work / "in.ptm").read_bytes()

@@ -74,6 +74,7 @@ def run_generate(a) -> int:
     if a.count < 1:
         raise ptm.PtmError(f"--count must be at least 1, got {a.count}")
     p = ptm.read_ptm(a.ptm) if a.ptm else None
+    ptm.refuse_inputs_inside(Path(a.out), [a.ptm])
     stage = rtl_model.stage_of(a.datapath)
     if stage is not None:
         sset = golden.stage_set(stage.name)

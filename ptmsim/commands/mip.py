@@ -29,7 +29,7 @@ def run(a) -> int:
         raise ptm.PtmError("--rounding is for --method bytes; the float method quantises with its own rule")
     levels = ptm.mip_levels(p, a.method, a.rounding, progress=BARS)
     fmt = p.format if p.format in ("PTM_FORMAT_LRGB", "PTM_FORMAT_RGB", "PTM_FORMAT_LUM") else None
-    with ptm.atomic_directory(a.output, "mip", a.force) as tmp:
+    with ptm.atomic_directory(a.output, "mip", a.force, inputs=[a.file]) as tmp:
         for k, q in enumerate(levels):
             ptm.write_ptm(q, tmp / f"level_{k:02d}.ptm", fmt)
     print(f"wrote {len(levels)} levels to {a.output}: " + ", ".join(f"{q.width}x{q.height}" for q in levels)

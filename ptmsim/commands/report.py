@@ -35,6 +35,7 @@ def add_arguments(s) -> None:
 def run(a) -> int:
     import reports
 
+    ptm.refuse_inputs_inside(Path(a.out), a.capture + a.ptm)
     def from_capture(name, capture, surface=None):
         fitted = ptm.fit(capture.images, capture.lights, "LRGB", progress=BARS)
         return reports.ReportInput(name, ptm.quantise(fitted), fitted, reports.FitInput(name, capture, surface))

@@ -62,6 +62,7 @@ def run(a) -> int:
         return EXIT_OK
     if not a.out:
         raise ptm.PtmError("give --out DIR for the results (or --bench to measure)")
+    ptm.refuse_inputs_inside(Path(a.out), [a.spec] + [i.path for i in spec.inputs])
     result = sweep.run_sweep(spec, a.out, scheduler=a.scheduler, workers=a.workers, in_process=a.in_process,
                              force=a.force, progress=BARS)
     refused = sum(1 for r in result.rows if r.get("refused"))
