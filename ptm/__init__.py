@@ -35,9 +35,10 @@ from ._mip import MIP_METHODS, box_mean, box_sum, mip_level, mip_levels
 from ._reflectance import (MAX_DIFFUSE_GAIN, NORMAL_PATHS, Normals, angular_error, diffuse_gain, diffuse_gain_ptm,
                           light_vector, luminance_coefficients, normal_map_bytes, normals, photometric_stereo, specular)
 from ._relight import MAX_LIGHT, PROFILES, Relighting, evaluate_polynomial, parse_light, relight, relight_float
-from ._synth import SYNTH_EXPOSURE, Surface, dome_lights, render_capture, shadow_mask, specular_term, synth_capture, synth_surface, write_capture
+from ._synth import SYNTH_SIZES, SYNTH_EXPOSURE, Surface, dome_lights, render_capture, shadow_mask, specular_term, synth_capture, synth_surface, write_capture
 
 __all__ = [
+    "SYNTH_SIZES",
     "OUTPUT_KINDS", "check_output", "refuse_inputs_inside",
     "open_regular", "read_regular",
     "N_COEFFS", "TERM_NAMES", "Ptm", "PtmError",

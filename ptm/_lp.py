@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from pathlib import Path
 
@@ -74,8 +75,9 @@ def parse_lp(text: str, name: str = "<lp>") -> LightSet:
                                "decimal point", file=name, line=n, field="light")
             path = parts[0]
         v = np.array([float(g) for g in m.groups()])
-        norm = float(np.sqrt(np.sum(v * v)))
-        if not np.all(np.isfinite(v)) or not np.isfinite(norm) or norm == 0.0:
+        # hypot scales before it squares: (0, 0, 1e300) is overhead, not an overflow
+        norm = math.hypot(*v) if np.all(np.isfinite(v)) else math.inf
+        if not np.isfinite(norm) or norm == 0.0:
             raise PtmError(f"light vector {v.tolist()} cannot be normalised", file=name, line=n, field="light")
         dirs.append(v / norm)
         paths.append(path)

@@ -219,8 +219,13 @@ def max_texels() -> int:
     """The texel limit in force: PTMSIM_MAX_TEXELS, else `DEFAULT_MAX_TEXELS`."""
     import os
 
-    v = os.environ.get("PTMSIM_MAX_TEXELS", "")
-    return int(v) if v.isdigit() and 0 < len(v) <= _MAX_INT_DIGITS else DEFAULT_MAX_TEXELS
+    v = os.environ.get("PTMSIM_MAX_TEXELS")
+    if v is None:
+        return DEFAULT_MAX_TEXELS
+    # refused as --max-texels refuses it: a typo is never a silent default
+    if not (v.isascii() and v.isdigit() and 0 < len(v) <= 13 and 1 <= int(v) <= 1 << 40):
+        raise PtmError(f"{v[:30]!r} is not an integer in 1..{1 << 40}", field="PTMSIM_MAX_TEXELS")
+    return int(v)
 
 
 def _parse_header(data: bytes, file_size: int | None = None, limit: int | None = None) -> PtmHeader:

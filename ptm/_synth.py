@@ -20,7 +20,10 @@ from ._errors import PtmError
 from ._fit import Capture
 from ._lp import LightSet, write_lp
 
-__all__ = ["SYNTH_EXPOSURE", "Surface", "dome_lights", "synth_surface", "shadow_mask", "specular_term", "render_capture", "synth_capture", "write_capture"]
+__all__ = ["SYNTH_SIZES", "SYNTH_EXPOSURE", "Surface", "dome_lights", "synth_surface", "shadow_mask", "specular_term", "render_capture", "synth_capture", "write_capture"]
+
+#: The sides a synthetic capture may have (its wedge impressions need 8 texels).
+SYNTH_SIZES = (8, 8192)
 
 #: Grey levels per unit radiance: 255 * EXPOSURE puts lit clay at about 150..200.
 SYNTH_EXPOSURE = 0.82
@@ -110,8 +113,9 @@ def _stamp_wedge(depth_map: np.ndarray, x: float, py: float, d: np.ndarray, leng
 
 def synth_surface(width: int = 256, height: int = 192, seed: int = 0) -> Surface:
     """A clay tablet: gentle curvature, rows of wedge impressions, mottled colour."""
-    if not (8 <= width <= 8192 and 8 <= height <= 8192):
-        raise PtmError(f"size {width}x{height} is outside 8..8192", field="size")
+    lo, hi = SYNTH_SIZES
+    if not (lo <= width <= hi and lo <= height <= hi):
+        raise PtmError(f"size {width}x{height} is outside {lo}..{hi}", field="size")
     rng = np.random.default_rng(seed)
     h, w = height, width
     yy, xx = np.mgrid[0:h, 0:w].astype(np.float64)

@@ -58,6 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _run(args) -> int:
     """The command, its bad input as one line of ours (rtl_model's ConfigError is a PtmError)."""
     try:
+        ptm.max_texels()  # PTMSIM_MAX_TEXELS refused here, by name, as --max-texels would be
         code = args.run(args)
         BARS.close()
         return code

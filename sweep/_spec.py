@@ -245,8 +245,9 @@ def _inputs(items, base_dir: Path) -> tuple[InputSpec, ...]:
             if not isinstance(t, dict):
                 raise SpecError("must be a table {width, height, lights, seed}", field=f"{where}synthetic")
             _only(t, {"width", "height", "lights", "seed"}, f"{where}synthetic.")
-            params = {"width": _int(t, "width", 2, 8192, 128, f"{where}synthetic."),
-                      "height": _int(t, "height", 2, 8192, 96, f"{where}synthetic."),
+            lo, hi = ptm.SYNTH_SIZES
+            params = {"width": _int(t, "width", lo, hi, 128, f"{where}synthetic."),
+                      "height": _int(t, "height", lo, hi, 96, f"{where}synthetic."),
                       "lights": _int(t, "lights", 6, 1000, 50, f"{where}synthetic."),
                       "seed": _int(t, "seed", 0, 2**63 - 1, 0, f"{where}synthetic."), "ptm_kind": kind}
             path, default_name = None, f"synthetic-{params['seed']}"

@@ -3,6 +3,8 @@ options are refused, and no library warning is printed raw."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -31,7 +33,7 @@ def _cli(capsys, *argv):
     (["bench", "--seconds", "nan"], "--seconds"), (["bench", "--seconds", "inf"], "--seconds"),
     (["bench", "--seconds", "1e308"], "0.001..60"), (["bench", "--sizes", "0"], "8..8192"),
     (["synth", "-o", "x", "--lights", "1000000"], "6..1000"), (["synth", "-o", "x", "--seed", "-1"], "0..9223"),
-    (["synth", "-o", "x", "--size", "100000", "10"], "2..8192"),
+    (["synth", "-o", "x", "--size", "100000", "10"], "8..8192"),
     (["golden", "generate", "--out", "x", "--count", str(10**12)], "1..10000000"),
     (["golden", "generate", "--out", "x", "--seed", "-1"], "--seed"),
     (["report", "--seed", "-1"], "--seed"), (["verify", "--lights", "0"], "1..1000"),
@@ -137,3 +139,32 @@ def test_an_lp_file_with_a_byte_order_mark_reads(tmp_path):
     with pytest.raises(ptm.PtmError) as e:
         ptm.read_lp(f)
     assert (e.value.file, e.value.line, e.value.field) == (str(f), 3, "light")
+
+
+def test_help_and_refusal_give_one_range(tmp_path, capsys):
+    """synth's help said 2..8192 and its refusal 8..8192 (issue 33): one range, from ptm.SYNTH_SIZES."""
+    lo, hi = ptm.SYNTH_SIZES
+    with pytest.raises(SystemExit):
+        main(["synth", "--help"])
+    assert f"each side {lo}..{hi}" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as e:
+        main(["synth", "-o", str(tmp_path / "s"), "--size", str(lo - 1), "9"])
+    assert e.value.code == 2 and f"not an integer in {lo}..{hi}" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("value", ["nan", "-1", "1.5", "0", "", " 5", "1" * 30])
+def test_a_bad_max_texels_variable_is_refused_as_the_option_is(monkeypatch, capsys, value, ptm_file):
+    monkeypatch.setenv("PTMSIM_MAX_TEXELS", value)
+    code, _, err = _cli(capsys, "info", str(ptm_file))
+    assert code == 1 and err.startswith("ptmsim: error: PTMSIM_MAX_TEXELS: ") and err.count("\n") == 1
+
+
+def test_a_huge_light_vector_is_normalised_without_a_warning(tmp_path, capsys):
+    """(0, 0, 1e300) is overhead: once refused as "cannot be normalised" with a RuntimeWarning printed."""
+    lights = ptm.parse_lp("6\na 0 0 1e300\nb 0.1 0 1\nc 0 0.1 1\nd .1 .1 1\ne -.1 0 1\nf 0 -.1 1\n")
+    assert np.allclose(lights.directions[0], [0, 0, 1])
+    lp = tmp_path / "l.lp"
+    lp.write_text("6\n0 0 1e300\n1e-310 0 0\n0 1e300 1e300\n.1 .1 1\n-.1 0 1\n0 -.1 1\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert np.allclose(ptm.read_lp(lp).directions[2], [0, np.sqrt(0.5), np.sqrt(0.5)])

@@ -40,7 +40,7 @@ def _spec(text: str, tmp_path=None):
     ("base = 'vlsi'\nmetrics = ['max_abs', 'speed']", "metrics", "drawn from"),
     ("base = 'vlsi'\n[[inputs]]\nptm = 'nowhere.ptm'", "inputs[0].ptm", "no such file"),
     ("base = 'vlsi'\n[[inputs]]\nname = 'x'", "inputs[0]", "exactly one"),
-    ("base = 'vlsi'\n[[inputs]]\nsynthetic = {width = 1}", "inputs[0].synthetic.width", "2..8192"),
+    ("base = 'vlsi'\n[[inputs]]\nsynthetic = {width = 1}", "inputs[0].synthetic.width", "8..8192"),
     ("base = 'vlsi'\n[[inputs]]\nsynthetic = {}\nkind = 'LUM'", "inputs[0].kind", "LRGB"),
     ("base = 'vlsi'\n[[inputs]]\nsynthetic = {}\n[[inputs]]\nsynthetic = {}", "inputs[1].name", "unique"),
     ("base = 'vlsi'\n[lights]\nkind = 'cone'", "lights.kind", "none of"),

@@ -15,8 +15,9 @@ DESCRIPTION = ("A procedural clay tablet with wedge impressions, albedo variatio
 def add_arguments(s) -> None:
     s.add_argument("-o", "--output", required=True, metavar="DIR")
     s.add_argument("--seed", type=bounded_int("--seed", 0, 2**63 - 1), default=0, help="0..2^63-1 (default 0)")
-    s.add_argument("--size", nargs=2, type=bounded_int("--size", 2, 8192), default=(256, 192), metavar=("W", "H"),
-                   help="image size, each side 2..8192 (default 256 192)")
+    lo, hi = ptm.SYNTH_SIZES
+    s.add_argument("--size", nargs=2, type=bounded_int("--size", lo, hi), default=(256, 192), metavar=("W", "H"),
+                   help=f"image size, each side {lo}..{hi} (default 256 192)")
     s.add_argument("--lights", type=bounded_int("--lights", 6, 1000), default=50,
                    help="number of lights, 6..1000 (default 50)")
     force_arg(s)
