@@ -203,12 +203,48 @@ def write_png(img, target: str | os.PathLike, compress_level: int = 6, force: bo
     atomic_write_bytes(target, imagecodecs.png_encode(np.ascontiguousarray(img), level=compress_level))
 
 
-def _previous_output(target: Path, kind: str) -> bool:
+def _marker(directory: Path) -> dict | None:
     try:
-        marker = json.loads((target / OUTPUT_MARKER).read_text())
+        m = json.loads((directory / OUTPUT_MARKER).read_text())
     except (OSError, ValueError):
-        return False
-    return isinstance(marker, dict) and marker.get("command") == kind
+        return None
+    return m if isinstance(m, dict) else None
+
+
+def _entries(directory: Path) -> set[str]:
+    """Every file (and empty directory) below ``directory``, relative, as the marker lists them."""
+    return {p.relative_to(directory).as_posix() for p in directory.rglob("*")
+            if not p.is_dir() or not any(p.iterdir())} - {OUTPUT_MARKER}
+
+
+def _foreign(directory: Path, kind: str) -> list[str] | None:
+    """What of an existing ``directory`` ptmsim ``kind`` did not write: None when it is not a ``kind``
+    output at all, else the entries its marker does not list (a marker from before the list: none)."""
+    m = _marker(directory)
+    if m is None or m.get("command") != kind:
+        return None
+    listed = m.get("files")
+    return [] if not isinstance(listed, list) else sorted(_entries(directory) - set(listed))
+
+
+def _refusal(target: Path, kind: str, force: bool) -> PtmError | None:
+    """Why an existing directory ``target`` may not be replaced by a ``kind`` output (None: it may)."""
+    if not target.is_dir() or target.is_symlink():
+        return PtmError("exists and is not a directory; choose a directory name", file=str(target))
+    entries = sorted(p.name for p in target.iterdir())
+    if not entries or force:
+        return None
+    foreign = _foreign(target, kind)
+    if foreign is None:
+        shown = ", ".join(entries[:3]) + (", ..." if len(entries) > 3 else "")
+        return PtmError(f"exists and is not an output of ptmsim {kind} (it holds {len(entries)} entries: {shown}); "
+                        "choose an empty or new directory, or pass --force to replace it", file=str(target))
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+        return PtmError(f"is an earlier output of ptmsim {kind} that holds {len(foreign)} files it did not write "
+                        f"({shown}); move them out, or pass --force to replace the directory with them",
+                        file=str(target))
+    return None
 
 
 def refuse_inputs_inside(target: Path, inputs) -> None:
@@ -217,7 +253,7 @@ def refuse_inputs_inside(target: Path, inputs) -> None:
         if inp is None:
             continue
         try:
-            inside = Path(inp).resolve().is_relative_to(target.resolve())
+            inside = Path(inp).resolve().is_relative_to(Path(target).resolve())
         except (OSError, ValueError, RuntimeError):
             inside = False
         if inside:
@@ -225,27 +261,82 @@ def refuse_inputs_inside(target: Path, inputs) -> None:
                            "output directory", file=str(target))
 
 
+_RENAME_NOREPLACE, _RENAME_EXCHANGE = 1, 2
+
+
+def _renameat2(src: Path, dst: Path, flags: int) -> bool:
+    """Linux's renameat2 (through libc): True when done; False where the kernel, file system or C library
+    has no such call (the caller then checks and renames, which leaves a window)."""
+    import ctypes
+    import ctypes.util
+
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd = -100
+    if fn(at_fdcwd, os.fsencode(src), at_fdcwd, os.fsencode(dst), flags) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP):
+        return False
+    raise OSError(err, os.strerror(err), str(dst))
+
+
+def _swap_in(tmp: Path, target: Path, kind: str, force: bool) -> None:
+    """Put the finished ``tmp`` at ``target``, judging ``target`` again at that moment: one that appeared
+    during the run, or changed, is refused unless it is still what may be replaced (nothing of the
+    user's is ever moved aside and deleted)."""
+    if not (target.exists() or target.is_symlink()):
+        try:
+            if _renameat2(tmp, target, _RENAME_NOREPLACE):
+                return
+        except FileExistsError:
+            pass  # it appeared during the run: judged below
+        else:
+            os.replace(tmp, target)  # no renameat2 here: the check above is the best there is
+            return
+    why = _refusal(target, kind, force)
+    if why is not None:
+        raise PtmError(f"{why.detail} (it appeared or changed during the run; nothing was written)", file=str(target))
+    try:
+        exchanged = _renameat2(tmp, target, _RENAME_EXCHANGE)
+    except OSError:
+        exchanged = False
+    if not exchanged:
+        old = _temp_name(target, ".old")
+        os.replace(target, old)
+        os.replace(tmp, target)
+        shutil.rmtree(old, ignore_errors=True)
+        return
+    # ``tmp`` now holds what was at ``target``: deleted only if it is still what was judged replaceable
+    if _refusal(tmp, kind, force) is not None:
+        _renameat2(tmp, target, _RENAME_EXCHANGE)  # swapped back: the user's directory as it was
+        raise PtmError("changed during the run and now holds files ptmsim did not write; nothing was written",
+                       file=str(target))
+    shutil.rmtree(tmp, ignore_errors=True)
+
+
 @contextlib.contextmanager
 def atomic_directory(target: str | os.PathLike, kind: str, force: bool = False, inputs=()) -> Iterator[Path]:
     """Yield an empty temporary directory beside `target`; swap it in on success.
 
     ``kind`` names the command (``report``, ``golden``, ``synth``, ``hdl``), recorded in the
-    directory's `OUTPUT_MARKER`. An existing `target` is replaced, only after the new one is
-    complete, if it is an empty directory or a previous ``kind`` output, or with ``force``;
-    otherwise nothing is written and a PtmError says why. A `target` that holds one of ``inputs``
-    is refused whatever ``force`` says.
+    directory's `OUTPUT_MARKER` with every file it holds. An existing `target` is replaced, only
+    after the new one is complete, if it is an empty directory or a previous ``kind`` output holding
+    only what that output wrote, or with ``force``; otherwise nothing is written and a PtmError says
+    why (naming the files a rerun would delete). The judgement is made again at the final swap
+    (Linux's renameat2: no replace, or an exchange checked and undone), so a directory that
+    appears or gains a user's file during the run is never replaced. A `target` that holds one of
+    ``inputs`` is refused whatever ``force`` says.
     """
     target = Path(target)
     refuse_inputs_inside(target, inputs)
     if target.exists() or target.is_symlink():
-        if not target.is_dir() or target.is_symlink():
-            raise PtmError("exists and is not a directory; choose a directory name", file=str(target))
-        entries = [p.name for p in target.iterdir()]
-        if entries and not force and not _previous_output(target, kind):
-            shown = ", ".join(sorted(entries)[:3]) + (", ..." if len(entries) > 3 else "")
-            raise PtmError(f"exists and is not an output of ptmsim {kind} (it holds {len(entries)} entries: "
-                           f"{shown}); choose an empty or new directory, or pass --force to replace it",
-                           file=str(target))
+        why = _refusal(target, kind, force)
+        if why is not None:
+            raise why
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
@@ -254,15 +345,10 @@ def atomic_directory(target: str | os.PathLike, kind: str, force: bool = False, 
     tmp = _temp_name(target, ".tmp")
     try:
         tmp.mkdir(mode=0o777)  # the umask applies, as for any new directory
-        (tmp / OUTPUT_MARKER).write_text(json.dumps({"command": kind, "tool": "ptmsim"}) + "\n")
         yield tmp
-        if target.exists():
-            old = _temp_name(target, ".old")
-            os.replace(target, old)
-            os.replace(tmp, target)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, target)
+        (tmp / OUTPUT_MARKER).write_text(json.dumps({"command": kind, "tool": "ptmsim",
+                                                     "files": sorted(_entries(tmp))}) + "\n")
+        _swap_in(tmp, target, kind, force)
     except OSError as e:
         shutil.rmtree(tmp, ignore_errors=True)
         if _ours(e, tmp):

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 import re
 from pathlib import Path
 
@@ -75,8 +74,7 @@ def parse_lp(text: str, name: str = "<lp>") -> LightSet:
                                "decimal point", file=name, line=n, field="light")
             path = parts[0]
         v = np.array([float(g) for g in m.groups()])
-        # hypot scales before it squares: (0, 0, 1e300) is overhead, not an overflow
-        norm = math.hypot(*v) if np.all(np.isfinite(v)) else math.inf
+        norm = _norm(v)
         if not np.isfinite(norm) or norm == 0.0:
             raise PtmError(f"light vector {v.tolist()} cannot be normalised", file=name, line=n, field="light")
         dirs.append(v / norm)
@@ -91,6 +89,20 @@ def parse_lp(text: str, name: str = "<lp>") -> LightSet:
         raise PtmError(f"count line says {count} lights, the file lists {len(dirs)}", file=name, line=1,
                        field="count")
     return LightSet(np.array(dirs, dtype=np.float64), tuple(paths) if all(has_path) else None)
+
+
+def _norm(v: np.ndarray) -> float:
+    """|v| as sqrt(x^2 + y^2 + z^2) in float64 (the rounding every fitted PTM was made with); where the
+    squares overflow or vanish, scaled by the largest component first: (0, 0, 1e300) is overhead, and no
+    overflow warning is printed."""
+    if not np.all(np.isfinite(v)):
+        return float("inf")
+    with np.errstate(over="ignore", under="ignore"):
+        norm = float(np.sqrt(np.sum(v * v)))
+    big = float(np.max(np.abs(v)))
+    if (not np.isfinite(norm) or norm == 0.0) and big > 0.0:
+        norm = big * float(np.sqrt(np.sum((v / big) ** 2)))
+    return norm
 
 
 def read_lp(path: str | Path) -> LightSet:

@@ -4,6 +4,7 @@ the user's path when the disk is full."""
 from __future__ import annotations
 
 import errno
+import json
 import os
 import signal
 import stat
@@ -140,3 +141,69 @@ def test_fit_with_too_few_lights_names_the_capture(tmp_path, capsys):
     lp.write_text("\n".join([str(len(text[1:5]))] + text[1:5]) + "\n")  # 4 lights
     code, _, err = _cli(capsys, "fit", str(lp), "-o", str(tmp_path / "x.ptm"))
     assert code == 1 and str(lp) in err and "at least 6" in err
+
+
+# -- issue 33: reruns keep what the user added; the final swap judges the target again ----------------
+def _output(directory, files=("a.txt",)):
+    with ptm.atomic_directory(directory, "test") as tmp:
+        for name in files:
+            (tmp / name).write_text(name)
+
+
+def test_a_rerun_refuses_to_delete_files_the_user_added(tmp_path):
+    d = tmp_path / "out"
+    _output(d)
+    (d / "notes.md").write_text("mine")
+    with pytest.raises(ptm.PtmError, match=r"holds 1 files it did not write \(notes.md\)"):
+        _output(d)
+    assert (d / "notes.md").read_text() == "mine"
+    with ptm.atomic_directory(d, "test", force=True) as tmp:
+        (tmp / "b.txt").write_text("b")
+    assert sorted(p.name for p in d.iterdir() if p.name != ptm.OUTPUT_MARKER) == ["b.txt"]
+    _output(d)  # only its own files: replaced without --force
+    marker = json.loads((d / ptm.OUTPUT_MARKER).read_text())
+    assert marker["files"] == ["a.txt"] and marker["command"] == "test"
+
+
+def test_an_earlier_output_without_a_file_list_is_still_replaceable(tmp_path):
+    d = tmp_path / "old"
+    d.mkdir()
+    (d / ptm.OUTPUT_MARKER).write_text(json.dumps({"command": "test", "tool": "ptmsim"}))
+    (d / "x.txt").write_text("x")
+    _output(d)
+    assert (d / "a.txt").exists() and not (d / "x.txt").exists()
+
+
+def test_a_directory_that_appears_during_the_run_is_never_replaced(tmp_path):
+    d = tmp_path / "race"
+    with pytest.raises(ptm.PtmError, match="appeared or changed during the run"):
+        with ptm.atomic_directory(d, "test") as tmp:
+            (tmp / "a.txt").write_text("ours")
+            d.mkdir()  # someone else makes it, and puts a file there, while the run works
+            (d / "theirs.txt").write_text("theirs")
+    assert (d / "theirs.txt").read_text() == "theirs" and not (d / "a.txt").exists()
+    assert [p for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no temporary left
+
+
+def test_a_user_file_added_to_an_earlier_output_during_the_run_is_kept(tmp_path):
+    d = tmp_path / "race2"
+    _output(d)
+    with pytest.raises(ptm.PtmError, match="did not write"):
+        with ptm.atomic_directory(d, "test") as tmp:
+            (tmp / "a.txt").write_text("new")
+            (d / "theirs.txt").write_text("theirs")  # added while the rerun works
+    assert (d / "theirs.txt").read_text() == "theirs" and (d / "a.txt").read_text() == "a.txt"
+    assert [p for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+    _output(tmp_path / "fresh")  # and a plain first run still lands
+    assert (tmp_path / "fresh" / "a.txt").exists()
+
+
+def test_the_commands_keep_files_the_user_added(tmp_path, capsys):
+    from ptmsim.cli import main
+
+    out = tmp_path / "cap"
+    assert main(["synth", "-o", str(out), "--size", "16", "12", "--lights", "6"]) == 0
+    (out / "my notes.txt").write_text("mine")
+    assert main(["synth", "-o", str(out), "--size", "16", "12", "--lights", "6"]) == 1
+    err = capsys.readouterr().err
+    assert "files it did not write (my notes.txt)" in err and (out / "my notes.txt").exists()

@@ -15,7 +15,7 @@ from ptmsim.cli import main
     (["info"], ["FILE.ptm", "--json", "payload"]),
     (["fit"], ["CAPTURE.lp", "--format", "1..100", "--pow2-scale", "SVD"]),
     (["relight"], ["--light", "+-1000", "--engine", "--datapath", "--profile"]),
-    (["synth"], ["--seed", "0..2^63-1", "6..1000", "2..8192", "--force"]),
+    (["synth"], ["--seed", "0..2^63-1", "6..1000", "8..8192", "--force"]),
     (["report"], ["--quick", "--area", "--no-area", "--force", "synthesise"]),
     (["golden", "generate"], ["--count", "1..10^7", "--ptm", "byte-identical"]),
     (["golden", "check"], ["--ptm", "regenerate", "--json"]),
