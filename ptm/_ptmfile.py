@@ -547,13 +547,17 @@ def _jpegls_frame(stream: bytes) -> tuple[int, int, int, int] | None:
 
 def _decode_jpegls_stream(stream: bytes, w: int, h: int, k: int, offset: int, dst: np.ndarray) -> None:
     """Decode one plane's JPEG-LS stream into ``dst`` (h, w), rows flipped to top-down; its frame
-    header is checked (8 bits, one component, the PTM's size) before anything is decoded."""
+    header (8 bits, one component, the PTM's size) and its end-of-image marker are checked before
+    anything is decoded."""
     frame = _jpegls_frame(bytes(stream[:4096]))
     if frame != (8, h, w, 1):
         what = "has no JPEG-LS frame header" if frame is None else (
             f"is {frame[3]}-component {frame[0]}-bit {frame[2]}x{frame[1]}")
         raise PtmError(f"plane {k}: the JPEG-LS stream {what}; expected one 8-bit component of {w}x{h}",
                        field="plane", offset=offset)
+    if bytes(stream[-2:]) != b"\xff\xd9":  # CharLS spends seconds reading past a cut stream's end
+        raise PtmError(f"plane {k}: the JPEG-LS stream does not end with its end-of-image marker (FF D9): it is "
+                       "truncated", field="plane", offset=offset)
     import imagecodecs
 
     try:

@@ -179,3 +179,23 @@ def test_named_pipes_and_devices_are_refused_without_blocking(tmp_path, capsys, 
         assert time.perf_counter() - t0 < 5, argv
         assert code == 1 and says in err and err.count("\n") == 1 and "Traceback" not in err, (argv, err)
     assert not any((tmp_path / n).exists() for n in ("x.png", "x.ptm", "y.ptm", "z.ptm", "b.ptm", "s"))
+
+
+@pytest.mark.parametrize("cut", [116, 175, 80, -3])
+def test_a_truncated_jpegls_plane_is_refused_within_a_second(cut):
+    """CharLS took 3-20 s of CPU on a cut stream before its refusal (issue 28): the end-of-image marker
+    is checked first."""
+    import imagecodecs
+
+    from ptm._ptmfile import _decode_jpegls_stream
+
+    cap, _ = ptm.synth_capture(96, 72, 20, 0)
+    plane = np.ascontiguousarray(ptm.fit_ptm(cap).coeffs[..., 2])
+    stream = bytes(imagecodecs.jpegls_encode(plane))
+    dst = np.empty_like(plane)
+    _decode_jpegls_stream(stream, 96, 72, 2, 0, dst)  # whole: decodes
+    assert np.array_equal(dst, plane[::-1])
+    t0 = time.perf_counter()
+    with pytest.raises(ptm.PtmError, match="end-of-image marker") as e:
+        _decode_jpegls_stream(stream[:cut], 96, 72, 2, 1234, dst)
+    assert time.perf_counter() - t0 < 1 and e.value.offset == 1234 and "plane 2" in str(e.value)
