@@ -124,7 +124,30 @@ def relight(ptm: Ptm, light, profile: str = "canonical") -> Relighting:
     """
     if profile not in PROFILES:
         raise PtmError(f"unknown profile {profile!r}; choose one of {', '.join(PROFILES)}", field="profile")
-    lu, lv, _ = parse_light(ptm, light)
+    lu, lv, per_texel = parse_light(ptm, light)
+    h, w = ptm.height, ptm.width
+    rows = max(1, BAND_TEXELS // w)
+    if h <= rows:
+        return _relight_whole(ptm, lu, lv, profile)
+    # In bands of rows: the same operations on every texel (so the same bytes), with float64 temporaries
+    # of one band, not of the whole PTM (a 2^27-texel PTM needed some 20 GB at once).
+    image, lum = None, None
+    for r0 in range(0, h, rows):
+        r1 = min(h, r0 + rows)
+        band = ptm.replace(coeffs=ptm.coeffs[r0:r1], rgb=None if ptm.rgb is None else ptm.rgb[r0:r1], palette=None)
+        got = _relight_whole(band, lu[r0:r1] if per_texel else lu, lv[r0:r1] if per_texel else lv, profile)
+        if image is None:
+            image = np.empty((h,) + got.image.shape[1:], got.image.dtype)
+            lum = np.empty((h,) + got.luminance.shape[1:], got.luminance.dtype)
+        image[r0:r1], lum[r0:r1] = got.image, got.luminance
+    return Relighting(image, lum)
+
+
+#: Texels relit at once: float64 temporaries of a band stay near 150 MB.
+BAND_TEXELS = 1 << 20
+
+
+def _relight_whole(ptm: Ptm, lu, lv, profile: str) -> Relighting:
     coeffs = ptm.dequantised()
     if profile == "canonical":
         lum = evaluate_polynomial(coeffs, lu, lv)

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ._atomic import atomic_directory, write_png
+from ._memory import require_memory
 from ._errors import PtmError
 from ._fit import Capture
 from ._lp import LightSet, write_lp
@@ -388,6 +389,10 @@ def render_capture(surface: Surface, lights: LightSet, seed: int = 0, noise: flo
 def synth_capture(width: int = 256, height: int = 192, n_lights: int = 50, seed: int = 0,
                   progress=None) -> tuple[Capture, Surface]:
     """The embedded default capture and its ground truth."""
+    # the images (uint8 RGB each) and the surface's float64 planes (290 bytes per texel at the peak of
+    # rendering, measured with tracemalloc at 1024x768), judged before anything is made
+    require_memory(int(width) * int(height) * (3 * int(n_lights) + 290),
+                   f"a {width}x{height} synthetic capture of {n_lights} images", field="size")
     surface = synth_surface(width, height, seed)
     lights = dome_lights(n_lights, seed)
     return Capture(render_capture(surface, lights, seed, progress=progress), lights), surface

@@ -236,3 +236,21 @@ def test_orientation_light_from_plus_lv_brightens_the_top(tmp_path, fmt, version
     # and +lu brightens the right-hand columns
     img = ptm.relight(q, (0.7, 0.0)).image.astype(float).mean(axis=2)
     assert img[:, -20:].mean() - img[:, :20].mean() > 20
+
+
+@pytest.mark.parametrize("profile", ["canonical", "rtiviewer", "jpview"])
+@pytest.mark.parametrize("kind", ["LRGB", "RGB"])
+def test_relighting_in_bands_is_relighting_whole(monkeypatch, profile, kind):
+    """Large PTMs are relit a band of rows at a time (issue 28: 8192 x 16384 texels needed some 20 GB at
+    once); every band is the same operations, so the same bytes and luminance."""
+    import ptm._relight as R
+    from tests.helpers import random_ptm
+
+    p = random_ptm(np.random.default_rng(7), 23, 9, kind)
+    rng = np.random.default_rng(8)
+    for light in ((0.3, -0.4), (rng.uniform(-1, 1, (23, 9)), rng.uniform(-1, 1, (23, 9)))):
+        whole = ptm.relight(p, light, profile)
+        monkeypatch.setattr(R, "BAND_TEXELS", 20)  # bands of 2 rows, the last of 1
+        banded = ptm.relight(p, light, profile)
+        monkeypatch.undo()
+        assert np.array_equal(banded.image, whole.image) and np.array_equal(banded.luminance, whole.luminance)
