@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -67,9 +68,21 @@ def _read_image(f, name: str, lp_file: str) -> np.ndarray:
     decompression bomb is refused before it is decoded)."""
     from PIL import Image
 
+    from ._ptmfile import max_texels
+
     try:
-        with Image.open(f) as im:
-            return np.asarray(im.convert("RGB"), dtype=np.uint8)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # judged below, by our own limit
+            with Image.open(f) as im:
+                w, h = im.size  # from the header: nothing is decoded yet
+                if w * h > max_texels():
+                    raise PtmError(f"image {name!r} is {w}x{h} pixels, above the limit of {max_texels()} "
+                                   "(--max-texels or PTMSIM_MAX_TEXELS raises it)", file=lp_file)
+                return np.asarray(im.convert("RGB"), dtype=np.uint8)
+    except PtmError:
+        raise
+    except Image.DecompressionBombError as e:  # far above any limit: Pillow refuses it from the header
+        raise PtmError(f"image {name!r} is too large to decode ({e})", file=lp_file) from None
     except Exception as e:
         raise PtmError(f"image {name!r} cannot be read: {e}", file=lp_file) from None
 
@@ -97,7 +110,9 @@ def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress=N
         if images is None:
             shape = (len(files),) + arr.shape
             if np.prod(shape) > memmap_above:
-                images = np.memmap(tempfile.TemporaryFile(), dtype=np.uint8, mode="w+", shape=shape)
+                # the map holds its own descriptor: the (already unlinked) file is closed at once
+                with tempfile.TemporaryFile() as backing:
+                    images = np.memmap(backing, dtype=np.uint8, mode="w+", shape=shape)
             else:
                 images = np.empty(shape, dtype=np.uint8)
         elif arr.shape != images.shape[1:]:

@@ -199,3 +199,35 @@ def test_a_truncated_jpegls_plane_is_refused_within_a_second(cut):
     with pytest.raises(ptm.PtmError, match="end-of-image marker") as e:
         _decode_jpegls_stream(stream[:cut], 96, 72, 2, 1234, dst)
     assert time.perf_counter() - t0 < 1 and e.value.offset == 1234 and "plane 2" in str(e.value)
+
+
+def test_a_decompression_bomb_in_a_capture_is_refused_before_it_is_decoded(tmp_path, capsys, synthetic):
+    """A capture image whose header claims 400 M pixels (a 50 kB file): refused by the texel limit from its
+    header, one line, no ResourceWarning (issue 28: 1.6 GB resident, then an unclosed-file warning)."""
+    cap = tmp_path / "cap"
+    ptm.write_capture(synthetic[0], cap)
+    lines = (cap / "capture.lp").read_text().splitlines()
+    for size, says in (((20000, 20000), "too large to decode"), ((14000, 10000), "14000x10000 pixels, above the limit")):
+        Image.new("1", size).save(cap / "bomb.png")
+        (cap / "bomb.lp").write_text("\n".join([lines[0], "bomb.png " + lines[1].split(maxsplit=1)[1]] + lines[2:])
+                                     + "\n")
+        tracemalloc.start()
+        code, _, err = _cli(capsys, "fit", str(cap / "bomb.lp"), "-o", str(tmp_path / "x.ptm"))
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        assert code == 1 and says in err and err.count("\n") == 1, err
+        assert peak < 100 << 20
+
+
+def test_a_capture_mapped_to_a_file_leaves_no_unclosed_file(tmp_path, synthetic):
+    import gc
+
+    cap = tmp_path / "cap"
+    ptm.write_capture(synthetic[0], cap)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        c = ptm.load_capture(cap / "capture.lp", memmap_above=1)  # the image stack on a mapped temporary file
+        assert isinstance(c.images, np.memmap) and np.array_equal(c.images, synthetic[0].images)
+        del c
+        gc.collect()
+    assert not [w for w in caught if issubclass(w.category, ResourceWarning)]
