@@ -45,6 +45,11 @@ tools:
 clean:
 	rm -rf $(VENV) reports/latest .pytest_cache .hypothesis
 
-# Long property searches (not part of `make test`): 100x the hypothesis examples.
+# Long property searches (not part of `make test`): 100x the hypothesis examples, then every parser of user
+# input (.ptm of every format, .lp, sweep TOML, golden manifests) fuzzed by atheris from the committed seeds
+# in tests/fuzz/corpus (FUZZ_RUNS inputs each; a failing input is written as ./crash-*).
+FUZZ_RUNS ?= 200000
 soak: $(STAMP)
 	PTMSIM_SOAK=100 $(BIN)/python -m pytest -q -x tests/test_rtl_model_bound.py tests/test_rtl_model_scalar.py tests/test_rtl_model_formats.py tests/test_ptm_ptmfile.py tests/test_ptm_lp.py
+	$(BIN)/python -m pip install --quiet atheris==3.0.0
+	for t in ptm lp sweep manifest; do $(BIN)/python -m tests.fuzz.run $$t --runs $(FUZZ_RUNS) || exit 1; done

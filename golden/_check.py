@@ -69,7 +69,7 @@ def schema_problems(m, schema: dict) -> list[str]:
 
 _EVALUATION = {"tool": (str, lambda v: v.startswith("ptmsim"), "a ptmsim tool name"), "command": (str, None, ""),
                "seed": (int, lambda v: v >= 0, "a non-negative integer"),
-               "count": (int, lambda v: v >= 1, "a positive integer"),
+               "count": (int, lambda v: 1 <= v <= 10**7, "an integer in 1..10000000"),
                "vectors": (int, lambda v: v >= 1, "a positive integer"), "datapath": (str, None, ""),
                "config_hash": (str, None, ""), "counts": (dict, None, ""), "thresholds_found": (dict, None, ""),
                "ptm": (dict, lambda v: isinstance(v.get("sha256"), str) and isinstance(v.get("name"), str)

@@ -21,12 +21,16 @@ from ._check import file_entry_problems, schema_problems, set_values, tree_probl
 from ._generate import TOOL, default_ptm, ptm_digest, wire_file, write_set
 
 __all__ = ["StageSet", "STAGE_SETS", "SCHEMAS", "register", "stage_set", "generate_stage_set", "check_stage_set",
-           "run_kernel"]
+           "run_kernel", "manifest_problems", "MAX_COUNT"]
 
+#: The most random vectors a set holds (`ptmsim golden generate --count`): a manifest asking for more
+#: would have the checker regenerate without end.
+MAX_COUNT = 10**7
 #: What every stage set's manifest holds, then each kind's own fields (key: (type, check or None, what)).
 _COMMON = {"tool": (str, lambda v: v.startswith("ptmsim"), "a ptmsim tool name"), "kind": (str, None, ""),
            "command": (str, None, ""), "seed": (int, lambda v: v >= 0, "a non-negative integer"),
-           "count": (int, lambda v: v >= 1, "a positive integer"), "vectors": (int, lambda v: v >= 1, "a positive integer"),
+           "count": (int, lambda v: 1 <= v <= MAX_COUNT, f"an integer in 1..{MAX_COUNT}"),
+           "vectors": (int, lambda v: v >= 1, "a positive integer"),
            "datapath": (str, None, ""), "config": (dict, None, ""), "files": (dict, None, "")}
 #: A set made from a PTM records it by its content; a set of cases counts each kind.
 PTM_FIELDS = {"ptm": (dict, lambda v: isinstance(v.get("synthetic"), bool) and isinstance(v.get("sha256"), str),
@@ -176,6 +180,29 @@ def generate_stage_set(name: str, cfg, out, seed: int = 0, count: int = 1000, p:
     return manifest
 
 
+def manifest_problems(manifest) -> tuple[StageSet | None, object, list[str]]:
+    """A stage set's manifest judged on its own, before any file is read: (its StageSet, its config,
+    problems): the kind, the schema, every files entry, and a config that is whole."""
+    kind = manifest.get("kind") if isinstance(manifest, dict) else None
+    sset = next((s for s in STAGE_SETS.values() if s.kind == kind), None)
+    if sset is None:
+        return None, None, [f"manifest field 'kind': {str(kind)[:40]!r} is not one of "
+                            f"{', '.join(s.kind for s in STAGE_SETS.values())}"]
+    problems = schema_problems(manifest, SCHEMAS[kind])
+    if not problems:
+        problems = file_entry_problems(manifest["files"], _HEX_ENTRY)
+    if problems:
+        return sset, None, problems
+    try:
+        cfg = sset.config(manifest)
+    except (ConfigError, KeyError, TypeError, ValueError, AttributeError) as e:
+        return sset, None, [f"manifest field 'config': not a {sset.stage.title} config ({str(e)[:120]})"]
+    if sset.stage.config_dict(cfg) != manifest["config"]:  # a field left out, read as its default
+        return sset, None, [f"manifest field 'config': not a whole {sset.stage.title} config (it reads as "
+                            f"{str(sset.stage.config_dict(cfg))[:120]})"]
+    return sset, cfg, []
+
+
 def check_stage_set(directory: str | Path, manifest: dict, use_kernel: bool = True,
                     ptm_file: str | Path | None = None) -> list[str]:
     """Problems in a stage's set (empty: intact). In order: the manifest against its kind's schema; the
@@ -183,22 +210,9 @@ def check_stage_set(directory: str | Path, manifest: dict, use_kernel: bool = Tr
     (the PTM by its content hash: ``ptm_file`` when the set was made from one) and compared byte for byte,
     manifest included; then, with ``use_kernel``, the stage's kernel re-run on the set's inputs."""
     directory = Path(directory)
-    kind = manifest.get("kind") if isinstance(manifest, dict) else None
-    sset = next((s for s in STAGE_SETS.values() if s.kind == kind), None)
-    if sset is None:
-        return [f"manifest field 'kind': {str(kind)[:40]!r} is not one of {', '.join(s.kind for s in STAGE_SETS.values())}"]
-    problems = schema_problems(manifest, SCHEMAS[kind])
-    if not problems:
-        problems = file_entry_problems(manifest["files"], _HEX_ENTRY)
+    sset, cfg, problems = manifest_problems(manifest)
     if problems:
         return problems
-    try:
-        cfg = sset.config(manifest)
-    except (ConfigError, KeyError, TypeError, ValueError, AttributeError) as e:
-        return [f"manifest field 'config': not a {sset.stage.title} config ({str(e)[:120]})"]
-    if sset.stage.config_dict(cfg) != manifest["config"]:  # a field left out, read as its default
-        return [f"manifest field 'config': not a whole {sset.stage.title} config (it reads as "
-                f"{str(sset.stage.config_dict(cfg))[:120]})"]
     problems = tree_problems(directory, manifest["files"])
     if problems:
         return problems

@@ -49,7 +49,8 @@ def _broken(src, tmp_path, change) -> list[str]:
 @pytest.mark.parametrize("field, value, says", [
     ("seed", None, "manifest field 'seed': missing or not a non-negative integer"),
     ("seed", -1, "manifest field 'seed': a non-negative integer"),
-    ("count", "ten", "manifest field 'count': missing or not a positive integer"),
+    ("count", "ten", "manifest field 'count': missing or not an integer in 1..10000000"),
+    ("count", 10**12, "manifest field 'count': an integer in 1..10000000"),
     ("vectors", True, "manifest field 'vectors': missing or not a positive integer"),
     ("files", [], "manifest field 'files': missing or not dict"),
     ("config", {"name": "x"}, "manifest field 'config': not a"),

@@ -1,0 +1,1 @@
+"""Fuzz targets, one per parser of user input (docs: README, `make soak`)."""
