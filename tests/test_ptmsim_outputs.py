@@ -130,3 +130,39 @@ def test_a_directory_output_never_holds_an_input(work, tmp_path, capsys):
             code, err = _run(capsys, argv + force)
             assert code == 1 and "holds an input of this command" in err, (argv, err)
     assert src.read_bytes() == (work / "in.ptm").read_bytes()
+
+
+def _dead_pid() -> int:
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
+@pytest.mark.parametrize("name, argv, is_dir", [
+    ("relight", ["relight", "{ptm}", "--light", "0", "0", "-o", "{out}"], False),
+    ("normals", ["normals", "{ptm}", "-o", "{out}"], False),
+    ("fit", ["fit", "{lp}", "-o", "{out}"], False),
+    ("compress", ["compress", "{ptm}", "--max-error", "4", "-o", "{out}"], False),
+    ("palettise", ["palettise", "{ptm}", "--entries", "4", "-o", "{out}"], False),
+    ("bump2ptm", ["bump2ptm", "{normals}", "-o", "{out}"], False),
+    ("mip", ["mip", "{ptm}", "-o", "{out}"], True),
+    ("synth", ["synth", "-o", "{out}", "--size", "16", "12", "--lights", "6"], True),
+    ("golden", ["golden", "generate", "--count", "5", "--out", "{out}"], True),
+    ("hdl", ["hdl", "generate", "--datapath", "mmx16", "-o", "{out}"], True),
+])
+def test_the_next_run_removes_what_a_killed_run_left(work, tmp_path, capsys, name, argv, is_dir):
+    """A SIGKILL leaves at most the run's temporary beside the target (tests/test_ptm_atomic.py kills one
+    mid-write); the next run of every output command removes it, and never another live run's."""
+    out = tmp_path / "out"
+    stale = tmp_path / f".out.ptmsim-{_dead_pid()}-0123abcd.tmp"
+    live = tmp_path / f".out.ptmsim-{os.getpid()}-4567cdef.tmp"  # this process is alive: kept
+    for p in (stale, live):
+        p.mkdir() if is_dir else p.write_bytes(b"half a file")
+    fill = {"ptm": work / "in.ptm", "lp": work / "cap" / "capture.lp", "normals": work / "cap" / "normals.png",
+            "out": out}
+    code, err = _run(capsys, [a.format(**fill) for a in argv])
+    assert code == 0, err
+    assert not stale.exists() and live.exists() and (out.is_dir() if is_dir else out.is_file())
