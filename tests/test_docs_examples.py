@@ -11,7 +11,7 @@ import golden
 import rtl_model
 from tests.helpers import REPO
 
-pytestmark = pytest.mark.cocotb
+pytestmark = [pytest.mark.cocotb, pytest.mark.slow]
 
 EXAMPLE = REPO / "docs" / "examples" / "own_rtl"
 

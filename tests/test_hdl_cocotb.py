@@ -10,7 +10,7 @@ import hdl
 import rtl_model
 from tests.test_hdl_rtl import mutant
 
-pytestmark = [pytest.mark.cocotb, pytest.mark.rtl]
+pytestmark = [pytest.mark.cocotb, pytest.mark.rtl, pytest.mark.slow]
 
 
 @pytest.mark.parametrize("name", list(rtl_model.PRESETS))

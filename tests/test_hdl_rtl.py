@@ -122,6 +122,7 @@ def test_drawn_configs_generate_lint_clean_rtl(cfg):
     assert hdl.lint(design) == []
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(6), deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                          HealthCheck.function_scoped_fixture])
 @given(cfg=mmx_configs() | vlsi_configs() | texel_configs())

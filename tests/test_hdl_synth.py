@@ -8,7 +8,7 @@ import pytest
 import hdl
 import rtl_model
 
-pytestmark = pytest.mark.synth
+pytestmark = [pytest.mark.synth, pytest.mark.slow]
 
 
 @pytest.fixture

@@ -78,6 +78,7 @@ def test_stale_temporaries_of_dead_processes_are_removed_and_live_ones_kept(tmp_
     assert not stale_dir.exists() and not stale_file.exists() and live.exists()
 
 
+@pytest.mark.slow
 def test_a_killed_run_leaves_no_more_than_its_temporary_and_the_next_run_cleans_it(tmp_path):
     out = tmp_path / "set"
     env = dict(os.environ, PYTHONPATH=os.getcwd())

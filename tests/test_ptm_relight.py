@@ -59,6 +59,7 @@ def test_rtiviewer_coefficients_are_float32_products_truncated():
     assert r.image[0, 0].tolist() == [63, 63, 63]
 
 
+@pytest.mark.slow
 def test_rtiviewer_coefficients_for_every_byte_and_bias_at_scale_07():
     """All 65,536 (c, bias) pairs at scale 0.7 against the rational oracle; 656 of them truncate
     differently from float64, the count the issue measured against RTIViewer's own build."""

@@ -339,6 +339,7 @@ def test_hdl_generate_lint_and_test(tmp_path, capsys):
     assert "holds vectors for config mmx" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_hdl_cost_json(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("PTMSIM_CACHE", str(tmp_path / "cache"))
     assert main(["hdl", "cost", "--datapath", "vlsi", "--set", "weight_bits=8", "--set", "color_norm=shift8",

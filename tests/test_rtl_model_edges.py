@@ -233,6 +233,7 @@ def _model_engines_agree(p, light, cfg) -> bool:
     return True
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(300), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(cfg=ANY_CONFIG, p=hostile_ptms(), light=LIGHTS)

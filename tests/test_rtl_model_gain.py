@@ -153,6 +153,7 @@ def test_the_kernel_equals_the_model(fitted, ctx, g):
             assert np.array_equal(k.out, m.out) and k.events == m.events, count
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(15), deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                            HealthCheck.function_scoped_fixture])
 @given(cfg=gain_configs(), seed=st.integers(0, 2**31), g=st.floats(0.05, 100.0))
