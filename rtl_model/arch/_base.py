@@ -19,7 +19,7 @@ import numpy as np
 
 from .._errors import ConfigError
 from .._evaluation import Evaluation, FrameConstants
-from .._exact import Dyadic, dyadic, light_terms, product
+from .._exact import Dyadic, dyadic, light_terms, product, round_dyadic
 from .._formats import Format, Rounding
 from .._wires import Wire
 
@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from .._config import DatapathConfig
 
 __all__ = ["Architecture", "FrameArchitecture", "OutputError", "need", "step", "span", "weight_targets",
-           "weight_errors"]
+           "weight_errors", "unsaturated_shift"]
 
 #: The kernels' codes for the modes (kernels/ptm_wires.h defines the same names).
 ROUND_CODE = {"TRN": 0, "TRN_ZERO": 1, "RND": 2, "RND_CONV": 3, "RND_ZERO": 4, "RND_INF": 5, "RND_MIN_INF": 6}
@@ -60,12 +60,37 @@ def weight_errors(targets: list[Dyadic], weights, shift: int) -> tuple[float, ..
     float64's range, from a scale or light near it, becomes an infinity)."""
     out = []
     for (n, e), w in zip(targets, weights):
-        err = Fraction(w, 1 << shift) - Fraction(n) * (Fraction(2) ** e)
+        low = min(-shift, e)  # err = num 2^low, num an integer: exact
+        num = (int(w) << (-shift - low)) - (n << (e - low))
+        if num == 0:
+            out.append(0.0)
+            continue
+        top = num.bit_length() + low  # |err| < 2^top
+        if -1021 + 53 <= top <= 1023:  # float(num) rounds once; the power of two then scales it exactly
+            out.append(math.ldexp(float(num), low) if abs(num) < 1 << 1000 else float(Fraction(num) * Fraction(2) ** low))
+            continue
+        err = Fraction(num) * (Fraction(2) ** low)  # near or beyond float64's ends: Fraction rounds once
         try:
             out.append(float(err))
         except OverflowError:
             out.append(math.inf if err > 0 else -math.inf)
     return tuple(out)
+
+
+def unsaturated_shift(targets: list[Dyadic], bits: int, rounding: Rounding, limit: int) -> int:
+    """The largest shift F <= ``limit`` at which every round(t_i 2^F) fits s``bits`` (``limit`` when
+    every target is 0; below any real range when one never fits). Each target's own largest F is found
+    from its magnitude and then checked exactly, a step at a time."""
+    lo, hi = -(1 << (bits - 1)), (1 << (bits - 1)) - 1
+    top = limit
+    for n, e in targets:
+        if n == 0:
+            continue
+        f = min(top, bits - abs(n).bit_length() - e + 1)  # one above where |t| 2^F reaches 2^(bits - 1)
+        while not lo <= round_dyadic((n, e), f, rounding) <= hi:
+            f -= 1
+        top = f
+    return top
 
 
 class OutputError:
@@ -178,14 +203,23 @@ class FrameArchitecture(Architecture):
              f"weight_shift {ws!r} must be None (per frame) or {lo}..{hi}: the {self.name} shift count must stay "
              "below its lane width")
 
-    def choose_shift(self, cfg: "DatapathConfig", qualifies: Callable[[int], bool]) -> tuple[int, bool]:
+    def choose_shift(self, cfg: "DatapathConfig", qualifies: Callable[[int], bool],
+                     targets: list[Dyadic] | None = None, bits: int = 16,
+                     rounding: Rounding = Rounding.RND) -> tuple[int, bool]:
         """The configured shift, or the largest in range that ``qualifies`` (docs: "the per-frame
         shift"); if none does, the lowest, whose saturations are then counted. The flag says whether
-        the shift taken meets the rule (a fixed shift too: whether it does for this frame)."""
+        the shift taken meets the rule (a fixed shift too: whether it does for this frame).
+
+        Every architecture's rule requires that no weight saturate, and a weight that saturates at
+        shift F saturates at every larger one (round(t 2^F) is monotone in F whatever the rounding):
+        given the exact weight ``targets`` and the weights' register (s``bits``, ``rounding``), the search
+        starts at the largest shift that saturates none (`unsaturated_shift`), which takes the same shift
+        as starting at the top of the range."""
         lo, hi = self.shift_range
         if cfg.weight_shift is not None:
             return cfg.weight_shift, qualifies(cfg.weight_shift)
-        for f in range(hi, lo - 1, -1):
+        top = hi if targets is None else unsaturated_shift(targets, bits, rounding, hi)
+        for f in range(top, lo - 1, -1):
             if qualifies(f):
                 return f, True
         return lo, False

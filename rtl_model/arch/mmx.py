@@ -145,7 +145,7 @@ class Mmx(FrameArchitecture):
             lo, hi = lum_acc_range(w, k)
             return raw == w and fits(k, 32) and fits(lo, 32) and fits(hi, 32)
 
-        f, ok = self.choose_shift(cfg, qualifies)
+        f, ok = self.choose_shift(cfg, qualifies, targets)
         raw, w, k = self._registers(cfg, targets, bias, f)
         if not fits(k, 32):
             raise ConfigError(f"{cfg.name}: the bias constant K = {k} at weight shift {f} does not fit PSUBD's s32 "

@@ -112,7 +112,7 @@ class Mmx16(FrameArchitecture):
             raw, w = registers(f)
             return raw == w and _adds_fit(adder_ranges(w, bias, round_offset(cfg, f)))
 
-        f, ok = self.choose_shift(cfg, qualifies)
+        f, ok = self.choose_shift(cfg, qualifies, targets)
         raw, w = registers(f)
         return FrameConstants(f, tuple(w), 0, sum(a != b for a, b in zip(raw, w)), Format(16, f, True),
                               round_offset(cfg, f), weight_errors(targets, w, f), ok, tuple(bias))

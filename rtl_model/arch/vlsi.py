@@ -400,7 +400,7 @@ class Vlsi(FrameArchitecture):
             raw, w, k = self._registers(cfg, targets, bias, f)
             return raw == w and fits(k, kb)
 
-        f, ok = self.choose_shift(cfg, qualifies)
+        f, ok = self.choose_shift(cfg, qualifies, targets, cfg.weight_bits, cfg.weight_round)
         raw, w, k = self._registers(cfg, targets, bias, f)
         if not fits(k, kb):
             raise ConfigError(f"{cfg.name}: the bias constant K = {k} at weight shift {f} does not fit its s{kb} "
