@@ -261,13 +261,40 @@ def _time_round(e: Engine, seconds: float, start_index: int) -> tuple[float, int
             return elapsed / n, n
 
 
+def bench_subjects() -> tuple[str, ...]:
+    """What ``--engines`` selects by: every architecture, every stage, every lookup preset, the float
+    engines, the reference and the storage engines (a name selects every engine whose name holds it)."""
+    return (tuple(rtl_model.ARCHITECTURES) + tuple(rtl_model.STAGES) + tuple(rtl_model.lookup.LOOKUP_PRESETS)
+            + ("float32", "reference", "palettise", "JPEG-LS"))
+
+
+def selected(engines: list[Engine], subjects) -> list[Engine]:
+    """The engines named by ``subjects`` (see `bench_subjects`; ``lookup`` selects every lookup preset),
+    with the roofline probes they are measured against."""
+    if not subjects:
+        return engines
+    unknown = [s for s in subjects if s not in bench_subjects()]
+    if unknown:
+        raise ptm.PtmError(f"{unknown[0]!r} is none of {', '.join(bench_subjects())}", field="engines")
+
+    def named(e: Engine) -> bool:
+        words = e.name.replace("(", " ").replace(")", " ").split()
+        return any(s in words or (s == "lookup" and any(w.endswith("-lut") for w in words)) for s in subjects)
+
+    keep = [e for e in engines if named(e)]
+    probes = {e.probe for e in keep if e.probe}
+    return [e for e in engines if e in keep or e.name in probes]
+
+
 def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, progress=None,
-              storage: bool = True) -> dict:
-    """All figures, grouped by size; ``progress(figure)`` is called as each is made."""
+              storage: bool = True, subjects=None) -> dict:
+    """All figures, grouped by size; ``progress(figure)`` is called as each is made; ``subjects``: only
+    the engines they name (`selected`), with their probes."""
     figures, facts = [], {}
     for size in sizes:
         p = bench_ptm(size)
         engines, facts[size] = engines_for(p, opencl, storage)
+        engines = selected(engines, subjects)
         for e in engines:  # warm-up: builds, caches, first-touch of buffers
             e.frame(0)
             if e.sync:

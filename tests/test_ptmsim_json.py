@@ -112,3 +112,16 @@ def test_sweep_bench_on_one_config_and_one_light(tmp_path, capsys):
                                            'weight_bits = [8]').replace("count = 2", "count = 1"))
     doc = _json(capsys, "sweep", str(spec), "--bench", "--workers", "1", "--json")
     assert doc["tasks"] == 1 and doc["in_process_tasks_per_s"] > 0
+
+
+def test_bench_takes_the_engines_it_is_asked_for(capsys):
+    """--engines: any subset by registry name, each with the probe it is measured against (issue 27)."""
+    doc = _json(capsys, "bench", "--sizes", "8", "--seconds", "0.001", "--engines", "mmx16", "gain", "--json")
+    names = {f["engine"] for f in doc["figures"]}
+    assert names == {"numpy model mmx16", "opencl mmx16", "opencl mmx16 RGB PTM", "opencl roofline probe",
+                     "opencl roofline probe (RGB PTM)", "numpy float64 diffuse gain", "numpy model gain stage",
+                     "opencl gain stage", "opencl roofline probe (gain)"}
+    for f in doc["figures"]:
+        if f["roofline_probe"]:
+            assert f["roofline_probe"] in names
+    _json(capsys, "bench", "--sizes", "8", "--engines", "nonesuch", "--json", code=1)

@@ -31,6 +31,10 @@ def add_arguments(s) -> None:
     s.add_argument("--quick", action="store_true", help="sizes 256 and 1024 only")
     s.add_argument("--no-opencl", action="store_true", help="numpy engines only")
     s.add_argument("--json", action="store_true", help="print the figures as one JSON document instead")
+    s.add_argument("--engines", nargs="+", metavar="NAME", default=None,
+                   help="time only the engines these name, with their roofline probes: an architecture (mmx, vlsi, "
+                        "...), a stage (normals, gain, specular, mip, lookup), a lookup preset (mmx-lut, ...), float32, "
+                        "reference, palettise or JPEG-LS"),
     s.add_argument("--explain", metavar="ENGINE", choices=kernels.ENGINES,
                    help="instead of the table: build and time one OpenCL engine (%(choices)s) at the last "
                         "--sizes value (default 4096), disassemble the work-item loop PoCL compiled, count its "
@@ -60,18 +64,19 @@ def _table(a) -> int:
             reference[fig.size] = fig.mpixels_per_s
         if a.json:
             return
-        ratio = fig.mpixels_per_s / reference[fig.size] if fig.size in reference else float("nan")
+        ratio = f"{fig.mpixels_per_s / reference[fig.size]:.1f}" if fig.size in reference else "-"
         roof = f"{100 * fig.roofline_fraction:6.1f}%" if fig.roofline_fraction is not None else "      -"
         spread = fig.fraction_range
         spread = f"{100 * spread[0]:.0f}-{100 * spread[1]:.0f}%" if spread else "-"
         print(f"{fig.engine:<36} {fig.size:>5}^2 {fig.mpixels_per_s:>10.1f} {fig.gb_per_s:>7.2f} {roof:>9} "
-              f"{spread:>10} {ratio:>8.1f} {fig.mpixels_per_s / reports.SEED_MPIXELS:>9.1f}", flush=True)
+              f"{spread:>10} {ratio:>8} {fig.mpixels_per_s / reports.SEED_MPIXELS:>9.1f}", flush=True)
 
     if not a.json:
         print(f"machine: {reports.machine_name()}")
         print(f"{'engine':<36} {'size':>7} {'Mpixel/s':>10} {'GB/s':>7} {'roofline':>9} {'rounds':>10} "
               f"{'x ref':>8} {'x seed':>9}")
-    result = reports.run_bench(sizes, 0.3 if a.seconds is None else a.seconds, opencl=not a.no_opencl, progress=show)
+    result = reports.run_bench(sizes, 0.3 if a.seconds is None else a.seconds, opencl=not a.no_opencl, progress=show,
+                               subjects=a.engines)
     if a.json:
         doc = dict(result, figures=[f.as_dict() for f in result["figures"]])
         print(json.dumps(doc, indent=2))

@@ -267,9 +267,12 @@ class GainStage(Stage):
 
     def bench(self, p, light, limit: int, cache: dict) -> StageBench:
         cfg = self.preset()
-        nres = nrm.carried(cfg.normals, p, cache)
-        return StageBench("gain stage", self.bench_bytes, lambda i: run_gain(
-            cfg, p.coeffs, nres.carry["quot"], nres.valid, p.scale, p.bias, 2.0 + 0.01 * (i % 7)))
+
+        def frame(i):  # the normals' quotients made at the first (warm-up) frame, once for every stage
+            nres = nrm.carried(cfg.normals, p, cache)
+            return run_gain(cfg, p.coeffs, nres.carry["quot"], nres.valid, p.scale, p.bias, 2.0 + 0.01 * (i % 7))
+
+        return StageBench("gain stage", self.bench_bytes, frame)
 
 
 GAIN = GainStage()

@@ -281,10 +281,12 @@ class SpecularStage(Stage):
 
     def bench(self, p, light, limit: int, cache: dict) -> StageBench:
         cfg = self.preset()
-        nres = nrm.carried(cfg.normals, p, cache)
-        # any diffuse bytes: the unit's work does not depend on them
-        return StageBench("specular unit", self.bench_bytes, lambda i: run_specular(
-            cfg, nres.carry["quot"], nres.carry["z"], nres.valid, p.rgb, light(i), 1.0, 0.5, 20))
+
+        def frame(i):  # the normals' quotients made at the first (warm-up) frame; any diffuse bytes will do
+            nres = nrm.carried(cfg.normals, p, cache)
+            return run_specular(cfg, nres.carry["quot"], nres.carry["z"], nres.valid, p.rgb, light(i), 1.0, 0.5, 20)
+
+        return StageBench("specular unit", self.bench_bytes, frame)
 
 
 def chain_light(cfg: SpecularConfig, p, light, kd, ks, n) -> tuple[float, float]:
