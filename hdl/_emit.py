@@ -169,7 +169,7 @@ class Pipeline:
                  "// says stage k holds a texel. Frame registers load from the frame_* (ptm_*) ports while frame_load",
                  "// is high; change them only while no texel is in flight. Each stage's logic is a module of its",
                  f"// own ({self.top}__<stage>), so synthesis reports the area of each.",
-                 "`timescale 1ns / 1ps", "", f"module {self.top} ("]
+                 "`timescale 1ns / 1ps", "`default_nettype none", "", f"module {self.top} ("]
         decl = ["    input  logic clk", "    input  logic rst_n", "    input  logic in_valid",
                 "    input  logic frame_load"]
         for p in self.ports:
@@ -191,8 +191,9 @@ class Pipeline:
                     reg = _lane_name(s.name, lane, s.lanes)
                     body.append(f"            {reg} <= {reg[2:]};")
             body += ["        end", "    end", ""]
-        # stage logic (a module each), stage registers, and delay chains for every signal read later
-        reg_lines = []
+        # stage logic (a module each), stage registers, and delay chains for every signal read later:
+        # every net declared before any instance reads it (strict tools refuse a use before the declaration)
+        reg_lines, instances = [], []
         for name in self.stage_order:
             s = self.signals[name]
             reads, _ = self.stage_logic[name]
@@ -202,7 +203,7 @@ class Pipeline:
                 body.append(f"    {sv_type(s.bits, s.signed)} {_lane_name('c_' + name, lane, s.lanes)};")
                 conn.append(f".{_lane_name('result', lane, s.lanes)}({_lane_name('c_' + name, lane, s.lanes)})")
                 reg_lines.append(f"        {_lane_name(s.name, lane, s.lanes)} <= {_lane_name('c_' + name, lane, s.lanes)};")
-            body.append(f"    {self.top}__{name} u_{name} ({', '.join(conn)});")
+            instances.append(f"    {self.top}__{name} u_{name} ({', '.join(conn)});")
         delay_lines = []
         for s in self.signals.values():
             if s.cycle < 0 or s.delays == 0:
@@ -213,6 +214,7 @@ class Pipeline:
                     body.append(f"    {sv_type(s.bits, s.signed)} {base}_d{d};")
                     prev = base if d == 1 else f"{base}_d{d - 1}"
                     delay_lines.append(f"        {base}_d{d} <= {prev};")
+        body += instances
         body += ["", "    always_ff @(posedge clk) begin", *reg_lines, *delay_lines, "    end", ""]
         body += [f"    logic [{n - 1}:0] valid_q;",
                  "    always_ff @(posedge clk) begin",
@@ -232,6 +234,7 @@ class Pipeline:
         for name in self.stage_order:
             lines += self._stage_module(name)
         lines.append("/* verilator lint_on DECLFILENAME */")
+        lines.append("`default_nettype wire  // as the next file expects it")
         return "\n".join(lines) + "\n"
 
 
@@ -260,13 +263,15 @@ def _round_up(mode: Rounding, x: str, q: str, r: str, half: str, width: int) -> 
 
 def _overflow(y: str, dst: Format, overflow: Overflow, width: int, fname: str) -> list[str]:
     # Results are assigned to the function's name, not returned: Yosys 0.23 reads no `return`.
+    # a part-select is unsigned: a signed result says so ($signed), as strict tools ask
+    low = f"$signed({y}[{dst.bits - 1}:0])" if dst.signed else f"{y}[{dst.bits - 1}:0]"
     if overflow is Overflow.WRAP:
-        return [f"        {fname} = {y}[{dst.bits - 1}:0];"]
+        return [f"        {fname} = {low};"]
     # SAT_SYM: a signed wire saturates to -max..max, so its most negative value is never produced
     lo = dst.min_raw + 1 if (overflow is Overflow.SAT_SYM and dst.signed) else dst.min_raw
     return [f"        if ({y} > {lit(dst.max_raw, width)}) {y} = {lit(dst.max_raw, width)};",
             f"        else if ({y} < {lit(lo, width)}) {y} = {lit(lo, width)};",
-            f"        {fname} = {y}[{dst.bits - 1}:0];"]
+            f"        {fname} = {low};"]
 
 
 def _function(name: str, header: str, local_decl: list[str], body: list[str], wraps: bool) -> str:
@@ -347,6 +352,6 @@ def clamp_fn(pipe: Pipeline, src_bits: int, src_signed: bool, dst_bits: int, dst
              f"        y = {w}'({as_signed('x', src_signed)});",
              f"        if (y > {lit(hi, w)}) y = {lit(hi, w)};",
              f"        else if (y < {lit(lo, w)}) y = {lit(lo, w)};",
-             f"        {name} = y[{dst_bits - 1}:0];",
+             f"        {name} = " + (f"$signed(y[{dst_bits - 1}:0]);" if dst_signed else f"y[{dst_bits - 1}:0];"),
              "    endfunction"]
     return pipe.function(name, "\n".join(lines))

@@ -108,6 +108,29 @@ def mutant(name: str) -> str:
     return sv.replace(old, new, 1)
 
 
+def test_slang_catches_a_sign_conversion_verilator_lets_through():
+    """Why two lints: the signed narrowing result without its $signed(...) is clean under Verilator -Wall."""
+    from hdl._lint import lint_slang, lint_verilator
+
+    design = hdl.generate(rtl_model.preset("mmx16"))
+    assert "paddsw = $signed(s[15:0]);" in design.sv
+    bare = design.sv.replace("paddsw = $signed(s[15:0]);", "paddsw = s[15:0];")
+    assert lint_verilator(design.top, bare) == []
+    found = lint_slang(design.top, bare)
+    assert len(found) == 1 and "[-Wsign-conversion]" in found[0], found
+
+
+def test_default_nettype_none_makes_a_misspelt_name_an_error():
+    design = hdl.generate(rtl_model.preset("vlsi"))
+    before_first_module = design.sv[:design.sv.index("\nmodule ")]
+    assert "\n`default_nettype none" in before_first_module
+    assert design.sv.rstrip().splitlines()[-1].startswith("`default_nettype wire")
+    name = next(p.name for p in design.ports if p.role == "expected")
+    misspelt = design.sv.replace(f"assign {name} =", f"assign {name}_typo =", 1)
+    assert misspelt != design.sv
+    assert any(": error: " in line for line in hdl.lint(design, misspelt))
+
+
 @pytest.mark.parametrize("name", list(rtl_model.PRESETS))
 def test_the_testbench_catches_a_mutant(sets, tmp_path, name):
     out = _simulate(hdl.generate(rtl_model.preset(name)), sets[name], tmp_path, sv=mutant(name))

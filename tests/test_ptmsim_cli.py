@@ -328,7 +328,7 @@ def test_hdl_generate_lint_and_test(tmp_path, capsys):
                                                           ptm.OUTPUT_MARKER}
     assert "lum_frac_bits=2" in (tmp_path / "rtl" / "ptm_vlsi.sv").read_text()
     assert main(["hdl", "lint", "--datapath", "mmx16"]) == 0
-    assert "lint-only -Wall is clean" in capsys.readouterr().out
+    assert "lint-only -Wall and slang -Weverything are clean" in capsys.readouterr().out
     assert main(["golden", "generate", "--datapath", "mmx", "--count", "200", "--out", str(tmp_path / "g")]) == 0
     capsys.readouterr()
     assert main(["hdl", "test", "--datapath", "mmx", "--random", "200", "--golden", str(tmp_path / "g")]) == 0

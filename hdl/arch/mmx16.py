@@ -37,7 +37,7 @@ def build_mmx16(cfg) -> Pipeline:
         "        s = 17'(a) + 17'(b);",
         "        if (s > 17'sd32767) s = 17'sd32767;",
         "        else if (s < -17'sd32768) s = -17'sd32768;",
-        "        paddsw = s[15:0];",
+        "        paddsw = $signed(s[15:0]);",
         "    endfunction"]))
     acc = w["acc"]
 

@@ -38,7 +38,7 @@ def _norm255(pipe: Pipeline, cp: Format, frac: int, rounding: Rounding) -> str:
         f"    function automatic logic [7:0] {name}(input logic [{cp.bits - 1}:0] p);",
         f"        logic [{hb + mb - 1}:0] prod;",
         f"        logic [{b - 1}:0] q" + (", r, d;" if rounds else ";"),
-        f"        prod = {hb + mb}'({high}) * {hb + mb}'({m});  // floor(p / 2^{frac}) x ceil(2^{k} / 255)",
+        f"        prod = {hb + mb}'({high}) * {hb + mb}'d{m};  // floor(p / 2^{frac}) x ceil(2^{k} / 255)",
         f"        q = {b}'(prod >> {k});",
         *([f"        d = {b}'(255) << {frac};",
            f"        r = {b}'(p) - q * d;",

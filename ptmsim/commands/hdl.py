@@ -26,7 +26,7 @@ def add_arguments(s) -> None:
     h.add_argument("-o", "--out", required=True, metavar="DIR")
     force_arg(h)
     h.set_defaults(run=run_generate)
-    h = hsub.add_parser("lint", help="Verilator --lint-only -Wall on the generated design")
+    h = hsub.add_parser("lint", help="Verilator --lint-only -Wall and slang -Weverything on the generated design")
     datapath_args(h)
     h.set_defaults(run=run_lint)
     h = hsub.add_parser("test", help="run the cocotb scoreboards on the generated design (Icarus Verilog)",
@@ -68,7 +68,7 @@ def run_lint(a) -> int:
         print(line)
     if problems:
         return EXIT_BAD_INPUT
-    print(f"{design.top}: verilator --lint-only -Wall is clean")
+    print(f"{design.top}: verilator --lint-only -Wall and slang -Weverything are clean")
     return EXIT_OK
 
 
