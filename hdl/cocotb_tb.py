@@ -1,6 +1,8 @@
 """cocotb testbench for a generated datapath (run by `hdl.run_cocotb`; cocotb 2.x API).
 
-Two scoreboards, each comparing every stage's observation port (``exp_*``) at its latency:
+Two scoreboards, each comparing every stage's observation port (``exp_*``) at its latency and, every
+cycle, ``stage_valid`` and ``out_valid`` with the transactions in flight; both insert idle cycles
+(X on the texel inputs) between transactions:
 
 - ``random_transactions``: seeded random frames (scale, bias, light) and texels; the expected value
   of every stage comes from `golden.expected_stages`, the scalar oracle, one transaction at a time.
@@ -21,10 +23,17 @@ import cocotb
 import numpy as np
 from cocotb.clock import Clock
 from cocotb.triggers import FallingEdge, ReadOnly, RisingEdge
+from cocotb.types import LogicArray
 
 import golden
 from golden import config_from_manifest, decode_hex
 from rtl_model import ConfigError
+
+
+def _flags(value) -> int | str:
+    """A bit or a bit vector (cocotb's Logic or LogicArray) as an unsigned int; its text when X or Z."""
+    bits = str(value)
+    return int(bits, 2) if bits and set(bits) <= {"0", "1"} else bits
 
 
 class _Scoreboard:
@@ -41,6 +50,8 @@ class _Scoreboard:
         self.inflight: list = [None] * (self.latency + 1)  # inflight[k]: the expected dict at stage k
         self.frame: dict | None = None
         self.checks = 0
+        self.valid_checks = 0
+        self.cycles = 0
         self.mismatches: list[str] = []
 
     async def start(self):
@@ -60,6 +71,8 @@ class _Scoreboard:
         await RisingEdge(self.dut.clk)
         await ReadOnly()
         self.inflight = [None, transaction] + self.inflight[1:-1]
+        self.cycles += 1
+        self._check_valid()
         for p in self.expected:
             t = self.inflight[p["latency"]]
             if t is None:
@@ -71,6 +84,24 @@ class _Scoreboard:
                 self.mismatches.append(f"transaction {t['id']}: {p['name']} (stage {p['stage']} lane {p['lane']}): "
                                        f"rtl {got}, expected {t['expected'][p['name']]}")
         await FallingEdge(self.dut.clk)
+
+    def _check_valid(self) -> None:
+        """stage_valid bit k-1 is set exactly when a transaction is at stage k; out_valid is the last stage's."""
+        want = sum(1 << (k - 1) for k in range(1, self.latency + 1) if self.inflight[k] is not None)
+        want_out = int(self.inflight[self.latency] is not None)
+        self.valid_checks += 1
+        got, got_out = _flags(self.dut.stage_valid.value), _flags(self.dut.out_valid.value)
+        if got != want or got_out != want_out:
+            self.mismatches.append(f"cycle {self.cycles}: stage_valid rtl {got}, expected {want}; "
+                                   f"out_valid rtl {got_out}, expected {want_out}")
+
+    async def idle(self, cycles: int) -> None:
+        """Bubbles: ``cycles`` clocks with in_valid low and X on every texel input."""
+        self.dut.in_valid.value = 0
+        for name in self.input_ports:
+            getattr(self.dut, name).value = LogicArray("X" * self.mask[name].bit_length())
+        for _ in range(cycles):
+            await self._cycle(None)
 
     async def send(self, transaction: dict) -> None:
         """``transaction``: ``frame`` and ``inputs`` (port -> int), ``expected`` (port -> int), ``id``."""
@@ -101,7 +132,8 @@ def _summary(name: str, sb: _Scoreboard, transactions: int) -> None:
     if path:
         p = Path(path)
         data = json.loads(p.read_text()) if p.exists() else {}
-        data[name] = {"transactions": transactions, "comparisons": sb.checks, "mismatches": len(sb.mismatches),
+        data[name] = {"transactions": transactions, "comparisons": sb.checks, "valid_checks": sb.valid_checks,
+                      "cycles": sb.cycles, "mismatches": len(sb.mismatches),
                       "first": sb.mismatches[:5]}
         p.write_text(json.dumps(data, indent=1))
 
@@ -141,6 +173,8 @@ async def random_transactions(dut):
             inputs |= {k: v for k, v in exp.items() if k.startswith("in_")}
             frame = {k: v for k, v in exp.items() if k in port_names and (k.startswith("frame_") or k.startswith("ptm_"))}
             expected = {k: v for k, v in exp.items() if k.startswith("exp_")}
+            if rng.random() < 0.2:
+                await sb.idle(int(rng.integers(1, 4)))
             await sb.send({"id": sent, "frame": frame, "inputs": inputs, "expected": expected})
             sent += 1
     await sb.finish()
@@ -169,6 +203,8 @@ async def golden_files(dut):
     await sb.start()
     n = manifest["vectors"]
     for i in range(n):
+        if (i * 37 + 11) % 13 < 3:  # the plain testbench's bubbles
+            await sb.idle(1 + i % 2)
         await sb.send({"id": i, "frame": {p: int(files[p][i]) for p in frame_ports},
                        "inputs": {p: int(files[p][i]) for p in input_ports},
                        "expected": {p: int(files[p][i]) for p in exp_ports}})

@@ -8,7 +8,7 @@ import pytest
 import golden
 import hdl
 import rtl_model
-from tests.test_hdl_rtl import mutant
+from tests.test_hdl_rtl import mutant, valid_mutant
 
 pytestmark = [pytest.mark.cocotb, pytest.mark.rtl, pytest.mark.slow]
 
@@ -23,16 +23,31 @@ def test_both_scoreboards_pass(tmp_path, name):
         assert r[board]["mismatches"] == 0 and r[board]["transactions"] >= 300, r[board]
         stages = sum(p.role == "expected" for p in hdl.generate(cfg).ports)
         assert r[board]["comparisons"] >= stages * 300  # every stage of every transaction
+        assert r[board]["valid_checks"] == r[board]["cycles"] > r[board]["transactions"]  # bubbles, checked
 
 
 @pytest.mark.parametrize("board", ["random", "golden"])
 @pytest.mark.parametrize("name", ["mmx-wide", "vlsi"])
 def test_each_scoreboard_catches_a_mutant(tmp_path, name, board):
     cfg = rtl_model.preset(name)
-    kw = {"random": 300} if board == "random" else {}
+    # Random draws rarely land on a rounding tie (vlsi's mutant changes only ties: about 1 in 1000
+    # transactions shows it), so the random board gets 2000; the golden sets hold ties by construction.
+    kw = {"random": 2000} if board == "random" else {}
     if board == "golden":
         golden.generate(cfg, tmp_path / "set", seed=8, count=300)
         kw["golden_dir"] = tmp_path / "set"
     r = hdl.run_cocotb(hdl.generate(cfg), sv_text=mutant(name), build_dir=tmp_path / "sim", **kw)
     key = "random_transactions" if board == "random" else "golden_files"
     assert not r["passed"] and r[key]["mismatches"] > 0, r
+
+
+@pytest.mark.parametrize("kind", ["out_valid tied low", "reset to 1010..."])
+def test_the_scoreboards_catch_a_broken_valid_chain(tmp_path, kind):
+    cfg = rtl_model.preset("vlsi")
+    golden.generate(cfg, tmp_path / "set", seed=8, count=100)
+    design = hdl.generate(cfg)
+    r = hdl.run_cocotb(design, sv_text=valid_mutant(design, kind), golden_dir=tmp_path / "set", random=100,
+                       build_dir=tmp_path / "sim")
+    assert not r["passed"], r
+    for board in ("random_transactions", "golden_files"):
+        assert r[board]["mismatches"] > 0 and all("stage_valid rtl" in m for m in r[board]["first"]), r[board]

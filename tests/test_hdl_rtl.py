@@ -108,6 +108,28 @@ def mutant(name: str) -> str:
     return sv.replace(old, new, 1)
 
 
+def valid_mutant(design, kind: str) -> str:
+    """The valid chain broken, the datapath untouched: every value still right, only the flags wrong."""
+    n = design.latency
+    edits = {"out_valid tied low": (f"assign out_valid = valid_q[{n - 1}];", "assign out_valid = 1'b0;"),
+             "out_valid a stage early": (f"assign out_valid = valid_q[{n - 1}];", f"assign out_valid = valid_q[{n - 2}];"),
+             "reset to 1010...": ("if (!rst_n) valid_q <= '0;", f"if (!rst_n) valid_q <= {n}'b{('10' * n)[:n]};"),
+             "in_valid ignored": (f"valid_q <= {{valid_q[{n - 2}:0], in_valid}};", f"valid_q <= {{valid_q[{n - 2}:0], 1'b1}};")}
+    old, new = edits[kind]
+    assert old in design.sv, (kind, old)
+    return design.sv.replace(old, new, 1)
+
+
+VALID_MUTANTS = ["out_valid tied low", "out_valid a stage early", "reset to 1010...", "in_valid ignored"]
+
+
+@pytest.mark.parametrize("kind", VALID_MUTANTS)
+def test_the_testbench_catches_a_broken_valid_chain(sets, tmp_path, kind):
+    design = hdl.generate(rtl_model.preset("mmx"))
+    out = _simulate(design, sets["mmx"], tmp_path, sv=valid_mutant(design, kind))
+    assert "PASS" not in out and "VALID MISMATCH" in out and "MISMATCH vector" not in out, out[-1500:]
+
+
 def test_slang_catches_a_sign_conversion_verilator_lets_through():
     """Why two lints: the signed narrowing result without its $signed(...) is clean under Verilator -Wall."""
     from hdl._lint import lint_slang, lint_verilator

@@ -87,8 +87,8 @@ def run_test(a) -> int:
     for name in ("random_transactions", "golden_files"):
         if name in result:
             r = result[name]
-            print(f"{name}: {r['transactions']} transactions, {r['comparisons']} stage comparisons, "
-                  f"{r['mismatches']} mismatches")
+            print(f"{name}: {r['transactions']} transactions in {r['cycles']} cycles, {r['comparisons']} stage "
+                  f"comparisons, {r['valid_checks']} valid-chain checks, {r['mismatches']} mismatches")
             for line in r["first"]:
                 print(f"  {line}")
     if not result["passed"]:
