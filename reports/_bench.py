@@ -4,7 +4,12 @@ Each engine gets one warm-up frame; then the engines of a size are timed in
 interleaved rounds (so a burst of noise on this shared machine hits all of
 them alike), each round repeating an engine's frame until its share of
 ``min_seconds`` has passed. A figure is the median time per frame over the
-rounds. A different light every frame, so nothing carries over.
+rounds. A different light every frame, so nothing carries over. An engine
+measured against no roofline probe, and probe to none, whose warm-up frame
+alone outlasts a round's share is timed in `SLOW_ROUNDS` rounds of one frame
+each (its figure still a median; `round_seconds` shows how many): the seven
+rounds exist to pair an engine with its probe moments apart, and a 5 s frame
+seven times over is most of a report's run time.
 """
 
 from __future__ import annotations
@@ -21,7 +26,8 @@ import numpy as np
 import ptm
 import rtl_model
 
-__all__ = ["SEED_MPIXELS", "Engine", "Figure", "bench_ptm", "machine_name", "engines_for", "run_bench"]
+__all__ = ["ROUNDS", "SLOW_ROUNDS", "SEED_MPIXELS", "Engine", "Figure", "bench_ptm", "machine_name", "engines_for",
+           "run_bench"]
 
 #: The seed's MMX figure: 6.5 Mpixel/s on a 1 GHz CPU (software only).
 SEED_MPIXELS = 6.5
@@ -58,6 +64,7 @@ FLOAT_REFLECTANCE_LIMIT = 256
 STORE_LIMIT = 256
 STORE_BYTES = 9  # the PTM's own bytes per texel
 ROUNDS = 7
+SLOW_ROUNDS = 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -295,15 +302,23 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
         p = bench_ptm(size)
         engines, facts[size] = engines_for(p, opencl, storage)
         engines = selected(engines, subjects)
+        share = min_seconds / ROUNDS
+        paired = {e.probe for e in engines if e.probe}
+        rounds_of = {}
         for e in engines:  # warm-up: builds, caches, first-touch of buffers
+            t0 = time.perf_counter()
             e.frame(0)
             if e.sync:
                 e.sync()
+            slow = time.perf_counter() - t0 > share and not e.probe and e.name not in paired
+            rounds_of[e.name] = SLOW_ROUNDS if slow else ROUNDS
         times = {e.name: [] for e in engines}
         repeats = {e.name: 0 for e in engines}
         for r in range(ROUNDS):
             for e in engines:
-                per_frame, n = _time_round(e, min_seconds / ROUNDS, 1 + 1000 * r)
+                if r >= rounds_of[e.name]:
+                    continue
+                per_frame, n = _time_round(e, share, 1 + 1000 * r)
                 times[e.name].append(per_frame)
                 repeats[e.name] += n
         median = {name: statistics.median(v) for name, v in times.items()}

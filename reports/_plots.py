@@ -60,10 +60,14 @@ def pareto(rows: list[dict], path: Path) -> str:
     archs = list(dict.fromkeys(r["arch"] for r in rows))  # every architecture swept, in sweep order
     for ax, (_, label, cost) in zip(axes[0], axes_by):
         for arch, marker in zip(archs, markers):
-            pts = [(cost(r), r["hemisphere"]["max_abs"]) for r in rows
-                   if r["arch"] == arch and r["hemisphere"] and cost(r) is not None]
-            if pts:
-                ax.scatter(*zip(*pts), marker=marker, label=arch, s=22)
+            on_area = label.startswith("synthesised")
+            for estimated in (False, True):  # on the area axis, an estimated area (reports._area_model) is faded
+                pts = [(cost(r), r["hemisphere"]["max_abs"]) for r in rows
+                       if r["arch"] == arch and r["hemisphere"] and cost(r) is not None
+                       and (on_area and bool(r["area"].get("estimated"))) == estimated]
+                if pts:
+                    ax.scatter(*zip(*pts), marker=marker, s=22, alpha=0.3 if estimated else 1.0,
+                               color=f"C{archs.index(arch)}", label=f"{arch} (estimated)" if estimated else arch)
         good = sorted((cost(r), r["hemisphere"]["max_abs"]) for r in rows if r["hemisphere"] and cost(r) is not None)
         front, best = [], None
         for c, e in good:

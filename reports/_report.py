@@ -7,10 +7,12 @@ against light direction, throughput, viewer compatibility, the seed's claims.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime
 import json
 import platform
+import time
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +22,7 @@ import ptm
 import rtl_model
 from rtl_model import ConfigError, Overflow, Rounding
 
-from . import _plots
+from . import _area_model, _plots
 from ._bench import SEED_MPIXELS, machine_name, run_bench
 from ._fit_report import FitInput, _db, _psnr, fit_section, render_fit
 from ._compression_report import compression_section, render_compression
@@ -212,48 +214,74 @@ def _sweep(inputs, studies, configs, lights, progress) -> list[dict]:
     return rows
 
 
+def _meets_bar(row: dict, part: str) -> bool:
+    """Max error <= 1 LSB and RMS (>= mean |error|) <= 0.5 LSB on every input."""
+    return row[part] is not None and row[part]["max_abs"] <= 1 and row[part]["rms"] <= 0.5
+
+
 def _cheapest(rows, part: str, by: str = "bits") -> dict | None:
-    """The cheapest config (fewest bits, or smallest synthesised area) with max error <= 1 LSB and RMS
-    (>= mean |error|) <= 0.5 LSB on every input."""
-    good = [r for r in rows if r[part] is not None and r[part]["max_abs"] <= 1 and r[part]["rms"] <= 0.5
-            and (by == "bits" or r.get("area"))]
+    """The cheapest config (fewest bits, or smallest synthesised area: never an estimate) meeting the bar."""
+    good = [r for r in rows if _meets_bar(r, part)
+            and (by == "bits" or (r.get("area") and not r["area"].get("estimated")))]
     cost = (lambda r: r["bits"]) if by == "bits" else (lambda r: r["area"]["gate_equivalents"])
     return min(good, key=lambda r: (cost(r), r[part]["max_abs"], r[part]["rms"])) if good else None
 
 
 def _areas(configs, rows, progress) -> dict | None:
-    """Synthesised area of every swept config (Yosys, cached by the RTL's hash), into each row."""
-    import hdl
-
+    """Area of every swept config into its row: synthesised (Yosys, cached by the RTL's hash) where the
+    Pareto front or the cheapest-by-area could need it, estimated by a calibrated model elsewhere
+    (`reports._area_model`; an estimated row says so)."""
     import itertools
     import threading
-    import time
+
+    import hdl
 
     done, lock = itertools.count(1), threading.Lock()
 
     def one_done():
         if progress:
             with lock:
-                progress("synthesis", next(done), len(configs))
+                progress("synthesis", next(done), None)
 
     t0 = time.perf_counter()
-    results = hdl.synthesise_many([hdl.generate(c) for c in configs], progress=one_done)
-    for row, r in zip(rows, results):
+    preset_hashes = {rtl_model.preset(n).config_hash() for n in rtl_model.PRESETS}
+    must = {i for i, (c, r) in enumerate(zip(configs, rows))
+            if c.config_hash() in preset_hashes or _meets_bar(r, "hemisphere") or _meets_bar(r, "all")}
+    errors = [r["hemisphere"]["max_abs"] if r["hemisphere"] else None for r in rows]
+    synthesised = {}
+
+    def synthesise(indices):
+        out = hdl.synthesise_many([hdl.generate(configs[i]) for i in indices], progress=one_done)
+        synthesised.update(zip(indices, out))
+        return [r["gate_equivalents"] for r in out]
+
+    plan = _area_model.plan_areas(configs, errors, must, synthesise)
+    for i, row in enumerate(rows):
+        r = synthesised.get(i)
+        if r is None:
+            row["area"] = {"gate_equivalents": plan.areas[i], "estimated": True,
+                           "margin": plan.margin[configs[i].arch]}
+            continue
         row["area"] = {"gate_equivalents": r["gate_equivalents"], "transistors": r["transistors"],
                        "cells": r["cells"], "flip_flops": r["flip_flops"], "cells_by_type": r["cells_by_type"],
                        "stages": {k: v["transistors"] for k, v in r["stages"].items()},
                        "registers": r["registers"]["transistors"]}
-    # The presets on the FPGA flow too (iCE40: LUT4s, carries, flip-flops, DSPs).
+    results = list(synthesised.values())
+    # The presets on the FPGA flow too (iCE40: LUT4s, carries, flip-flops, DSPs), both flows on every core.
+    designs = [hdl.generate(rtl_model.preset(name)) for name in rtl_model.PRESETS]
+    generic = hdl.synthesise_many(designs)
+    ice40 = hdl.synthesise_many(designs, "ice40")
     presets = {}
-    for name in rtl_model.PRESETS:
-        design = hdl.generate(rtl_model.preset(name))
-        g, f = hdl.synthesise(design), hdl.synthesise(design, "ice40")
+    for name, design, g, f in zip(rtl_model.PRESETS, designs, generic, ice40):
         presets[name] = {"gate_equivalents": g["gate_equivalents"], "flip_flops": g["flip_flops"],
                          "cells": g["cells"], "latency": design.latency,
                          "ice40": {k: f[k] for k in ("luts", "carries", "flip_flops", "dsps")},
                          "ice40_flow": f["script"].replace(f["top"], "TOP")}
     return {"tool": results[0]["yosys"], "flow": results[0]["script"].replace(results[0]["top"], "TOP"),
             "unit": "gate equivalents = transistors (stat -tech cmos) / 4", "configs": len(results),
+            "estimated": len(plan.estimated), "model": _area_model.MODEL_TEXT,
+            "loo": {a: round(v, 4) for a, v in plan.loo.items()},
+            "margin": {a: round(v, 4) for a, v in plan.margin.items()},
             "seconds": time.perf_counter() - t0, "presets": presets}
 
 
@@ -317,41 +345,63 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
     axis, grid = heat_lights(quick)
     results = {"environment": _environment(configs + [rtl_model.preset(n) for n in rtl_model.PRESETS]),
                "quick": quick, "lights": {"dense": len(lights), "heat_axis": axis.tolist()}, "inputs": []}
+    seconds = results["seconds"] = {}  # each section's wall time, so the next slow one is visible
+
+    @contextlib.contextmanager
+    def timed(section: str):
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            seconds[section] = seconds.get(section, 0.0) + time.perf_counter() - t0
+
     with ptm.atomic_directory(out, "report", force) as tmp:
-        studies = [engines.Study(inp.ptm) for inp in inputs]
+        with timed("study engines"):
+            studies = [engines.Study(inp.ptm) for inp in inputs]
         results["study_engine"] = studies[0].name
         for inp, eng in zip(inputs, studies):
             entry = {"name": inp.name, "kind": inp.ptm.kind, "width": inp.ptm.width, "height": inp.ptm.height,
                      "scale": inp.ptm.scale.tolist(), "bias": inp.ptm.bias.tolist()}
             if inp.fit_input is not None:
-                entry["fit"] = fit_section(inp.fit_input, tmp, progress=progress, p=inp.ptm)
-                entry["detail"] = _detail(inp.fit_input, inp.ptm)
-            entry["reflectance"] = reflectance_section(inp.name, inp.ptm, inp.fit_input, tmp, progress)
-            entry["mip"] = mip_section(inp.name, inp.ptm, tmp=tmp)
-            entry["compression"] = compression_section(inp.name, inp.ptm, tmp)
-            entry["palette"] = palette_section(inp.name, inp.ptm, tmp)
-            surface = inp.fit_input.surface if inp.fit_input is not None else None
-            entry["bump"] = (bump_section(inp.name, surface.normals, "ground truth", tmp) if surface is not None
-                             else bump_section(inp.name, ptm.normals(inp.ptm).normals, "the PTM's", tmp))
-            entry["budget"] = _budget(inp, eng, lights, progress)
-            if inp.ptm.kind == "LRGB":
-                entry["mmx_pair"] = _mmx_pair(inp.ptm, lights)
-            heat = {}
-            for name in rtl_model.PRESETS:
-                cfg = rtl_model.preset(name)
-                usable = [l for l in grid if not (cfg.texel_light and max(map(abs, l)) >= 2)]
-                st = {l: s for l, s in zip(usable, eng.stats(cfg, usable))}
-                heat[name] = {"max_abs": [st[l].max_abs if l in st else None for l in grid],
-                              "rms": [float(np.sqrt(st[l].sum_sq / st[l].count)) if l in st else None for l in grid]}
-            entry["heat"] = heat
-            entry["heat_plot"] = _plots.heat_maps(heat, axis, tmp / f"heat_{inp.name}.png", inp.name)
+                with timed("fit"):
+                    entry["fit"] = fit_section(inp.fit_input, tmp, progress=progress, p=inp.ptm)
+                    entry["detail"] = _detail(inp.fit_input, inp.ptm)
+            with timed("reflectance"):
+                entry["reflectance"] = reflectance_section(inp.name, inp.ptm, inp.fit_input, tmp, progress)
+            with timed("mip"):
+                entry["mip"] = mip_section(inp.name, inp.ptm, tmp=tmp)
+            with timed("compression"):
+                entry["compression"] = compression_section(inp.name, inp.ptm, tmp)
+            with timed("palette"):
+                entry["palette"] = palette_section(inp.name, inp.ptm, tmp)
+            with timed("bump"):
+                surface = inp.fit_input.surface if inp.fit_input is not None else None
+                entry["bump"] = (bump_section(inp.name, surface.normals, "ground truth", tmp) if surface is not None
+                                 else bump_section(inp.name, ptm.normals(inp.ptm).normals, "the PTM's", tmp))
+            with timed("error budget"):
+                entry["budget"] = _budget(inp, eng, lights, progress)
+                if inp.ptm.kind == "LRGB":
+                    entry["mmx_pair"] = _mmx_pair(inp.ptm, lights)
+            with timed("heat maps"):
+                heat = {}
+                for name in rtl_model.PRESETS:
+                    cfg = rtl_model.preset(name)
+                    usable = [l for l in grid if not (cfg.texel_light and max(map(abs, l)) >= 2)]
+                    st = {l: s for l, s in zip(usable, eng.stats(cfg, usable))}
+                    heat[name] = {"max_abs": [st[l].max_abs if l in st else None for l in grid],
+                                  "rms": [float(np.sqrt(st[l].sum_sq / st[l].count)) if l in st else None
+                                          for l in grid]}
+                entry["heat"] = heat
+                entry["heat_plot"] = _plots.heat_maps(heat, axis, tmp / f"heat_{inp.name}.png", inp.name)
             results["inputs"].append(entry)
-        results["sweep"] = _sweep(inputs, studies, configs, lights, progress)
+        with timed("precision sweep"):
+            results["sweep"] = _sweep(inputs, studies, configs, lights, progress)
         if area is None:
             import shutil
 
             area = not quick and shutil.which("yosys") is not None
-        results["synthesis"] = _areas(configs, results["sweep"], progress) if area else None
+        with timed("synthesis"):
+            results["synthesis"] = _areas(configs, results["sweep"], progress) if area else None
         results["cheapest"] = {}
         for by in ("bits", "area") if area else ("bits",):
             for part in ("hemisphere", "all"):
@@ -365,24 +415,31 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
         results["pareto_plot"] = _plots.pareto(results["sweep"], tmp / "pareto.png")
         sizes = bench_sizes or ([256, 1024] if quick else [256, 1024, 4096])
         figures = iter(range(1, 1 << 30))
-        bench = run_bench(sizes, 0.05 if quick else 0.3, opencl=studies[0].session is not None,
-                          progress=(lambda fig: progress("throughput", next(figures), None)) if progress else None,
-                          storage=not quick)
-        results["throughput"] = {"machine": bench["machine"], "seed_mpixels_per_s": SEED_MPIXELS,
-                                 "figures": [f.as_dict() for f in bench["figures"]],
-                                 "upload_seconds": {str(k): v for k, v in bench["upload_seconds"].items()},
-                                 "lights_per_pass": _lights_per_pass(studies[0], quick)}
-        results["throughput_plots"] = _plots.throughput(results["throughput"], tmp)
+        with timed("throughput"):
+            bench = run_bench(sizes, 0.05 if quick else 0.3, opencl=studies[0].session is not None,
+                              progress=(lambda fig: progress("throughput", next(figures), None)) if progress else None,
+                              storage=not quick)
+            results["throughput"] = {"machine": bench["machine"], "seed_mpixels_per_s": SEED_MPIXELS,
+                                     "figures": [f.as_dict() for f in bench["figures"]],
+                                     "upload_seconds": {str(k): v for k, v in bench["upload_seconds"].items()},
+                                     "lights_per_pass": _lights_per_pass(studies[0], quick)}
+            results["throughput_plots"] = _plots.throughput(results["throughput"], tmp)
         results["claims"] = _claims(results)
         (tmp / "results.json").write_text(json.dumps(results, indent=1, allow_nan=False) + "\n")
         (tmp / "index.md").write_text(render_report(results))
     return results
 
 
+def area_text(row: dict) -> str:
+    """A sweep row's area cell: synthesised gate equivalents, ``~`` before an estimate, ``-`` for none."""
+    a = row.get("area")
+    if not a:
+        return "-"
+    return f"{'~' if a.get('estimated') else ''}{a['gate_equivalents']:.0f}"
+
+
 def _lights_per_pass(engine: engines.Study, quick: bool) -> list[dict]:
     """Study-kernel throughput against lights per pass (texel-lights per second)."""
-    import time
-
     if engine.session is None:
         return []
     cfg = rtl_model.preset("vlsi")
@@ -471,12 +528,19 @@ def render_report(r: dict) -> str:
                 "RMS (with |l| = 1.5)"]), _row(["---", "---"] + ["---:"] * 6)]
     for row in sorted(r["sweep"], key=lambda x: (x["bits"], x["name"])):
         h, a = row["hemisphere"], row["all"]
-        ge = f"{row['area']['gate_equivalents']:.0f}" if row.get("area") else "-"
+        ge = area_text(row)
         L.append(_row([row["name"], row["arch"], row["bits"], ge, h["max_abs"] if h else "-", _f(h and h["rms"]),
                        a["max_abs"] if a else "-", _f(a and a["rms"])]))
     L += [""]
     syn = r.get("synthesis")
     if syn:
+        if syn.get("estimated"):
+            margins = ", ".join(f"{a} {100 * syn['loo'][a]:.1f}% (margin {100 * m:.0f}%)" for a, m in syn["margin"].items())
+            L += [f"{syn['configs']} configs synthesised, {syn['estimated']} estimated (`~` in the table, faded in "
+                  f"the plot): {syn['model']}. Worst leave-one-out error of the estimate: {margins}. Synthesised: "
+                  "the presets, every config meeting the accuracy bar, a calibration spread, and every config whose "
+                  "estimate less its margin could put it on the Pareto front; so the front and the cheapest by area "
+                  "are synthesised figures while each estimate stays within its margin.", ""]
         L += [f"Area: {syn['tool']}, `{syn['flow']}` on the generated RTL of each config ({syn['unit']}); "
               "every stage's logic and the pipeline, delay and frame registers (docs/hdl.md). The presets, and "
               f"on an FPGA (`{next(iter(syn['presets'].values()))['ice40_flow']}`):", "",
@@ -565,4 +629,10 @@ def render_report(r: dict) -> str:
         L += ["## Fit error per light", ""]
         for fit in fits:
             L += ["#" + line if line.startswith("## ") else line for line in render_fit(fit).split("\n")]
+    if r.get("seconds"):
+        L += ["## Run time", "", "Wall time of each section in this run (synthesis cached by RTL hash and Yosys "
+              "version: a rerun pays only for configs it has not synthesised).", "",
+              _row(["section", "seconds"]), _row(["---", "---:"])]
+        L += [_row([name, f"{sec:.1f}"]) for name, sec in r["seconds"].items()]
+        L += [_row(["**total**", f"**{sum(r['seconds'].values()):.1f}**"]), ""]
     return "\n".join(L) + "\n"

@@ -9,6 +9,7 @@ from PIL import Image
 import ptm
 import rtl_model
 from ptmsim.cli import main
+from reports._report import area_text
 
 
 @pytest.mark.parametrize("command, says", [
@@ -169,13 +170,16 @@ def test_report_quick(tmp_path):
             assert f"{name} `{h}`" in index
     for row in results["sweep"]:
         h = row["hemisphere"]
-        ge = f"{row['area']['gate_equivalents']:.0f}" if row.get("area") else "-"
+        ge = area_text(row)
         assert f"| {row['name']} | {row['arch']} | {row['bits']} | {ge} | {h['max_abs']} | {h['rms']:.3f} |" in index
     for c in results["cheapest"].values():
         if c:
             assert f"**{c['name']}** ({c['bits']} bits" in index
     for f in results["throughput"]["figures"]:
         assert f"| {f['engine']} | {f['size']}^2 | {f['mpixels_per_s']:.1f} |" in index
+    assert {"fit", "precision sweep", "throughput"} <= set(results["seconds"])  # each section's time, rendered
+    for section, sec in results["seconds"].items():
+        assert f"| {section} | {sec:.1f} |" in index
     images = [fit["files"]["comparison"], fit["files"]["psnr_plot"], inp["heat_plot"], results["pareto_plot"],
               inp["mip"]["plot"], inp["compression"]["plot"], inp["palette"]["plot"], inp["bump"]["plot"],
               *results["throughput_plots"].values()] + [r["file"] for r in fit["files"]["relit"]]

@@ -26,8 +26,9 @@ def add_arguments(s) -> None:
     s.add_argument("--no-synthetic", action="store_true", help="leave out the synthetic capture")
     area = s.add_mutually_exclusive_group()
     area.add_argument("--area", dest="area", action="store_true", default=None,
-                      help="synthesise every swept config with Yosys (the default without --quick, when Yosys is "
-                           "installed; cached, so only the first report pays for it: about 5 minutes here)")
+                      help="synthesise with Yosys the swept configs the area Pareto front can need and estimate "
+                           "the rest (the default without --quick, when Yosys is installed; cached, so only the "
+                           "first report pays for it: 31 of 87 configs, under 2 minutes here)")
     area.add_argument("--no-area", dest="area", action="store_false", help="skip synthesis")
     force_arg(s)
 
