@@ -130,6 +130,22 @@ def test_the_testbench_catches_a_broken_valid_chain(sets, tmp_path, kind):
     assert "PASS" not in out and "VALID MISMATCH" in out and "MISMATCH vector" not in out, out[-1500:]
 
 
+def test_two_configs_of_one_architecture_compile_into_one_design(tmp_path):
+    """Module names carry the config: the preset's ptm_vlsi, another config's ptm_vlsi_<hash8>."""
+    a = hdl.generate(rtl_model.preset("vlsi"))
+    b = hdl.generate(rtl_model.preset("vlsi").replace(acc_bits=24))
+    c = hdl.generate(rtl_model.preset("vlsi").replace(name="renamed"))  # the name is not the config
+    assert (a.top, c.top) == ("ptm_vlsi", "ptm_vlsi")
+    assert b.top == "ptm_vlsi_" + rtl_model.preset("vlsi").replace(acc_bits=24).config_hash()[:8]
+    files = [hdl.write_design(d, tmp_path / d.top)[0] for d in (a, b)]
+    r = subprocess.run([_tool("iverilog"), "-g2012", "-o", str(tmp_path / "both.vvp"), *map(str, files)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([_tool("iverilog"), "-g2012", "-o", str(tmp_path / "twice.vvp"), str(files[0]), str(files[0])],
+                       capture_output=True, text=True)
+    assert r.returncode != 0  # the check can fail: the same design twice clashes
+
+
 def test_slang_catches_a_sign_conversion_verilator_lets_through():
     """Why two lints: the signed narrowing result without its $signed(...) is clean under Verilator -Wall."""
     from hdl._lint import lint_slang, lint_verilator

@@ -327,10 +327,11 @@ def test_relight_with_the_opencl_engine(tmp_path, rng):
 def test_hdl_generate_lint_and_test(tmp_path, capsys):
     assert main(["hdl", "generate", "--datapath", "vlsi", "--set", "lum_frac_bits=2", "-o", str(tmp_path / "rtl")]) == 0
     out = capsys.readouterr().out
-    assert "ptm_vlsi, 5 pipeline stages" in out
-    assert {p.name for p in (tmp_path / "rtl").iterdir()} == {"ptm_vlsi.sv", "ptm_vlsi.json", "tb_ptm_vlsi.sv",
+    top = "ptm_vlsi_" + rtl_model.preset("vlsi").replace(lum_frac_bits=2).config_hash()[:8]  # not the preset
+    assert f"{top}, 5 pipeline stages" in out
+    assert {p.name for p in (tmp_path / "rtl").iterdir()} == {f"{top}.sv", f"{top}.json", f"tb_{top}.sv",
                                                           ptm.OUTPUT_MARKER}
-    assert "lum_frac_bits=2" in (tmp_path / "rtl" / "ptm_vlsi.sv").read_text()
+    assert "lum_frac_bits=2" in (tmp_path / "rtl" / f"{top}.sv").read_text()
     assert main(["hdl", "lint", "--datapath", "mmx16"]) == 0
     assert "lint-only -Wall and slang -Weverything are clean" in capsys.readouterr().out
     assert main(["golden", "generate", "--datapath", "mmx", "--count", "200", "--out", str(tmp_path / "g")]) == 0

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from rtl_model import Format, wire_table
+from rtl_model import PRESETS, Format, preset, wire_table
 
 from .._emit import Pipeline
 
@@ -12,7 +12,12 @@ U8 = Format.u(8)
 
 
 def module_name(cfg) -> str:
-    return "ptm_" + cfg.arch.replace("-", "_")
+    """``ptm_<arch>`` for an architecture's preset; any other config adds the first 8 hex digits of its
+    config hash, so two configs' RTL can sit in one design (every module name starts with the top's)."""
+    base = "ptm_" + cfg.arch.replace("-", "_")
+    if cfg.arch in PRESETS and preset(cfg.arch).config_hash() == cfg.config_hash():
+        return base
+    return f"{base}_{cfg.config_hash()[:8]}"
 
 
 def wires(cfg) -> dict:
