@@ -84,7 +84,8 @@ def plan_areas(configs: list, errors: list, must: set[int], synthesise: Callable
                batch: int | None = None) -> AreaPlan:
     """Areas for ``configs``: ``errors[i]`` is config i's worst error (None: refused, on no front),
     ``must`` the indices synthesised whatever the model says, ``synthesise(indices)`` the gate
-    equivalents of those configs (called with a batch at a time, ``batch`` = the cores by default)."""
+    equivalents of those configs (called first with the calibration list, then with a batch of
+    candidates at a time, ``batch`` = the cores by default)."""
     batch = batch or os.cpu_count() or 1
     plan = AreaPlan()
     by_arch: dict[str, list[int]] = {}
@@ -97,12 +98,10 @@ def plan_areas(configs: list, errors: list, must: set[int], synthesise: Callable
         first.update(spread[j] for j in np.linspace(0, len(spread) - 1, k).round().astype(int))
     todo = sorted(first)
     feats = [features(c) for c in configs]
-    while todo:
-        for start in range(0, len(todo), batch):
-            chunk = todo[start:start + batch]
-            for i, a in zip(chunk, synthesise(chunk)):
-                plan.areas[i] = float(a)
-                plan.synthesised.add(i)
+    while todo:  # the first list whole (the synthesiser spreads it over the cores), then a batch at a time
+        for i, a in zip(todo, synthesise(todo)):
+            plan.areas[i] = float(a)
+            plan.synthesised.add(i)
         whole: list[int] = []
         for arch, idx in by_arch.items():
             done = [i for i in idx if i in plan.synthesised]

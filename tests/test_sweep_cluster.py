@@ -101,11 +101,13 @@ def test_a_killed_client_leaves_results_the_rerun_resumes(cluster, reference, tm
     out = tmp_path / "out"
     cmd = [str(Path(sys.executable).parent / "ptmsim"), "sweep", str(spec), "--out", str(out), "--scheduler", address]
     client = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    _wait_for(lambda: (out / "tasks").is_dir() and len(list((out / "tasks").iterdir())) >= 5, 120,
-              "five stored results")
+    def stored_results() -> set[str]:  # a result still being written is a temporary, not a .json
+        return {p.name for p in (out / "tasks").iterdir() if p.suffix == ".json"} if (out / "tasks").is_dir() else set()
+
+    _wait_for(lambda: len(stored_results()) >= 5, 120, "five stored results")
     client.send_signal(signal.SIGKILL)
     client.wait()
-    stored = {p.name for p in (out / "tasks").iterdir() if p.suffix == ".json"}
+    stored = stored_results()
     assert 5 <= len(stored) < 48, len(stored)
     assert not (out / "rows.json").exists()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
