@@ -32,9 +32,14 @@ class Design:
                 "ports": [dataclasses.asdict(p) for p in self.ports]}
 
 
-def generate(cfg: rtl_model.DatapathConfig) -> Design:
-    """The RTL of ``cfg`` (any valid config of any architecture)."""
+def generate(cfg: rtl_model.DatapathConfig, observe: bool = True) -> Design:
+    """The RTL of ``cfg`` (any valid config of any architecture). ``observe=False``: the top keeps the
+    last stage's ports only (``exp_out_*``, the result), not every stage's, for integration; the
+    testbenches then compare the result alone."""
     pipe = builder(cfg)(cfg)
+    if not observe:
+        last = pipe.stage_order[-1]
+        pipe.ports = [p for p in pipe.ports if p.role != "expected" or p.stage == last]
     return Design(cfg, pipe.top, pipe.emit(), tuple(pipe.ports), pipe.latency)
 
 

@@ -146,6 +146,22 @@ def test_two_configs_of_one_architecture_compile_into_one_design(tmp_path):
     assert r.returncode != 0  # the check can fail: the same design twice clashes
 
 
+@pytest.mark.parametrize("name", list(rtl_model.PRESETS))
+def test_outputs_only_keeps_the_result_ports_and_still_passes_and_fails(sets, tmp_path, name):
+    full = hdl.generate(rtl_model.preset(name))
+    design = hdl.generate(rtl_model.preset(name), observe=False)
+    observed = [p for p in design.ports if p.role == "expected"]
+    assert observed and all(p.stage == "out" and p.latency == design.latency for p in observed)
+    assert [p for p in design.ports if p.role != "expected"] == [p for p in full.ports if p.role != "expected"]
+    assert hdl.lint(design) == []
+    n = json.loads((sets[name] / "manifest.json").read_text())["vectors"]
+    out = _simulate(design, sets[name], tmp_path / "pass")
+    assert f"PASS {n} vectors, {n * len(observed)} stage comparisons" in out, out[-1500:]
+    old, new = MUTANTS[name]
+    out = _simulate(design, sets[name], tmp_path / "mutant", sv=design.sv.replace(old, new, 1))
+    assert "PASS" not in out and "MISMATCH vector" in out, out[-1500:]
+
+
 def test_slang_catches_a_sign_conversion_verilator_lets_through():
     """Why two lints: the signed narrowing result without its $signed(...) is clean under Verilator -Wall."""
     from hdl._lint import lint_slang, lint_verilator

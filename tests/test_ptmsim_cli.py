@@ -332,6 +332,10 @@ def test_hdl_generate_lint_and_test(tmp_path, capsys):
     assert {p.name for p in (tmp_path / "rtl").iterdir()} == {f"{top}.sv", f"{top}.json", f"tb_{top}.sv",
                                                           ptm.OUTPUT_MARKER}
     assert "lum_frac_bits=2" in (tmp_path / "rtl" / f"{top}.sv").read_text()
+    assert main(["hdl", "generate", "--datapath", "vlsi", "--outputs-only", "-o", str(tmp_path / "int")]) == 0
+    capsys.readouterr()
+    port_map = json.loads((tmp_path / "int" / "ptm_vlsi.json").read_text())
+    assert {p["name"] for p in port_map["ports"] if p["role"] == "expected"} == {"exp_out_0", "exp_out_1", "exp_out_2"}
     assert main(["hdl", "lint", "--datapath", "mmx16"]) == 0
     assert "lint-only -Wall and slang -Weverything are clean" in capsys.readouterr().out
     assert main(["golden", "generate", "--datapath", "mmx", "--count", "200", "--out", str(tmp_path / "g")]) == 0

@@ -15,6 +15,12 @@ DESCRIPTION = ('RTL for any valid datapath config, generated from the same wire 
                'observation port per stage named as the golden files name it.')
 
 
+def _outputs_only_arg(h) -> None:
+    h.add_argument("--outputs-only", action="store_true",
+                   help="keep only the result ports (exp_out_*), not every stage's observation port: the design "
+                        "to integrate; the testbenches then compare the result alone")
+
+
 def add_arguments(s) -> None:
     hsub = s.add_subparsers(dest="hdl_command", metavar="ACTION", required=True, parser_class=Parser)
     h = hsub.add_parser("generate", help="write <top>.sv, its port map <top>.json and tb_<top>.sv",
@@ -25,9 +31,11 @@ def add_arguments(s) -> None:
     datapath_args(h)
     h.add_argument("-o", "--out", required=True, metavar="DIR")
     force_arg(h)
+    _outputs_only_arg(h)
     h.set_defaults(run=run_generate)
     h = hsub.add_parser("lint", help="Verilator --lint-only -Wall and slang -Weverything on the generated design")
     datapath_args(h)
+    _outputs_only_arg(h)
     h.set_defaults(run=run_lint)
     h = hsub.add_parser("test", help="run the cocotb scoreboards on the generated design (Icarus Verilog)",
                         description="Random transactions against the scalar oracle (golden.expected_stages), and, "
@@ -38,6 +46,7 @@ def add_arguments(s) -> None:
     h.add_argument("--random", type=bounded_int("--random", 0, 10**6), default=2000, metavar="N",
                    help="random transactions, 0..10^6 (default 2000)")
     h.add_argument("--seed", type=bounded_int("--seed", 0, 2**63 - 1), default=0, help="0..2^63-1 (default 0)")
+    _outputs_only_arg(h)
     h.set_defaults(run=run_test)
     h = hsub.add_parser("cost", help="synthesised area with Yosys, per stage",
                         description="Yosys `synth` and `stat -tech cmos` (transistors; a gate equivalent is a NAND2, "
@@ -46,13 +55,14 @@ def add_arguments(s) -> None:
     datapath_args(h)
     h.add_argument("--fpga", action="store_true", help="also the iCE40 flow")
     h.add_argument("--json", action="store_true", help="print the result as JSON")
+    _outputs_only_arg(h)
     h.set_defaults(run=run_cost)
 
 
 def run_generate(a) -> int:
     import hdl
 
-    design = hdl.generate(config(a.datapath, a.settings))
+    design = hdl.generate(config(a.datapath, a.settings), observe=not a.outputs_only)
     files = hdl.write_design(design, a.out, a.force)
     print(f"wrote {', '.join(str(f) for f in files)}: {design.top}, {design.latency} pipeline stages, "
           f"{sum(p.role == 'expected' for p in design.ports)} observation ports")
@@ -62,7 +72,7 @@ def run_generate(a) -> int:
 def run_lint(a) -> int:
     import hdl
 
-    design = hdl.generate(config(a.datapath, a.settings))
+    design = hdl.generate(config(a.datapath, a.settings), observe=not a.outputs_only)
     problems = hdl.lint(design)
     for line in problems:
         print(line)
@@ -83,7 +93,8 @@ def run_test(a) -> int:
         if golden.config_from_manifest(m).config_hash() != cfg.config_hash():
             raise ptm.PtmError(f"{a.golden} holds vectors for config {m.get('datapath')} "
                                f"({m.get('config_hash')}), not {cfg.name} ({cfg.config_hash()})")
-    result = hdl.run_cocotb(hdl.generate(cfg), golden_dir=a.golden, random=a.random, seed=a.seed)
+    design = hdl.generate(cfg, observe=not a.outputs_only)
+    result = hdl.run_cocotb(design, golden_dir=a.golden, random=a.random, seed=a.seed)
     for name in ("random_transactions", "golden_files"):
         if name in result:
             r = result[name]
@@ -101,7 +112,7 @@ def run_test(a) -> int:
 def run_cost(a) -> int:
     import hdl
 
-    design = hdl.generate(config(a.datapath, a.settings))
+    design = hdl.generate(config(a.datapath, a.settings), observe=not a.outputs_only)
     results = [hdl.synthesise(design)] + ([hdl.synthesise(design, "ice40")] if a.fpga else [])
     if a.json:
         print(json.dumps(results if a.fpga else results[0], indent=2))
