@@ -223,7 +223,17 @@ class Pipeline:
                  "        else valid_q <= in_valid;",
                  "    end",
                  "    assign stage_valid = valid_q;",
-                 f"    assign out_valid = valid_q[{n - 1}];"]
+                 f"    assign out_valid = valid_q[{n - 1}];",
+                 "",
+                 "    // The frame protocol (docs/hdl.md): frame registers load only with no texel in flight.",
+                 "    // Simulation only: a testbench or an integration that breaks it stops with an error.",
+                 "`ifndef SYNTHESIS",
+                 "    always_ff @(posedge clk) begin",
+                 "        if (rst_n && frame_load && (in_valid || valid_q != '0))",
+                 f"            $error(\"{self.top}: frame_load while texels are in flight (stage_valid %b, in_valid %b)\","
+                 " valid_q, in_valid);",
+                 "    end",
+                 "`endif"]
         for p in self.ports:
             if p.role == "expected":
                 body.append(f"    assign {p.name} = {_lane_name('s_' + p.stage, p.lane, self.signals[p.stage].lanes)};")

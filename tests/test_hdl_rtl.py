@@ -162,6 +162,38 @@ def test_outputs_only_keeps_the_result_ports_and_still_passes_and_fails(sets, tm
     assert "PASS" not in out and "MISMATCH vector" in out, out[-1500:]
 
 
+@pytest.mark.parametrize("drain", [False, True])
+def test_a_frame_load_with_texels_in_flight_is_a_simulation_error(tmp_path, drain):
+    """The frame protocol is checked in simulation (and left out of synthesis, `ifndef SYNTHESIS)."""
+    design = hdl.generate(rtl_model.preset("vlsi"))
+    src = hdl.write_design(design, tmp_path / "rtl")[0]
+    inputs = [p for p in design.ports if p.direction == "input"]
+    wait = design.latency if drain else 1
+    harness = "\n".join([
+        "`timescale 1ns / 1ps", "module harness;",
+        "    logic clk = 0, rst_n = 0, in_valid = 0, frame_load = 0, out_valid;",
+        f"    logic [{design.latency - 1}:0] stage_valid;",
+        *[f"    logic [{p.bits - 1}:0] {p.name} = '0;" for p in inputs],
+        *[f"    logic [{p.bits - 1}:0] {p.name};" for p in design.ports if p.direction == "output"],
+        f"    {design.top} dut (.*);",
+        "    always #5 clk = ~clk;",
+        "    initial begin",
+        "        @(posedge clk); @(posedge clk); #1 rst_n = 1;",
+        "        in_valid = 1; @(posedge clk); #1 in_valid = 0;",
+        f"        repeat ({wait}) @(posedge clk);",
+        "        #1 frame_load = 1; @(posedge clk); #1 frame_load = 0;",
+        "        repeat (3) @(posedge clk);",
+        "        $display(\"DONE\"); $finish;",
+        "    end", "endmodule", ""])
+    (tmp_path / "harness.sv").write_text(harness)
+    exe = tmp_path / "h.vvp"
+    subprocess.run([_tool("iverilog"), "-g2012", "-o", str(exe), str(src), str(tmp_path / "harness.sv")],
+                   check=True, capture_output=True, text=True)
+    out = subprocess.run([_tool("vvp"), "-n", str(exe)], capture_output=True, text=True, timeout=60).stdout
+    assert "DONE" in out
+    assert ("frame_load while texels are in flight" in out) == (not drain), out
+
+
 def test_slang_catches_a_sign_conversion_verilator_lets_through():
     """Why two lints: the signed narrowing result without its $signed(...) is clean under Verilator -Wall."""
     from hdl._lint import lint_slang, lint_verilator
