@@ -31,12 +31,12 @@ from ._tools import require
 __all__ = ["synthesise", "synthesise_many", "yosys_version", "FLOWS"]
 
 FLOWS = {
-    "generic": "synth -top {top}; tee -o {stat} stat -tech cmos",
-    "ice40": "synth_ice40 -dsp -top {top}; tee -o {stat} stat",
+    "generic": "synth -top {top}; tee -q -o {stat} stat -json -tech cmos",
+    "ice40": "synth_ice40 -dsp -top {top}; tee -q -o {stat} stat -json",
 }
 _TRANSISTORS_PER_GE = 4
 #: Part of the cache key: bump it whenever what is parsed or stored changes.
-_RESULT_VERSION = 2
+_RESULT_VERSION = 3  # 3: stat -json, submodule instances not counted as cells
 
 
 def yosys_version() -> str:
@@ -49,30 +49,39 @@ def _cache_dir() -> Path:
 
 
 def _parse(text: str) -> dict:
-    """Per-module sections of Yosys's stat: cells by type and the transistor estimate."""
-    modules, cur = {}, None
-    for line in text.splitlines():
-        if line.startswith("=== design hierarchy ==="):
-            cur = None  # the totals that follow are recomputed from the modules
-            continue
-        m = re.match(r"^=== (\S+) ===", line)
-        if m:
-            cur = modules.setdefault(m.group(1), {"cells": 0, "cells_by_type": {}, "transistors": None})
-            continue
-        if cur is None:
-            continue
-        m = re.match(r"^\s+Number of cells:\s+(\d+)", line)
-        if m:
-            cur["cells"] = int(m.group(1))
-            continue
-        m = re.match(r"^\s+Estimated number of transistors:\s+(\d+)", line)
-        if m:
-            cur["transistors"] = int(m.group(1))
-            continue
-        m = re.match(r"^\s+(\$?[A-Za-z_][\w$]*)\s+(\d+)$", line)
-        if m:
-            cur["cells_by_type"][m.group(1)] = int(m.group(2))
+    """Per module of Yosys's ``stat -json``: its own cells by type (submodule instances left out: an
+    instance is not a cell), their count, and its own transistor estimate.
+
+    Two layouts are read, both tested (tests/data/yosys_stat_*.json): Yosys 0.23 reports each module's
+    own transistors (the top's ends in ``+``: its stage instances are not counted), Yosys 0.71 reports
+    a module with submodules including theirs (the top's figure equals the design's). So where a
+    module's figure equals the design total and it has submodules, theirs are subtracted."""
+    try:
+        doc = json.loads(text)
+        raw = {name.lstrip("\\"): m for name, m in doc["modules"].items()}
+        design_total = _transistors(doc.get("design", {}).get("estimated_num_transistors"))
+    except (ValueError, KeyError, AttributeError, TypeError) as e:
+        raise ptm.PtmError(f"Yosys's stat -json output is not as expected ({type(e).__name__}: {e})") from None
+    modules = {}
+    for name, m in raw.items():
+        by_type = {t: int(n) for t, n in m.get("num_cells_by_type", {}).items()}
+        subs = {t: n for t, n in by_type.items() if t.lstrip("\\") in raw}
+        own = {t: n for t, n in by_type.items() if t not in subs}
+        modules[name] = {"cells": sum(own.values()), "cells_by_type": own,
+                         "transistors": _transistors(m.get("estimated_num_transistors")), "subs": subs}
+    for m in modules.values():
+        if m["subs"] and m["transistors"] is not None and m["transistors"] == design_total:
+            m["transistors"] -= sum(n * (modules[t.lstrip("\\")]["transistors"] or 0) for t, n in m["subs"].items())
+    for m in modules.values():
+        del m["subs"]
     return modules
+
+
+def _transistors(value) -> int | None:
+    """``"2592+"`` (some cells not in the cmos table), ``"2336"`` or a number; None when absent."""
+    if value is None:
+        return None
+    return int(str(value).rstrip("+"))
 
 
 def _flip_flops(cells: dict) -> int:
@@ -95,7 +104,7 @@ def synthesise(design: Design, flow: str = "generic", cache: bool = True) -> dic
     with tempfile.TemporaryDirectory(prefix="ptmsim_yosys_") as tmp:
         src = Path(tmp) / f"{design.top}.sv"
         src.write_text(design.sv)
-        stat = Path(tmp) / "stat.txt"
+        stat = Path(tmp) / "stat.json"
         script = f"read_verilog -sv {src}; " + FLOWS[flow].format(top=design.top, stat=stat)
         t0 = time.perf_counter()
         r = subprocess.run([yosys, "-q", "-p", script], capture_output=True, text=True)
@@ -110,7 +119,7 @@ def synthesise(design: Design, flow: str = "generic", cache: bool = True) -> dic
     for m in stages.values():
         for t, n in m["cells_by_type"].items():
             total_cells[t] = total_cells.get(t, 0) + n
-    result = {"flow": flow, "script": FLOWS[flow].format(top=design.top, stat="stat.txt"), "yosys": version,
+    result = {"flow": flow, "script": FLOWS[flow].format(top=design.top, stat="stat.json"), "yosys": version,
               "seconds": seconds, "top": design.top, "config_hash": design.cfg.config_hash(),
               "cells": sum(total_cells.values()), "cells_by_type": total_cells,
               "flip_flops": _flip_flops(total_cells),

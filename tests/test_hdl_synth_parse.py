@@ -1,0 +1,47 @@
+"""Yosys's stat -json as two versions write it: 0.23 (Debian bookworm) counts each module's own
+transistors, 0.71 (YoWASP, PyPI) counts a module's submodules in its figure. Both files are the
+real output of `synth -top ptm_vlsi; stat -json -tech cmos` on the vlsi preset's RTL."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+import ptm
+from hdl._synth import _parse, _transistors
+
+DATA = Path(__file__).parent / "data"
+VERSIONS = ("0.23", "0.71")
+
+
+def _load(version: str) -> tuple[dict, dict]:
+    text = (DATA / f"yosys_stat_{version}_vlsi.json").read_text()
+    return _parse(text), json.loads(text)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_each_module_counts_its_own_transistors_and_they_sum_to_the_design(version):
+    modules, doc = _load(version)
+    assert doc["creator"].startswith(f"Yosys {version}")
+    assert set(modules) == {"ptm_vlsi"} | {f"ptm_vlsi__{s}" for s in ("products", "acc", "lum", "color_product", "out")}
+    assert sum(m["transistors"] for m in modules.values()) == _transistors(doc["design"]["estimated_num_transistors"])
+    top = modules["ptm_vlsi"]
+    assert top["cells_by_type"] and all("DFF" in t for t in top["cells_by_type"])  # registers only: no instances
+    assert top["cells"] == 478 == sum(top["cells_by_type"].values())
+
+
+def test_both_versions_agree_on_what_they_share():
+    """Same RTL, same registers: 478 flip-flops of 5,504 transistors in both; the logic differs (Yosys
+    0.71 maps it smaller: 70,190 transistors against 97,172), which is why the version is in every
+    figure and in the cache key."""
+    (a, _), (b, _) = _load("0.23"), _load("0.71")
+    assert a["ptm_vlsi"] == b["ptm_vlsi"] and a["ptm_vlsi"]["transistors"] == 5504
+    assert sum(m["transistors"] for m in a.values()) == 97172 and sum(m["transistors"] for m in b.values()) == 70190
+
+
+@pytest.mark.parametrize("text", ["", "{}", '{"modules": 3}', "=== ptm_vlsi ===\n  Number of cells: 3\n"])
+def test_output_not_in_the_expected_layout_is_a_clear_error(text):
+    with pytest.raises(ptm.PtmError, match="stat -json output is not as expected"):
+        _parse(text)
