@@ -26,7 +26,7 @@ from pathlib import Path
 import ptm
 
 from ._design import Design
-from ._tools import require
+from ._tools import yosys
 
 __all__ = ["synthesise", "synthesise_many", "yosys_version", "FLOWS"]
 
@@ -40,8 +40,15 @@ _RESULT_VERSION = 3  # 3: stat -json, submodule instances not counted as cells
 
 
 def yosys_version() -> str:
-    out = subprocess.run([require("yosys"), "-V"], capture_output=True, text=True, check=True).stdout
-    return out.strip()
+    out = subprocess.run([yosys(), "-V"], capture_output=True, text=True, check=True).stdout
+    return out.strip().splitlines()[0]
+
+
+def _work_root() -> Path:
+    """Where Yosys's work directories go: under the cache (on a disk YoWASP can see), made if missing."""
+    root = _cache_dir().parent / "yosys-work"
+    root.mkdir(parents=True, exist_ok=True)
+    return root
 
 
 def _cache_dir() -> Path:
@@ -92,7 +99,7 @@ def synthesise(design: Design, flow: str = "generic", cache: bool = True) -> dic
     """The synthesised cost of ``design``: totals, and per stage (logic) plus the top's registers."""
     if flow not in FLOWS:
         raise ptm.PtmError(f"unknown synthesis flow {flow!r}; choose one of {', '.join(FLOWS)}")
-    yosys = require("yosys")
+    command = yosys()
     version = yosys_version()
     key = hashlib.sha256("\0".join([design.sv, FLOWS[flow], version, str(_RESULT_VERSION)]).encode()).hexdigest()
     path = _cache_dir() / f"{key}.json"
@@ -101,13 +108,14 @@ def synthesise(design: Design, flow: str = "generic", cache: bool = True) -> dic
             return json.loads(path.read_text())
         except ValueError:
             pass  # a damaged cache entry is recomputed
-    with tempfile.TemporaryDirectory(prefix="ptmsim_yosys_") as tmp:
+    # Relative names in the work directory: YoWASP's Yosys sees the directory it runs in, not /tmp.
+    with tempfile.TemporaryDirectory(prefix="ptmsim_yosys_", dir=_work_root()) as tmp:
         src = Path(tmp) / f"{design.top}.sv"
         src.write_text(design.sv)
         stat = Path(tmp) / "stat.json"
-        script = f"read_verilog -sv {src}; " + FLOWS[flow].format(top=design.top, stat=stat)
+        script = f"read_verilog -sv {src.name}; " + FLOWS[flow].format(top=design.top, stat=stat.name)
         t0 = time.perf_counter()
-        r = subprocess.run([yosys, "-q", "-p", script], capture_output=True, text=True)
+        r = subprocess.run([command, "-q", "-p", script], capture_output=True, text=True, cwd=tmp)
         seconds = time.perf_counter() - t0
         if r.returncode != 0:
             raise ptm.PtmError(f"yosys failed on {design.top} ({flow} flow): {(r.stderr or r.stdout).strip()[-400:]}")

@@ -397,9 +397,9 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
         with timed("precision sweep"):
             results["sweep"] = _sweep(inputs, studies, configs, lights, progress)
         if area is None:
-            import shutil
+            import hdl
 
-            area = not quick and shutil.which("yosys") is not None
+            area = not quick and hdl.yosys_available()
         with timed("synthesis"):
             results["synthesis"] = _areas(configs, results["sweep"], progress) if area else None
         results["cheapest"] = {}
