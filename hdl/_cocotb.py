@@ -18,9 +18,10 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def run_cocotb(design: Design, golden_dir=None, random: int = 0, seed: int = 0, simulator: str = "icarus",
-               build_dir=None, sv_text: str | None = None) -> dict:
+               build_dir=None, sv_text: str | None = None, waves: bool = False) -> dict:
     """Run the scoreboards on ``design`` (``sv_text`` replaces its SystemVerilog, e.g. a mutant);
-    returns the counts per test: ``{"golden_files": {...}, "random_transactions": {...}, "passed": bool}``."""
+    returns the counts per test: ``{"golden_files": {...}, "random_transactions": {...}, "passed": bool}``,
+    and with ``waves`` the path of the waveform (FST, every signal of the design) as ``"waves"``."""
     try:
         from cocotb_tools.runner import get_runner
     except ImportError:
@@ -36,7 +37,7 @@ def run_cocotb(design: Design, golden_dir=None, random: int = 0, seed: int = 0, 
     summary.unlink(missing_ok=True)
     runner = get_runner(simulator)
     runner.build(sources=[src], hdl_toplevel=design.top, build_dir=work / "build", always=True,
-                 timescale=("1ns", "1ps"), log_file=work / "build.log")
+                 timescale=("1ns", "1ps"), log_file=work / "build.log", waves=waves)
     env = {"PTMSIM_PORTS": str(ports), "PTMSIM_RANDOM": str(random), "PTMSIM_SEED": str(seed),
            "PTMSIM_SUMMARY": str(summary), "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
     if golden_dir is not None:
@@ -45,7 +46,7 @@ def run_cocotb(design: Design, golden_dir=None, random: int = 0, seed: int = 0, 
     results.unlink(missing_ok=True)
     try:
         runner.test(hdl_toplevel=design.top, test_module="hdl.cocotb_tb", build_dir=work / "build", test_dir=work,
-                    extra_env=env, log_file=work / "sim.log", results_xml=results)
+                    extra_env=env, log_file=work / "sim.log", results_xml=results, waves=waves)
     except SystemExit:
         pass  # under pytest the runner exits when a test fails; the results file still says which
     out = json.loads(summary.read_text()) if summary.exists() else {}
@@ -57,4 +58,7 @@ def run_cocotb(design: Design, golden_dir=None, random: int = 0, seed: int = 0, 
         total, failed = 0, 1
     out["passed"] = failed == 0 and total > 0
     out["log"] = str(work / "sim.log")
+    if waves:
+        fst = work / "build" / f"{design.top}.fst"
+        out["waves"] = str(fst) if fst.exists() else None
     return out

@@ -93,6 +93,10 @@ def testbench(design) -> str:
           "        end",
           "    endtask", "",
           "    initial begin",
+          f"        if ($test$plusargs(\"vcd\")) begin  // vvp ... +vcd: every signal into tb_{top}.vcd",
+          f"            $dumpfile(\"tb_{top}.vcd\");",
+          f"            $dumpvars(0, tb_{top});",
+          "        end",
           "        errors = 0; checks = 0; valid_checks = 0;"]
     L.append("        // Every file holds exactly N vectors, none X or Z.")
     for p in files:

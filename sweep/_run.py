@@ -80,7 +80,9 @@ def _quiet_cluster(workers: int):
 
     # One single-threaded worker process per core: the tasks are numpy and OpenCL work that holds
     # the GIL for long stretches, and each worker keeps its own OpenCL context.
-    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+    # dashboard_address=None still binds the scheduler's HTTP server to :8787, and a second cluster on
+    # the machine then warns that the port is taken: ":0" takes any free port.
+    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                         silence_logs=logging.ERROR)
 
 

@@ -3,6 +3,8 @@ pass on every preset's RTL and fail on its mutant."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 import golden
@@ -51,3 +53,12 @@ def test_the_scoreboards_catch_a_broken_valid_chain(tmp_path, kind):
     assert not r["passed"], r
     for board in ("random_transactions", "golden_files"):
         assert r[board]["mismatches"] > 0 and all("stage_valid rtl" in m for m in r[board]["first"]), r[board]
+
+
+def test_a_failing_run_can_record_its_waveform(tmp_path):
+    cfg = rtl_model.preset("vlsi")
+    r = hdl.run_cocotb(hdl.generate(cfg), sv_text=mutant("vlsi"), random=2000, build_dir=tmp_path / "sim", waves=True)
+    assert not r["passed"] and r["waves"] is not None
+    fst = Path(r["waves"])
+    assert fst.suffix == ".fst" and fst.stat().st_size > 1000
+    assert "waves" not in hdl.run_cocotb(hdl.generate(cfg), random=10, build_dir=tmp_path / "sim2")

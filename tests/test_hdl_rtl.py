@@ -194,6 +194,27 @@ def test_a_frame_load_with_texels_in_flight_is_a_simulation_error(tmp_path, drai
     assert ("frame_load while texels are in flight" in out) == (not drain), out
 
 
+def test_the_testbench_writes_a_vcd_with_plus_vcd(sets, tmp_path):
+    design = hdl.generate(rtl_model.preset("mmx16"))
+    files = hdl.write_design(design, tmp_path / "rtl")
+    d = tmp_path / "set"
+    shutil.copytree(sets["mmx16"], d)  # the waveform is written where vvp runs: not into the shared set
+    exe = tmp_path / "tb.vvp"
+    subprocess.run([_tool("iverilog"), "-g2012", "-o", str(exe), f"-Ptb_{design.top}.N=40", str(files[0]),
+                    str(files[2])], check=True, capture_output=True, text=True)
+    for f in d.glob("*.hex"):  # the first 40 vectors of every file
+        lines = f.read_text().splitlines(keepends=True)
+        f.write_text("".join([ln for ln in lines if ln.startswith("//")]
+                             + [ln for ln in lines if not ln.startswith("//")][:40]))
+    for plus, want in (([], False), (["+vcd"], True)):
+        r = subprocess.run([_tool("vvp"), "-n", str(exe), *plus], cwd=d, capture_output=True, text=True, timeout=60)
+        assert "PASS 40 vectors" in r.stdout, r.stdout[-800:]
+        vcd = d / f"tb_{design.top}.vcd"
+        assert vcd.exists() == want
+    text = vcd.read_text()
+    assert "$enddefinitions" in text and "out_valid" in text and "exp_out_0" in text
+
+
 def test_slang_catches_a_sign_conversion_verilator_lets_through():
     """Why two lints: the signed narrowing result without its $signed(...) is clean under Verilator -Wall."""
     from hdl._lint import lint_slang, lint_verilator

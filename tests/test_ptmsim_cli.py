@@ -1,6 +1,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -343,6 +344,9 @@ def test_hdl_generate_lint_and_test(tmp_path, capsys):
     assert main(["hdl", "test", "--datapath", "mmx", "--random", "200", "--golden", str(tmp_path / "g")]) == 0
     out = capsys.readouterr().out
     assert "golden_files:" in out and "0 mismatches" in out and out.strip().endswith("PASS")
+    assert main(["hdl", "test", "--datapath", "mmx", "--random", "30", "--waves"]) == 0
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("waveform: "))
+    assert Path(line.split(": ", 1)[1]).suffix == ".fst" and Path(line.split(": ", 1)[1]).stat().st_size > 0
     # a set made for another config is refused, naming both
     assert main(["hdl", "test", "--datapath", "mmx-wide", "--golden", str(tmp_path / "g")]) == 1
     assert "holds vectors for config mmx" in capsys.readouterr().err

@@ -171,3 +171,16 @@ def test_any_set_of_metrics_renders(tmp_path, metrics):
         assert "No Pareto front" in index
     else:
         assert f"Pareto front on bits and {metrics[0]}" in index
+
+
+@pytest.mark.cluster
+def test_two_local_clusters_at_once_warn_nothing():
+    """A sweep's cluster beside another on the machine (another sweep, a user's Dask): no port warning."""
+    import warnings
+
+    from sweep._run import _quiet_cluster
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with _quiet_cluster(1) as a, _quiet_cluster(1) as b:
+            assert a.scheduler_address != b.scheduler_address

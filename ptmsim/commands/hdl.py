@@ -46,6 +46,8 @@ def add_arguments(s) -> None:
     h.add_argument("--random", type=bounded_int("--random", 0, 10**6), default=2000, metavar="N",
                    help="random transactions, 0..10^6 (default 2000)")
     h.add_argument("--seed", type=bounded_int("--seed", 0, 2**63 - 1), default=0, help="0..2^63-1 (default 0)")
+    h.add_argument("--waves", action="store_true",
+                   help="record every signal of the design as an FST waveform (GTKWave, Surfer) and print its path")
     _outputs_only_arg(h)
     h.set_defaults(run=run_test)
     h = hsub.add_parser("cost", help="synthesised area with Yosys, per stage",
@@ -94,7 +96,7 @@ def run_test(a) -> int:
             raise ptm.PtmError(f"{a.golden} holds vectors for config {m.get('datapath')} "
                                f"({m.get('config_hash')}), not {cfg.name} ({cfg.config_hash()})")
     design = hdl.generate(cfg, observe=not a.outputs_only)
-    result = hdl.run_cocotb(design, golden_dir=a.golden, random=a.random, seed=a.seed)
+    result = hdl.run_cocotb(design, golden_dir=a.golden, random=a.random, seed=a.seed, waves=a.waves)
     for name in ("random_transactions", "golden_files"):
         if name in result:
             r = result[name]
@@ -102,8 +104,10 @@ def run_test(a) -> int:
                   f"comparisons, {r['valid_checks']} valid-chain checks, {r['mismatches']} mismatches")
             for line in r["first"]:
                 print(f"  {line}")
+    if a.waves:
+        print(f"waveform: {result['waves']}" if result.get("waves") else "waveform: none written (see the log)")
     if not result["passed"]:
-        print(f"FAIL (simulator log: {result['log']})")
+        print(f"FAIL (simulator log: {result['log']}" + ("" if a.waves else "; --waves records a waveform") + ")")
         return EXIT_BAD_INPUT
     print("PASS")
     return EXIT_OK
