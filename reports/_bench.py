@@ -294,9 +294,10 @@ def selected(engines: list[Engine], subjects) -> list[Engine]:
 
 
 def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, progress=None,
-              storage: bool = True, subjects=None) -> dict:
+              storage: bool = True, subjects=None, slow_rounds: int = SLOW_ROUNDS) -> dict:
     """All figures, grouped by size; ``progress(figure)`` is called as each is made; ``subjects``: only
-    the engines they name (`selected`), with their probes."""
+    the engines they name (`selected`), with their probes; ``slow_rounds``: the rounds of an engine
+    slower than a round's share and paired with no probe (1 for a quick look)."""
     figures, facts = [], {}
     for size in sizes:
         p = bench_ptm(size)
@@ -311,7 +312,7 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
             if e.sync:
                 e.sync()
             slow = time.perf_counter() - t0 > share and not e.probe and e.name not in paired
-            rounds_of[e.name] = SLOW_ROUNDS if slow else ROUNDS
+            rounds_of[e.name] = slow_rounds if slow else ROUNDS
         times = {e.name: [] for e in engines}
         repeats = {e.name: 0 for e in engines}
         for r in range(ROUNDS):

@@ -23,7 +23,7 @@ import rtl_model
 from rtl_model import ConfigError, Overflow, Rounding
 
 from . import _area_model, _plots
-from ._bench import SEED_MPIXELS, machine_name, run_bench
+from ._bench import SEED_MPIXELS, SLOW_ROUNDS, machine_name, run_bench
 from ._fit_report import FitInput, _db, _psnr, fit_section, render_fit
 from ._compression_report import compression_section, render_compression
 from ._mip_report import mip_section, render_mip
@@ -418,7 +418,7 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
         with timed("throughput"):
             bench = run_bench(sizes, 0.05 if quick else 0.3, opencl=studies[0].session is not None,
                               progress=(lambda fig: progress("throughput", next(figures), None)) if progress else None,
-                              storage=not quick)
+                              storage=not quick, slow_rounds=1 if quick else SLOW_ROUNDS)
             results["throughput"] = {"machine": bench["machine"], "seed_mpixels_per_s": SEED_MPIXELS,
                                      "figures": [f.as_dict() for f in bench["figures"]],
                                      "upload_seconds": {str(k): v for k, v in bench["upload_seconds"].items()},

@@ -22,7 +22,7 @@ def add_arguments(s) -> None:
     s.add_argument("--ptm", action="append", default=[], metavar="FILE.ptm", help="a PTM to include (repeatable)")
     s.add_argument("--out", default="reports/latest", metavar="DIR", help="output folder (default reports/latest)")
     s.add_argument("--seed", type=bounded_int("--seed", 0, 2**63 - 1), default=0, help="seed of the synthetic capture, 0..2^63-1")
-    s.add_argument("--quick", action="store_true", help="smaller capture, light sets, sweep and benchmark (< 1 min)")
+    s.add_argument("--quick", action="store_true", help="smaller capture, light sets, sweep and benchmark, slow engines timed once (about 30 s)")
     s.add_argument("--no-synthetic", action="store_true", help="leave out the synthetic capture")
     area = s.add_mutually_exclusive_group()
     area.add_argument("--area", dest="area", action="store_true", default=None,
