@@ -25,22 +25,31 @@ class Design:
     sv: str
     ports: tuple[Port, ...]
     latency: int
+    flow_control: bool = False
 
     def port_map(self) -> dict:
-        return {"top": self.top, "latency": self.latency, "datapath": self.cfg.name, "config": self.cfg.as_dict(),
-                "config_hash": self.cfg.config_hash(),
-                "ports": [dataclasses.asdict(p) for p in self.ports]}
+        pm = {"top": self.top, "latency": self.latency, "datapath": self.cfg.name, "config": self.cfg.as_dict(),
+              "config_hash": self.cfg.config_hash(),
+              "ports": [dataclasses.asdict(p) for p in self.ports]}
+        if self.flow_control:
+            pm["flow_control"] = True
+        return pm
 
 
-def generate(cfg: rtl_model.DatapathConfig, observe: bool = True) -> Design:
+def generate(cfg: rtl_model.DatapathConfig, observe: bool = True, flow_control: bool = False) -> Design:
     """The RTL of ``cfg`` (any valid config of any architecture). ``observe=False``: the top keeps the
     last stage's ports only (``exp_out_*``, the result), not every stage's, for integration; the
-    testbenches then compare the result alone."""
+    testbenches then compare the result alone. ``flow_control``: ready/valid with backpressure
+    (``out_ready``, ``in_ready``) and a frame load held until the pipeline drains (``frame_ready``);
+    the top's name gains ``_fc``, since its ports differ."""
     pipe = builder(cfg)(cfg)
     if not observe:
         last = pipe.stage_order[-1]
         pipe.ports = [p for p in pipe.ports if p.role != "expected" or p.stage == last]
-    return Design(cfg, pipe.top, pipe.emit(), tuple(pipe.ports), pipe.latency)
+    if flow_control:
+        pipe.flow_control = True
+        pipe.top += "_fc"
+    return Design(cfg, pipe.top, pipe.emit(), tuple(pipe.ports), pipe.latency, flow_control)
 
 
 def write_design(design: Design, out, force: bool = False) -> list[Path]:

@@ -42,6 +42,7 @@ class _Scoreboard:
     def __init__(self, dut, port_map: dict):
         self.dut = dut
         self.latency = port_map["latency"]
+        self.flow_control = port_map.get("flow_control", False)
         self.ports = port_map["ports"]
         self.expected = [p for p in self.ports if p["role"] == "expected"]
         self.frame_ports = [p["name"] for p in self.ports if p["role"] in ("frame", "ptm")]
@@ -60,6 +61,8 @@ class _Scoreboard:
         d.rst_n.value = 0
         d.in_valid.value = 0
         d.frame_load.value = 0
+        if self.flow_control:  # never stalled here: the plain bench is the one that applies backpressure
+            d.out_ready.value = 1
         for name in self.frame_ports + self.input_ports:
             getattr(d, name).value = 0
         await RisingEdge(d.clk)

@@ -62,3 +62,11 @@ def test_a_failing_run_can_record_its_waveform(tmp_path):
     fst = Path(r["waves"])
     assert fst.suffix == ".fst" and fst.stat().st_size > 1000
     assert "waves" not in hdl.run_cocotb(hdl.generate(cfg), random=10, build_dir=tmp_path / "sim2")
+
+
+def test_the_scoreboards_run_a_flow_control_design(tmp_path):
+    cfg = rtl_model.preset("mmx")
+    golden.generate(cfg, tmp_path / "set", seed=8, count=100)
+    r = hdl.run_cocotb(hdl.generate(cfg, flow_control=True), golden_dir=tmp_path / "set", random=100,
+                       build_dir=tmp_path / "sim")
+    assert r["passed"] and r["golden_files"]["mismatches"] == 0 and r["golden_files"]["comparisons"] > 0, r

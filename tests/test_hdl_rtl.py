@@ -215,6 +215,32 @@ def test_the_testbench_writes_a_vcd_with_plus_vcd(sets, tmp_path):
     assert "$enddefinitions" in text and "out_valid" in text and "exp_out_0" in text
 
 
+@pytest.mark.parametrize("name", list(rtl_model.PRESETS))
+def test_flow_control_passes_every_vector_under_backpressure(sets, tmp_path, name):
+    """Ready/valid: out_ready low 3 cycles in 11, texels held until taken, the frame load held until the
+    pipeline drains; the bench checks in_ready and frame_ready against its own model every cycle."""
+    design = hdl.generate(rtl_model.preset(name), flow_control=True)
+    assert design.top == hdl.generate(rtl_model.preset(name)).top + "_fc" and hdl.lint(design) == []
+    n = json.loads((sets[name] / "manifest.json").read_text())["vectors"]
+    out = _simulate(design, sets[name], tmp_path)
+    assert f"PASS {n} vectors" in out and "MISMATCH" not in out, out[-2000:]
+
+
+#: Flow-control mutants: the datapath right, the handshake wrong.
+FC_MUTANTS = {"stall ignored": ("if (advance) begin", "if (1'b1) begin"),
+              "in_ready ignores frame_load": ("assign in_ready = advance && !frame_load;", "assign in_ready = advance;"),
+              "frame loads at once": ("if (frame_load && frame_ready) begin", "if (frame_load) begin")}
+
+
+@pytest.mark.parametrize("kind", list(FC_MUTANTS))
+def test_the_flow_control_bench_catches_a_broken_handshake(sets, tmp_path, kind):
+    design = hdl.generate(rtl_model.preset("vlsi"), flow_control=True)
+    old, new = FC_MUTANTS[kind]
+    assert old in design.sv
+    out = _simulate(design, sets["vlsi"], tmp_path, sv=design.sv.replace(old, new, 1))
+    assert "PASS" not in out and "MISMATCH" in out, out[-1500:]
+
+
 def test_slang_catches_a_sign_conversion_verilator_lets_through():
     """Why two lints: the signed narrowing result without its $signed(...) is clean under Verilator -Wall."""
     from hdl._lint import lint_slang, lint_verilator

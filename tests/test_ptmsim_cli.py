@@ -337,6 +337,9 @@ def test_hdl_generate_lint_and_test(tmp_path, capsys):
     capsys.readouterr()
     port_map = json.loads((tmp_path / "int" / "ptm_vlsi.json").read_text())
     assert {p["name"] for p in port_map["ports"] if p["role"] == "expected"} == {"exp_out_0", "exp_out_1", "exp_out_2"}
+    assert main(["hdl", "generate", "--datapath", "vlsi", "--flow-control", "-o", str(tmp_path / "fc")]) == 0
+    assert "ptm_vlsi_fc, 5 pipeline stages" in capsys.readouterr().out
+    assert "input  logic out_ready" in (tmp_path / "fc" / "ptm_vlsi_fc.sv").read_text()
     assert main(["hdl", "lint", "--datapath", "mmx16"]) == 0
     assert "lint-only -Wall and slang -Weverything are clean" in capsys.readouterr().out
     assert main(["golden", "generate", "--datapath", "mmx", "--count", "200", "--out", str(tmp_path / "g")]) == 0

@@ -19,6 +19,16 @@ def _outputs_only_arg(h) -> None:
     h.add_argument("--outputs-only", action="store_true",
                    help="keep only the result ports (exp_out_*), not every stage's observation port: the design "
                         "to integrate; the testbenches then compare the result alone")
+    h.add_argument("--flow-control", action="store_true",
+                   help="ready/valid with backpressure (out_ready, in_ready) and a frame load held until the "
+                        "pipeline drains (frame_ready); the top is named <top>_fc")
+
+
+def _design(a, cfg=None):
+    import hdl
+
+    return hdl.generate(cfg or config(a.datapath, a.settings), observe=not a.outputs_only,
+                        flow_control=a.flow_control)
 
 
 def add_arguments(s) -> None:
@@ -64,7 +74,7 @@ def add_arguments(s) -> None:
 def run_generate(a) -> int:
     import hdl
 
-    design = hdl.generate(config(a.datapath, a.settings), observe=not a.outputs_only)
+    design = _design(a)
     files = hdl.write_design(design, a.out, a.force)
     print(f"wrote {', '.join(str(f) for f in files)}: {design.top}, {design.latency} pipeline stages, "
           f"{sum(p.role == 'expected' for p in design.ports)} observation ports")
@@ -74,7 +84,7 @@ def run_generate(a) -> int:
 def run_lint(a) -> int:
     import hdl
 
-    design = hdl.generate(config(a.datapath, a.settings), observe=not a.outputs_only)
+    design = _design(a)
     problems = hdl.lint(design)
     for line in problems:
         print(line)
@@ -95,7 +105,7 @@ def run_test(a) -> int:
         if golden.config_from_manifest(m).config_hash() != cfg.config_hash():
             raise ptm.PtmError(f"{a.golden} holds vectors for config {m.get('datapath')} "
                                f"({m.get('config_hash')}), not {cfg.name} ({cfg.config_hash()})")
-    design = hdl.generate(cfg, observe=not a.outputs_only)
+    design = _design(a, cfg)
     result = hdl.run_cocotb(design, golden_dir=a.golden, random=a.random, seed=a.seed, waves=a.waves)
     for name in ("random_transactions", "golden_files"):
         if name in result:
@@ -116,7 +126,7 @@ def run_test(a) -> int:
 def run_cost(a) -> int:
     import hdl
 
-    design = hdl.generate(config(a.datapath, a.settings), observe=not a.outputs_only)
+    design = _design(a)
     results = [hdl.synthesise(design)] + ([hdl.synthesise(design, "ice40")] if a.fpga else [])
     if a.json:
         print(json.dumps(results if a.fpga else results[0], indent=2))
