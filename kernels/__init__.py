@@ -1,4 +1,5 @@
-"""kernels: the OpenCL evaluators (PoCL on the CPU), bit-exact with rtl_model.
+"""kernels: the OpenCL evaluators (PoCL on the CPU by default, any OpenCL device by --device), bit-exact
+with rtl_model.
 
 Sources are ``*.cl`` files beside this module; ``ptm_datapath.h`` includes the
 shared wire operations and one header per architecture (``arch_*.h``), and
@@ -9,17 +10,20 @@ integer kernels are specialised by ``-D`` options derived from a
 """
 
 from ._build import build_options
-from ._explain import ENGINES, Explanation, explain
+from ._explain import ENGINES, Explanation, explain, loop_width
 from ._gain import GainSession, run_gain, run_gain_ptm
 from ._host import RESIDENT_LIGHT, Session, compare, evaluate
 from ._normals import NormalsSession, run_normals, run_normals_ptm
 from ._palette import PaletteSession, run_lookup
-from ._session import (KERNEL_DIR, PROGRAM_CACHE_SIZE, DeviceSession, KernelError, get_context, kernel, program)
+from ._session import (DEVICE_ENV, KERNEL_DIR, OPTIONS_ENV, PROGRAM_CACHE_SIZE, DeviceSession, KernelError,
+                       device_label, device_options, devices, find_device, get_context, is_pocl, kernel, program,
+                       recording)
 from ._specular import SpecularSession, run_specular, run_specular_ptm
 from ._stages import STAGE_KERNELS, StageKernel, stage_kernel
 
-__all__ = ["ENGINES", "KERNEL_DIR", "PROGRAM_CACHE_SIZE", "RESIDENT_LIGHT", "DeviceSession", "Explanation",
-           "KernelError", "Session", "build_options", "compare", "evaluate", "explain", "get_context", "kernel",
-           "program", "NormalsSession", "GainSession", "SpecularSession", "PaletteSession", "STAGE_KERNELS",
-           "StageKernel", "stage_kernel", "run_gain", "run_gain_ptm", "run_normals", "run_normals_ptm", "run_lookup",
-           "run_specular", "run_specular_ptm"]
+__all__ = ["DEVICE_ENV", "ENGINES", "KERNEL_DIR", "OPTIONS_ENV", "PROGRAM_CACHE_SIZE", "RESIDENT_LIGHT", "DeviceSession",
+           "Explanation", "KernelError", "Session", "build_options", "compare", "device_label", "device_options",
+           "devices", "evaluate", "explain", "find_device", "get_context", "is_pocl", "kernel", "loop_width", "program", "recording",
+           "NormalsSession", "GainSession", "SpecularSession", "PaletteSession", "STAGE_KERNELS", "StageKernel",
+           "stage_kernel", "run_gain", "run_gain_ptm", "run_normals", "run_normals_ptm", "run_lookup", "run_specular",
+           "run_specular_ptm"]

@@ -35,7 +35,8 @@ import rtl_model
 from ._session import KernelError
 from ._stages import STAGE_KERNELS
 
-__all__ = ["ENGINES", "LoopCount", "KernelCode", "Explanation", "explain", "issue_bounds", "nominal_ghz", "port_model"]
+__all__ = ["ENGINES", "LoopCount", "KernelCode", "Explanation", "compiled_loop", "explain", "issue_bounds", "loop_width",
+           "nominal_ghz", "pocl_cache_dir", "port_model"]
 
 #: Engines `explain` knows: every preset, the float32 kernel, the roofline probe and the reflectance
 #: kernels (the normals datapath, the diffuse-gain stage, the specular unit: the unit alone, against its
@@ -330,6 +331,66 @@ def analyse_cache(cache: Path) -> list[KernelCode]:
             listing = tuple(f"{m} {o}" for _, m, o in ins[first:first + hot.instructions])
         found.append(KernelCode(kernel, so.parent.name, tuple(loops), listing))
     return found
+
+
+def pocl_cache_dir() -> Path:
+    """Where PoCL keeps its compiled kernels: ``POCL_CACHE_DIR``, else its default under the XDG cache."""
+    if os.environ.get("POCL_CACHE_DIR"):
+        return Path(os.environ["POCL_CACHE_DIR"])
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "pocl" / "kcache"
+
+
+_POCL_BUILD_HASH = re.compile(rb"([A-Z]{2}/[A-Z]{20,})\0")
+
+
+def _specialisation(folder: Path, name: str, global_size: int | None) -> Path | None:
+    """The ``<name>.so`` of a launch over ``global_size`` work-items: PoCL names a specialisation by its
+    work-group size ("4096-1-1-goffs0", "-smallgrid" for small grids) and takes the work-group size as a
+    divisor of the global size, so the largest such divisor made is the one; else the generic 0-0-0."""
+    made = {}
+    for so in folder.glob(f"*/{name}.so"):
+        head = so.parent.name.split("-", 1)[0]
+        if head.isdigit():
+            made.setdefault(int(head), []).append(so)
+    fits = [size for size in made if size and (global_size is None or global_size % size == 0)]
+    if fits:
+        return sorted(made[max(fits)], key=lambda so: "smallgrid" in so.parent.name)[0]
+    return made.get(0, [None])[0]
+
+
+def compiled_loop(program, name: str, global_size: int | None = None) -> LoopCount | None:
+    """The work-item loop PoCL compiled for kernel ``name`` of a built ``program`` launched over
+    ``global_size`` work-items, or None (not PoCL, not launched yet, or no loop): PoCL's program binary
+    names its cache folder (its build hash, "XX/YYYY..."), which holds one ``<name>.so`` per
+    specialisation (`_specialisation`); that one is read as `explain` reads its own."""
+    try:
+        device = program.context.devices[0]
+        if "portable computing language" not in device.platform.name.lower():
+            return None
+        binary = program.get_info(_program_binaries())[0]
+    except Exception:  # a device that gives no binary: nothing to read
+        return None
+    m = _POCL_BUILD_HASH.search(bytes(binary[:4096]))
+    if m is None:
+        return None
+    so = _specialisation(pocl_cache_dir() / m.group(1).decode() / name, name, global_size)
+    if so is None:
+        return None
+    loops = _loops(_disassemble(so, f"_pocl_kernel_{name}"))
+    return max(loops, key=lambda l: (l.vector, l.instructions)) if loops else None
+
+
+def _program_binaries():
+    import pyopencl
+
+    return pyopencl.program_info.BINARIES
+
+
+def loop_width(program, name: str, global_size: int | None = None) -> str | None:
+    """The widest registers `compiled_loop` uses: "zmm" (512-bit), "ymm", "xmm" (which scalar floating
+    point uses too) or "gpr" (not vectorised), or None where it cannot be read."""
+    loop = compiled_loop(program, name, global_size)
+    return None if loop is None else loop.widest
 
 
 _REMARK = re.compile(r"(loop not vectorized[^<\n]*|vectorized loop \([^)]*\)|'\w+' not inlined into '\w+' because [^<\n(]*)")

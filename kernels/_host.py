@@ -37,7 +37,7 @@ class Session(DeviceSession):
         start = time.perf_counter()
         self.coef_buf = self.coefficient_planes(3 if p.kind == "RGB" else 1)
         self.rgb_buf = self.upload(np.zeros((3, self.n), np.uint8) if p.rgb is None else p.rgb.reshape(self.n, 3).T)
-        self.out_buf = self.buffer(3 * self.n, "w")
+        self.out_buf = self.buffer(3 * self.n)  # read and write: the specular unit reads it as its diffuse input
         self.ev_buf = None  # event counters, sized per architecture at launch
         self.light_buf = None
         self._resident_light = None  # (light_fmt, saturations) of the maps in light_buf

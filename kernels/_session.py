@@ -4,7 +4,9 @@ palette lookups) derives from it and returns the model's result types."""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import shlex
 from collections import OrderedDict
 from pathlib import Path
 
@@ -12,7 +14,7 @@ import numpy as np
 
 import ptm
 
-__all__ = ["DeviceSession", "KernelError", "get_context", "kernel", "program", "PROGRAM_CACHE_SIZE", "KERNEL_DIR",
+__all__ = ["DEVICE_ENV", "OPTIONS_ENV", "device_options", "DeviceSession", "KernelError", "device_label", "devices", "find_device", "get_context", "is_pocl", "recording", "kernel", "program", "PROGRAM_CACHE_SIZE", "KERNEL_DIR",
            "cl"]
 
 KERNEL_DIR = Path(__file__).resolve().parent
@@ -41,12 +43,68 @@ def cl():
     return pyopencl
 
 
+#: The environment variable naming the OpenCL device every session uses (``ptmsim --device`` sets it,
+#: so child processes and Dask workers inherit the choice).
+DEVICE_ENV = "PTMSIM_OPENCL_DEVICE"
+#: The environment variable of build options added to every kernel build (`device_options`).
+OPTIONS_ENV = "PTMSIM_OPENCL_OPTIONS"
+
+
+def devices() -> list[tuple[str, object]]:
+    """Every OpenCL device as ("P:D" platform and device index, device), in the ICD loader's order."""
+    pcl = cl()
+    try:
+        platforms = pcl.get_platforms()
+    except pcl.Error as e:
+        raise KernelError(f"no OpenCL platform found ({e}); {_INSTALL_HINT}") from None
+    found = []
+    for i, p in enumerate(platforms):
+        try:
+            found.extend((f"{i}:{j}", d) for j, d in enumerate(p.get_devices()))
+        except pcl.Error:  # a platform with no device of its own (an ICD with nothing behind it)
+            continue
+    return found
+
+
+def device_label(device) -> str:
+    """How a figure names the device it was measured on: its name and its platform's."""
+    return f"{device.name.strip()} ({device.platform.name.strip()})"
+
+
+def find_device(spec: str):
+    """The one device ``spec`` names: "P:D" (platform and device index, as `devices` lists them) or
+    words every one of which the device's label holds (case ignored: "pocl", "oclgrind", "pocl cpu")."""
+    spec = spec.strip()
+    found = devices()
+    listed = "; ".join(f"{k} {device_label(d)}" for k, d in found) or "none"
+    for key, d in found:
+        if spec == key:
+            return d
+    words = spec.lower().split()
+    kinds = {"cpu": "CPU", "gpu": "GPU", "accelerator": "ACCELERATOR"}
+    pcl = cl()
+
+    def matches(d) -> bool:  # the platform's version string names PoCL ("OpenCL 3.0 PoCL ...")
+        label = f"{device_label(d)} {d.platform.version}".lower()
+        return all(w in label or (w in kinds and d.type & getattr(pcl.device_type, kinds[w])) for w in words)
+
+    hits = [d for _, d in found if words and matches(d)]
+    if len(hits) == 1:
+        return hits[0]
+    why = "no OpenCL device matches" if not hits else f"{len(hits)} OpenCL devices match"
+    raise KernelError(f"{why} {DEVICE_ENV}/--device {spec!r}; the devices: {listed}", field="device")
+
+
 def get_context():
-    """The OpenCL context: ``PYOPENCL_CTX`` if set, else the first PoCL CPU device."""
+    """The OpenCL context: the device ``PTMSIM_OPENCL_DEVICE`` names (`find_device`), else pyopencl's
+    own ``PYOPENCL_CTX`` if set, else the first PoCL CPU device."""
     global _CONTEXT
     if _CONTEXT is not None:
         return _CONTEXT
     pcl = cl()
+    if os.environ.get(DEVICE_ENV, "").strip():
+        _CONTEXT = pcl.Context([find_device(os.environ[DEVICE_ENV])])
+        return _CONTEXT
     try:
         platforms = pcl.get_platforms()
     except pcl.Error as e:
@@ -62,14 +120,30 @@ def get_context():
                 return _CONTEXT
     names = ", ".join(p.name for p in platforms) or "none"
     raise KernelError(f"no PoCL CPU device among the OpenCL platforms ({names}); {_INSTALL_HINT}, or choose a "
-                      "device with PYOPENCL_CTX")
+                      f"device with --device or {DEVICE_ENV}")
+
+
+def is_pocl(device) -> bool:
+    """Whether ``device`` is PoCL's (its compiled kernels can then be read back: `kernels.loop_width`)."""
+    return "portable computing language" in device.platform.name.lower()
+
+
+def device_options(ctx) -> tuple[str, ...]:
+    """What every build on ``ctx`` adds: ``-DPTMSIM_POCL=1`` on PoCL, where a kernel may use what PoCL's
+    clang compiles well and another device's compiler need not have (the normals' root by
+    ``__builtin_sqrt``, an LLVM intrinsic Oclgrind's interpreter lacks); elsewhere the portable OpenCL
+    builtin, with the same result (docs/kernels.md, "Devices"); then the options ``PTMSIM_OPENCL_OPTIONS``
+    holds (shell words: e.g. ``-cl-opt-disable`` for a device whose compiler is in doubt)."""
+    pocl = ("-DPTMSIM_POCL=1",) if all(is_pocl(d) for d in ctx.devices) else ()
+    return pocl + tuple(shlex.split(os.environ.get(OPTIONS_ENV, "")))
 
 
 def program(ctx, source: str, options: tuple[str, ...] = (), text: str | None = None):
     """``source`` (a file in kernels/, or ``text`` under that name) built with ``options`` for ``ctx``,
     from the cache when it was built before."""
     cache = _PROGRAMS.setdefault(ctx.int_ptr, OrderedDict())
-    key = (source, tuple(options), text)
+    extra = device_options(ctx)
+    key = (source, tuple(options), text, extra)
     prog = cache.get(key)
     if prog is not None:
         cache.move_to_end(key)
@@ -77,7 +151,7 @@ def program(ctx, source: str, options: tuple[str, ...] = (), text: str | None = 
     pcl = cl()
     body = (KERNEL_DIR / source).read_text() if text is None else text
     try:
-        prog = pcl.Program(ctx, body).build(options=list(options) + [f"-I{KERNEL_DIR}"])
+        prog = pcl.Program(ctx, body).build(options=list(options) + list(extra) + [f"-I{KERNEL_DIR}"])
     except pcl.RuntimeError as e:
         raise KernelError(f"building {source} with {' '.join(options)} failed: {e}") from None
     cache[key] = prog
@@ -86,12 +160,40 @@ def program(ctx, source: str, options: tuple[str, ...] = (), text: str | None = 
     return prog
 
 
+#: While `recording` is open: every kernel launched, as (program, kernel name, options, global size).
+_RECORD: list | None = None
+
+
+class _Recorded:
+    """A kernel that notes its launches' global sizes in the record (only while `recording` is open)."""
+
+    def __init__(self, kern, entry: list):
+        self._kern, self._entry = kern, entry
+
+    def __call__(self, queue, global_size, *args, **kw):
+        _RECORD.append(tuple(self._entry) + (int(np.prod(global_size)),))
+        return self._kern(queue, global_size, *args, **kw)
+
+
+@contextlib.contextmanager
+def recording():
+    """The kernels launched inside the block, in order (the benchmark reads which loop each engine got)."""
+    global _RECORD
+    outer, _RECORD = _RECORD, []
+    try:
+        yield _RECORD
+    finally:
+        _RECORD = outer
+
+
 def kernel(ctx, source: str, name: str, options: tuple[str, ...] = (), text: str | None = None):
     """One kernel of a cached program (pyopencl makes a new Kernel object per attribute access)."""
     prog = program(ctx, source, options, text)
     kernels = prog.__dict__.setdefault("_ptmsim_kernels", {})
     if name not in kernels:
         kernels[name] = getattr(prog, name)
+    if _RECORD is not None:
+        return _Recorded(kernels[name], [prog, name, tuple(options)])
     return kernels[name]
 
 

@@ -57,12 +57,18 @@ inline lv div_round_sat(lv n, lv d, long lo, long hi, lv *saturated) {
 
 /* floor(sqrt(t)) for 0 <= t < 2^52: the double root, corrected by one either way. */
 inline lv isqrt_floor(lv t) {
-    /* Lane by lane by the compiler's intrinsic, which SLP packs back into one vsqrtpd: sqrt() is a
-     * library call PoCL never inlines. */
     const dv x = convert_double8(t);
+#if PTMSIM_POCL
+    /* Lane by lane by clang's intrinsic, which SLP packs back into one vsqrtpd: sqrt() is a library
+     * call PoCL never inlines. Other compilers need not know the intrinsic (Oclgrind does not). */
 #define ROOT(k) __builtin_sqrt(x.s##k)
     lv s = convert_long8((dv)(ROOT(0), ROOT(1), ROOT(2), ROOT(3), ROOT(4), ROOT(5), ROOT(6), ROOT(7)));
 #undef ROOT
+#else
+    /* OpenCL's double sqrt is correctly rounded (OpenCL C 1.2, 7.4); the corrections below need only
+     * the root to within one either way. */
+    lv s = convert_long8(sqrt(x));
+#endif
     s += s * s > t;
     s -= (s + 1) * (s + 1) <= t;
     return s;

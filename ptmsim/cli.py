@@ -32,6 +32,7 @@ examples:
   ptmsim hdl generate --datapath vlsi -o rtl/   its SystemVerilog, port map and testbench
   ptmsim hdl cost --datapath mmx-wide           its synthesised area, stage by stage (Yosys)
   ptmsim report --out reports/latest            the main job (what `make run` runs)
+  ptmsim --device oclgrind verify tablet.ptm    every kernel on another OpenCL device (`ptmsim devices`)
 
 Light (lu, lv) is the projection of the unit light vector onto the image:
 lu toward the right edge, lv toward the top edge.
@@ -47,6 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-texels", type=bounded_int("--max-texels", 1, 1 << 40), default=None, metavar="N",
                    help=f"refuse .ptm files above N texels before decoding them (default "
                         f"{ptm.DEFAULT_MAX_TEXELS}, or PTMSIM_MAX_TEXELS)")
+    p.add_argument("--device", metavar="SPEC", default=None,
+                   help="the OpenCL device of every kernel: P:D (platform and device index) or words its name and "
+                        "platform's hold, e.g. 'pocl' or 'oclgrind' (`ptmsim devices` lists them; default "
+                        "PTMSIM_OPENCL_DEVICE, else PYOPENCL_CTX, else PoCL's CPU device)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=Parser)
     for command in COMMANDS:
         s = sub.add_parser(command.NAME, help=command.HELP, description=command.DESCRIPTION)
@@ -80,6 +85,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.max_texels is not None:  # read by every .ptm reader of this process
         os.environ["PTMSIM_MAX_TEXELS"] = str(args.max_texels)
+    if args.device is not None:  # read when the first kernel runs, here and in every child process
+        os.environ["PTMSIM_OPENCL_DEVICE"] = args.device
     BARS.reset()
     # A library's warning is never printed raw (file, line, source): each becomes one line of ours.
     with warnings.catch_warnings(record=True) as caught:

@@ -87,6 +87,7 @@ class Figure:
     roofline_fraction: float | None = None
     round_seconds: tuple = ()  # seconds per frame in each interleaved round
     round_fractions: tuple = ()  # the probe's time over the engine's in each round (the fraction is their median)
+    loop: str | None = None  # the widest registers of the work-item loop PoCL compiled (kernels.loop_width)
 
     @property
     def texels(self) -> int:
@@ -105,7 +106,8 @@ class Figure:
                 "seconds_per_frame": self.seconds_per_frame, "repeats": self.repeats,
                 "mpixels_per_s": self.mpixels_per_s, "gb_per_s": self.gb_per_s,
                 "roofline_probe": self.probe, "roofline_fraction": self.roofline_fraction,
-                "round_seconds": list(self.round_seconds), "round_fractions": list(self.round_fractions)}
+                "round_seconds": list(self.round_seconds), "round_fractions": list(self.round_fractions),
+                "loop": self.loop}
 
     @property
     def fraction_range(self) -> tuple[float, float] | None:
@@ -124,6 +126,33 @@ def machine_name() -> str:
     except OSError:
         pass
     return f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.machine()}"
+
+
+def device_facts() -> dict:
+    """The OpenCL device the kernels run on: its label, and for PoCL the LLVM CPU it compiles for."""
+    import kernels
+
+    dev = kernels.get_context().devices[0]
+    return {"device": kernels.device_label(dev),
+            "target_cpu": kernels._explain.target_cpu(dev.version) if kernels.is_pocl(dev) else None}
+
+
+def _warm_up(e: Engine, opencl: bool) -> tuple[float, str | None]:
+    """The first frame (builds, caches, first touch of buffers): its seconds, and for an OpenCL engine the
+    width of the work-item loop of the last kernel it launched that is its own (not a partial vector's)."""
+    if not (opencl and e.sync):
+        t0 = time.perf_counter()
+        e.frame(0)
+        return time.perf_counter() - t0, None
+    import kernels
+
+    t0 = time.perf_counter()
+    with kernels.recording() as used:
+        e.frame(0)
+        e.sync()
+    seconds = time.perf_counter() - t0
+    whole = [(prog, name, size) for prog, name, options, size in used if "-DPARTIAL_VECTOR=1" not in options]
+    return seconds, (kernels.loop_width(*whole[-1]) if whole else None)
 
 
 def bench_ptm(size: int, seed: int = 0, kind: str = "LRGB") -> ptm.Ptm:
@@ -305,13 +334,10 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
         engines = selected(engines, subjects)
         share = min_seconds / ROUNDS
         paired = {e.probe for e in engines if e.probe}
-        rounds_of = {}
-        for e in engines:  # warm-up: builds, caches, first-touch of buffers
-            t0 = time.perf_counter()
-            e.frame(0)
-            if e.sync:
-                e.sync()
-            slow = time.perf_counter() - t0 > share and not e.probe and e.name not in paired
+        rounds_of, loops = {}, {}
+        for e in engines:
+            seconds, loops[e.name] = _warm_up(e, opencl)
+            slow = seconds > share and not e.probe and e.name not in paired
             rounds_of[e.name] = slow_rounds if slow else ROUNDS
         times = {e.name: [] for e in engines}
         repeats = {e.name: 0 for e in engines}
@@ -332,10 +358,11 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
                 rounds = tuple(p / t for p, t in zip(times[e.probe], times[e.name]))
                 fraction = statistics.median(rounds)
             fig = Figure(e.name, size, median[e.name], repeats[e.name], e.bytes_per_texel, e.probe, fraction,
-                         tuple(times[e.name]), rounds)
+                         tuple(times[e.name]), rounds, loops[e.name])
             figures.append(fig)
             if progress:
                 progress(fig)
-    return {"machine": machine_name(), "seed_mpixels_per_s": SEED_MPIXELS, "rounds": ROUNDS,
+    return {"machine": machine_name(), **(device_facts() if opencl else {"device": None, "target_cpu": None}),
+            "seed_mpixels_per_s": SEED_MPIXELS, "rounds": ROUNDS,
             "min_seconds": min_seconds, "figures": figures,
             "upload_seconds": {size: f.get("upload_seconds") for size, f in facts.items()}}

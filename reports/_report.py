@@ -580,19 +580,22 @@ def render_report(r: dict) -> str:
         L += [f"{inp['name']}: worst |error| per light over lu, lv in [-2, 2] (the unit circle drawn):", "",
               f"![heat]({inp['heat_plot']})", ""]
     t = r["throughput"]
-    L += ["## Throughput", "", f"Measured in this run on {t['machine']}; the seed's MMX code did "
+    device = (f", the kernels on {t['device']}" + (f" (compiling for {t['target_cpu']})" if t.get("target_cpu") else "")
+              if t.get("device") else "")
+    L += ["## Throughput", "", f"Measured in this run on {t['machine']}{device}; the seed's MMX code did "
           f"{t['seed_mpixels_per_s']} Mpixel/s on a 1 GHz CPU.", "",
           f"![roofline]({r['throughput_plots']['roofline']}) ![scaling]({r['throughput_plots']['scaling']})", "",
           "Of roofline: the median over the interleaved rounds of probe time / engine time, and the lowest and "
-          "highest round (how far this run's rounds disagree).", "",
-          _row(["engine", "size", "Mpixel/s", "GB/s", "of roofline", "rounds", "x seed"]),
-          _row(["---"] + ["---:"] * 6)]
+          "highest round (how far this run's rounds disagree); loop: the widest registers of the work-item loop "
+          "PoCL compiled (zmm 512-bit, ymm, xmm, gpr not vectorised).", "",
+          _row(["engine", "size", "Mpixel/s", "GB/s", "of roofline", "rounds", "loop", "x seed"]),
+          _row(["---"] + ["---:"] * 5 + ["---", "---:"])]
     for f in t["figures"]:
         roof = "-" if f["roofline_fraction"] is None else f"{100 * f['roofline_fraction']:.1f}%"
         rf = f.get("round_fractions") or []
         spread = f"{100 * min(rf):.0f}-{100 * max(rf):.0f}%" if rf else "-"
         L.append(_row([f["engine"], f"{f['size']}^2", f"{f['mpixels_per_s']:.1f}", f"{f['gb_per_s']:.2f}", roof,
-                       spread, f"{f['mpixels_per_s'] / t['seed_mpixels_per_s']:.1f}"]))
+                       spread, f.get("loop") or "-", f"{f['mpixels_per_s'] / t['seed_mpixels_per_s']:.1f}"]))
     if t["lights_per_pass"]:
         L += ["", "Fused study kernel (vlsi), lights per pass:", "", _row(["lights", "Mtexel-lights/s"]),
               _row(["---:", "---:"])]

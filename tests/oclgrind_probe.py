@@ -1,20 +1,49 @@
-"""Run the kernels under Oclgrind (a simulating OpenCL device with memory checking).
+"""Run every kernel under Oclgrind (a simulating OpenCL device with memory checking, and a device that is
+not PoCL: no kernel may assume PoCL's compiler).
 
-Invoked by tests/test_kernels_oclgrind.py in a subprocess, so that Oclgrind's
-reports on stderr belong to this run alone. Prints one line per check.
+Invoked by tests/test_kernels_oclgrind.py in a subprocess with PTMSIM_OPENCL_DEVICE=oclgrind, so that the
+device comes by the same choice ``ptmsim --device`` makes and Oclgrind's reports on stderr belong to this
+run alone: ``eval`` (the evaluation kernels, with Oclgrind's uninitialised-value tracking) or ``stages``
+(every stage's kernel, built with PTMSIM_OPENCL_OPTIONS=-cl-opt-disable and without that tracking: both
+for what docs/kernels.md, "Devices", leaves open). Prints one line per check.
 """
 
+import sys
+
 import numpy as np
-import pyopencl as cl
 
 import kernels
+import ptm
 import rtl_model
 from tests.helpers import random_ptm
 
 
-def main() -> None:
-    plat = [p for p in cl.get_platforms() if p.name == "Oclgrind"][0]
-    ctx = cl.Context(plat.get_devices())
+def _stage_kernels(ctx, rng) -> None:
+    """Each stage's kernel against its model on small PTMs: output, valid flags and events."""
+    for h, w in ((1, 1), (3, 5)):
+        p = random_ptm(rng, h, w, "LRGB")
+        q = ptm.palettise(p, 4)
+        frames = {"normals": [(p,)], "gain": [(p, 2.0), (p, 7.5)],
+                  "specular": [(p, (0.3, 0.2), 1.0, 0.5, 20), (p, (-0.6, 0.7), 0.4, 0.7, 3)],
+                  "lookup": [(q, (0.3, 0.2)), (palette_c := ptm.palettise(p, 4, colour_in_table=True), (-0.5, 0.1))]}
+        for name, k in kernels.STAGE_KERNELS.items():
+            stage = rtl_model.STAGES[name]
+            for preset, cfg in stage.presets.items():
+                for frame in frames[name]:
+                    extra = (rtl_model.preset("vlsi"),) if name == "specular" else ()
+                    m = stage.run_ptm(cfg, *frame, *extra)
+                    got = k.run_ptm(cfg, *frame, *extra, context=ctx)
+                    ok = np.array_equal(got.out, m.out) and (got.valid is None or np.array_equal(got.valid, m.valid))
+                    print(f"{h}x{w} {name} {preset} {frame[1:]}: {'equal' if ok else 'DIFFERENT'}")
+
+
+def main(part: str) -> None:
+    ctx = kernels.get_context()
+    assert ctx.devices[0].platform.name == "Oclgrind", kernels.device_label(ctx.devices[0])
+    if part == "stages":
+        _stage_kernels(ctx, np.random.default_rng(0))
+        print("done")
+        return
     rng = np.random.default_rng(0)
     for kind in ("LRGB", "RGB"):
         for h, w in ((1, 1), (3, 5), (7, 3)):
@@ -39,4 +68,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1] if len(sys.argv) > 1 else "eval")

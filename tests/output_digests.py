@@ -154,7 +154,9 @@ def compute(work: Path, progress=None) -> dict[str, str]:
         d[f"datapath show {name}"] = _sha(_run(["datapath", "show", name, "--json", "--ptm", str(lrgb)])
                                              .replace(str(work), "WORK").encode())
     d["datapath list"] = _sha(_run(["datapath", "list"]).encode())
-    d["verify"] = _sha(_run(["verify", "--ptm", str(lrgb), "--lights", "3", "--json"]).replace(str(work), "WORK")
+    verify = json.loads(_run(["verify", "--ptm", str(lrgb), "--lights", "3", "--json"]))
+    verify.pop("device")  # the device's name is the machine's (checked in tests/test_kernels_devices.py)
+    d["verify"] = _sha((json.dumps(verify, indent=2) + "\n").replace(str(work), "WORK")
                        .encode())
 
     say("hdl")

@@ -8,6 +8,7 @@ import pytest
 from PIL import Image
 
 import ptm
+import reports
 import rtl_model
 from ptmsim.cli import main
 from reports._report import area_text
@@ -287,12 +288,47 @@ def test_bench_json_has_every_engine_and_size(capsys):
             ratios = sorted(p / t for p, t in zip(probe["round_seconds"], f["round_seconds"]))
             assert len(ratios) == doc["rounds"] and f["roofline_fraction"] == pytest.approx(ratios[len(ratios) // 2])
     assert doc["seed_mpixels_per_s"] == 6.5 and "cores" in doc["machine"]
+    # the device named, and the loop each OpenCL engine got read from what PoCL compiled for it
+    assert "Portable Computing Language" in doc["device"] and doc["target_cpu"]
+    for f in doc["figures"]:
+        if f["engine"].startswith("opencl"):  # a small grid's specialisation may have no loop (its work-items replicated)
+            assert f["loop"] in ("zmm", "ymm", "xmm", "gpr") or (f["loop"] is None and f["size"] < 64), f
+        else:
+            assert f["loop"] is None, f
 
 
 def test_bench_table(capsys):
     assert main(["bench", "--sizes", "8", "--seconds", "0.001"]) == 0
     out = capsys.readouterr().out
     assert "machine:" in out and "roofline" in out and "opencl mmx" in out and "upload" in out
+    assert "OpenCL device: " in out and "compiling for " in out and " loop " in out
+
+
+def test_the_loop_width_is_the_one_explain_reads():
+    """`kernels.loop_width` (PoCL's cache folder found from the program binary) agrees with the widest
+    registers of the loop `bench --explain` disassembles from a fresh cache; a device that is not PoCL
+    has none."""
+    import kernels
+
+    p = reports.bench_ptm(64)
+    s = kernels.Session(p)
+    with kernels.recording() as used:
+        s.launch((0.3, 0.2), rtl_model.preset("mmx"), count_events=False)
+        s.finish()
+    prog, name, _, size = used[-1]
+    assert size == 64 * 64
+    loop = kernels._explain.compiled_loop(prog, name, size)
+    assert loop is not None and kernels.loop_width(prog, name, size) == loop.widest
+    e = kernels.explain("mmx", 64, seconds=0.01)
+    assert e.engine_code.work_item_loop.widest == loop.widest
+    assert loop.instructions == e.engine_code.work_item_loop.instructions
+    grind = kernels.Session(p, kernels._session.cl().Context([kernels.find_device("oclgrind")]),
+                            extra_options=("-cl-opt-disable",))
+    with kernels.recording() as used:
+        grind.launch((0.3, 0.2), rtl_model.preset("vlsi"), count_events=False)
+        grind.finish()
+    prog, name, _, size = used[-1]
+    assert kernels.loop_width(prog, name, size) is None
 
 
 def test_verify_reports_bit_exact_and_errors(tmp_path, capsys, fitted):

@@ -17,7 +17,8 @@ DESCRIPTION = ('Time the float64 reference, the numpy model and the OpenCL kerne
                ' timed in 7 interleaved rounds after a warm-up; a figure is the median time per frame, over at least '
                '--seconds, and the roofline fraction the median over the rounds of probe time / engine time. Prints '
                "Mpixel/s, GB/s, the fraction of the roofline with its lowest and highest round (how far this run's "
-               "rounds disagree: on a shared machine, more --seconds narrows it) and the ratio to the seed's 6.5 "
+               "rounds disagree: on a shared machine, more --seconds narrows it), the widest registers of the work-item"
+               " loop PoCL compiled (zmm, ymm, xmm or gpr: not vectorised) and the ratio to the seed's 6.5 "
                'Mpixel/s (MMX, 1 GHz CPU). With --explain ENGINE: what PoCL compiled for one engine, counted '
                '(docs/kernels.md).')
 
@@ -69,11 +70,16 @@ def _table(a) -> int:
         spread = fig.fraction_range
         spread = f"{100 * spread[0]:.0f}-{100 * spread[1]:.0f}%" if spread else "-"
         print(f"{fig.engine:<36} {fig.size:>5}^2 {fig.mpixels_per_s:>10.1f} {fig.gb_per_s:>7.2f} {roof:>9} "
-              f"{spread:>10} {ratio:>8} {fig.mpixels_per_s / reports.SEED_MPIXELS:>9.1f}", flush=True)
+              f"{spread:>10} {fig.loop or '-':>5} {ratio:>8} {fig.mpixels_per_s / reports.SEED_MPIXELS:>9.1f}",
+              flush=True)
 
     if not a.json:
         print(f"machine: {reports.machine_name()}")
-        print(f"{'engine':<36} {'size':>7} {'Mpixel/s':>10} {'GB/s':>7} {'roofline':>9} {'rounds':>10} "
+        if not a.no_opencl:
+            dev = reports.device_facts()
+            print(f"OpenCL device: {dev['device']}" + (f", compiling for {dev['target_cpu']}" if dev["target_cpu"]
+                                                       else ""))
+        print(f"{'engine':<36} {'size':>7} {'Mpixel/s':>10} {'GB/s':>7} {'roofline':>9} {'rounds':>10} {'loop':>5} "
               f"{'x ref':>8} {'x seed':>9}")
     result = reports.run_bench(sizes, 0.3 if a.seconds is None else a.seconds, opencl=not a.no_opencl, progress=show,
                                subjects=a.engines)

@@ -39,7 +39,8 @@ def run(a) -> int:
     lights = engines.verify_lights(a.lights)
     session = kernels.Session(p)
     say = (lambda *x, **k: None) if a.json else print
-    say(f"verifying on {source} ({p.kind} {p.width}x{p.height}), {len(lights)} lights")
+    device = kernels.device_label(session.ctx.devices[0])
+    say(f"verifying on {source} ({p.kind} {p.width}x{p.height}), {len(lights)} lights, the kernels on {device}")
     say(f"{'datapath':<12} {'model = kernel':<16} {'max err':>8} {'mean err':>9} {'exact':>8} {'in domain':>10} "
         f"{'bound':>6}")
     rows = []
@@ -53,7 +54,7 @@ def run(a) -> int:
             say(f"  {r}")
         rows.append(dict(row, errors=stats.as_dict()))
     if a.json:
-        print(json.dumps({"ptm": source, "kind": p.kind, "width": p.width, "height": p.height,
+        print(json.dumps({"ptm": source, "device": device, "kind": p.kind, "width": p.width, "height": p.height,
                           "lights": [list(l) for l in lights], "datapaths": rows}, indent=2))
     else:
         say("errors: output - float64 reference in LSBs, over all texels; 'in domain' is the worst error where "
