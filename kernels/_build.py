@@ -14,7 +14,7 @@ import ptm
 import rtl_model
 from rtl_model import DatapathConfig, FrameConstants, TexelRegisters
 
-__all__ = ["build_options", "event_names", "event_slots", "frame_params", "FP_LEN", "WG_SIZE", "STUDY_BLOCK", "STUDY_NSTAT"]
+__all__ = ["build_options", "event_names", "event_slots", "frame_params", "FP_LEN", "WG_SIZE", "STUDY_BLOCK", "STUDY_NSTAT", "STATS_WG"]
 
 #: Frame arguments: three long8 (fa = W0..W5, K, F; fb = bias0..5, mmx16's rounding constant, 0;
 #: fc = the texel datapath's scale register, 0, 0).
@@ -23,6 +23,8 @@ FP_LEN = 24
 WG_SIZE = 256
 #: Texels per work-item of the study kernel, and its statistics per work-item.
 STUDY_BLOCK = 256
+#: Work-items per group of the statistics kernel (ptm_stats.cl), 8 texels each.
+STATS_WG = 64
 STUDY_NSTAT = 4 + 2 * rtl_model.HIST_HALF + 3
 
 

@@ -11,7 +11,7 @@ import ptm
 import rtl_model
 from rtl_model import ConfigError, DatapathConfig
 
-from ._build import STUDY_BLOCK, STUDY_NSTAT, WG_SIZE, build_options, event_names, event_slots, frame_params
+from ._build import STATS_WG, STUDY_BLOCK, STUDY_NSTAT, WG_SIZE, build_options, event_names, event_slots, frame_params
 from ._session import DeviceSession, cl
 
 __all__ = ["RESIDENT_LIGHT", "Session", "compare", "evaluate"]
@@ -70,12 +70,23 @@ class Session(DeviceSession):
                 host_events["light"] = self._upload_light_maps(cfg, consts)
             else:
                 host_events["weights"] = consts.weight_saturations
+        self._enqueue_eval(cfg, consts, count_events, debug)
+        return host_events
+
+    def _eval_build(self, cfg: DatapathConfig, all_consts, count_events: bool = False, debug=None) -> tuple:
+        """eval_ptm's build for frames whose constants are ``all_consts``: (kernel, texels per work-item)."""
         # Several texels per work-item where the header evaluates them as vectors (image-only LRGB builds).
         vt = rtl_model.architecture(cfg).image_vector_texels
-        vt = vt if not count_events and debug is None and p.kind != "RGB" else 1
-        options = build_options(cfg, p.kind == "RGB", [consts]) + (("-DCOUNT_EVENTS=1",) if count_events else ()) \
+        vt = vt if not count_events and debug is None and self.ptm.kind != "RGB" else 1
+        options = build_options(cfg, self.ptm.kind == "RGB", all_consts) + (("-DCOUNT_EVENTS=1",) if count_events else ()) \
             + (("-DDEBUG_LUM=1",) if debug is not None else ()) + ((f"-DVECTOR_TEXELS={vt}",) if vt > 1 else ())
-        kern = self.kernel("ptm_eval.cl", "eval_ptm", options + self.extra_options)
+        return self.kernel("ptm_eval.cl", "eval_ptm", options + self.extra_options), vt
+
+    def _enqueue_eval(self, cfg: DatapathConfig, consts, count_events: bool = False, debug=None, build=None) -> None:
+        """eval_ptm under frame constants already made (`launch`, `study`), into ``out_buf``; ``build``: an
+        `_eval_build` made for several frames at once."""
+        p = self.ptm
+        kern, vt = build or self._eval_build(cfg, [consts], count_events, debug)
         fp = frame_params(cfg, p, consts)
         if cfg.texel_light:
             args = (self.coef_buf, self.rgb_buf, self.light_buf, self.out_buf)
@@ -86,12 +97,12 @@ class Session(DeviceSession):
         n_ev = event_slots(cfg)
         if self.ev_buf is None or self.ev_buf.size < 4 * n_ev:
             self.ev_buf = self.buffer(4 * n_ev)
-        # Zeroed by a copy, not clEnqueueFillBuffer, which Oclgrind does not count as initialising.
-        self.write(self.ev_buf, np.zeros(n_ev, np.int32))
+        if count_events:  # the image-only build never touches the counters
+            # Zeroed by a copy, not clEnqueueFillBuffer, which Oclgrind does not count as initialising.
+            self.write(self.ev_buf, np.zeros(n_ev, np.int32))
         grid = ((self.global_size,), (WG_SIZE,)) if count_events else ((-(-self.n // vt),), None)
         kern(self.queue, *grid, *args, *frame_args, np.int32(self.n), self.ev_buf,
              *(() if debug is None else (debug,)))
-        return host_events
 
     def upload_light(self, cfg: DatapathConfig, light) -> int:
         """Quantise per-texel light maps to ``cfg.light_fmt`` and make them resident, so frames can
@@ -176,19 +187,21 @@ class Session(DeviceSession):
 
     # -- fused study kernel ----------------------------------------------------------
     def study(self, cfg: DatapathConfig, lights) -> list[rtl_model.ErrorStats]:
-        """Error statistics of ``cfg`` against the canonical reference, one per frame light,
-        all lights in one pass, no image written."""
+        """Error statistics of ``cfg`` against the canonical reference, one per frame light, no image
+        read back: a frame-light datapath by `_study_by_image`, vlsi-texel (its light quantised per texel)
+        by the fused kernel ptm_study.cl, all lights in one launch."""
         p = self.ptm
         lights = [tuple(float(v) for v in light) for light in lights]
-        frames = np.zeros((len(lights), 24), np.int64)
         all_consts = []
-        for j, (lu, lv) in enumerate(lights):
+        for lu, lv in lights:
             ptm.parse_light(p, (lu, lv))
-            consts = rtl_model.architecture(cfg).prepare(cfg, p.scale, p.bias, lu, lv, False, (1, 1))
-            all_consts.append(consts)
+            all_consts.append(rtl_model.architecture(cfg).prepare(cfg, p.scale, p.bias, lu, lv, False, (1, 1)))
+        if not cfg.texel_light:
+            return self._study_by_image(cfg, lights, all_consts)
+        frames = np.zeros((len(lights), 24), np.int64)
+        for j, consts in enumerate(all_consts):
             frames[j] = frame_params(cfg, p, consts)
-            if cfg.texel_light:  # the study kernel takes the quantised light in fa.s0, fa.s1
-                frames[j, 0], frames[j, 1] = int(consts.lu[0, 0]), int(consts.lv[0, 0])
+            frames[j, 0], frames[j, 1] = int(consts.lu[0, 0]), int(consts.lv[0, 0])  # the light, in fa.s0, fa.s1
         sb = np.concatenate([p.scale, p.bias.astype(np.float64)])
         bufs = [self.upload(a) for a in (frames, np.array(lights, np.float64), sb)]
         nblocks = -(-self.n // STUDY_BLOCK)
@@ -198,12 +211,49 @@ class Session(DeviceSession):
         kern = self.kernel("ptm_study.cl", "study", options)
         kern(self.queue, (nblocks, len(lights)), None, self.coef_buf, self.rgb_buf, *bufs, np.int32(self.n), part_buf)
         partial = self.read(part_buf, shape, np.int64)
-        out = []
-        for j in range(len(lights)):
-            t = partial[j]
-            out.append(rtl_model.ErrorStats(3 * self.n, int(t[:, 0].max()), int(t[:, 1].sum()), int(t[:, 2].sum()),
-                                            int(t[:, 3].sum()), tuple(int(v) for v in t[:, 4:].sum(axis=0))))
-        return out
+        return [_stats(3 * self.n, partial[j]) for j in range(len(lights))]
+
+    def _study_by_image(self, cfg: DatapathConfig, lights, all_consts) -> list[rtl_model.ErrorStats]:
+        """`study` for a frame-light datapath: per light, eval_ptm's image (the fast, vectorised build) and
+        then the statistics kernel (ptm_stats.cl, 8 texels per work-item) against the float64 reference, on
+        one queue; the fused kernel ran scalar (docs/kernels.md)."""
+        p = self.ptm
+        groups = -(-self.n // (8 * STATS_WG))
+        partial_buf = self.buffer(8 * len(lights) * groups * STUDY_NSTAT, "w")
+        double8 = cl().cltypes.double8
+        sc, bi = (np.concatenate([np.asarray(v, np.float64), np.zeros(2)]).view(double8)[0] for v in (p.scale, p.bias))
+        stats = self.kernel("ptm_stats.cl", "study_stats", (f"-DHIST_HALF={rtl_model.HIST_HALF}", f"-DWG={STATS_WG}",
+                                                            f"-DPTM_RGB={int(p.kind == 'RGB')}") + self.extra_options)
+        # One program valid for every light (as the fused kernel's), its arguments set once; per light only
+        # the frame constants and the light change (set_arg and a bare enqueue: pyopencl's call sets every
+        # argument again, about 60 us a launch, which was most of a sweep task's host time).
+        evaluate, vt = self._eval_build(cfg, all_consts)
+        n_ev = event_slots(cfg)
+        if self.ev_buf is None or self.ev_buf.size < 4 * n_ev:
+            self.ev_buf = self.buffer(4 * n_ev)
+        long8 = cl().cltypes.long8
+        evaluate.set_args(self.coef_buf, self.rgb_buf, self.out_buf, *(np.zeros(1, long8)[0],) * 3, np.int32(self.n),
+                          self.ev_buf)
+        stats.set_args(self.coef_buf, self.rgb_buf, self.out_buf, np.float64(0), np.float64(0), sc, bi,
+                       np.int32(self.n), np.int32(0), partial_buf)
+        enqueue = cl().enqueue_nd_range_kernel
+        for j, ((lu, lv), consts) in enumerate(zip(lights, all_consts)):
+            fp = frame_params(cfg, p, consts)
+            for k in range(3):
+                evaluate.set_arg(3 + k, np.ascontiguousarray(fp[8 * k:8 * k + 8]).view(long8)[0])
+            enqueue(self.queue, evaluate, (-(-self.n // vt),), None)
+            stats.set_arg(3, np.float64(lu))
+            stats.set_arg(4, np.float64(lv))
+            stats.set_arg(8, np.int32(j))
+            enqueue(self.queue, stats, (groups * STATS_WG,), (STATS_WG,))
+        partial = self.read(partial_buf, (len(lights), groups, STUDY_NSTAT), np.int64)
+        return [_stats(3 * self.n, partial[j]) for j in range(len(lights))]
+
+
+def _stats(values: int, t: np.ndarray) -> rtl_model.ErrorStats:
+    """A light's statistics from its groups' partial sums (rows of max, sum, sum of squares, exact, bins)."""
+    return rtl_model.ErrorStats(values, int(t[:, 0].max()), int(t[:, 1].sum()), int(t[:, 2].sum()), int(t[:, 3].sum()),
+                                tuple(int(v) for v in t[:, 4:].sum(axis=0)))
 
 
 def compare(session: Session, light, cfg: DatapathConfig) -> str | None:

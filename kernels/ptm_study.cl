@@ -5,7 +5,9 @@
  * under light j and writes NSTAT partial sums; the host adds them (int64, exact).
  * The reference repeats ptm.relight's canonical float64 arithmetic operation for
  * operation (FP_CONTRACT OFF, the same summation order), so the statistics equal
- * those computed from the numpy images. */
+ * those computed from the numpy images. Used now for vlsi-texel only (its light is quantised per
+ * texel, in fa.s0 and fa.s1): frame-light datapaths go through eval_ptm and ptm_stats.cl, because
+ * this kernel's work-item loop stays scalar, 30-36 Mtexel-lights/s (docs/kernels.md). */
 #include "ptm_datapath.h"
 
 /* BLOCK (texels per work-item) and HIST_HALF (the histogram's half-width, rtl_model.HIST_HALF)

@@ -4,8 +4,8 @@ not PoCL: no kernel may assume PoCL's compiler).
 Invoked by tests/test_kernels_oclgrind.py in a subprocess with PTMSIM_OPENCL_DEVICE=oclgrind, so that the
 device comes by the same choice ``ptmsim --device`` makes and Oclgrind's reports on stderr belong to this
 run alone: ``eval`` (the evaluation kernels, with Oclgrind's uninitialised-value tracking) or ``stages``
-(every stage's kernel, built with PTMSIM_OPENCL_OPTIONS=-cl-opt-disable and without that tracking: both
-for what docs/kernels.md, "Devices", leaves open). Prints one line per check.
+(every stage's kernel and the study's statistics kernel, built with PTMSIM_OPENCL_OPTIONS=-cl-opt-disable
+and without that tracking: both for what docs/kernels.md, "Devices", leaves open). Prints one line per check.
 """
 
 import sys
@@ -16,6 +16,21 @@ import kernels
 import ptm
 import rtl_model
 from tests.helpers import random_ptm
+
+
+def _studies(ctx, rng) -> None:
+    """The study's statistics on the device (eval_ptm and ptm_stats.cl, or the fused kernel for vlsi-texel)
+    against those of the numpy images."""
+    lights = [(0.3, 0.2), (1.5, -0.9)]
+    for kind in ("LRGB", "RGB"):
+        for h, w in ((1, 1), (3, 5), (9, 7)):
+            p = random_ptm(rng, h, w, kind)
+            s = kernels.Session(p, ctx)
+            for name in rtl_model.PRESETS:
+                cfg = rtl_model.preset(name)
+                got = s.study(cfg, lights)
+                want = [rtl_model.error_stats(rtl_model.evaluate(p, l, cfg), ptm.relight(p, l).image) for l in lights]
+                print(f"{kind} {h}x{w} {name} study: {'equal' if got == want else 'DIFFERENT'}")
 
 
 def _stage_kernels(ctx, rng) -> None:
@@ -42,6 +57,7 @@ def main(part: str) -> None:
     assert ctx.devices[0].platform.name == "Oclgrind", kernels.device_label(ctx.devices[0])
     if part == "stages":
         _stage_kernels(ctx, np.random.default_rng(0))
+        _studies(ctx, np.random.default_rng(1))
         print("done")
         return
     rng = np.random.default_rng(0)
@@ -57,6 +73,7 @@ def main(part: str) -> None:
                     ok = np.array_equal(img, rtl_model.evaluate(p, light, rtl_model.preset(name)))
                     print(f"{kind} {h}x{w} {name} {light}: {'equal' if ok else 'DIFFERENT'}")
                 s.luminance((0.3, 0.2), rtl_model.preset(name))
+
             s.evaluate_float((0.3, 0.2))
             s.launch_copy()
             s.finish()
