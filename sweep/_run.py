@@ -82,8 +82,13 @@ def _quiet_cluster(workers: int):
     # the GIL for long stretches, and each worker keeps its own OpenCL context.
     # dashboard_address=None still binds the scheduler's HTTP server to :8787, and a second cluster on
     # the machine then warns that the port is taken: ":0" takes any free port.
+    # Each worker's PoCL gets its share of the cores (POCL_MAX_PTHREAD_COUNT, read when a worker first
+    # builds a kernel): with PoCL's default, one thread per core in every worker, 2 workers ran 4 threads
+    # on 2 cores and reached 64% of the 2-core ceiling (docs/sweep.md).
+    share = str(max(1, (os.cpu_count() or 1) // max(1, workers)))
+    env = {"POCL_MAX_PTHREAD_COUNT": os.environ.get("POCL_MAX_PTHREAD_COUNT", share)}
     return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
-                        silence_logs=logging.ERROR)
+                        silence_logs=logging.ERROR, env=env)
 
 
 @contextlib.contextmanager
