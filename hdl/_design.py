@@ -52,13 +52,18 @@ def generate(cfg: rtl_model.DatapathConfig, observe: bool = True, flow_control: 
     return Design(cfg, pipe.top, pipe.emit(), tuple(pipe.ports), pipe.latency, flow_control)
 
 
-def write_design(design: Design, out, force: bool = False) -> list[Path]:
+def write_design(design: Design, out, force: bool = False, part: str | None = None, mhz: float = 100.0) -> list[Path]:
     """``<top>.sv``, ``<top>.json`` (the port map) and ``tb_<top>.sv`` (the plain SystemVerilog
-    testbench that reads a golden set), written atomically into the directory ``out``."""
+    testbench that reads a golden set), written atomically into the directory ``out``; with ``part``
+    (`hdl.PARTS`) also its constraint file for a ``mhz`` clock (`hdl.constraints`)."""
     from ._tb_sv import testbench
+    from ._timing import constraints
 
     files = {f"{design.top}.sv": design.sv, f"{design.top}.json": json.dumps(design.port_map(), indent=1) + "\n",
              f"tb_{design.top}.sv": testbench(design)}
+    if part is not None:
+        name, text = constraints(design, part, mhz)
+        files[name] = text
     with ptm.atomic_directory(out, "hdl", force) as tmp:
         for name, text in files.items():
             (tmp / name).write_text(text)

@@ -6,10 +6,10 @@ import json
 
 import ptm
 
-from .._args import EXIT_BAD_INPUT, EXIT_OK, Parser, bounded_int, config, datapath_args, force_arg
+from .._args import EXIT_BAD_INPUT, EXIT_OK, Parser, bounded_float, bounded_int, config, datapath_args, force_arg
 
 NAME = "hdl"
-HELP = "SystemVerilog of a datapath: generate it, lint it, test it, cost it"
+HELP = "SystemVerilog of a datapath: generate it, lint it, test it, cost it, time it on an FPGA"
 DESCRIPTION = ('RTL for any valid datapath config, generated from the same wire table the model uses (docs/hdl.md): one '
                'top module with a valid-in/valid-out pipeline (one register per stage), frame registers, and an '
                'observation port per stage named as the golden files name it.')
@@ -42,7 +42,9 @@ def add_arguments(s) -> None:
     h.add_argument("-o", "--out", required=True, metavar="DIR")
     force_arg(h)
     _outputs_only_arg(h)
-    h.set_defaults(run=run_generate)
+    _part_args(h, "also write the part's constraint file (<top>.lpf for ECP5, <top>.pcf for iCE40): "
+                  "the clock at --freq; ")
+    h.set_defaults(run=run_generate, part=None)
     h = hsub.add_parser("lint", help="Verilator --lint-only -Wall and slang -Weverything on the generated design")
     datapath_args(h)
     _outputs_only_arg(h)
@@ -69,13 +71,55 @@ def add_arguments(s) -> None:
     h.add_argument("--json", action="store_true", help="print the result as JSON")
     _outputs_only_arg(h)
     h.set_defaults(run=run_cost)
+    h = hsub.add_parser("timing", help="Fmax on a real FPGA part: Yosys synth_<family> and nextpnr (YoWASP)",
+                        description="Synthesise the integration design (the result ports only) for the part, place "
+                                    "and route it with nextpnr against a --freq clock and report the maximum "
+                                    "frequency, the utilisation and the critical path (where it starts, how many "
+                                    "logic levels). nextpnr has no multicycle constraint: a path from a frame "
+                                    "register, which holds still while texels flow, is timed as one cycle, and the "
+                                    "output says when the critical path is one (docs/hdl.md). Cached by the RTL, "
+                                    "part, target, seed and tool versions.")
+    datapath_args(h)
+    _part_args(h, "")
+    h.add_argument("--seed", type=bounded_int("--seed", 1, 2**31 - 1), default=1, help="nextpnr's placer seed "
+                   "(default 1)")
+    h.add_argument("--flow-control", action="store_true", help="the ready/valid design (<top>_fc)")
+    h.add_argument("--json", action="store_true", help="print the result as JSON")
+    h.set_defaults(run=run_timing, outputs_only=True)
+
+
+def _part_args(h, what: str) -> None:
+    import hdl
+
+    h.add_argument("--part", choices=list(hdl.PARTS), default=None if what else "ecp5-85k",
+                   help=what + "one of %(choices)s" + ("" if what else " (default ecp5-85k)"))
+    h.add_argument("--freq", type=bounded_float("--freq", 1.0, 1000.0), default=100.0, metavar="MHZ",
+                   help="the clock target in MHz, 1..1000 (default 100)")
+
+
+def run_timing(a) -> int:
+    import hdl
+
+    design = _design(a)
+    t = hdl.fpga_timing(design, a.part, a.freq, a.seed)
+    if a.json:
+        print(json.dumps(t.as_dict(), indent=2))
+        return EXIT_OK
+    print(f"{design.top} ({design.cfg.name}) on {hdl.PARTS[a.part].title}: Fmax {t.fmax_mhz:.1f} MHz against "
+          f"{t.target_mhz:g} MHz ({'met' if t.fmax_mhz >= t.target_mhz else 'not met'}); {t.tools['nextpnr']}, "
+          f"{t.tools['yosys']}")
+    print("utilisation: " + ", ".join(f"{k} {u}/{n}" for k, (u, n) in sorted(t.utilisation.items())))
+    print(f"critical path: {t.critical_from} -> {t.critical_to}, {t.critical_ns:.2f} ns, {t.logic_levels} logic levels"
+          + ("; it starts at a frame register, which holds still while texels flow: a multicycle constraint "
+             "(which nextpnr lacks) would relax it" if t.from_frame_register else ""))
+    return EXIT_OK
 
 
 def run_generate(a) -> int:
     import hdl
 
     design = _design(a)
-    files = hdl.write_design(design, a.out, a.force)
+    files = hdl.write_design(design, a.out, a.force, a.part, a.freq)
     print(f"wrote {', '.join(str(f) for f in files)}: {design.top}, {design.latency} pipeline stages, "
           f"{sum(p.role == 'expected' for p in design.ports)} observation ports")
     return EXIT_OK
@@ -148,4 +192,5 @@ def run_cost(a) -> int:
 
 
 def run(a) -> int:
-    return {"generate": run_generate, "lint": run_lint, "test": run_test, "cost": run_cost}[a.hdl_command](a)
+    return {"generate": run_generate, "lint": run_lint, "test": run_test, "cost": run_cost,
+            "timing": run_timing}[a.hdl_command](a)

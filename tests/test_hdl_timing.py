@@ -1,0 +1,74 @@
+"""Timing on FPGA parts: nextpnr's report parsed (a real one, tests/data), the constraint files, and a
+real place and route of mmx on the ECP5 (YoWASP's Yosys and nextpnr, test dependencies)."""
+
+from __future__ import annotations
+
+import gzip
+import json
+import subprocess
+import sys
+
+import pytest
+
+import hdl
+import ptm
+import rtl_model
+from tests.helpers import REPO
+
+REPORT = REPO / "tests" / "data" / "nextpnr_report_vlsi_ecp5.json.gz"
+
+
+def test_a_real_report_is_read():
+    """vlsi on the LFE5U-85F at 100 MHz (nextpnr-ecp5 0.11.1, YoWASP Yosys): the critical path runs from
+    the weight-shift frame register through the colour stage, as the RTL review said."""
+    facts = hdl._timing.parse_report(json.loads(gzip.decompress(REPORT.read_bytes())))
+    assert facts["fmax_mhz"] == pytest.approx(35.596, abs=1e-3) and facts["target_mhz"] == 100
+    assert facts["utilisation"]["MULT18X18D"] == (15, 156) and facts["utilisation"]["TRELLIS_IO"] == (235, 365)
+    assert facts["critical_from"].startswith("u_lum.r_frame_weight_shift") and facts["from_frame_register"]
+    assert "s_lum" in facts["critical_to"] and facts["logic_levels"] > 40
+    assert facts["critical_ns"] == pytest.approx(28.093, abs=1e-3)  # 1000 / 35.6 MHz
+
+
+@pytest.mark.parametrize("doc, why", [({}, "fmax"), ({"fmax": {}, "utilization": {}}, "no clock"),
+                                      ({"fmax": {"clk": {"achieved": 1}}, "utilization": {}}, "constraint")])
+def test_a_malformed_report_is_a_clear_error(doc, why):
+    with pytest.raises(ptm.PtmError, match=f"nextpnr's report is not as expected.*{why}"):
+        hdl._timing.parse_report(doc)
+
+
+def test_generate_writes_the_parts_constraint_file(tmp_path):
+    d = hdl.generate(rtl_model.preset("vlsi"), observe=False)
+    files = hdl.write_design(d, tmp_path / "ecp5", part="ecp5-85k", mhz=75)
+    lpf = [f for f in files if f.suffix == ".lpf"]
+    assert lpf and 'FREQUENCY PORT "clk" 75 MHz;' in lpf[0].read_text()
+    files = hdl.write_design(d, tmp_path / "ice40", part="ice40-hx8k")
+    assert any(f.suffix == ".pcf" for f in files)
+
+
+def test_port_bits_are_read_from_the_top_modules_header():
+    assert hdl._timing.port_bits(hdl.generate(rtl_model.preset("vlsi"), observe=False)) == 235  # nextpnr's TRELLIS_IO
+
+
+def test_a_design_with_more_ports_than_pins_is_refused():
+    d = hdl.generate(rtl_model.preset("mmx16"), observe=False)
+    with pytest.raises(ptm.PtmError, match="324 port bits, more than the 197 pins.*choose ecp5-85k"):
+        hdl.fpga_timing(d, "ecp5-25k")
+    with pytest.raises(ptm.PtmError, match="unknown FPGA part"):
+        hdl.fpga_timing(d, "xc7a35t")
+
+
+@pytest.mark.slow
+def test_mmx_places_and_routes_on_the_ecp5(tmp_path, monkeypatch):
+    monkeypatch.setenv("PTMSIM_CACHE", str(tmp_path / "cache"))
+    d = hdl.generate(rtl_model.preset("mmx"), observe=False)
+    t = hdl.fpga_timing(d, "ecp5-85k", 100)
+    assert 20 < t.fmax_mhz < 1000 and t.target_mhz == 100 and t.logic_levels > 0
+    assert t.utilisation["TRELLIS_IO"][0] == hdl._timing.port_bits(d)  # every port bit a pin
+    assert t.utilisation["MULT18X18D"][0] > 0 and t.critical_from and t.critical_to
+    assert hdl.fpga_timing(d, "ecp5-85k", 100) == t  # the second call from the cache
+    r = subprocess.run([sys.executable, "-m", "ptmsim", "hdl", "timing", "--datapath", "mmx", "--json"],
+                       capture_output=True, text=True, cwd=REPO, env={**__import__("os").environ,
+                                                                       "PTMSIM_CACHE": str(tmp_path / "cache"),
+                                                                       "PYTHONPATH": str(REPO)})
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["fmax_mhz"] == t.fmax_mhz
