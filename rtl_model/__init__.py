@@ -10,6 +10,9 @@ scalar oracle and the error bounds (docs/datapath.md is the design). Imports `pt
 from ._bound import ErrorBound, error_bound
 from ._config import ARCHS, PRESETS, DatapathConfig, apply_settings, parse_setting, preset, preset_names
 from ._evaluation import Evaluation, FrameConstants, TexelRegisters
+from ._float import FLOAT_FORMATS, FloatFormat, FloatRounding, float_format
+from ._float import decode as float_decode
+from ._float import quantise as float_quantise
 from ._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise
 from ._run import evaluate, frame_constants, prepare, run
 from ._stats import HIST_HALF, ErrorStats, error_stats
@@ -22,6 +25,7 @@ __all__ = [
     "ErrorBound", "error_bound",
     "ARCHS", "PRESETS", "DatapathConfig", "apply_settings", "parse_setting", "preset", "preset_names",
     "Evaluation", "FrameConstants", "TexelRegisters",
+    "FLOAT_FORMATS", "FloatFormat", "FloatRounding", "float_decode", "float_format", "float_quantise",
     "HOST_BITS", "ConfigError", "Format", "Overflow", "Rounding", "requantise",
     "evaluate", "frame_constants", "prepare", "run",
     "HIST_HALF", "ErrorStats", "error_stats",

@@ -1,0 +1,222 @@
+"""Floating-point wire formats (docs/float-formats.md): any (exponent bits, mantissa bits, bias), subnormals
+kept or flushed, infinities or not, overflow to infinity or saturation, five rounding directions; the
+named presets fp32, fp16, bf16, fp8 e5m2 and e4m3 (OCP's E4M3, "fn": no infinities).
+
+`quantise` rounds float64 values into a format once, exactly, in integer arithmetic on the float64 bit
+patterns (a float64 holds every value of these formats exactly, and its 53-bit significand is
+shifted and rounded as an integer), and returns both the format's bit patterns and their values as
+float64. `decode` is its inverse on bit patterns. The oracles that share nothing with it are
+apytypes' APyFloat (IEEE-style formats, every rounding mode) and ml_dtypes (OCP's e4m3fn, numpy's
+float16 for IEEE half): tests/test_rtl_model_float.py.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+
+import numpy as np
+
+from ._formats import ConfigError
+
+__all__ = ["FloatFormat", "FloatRounding", "FLOAT_FORMATS", "float_format", "quantise", "decode"]
+
+
+class FloatRounding(enum.Enum):
+    """IEEE 754's rounding-direction attributes (section 4.3)."""
+
+    RNE = "nearest, ties to even"  # roundTiesToEven, the default
+    RNA = "nearest, ties away from zero"  # roundTiesToAway
+    RTZ = "toward zero"  # roundTowardZero (truncation)
+    RUP = "toward +infinity"  # roundTowardPositive
+    RDN = "toward -infinity"  # roundTowardNegative
+
+
+@dataclasses.dataclass(frozen=True)
+class FloatFormat:
+    """A sign bit, ``exp_bits`` of biased exponent, ``man_bits`` of mantissa (the fraction after the
+    hidden 1), ``1 + exp_bits + man_bits`` bits in all.
+
+    ``infinities``: the top exponent is infinity (mantissa 0) and NaN (else), as IEEE 754; without,
+    the top exponent holds finite values and only the all-ones pattern (either sign) is NaN, as OCP's
+    E4M3. ``subnormals``: kept (exponent field 0: 0.m x 2^(1 - bias)); without, a result whose
+    magnitude after rounding is below the smallest normal becomes a zero of its sign (flush to zero).
+    ``overflow``: "ieee", IEEE 754 7.4 (to infinity rounding to nearest or away from zero in the
+    direction of the value, else to the largest finite; a format without infinities gives NaN where
+    IEEE gives infinity, as OCP's non-saturating conversion), or "saturate" (always the largest finite
+    of the value's sign, OCP's satfinite)."""
+
+    name: str
+    exp_bits: int
+    man_bits: int
+    bias: int | None = None
+    subnormals: bool = True
+    infinities: bool = True
+    overflow: str = "ieee"
+
+    def __post_init__(self):
+        # At least one mantissa bit: a NaN needs one, and with none "ties to even" has no even neighbour.
+        if not (2 <= self.exp_bits <= 11 and 1 <= self.man_bits <= 52):
+            raise ConfigError(f"a float format needs 2..11 exponent bits and 1..52 mantissa bits, got "
+                              f"e{self.exp_bits}m{self.man_bits}", field="format")
+        if self.bias is None:
+            object.__setattr__(self, "bias", (1 << (self.exp_bits - 1)) - 1)
+        if self.overflow not in ("ieee", "saturate"):
+            raise ConfigError(f"overflow is 'ieee' or 'saturate', got {self.overflow!r}", field="overflow")
+
+    @property
+    def bits(self) -> int:
+        return 1 + self.exp_bits + self.man_bits
+
+    @property
+    def min_exponent(self) -> int:
+        """The unbiased exponent of the smallest normal (and the scale of the subnormals)."""
+        return 1 - self.bias
+
+    @property
+    def max_exponent(self) -> int:
+        top = (1 << self.exp_bits) - 1
+        return (top - 1 if self.infinities else top) - self.bias
+
+    @property
+    def max_significand(self) -> int:
+        """The largest finite value's significand, hidden bit included (2^(m+1) - 1, or one less where
+        the all-ones pattern is NaN)."""
+        full = (1 << (self.man_bits + 1)) - 1
+        return full if self.infinities else full - 1
+
+    @property
+    def max_finite(self) -> float:
+        return float(self.max_significand) * 2.0 ** (self.max_exponent - self.man_bits)
+
+    @property
+    def nan_bits(self) -> int:
+        """The canonical NaN: IEEE's quiet NaN (top exponent, mantissa MSB), or the all-ones pattern."""
+        top = ((1 << self.exp_bits) - 1) << self.man_bits
+        return top | (1 << (self.man_bits - 1)) if self.infinities else top | ((1 << self.man_bits) - 1)
+
+
+#: Named formats. e4m3 follows OCP's 8-bit floating point specification (v1.0, 2023), E4M3: bias 7, no
+#: infinities, S.1111.111 the only NaNs, largest finite 448, the format NVIDIA, AMD and Intel hardware
+#: and ml_dtypes' float8_e4m3fn implement; e5m2 is IEEE-style (bias 15, infinities), as OCP's E5M2.
+FLOAT_FORMATS = {
+    "fp32": FloatFormat("fp32", 8, 23),
+    "fp16": FloatFormat("fp16", 5, 10),
+    "bf16": FloatFormat("bf16", 8, 7),
+    "e5m2": FloatFormat("e5m2", 5, 2),
+    "e4m3": FloatFormat("e4m3", 4, 3, infinities=False),
+}
+
+
+def float_format(name: str) -> FloatFormat:
+    """A named format, or ``e<E>m<M>`` for an IEEE-style one of any widths."""
+    if name in FLOAT_FORMATS:
+        return FLOAT_FORMATS[name]
+    import re
+
+    m = re.fullmatch(r"e(\d+)m(\d+)", name)
+    if m:
+        return FloatFormat(name, int(m.group(1)), int(m.group(2)))
+    raise ConfigError(f"unknown float format {name!r}; use one of {', '.join(FLOAT_FORMATS)} or e<E>m<M>",
+                      field="format")
+
+
+def _split(x: np.ndarray):
+    """sign (bool), significand M (uint64, < 2^53) and exponent E with |x| = M 2^E, for finite x != 0."""
+    b = x.view(np.uint64)
+    sign = (b >> np.uint64(63)).astype(bool)
+    exp_field = ((b >> np.uint64(52)) & np.uint64(0x7FF)).astype(np.int64)
+    frac = b & np.uint64((1 << 52) - 1)
+    normal = exp_field > 0
+    significand = np.where(normal, frac | np.uint64(1 << 52), frac)
+    exponent = np.where(normal, exp_field - 1075, -1074)
+    return sign, significand, exponent
+
+
+def quantise(values, fmt: FloatFormat, rounding: FloatRounding = FloatRounding.RNE) -> tuple[np.ndarray, np.ndarray]:
+    """``values`` (float64) rounded once into ``fmt``: (bit patterns as uint64, their values as float64)."""
+    x = np.ascontiguousarray(np.asarray(values, dtype=np.float64))
+    shape = x.shape
+    x = x.reshape(-1)
+    m, e = fmt.man_bits, fmt.exp_bits
+    sign, sig, exp = _split(x)
+    finite_nonzero = np.isfinite(x) & (x != 0)
+    # The quantum of the result: 2^(k - m) for |x| in [2^k, 2^(k+1)), but never below the subnormals'
+    # 2^(min_exponent - m) (with flushing too: flushed after rounding, below).
+    top_bit = np.where(sig > 0, np.floor(np.log2(np.maximum(sig, np.uint64(1)).astype(np.float64))).astype(np.int64), 0)
+    # log2 of a uint64 converted to float64 can round up at 2^k - 1 for k > 53; M < 2^53, so exact here,
+    # but check the neighbour anyway: the true top bit t has 2^t <= M < 2^(t+1).
+    top_bit = np.where((sig >> top_bit.astype(np.uint64)) == 0, top_bit - 1, top_bit)
+    k = exp + top_bit  # |x| in [2^k, 2^(k+1))
+    quantum = np.maximum(k, fmt.min_exponent) - m  # log2 of the result's spacing
+    shift = quantum - exp  # right shift of the significand onto the quantum
+    sh = np.clip(shift, 0, 55).astype(np.uint64)  # from 54 on, every bit is below half
+    q = np.where(shift > 0, sig >> sh, sig << np.clip(-shift, 0, 63).astype(np.uint64))
+    rem = np.where(shift > 0, sig - (q << sh), np.uint64(0))
+    half = np.where(shift > 0, np.uint64(1) << (np.maximum(sh, np.uint64(1)) - np.uint64(1)), np.uint64(0))
+    inexact = rem != 0
+    if rounding is FloatRounding.RNE:
+        up = (rem > half) | ((rem == half) & inexact & ((q & np.uint64(1)) == 1))
+    elif rounding is FloatRounding.RNA:
+        up = inexact & (rem >= half)
+    elif rounding is FloatRounding.RTZ:
+        up = np.zeros_like(inexact)
+    elif rounding is FloatRounding.RUP:
+        up = inexact & ~sign
+    else:
+        up = inexact & sign
+    q = q + up.astype(np.uint64)
+    # The rounded magnitude q 2^quantum, renormalised where the increment carried into the next binade.
+    carried = q >> np.uint64(m + 1) != 0
+    q = np.where(carried, q >> np.uint64(1), q)
+    quantum = quantum + carried
+    normal = (q >> np.uint64(m)) != 0  # else subnormal (only at the bottom of the range) or zero
+    unbiased = quantum + m  # the exponent of a normal result
+    over = normal & ((unbiased > fmt.max_exponent)
+                     | ((unbiased == fmt.max_exponent) & (q > np.uint64(fmt.max_significand))))
+    exp_field = np.where(normal, unbiased + fmt.bias, 0).astype(np.uint64)
+    man_field = np.where(normal, q - (np.uint64(1) << np.uint64(m)), q)
+    magnitude = (exp_field << np.uint64(m)) | man_field
+    if not fmt.subnormals:
+        magnitude = np.where(normal, magnitude, np.uint64(0))
+    # Overflow: the largest finite, infinity, or NaN (a format without infinities), per fmt.overflow.
+    max_bits = np.uint64(((fmt.max_exponent + fmt.bias) << m) | (fmt.max_significand - (1 << m)))
+    inf_bits = np.uint64(((1 << e) - 1) << m)
+    nan_bits = np.uint64(fmt.nan_bits)
+    if fmt.overflow == "saturate":
+        to_big = np.zeros_like(over)
+    else:
+        to_big = {FloatRounding.RNE: np.ones_like(over), FloatRounding.RNA: np.ones_like(over),
+                  FloatRounding.RTZ: np.zeros_like(over), FloatRounding.RUP: ~sign, FloatRounding.RDN: sign}[rounding]
+    big = inf_bits if fmt.infinities else nan_bits
+    magnitude = np.where(over, np.where(to_big, big, max_bits), magnitude)
+    # Zeros, infinities and NaN in.
+    magnitude = np.where(finite_nonzero, magnitude, np.uint64(0))
+    inf_in = np.isinf(x)
+    if fmt.infinities and fmt.overflow != "saturate":
+        magnitude = np.where(inf_in, inf_bits, magnitude)
+    elif fmt.overflow == "saturate":
+        magnitude = np.where(inf_in, max_bits, magnitude)
+    else:
+        magnitude = np.where(inf_in, nan_bits, magnitude)
+    sign_bit = np.uint64(1) << np.uint64(e + m)
+    out = magnitude | np.where(sign, sign_bit, np.uint64(0))
+    out = np.where(np.isnan(x), nan_bits, out)
+    return out.reshape(shape), decode(out, fmt).reshape(shape)
+
+
+def decode(bit_patterns, fmt: FloatFormat) -> np.ndarray:
+    """The float64 value of each of ``fmt``'s bit patterns (NaN for every NaN pattern)."""
+    b = np.asarray(bit_patterns, dtype=np.uint64)
+    m, e = fmt.man_bits, fmt.exp_bits
+    sign = ((b >> np.uint64(e + m)) & np.uint64(1)).astype(bool)
+    exp_field = ((b >> np.uint64(m)) & np.uint64((1 << e) - 1)).astype(np.int64)
+    man = (b & np.uint64((1 << m) - 1)).astype(np.float64)
+    top = (1 << e) - 1
+    value = np.where(exp_field == 0, man * 2.0 ** (fmt.min_exponent - m),
+                     (man + 2.0 ** m) * np.exp2((exp_field - fmt.bias - m).astype(np.float64)))
+    if fmt.infinities:
+        value = np.where(exp_field == top, np.where(man == 0, np.inf, np.nan), value)
+    else:
+        value = np.where((exp_field == top) & (man == (1 << m) - 1), np.nan, value)
+    return np.where(sign, -value, value)
