@@ -13,6 +13,7 @@ from ._evaluation import Evaluation, FrameConstants, TexelRegisters
 from ._float import FLOAT_FORMATS, FloatFormat, FloatRounding, float_format
 from ._float import decode as float_decode
 from ._float import quantise as float_quantise
+from ._float import add as float_add, fused_multiply_add as float_fma, multiply as float_multiply, two_sum
 from ._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise
 from ._run import evaluate, frame_constants, prepare, run
 from ._stats import HIST_HALF, ErrorStats, error_stats
@@ -25,7 +26,8 @@ __all__ = [
     "ErrorBound", "error_bound",
     "ARCHS", "PRESETS", "DatapathConfig", "apply_settings", "parse_setting", "preset", "preset_names",
     "Evaluation", "FrameConstants", "TexelRegisters",
-    "FLOAT_FORMATS", "FloatFormat", "FloatRounding", "float_decode", "float_format", "float_quantise",
+    "FLOAT_FORMATS", "FloatFormat", "FloatRounding", "float_add", "float_decode", "float_fma", "float_format",
+    "float_multiply", "float_quantise", "two_sum",
     "HOST_BITS", "ConfigError", "Format", "Overflow", "Rounding", "requantise",
     "evaluate", "frame_constants", "prepare", "run",
     "HIST_HALF", "ErrorStats", "error_stats",

@@ -19,7 +19,8 @@ import numpy as np
 
 from ._formats import ConfigError
 
-__all__ = ["FloatFormat", "FloatRounding", "FLOAT_FORMATS", "float_format", "quantise", "decode"]
+__all__ = ["FloatFormat", "FloatRounding", "FLOAT_FORMATS", "float_format", "quantise", "decode", "two_sum", "add",
+           "multiply", "fused_multiply_add"]
 
 
 class FloatRounding(enum.Enum):
@@ -133,11 +134,15 @@ def _split(x: np.ndarray):
     return sign, significand, exponent
 
 
-def quantise(values, fmt: FloatFormat, rounding: FloatRounding = FloatRounding.RNE) -> tuple[np.ndarray, np.ndarray]:
-    """``values`` (float64) rounded once into ``fmt``: (bit patterns as uint64, their values as float64)."""
+def quantise(values, fmt: FloatFormat, rounding: FloatRounding = FloatRounding.RNE,
+             tail=None) -> tuple[np.ndarray, np.ndarray]:
+    """``values`` (float64) rounded once into ``fmt``: (bit patterns as uint64, their values as float64).
+    ``tail``: where the exact value is ``values + tail`` (an error term from `two_sum`, at most half a
+    unit in the last place of ``values``), rounded as that exact sum."""
     x = np.ascontiguousarray(np.asarray(values, dtype=np.float64))
     shape = x.shape
     x = x.reshape(-1)
+    t = np.zeros_like(x) if tail is None else np.broadcast_to(np.asarray(tail, np.float64), shape).reshape(-1)
     m, e = fmt.man_bits, fmt.exp_bits
     sign, sig, exp = _split(x)
     finite_nonzero = np.isfinite(x) & (x != 0)
@@ -154,11 +159,24 @@ def quantise(values, fmt: FloatFormat, rounding: FloatRounding = FloatRounding.R
     q = np.where(shift > 0, sig >> sh, sig << np.clip(-shift, 0, 63).astype(np.uint64))
     rem = np.where(shift > 0, sig - (q << sh), np.uint64(0))
     half = np.where(shift > 0, np.uint64(1) << (np.maximum(sh, np.uint64(1)) - np.uint64(1)), np.uint64(0))
-    inexact = rem != 0
+    # The tail, smaller than the last bit of the significand, only matters where the remainder is exactly
+    # zero or one half: there it makes the value a little above (same sign as x) or below it.
+    toward = (t != 0) & (np.signbit(t) == sign)  # the magnitude a little larger
+    away = (t != 0) & ~toward  # a little smaller
+    below_exact = away & (rem == 0) & (shift > 0)
+    # "A little below n" is n - 1 with a remainder just under a whole unit: above half, inexact. Where n
+    # is 2^M and x a power of two in the normal range, a little below it lies in the binade beneath,
+    # whose quantum is half as large: there it is 2^(M+1) - 1 of those.
+    binade = below_exact & (q == np.uint64(1 << m)) & (k > fmt.min_exponent)
+    q = np.where(binade, np.uint64((1 << (m + 1)) - 1), np.where(below_exact, q - np.uint64(1), q))
+    quantum = np.where(binade, quantum - 1, quantum)
+    above_half = (rem > half) | ((rem == half) & (rem != 0) & toward) | below_exact
+    tie = (rem == half) & (rem != 0) & (t == 0)
+    inexact = (rem != 0) | (t != 0)
     if rounding is FloatRounding.RNE:
-        up = (rem > half) | ((rem == half) & inexact & ((q & np.uint64(1)) == 1))
+        up = above_half | (tie & ((q & np.uint64(1)) == 1))
     elif rounding is FloatRounding.RNA:
-        up = inexact & (rem >= half)
+        up = above_half | tie
     elif rounding is FloatRounding.RTZ:
         up = np.zeros_like(inexact)
     elif rounding is FloatRounding.RUP:
@@ -220,3 +238,42 @@ def decode(bit_patterns, fmt: FloatFormat) -> np.ndarray:
     else:
         value = np.where((exp_field == top) & (man == (1 << m) - 1), np.nan, value)
     return np.where(sign, -value, value)
+
+
+def two_sum(a, b) -> tuple[np.ndarray, np.ndarray]:
+    """s = fl(a + b) and the exact error e = (a + b) - s (Knuth's TwoSum: six float64 operations, exact
+    for every finite a, b without overflow)."""
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    s = a + b
+    bb = s - a
+    e = (a - (s - bb)) + (b - bb)
+    return s, e
+
+
+def _exact_product(fmt_a: FloatFormat, fmt_b: FloatFormat) -> None:
+    if (fmt_a.man_bits + 1) + (fmt_b.man_bits + 1) > 53:
+        raise ConfigError(f"a product of {fmt_a.name} and {fmt_b.name} values needs more than float64's 53 bits "
+                          "of significand", field="format")
+
+
+def add(a, b, out: FloatFormat, rounding: FloatRounding = FloatRounding.RNE) -> tuple[np.ndarray, np.ndarray]:
+    """a + b (float64 values, each already in its format) rounded once into ``out``."""
+    s, e = two_sum(a, b)
+    return quantise(s, out, rounding, tail=np.where(np.isfinite(s), e, 0.0))
+
+
+def multiply(a, b, fmt_a: FloatFormat, fmt_b: FloatFormat, out: FloatFormat,
+             rounding: FloatRounding = FloatRounding.RNE) -> tuple[np.ndarray, np.ndarray]:
+    """a x b rounded once into ``out``: the product of two values whose significands together fit 53
+    bits is exact in float64 (the formats' exponent ranges fit float64's)."""
+    _exact_product(fmt_a, fmt_b)
+    return quantise(np.asarray(a, np.float64) * np.asarray(b, np.float64), out, rounding)
+
+
+def fused_multiply_add(a, b, c, fmt_a: FloatFormat, fmt_b: FloatFormat, out: FloatFormat,
+                       rounding: FloatRounding = FloatRounding.RNE) -> tuple[np.ndarray, np.ndarray]:
+    """a x b + c with one rounding into ``out``: the product exact (as `multiply`), the sum by `two_sum`."""
+    _exact_product(fmt_a, fmt_b)
+    p = np.asarray(a, np.float64) * np.asarray(b, np.float64)
+    s, e = two_sum(p, c)
+    return quantise(s, out, rounding, tail=np.where(np.isfinite(s), e, 0.0))

@@ -126,3 +126,115 @@ def test_bad_formats_are_refused():
     with pytest.raises(ConfigError, match="unknown float format"):
         float_format("fp7")
     assert float_format("e6m9").bits == 16
+
+
+# -- arithmetic: one rounding per operation --------------------------------------------------------------
+
+from fractions import Fraction  # noqa: E402
+
+from rtl_model._float import add, fused_multiply_add, multiply  # noqa: E402
+
+
+def _all_finite(fmt: FloatFormat) -> np.ndarray:
+    v = decode(np.arange(1 << fmt.bits, dtype=np.uint64), fmt)
+    return v[np.isfinite(v)]
+
+
+def _apy_op(a, b, fmt, rounding, op):
+    x = apy.APyFloatArray.from_float(a, fmt.exp_bits, fmt.man_bits, fmt.bias)
+    y = apy.APyFloatArray.from_float(b, fmt.exp_bits, fmt.man_bits, fmt.bias)
+    with apy.APyFloatQuantizationContext(_APY[rounding]):
+        z = x + y if op == "add" else x * y
+    return np.asarray(z.to_bits()).astype(np.uint64)
+
+
+@pytest.mark.parametrize("name", ["e5m2", "e3m2"])
+@pytest.mark.parametrize("rounding", list(FloatRounding))
+@pytest.mark.parametrize("op", ["add", "mul"])
+def test_every_pair_of_a_small_format_adds_and_multiplies_as_apytypes(name, rounding, op):
+    """Every pair of finite values (e5m2: 123^2 ... all 2^16 bit pairs less the NaNs and infinities)."""
+    fmt = float_format(name)
+    v = _all_finite(fmt)
+    a, b = (x.reshape(-1) for x in np.meshgrid(v, v))
+    ours = add(a, b, fmt, rounding)[0] if op == "add" else multiply(a, b, fmt, fmt, fmt, rounding)[0]
+    theirs = _apy_op(a, b, fmt, rounding, op)
+    ok = _same(ours, theirs, fmt) | ((a + b == 0) & (op == "add") & (decode(ours, fmt) == 0)
+                                     & (decode(theirs, fmt) == 0))
+    assert ok.all(), [(a[i], b[i], int(ours[i]), int(theirs[i])) for i in np.flatnonzero(~ok)[:5]]
+
+
+def _naive_round(value: Fraction, fmt: FloatFormat, rounding: FloatRounding) -> float:
+    """An exact rational rounded into ``fmt`` the slow way (comparisons on Fractions; shares no code with
+    the model): the finite candidates either side, chosen by the rounding direction, then overflow."""
+    if value == 0:
+        return 0.0
+    sign = -1 if value < 0 else 1
+    mag = abs(value)
+    e = fmt.min_exponent
+    while mag >= Fraction(2) ** (e + 1):
+        e += 1
+    quantum = Fraction(2) ** (e - fmt.man_bits)
+    lo = (mag // quantum) * quantum
+    hi = lo if lo == mag else lo + quantum
+    if rounding is FloatRounding.RTZ or (rounding is FloatRounding.RUP and sign < 0) or (
+            rounding is FloatRounding.RDN and sign > 0):
+        r = lo
+    elif rounding in (FloatRounding.RUP, FloatRounding.RDN):
+        r = hi
+    else:
+        d_lo, d_hi = mag - lo, hi - mag
+        if d_lo != d_hi:
+            r = lo if d_lo < d_hi else hi
+        elif rounding is FloatRounding.RNA:
+            r = hi
+        else:
+            r = lo if (lo / quantum) % 2 == 0 else hi
+    if r > Fraction(fmt.max_finite):
+        nearest = rounding in (FloatRounding.RNE, FloatRounding.RNA)
+        outward = nearest or (rounding is FloatRounding.RUP and sign > 0) or (rounding is FloatRounding.RDN and sign < 0)
+        return sign * (np.inf if outward else fmt.max_finite)
+    return sign * float(r)
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.integers(0, 255), st.integers(0, 255), st.integers(0, 255), st.sampled_from(list(FloatRounding)),
+       st.sampled_from(["e5m2", "e3m4", "fp16"]))
+def test_fused_multiply_add_rounds_once(ia, ib, ic, rounding, out_name):
+    """e5m2 inputs, a x b + c exactly as Fractions and rounded the slow way, into e5m2, e3m4 or fp16."""
+    src, out = FLOAT_FORMATS["e5m2"], float_format(out_name)
+    a, b, c = (float(decode(np.array([i], np.uint64), src)[0]) for i in (ia, ib, ic))
+    if not all(np.isfinite([a, b, c])):
+        return
+    exact = Fraction(a) * Fraction(b) + Fraction(c)
+    _, got = fused_multiply_add(np.array([a]), np.array([b]), np.array([c]), src, src, out, rounding)
+    want = _naive_round(exact, out, rounding)
+    assert got[0] == want or (got[0] == 0 and want == 0), (a, b, c, got[0], want)
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.floats(allow_nan=False, allow_infinity=False, width=32), st.floats(allow_nan=False, allow_infinity=False, width=32),
+       st.sampled_from(list(FloatRounding)))
+def test_fp32_sums_round_once_through_two_sum(a, b, rounding):
+    """Sums whose exact value float64 cannot hold (fp32 operands far apart), against exact rationals."""
+    fmt = FLOAT_FORMATS["fp32"]
+    _, got = add(np.array([a]), np.array([b]), fmt, rounding)
+    want = _naive_round(Fraction(a) + Fraction(b), fmt, rounding)
+    assert got[0] == want or (got[0] == 0 and want == 0)
+
+
+def test_two_sum_catches_a_power_of_two_crossing():
+    """1 - 2^-60 into fp16 toward zero: a little below a power of two lies in the binade beneath."""
+    fmt = FLOAT_FORMATS["fp16"]
+    _, v = add(np.array([1.0]), np.array([-(2.0 ** -60)]), fmt, FloatRounding.RTZ)
+    assert v[0] == 1 - 2.0 ** -11  # the largest fp16 below 1, not 1 - 2^-10
+    _, v = add(np.array([1.0]), np.array([-(2.0 ** -60)]), fmt, FloatRounding.RNE)
+    assert v[0] == 1.0
+    # A midpoint of fp16 in float64 plus a tail float64 cannot hold: no longer a tie.
+    mid = 1 + 2.0 ** -11
+    for tail, want in ((2.0 ** -70, 1 + 2.0 ** -10), (-(2.0 ** -70), 1.0), (0.0, 1.0)):
+        _, v = add(np.array([mid]), np.array([tail]), fmt, FloatRounding.RNE)
+        assert v[0] == want, tail
+        _, v = add(np.array([mid]), np.array([tail]), fmt, FloatRounding.RNA)
+        assert v[0] == (1 + 2.0 ** -10 if tail >= 0 else 1.0), tail
+    with pytest.raises(ConfigError, match="53 bits"):
+        multiply(np.array([1.0]), np.array([1.0]), FLOAT_FORMATS["fp32"], FloatFormat("e8m40", 8, 40), fmt)
