@@ -25,7 +25,7 @@ class Study:
         except (ImportError, ptm.PtmError):  # no OpenCL here: the numpy model gives the same figures
             self.session = None
         self.engine = "opencl" if self.session is not None else "model"
-        self.name = "OpenCL fused study kernel" if self.session is not None else "rtl_model (no OpenCL device)"
+        self.name = "OpenCL study kernels (eval_ptm and ptm_stats.cl)" if self.session is not None else "rtl_model (no OpenCL device)"
         self._refs = None
 
     def configs(self, configs, lights) -> list[list[ErrorStats] | str]:

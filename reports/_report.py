@@ -419,7 +419,8 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
             bench = run_bench(sizes, 0.05 if quick else 0.3, opencl=studies[0].session is not None,
                               progress=(lambda fig: progress("throughput", next(figures), None)) if progress else None,
                               storage=not quick, slow_rounds=1 if quick else SLOW_ROUNDS)
-            results["throughput"] = {"machine": bench["machine"], "seed_mpixels_per_s": SEED_MPIXELS,
+            results["throughput"] = {"machine": bench["machine"], "device": bench.get("device"),
+                                     "target_cpu": bench.get("target_cpu"), "seed_mpixels_per_s": SEED_MPIXELS,
                                      "figures": [f.as_dict() for f in bench["figures"]],
                                      "upload_seconds": {str(k): v for k, v in bench["upload_seconds"].items()},
                                      "lights_per_pass": _lights_per_pass(studies[0], quick)}
@@ -597,7 +598,7 @@ def render_report(r: dict) -> str:
         L.append(_row([f["engine"], f"{f['size']}^2", f"{f['mpixels_per_s']:.1f}", f"{f['gb_per_s']:.2f}", roof,
                        spread, f.get("loop") or "-", f"{f['mpixels_per_s'] / t['seed_mpixels_per_s']:.1f}"]))
     if t["lights_per_pass"]:
-        L += ["", "Fused study kernel (vlsi), lights per pass:", "", _row(["lights", "Mtexel-lights/s"]),
+        L += ["", "Study on the device (vlsi: eval_ptm and the statistics kernel per light, host frame constants included), lights per call:", "", _row(["lights", "Mtexel-lights/s"]),
               _row(["---:", "---:"])]
         L += [_row([x["lights"], f"{x['mtexel_lights_per_s']:.1f}"]) for x in t["lights_per_pass"]]
     L += ["", "## Viewer compatibility", "", "How far the viewers' arithmetic sits from the canonical reference "
