@@ -120,8 +120,10 @@ def run_generate(a) -> int:
 
     design = _design(a)
     files = hdl.write_design(design, a.out, a.force, a.part, a.freq)
-    print(f"wrote {', '.join(str(f) for f in files)}: {design.top}, {design.latency} pipeline stages, "
-          f"{sum(p.role == 'expected' for p in design.ports)} observation ports")
+    observed = {p.stage for p in design.ports if p.role == "expected"}
+    ports = (f"an observation port for each of its {len(observed)} stages" if len(observed) > 1
+             else "the result ports only")
+    print(f"wrote {', '.join(str(f) for f in files)}: {design.top}, {design.latency} pipeline stages, {ports}")
     return EXIT_OK
 
 
