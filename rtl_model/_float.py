@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import re
 
 import numpy as np
 
@@ -113,8 +114,6 @@ def float_format(name: str) -> FloatFormat:
     """A named format, or ``e<E>m<M>`` for an IEEE-style one of any widths."""
     if name in FLOAT_FORMATS:
         return FLOAT_FORMATS[name]
-    import re
-
     m = re.fullmatch(r"e(\d+)m(\d+)", name)
     if m:
         return FloatFormat(name, int(m.group(1)), int(m.group(2)))
@@ -148,11 +147,7 @@ def quantise(values, fmt: FloatFormat, rounding: FloatRounding = FloatRounding.R
     finite_nonzero = np.isfinite(x) & (x != 0)
     # The quantum of the result: 2^(k - m) for |x| in [2^k, 2^(k+1)), but never below the subnormals'
     # 2^(min_exponent - m) (with flushing too: flushed after rounding, below).
-    top_bit = np.where(sig > 0, np.floor(np.log2(np.maximum(sig, np.uint64(1)).astype(np.float64))).astype(np.int64), 0)
-    # log2 of a uint64 converted to float64 can round up at 2^k - 1 for k > 53; M < 2^53, so exact here,
-    # but check the neighbour anyway: the true top bit t has 2^t <= M < 2^(t+1).
-    top_bit = np.where((sig >> top_bit.astype(np.uint64)) == 0, top_bit - 1, top_bit)
-    k = exp + top_bit  # |x| in [2^k, 2^(k+1))
+    k = np.frexp(np.where(finite_nonzero, x, 1.0))[1].astype(np.int64) - 1  # |x| in [2^k, 2^(k+1)), exactly
     quantum = np.maximum(k, fmt.min_exponent) - m  # log2 of the result's spacing
     shift = quantum - exp  # right shift of the significand onto the quantum
     sh = np.clip(shift, 0, 55).astype(np.uint64)  # from 54 on, every bit is below half
@@ -256,10 +251,22 @@ def _exact_product(fmt_a: FloatFormat, fmt_b: FloatFormat) -> None:
                           "of significand", field="format")
 
 
+def _sum(a, b, rounding: FloatRounding) -> tuple[np.ndarray, np.ndarray]:
+    """a + b as `two_sum`'s exact pair, with IEEE 754's sign of an exact zero sum (section 6.3): float64
+    arithmetic gives +0 for x + (-x), right in every direction but toward -infinity, where it is -0 (and
+    only +0 + +0 stays +0)."""
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    s, e = two_sum(a, b)
+    if rounding is FloatRounding.RDN:
+        both_plus = (a == 0) & (b == 0) & ~np.signbit(a) & ~np.signbit(b)
+        s = np.where((s == 0) & ~both_plus, -0.0, s)
+    return s, np.where(np.isfinite(s), e, 0.0)
+
+
 def add(a, b, out: FloatFormat, rounding: FloatRounding = FloatRounding.RNE) -> tuple[np.ndarray, np.ndarray]:
     """a + b (float64 values, each already in its format) rounded once into ``out``."""
-    s, e = two_sum(a, b)
-    return quantise(s, out, rounding, tail=np.where(np.isfinite(s), e, 0.0))
+    s, e = _sum(a, b, rounding)
+    return quantise(s, out, rounding, tail=e)
 
 
 def multiply(a, b, fmt_a: FloatFormat, fmt_b: FloatFormat, out: FloatFormat,
@@ -274,6 +281,5 @@ def fused_multiply_add(a, b, c, fmt_a: FloatFormat, fmt_b: FloatFormat, out: Flo
                        rounding: FloatRounding = FloatRounding.RNE) -> tuple[np.ndarray, np.ndarray]:
     """a x b + c with one rounding into ``out``: the product exact (as `multiply`), the sum by `two_sum`."""
     _exact_product(fmt_a, fmt_b)
-    p = np.asarray(a, np.float64) * np.asarray(b, np.float64)
-    s, e = two_sum(p, c)
-    return quantise(s, out, rounding, tail=np.where(np.isfinite(s), e, 0.0))
+    s, e = _sum(np.asarray(a, np.float64) * np.asarray(b, np.float64), c, rounding)
+    return quantise(s, out, rounding, tail=e)

@@ -72,8 +72,7 @@ def test_fp16_equals_numpy_half_on_every_value_and_every_midpoint():
 def test_ml_dtypes_formats_round_to_nearest_even_alike(name, theirs):
     """OCP's E4M3 (no infinities: overflow and infinity to NaN, 464 the tie to 448), E5M2 and bfloat16."""
     fmt = FLOAT_FORMATS[name]
-    x = _probes(fmt) if fmt.bits <= 8 else np.concatenate([
-        _probes(FloatFormat("bf16-low", 8, 7)).astype(np.float64)[:200000]])
+    x = _probes(fmt)
     ours, _ = quantise(x, fmt)
     want = x.astype(theirs).view(np.uint8 if fmt.bits == 8 else np.uint16).astype(np.uint64)
     ok = _same(ours, want, fmt)
@@ -158,16 +157,24 @@ def test_every_pair_of_a_small_format_adds_and_multiplies_as_apytypes(name, roun
     a, b = (x.reshape(-1) for x in np.meshgrid(v, v))
     ours = add(a, b, fmt, rounding)[0] if op == "add" else multiply(a, b, fmt, fmt, fmt, rounding)[0]
     theirs = _apy_op(a, b, fmt, rounding, op)
-    ok = _same(ours, theirs, fmt) | ((a + b == 0) & (op == "add") & (decode(ours, fmt) == 0)
-                                     & (decode(theirs, fmt) == 0))
+    ok = _same(ours, theirs, fmt)  # zeros' signs included
     assert ok.all(), [(a[i], b[i], int(ours[i]), int(theirs[i])) for i in np.flatnonzero(~ok)[:5]]
 
 
-def _naive_round(value: Fraction, fmt: FloatFormat, rounding: FloatRounding) -> float:
+def _exact_zero(x: float, y: float, rounding: FloatRounding) -> float:
+    """IEEE 754 6.3: the sign of an exact zero sum x + y: x's where both are zeros of one sign, else +0
+    but in roundTowardNegative, -0."""
+    if x == 0 and y == 0 and np.signbit(x) == np.signbit(y):
+        return x
+    return -0.0 if rounding is FloatRounding.RDN else 0.0
+
+
+def _naive_round(value: Fraction, fmt: FloatFormat, rounding: FloatRounding, zero: float = 0.0) -> float:
     """An exact rational rounded into ``fmt`` the slow way (comparisons on Fractions; shares no code with
-    the model): the finite candidates either side, chosen by the rounding direction, then overflow."""
+    the model): the finite candidates either side, chosen by the rounding direction, then overflow;
+    ``zero``: the result where ``value`` is exactly 0 (its sign is the operation's)."""
     if value == 0:
-        return 0.0
+        return zero
     sign = -1 if value < 0 else 1
     mag = abs(value)
     e = fmt.min_exponent
@@ -207,8 +214,8 @@ def test_fused_multiply_add_rounds_once(ia, ib, ic, rounding, out_name):
         return
     exact = Fraction(a) * Fraction(b) + Fraction(c)
     _, got = fused_multiply_add(np.array([a]), np.array([b]), np.array([c]), src, src, out, rounding)
-    want = _naive_round(exact, out, rounding)
-    assert got[0] == want or (got[0] == 0 and want == 0), (a, b, c, got[0], want)
+    want = _naive_round(exact, out, rounding, _exact_zero(a * b, c, rounding))
+    assert got[0] == want and np.signbit(got[0]) == np.signbit(want), (a, b, c, got[0], want)
 
 
 @settings(max_examples=400, deadline=None)
@@ -218,8 +225,8 @@ def test_fp32_sums_round_once_through_two_sum(a, b, rounding):
     """Sums whose exact value float64 cannot hold (fp32 operands far apart), against exact rationals."""
     fmt = FLOAT_FORMATS["fp32"]
     _, got = add(np.array([a]), np.array([b]), fmt, rounding)
-    want = _naive_round(Fraction(a) + Fraction(b), fmt, rounding)
-    assert got[0] == want or (got[0] == 0 and want == 0)
+    want = _naive_round(Fraction(a) + Fraction(b), fmt, rounding, _exact_zero(a, b, rounding))
+    assert got[0] == want and np.signbit(got[0]) == np.signbit(want)
 
 
 def test_two_sum_catches_a_power_of_two_crossing():
