@@ -103,11 +103,9 @@ def synthesise(design: Design, flow: str = "generic", cache: bool = True) -> dic
     version = yosys_version()
     key = hashlib.sha256("\0".join([design.sv, FLOWS[flow], version, str(_RESULT_VERSION)]).encode()).hexdigest()
     path = _cache_dir() / f"{key}.json"
-    if cache and path.exists():
-        try:
-            return json.loads(path.read_text())
-        except ValueError:
-            pass  # a damaged cache entry is recomputed
+    cached = read_cached(path) if cache else None
+    if cached is not None:
+        return cached
     # Relative names in the work directory: YoWASP's Yosys sees the directory it runs in, not /tmp.
     with tempfile.TemporaryDirectory(prefix="ptmsim_yosys_", dir=_work_root()) as tmp:
         src = Path(tmp) / f"{design.top}.sv"
@@ -141,11 +139,24 @@ def synthesise(design: Design, flow: str = "generic", cache: bool = True) -> dic
         c = total_cells
         result.update(luts=c.get("SB_LUT4", 0), carries=c.get("SB_CARRY", 0), dsps=c.get("SB_MAC16", 0))
     if cache:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp_path = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp_path.write_text(json.dumps(result))
-        os.replace(tmp_path, path)
+        write_cached(path, result)
     return result
+
+
+def read_cached(path: Path) -> dict | None:
+    """A cached result, or None when there is none or it is damaged (then it is made again)."""
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def write_cached(path: Path, result: dict) -> None:
+    """Store a result atomically: a concurrent reader sees the whole file or none."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp_path = path.with_suffix(f".{os.getpid()}.tmp")
+    tmp_path.write_text(json.dumps(result))
+    os.replace(tmp_path, path)
 
 
 def synthesise_many(designs: list[Design], flow: str = "generic", progress=None) -> list[dict]:

@@ -13,16 +13,16 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
 import re
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 import ptm
 
 from ._design import Design
-from ._synth import _cache_dir, _work_root, yosys_version
+from ._synth import _cache_dir, _work_root, read_cached, write_cached, yosys_version
 from ._tools import _find, yosys
 
 __all__ = ["PARTS", "Part", "Timing", "constraints", "fpga_timing", "parse_report", "port_bits"]
@@ -138,14 +138,12 @@ def fpga_timing(design: Design, part: str = "ecp5-85k", mhz: float = 100.0, seed
     key = hashlib.sha256("\0".join([design.sv, part, repr(mhz), str(seed), json.dumps(tools, sort_keys=True)])
                          .encode()).hexdigest()
     cached = _cache_dir() / f"timing-{key}.json"
-    if cache and cached.exists():
+    doc = read_cached(cached) if cache else None
+    if doc is not None:
         try:
-            doc = json.loads(cached.read_text())
             return Timing(**dict(doc, utilisation={k: tuple(v) for k, v in doc["utilisation"].items()}))
-        except (ValueError, TypeError, KeyError, AttributeError):
-            pass  # a damaged entry is remade
-    import time
-
+        except (TypeError, KeyError, AttributeError):
+            pass  # an entry of another shape is remade
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="ptmsim_pnr_", dir=_work_root()) as tmp:
         work = Path(tmp)
@@ -168,11 +166,7 @@ def fpga_timing(design: Design, part: str = "ecp5-85k", mhz: float = 100.0, seed
             lines = [ln for ln in (r.stderr + r.stdout).splitlines() if "ERROR" in ln] or (r.stderr + r.stdout).splitlines()
             raise ptm.PtmError(f"nextpnr-{p.family} failed on {design.top}: {(lines or ['no output'])[-1][-400:]}")
         facts = parse_report(json.loads(report.read_text()))
-    result = Timing(part=part, top=design.top, tools=tools, seconds=time.perf_counter() - t0,
-                    **{k: v for k, v in facts.items()})
+    result = Timing(part=part, top=design.top, tools=tools, seconds=time.perf_counter() - t0, **facts)
     if cache:
-        cached.parent.mkdir(parents=True, exist_ok=True)
-        tmp_path = cached.with_suffix(f".{os.getpid()}.tmp")
-        tmp_path.write_text(json.dumps(result.as_dict()))
-        os.replace(tmp_path, cached)
+        write_cached(cached, result.as_dict())
     return result

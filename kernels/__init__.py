@@ -10,7 +10,7 @@ integer kernels are specialised by ``-D`` options derived from a
 """
 
 from ._build import build_options
-from ._explain import ENGINES, Explanation, explain, loop_width
+from ._explain import ENGINES, Explanation, explain, loop_width, target_cpu
 from ._gain import GainSession, run_gain, run_gain_ptm
 from ._host import RESIDENT_LIGHT, Session, compare, evaluate
 from ._normals import NormalsSession, run_normals, run_normals_ptm
@@ -24,6 +24,7 @@ from ._stages import STAGE_KERNELS, StageKernel, stage_kernel
 __all__ = ["DEVICE_ENV", "ENGINES", "KERNEL_DIR", "OPTIONS_ENV", "PROGRAM_CACHE_SIZE", "RESIDENT_LIGHT", "DeviceSession",
            "Explanation", "KernelError", "Session", "build_options", "compare", "device_label", "device_options",
            "devices", "evaluate", "explain", "find_device", "get_context", "is_pocl", "kernel", "loop_width", "program", "recording",
+           "target_cpu",
            "NormalsSession", "GainSession", "SpecularSession", "PaletteSession", "STAGE_KERNELS", "StageKernel",
            "stage_kernel", "run_gain", "run_gain_ptm", "run_normals", "run_normals_ptm", "run_lookup", "run_specular",
            "run_specular_ptm"]

@@ -14,7 +14,10 @@ import ptm
 import rtl_model
 from rtl_model import DatapathConfig, FrameConstants, TexelRegisters
 
-__all__ = ["build_options", "event_names", "event_slots", "frame_params", "FP_LEN", "WG_SIZE", "STUDY_BLOCK", "STUDY_NSTAT", "STATS_WG"]
+from ._session import cl
+
+__all__ = ["build_options", "event_names", "event_slots", "frame_args", "frame_params", "FP_LEN", "WG_SIZE", "STUDY_BLOCK",
+           "STUDY_NSTAT", "STATS_WG"]
 
 #: Frame arguments: three long8 (fa = W0..W5, K, F; fb = bias0..5, mmx16's rounding constant, 0;
 #: fc = the texel datapath's scale register, 0, 0).
@@ -57,6 +60,12 @@ def build_options(cfg: DatapathConfig, rgb_ptm: bool, frames=()) -> tuple[str, .
             per_frame[k] = min(v, per_frame.get(k, v))
     d.update(per_frame)
     return (f"-DARCH_HEADER={arch.kernel_header}",) + tuple(f"-D{k}={v}" for k, v in sorted(d.items()))
+
+
+def frame_args(fp: np.ndarray) -> tuple:
+    """The 24 frame parameters (`frame_params`) as the kernels' three long8 arguments fa, fb, fc."""
+    long8 = cl().cltypes.long8
+    return tuple(np.ascontiguousarray(fp[k:k + 8]).view(long8)[0] for k in (0, 8, 16))
 
 
 def frame_params(cfg: DatapathConfig, p: ptm.Ptm, consts) -> np.ndarray:

@@ -32,11 +32,11 @@ from pathlib import Path
 
 import rtl_model
 
-from ._session import KernelError
+from ._session import KernelError, cl, is_pocl
 from ._stages import STAGE_KERNELS
 
 __all__ = ["ENGINES", "LoopCount", "KernelCode", "Explanation", "compiled_loop", "explain", "issue_bounds", "loop_width",
-           "nominal_ghz", "pocl_cache_dir", "port_model"]
+           "nominal_ghz", "pocl_cache_dir", "port_model", "target_cpu"]
 
 #: Engines `explain` knows: every preset, the float32 kernel, the roofline probe and the reflectance
 #: kernels (the normals datapath, the diffuse-gain stage, the specular unit: the unit alone, against its
@@ -363,12 +363,11 @@ def compiled_loop(program, name: str, global_size: int | None = None) -> LoopCou
     ``global_size`` work-items, or None (not PoCL, not launched yet, or no loop): PoCL's program binary
     names its cache folder (its build hash, "XX/YYYY..."), which holds one ``<name>.so`` per
     specialisation (`_specialisation`); that one is read as `explain` reads its own."""
+    if not is_pocl(program.context.devices[0]):
+        return None
     try:
-        device = program.context.devices[0]
-        if "portable computing language" not in device.platform.name.lower():
-            return None
-        binary = program.get_info(_program_binaries())[0]
-    except Exception:  # a device that gives no binary: nothing to read
+        binary = program.get_info(cl().program_info.BINARIES)[0]
+    except cl().Error:  # a program that gives no binary: nothing to read
         return None
     m = _POCL_BUILD_HASH.search(bytes(binary[:4096]))
     if m is None:
@@ -378,12 +377,6 @@ def compiled_loop(program, name: str, global_size: int | None = None) -> LoopCou
         return None
     loops = _loops(_disassemble(so, f"_pocl_kernel_{name}"))
     return max(loops, key=lambda l: (l.vector, l.instructions)) if loops else None
-
-
-def _program_binaries():
-    import pyopencl
-
-    return pyopencl.program_info.BINARIES
 
 
 def loop_width(program, name: str, global_size: int | None = None) -> str | None:

@@ -11,8 +11,9 @@ import ptm
 import rtl_model
 from rtl_model import ConfigError, DatapathConfig
 
-from ._build import STATS_WG, STUDY_BLOCK, STUDY_NSTAT, WG_SIZE, build_options, event_names, event_slots, frame_params
-from ._session import DeviceSession, cl
+from ._build import (STATS_WG, STUDY_BLOCK, STUDY_NSTAT, WG_SIZE, build_options, event_names, event_slots, frame_args,
+                     frame_params)
+from ._session import DeviceSession, cl, enqueue
 
 __all__ = ["RESIDENT_LIGHT", "Session", "compare", "evaluate"]
 
@@ -92,17 +93,21 @@ class Session(DeviceSession):
             args = (self.coef_buf, self.rgb_buf, self.light_buf, self.out_buf)
         else:
             args = (self.coef_buf, self.rgb_buf, self.out_buf)
-        long8 = cl().cltypes.long8
-        frame_args = tuple(np.ascontiguousarray(fp[k:k + 8]).view(long8)[0] for k in (0, 8, 16))
-        n_ev = event_slots(cfg)
-        if self.ev_buf is None or self.ev_buf.size < 4 * n_ev:
-            self.ev_buf = self.buffer(4 * n_ev)
+        fargs = frame_args(fp)
+        n_ev = self._event_buffer(cfg)
         if count_events:  # the image-only build never touches the counters
             # Zeroed by a copy, not clEnqueueFillBuffer, which Oclgrind does not count as initialising.
             self.write(self.ev_buf, np.zeros(n_ev, np.int32))
         grid = ((self.global_size,), (WG_SIZE,)) if count_events else ((-(-self.n // vt),), None)
-        kern(self.queue, *grid, *args, *frame_args, np.int32(self.n), self.ev_buf,
+        kern(self.queue, *grid, *args, *fargs, np.int32(self.n), self.ev_buf,
              *(() if debug is None else (debug,)))
+
+    def _event_buffer(self, cfg: DatapathConfig) -> int:
+        """The event counters' buffer, large enough for ``cfg``'s slots (made or grown here); its slots."""
+        n_ev = event_slots(cfg)
+        if self.ev_buf is None or self.ev_buf.size < 4 * n_ev:
+            self.ev_buf = self.buffer(4 * n_ev)
+        return n_ev
 
     def upload_light(self, cfg: DatapathConfig, light) -> int:
         """Quantise per-texel light maps to ``cfg.light_fmt`` and make them resident, so frames can
@@ -225,22 +230,17 @@ class Session(DeviceSession):
         stats = self.kernel("ptm_stats.cl", "study_stats", (f"-DHIST_HALF={rtl_model.HIST_HALF}", f"-DWG={STATS_WG}",
                                                             f"-DPTM_RGB={int(p.kind == 'RGB')}") + self.extra_options)
         # One program valid for every light (as the fused kernel's), its arguments set once; per light only
-        # the frame constants and the light change (set_arg and a bare enqueue: pyopencl's call sets every
-        # argument again, about 60 us a launch, which was most of a sweep task's host time).
+        # the frame constants and the light change (set_arg and a bare `enqueue`: pyopencl's call sets every
+        # argument again, which was most of a sweep task's host time).
         evaluate, vt = self._eval_build(cfg, all_consts)
-        n_ev = event_slots(cfg)
-        if self.ev_buf is None or self.ev_buf.size < 4 * n_ev:
-            self.ev_buf = self.buffer(4 * n_ev)
-        long8 = cl().cltypes.long8
-        evaluate.set_args(self.coef_buf, self.rgb_buf, self.out_buf, *(np.zeros(1, long8)[0],) * 3, np.int32(self.n),
-                          self.ev_buf)
+        self._event_buffer(cfg)
+        evaluate.set_args(self.coef_buf, self.rgb_buf, self.out_buf, *frame_args(np.zeros(24, np.int64)),
+                          np.int32(self.n), self.ev_buf)
         stats.set_args(self.coef_buf, self.rgb_buf, self.out_buf, np.float64(0), np.float64(0), sc, bi,
                        np.int32(self.n), np.int32(0), partial_buf)
-        enqueue = cl().enqueue_nd_range_kernel
         for j, ((lu, lv), consts) in enumerate(zip(lights, all_consts)):
-            fp = frame_params(cfg, p, consts)
-            for k in range(3):
-                evaluate.set_arg(3 + k, np.ascontiguousarray(fp[8 * k:8 * k + 8]).view(long8)[0])
+            for k, arg in enumerate(frame_args(frame_params(cfg, p, consts))):
+                evaluate.set_arg(3 + k, arg)
             enqueue(self.queue, evaluate, (-(-self.n // vt),), None)
             stats.set_arg(3, np.float64(lu))
             stats.set_arg(4, np.float64(lv))

@@ -10,8 +10,8 @@ import rtl_model
 from rtl_model import StageResult
 from rtl_model import lookup
 
-from ._build import WG_SIZE, build_options, event_names, event_slots, frame_params
-from ._session import DeviceSession, cl
+from ._build import WG_SIZE, build_options, event_names, event_slots, frame_args, frame_params
+from ._session import DeviceSession
 
 __all__ = ["PaletteSession", "run_lookup"]
 
@@ -60,12 +60,11 @@ class PaletteSession(DeviceSession):
             if not self.in_table:
                 self.write(self.texel_ev_buf, zeros)
         fp = frame_params(base, p, fc)
-        long8 = cl().cltypes.long8
-        frame_args = tuple(np.ascontiguousarray(fp[k:k + 8]).view(long8)[0] for k in (0, 8, 16))
+        fargs = frame_args(fp)
         counting = ("-DCOUNT_EVENTS=1",) if count_events else ()
         entries = self.kernel("ptm_palette.cl", "palette_entries", options + counting)
         entries(self.queue, (self.k,), None, self.table_buf, self.colour_buf, self.lum_buf, self.out_table_buf,
-                *frame_args, np.int32(self.k), self.entry_ev_buf)
+                *fargs, np.int32(self.k), self.entry_ev_buf)
         if self.in_table:
             texels = self.kernel("ptm_palette.cl", "palette_texels_c", options)
             texels(self.queue, (self.n,), None, self.index_buf, self.out_table_buf, self.out_buf, np.int32(self.n))

@@ -14,7 +14,8 @@ import numpy as np
 
 import ptm
 
-__all__ = ["DEVICE_ENV", "OPTIONS_ENV", "device_options", "DeviceSession", "KernelError", "device_label", "devices", "find_device", "get_context", "is_pocl", "recording", "kernel", "program", "PROGRAM_CACHE_SIZE", "KERNEL_DIR",
+__all__ = ["DEVICE_ENV", "OPTIONS_ENV", "DeviceSession", "KernelError", "device_label", "device_options", "devices",
+           "enqueue", "find_device", "get_context", "is_pocl", "recording", "kernel", "program", "PROGRAM_CACHE_SIZE", "KERNEL_DIR",
            "cl"]
 
 KERNEL_DIR = Path(__file__).resolve().parent
@@ -165,14 +166,27 @@ _RECORD: list | None = None
 
 
 class _Recorded:
-    """A kernel that notes its launches' global sizes in the record (only while `recording` is open)."""
+    """A kernel fetched while `recording` is open: its calls note (program, name, options, global size) in
+    that record; every other attribute is the kernel's (``set_args``, ``set_arg``)."""
 
-    def __init__(self, kern, entry: list):
-        self._kern, self._entry = kern, entry
+    def __init__(self, kern, record: list, entry: tuple):
+        self._kern, self._record, self._entry = kern, record, entry
 
     def __call__(self, queue, global_size, *args, **kw):
-        _RECORD.append(tuple(self._entry) + (int(np.prod(global_size)),))
+        self._record.append(self._entry + (int(np.prod(global_size)),))
         return self._kern(queue, global_size, *args, **kw)
+
+    def __getattr__(self, name):
+        return getattr(self._kern, name)
+
+
+def enqueue(queue, kern, global_size: tuple, local_size: tuple | None = None) -> None:
+    """A bare launch of ``kern`` with the arguments already set on it (``set_args``/``set_arg``): no
+    arguments passed again, which pyopencl's call costs about 60 us a launch; recorded as a call is."""
+    if isinstance(kern, _Recorded):
+        kern._record.append(kern._entry + (int(np.prod(global_size)),))
+        kern = kern._kern
+    cl().enqueue_nd_range_kernel(queue, kern, global_size, local_size)
 
 
 @contextlib.contextmanager
@@ -193,7 +207,7 @@ def kernel(ctx, source: str, name: str, options: tuple[str, ...] = (), text: str
     if name not in kernels:
         kernels[name] = getattr(prog, name)
     if _RECORD is not None:
-        return _Recorded(kernels[name], [prog, name, tuple(options)])
+        return _Recorded(kernels[name], _RECORD, (prog, name, tuple(options)))
     return kernels[name]
 
 

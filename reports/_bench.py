@@ -134,13 +134,13 @@ def device_facts() -> dict:
 
     dev = kernels.get_context().devices[0]
     return {"device": kernels.device_label(dev),
-            "target_cpu": kernels._explain.target_cpu(dev.version) if kernels.is_pocl(dev) else None}
+            "target_cpu": kernels.target_cpu(dev.version) if kernels.is_pocl(dev) else None}
 
 
-def _warm_up(e: Engine, opencl: bool) -> tuple[float, str | None]:
+def _warm_up(e: Engine) -> tuple[float, str | None]:
     """The first frame (builds, caches, first touch of buffers): its seconds, and for an OpenCL engine the
     width of the work-item loop of the last kernel it launched that is its own (not a partial vector's)."""
-    if not (opencl and e.sync):
+    if e.sync is None:  # not an OpenCL engine
         t0 = time.perf_counter()
         e.frame(0)
         return time.perf_counter() - t0, None
@@ -336,7 +336,7 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
         paired = {e.probe for e in engines if e.probe}
         rounds_of, loops = {}, {}
         for e in engines:
-            seconds, loops[e.name] = _warm_up(e, opencl)
+            seconds, loops[e.name] = _warm_up(e)
             slow = seconds > share and not e.probe and e.name not in paired
             rounds_of[e.name] = slow_rounds if slow else ROUNDS
         times = {e.name: [] for e in engines}

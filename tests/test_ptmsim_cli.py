@@ -319,6 +319,9 @@ def test_the_loop_width_is_the_one_explain_reads():
     assert size == 64 * 64
     loop = kernels._explain.compiled_loop(prog, name, size)
     assert loop is not None and kernels.loop_width(prog, name, size) == loop.widest
+    with kernels.recording() as used:  # bare enqueues of recorded kernels are recorded too
+        s.study(rtl_model.preset("vlsi"), [(0.3, 0.2), (0.1, 0.5)])
+    assert [entry[1] for entry in used] == ["eval_ptm", "study_stats"] * 2
     e = kernels.explain("mmx", 64, seconds=0.01)
     assert e.engine_code.work_item_loop.widest == loop.widest
     assert loop.instructions == e.engine_code.work_item_loop.instructions
