@@ -26,15 +26,26 @@ class Relit:
 
 
 def relight(p: ptm.Ptm, light, engine: str = "reference", cfg=None, profile: str = "canonical",
-            diffuse_gain: float | None = None, gain_cfg=None, specular=None, specular_cfg=None) -> Relit:
+            diffuse_gain: float | None = None, gain_cfg=None, specular=None, specular_cfg=None,
+            specular_model: str = "additive", pow_mode: str = "double") -> Relit:
     """``p`` under ``light``: the reference (``profile``; ``diffuse_gain`` or ``specular`` (kd, ks, n) in
     float64), or a datapath engine on ``cfg`` (a `DatapathConfig`, or a `LookupConfig` for a palettised
     PTM) with the diffuse gain by ``gain_cfg``'s fixed-point stage (else in float64, re-quantised) or the
-    specular enhancement by ``specular_cfg``'s unit."""
+    specular enhancement by ``specular_cfg``'s unit. The rtiviewer profile's diffuse gain and specular
+    enhancement are RTIViewer's own (``pow_mode`` its build's pow); ``specular_model`` is the canonical
+    reference's highlight form."""
+    if engine == "reference" and profile == "rtiviewer" and (specular or diffuse_gain is not None):
+        if specular:
+            kd, ks, n = specular
+            return Relit(ptm.rtiviewer_specular(p, *light, kd, ks, int(n), pow_mode), p,
+                         f"RTIViewer's specular enhancement kd {kd:g}, ks {ks:g}, exponent {n} (float32, pow "
+                         f"{pow_mode})")
+        return Relit(ptm.rtiviewer_diffuse_gain(p, *light, diffuse_gain), p,
+                     f"RTIViewer's diffuse gain {diffuse_gain:g} (float32)")
     if engine == "reference":
         if specular:
-            return Relit(ptm.specular(p, tuple(light), *specular), p,
-                         "specular enhancement kd {:g}, ks {:g}, n {:g}".format(*specular))
+            return Relit(ptm.specular(p, tuple(light), *specular, model=specular_model), p,
+                         "specular enhancement kd {:g}, ks {:g}, n {:g}".format(*specular) + f", {specular_model}")
         if diffuse_gain is not None:
             return Relit(ptm.relight_float(ptm.diffuse_gain(p, diffuse_gain), tuple(light)), p,
                          f"diffuse gain {diffuse_gain:g}, float64")

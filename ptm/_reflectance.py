@@ -20,7 +20,7 @@ from ._relight import _round_half_up, _to_u8, evaluate_polynomial, parse_light
 
 __all__ = ["NORMAL_PATHS", "Normals", "normals", "luminance_coefficients", "normal_map_bytes",
            "photometric_stereo", "angular_error", "diffuse_gain", "diffuse_gain_ptm", "MAX_DIFFUSE_GAIN",
-           "specular", "light_vector"]
+           "specular", "SPECULAR_MODELS", "light_vector", "half_vector"]
 
 #: How a texel's normal was found, by code (`Normals.path`).
 NORMAL_PATHS = (
@@ -229,24 +229,55 @@ def light_vector(lu: float, lv: float) -> np.ndarray:
     return np.array([lu, lv, math.sqrt(max(0.0, 1.0 - r * r))])
 
 
-def specular(p: Ptm, light, kd: float, ks: float, n: float, nrm: Normals | None = None) -> np.ndarray:
-    """Specular enhancement, uint8 (H, W, 3): ``kd`` times the PTM's relit colour (its float64
-    relighting, RGB L / 255 or L per channel, unrounded) plus ``255 ks (N . H)^n`` on every
-    channel, N from `normals`, H = normalize(L + V) with V = (0, 0, 1) and L from `light_vector`;
-    N . H below 0 counts as 0. Rounded half up and clipped to a byte, as `relight`."""
+def half_vector(lu: float, lv: float) -> np.ndarray:
+    """H = (L + V) / |L + V|, V = (0, 0, 1), L = `light_vector`, in float64 with the norm written out:
+    ``sqrt(x*x + y*y + z*z)`` summed left to right, each component divided by it. Not
+    ``np.linalg.norm``: for a vector that is BLAS's dot product, whose order and FMA use vary with the
+    CPU's kernel (it differed from this sum by an ulp on 6% of lights here), and H feeds the specular
+    unit's frame registers, which must be reproducible from the document."""
+    x, y, z = light_vector(lu, lv) + np.array([0.0, 0.0, 1.0])
+    norm = math.sqrt(x * x + y * y + z * z)
+    return np.array([x / norm, y / norm, z / norm])
+
+
+#: `specular`'s forms of the highlight: the seed's shading equation adds it; RTIViewer modulates it.
+SPECULAR_MODELS = ("additive", "modulated")
+
+
+def specular(p: Ptm, light, kd: float, ks: float, n: float, nrm: Normals | None = None,
+             model: str = "additive") -> np.ndarray:
+    """Specular enhancement, uint8 (H, W, 3). ``kd`` and ``ks`` are multipliers (fractions of full
+    strength: RTIViewer's sliders show them as percent, its 40 is 0.4), 0..100; ``n`` the exponent.
+
+    ``additive`` (default): ``kd D + 255 ks (N . H)^n`` on every channel, the seed's shading equation
+    (``I = Ia ka + Id kd (N.L) + Is ks (N.H)^n``: the highlight added, with the PTM's relit colour D
+    in place of the diffuse term); ``modulated``: RTIViewer's ``(kd RGB + 255 ks (N.H)^n) L / 255``
+    for LRGB, ``kd L_c + 2 ks mean(L_r, L_g, L_b) (N.H)^n`` for RGB PTMs (the highlight scaled by the
+    texel's brightness, so dark texels stay dark). D the float64 relighting before rounding (RGB L / 255,
+    or L per channel), N from `normals`, H = normalize(L + V) with V = (0, 0, 1) and L from
+    `light_vector`; N . H below 0 counts as 0. Rounded half up and clipped to a byte, as `relight`."""
+    if model not in SPECULAR_MODELS:
+        raise PtmError(f"unknown specular model {model!r}; choose one of {', '.join(SPECULAR_MODELS)}",
+                       field="specular")
     for name, x, lo in (("kd", kd, 0.0), ("ks", ks, 0.0)):
         if not (math.isfinite(x) and lo <= x <= 100.0):
-            raise PtmError(f"{name} must lie in 0..100, got {x:g}", field="specular")
+            raise PtmError(f"{name} must lie in 0..100 (a multiplier: 0.4 is RTIViewer's 40), got {x:g}",
+                           field="specular")
     if not (math.isfinite(n) and 0.0 < n <= 10000.0):
         raise PtmError(f"the specular exponent must lie in 0 < n <= 10000, got {n:g}", field="specular")
     lu, lv, per_texel = parse_light(p, light)
     if per_texel:
         raise PtmError("specular enhancement takes one light (lu, lv), not light maps", field="light")
     nrm = nrm or normals(p)
-    lvec = light_vector(lu, lv)
-    half = lvec + np.array([0.0, 0.0, 1.0])
-    half /= np.linalg.norm(half)
-    highlight = 255.0 * ks * np.clip(nrm.normals @ half, 0.0, None) ** n
+    hx, hy, hz = half_vector(lu, lv)
+    nn = nrm.normals
+    power = np.clip(nn[..., 0] * hx + nn[..., 1] * hy + nn[..., 2] * hz, 0.0, None) ** n  # N . H, left to right
     lum = evaluate_polynomial(p.dequantised(), lu, lv)
-    diffuse = p.rgb * lum[..., None] / 255.0 if p.kind == "LRGB" else lum
-    return _to_u8(_round_half_up(kd * diffuse + highlight[..., None]))
+    if model == "additive":
+        diffuse = p.rgb * lum[..., None] / 255.0 if p.kind == "LRGB" else lum
+        return _to_u8(_round_half_up(kd * diffuse + 255.0 * ks * power[..., None]))
+    if p.kind == "LRGB":
+        out = (kd * p.rgb + 255.0 * ks * power[..., None]) * lum[..., None] / 255.0
+    else:
+        out = kd * lum + (2.0 * ks * lum.mean(axis=2) * power)[..., None]
+    return _to_u8(_round_half_up(out))

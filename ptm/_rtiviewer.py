@@ -22,7 +22,7 @@ import numpy as np
 from ._container import Ptm
 from ._errors import PtmError
 
-__all__ = ["rtiviewer_light", "rtiviewer_coefficients", "rtiviewer_relight"]
+__all__ = ["rtiviewer_light", "rtiviewer_light_xyz", "rtiviewer_coefficients", "rtiviewer_relight"]
 
 F32 = np.float32
 #: static_cast<int> of a float outside int32 is undefined behaviour in C++: refused instead.
@@ -30,7 +30,13 @@ _INT32_LIMIT = F32(2.0**31)
 
 
 def rtiviewer_light(lu, lv) -> tuple[np.ndarray, np.ndarray]:
-    """The light (x, y) RTIViewer's renderer receives for direction (lu, lv).
+    """The light (x, y) RTIViewer's renderer receives for direction (lu, lv) (`rtiviewer_light_xyz`)."""
+    x, y, _ = rtiviewer_light_xyz(lu, lv)
+    return x, y
+
+
+def rtiviewer_light_xyz(lu, lv) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The light vector (x, y, z) RTIViewer's renderer receives for direction (lu, lv).
 
     ``calcLightVector``: the projected distance is clamped to 1, z is
     ``sqrt(1 - x^2 - y^2)`` (0 when that is not positive), and the vector
@@ -49,7 +55,8 @@ def rtiviewer_light(lu, lv) -> tuple[np.ndarray, np.ndarray]:
         positive = norm > F32(0)
         x = np.where(positive, x / norm, x)
         y = np.where(positive, y / norm, y)
-    return x.astype(F32), y.astype(F32)
+        z = np.where(positive, z / norm, z)
+    return x.astype(F32), y.astype(F32), z.astype(F32)
 
 
 def rtiviewer_coefficients(p: Ptm) -> np.ndarray:

@@ -137,11 +137,20 @@ def compute(work: Path, progress=None) -> dict[str, str]:
                       ("model --set", ["--engine", "model", "--set", "quot_frac=9", "--set", "sqrt=table"]),
                       ("opencl normals", ["--engine", "opencl"]),
                       ("opencl normals-table", ["--engine", "opencl", "--datapath", "normals-table"]),
-                      ("ps", ["--method", "ps", "--capture", str(cap / "capture.lp")])):
+                      ("ps", ["--method", "ps", "--capture", str(cap / "capture.lp")]),
+                      ("rtiviewer", ["--profile", "rtiviewer"])):
         png, npy = work / f"normals-{len(d)}.png", work / f"normals-{len(d)}.npy"
         said = _run(["normals", str(lrgb), "-o", str(png), "--npy", str(npy), *args])
         d[f"normals {key} png"], d[f"normals {key} npy"] = _pixels(png), _npy(npy)
         d[f"normals {key} stdout"] = _sha(said.replace(str(work), "WORK").encode())
+
+    # added later than the rest, so the file names (and stdout digests) of the earlier ones stay
+    relight("LRGB reference specular modulated", lrgb, "--specular", "1", "0.6", "24", "--specular-model", "modulated")
+    for kind, src in (("LRGB", lrgb), ("RGB", rgb)):  # RTIViewer's operations (glibc's libm: this machine's)
+        relight(f"{kind} rtiviewer diffuse gain", src, "--profile", "rtiviewer", "--diffuse-gain", "2")
+        for pow_mode in ("double", "powi"):
+            relight(f"{kind} rtiviewer specular {pow_mode}", src, "--profile", "rtiviewer", "--specular", "40%", "70%",
+                    "75", "--rtiviewer-pow", pow_mode)
 
     say("mip")
     for method in ("float", "bytes"):

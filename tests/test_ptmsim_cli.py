@@ -488,10 +488,45 @@ def test_relight_with_diffuse_gain_and_specular(synth_dir, tmp_path, capsys):
                         (["--specular", "1", "1", "5.5", "--engine", "model", "--specular-datapath",
                           "specular-squaring"], "integer 1..1024"),
                         (["--diffuse-gain", "2", "--specular", "1", "1", "5"], "choose one"),
-                        (["--diffuse-gain", "2", "--profile", "rtiviewer"], "canonical")]:
+                        (["--diffuse-gain", "2", "--profile", "jpview"], "not modelled for the jpview"),
+                        (["--specular", "40", "70", "75"], "KD 40 is above 1"),
+                        (["--specular", "0.4", "70", "75"], "KS 70 is above 1"),
+                        (["--specular", "0.4", "x", "75"], "fraction 0..1 or a percentage"),
+                        (["--specular", "150%", "0.5", "75"], "0..1 (0%..100%)"),
+                        (["--specular", "0.4", "0.7", "20", "--specular-model", "modulated", "--profile",
+                          "rtiviewer"], "--specular-model"),
+                        (["--specular", "0.4", "0.7", "20", "--rtiviewer-pow", "powi"], "--rtiviewer-pow"),
+                        (["--specular", "0.405", "0.7", "20", "--profile", "rtiviewer"], "steps of 1%"),
+                        (["--specular", "0.4", "0.7", "7.5", "--profile", "rtiviewer"], "integer 1..150"),
+                        (["--diffuse-gain", "0.5", "--profile", "rtiviewer"], "1..10")]:
         assert run(*extra) == 1, extra
         err = capsys.readouterr().err
         assert says in err and "Traceback" not in err, (extra, err)
+
+
+def test_relight_specular_units_and_rtiviewer_operations(synth_dir, tmp_path):
+    d = synth_dir
+    p = ptm.read_ptm(d / "p.ptm")
+    out = tmp_path / "o.png"
+    run = lambda *extra: main(["relight", str(d / "p.ptm"), "--light", "0.4", "-0.2", "-o", str(out), "--force",
+                               *extra])
+    image = lambda: np.asarray(Image.open(out))
+    assert run("--specular", "40%", "70%", "20") == 0  # a percentage is the fraction
+    assert np.array_equal(image(), ptm.specular(p, (0.4, -0.2), 0.4, 0.7, 20))
+    assert run("--specular", "0.4", "0.7", "20", "--specular-model", "modulated") == 0
+    assert np.array_equal(image(), ptm.specular(p, (0.4, -0.2), 0.4, 0.7, 20, model="modulated"))
+    assert not np.array_equal(image(), ptm.specular(p, (0.4, -0.2), 0.4, 0.7, 20))
+    assert run("--profile", "rtiviewer", "--specular", "40%", "0.7", "75") == 0  # RTIViewer's defaults
+    assert np.array_equal(image(), ptm.rtiviewer_specular(p, 0.4, -0.2))
+    assert run("--profile", "rtiviewer", "--specular", "40%", "0.7", "75", "--rtiviewer-pow", "powi") == 0
+    assert np.array_equal(image(), ptm.rtiviewer_specular(p, 0.4, -0.2, pow_mode="powi"))
+    assert run("--profile", "rtiviewer", "--diffuse-gain", "2") == 0
+    assert np.array_equal(image(), ptm.rtiviewer_diffuse_gain(p, 0.4, -0.2, 2.0))
+    assert main(["normals", str(d / "p.ptm"), "-o", str(out), "--force", "--profile", "rtiviewer",
+                 "--npy", str(tmp_path / "n.npy")]) == 0
+    n, _ = ptm.rtiviewer_normals(p)
+    assert np.array_equal(image(), ptm.rtiviewer_normal_map(n))
+    assert np.array_equal(np.load(tmp_path / "n.npy"), n)
 
 
 def test_normals_command_on_the_fixed_point_datapath(synth_dir, capsys):
@@ -595,5 +630,13 @@ def test_palettise_info_and_relight_through_a_lookup(synth_dir, in_table, capsys
     assert main(["relight", str(d / "p.ptm"), "--light", "0", "0", "--engine", "model", "--datapath", "mmx-lut",
                  "-o", str(tmp_path / "x.png")]) == 1
     assert "palettise it first" in capsys.readouterr().err
+    # the chain's operations that a lookup cannot take: refused naming the base datapath
+    for extra, says in ((["--diffuse-gain", "2"], "leaves no palette to look up: use the base datapath mmx"),
+                        (["--specular", "1", "1", "20"], "palette lookup, which the chain does not take: use its "
+                                                         "base datapath mmx")):
+        assert main(["relight", str(out), "--light", "0", "0", "--engine", "model", "--datapath", "mmx-lut",
+                     "-o", str(tmp_path / "x.png"), *extra]) == 1
+        err = capsys.readouterr().err
+        assert says in err and "Traceback" not in err, err
     assert main(["datapath", "show", "mmx-lut"]) == 0
     assert "lum_table" in capsys.readouterr().out

@@ -151,3 +151,12 @@ def test_chunked_and_traced_runs_agree():
     b = N.run_normals(cfg, p.coeffs, p.scale, p.bias, trace=True)
     assert np.array_equal(a.out, b.out) and np.array_equal(a.valid, b.valid) and a.events == b.events
     assert 0 < a.valid.sum() < a.valid.size
+
+
+def test_the_exact_root_ignores_the_table_width():
+    """sqrt_table_bits is the table root's field: quot_frac 3 (2F = 6 < the default 8) is accepted with the exact
+    root and refused with the table."""
+    assert N.NormalsConfig().replace(quot_frac=3).quot_frac == 3
+    with pytest.raises(ConfigError) as e:
+        N.NormalsConfig().replace(quot_frac=3, sqrt="table")
+    assert e.value.field == "sqrt_table_bits"

@@ -159,3 +159,16 @@ def test_the_kernel_equals_the_model(fitted, ctx, name):
         m = SP.run_specular(cfg, q, zz, v, dif, (-0.4, 0.7), 2.0, 1.5, 9)
         k = kernels.run_specular(cfg, q, zz, v, dif, (-0.4, 0.7), 2.0, 1.5, 9, ctx)
         assert np.array_equal(k.out, m.out) and k.events == m.events
+
+
+def test_texels_without_a_normal_saturate_and_count_like_the_others():
+    """docs/reflectance.md: where valid is 0, out_c = RND(KD D_c / 2^FK), SAT to 255, counted as out events."""
+    cfg = SP.SpecularConfig()
+    quot = np.zeros((3, 2), np.int64)
+    z = np.full(3, 1 << cfg.normals.quot_frac, np.int64)
+    valid = np.array([False, False, True])
+    diffuse = np.array([[255, 2, 0], [3, 1, 0], [255, 0, 0]], np.int64)
+    r = SP.run_specular(cfg, quot, z, valid, diffuse, (0.0, 0.0), 100.0, 0.0, 20)
+    # 100 x 255 saturates; 100 x 2 = 200, 100 x 3 = 300 saturates, 100 x 1 = 100; the valid texel alike (ks 0)
+    assert r.out.tolist() == [[255, 200, 0], [255, 100, 0], [255, 0, 0]]
+    assert r.events["out"] == 3 and r.events["invalid"] == 2

@@ -34,6 +34,10 @@ def add_arguments(s) -> None:
     s.add_argument("--bits", type=int, choices=[8, 16], default=8, help="PNG bits per channel (default 8)")
     s.add_argument("--truth", metavar="NORMALS.npy",
                    help="ground-truth normals (ptmsim synth writes normals.npy): print the angular error")
+    s.add_argument("--profile", default="canonical", choices=["canonical", "rtiviewer"],
+                   help="--method ptm, reference engine: canonical, ptmsim's float64 normals (default); "
+                        "rtiviewer, RTIViewer 1.1's own in float32 (its stationary point, its quartic rim solver), "
+                        "and its normal map ((N + 1) / 2 x 255 truncated)")
     s.add_argument("--engine", default="reference", choices=list(engines.ENGINES),
                    help="--method ptm: reference, float64 (default); model: the fixed-point normals datapath "
                         "(rtl_model.normals, LRGB PTMs), its rim texels (out of the hardware's scope) from the "
@@ -47,6 +51,14 @@ def add_arguments(s) -> None:
 
 def _float_normals(a, p: ptm.Ptm) -> tuple[np.ndarray, str]:
     """The float64 normals (photometric stereo or the PTM's) and how they were found."""
+    if a.profile == "rtiviewer":
+        if a.method != "ptm" or a.capture or a.engine != "reference" or a.bits != 8:
+            raise ptm.PtmError("--profile rtiviewer is RTIViewer's normals from the PTM: --method ptm with the "
+                               "reference engine, 8-bit map, no --capture")
+        n, path = ptm.rtiviewer_normals(p, progress=BARS)
+        counts = np.bincount(path.reshape(-1), minlength=len(ptm.RTIVIEWER_NORMAL_PATHS))
+        return n, "RTIViewer's (float32): " + ", ".join(f"{k} {int(v)}" for k, v in
+                                                        zip(ptm.RTIVIEWER_NORMAL_PATHS, counts))
     if a.method == "ps":
         if not a.capture:
             raise ptm.PtmError("--method ps needs the capture: --capture CAPTURE.lp")
@@ -115,6 +127,8 @@ def run(a) -> int:
                f"{int((~m.valid).sum())} from the float64 rim maximum"
                + (f", {m.events['quot']} quotients saturated" if m.events["quot"] else ""))
     truth = _truth(a, n.shape)
+    if a.profile == "rtiviewer":
+        image = ptm.rtiviewer_normal_map(n)
     ptm.write_png(ptm.normal_map_bytes(n, a.bits) if image is None else image, a.output, force=a.force)
     if a.npy:
         buf = io.BytesIO()
@@ -122,7 +136,9 @@ def run(a) -> int:
         ptm.atomic_write_bytes(a.npy, buf.getvalue(), "npy", a.force)
     print(f"wrote {a.output}{' and ' + a.npy if a.npy else ''}: {p.width}x{p.height} normals, {how}")
     if truth is not None:
-        err = ptm.angular_error(n, truth)
+        unit = n.astype(np.float64)
+        unit /= np.linalg.norm(unit, axis=-1, keepdims=True)  # RTIViewer's float32 unit vectors, to float64
+        err = ptm.angular_error(unit, truth)
         print(f"angular error against {a.truth}: mean {err.mean():.2f}, median {np.median(err):.2f}, "
               f"95th percentile {np.percentile(err, 95):.2f} degrees")
     return EXIT_OK

@@ -30,15 +30,25 @@ def add_arguments(s) -> None:
     s.add_argument("--diffuse-gain", type=float, metavar="G",
                    help=f"the seed's diffuse gain, 0 < G <= {ptm.MAX_DIFFUSE_GAIN:g}: curvature scaled by G about "
                         "each texel's normal (docs/reflectance.md); the reference evaluates it in float64, "
-                        "the datapath engines on the coefficients re-quantised to 8 bits")
+                        "the datapath engines on the coefficients re-quantised to 8 bits; with --profile "
+                        "rtiviewer, RTIViewer's own in float32 about its normals, G in 1..10 (its default 2)")
     s.add_argument("--gain-datapath", default=None, choices=list(rtl_model.gain.GAIN_PRESETS),
                    help="with --diffuse-gain and --engine model or opencl: transform the coefficients by the "
                         "fixed-point diffuse-gain stage after the normals datapath (docs/reflectance.md; texels "
                         "without an interior maximum from float64), instead of in float64")
-    s.add_argument("--specular", nargs=3, type=float, metavar=("KD", "KS", "N"),
-                   help="specular enhancement: KD x the relit colour + 255 KS (N.H)^N, RTIViewer's parameters "
-                        "(KD, KS in 0..100, 0 < N <= 10000); with --engine model or opencl the datapath's image is "
-                        "the colour and the fixed-point specular unit adds the highlight (docs/reflectance.md)")
+    s.add_argument("--specular", nargs=3, metavar=("KD", "KS", "N"),
+                   help="specular enhancement: KD x the relit colour + 255 KS (N.H)^N. KD and KS are fractions "
+                        "0..1 (0.4) or percentages (40%%) as RTIViewer's sliders show them; a bare number above 1 "
+                        "is refused. 0 < N <= 10000 (with --profile rtiviewer, RTIViewer's own in float32: KD, KS "
+                        "on its sliders' 1%% steps, N an integer 1..150; its defaults 40%% 70%% 75). With --engine "
+                        "model or opencl the datapath's image is the colour and the fixed-point specular unit adds "
+                        "the highlight (docs/reflectance.md)")
+    s.add_argument("--specular-model", default="additive", choices=list(ptm.SPECULAR_MODELS),
+                   help="the reference's highlight: additive, the seed's shading equation (default); modulated, "
+                        "RTIViewer's (the highlight times the texel's luminance)")
+    s.add_argument("--rtiviewer-pow", default="double", choices=list(ptm.POW_MODES),
+                   help="--profile rtiviewer --specular: the build's pow(float, int): double, C++11's pow on "
+                        "doubles (default); powi, a C++98 build's float square-and-multiply")
     s.add_argument("--specular-datapath", default=None, choices=list(rtl_model.specular.SPECULAR_PRESETS),
                    help="the specular unit's preset for --specular on a datapath engine (default specular: a power "
                         "table; specular-squaring: repeated squaring, integer N)")
@@ -46,13 +56,64 @@ def add_arguments(s) -> None:
     file_force_arg(s)
 
 
+def strength(option: str, text: str) -> float:
+    """A specular KD or KS: a fraction 0..1 ("0.4") or a percentage ("40%"), as RTIViewer's sliders
+    show it. A bare number above 1 is refused: it is most likely a percentage typed without its sign,
+    which would give 100 times the intended strength."""
+    t = text.strip()
+    percent = t.endswith("%")
+    try:
+        v = float(t[:-1] if percent else t)
+    except ValueError:
+        raise ptm.PtmError(f"{option} must be a fraction 0..1 or a percentage such as 40%, got {text!r}",
+                           field="specular") from None
+    if percent:
+        v /= 100.0
+    elif v > 1.0:
+        raise ptm.PtmError(f"{option} {text} is above 1: KD and KS are fractions of full strength (RTIViewer's "
+                           f"slider shows percent: its {t} is {v / 100:g}, or write {t}%)", field="specular")
+    if not (0.0 <= v <= 1.0):
+        raise ptm.PtmError(f"{option} must lie in 0..1 (0%..100%), got {text}", field="specular")
+    return v
+
+
+def _specular_args(a) -> tuple[float, float, float] | None:
+    """--specular's (kd, ks, n) as fractions and the exponent; for --profile rtiviewer, on its sliders."""
+    if not a.specular:
+        return None
+    kd, ks = strength("KD", a.specular[0]), strength("KS", a.specular[1])
+    try:
+        n = float(a.specular[2])
+    except ValueError:
+        raise ptm.PtmError(f"the specular exponent N must be a number, got {a.specular[2]!r}", field="specular") from None
+    if a.profile != "rtiviewer":
+        return kd, ks, n
+    steps = []
+    for name, v in (("KD", kd), ("KS", ks)):
+        step = round(v * 100)
+        if abs(v * 100 - step) > 1e-9:
+            raise ptm.PtmError(f"RTIViewer's {name} slider moves in steps of 1%: {v * 100:g}% is not one",
+                               field="specular")
+        steps.append(step)
+    lo, hi = ptm.RTIVIEWER_SPECULAR["exp_min"], ptm.RTIVIEWER_SPECULAR["exp_max"]
+    if not (n == int(n) and lo <= n <= hi):
+        raise ptm.PtmError(f"RTIViewer's highlight size N is an integer {lo}..{hi}, got {a.specular[2]}",
+                           field="specular")
+    return ptm.rtiviewer_slider_fraction(steps[0]), ptm.rtiviewer_slider_fraction(steps[1]), int(n)
+
+
 def _refuse_combinations(a) -> None:
     """Options that do not go together, refused before the PTM is read further."""
     if a.diffuse_gain is not None and a.specular:
         raise ptm.PtmError("choose one of --diffuse-gain and --specular")
-    if (a.diffuse_gain is not None or a.specular) and a.profile != "canonical":
-        raise ptm.PtmError(f"--{'specular' if a.specular else 'diffuse-gain'} renders with the canonical float64 "
-                           f"reference, not the {a.profile} profile")
+    if (a.diffuse_gain is not None or a.specular) and a.profile == "jpview":
+        raise ptm.PtmError(f"--{'specular' if a.specular else 'diffuse-gain'} is not modelled for the jpview "
+                           "profile (ptmsim has its evaluation only): use --profile canonical or rtiviewer")
+    if a.specular_model != "additive" and not (a.specular and a.profile == "canonical" and a.engine == "reference"):
+        raise ptm.PtmError("--specular-model chooses the canonical reference's highlight: give --specular with "
+                           "the reference engine and the canonical profile (rtiviewer's is modulated already)")
+    if a.rtiviewer_pow != "double" and not (a.specular and a.profile == "rtiviewer"):
+        raise ptm.PtmError("--rtiviewer-pow chooses RTIViewer's pow: give --specular with --profile rtiviewer")
     if a.specular_datapath and not (a.specular and a.engine != "reference"):
         raise ptm.PtmError("--specular-datapath selects the fixed-point specular unit: give --specular KD KS N and "
                            "--engine model or opencl")
@@ -70,26 +131,31 @@ def _refuse_combinations(a) -> None:
 def run(a) -> int:
     p = ptm.read_ptm(a.file)
     _refuse_combinations(a)
+    specular = _specular_args(a)
     ptm.check_output(a.output, "png", [a.file], a.force)
     cfg = gain_cfg = specular_cfg = None
     if a.engine != "reference":
         lookup = rtl_model.STAGES["lookup"]
-        if a.datapath in lookup.presets and not a.specular:
+        if a.datapath in lookup.presets and a.specular:
+            raise ptm.PtmError(f"--specular runs the specular unit after an evaluation datapath, and {a.datapath} is a "
+                               "palette lookup, which the chain does not take: use its base datapath "
+                               f"{lookup.configure(a.datapath, []).base.name}")
+        if a.datapath in lookup.presets:
             cfg = lookup.configure(a.datapath, a.settings)
-            if p.palette is None:
-                raise ptm.PtmError(f"{cfg.name} looks up a palette and {a.file} has none: palettise it first (ptmsim "
-                                   "palettise), or use the base datapath " + cfg.base.name, field="palette")
             if a.diffuse_gain is not None:
                 raise ptm.PtmError("--diffuse-gain re-quantises every texel's coefficients, which leaves no palette "
                                    f"to look up: use the base datapath {cfg.base.name}")
+            if p.palette is None:
+                raise ptm.PtmError(f"{cfg.name} looks up a palette and {a.file} has none: palettise it first (ptmsim "
+                                   "palettise), or use the base datapath " + cfg.base.name, field="palette")
         else:
             cfg = config(a.datapath, a.settings)
         if a.specular:
             specular_cfg = rtl_model.STAGES["specular"].preset(a.specular_datapath or "specular")
         if a.gain_datapath:
             gain_cfg = rtl_model.STAGES["gain"].preset(a.gain_datapath)
-    r = engines.relight(p, tuple(a.light), a.engine, cfg, a.profile, a.diffuse_gain, gain_cfg, a.specular,
-                        specular_cfg)
+    r = engines.relight(p, tuple(a.light), a.engine, cfg, a.profile, a.diffuse_gain, gain_cfg, specular,
+                        specular_cfg, specular_model=a.specular_model, pow_mode=a.rtiviewer_pow)
     ptm.write_png(r.image, a.output, force=a.force)
     print(f"wrote {a.output}: {r.ptm.width}x{r.ptm.height}, light ({a.light[0]:g}, {a.light[1]:g}), {r.how}")
     return EXIT_OK

@@ -58,7 +58,7 @@ class NormalsConfig(StageConfig):
         self.need(self.sqrt_round in (Rounding.TRN, Rounding.RND), "sqrt_round",
                   f"sqrt_round {getattr(self.sqrt_round, 'name', self.sqrt_round)}: the recurrence floors (TRN) or "
                   "rounds to nearest (RND; a tie cannot occur)")
-        k_max = min(2 * f, MAX_TABLE_BITS)
+        k_max = min(2 * f, MAX_TABLE_BITS) if self.sqrt == "table" else MAX_TABLE_BITS  # unused by the exact root
         self.need(isinstance(self.sqrt_table_bits, int) and 1 <= self.sqrt_table_bits <= k_max, "sqrt_table_bits",
                   f"sqrt_table_bits {self.sqrt_table_bits!r} is outside 1..{k_max} (at most 2 quot_frac, and a ROM "
                   f"of 2^{MAX_TABLE_BITS} + 1 entries at most)")

@@ -122,8 +122,7 @@ def _coef_register(cfg: SpecularConfig, name: str, x: float) -> int:
 
 def half_vector(lu: float, lv: float) -> np.ndarray:
     """H = normalize(L + V), V = (0, 0, 1), L = `ptm.light_vector` (float64, the host's uniform)."""
-    h = ptm_mod.light_vector(float(lu), float(lv)) + np.array([0.0, 0.0, 1.0])
-    return h / np.linalg.norm(h)
+    return ptm_mod.half_vector(float(lu), float(lv))
 
 
 def power_table(cfg: SpecularConfig, n: float) -> np.ndarray:
