@@ -1,6 +1,7 @@
 """ptm: the domain. The `Ptm` container, `.ptm` / `.lp` I/O, fitting, the
-float64 reference relighting, the seed's reflectance operations (normals,
-diffuse gain, specular enhancement), mip-maps, palettes (K-means by scikit-learn), bump maps as PTMs, synthetic captures.
+float64 reference relighting, the seed's reflectance operations (normals, and
+normals fitted to the PTM sampled over the hemisphere, diffuse gain, specular
+enhancement; RTIViewer's own in float32), mip-maps, palettes (K-means by scikit-learn), bump maps as PTMs, synthetic captures.
 
 Knows nothing of fixed point; imports numpy and Pillow, and the codec and clustering libraries
 (imagecodecs for JPEG-LS, scikit-learn for K-means) where a format or palette needs them.
@@ -35,6 +36,7 @@ from ._mip import MIP_METHODS, box_mean, box_sum, mip_level, mip_levels
 from ._reflectance import (MAX_DIFFUSE_GAIN, NORMAL_PATHS, SPECULAR_MODELS, Normals, angular_error, diffuse_gain,
                            diffuse_gain_ptm, half_vector, light_vector, luminance_coefficients, normal_map_bytes, normals,
                            photometric_stereo, specular)
+from ._normals_fit import NORMAL_METHODS, hemisphere_lights, normals_by, normals_lstsq, normals_robust
 from ._rtiviewer_ops import (NORMAL_PATHS as RTIVIEWER_NORMAL_PATHS, POW_MODES, RTIVIEWER_GAIN, RTIVIEWER_SPECULAR, rtiviewer_diffuse_gain, rtiviewer_gain_slider,
                              rtiviewer_normal_map, rtiviewer_normals, rtiviewer_slider_fraction, rtiviewer_specular)
 from ._relight import MAX_LIGHT, PROFILES, Relighting, evaluate_polynomial, parse_light, relight, relight_float
@@ -57,6 +59,7 @@ __all__ = [
     "MIP_METHODS", "box_mean", "box_sum", "mip_level", "mip_levels",
     "MAX_DIFFUSE_GAIN", "NORMAL_PATHS", "Normals", "angular_error", "diffuse_gain", "diffuse_gain_ptm", "half_vector", "light_vector",
     "luminance_coefficients", "normal_map_bytes", "normals", "photometric_stereo", "specular", "SPECULAR_MODELS",
+    "NORMAL_METHODS", "hemisphere_lights", "normals_by", "normals_lstsq", "normals_robust",
     "POW_MODES", "RTIVIEWER_NORMAL_PATHS", "RTIVIEWER_GAIN", "RTIVIEWER_SPECULAR", "rtiviewer_diffuse_gain", "rtiviewer_gain_slider",
     "rtiviewer_normal_map", "rtiviewer_normals", "rtiviewer_slider_fraction", "rtiviewer_specular",
     "SYNTH_EXPOSURE", "Surface", "dome_lights", "render_capture", "shadow_mask", "specular_term", "synth_capture", "synth_surface", "write_capture",

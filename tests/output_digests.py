@@ -138,7 +138,8 @@ def compute(work: Path, progress=None) -> dict[str, str]:
                       ("opencl normals", ["--engine", "opencl"]),
                       ("opencl normals-table", ["--engine", "opencl", "--datapath", "normals-table"]),
                       ("ps", ["--method", "ps", "--capture", str(cap / "capture.lp")]),
-                      ("rtiviewer", ["--profile", "rtiviewer"])):
+                      ("rtiviewer", ["--profile", "rtiviewer"]),
+                      ("seed", ["--method", "seed"]), ("lstsq", ["--method", "lstsq"])):
         png, npy = work / f"normals-{len(d)}.png", work / f"normals-{len(d)}.npy"
         said = _run(["normals", str(lrgb), "-o", str(png), "--npy", str(npy), *args])
         d[f"normals {key} png"], d[f"normals {key} npy"] = _pixels(png), _npy(npy)

@@ -424,18 +424,25 @@ def test_synth_writes_its_ground_truth_normals(synth_dir):
     assert np.array_equal(png, ptm.normal_map_bytes(truth.astype(np.float64)))
 
 
-@pytest.mark.parametrize("method", ["ptm", "ps"])
+@pytest.mark.parametrize("method", [None, "lstsq", "seed", "ptm", "ps"])
 def test_normals_command(synth_dir, method, capsys):
+    """Each method through the command line; unset is robust; ptm is seed's older name."""
     d = synth_dir
-    extra = ["--method", "ps", "--capture", str(d / "cap" / "capture.lp")] if method == "ps" else []
+    extra = [] if method is None else ["--method", method]
+    if method == "ps":
+        extra += ["--capture", str(d / "cap" / "capture.lp")]
     out_png, out_npy = d / f"n_{method}.png", d / f"n_{method}.npy"
     assert main(["normals", str(d / "p.ptm"), "-o", str(out_png), "--npy", str(out_npy),
                  "--truth", str(d / "cap" / "normals.npy")] + extra) == 0
     said = capsys.readouterr().out
-    assert "angular error" in said and ("interior" in said) == (method == "ptm")
+    seed = method in ("seed", "ptm")
+    assert "angular error" in said and ("interior" in said) == seed
+    assert ("robust Lambertian fit" in said) == (method is None)
     n = np.load(out_npy)
-    want = (ptm.normals(ptm.read_ptm(d / "p.ptm")).normals if method == "ptm"
-            else ptm.photometric_stereo(ptm.load_capture(d / "cap" / "capture.lp")))
+    p = ptm.read_ptm(d / "p.ptm")
+    want = {None: lambda: ptm.normals_robust(p), "lstsq": lambda: ptm.normals_lstsq(p),
+            "seed": lambda: ptm.normals(p).normals, "ptm": lambda: ptm.normals(p).normals,
+            "ps": lambda: ptm.photometric_stereo(ptm.load_capture(d / "cap" / "capture.lp"))}[method]()
     assert np.array_equal(n, want.astype(np.float32))
     assert np.array_equal(np.asarray(Image.open(out_png)), ptm.normal_map_bytes(want))
     assert main(["normals", str(d / "p.ptm"), "-o", str(d / "n16.png"), "--bits", "16"] + extra) == 0
@@ -554,7 +561,9 @@ def test_normals_command_on_the_fixed_point_datapath(synth_dir, capsys):
                        (["--engine", "model", "--datapath", "vlsi"], "unknown normals datapath"),
                        (["--engine", "model", "--bits", "16"], "8-bit"),
                        (["--engine", "model", "--method", "ps", "--capture", str(d / "cap" / "capture.lp")],
-                        "photometric stereo has none")]:
+                        "--method ps has no datapath"),
+                       (["--engine", "opencl", "--method", "robust"], "--method robust has no datapath"),
+                       (["--profile", "rtiviewer", "--method", "lstsq"], "--method seed with the reference")]:
         assert main(["normals", str(d / "p.ptm"), "-o", str(d / "bad.png")] + argv) == 1
         err = capsys.readouterr().err
         assert says in err and "Traceback" not in err, (argv, err)

@@ -15,19 +15,25 @@ from .._args import BARS, EXIT_OK, file_force_arg
 
 NAME = "normals"
 HELP = "surface normals of a PTM (or by photometric stereo) as a normal map"
-DESCRIPTION = ("Each texel's normal: where the PTM's polynomial is largest over the unit disk (--method ptm: the "
-               "seed's stationary point where it is a maximum inside the disk, else the maximum on its rim), or "
-               "least-squares photometric stereo from the capture's photographs (--method ps). Written as a normal "
-               "map (x toward image right, y toward image top, z toward the viewer; RGB = round(m (N + 1) / 2)), "
-               "optionally as float32 .npy; prints how many texels took each path.")
+DESCRIPTION = ("Each texel's normal, from the PTM alone or from the capture's photographs. --method robust (the "
+               "default): a Lambertian normal fitted to the PTM sampled at 80 lights over the hemisphere, shadowed, "
+               "beyond-the-terminator and highlight samples dropped; lstsq: the same fit over every sample; seed: "
+               "where the PTM's polynomial is largest over the unit disk (the seed's stationary point where it is a "
+               "maximum inside the disk, else the maximum on its rim; the fixed-point datapath's method); ps: "
+               "least-squares photometric stereo from the photographs. Written as a normal map (x toward image "
+               "right, y toward image top, z toward the viewer; RGB = round(m (N + 1) / 2)), optionally as float32 "
+               ".npy; with --truth, prints the angular error.")
 
 
 def add_arguments(s) -> None:
     stage = rtl_model.STAGES["normals"]
     s.add_argument("file", metavar="FILE.ptm")
     s.add_argument("-o", "--output", required=True, metavar="OUT.png")
-    s.add_argument("--method", default="ptm", choices=["ptm", "ps"],
-                   help="ptm: from the PTM's polynomials (default); ps: photometric stereo from --capture")
+    s.add_argument("--method", default=None, choices=list(ptm.NORMAL_METHODS) + ["ptm", "ps"],
+                   help="robust (default with the reference engine): a Lambertian fit to the PTM sampled over the "
+                        "hemisphere, outliers dropped; lstsq: the same fit, every sample; seed (or its older name "
+                        "ptm; the default with --engine model/opencl and --profile rtiviewer): the polynomial's "
+                        "maximum over the disk; ps: photometric stereo from --capture (docs/reflectance.md)")
     s.add_argument("--capture", metavar="CAPTURE.lp", help="the capture's light file (--method ps); its images "
                                                          "must be the PTM's size")
     s.add_argument("--npy", metavar="FILE.npy", help="also write the normals as float32 (H, W, 3), top-down")
@@ -35,11 +41,11 @@ def add_arguments(s) -> None:
     s.add_argument("--truth", metavar="NORMALS.npy",
                    help="ground-truth normals (ptmsim synth writes normals.npy): print the angular error")
     s.add_argument("--profile", default="canonical", choices=["canonical", "rtiviewer"],
-                   help="--method ptm, reference engine: canonical, ptmsim's float64 normals (default); "
+                   help="--method seed, reference engine: canonical, ptmsim's float64 normals (default); "
                         "rtiviewer, RTIViewer 1.1's own in float32 (its stationary point, its quartic rim solver), "
                         "and its normal map ((N + 1) / 2 x 255 truncated)")
     s.add_argument("--engine", default="reference", choices=list(engines.ENGINES),
-                   help="--method ptm: reference, float64 (default); model: the fixed-point normals datapath "
+                   help="--method seed: reference, float64 (default); model: the fixed-point normals datapath "
                         "(rtl_model.normals, LRGB PTMs), its rim texels (out of the hardware's scope) from the "
                         "float64 rim maximum; opencl: the same datapath as an OpenCL kernel (bit-exact)")
     s.add_argument("--datapath", metavar="NAME", help="normals datapath preset for --engine model: "
@@ -52,9 +58,9 @@ def add_arguments(s) -> None:
 def _float_normals(a, p: ptm.Ptm) -> tuple[np.ndarray, str]:
     """The float64 normals (photometric stereo or the PTM's) and how they were found."""
     if a.profile == "rtiviewer":
-        if a.method != "ptm" or a.capture or a.engine != "reference" or a.bits != 8:
-            raise ptm.PtmError("--profile rtiviewer is RTIViewer's normals from the PTM: --method ptm with the "
-                               "reference engine, 8-bit map, no --capture")
+        if a.method != "seed" or a.capture or a.engine != "reference" or a.bits != 8:
+            raise ptm.PtmError("--profile rtiviewer is RTIViewer's normals from the PTM (its maximum of the "
+                               "polynomial): --method seed with the reference engine, 8-bit map, no --capture")
         n, path = ptm.rtiviewer_normals(p, progress=BARS)
         counts = np.bincount(path.reshape(-1), minlength=len(ptm.RTIVIEWER_NORMAL_PATHS))
         return n, "RTIViewer's (float32): " + ", ".join(f"{k} {int(v)}" for k, v in
@@ -69,7 +75,11 @@ def _float_normals(a, p: ptm.Ptm) -> tuple[np.ndarray, str]:
                                field="capture")
         return ptm.photometric_stereo(capture), f"photometric stereo from {len(capture.lights)} images"
     if a.capture:
-        raise ptm.PtmError("--capture is for --method ps; --method ptm reads the PTM only")
+        raise ptm.PtmError(f"--capture is for --method ps; --method {a.method} reads the PTM only")
+    if a.method != "seed":
+        label = ("robust Lambertian fit" if a.method == "robust" else "least-squares Lambertian fit")
+        return (ptm.normals_by(p, a.method, progress=BARS),
+                f"{label} to the PTM at {len(ptm.hemisphere_lights())} lights over the hemisphere")
     nrm = ptm.normals(p, progress=BARS)
     return nrm.normals, "from the PTM: " + ", ".join(f"{k} {v}" for k, v in nrm.counts.items())
 
@@ -79,8 +89,10 @@ def _refuse_datapath(a, p: ptm.Ptm) -> None:
         raise ptm.PtmError("--datapath and --set configure the normals datapath: add --engine model")
     if a.engine == "reference":
         return
-    if a.method != "ptm":
-        raise ptm.PtmError("--engine model is the PTM's normals datapath; photometric stereo has none")
+    if a.method != "seed":
+        raise ptm.PtmError(f"--engine {a.engine} is the fixed-point normals datapath, which computes the seed's "
+                           f"method (the polynomial's maximum); --method {a.method} has no datapath: use --method "
+                           "seed, or the reference engine")
     if p.kind != "LRGB":
         raise ptm.PtmError("the normals datapath takes an LRGB PTM's luminance coefficients; for an RGB PTM "
                            "use the reference engine", field="format")
@@ -113,7 +125,18 @@ def _refuse_outputs(a) -> None:
         ptm.check_output(a.npy, "npy", inputs, a.force)
 
 
+def _method(a) -> str:
+    """--method, its older name ptm read as seed; unset: robust, or seed where only the seed's method exists
+    (a datapath engine, the rtiviewer profile)."""
+    if a.method == "ptm":
+        return "seed"
+    if a.method is None:
+        return "seed" if a.engine != "reference" or a.profile == "rtiviewer" else "robust"
+    return a.method
+
+
 def run(a) -> int:
+    a.method = _method(a)
     p = ptm.read_ptm(a.file)
     _refuse_outputs(a)
     n, how = _float_normals(a, p)
