@@ -70,7 +70,8 @@ class NormalsMap:
 
 
 def normals_map(p: ptm.Ptm, cfg, engine: str, reference: np.ndarray) -> NormalsMap:
-    """The normals datapath on an LRGB PTM by ``engine``, its texels out of the hardware's scope (the rim
+    """The normals datapath on a PTM (an RGB one by a channels-3 config) by ``engine``, its texels out of the
+    hardware's scope (the rim
     maxima) from ``reference`` (the float64 normals, (H, W, 3))."""
     model = _datapath_engine(engine) == "model"
     r = run_stage_ptm("normals", engine, cfg, p, carry=model)

@@ -84,10 +84,11 @@ class VectorSet:
                         add(f"{prefix}_{lane}", role, stage, lane, fmt, v[:, lane])
 
 
-def default_ptm(seed: int) -> ptm.Ptm:
-    """The PTM whose texels make the ``ptm`` case when none is given: the synthetic capture's, fitted."""
+def default_ptm(seed: int, kind: str = "LRGB") -> ptm.Ptm:
+    """The PTM whose texels make the ``ptm`` case when none is given: the synthetic capture's, fitted (an
+    LRGB PTM, or with ``kind`` "RGB" one polynomial per channel)."""
     capture, _ = ptm.synth_capture(64, 48, 50, seed)
-    return ptm.fit_ptm(capture)
+    return ptm.fit_ptm(capture, kind)
 
 
 def ptm_digest(p: ptm.Ptm) -> str:

@@ -4,7 +4,9 @@ checker (regenerate and compare byte for byte, then the OpenCL kernel's outputs)
 
 Cases: directed corners (flat, all 0 and all 255 bytes, a saddle, a minimum, a parabolic
 cylinder, a saturating quotient, the disk's rim, each rounding tie of the division), concave
-texels with their maximum all over the disk (a dome), random bytes, and a PTM's texels."""
+texels with their maximum all over the disk (a dome), random bytes, and a PTM's texels. For an RGB
+config (channels 3) every texel has three channels' bytes: the corners' equal (so their ties stay
+ties), the other kinds' apart by a few units (docs/reflectance.md)."""
 
 from __future__ import annotations
 
@@ -30,7 +32,28 @@ def _poly_group(a: np.ndarray) -> ptm.Ptm:
     return ptm.quantise(ptm.FloatPtm(a.reshape(1, k, 6), np.zeros((1, k, 3))))
 
 
+def _rgb_group(g: ptm.Ptm, rng: np.random.Generator, spread: int) -> ptm.Ptm:
+    """An LRGB group as an RGB PTM with its registers: red the group's bytes, green and blue moved by up to
+    ``spread`` either way (clipped), so the channels' sum stays near three times the polynomial."""
+    c = g.coeffs.reshape(-1, 6).astype(np.int64)
+    moves = rng.integers(-spread, spread + 1, (2,) + c.shape) if spread else np.zeros((2,) + c.shape, np.int64)
+    rgb = np.stack([c, np.clip(c + moves[0], 0, 255), np.clip(c - moves[1], 0, 255)], axis=1)
+    return ptm.Ptm(rgb.astype(np.uint8).reshape(1, -1, 3, 6), None, g.scale, g.bias)
+
+
 def _groups(cfg: fixed.NormalsConfig, seed: int, count: int, p: ptm.Ptm) -> list[tuple[str, ptm.Ptm]]:
+    groups = _lrgb_groups(cfg, seed, count, p if p.kind == "LRGB" else None)
+    if cfg.channels == 1:
+        return groups
+    rng = np.random.default_rng(seed + 1)
+    out = [(kind, _rgb_group(g, rng, 0 if kind == "corner" else 3)) for kind, g in groups if kind != "ptm"]
+    # an RGB PTM's own texels
+    flat = p.coeffs.reshape(-1, 3, 6)
+    idx = rng.choice(flat.shape[0], min(count, flat.shape[0]), replace=False)
+    return out + [("ptm", p.replace(coeffs=flat[idx].reshape(1, -1, 3, 6), rgb=None))]
+
+
+def _lrgb_groups(cfg: fixed.NormalsConfig, seed: int, count: int, p: ptm.Ptm | None) -> list[tuple[str, ptm.Ptm]]:
     rng = np.random.default_rng(seed)
     corners = np.array([
         [0, 0, 0, 0, 0, 50], [-60, -60, 0, 30, -20, 100], [40, -40, 0, 10, 10, 0], [30, 30, 0, 0, 0, 0],
@@ -67,9 +90,11 @@ def _groups(cfg: fixed.NormalsConfig, seed: int, count: int, p: ptm.Ptm) -> list
         bias = rng.integers(0, 256, 6)
         scale = rng.choice([0.25, 0.5, 1.0, 1.5, 2.0], 6)
         groups.append(("random", ptm.Ptm(coeffs, np.zeros((1, k, 3), np.uint8), scale, bias)))
-    flat = p.coeffs.reshape(-1, 6)
-    idx = rng.choice(flat.shape[0], min(count, flat.shape[0]), replace=False)
-    groups.append(("ptm", p.replace(coeffs=flat[idx].reshape(1, -1, 6), rgb=np.zeros((1, idx.size, 3), np.uint8))))
+    if p is not None:
+        flat = p.coeffs.reshape(-1, 6)
+        idx = rng.choice(flat.shape[0], min(count, flat.shape[0]), replace=False)
+        groups.append(("ptm", p.replace(coeffs=flat[idx].reshape(1, -1, 6),
+                                        rgb=np.zeros((1, idx.size, 3), np.uint8))))
     return groups
 
 
@@ -77,15 +102,27 @@ class NormalsSet(StageSet):
     stage, kinds = fixed.NORMALS, ("corner", "concave", "random", "ptm")
     fields = {**PTM_FIELDS, **CASE_FIELDS, "valid": (int, lambda v: v >= 0, "a non-negative integer")}
 
+    def ptm_kind(self, cfg) -> str:
+        return "LRGB" if cfg.channels == 1 else "RGB"
+
     def groups(self, cfg, seed, count, p) -> list[dict]:
+        fixed.check_input(cfg, p.coeffs)  # a --ptm of the other kind: refused by name
         return [{"kind": kind, "ptm": g} for kind, g in _groups(cfg, seed, count, p)]
 
     def run(self, cfg, group) -> tuple[StageResult, dict]:
         g = group["ptm"]
         k = g.width * g.height
-        r = fixed.run_normals(cfg, g.coeffs.reshape(k, 6), g.scale, g.bias, trace=True)
-        return r, {"in_coef": ("in", g.coeffs.reshape(k, 6)[:, :5]),
-                   "reg_scale": ("scale", np.array(r.registers["scale"])[None, :]),
+        regs = {}
+        if cfg.channels == 1:
+            r = fixed.run_normals(cfg, g.coeffs.reshape(k, 6), g.scale, g.bias, trace=True)
+            regs["in_coef"] = ("in", g.coeffs.reshape(k, 6)[:, :5])
+        else:
+            c = g.coeffs.reshape(k, 3, 6)
+            r = fixed.run_normals(cfg, c, g.scale, g.bias, trace=True)
+            for ch, name in enumerate("rgb"):
+                regs[f"in_coef_{name}"] = ("in", c[:, ch, :5])
+            regs["reg_bias3"] = ("bias3", 3 * np.array(r.registers["bias"])[None, :])
+        return r, {**regs, "reg_scale": ("scale", np.array(r.registers["scale"])[None, :]),
                    "reg_bias": ("bias", np.array(r.registers["bias"])[None, :])}
 
     def file_format(self, cfg, wire: str) -> Format:
@@ -100,7 +137,12 @@ class NormalsSet(StageSet):
     def kernel_problems(self, cfg, directory: Path, manifest: dict, p) -> list[str]:
         """The kernel's outputs on the set's inputs and registers, case by case."""
         val = self.values(directory, manifest)
-        coeffs = np.stack([val(f"in_coef_{i}") for i in range(5)] + [np.zeros(manifest["vectors"], np.int64)], axis=1)
+        pad = [np.zeros(manifest["vectors"], np.int64)]
+        if cfg.channels == 1:
+            coeffs = np.stack([val(f"in_coef_{i}") for i in range(5)] + pad, axis=1)
+        else:
+            coeffs = np.stack([np.stack([val(f"in_coef_{ch}_{i}") for i in range(5)] + pad, axis=1) for ch in "rgb"],
+                              axis=1)
         scale = np.stack([val(f"reg_scale_{i}") for i in range(5)], axis=1)
         bias = np.stack([val(f"reg_bias_{i}") for i in range(5)], axis=1)
         sf = cfg.scale_fmt

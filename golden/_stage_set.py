@@ -101,13 +101,17 @@ class StageSet:
         counts = ", ".join(f"{k} {v}" for k, v in manifest.get("counts", {}).items())
         return f"{manifest['vectors']} vectors" + (f" ({counts})" if counts else "")
 
+    def ptm_kind(self, cfg) -> str:
+        """The kind of the synthetic PTM a set is made from when none is given."""
+        return "LRGB"
+
     def config(self, manifest: dict):
         return self.stage.config_from_dict(manifest["config"])
 
     # -- shared ------------------------------------------------------------------
     def build(self, cfg, seed: int, count: int, p: ptm.Ptm | None, command: str) -> tuple[dict[str, bytes], dict]:
         """The set's files and manifest (the same seed, count, config and PTM give the same bytes)."""
-        src = (default_ptm(seed) if p is None else p) if self.takes_ptm else None
+        src = (default_ptm(seed, self.ptm_kind(cfg)) if p is None else p) if self.takes_ptm else None
         cols: dict[str, list] = {}
         cases, results, files, meta, first = [], [], {}, {}, 0
         for j, group in enumerate(self.groups(cfg, seed, count, src)):

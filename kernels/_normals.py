@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 import ptm
-from rtl_model import ConfigError, StageResult
+from rtl_model import StageResult
 from rtl_model import normals as fixed
 from rtl_model.arch._base import ROUND_CODE
 
@@ -16,20 +16,19 @@ __all__ = ["normals_options", "NormalsSession", "run_normals", "run_normals_ptm"
 
 
 def normals_options(cfg: fixed.NormalsConfig) -> tuple[str, ...]:
-    d = dict(QUOT_FRAC=cfg.quot_frac, DIV_ROUND=ROUND_CODE[cfg.div_round.name], SQRT_TABLE=int(cfg.sqrt == "table"),
+    d = dict(QUOT_FRAC=cfg.quot_frac, DIV_ROUND=ROUND_CODE[cfg.div_round.name], CHANNELS=cfg.channels,
+             SQRT_TABLE=int(cfg.sqrt == "table"),
              SQRT_RND=int(cfg.sqrt_round.name == "RND"), SQRT_TABLE_BITS=cfg.sqrt_table_bits)
     return tuple(f"-D{k}={v}" for k, v in sorted(d.items()))
 
 
 class NormalsSession(DeviceSession):
-    """An LRGB PTM's coefficient planes resident on the device (its own, or ``coef_buf`` of the session it
-    shares), its normals computed by any config."""
+    """A PTM's coefficient planes resident on the device (its own, or ``coef_buf`` of the session it
+    shares), its normals computed by any config of its kind (channels 1 for LRGB, 3 for RGB)."""
 
     def __init__(self, p: ptm.Ptm, context=None, share: DeviceSession | None = None, coef_buf=None):
-        if p.kind != "LRGB":
-            raise ptm.PtmError("the normals datapath takes an LRGB PTM's luminance coefficients", field="format")
         super().__init__(p, context, share=share)
-        self.coef_buf = self.coefficient_planes() if coef_buf is None else coef_buf
+        self.coef_buf = (self.coefficient_planes(1 if p.kind == "LRGB" else 3) if coef_buf is None else coef_buf)
         self.out_buf = self.buffer(3 * self.n, "w")
         self.valid_buf = self.buffer(self.n)
         self.sat_buf = self.buffer(self.n)  # a flag per texel: quotient saturated
@@ -37,6 +36,8 @@ class NormalsSession(DeviceSession):
 
     def _launch(self, cfg: fixed.NormalsConfig, options: tuple[str, ...] = (), *quot_buf) -> None:
         S, b = fixed.registers(cfg, self.ptm.scale, self.ptm.bias)  # refused as the model refuses them
+        fixed.check_input(cfg, self.ptm.coeffs)
+        b = tuple(cfg.channels * v for v in b)  # channels 3: the bias3 registers
         key = (cfg.quot_frac, cfg.sqrt, cfg.sqrt_table_bits)
         if key not in self._tables:
             self._tables[key] = self.upload(fixed.sqrt_table(cfg).astype(np.int64) if cfg.sqrt == "table"
@@ -88,21 +89,23 @@ class NormalsSession(DeviceSession):
 
 def run_normals_ptm(cfg: fixed.NormalsConfig, p: ptm.Ptm, carry: bool = False, context=None) -> StageResult:
     """One PTM, one config: `NormalsSession(p).run(cfg)` (every refusal before anything is uploaded)."""
-    if p.kind != "LRGB":
-        raise ConfigError("the normals datapath takes an LRGB PTM's luminance coefficients", field="format")
+    fixed.check_input(cfg, p.coeffs)
     fixed.registers(cfg, p.scale, p.bias)
     return NormalsSession(p, context).run(cfg, carry)
 
 
 def run_normals(cfg: fixed.NormalsConfig, coeffs, scale, bias, carry: bool = False, context=None) -> StageResult:
     """The kernel on given inputs, as `rtl_model.normals.run_normals` untraced: coefficient bytes (..., 6)
-    with one scale and bias."""
+    (channels 3: (..., 3, 6)) with one scale and bias."""
     c = np.asarray(coeffs, np.uint8)
-    shape = c.shape[:-1]
-    flat = c.reshape(1, -1, 6)
+    fixed.check_input(cfg, c)
+    tail = 2 if cfg.channels == 3 else 1
+    shape = c.shape[:-tail]
+    flat = c.reshape((1, -1) + c.shape[-tail:])
     k = flat.shape[1]
     # the five coefficients' registers; the sixth (unused by the datapath) is any valid value
-    p = ptm.Ptm(flat, np.zeros((1, k, 3), np.uint8), np.array([float(x) for x in list(scale)[:5]] + [1.0]),
+    p = ptm.Ptm(flat, np.zeros((1, k, 3), np.uint8) if cfg.channels == 1 else None,
+                np.array([float(x) for x in list(scale)[:5]] + [1.0]),
                 np.array([int(x) for x in list(bias)[:5]] + [0]))
     r = run_normals_ptm(cfg, p, carry, context)
 

@@ -1,6 +1,7 @@
 /* The normals datapath (docs/reflectance.md, "Fixed point: the normals datapath"), eight texels
  * per work-item in long8 lanes, bit-exact with rtl_model.normals. Options from the host (kernels/_normals.py):
- * QUOT_FRAC (F), DIV_ROUND (a mode code of ptm_wires.h), SQRT_TABLE (0: the exact root,
+ * QUOT_FRAC (F), DIV_ROUND (a mode code of ptm_wires.h), CHANNELS (1: an LRGB PTM's luminance; 3: an
+ * RGB PTM's channels summed), SQRT_TABLE (0: the exact root,
  * rounded when SQRT_RND; 1: a table of 2^SQRT_TABLE_BITS + 1 entries). Every wire fits a long:
  * the host refuses configs whose numerator shifted by F exceeds 63 bits. */
 #include "ptm_wires.h"
@@ -80,7 +81,8 @@ inline lv out_byte(lv x) {
     return v < 0 ? (lv)0 : (v > 255 ? (lv)255 : v);
 }
 
-/* coef: 6 planes of n bytes (planes 0..4 used); s: the scale registers S0..S4; b: the biases;
+/* coef: 6 planes of n bytes (planes 0..4 used; CHANNELS 3: 18, an RGB PTM's channel-major); s: the
+ * scale registers S0..S4; b: the biases (CHANNELS 3: three times them);
  * table: the root table (SQRT_TABLE); out: 3 planes; valid: 1 plane; sat: 1 plane, 1 where a
  * concave texel's quotient saturated (the host counts them: a counter updated atomically per
  * texel kept the loop scalar). Launched by kernels._normals.launch_by_8, each work-item evaluating 8
@@ -95,12 +97,22 @@ __kernel void normals(__global const uchar *coef, const long8 s, const int8 b, _
 #endif
                       ) {
     const int i0 = get_global_id(0) * 8, count = texels_at(i0, n);
-    const lv a0 = DECODED8(0);
-    const lv a1 = DECODED8(1);
-    const lv a2 = DECODED8(2);
-    const lv a3 = DECODED8(3);
-    const lv a4 = DECODED8(4);
-    /* Each a_k fits 29 bits (coef_bits = 9 + scale bits <= 29, the config's validation), so their
+#if CHANNELS == 3
+    /* An RGB PTM: its 18 planes channel-major; the front end sums the channels' bytes of each
+     * coefficient (u10) and takes off b = 3 x the file's bias (the host's bias3 registers): s11. */
+#define CENTRED8(k) (load_bytes(coef + (k) * n, i0, count) + load_bytes(coef + (6 + (k)) * n, i0, count) \
+                     + load_bytes(coef + (12 + (k)) * n, i0, count) - b.s##k)
+#define COEF8(k) (CENTRED8(k) * s.s##k)
+#else
+#define COEF8(k) DECODED8(k)
+#endif
+    const lv a0 = COEF8(0);
+    const lv a1 = COEF8(1);
+    const lv a2 = COEF8(2);
+    const lv a3 = COEF8(3);
+    const lv a4 = COEF8(4);
+#undef COEF8
+    /* Each a_k fits 31 bits (coef_bits = 9 or 11 + scale bits <= 31, the config's validation), so their
      * products are 32 x 32 -> 64-bit multiplies (vpmuldq, one micro-op; vpmullq is three). */
 #define MUL32(x, y) (convert_long8(convert_int8(x)) * convert_long8(convert_int8(y)))
     const lv det = 4 * MUL32(a0, a1) - MUL32(a2, a2);

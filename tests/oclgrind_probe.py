@@ -37,6 +37,7 @@ def _stage_kernels(ctx, rng) -> None:
     """Each stage's kernel against its model on small PTMs: output, valid flags and events."""
     for h, w in ((1, 1), (3, 5)):
         p = random_ptm(rng, h, w, "LRGB")
+        p_rgb = random_ptm(rng, h, w, "RGB")  # the normals datapath's channels-3 presets
         q = ptm.palettise(p, 4)
         frames = {"normals": [(p,)], "gain": [(p, 2.0), (p, 7.5)],
                   "specular": [(p, (0.3, 0.2), 1.0, 0.5, 20), (p, (-0.6, 0.7), 0.4, 0.7, 3)],
@@ -44,7 +45,8 @@ def _stage_kernels(ctx, rng) -> None:
         for name, k in kernels.STAGE_KERNELS.items():
             stage = rtl_model.STAGES[name]
             for preset, cfg in stage.presets.items():
-                for frame in frames[name]:
+                rgb = name == "normals" and cfg.channels == 3
+                for frame in ([(p_rgb,)] if rgb else frames[name]):
                     extra = (rtl_model.preset("vlsi"),) if name == "specular" else ()
                     m = stage.run_ptm(cfg, *frame, *extra)
                     got = k.run_ptm(cfg, *frame, *extra, context=ctx)

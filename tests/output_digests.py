@@ -29,7 +29,7 @@ RECORD = Path(__file__).resolve().parent / "data" / "output_digests.json"
 GOLDEN_SEED, GOLDEN_COUNT = 7, 150
 EVALUATION = ["mmx", "mmx-wide", "mmx16", "vlsi", "vlsi-texel"]
 STAGE_PRESETS = ["normals", "normals-table", "mip", "mip-trn", "mmx-lut", "mmx16-lut", "vlsi-lut", "gain", "specular",
-                 "specular-squaring"]
+                 "specular-squaring", "normals-rgb"]
 LIGHT = ["0.3", "-0.2"]
 
 
@@ -131,7 +131,7 @@ def compute(work: Path, progress=None) -> dict[str, str]:
                     "--specular-datapath", spec, "--datapath", "mmx")
 
     say("normals")
-    for key, args in (("reference", []), ("reference 16-bit", ["--bits", "16"]),
+    for i, (key, args) in enumerate((("reference", []), ("reference 16-bit", ["--bits", "16"]),
                       ("model normals", ["--engine", "model"]),
                       ("model normals-table", ["--engine", "model", "--datapath", "normals-table"]),
                       ("model --set", ["--engine", "model", "--set", "quot_frac=9", "--set", "sqrt=table"]),
@@ -139,8 +139,9 @@ def compute(work: Path, progress=None) -> dict[str, str]:
                       ("opencl normals-table", ["--engine", "opencl", "--datapath", "normals-table"]),
                       ("ps", ["--method", "ps", "--capture", str(cap / "capture.lp")]),
                       ("rtiviewer", ["--profile", "rtiviewer"]),
-                      ("seed", ["--method", "seed"]), ("lstsq", ["--method", "lstsq"])):
-        png, npy = work / f"normals-{len(d)}.png", work / f"normals-{len(d)}.npy"
+                      ("seed", ["--method", "seed"]), ("lstsq", ["--method", "lstsq"]))):
+        # named by position in this list (not by the digests so far): a set added elsewhere renames nothing
+        png, npy = work / f"normals-{i}.png", work / f"normals-{i}.npy"
         said = _run(["normals", str(lrgb), "-o", str(png), "--npy", str(npy), *args])
         d[f"normals {key} png"], d[f"normals {key} npy"] = _pixels(png), _npy(npy)
         d[f"normals {key} stdout"] = _sha(said.replace(str(work), "WORK").encode())

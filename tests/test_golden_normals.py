@@ -82,3 +82,24 @@ def test_command_line_generate_and_check(tmp_path, capsys):
     (out / "valid.hex").write_text("junk\n")
     assert main(["golden", "check", str(out)]) == 1
     assert "FAIL changed file (sha256 differs): valid.hex" in capsys.readouterr().out
+
+
+def test_an_rgb_set_sums_the_channels(tmp_path):
+    """--datapath normals-rgb: the three channels' inputs, the bias3 registers and the sums on file; the set
+    regenerates and the kernel agrees; an LRGB --ptm is refused naming the preset."""
+    cfg = N.NORMALS.preset("normals-rgb")
+    d = tmp_path / "rgb"
+    m = golden.generate_stage_set("normals", cfg, d, seed=4, count=300)
+    assert m["config"]["channels"] == 3 and 0 < m["valid"] < m["vectors"]
+    files = m["files"]
+    val = lambda stem: golden.decode_hex((d / f"{stem}.hex").read_bytes(), files[f"{stem}.hex"]["bits"],
+                                         files[f"{stem}.hex"]["signed"])
+    for i in range(5):
+        total = sum(val(f"in_coef_{ch}_{i}") for ch in "rgb")
+        assert np.array_equal(val(f"sum_{i}"), total)
+        assert np.array_equal(val(f"reg_bias3_{i}"), 3 * val(f"reg_bias_{i}"))
+    assert golden.check(d) == []
+    from rtl_model import ConfigError
+    with pytest.raises(ConfigError, match="normals or normals-table preset"):
+        golden.generate_stage_set("normals", cfg, tmp_path / "bad", seed=4, count=50, p=golden.default_ptm(4))
+    assert not (tmp_path / "bad").exists()

@@ -15,7 +15,7 @@ from rtl_model import ConfigError, Rounding
 from rtl_model import normals as N
 from rtl_model.arch._base import ROUND_CODE
 from tests.helpers import examples, random_ptm
-from tests.test_rtl_model_normals import _dome, normals_configs
+from tests.test_rtl_model_normals import _dome, _rgb_dome, normals_configs
 
 
 def _same(p, cfg, ctx):
@@ -35,8 +35,18 @@ def test_every_rounding_and_root_on_a_dome(ctx, rounding, sqrt):
 
 def test_presets_on_the_fitted_ptm(ctx, fitted):
     for cfg in N.NORMALS_PRESETS.values():
-        m = _same(fitted["LRGB"], cfg, ctx)
+        m = _same(fitted["LRGB" if cfg.channels == 1 else "RGB"], cfg, ctx)
         assert m.valid.any()
+
+
+@pytest.mark.parametrize("rounding", list(Rounding))
+def test_rgb_channel_sums_on_a_dome(ctx, rounding):
+    """channels 3: the kernel sums the 18 planes itself (CHANNELS=3) and takes 3 b as its biases."""
+    for sqrt in ("exact", "table"):
+        cfg = N.NormalsConfig(quot_frac=9, div_round=rounding, sqrt=sqrt, sqrt_table_bits=7, channels=3,
+                              scale_fmt=N.NORMALS.preset("normals-rgb").scale_fmt)
+        m = _same(_rgb_dome(), cfg, ctx)
+        assert 0 < m.valid.sum() < m.valid.size
 
 
 def test_saturation_is_counted_alike(ctx):

@@ -18,14 +18,20 @@ ROUNDINGS = st.sampled_from(list(Rounding))
 
 
 @st.composite
-def normals_configs(draw):
-    sb = draw(st.integers(4, 16))
-    f = draw(st.integers(2, min(16, 63 - (2 * (9 + sb) + 1))))
+def normals_configs(draw, channels=1):
+    sb = draw(st.integers(4, 14 if channels == 3 else 16))
+    f = draw(st.integers(2, min(16, 63 - (2 * ((9 if channels == 1 else 11) + sb) + 1))))
     sqrt = draw(st.sampled_from(N.SQRT_MODES))
     return N.NormalsConfig(name="drawn", scale_fmt=Format(sb, draw(st.integers(0, sb)), False),
                            quot_frac=f, div_round=draw(ROUNDINGS), sqrt=sqrt,
                            sqrt_round=draw(st.sampled_from([Rounding.TRN, Rounding.RND])),
-                           sqrt_table_bits=draw(st.integers(1, min(2 * f, 16))))
+                           sqrt_table_bits=draw(st.integers(1, min(2 * f, 16))), channels=channels)
+
+
+def _texel_bytes(cfg, coeffs, y, x):
+    if cfg.channels == 3:
+        return [[int(v) for v in coeffs[y, x, ch, :5]] for ch in range(3)]
+    return [int(v) for v in coeffs[y, x, :5]]
 
 
 def _check_against_oracle(cfg, coeffs, scale, bias):
@@ -33,7 +39,7 @@ def _check_against_oracle(cfg, coeffs, scale, bias):
     h, w = coeffs.shape[:2]
     for y in range(h):
         for x in range(w):
-            out, ok = N.oracle_texel(cfg, [int(v) for v in coeffs[y, x, :5]], scale, bias)
+            out, ok = N.oracle_texel(cfg, _texel_bytes(cfg, coeffs, y, x), scale, bias)
             assert bool(r.valid[y, x]) == ok, (y, x)
             assert tuple(int(v) for v in r.out[y, x]) == out, (y, x, r.out[y, x], out)
     # every traced value inside its wire
@@ -53,6 +59,46 @@ def test_drawn_configs_equal_the_oracle(cfg, coeffs, bias, data):
     _check_against_oracle(cfg, coeffs, scale, bias)
 
 
+@settings(max_examples=examples(100), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(cfg=normals_configs(channels=3), coeffs=hnp.arrays(np.uint8, (3, 4, 3, 6), elements=BYTES),
+       bias=st.lists(st.integers(0, 255), min_size=6, max_size=6), data=st.data())
+def test_drawn_rgb_configs_equal_the_oracle(cfg, coeffs, bias, data):
+    """channels 3: the channel sum's front end (u10 sums, s11 centred) and every wire after it."""
+    sf = cfg.scale_fmt
+    hi = sf.real(sf.max_raw)
+    scale = data.draw(st.lists(st.floats(min(hi, 2.0 ** -sf.frac_bits), hi), min_size=6, max_size=6))
+    r = _check_against_oracle(cfg, coeffs, scale, bias)
+    assert np.array_equal(r.stages["sum"], coeffs[..., :5].astype(np.int64).sum(axis=2).reshape(-1, 5))
+
+
+def _rgb_dome(seed=0):
+    """`_dome`'s texels as an RGB PTM: red its bytes, green and blue a few units off (the mean polynomial
+    moves a little; the reference is computed on the same PTM)."""
+    p = _dome()
+    rng = np.random.default_rng(seed)
+    c = p.coeffs.astype(np.int64)
+    rgb = np.stack([c, np.clip(c + rng.integers(-3, 4, c.shape), 0, 255), np.clip(c - rng.integers(-3, 4, c.shape),
+                                                                                0, 255)], axis=2)
+    return ptm.Ptm(rgb.astype(np.uint8), None, p.scale, p.bias)
+
+
+def test_rgb_and_lrgb_configs_refuse_the_other_kind():
+    lrgb, rgb = _dome(), _rgb_dome()
+    for cfg, p, says in ((N.NORMALS.preset("normals"), rgb, "normals-rgb preset"),
+                         (N.NORMALS.preset("normals-rgb"), lrgb, "normals or normals-table preset")):
+        with pytest.raises(ConfigError, match=says) as e:
+            N.run_normals(cfg, p.coeffs, p.scale, p.bias)
+        assert e.value.field == "format"
+    with pytest.raises(ConfigError) as e:
+        N.NormalsConfig(channels=2)
+    assert e.value.field == "channels"
+    for stage in ("gain", "specular"):  # their normals are an LRGB PTM's
+        with pytest.raises(ConfigError) as e:
+            import rtl_model
+            rtl_model.STAGES[stage].preset(stage).replace(normals=N.NORMALS.preset("normals-rgb"))
+        assert e.value.field == "normals"
+
+
 def _dome(h=24, w=32, k=-90):
     """Concave polynomials with their maximum all over the disk (and some beyond it)."""
     yy, xx = np.mgrid[0:h, 0:w]
@@ -68,9 +114,13 @@ def _dome(h=24, w=32, k=-90):
 @pytest.mark.parametrize("name", list(N.NORMALS_PRESETS))
 def test_presets_on_a_dome_equal_the_oracle_and_the_float_normals(name):
     cfg = N.NORMALS.preset(name)
-    p = _dome()
+    p = _dome() if cfg.channels == 1 else _rgb_dome()
     r = _check_against_oracle(cfg, p.coeffs, p.scale, p.bias)
-    fl = ptm.normals(p)
+    # the float normals of the PTM the registers hold (scales rounded to scale_fmt): what remains is the
+    # quotients' rounding, the root's and the bytes'
+    frac = cfg.scale_fmt.frac_bits
+    held = np.array([s * 2.0 ** -frac for s in r.registers["scale"]] + [p.scale[5]])
+    fl = ptm.normals(p.replace(scale=held))
     interior = fl.path == 0
     # valid exactly where the float maximum is interior, but for texels within a step of the rim
     rim = np.abs(np.hypot(fl.maximum[..., 0], fl.maximum[..., 1]) - 1) < 2.0 ** -(cfg.quot_frac - 2)
@@ -82,7 +132,12 @@ def test_presets_on_a_dome_equal_the_oracle_and_the_float_normals(name):
     # z: the recurrence is within a byte; a table floored to steps of 2^-k in 1 - lu^2 - lv^2 errs up to
     # sqrt(2^-k) in z (where z is near 0), 127.5 sqrt(2^-k) bytes
     z_bound = 1 if cfg.sqrt == "exact" else int(np.ceil(127.5 * 2.0 ** (-cfg.sqrt_table_bits / 2))) + 1
-    assert diff[:, 2].max() <= z_bound, (diff[:, 2].max(), z_bound)
+    # near the rim z = sqrt(1 - r^2) amplifies the quotients' rounding (each within 2^-F): dz <= (|lu| + |lv|)
+    # 2^-F / z, in bytes 127.5 times that; the RGB dome's perturbed channels put texels nearer the rim
+    lu, lv, z = (np.abs(fl.normals[..., i])[r.valid] for i in range(3))
+    amplified = np.ceil(127.5 * (lu + lv) * 2.0 ** -cfg.quot_frac / np.maximum(z, 1e-9))
+    assert np.all(diff[:, 2] <= z_bound + amplified), (diff[:, 2].max(), z_bound)
+    assert np.all(diff[z > 0.25, 2] <= z_bound), diff[z > 0.25, 2].max()
     assert np.array_equal(r.out[~r.valid], np.broadcast_to([128, 128, 255], r.out[~r.valid].shape))
 
 

@@ -46,10 +46,11 @@ def add_arguments(s) -> None:
                         "and its normal map ((N + 1) / 2 x 255 truncated)")
     s.add_argument("--engine", default="reference", choices=list(engines.ENGINES),
                    help="--method seed: reference, float64 (default); model: the fixed-point normals datapath "
-                        "(rtl_model.normals, LRGB PTMs), its rim texels (out of the hardware's scope) from the "
+                        "(rtl_model.normals; an RGB PTM's channels summed), its rim texels (out of the hardware's scope) from the "
                         "float64 rim maximum; opencl: the same datapath as an OpenCL kernel (bit-exact)")
     s.add_argument("--datapath", metavar="NAME", help="normals datapath preset for --engine model: "
-                                                      + ", ".join(stage.presets) + " (default normals)")
+                                                      + ", ".join(stage.presets) + " (default normals; "
+                                                      "normals-rgb, the channels summed, for an RGB PTM)")
     s.add_argument("--set", dest="settings", action="append", default=[], metavar="FIELD=VALUE",
                    help="change one field of the normals datapath (" + ", ".join(stage.settable()) + "); repeatable")
     file_force_arg(s)
@@ -93,9 +94,6 @@ def _refuse_datapath(a, p: ptm.Ptm) -> None:
         raise ptm.PtmError(f"--engine {a.engine} is the fixed-point normals datapath, which computes the seed's "
                            f"method (the polynomial's maximum); --method {a.method} has no datapath: use --method "
                            "seed, or the reference engine")
-    if p.kind != "LRGB":
-        raise ptm.PtmError("the normals datapath takes an LRGB PTM's luminance coefficients; for an RGB PTM "
-                           "use the reference engine", field="format")
     if a.bits == 16:
         raise ptm.PtmError("the normals datapath writes 8-bit normal-map bytes; leave out --bits 16")
 
@@ -143,7 +141,10 @@ def run(a) -> int:
     _refuse_datapath(a, p)
     image = None
     if a.engine != "reference":
-        cfg = rtl_model.STAGES["normals"].configure(a.datapath, a.settings)
+        # an RGB PTM's channels summed by default (normals-rgb); a config of the other kind is refused by name
+        default = "normals" if p.kind == "LRGB" else "normals-rgb"
+        cfg = rtl_model.STAGES["normals"].configure(a.datapath or default, a.settings)
+        rtl_model.normals.check_input(cfg, p.coeffs)
         m = engines.normals_map(p, cfg, a.engine, n)
         image, n = m.image, m.normals
         how = (f"normals datapath {cfg.name} ({a.engine}): {int(m.valid.sum())} texels in fixed point, "

@@ -110,7 +110,8 @@ class Stage:
     no_kernel: str = ""
     #: Why it has no RTL builder yet (empty: hdl registers one).
     no_rtl: str = ""
-    #: What `run_ptm` takes: "LRGB" (an LRGB PTM), "palette" (a palettised PTM) or "" (not a PTM).
+    #: What `run_ptm` takes: "LRGB" (an LRGB PTM), "config" (the kind its config says: the normals'
+    #: channels), "palette" (a palettised PTM) or "" (not a PTM).
     takes: str = "LRGB"
     oracle: Callable = staticmethod(lambda *a: None)
 

@@ -45,6 +45,8 @@ class GainConfig(StageConfig):
 
     def __post_init__(self) -> None:
         self.need(isinstance(self.normals, nrm.NormalsConfig), "normals", "normals must be a NormalsConfig")
+        self.need(self.normals.channels == 1, "normals",
+                  "the gain stage transforms an LRGB PTM's normals: an RGB PTM's (normals channels=3) is not built for this stage")
         sfmt = self.normals.scale_fmt
         self.need(sfmt.frac_bits <= sfmt.bits, "normals",
                   f"the scale registers' fraction ({sfmt.frac_bits} bits) must not exceed their width ({sfmt.bits}): "

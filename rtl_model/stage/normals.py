@@ -2,7 +2,8 @@
 "Fixed point: the normals datapath"). Not an evaluation architecture (it takes no light): its
 own config, stage model, scalar oracle (`oracle_texel`) and wire table.
 
-Per texel: centred coefficients c_i - b_i (s9), times the per-PTM scale register (exact),
+Per texel: centred coefficients c_i - b_i (s9; an RGB PTM's, with ``channels`` 3: the three
+channels' bytes summed, less 3 b_i, s11), times the per-PTM scale register (exact),
 the determinant and the two numerators (exact products), the concavity test, two signed
 divisions with ``quot_frac`` fraction bits (rounded, saturated), the inside-the-disk test
 on the quotients, ``z = sqrt(1 - lu^2 - lv^2)`` (exact digit recurrence or a table), and
@@ -18,13 +19,15 @@ from fractions import Fraction
 
 import numpy as np
 
+from .._errors import ConfigError
 from .._formats import Format, Rounding, round_up
 from .._wires import Wire, wire
 from ._base import Stage, StageBench, StageConfig, StageResult, scale_bias_registers
 from ._oracle import round_fraction
 
 __all__ = ["NormalsConfig", "NORMALS_PRESETS", "NORMALS", "NormalsStage", "run_normals", "oracle_texel",
-           "normals_wires", "registers", "sqrt_table", "coef_bits", "numerator_bits", "det_bits"]
+           "normals_wires", "registers", "sqrt_table", "centred_bits", "coef_bits", "numerator_bits", "det_bits",
+           "check_input"]
 
 SQRT_MODES = ("exact", "table")
 #: The largest root table (2^20 + 1 entries): beyond it the table is no cheaper than the recurrence.
@@ -36,7 +39,9 @@ class NormalsConfig(StageConfig):
     """``scale_fmt``: the unsigned scale registers; ``quot_frac``: the quotients' fraction bits F
     (wires s2.F), rounded with ``div_round``; ``sqrt``: "exact" (a digit recurrence: floor or,
     with ``sqrt_round`` RND, nearest) or "table" (2^``sqrt_table_bits`` + 1 entries over
-    1 - lu^2 - lv^2, each the nearest z); z is u1.F."""
+    1 - lu^2 - lv^2, each the nearest z); z is u1.F. ``channels``: 1, an LRGB PTM's luminance
+    coefficients; 3, an RGB PTM's three channels summed per coefficient (the mean polynomial's
+    maximum, two more bits on every wire from the centred coefficients on)."""
 
     name: str = "normals"
     scale_fmt: Format = Format.u(4, 12)
@@ -45,9 +50,12 @@ class NormalsConfig(StageConfig):
     sqrt: str = "exact"
     sqrt_round: Rounding = Rounding.RND
     sqrt_table_bits: int = 8
+    channels: int = 1
 
     def __post_init__(self) -> None:
         sf, f = self.scale_fmt, self.quot_frac
+        self.need(self.channels in (1, 3), "channels",
+                  f"channels {self.channels!r}: 1 (an LRGB PTM's luminance) or 3 (an RGB PTM's channels summed)")
         self.need(not sf.signed and 1 <= sf.bits <= 20, "scale_fmt",
                   f"scale_fmt {sf} must be unsigned, 1..20 bits (the numerators' products must fit the host's 62 bits)")
         self.need_int("quot_frac", 1, 20)
@@ -64,9 +72,14 @@ class NormalsConfig(StageConfig):
                   f"of 2^{MAX_TABLE_BITS} + 1 entries at most)")
 
 
+def centred_bits(cfg: NormalsConfig) -> int:
+    """c - b is s9 (-255..255); an RGB PTM's c_r + c_g + c_b - 3 b is s11 (-765..765)."""
+    return 9 if cfg.channels == 1 else 11
+
+
 def coef_bits(cfg: NormalsConfig) -> int:
-    """(c - b) x S exactly: s9 times u(sb) is s(9 + sb)."""
-    return 9 + cfg.scale_fmt.bits
+    """(c - b) x S exactly: s9 (s11) times u(sb) is s(9 + sb) (s(11 + sb))."""
+    return centred_bits(cfg) + cfg.scale_fmt.bits
 
 
 def numerator_bits(cfg: NormalsConfig) -> int:
@@ -83,6 +96,9 @@ def det_bits(cfg: NormalsConfig) -> int:
 NORMALS_PRESETS = {
     "normals": NormalsConfig(),
     "normals-table": NormalsConfig(name="normals-table", quot_frac=10, sqrt="table", sqrt_table_bits=8),
+    # u4.10 scales: with the channel sum's two more bits a numerator (2 x 25 + 1 bits) shifted by F = 12
+    # still fits the host's 63 (u4.12 would need 67)
+    "normals-rgb": NormalsConfig(name="normals-rgb", scale_fmt=Format.u(4, 10), channels=3),
 }
 
 
@@ -91,10 +107,16 @@ def normals_wires(cfg: NormalsConfig) -> list[Wire]:
     sf, f = cfg.scale_fmt, cfg.quot_frac
     cb, nb, db = coef_bits(cfg), numerator_bits(cfg), det_bits(cfg)
     q = Format(f + 2, f, True)
+    if cfg.channels == 1:
+        front = [wire("centred", "texel", Format.s(9), rounding="exact", note="c - b (-255..255)", lanes=5)]
+    else:
+        front = [wire("bias3", "ptm", Format.u(10), rounding="exact", note="3 b (0..765)", lanes=5),
+                 wire("sum", "texel", Format.u(10), rounding="exact", note="c_r + c_g + c_b (0..765)", lanes=5),
+                 wire("centred", "texel", Format.s(11), rounding="exact", note="sum - 3 b (-765..765)", lanes=5)]
     return [
         wire("scale", "ptm", sf, rounding="RND (exact)", overflow="refused if it does not fit", lanes=5),
         wire("bias", "ptm", Format.u(8), rounding="exact", overflow="refused outside 0..255", lanes=5),
-        wire("centred", "texel", Format.s(9), rounding="exact", note="c - b (-255..255)", lanes=5),
+        *front,
         wire("coeffs", "texel", Format(cb, sf.frac_bits, True), rounding="exact", note="(c - b) x S", lanes=5),
         wire("det", "texel", Format(db, 2 * sf.frac_bits, True), rounding="exact", note="4 a0 a1 - a2^2"),
         wire("num", "texel", Format(nb, 2 * sf.frac_bits, True), rounding="exact",
@@ -162,9 +184,17 @@ def _out_bytes(x: np.ndarray, f: int) -> np.ndarray:
 
 
 def _stages(cfg: NormalsConfig, c: np.ndarray, S, b) -> dict:
-    """Every wire for coefficient bytes c (k, 5) int64: the document's stages in order."""
+    """Every wire for coefficient bytes c (k, 5) int64 (an RGB config's: (k, 3, 5)): the document's
+    stages in order."""
     f = cfg.quot_frac
-    centred = c - np.array(b, dtype=np.int64)
+    front = {}
+    if cfg.channels == 3:
+        bias3 = 3 * np.array(b, dtype=np.int64)
+        total = c[:, 0] + c[:, 1] + c[:, 2]
+        front = {"sum": total}
+        centred = total - bias3
+    else:
+        centred = c - np.array(b, dtype=np.int64)
     a = centred * np.array(S, dtype=np.int64)
     a0, a1, a2, a3, a4 = (a[:, i] for i in range(5))
     det = 4 * a0 * a1 - a2 * a2
@@ -184,7 +214,7 @@ def _stages(cfg: NormalsConfig, c: np.ndarray, S, b) -> dict:
     flat = np.array([128, 128, 255], dtype=np.int64)
     out = np.stack([_out_bytes(qu, f), _out_bytes(qv, f), _out_bytes(z, f)], axis=1)
     out = np.where(valid[:, None], out, flat)
-    return {"centred": centred, "coeffs": a, "det": det, "num": np.stack([nu, nv], axis=1),
+    return {**front, "centred": centred, "coeffs": a, "det": det, "num": np.stack([nu, nv], axis=1),
             "concave": concave.astype(np.int64), "quot": np.stack([qu, qv], axis=1), "r2": r2,
             "valid": valid.astype(np.int64), "z": z, "out": out, "_saturated": sat}
 
@@ -193,9 +223,23 @@ def _stages(cfg: NormalsConfig, c: np.ndarray, S, b) -> dict:
 _CHUNK = 1 << 15
 
 
+def check_input(cfg: NormalsConfig, coeffs) -> None:
+    """ConfigError unless ``coeffs`` is what the config takes: (..., 6) bytes (channels 1, an LRGB PTM's),
+    (..., 3, 6) (channels 3, an RGB PTM's)."""
+    shape = np.shape(coeffs)
+    rgb = len(shape) >= 2 and shape[-2:] == (3, 6)
+    if cfg.channels == 1 and (not shape or shape[-1] != 6 or (len(shape) == 4 and rgb)):
+        raise ConfigError(f"{cfg.name} takes an LRGB PTM's luminance coefficients (..., 6); an RGB PTM's three "
+                          "channels need channels=3 (the normals-rgb preset)", field="format")
+    if cfg.channels == 3 and not rgb:
+        raise ConfigError(f"{cfg.name} sums an RGB PTM's three channels (..., 3, 6); an LRGB PTM needs "
+                          "channels=1 (the normals or normals-table preset)", field="format")
+
+
 def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool = False,
                 carry: bool = False) -> StageResult:
-    """The datapath on coefficient bytes (..., 6) (an LRGB PTM's; five are used) with the PTM's scale and
+    """The datapath on coefficient bytes (..., 6) (an LRGB PTM's; five are used; channels 3: an RGB PTM's
+    (..., 3, 6)) with the PTM's scale and
     bias: ``out`` uint8 (..., 3) normal-map bytes (valid texels; (128, 128, 255) elsewhere), ``valid``
     bool (...), ``carry`` the quot wire (..., 2) and z (...) raw int64 (the diffuse-gain stage's and the
     specular unit's inputs; kept untraced only with ``carry``), ``events`` {"quot": saturated quotients,
@@ -203,8 +247,9 @@ def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool
     from .._fast import map_chunks
 
     S, b = registers(cfg, scale, bias)
-    shape = coeffs.shape[:-1]
-    c = coeffs.reshape(-1, 6)[:, :5]
+    check_input(cfg, coeffs)
+    shape = coeffs.shape[:-1] if cfg.channels == 1 else coeffs.shape[:-2]
+    c = coeffs.reshape(-1, 6)[:, :5] if cfg.channels == 1 else coeffs.reshape(-1, 3, 6)[:, :, :5]
     regs = {"scale": S, "bias": b}
     if trace:
         st = _stages(cfg, c.astype(np.int64), S, b)
@@ -238,11 +283,16 @@ def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool
 # ---------------------------------------------------------------------------
 # the scalar oracle: one texel, Python integers and Fractions, from the document
 # ---------------------------------------------------------------------------
-def oracle_texel(cfg: NormalsConfig, c: list[int], scale, bias) -> tuple[tuple[int, int, int], bool]:
-    """One texel's (out bytes, valid), read from docs/reflectance.md with exact rationals."""
+def oracle_texel(cfg: NormalsConfig, c: list, scale, bias) -> tuple[tuple[int, int, int], bool]:
+    """One texel's (out bytes, valid), read from docs/reflectance.md with exact rationals; ``c`` its
+    coefficient bytes (channels 3: three lists, red, green, blue)."""
     sf, f = cfg.scale_fmt, cfg.quot_frac
     S = [round_fraction(Fraction(float(s)) * 2 ** sf.frac_bits, Rounding.RND) for s in list(scale)[:5]]
-    a = [Fraction((int(c[i]) - int(bias[i])) * S[i], 2 ** sf.frac_bits) for i in range(5)]
+    if cfg.channels == 3:
+        centred = [sum(int(ch[i]) for ch in c) - 3 * int(bias[i]) for i in range(5)]
+    else:
+        centred = [int(c[i]) - int(bias[i]) for i in range(5)]
+    a = [Fraction(centred[i] * S[i], 2 ** sf.frac_bits) for i in range(5)]
     det = 4 * a[0] * a[1] - a[2] ** 2
     if not (det > 0 and a[0] < 0):
         return (128, 128, 255), False
@@ -273,7 +323,7 @@ class NormalsStage(Stage):
 
     name, title, config_type, presets = "normals", "normals datapath", NormalsConfig, NORMALS_PRESETS
     doc = ("docs/reflectance.md", "Fixed point: the normals datapath")
-    kernel = "ptm_normals.cl"
+    kernel, takes = "ptm_normals.cl", "config"  # channels 1: an LRGB PTM; 3: an RGB one (check_input)
     no_rtl = "no RTL yet (issue 23: a pipelined divider, the root by table or digit recurrence)"
     wires, run, oracle = staticmethod(normals_wires), staticmethod(run_normals), staticmethod(oracle_texel)
 

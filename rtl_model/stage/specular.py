@@ -47,6 +47,8 @@ class SpecularConfig(StageConfig):
 
     def __post_init__(self) -> None:
         self.need(isinstance(self.normals, nrm.NormalsConfig), "normals", "normals must be a NormalsConfig")
+        self.need(self.normals.channels == 1, "normals",
+                  "the specular unit takes an LRGB PTM's normals: an RGB PTM's (normals channels=3) is not built for this stage")
         self.need_int("half_frac", 4, 20)
         self.need_int("dot_frac", 2, 20)
         self.need_int("table_bits", 1, 16)
