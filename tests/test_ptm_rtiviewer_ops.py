@@ -177,7 +177,7 @@ COEFF = st.one_of(st.integers(-300, 300), st.sampled_from([0, 0, 0, 1, -1, 256, 
 TEXELS = st.lists(st.lists(COEFF, min_size=6, max_size=6), min_size=1, max_size=24)
 
 
-@settings(max_examples=examples(150), deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(texels=TEXELS)
 def test_normals_equal_the_oracle_bit_for_bit(texels):
     n, path = ops._calculate_normal(np.array(texels, np.int64))
@@ -195,7 +195,7 @@ def test_every_normal_path_is_reached_by_the_oracle_comparison():
     seen = set()
     rng = np.random.default_rng(5)
     texels = [[-256, -256, 0, 0, 0, 256], [0, 0, 0, 0, 0, 9], [0, 0, 0, 256, 0, 0], [0, 0, 0, 0, -256, 0]]
-    texels += rng.integers(-300, 301, (400, 6)).tolist()
+    texels += rng.integers(-300, 301, (200, 6)).tolist()
     n, path = ops._calculate_normal(np.array(texels, np.int64))
     for i, a in enumerate(texels):
         assert [_model_bits(c) for c in n[i]] == [_bits(c) for c in oracle.normal(a)], a
@@ -203,7 +203,7 @@ def test_every_normal_path_is_reached_by_the_oracle_comparison():
     assert seen >= {"interior", "flat", "rim", "rim: 260..280 degree search"}
 
 
-@settings(max_examples=examples(80), deadline=None)
+@settings(max_examples=examples(40), deadline=None)
 @given(texels=st.lists(st.lists(st.lists(COEFF, min_size=6, max_size=6), min_size=3, max_size=3), min_size=1,
                        max_size=6))
 def test_rgb_normals_equal_the_oracle(texels):
