@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -84,11 +85,17 @@ class VectorSet:
                         add(f"{prefix}_{lane}", role, stage, lane, fmt, v[:, lane])
 
 
+@functools.lru_cache(maxsize=8)
 def default_ptm(seed: int, kind: str = "LRGB") -> ptm.Ptm:
     """The PTM whose texels make the ``ptm`` case when none is given: the synthetic capture's, fitted (an
-    LRGB PTM, or with ``kind`` "RGB" one polynomial per channel)."""
+    LRGB PTM, or with ``kind`` "RGB" one polynomial per channel). Made once per (seed, kind) and shared:
+    its arrays are read-only (a set's vectors and its manifest's digest both need it: 0.08 s each)."""
     capture, _ = ptm.synth_capture(64, 48, 50, seed)
-    return ptm.fit_ptm(capture, kind)
+    p = ptm.fit_ptm(capture, kind)
+    for a in (p.coeffs, p.rgb, p.scale, p.bias):
+        if a is not None:
+            a.setflags(write=False)
+    return p
 
 
 def ptm_digest(p: ptm.Ptm) -> str:
