@@ -12,7 +12,9 @@ from ._atomic import (OUTPUT_KINDS, OUTPUT_MARKER, atomic_directory, atomic_path
 from ._container import N_COEFFS, TERM_NAMES, Ptm
 from ._errors import PtmError
 from ._files import open_regular, read_regular
-from ._fit import MAX_CONDITION, Capture, FloatPtm, LightSolver, fit, fit_ptm, light_terms, load_capture, quantise
+from ._fit import MAX_CONDITION, Capture, FloatPtm, LightSolver, fit, fit_error, fit_ptm, light_terms, load_capture, quantise
+from ._params import ParamSet, parse_params, read_lights_or_params, read_params, write_params
+from ._synth_params import PARAM_KINDS, synth_params, write_param_capture
 from ._lp import LightSet, parse_lp, read_lp, write_lp
 from ._ptmfile import (
     DEFAULT_MAX_TEXELS,
@@ -48,7 +50,9 @@ __all__ = [
     "open_regular", "read_regular",
     "N_COEFFS", "TERM_NAMES", "Ptm", "PtmError",
     "OUTPUT_MARKER", "atomic_directory", "atomic_path", "claim_directory", "atomic_write_bytes", "write_png",
-    "Capture", "FloatPtm", "LightSolver", "MAX_CONDITION", "fit", "fit_ptm", "light_terms", "load_capture", "quantise",
+    "Capture", "FloatPtm", "LightSolver", "MAX_CONDITION", "fit", "fit_error", "fit_ptm", "light_terms", "load_capture", "quantise",
+    "ParamSet", "parse_params", "read_lights_or_params", "read_params", "write_params",
+    "PARAM_KINDS", "synth_params", "write_param_capture",
     "LightSet", "parse_lp", "read_lp", "write_lp",
     "DEFAULT_MAX_TEXELS", "max_texels", "READABLE_FORMATS", "VERSIONS", "WRITABLE_FORMATS", "JpegHeader", "PtmHeader", "canonical_format",
     "encode_ptm", "parse_ptm", "read_ptm", "read_ptm_header", "write_ptm",

@@ -26,6 +26,7 @@ __all__ = [
     "load_capture",
     "light_terms",
     "LightSolver",
+    "fit_error",
     "FloatPtm",
     "fit",
     "quantise",
@@ -95,7 +96,9 @@ def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress=N
     capture larger than RAM still fits band by band.
     """
     lp_path = Path(lp_path)
-    lights = read_lp(lp_path)
+    from ._params import read_lights_or_params
+
+    lights = read_lights_or_params(lp_path)  # a parameter file (its header) or an .lp
     if lights.paths is None:
         raise PtmError("a bare 'x y z' list names no images; a capture needs 'path x y z' lines", file=str(lp_path))
     files = [lp_path.parent / p for p in lights.paths]
@@ -128,15 +131,20 @@ class LightSolver:
     ``pinv`` is (6, N): coefficients = pinv @ observations.
     """
 
-    def __init__(self, lu, lv) -> None:
+    def __init__(self, lu, lv, terms=None) -> None:
+        """``terms``: the indices of the terms to fit (default all six); the others' rows of ``pinv``
+        are 0 (a one-parameter set fits u^2, u and 1 alone)."""
         lu = np.asarray(lu, dtype=np.float64).reshape(-1)
         lv = np.asarray(lv, dtype=np.float64).reshape(-1)
         n = lu.size
-        if n < N_COEFFS:
-            raise PtmError(f"{n} lights cannot determine 6 coefficients; at least 6 are needed", field="lights")
+        terms = tuple(range(N_COEFFS)) if terms is None else tuple(terms)
+        k = len(terms)
+        if n < k:
+            raise PtmError(f"{n} lights cannot determine {k} coefficients; at least {k} are needed", field="lights")
         if not (np.all(np.isfinite(lu)) and np.all(np.isfinite(lv))):
             raise PtmError("light directions must be finite", field="lights")
-        a = light_terms(lu, lv)
+        full = light_terms(lu, lv)
+        a = full[:, list(terms)]
         u, s, vt = np.linalg.svd(a, full_matrices=False)
         self.singular_values = s
         self.condition = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
@@ -146,8 +154,9 @@ class LightSolver:
                 f"{self.condition:.3g} > {MAX_CONDITION:.0e}); the lights need to spread in both lu and lv",
                 field="lights",
             )
-        self.pinv = (vt.T / s) @ u.T
-        self.matrix = a
+        self.pinv = np.zeros((N_COEFFS, n))
+        self.pinv[list(terms)] = (vt.T / s) @ u.T
+        self.matrix = full
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -205,7 +214,7 @@ def fit(
     n, h, w, _ = images.shape
     if n != len(lights):
         raise PtmError(f"{n} images but {len(lights)} lights", field="images")
-    solver = LightSolver(lights.lu, lights.lv)
+    solver = LightSolver(lights.lu, lights.lv, getattr(lights, "terms", None))  # a ParamSet may fit u alone
     if band_rows is None:
         band_rows = max(1, _BAND_BYTES // max(1, n * w * 3 * 8))
     if kind == "RGB":
@@ -303,3 +312,19 @@ def fit_ptm(capture: Capture, kind: str = "LRGB", *, pow2_scale: bool = False, i
     """Fit and quantise in one step."""
     return quantise(fit(capture.images, capture.lights, kind, progress=progress), pow2_scale=pow2_scale,
                     include_zero=include_zero)
+
+
+def fit_error(p: Ptm, capture: Capture) -> dict:
+    """How far ``p``, relit by the canonical reference (rounded bytes) at each image's light or
+    parameter point, is from that image: ``rms`` (k,) and ``max`` (k,) in grey levels over its pixels
+    and channels, ``points`` (k, 2) the (lu, lv) or (u, v)."""
+    from ._relight import relight
+
+    k = len(capture.lights)
+    points = np.stack([np.asarray(capture.lights.lu, np.float64), np.asarray(capture.lights.lv, np.float64)], axis=1)
+    rms, worst = np.empty(k), np.empty(k, np.int64)
+    for i in range(k):
+        d = relight(p, (float(points[i, 0]), float(points[i, 1]))).image.astype(np.int64) - capture.images[i]
+        rms[i] = float(np.sqrt(np.mean(d.astype(np.float64) ** 2)))
+        worst[i] = int(np.abs(d).max())
+    return {"rms": rms, "max": worst, "points": points}

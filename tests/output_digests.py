@@ -175,6 +175,22 @@ def compute(work: Path, progress=None) -> dict[str, str]:
         out = work / f"rtl-{name}"
         _run(["hdl", "generate", "--datapath", name, "-o", str(out)])
         d[f"hdl generate {name}"] = _tree(out)
+
+    say("parametric")
+    for kind in ("focus", "time"):
+        cap = work / f"param-{kind}"
+        _run(["synth", "--kind", kind, "-o", str(cap), "--size", "48", "32", "--frames", "4"])
+        # the frames by their pixels (a PNG's bytes are its zlib's), the parameter files by their bytes
+        frames = sorted(cap.rglob("*.png"))
+        d[f"synth {kind}"] = _sha("".join(f"{f.relative_to(cap).as_posix()} {_pixels(f)}\n" for f in frames).encode()
+                                  + (cap / "params.lp").read_bytes() + (cap / "heldout.lp").read_bytes())
+        fitted = work / f"param-{kind}.ptm"
+        said = _run(["fit", str(cap / "params.lp"), "-o", str(fitted), "--fit-error", "--holdout", str(cap / "heldout.lp")])
+        d[f"fit {kind}"] = _sha(fitted.read_bytes())
+        d[f"fit {kind} stdout"] = _sha(said.replace(str(work), "WORK").encode())
+        png = work / f"param-{kind}.png"
+        _run(["relight", str(fitted), "--param", "0.3", "-0.4" if kind == "focus" else "0", "-o", str(png)])
+        d[f"relight --param {kind}"] = _pixels(png)
     return d
 
 

@@ -9,13 +9,17 @@ import ptm
 from .._args import BARS, EXIT_OK, bounded_int, file_force_arg
 
 NAME = "fit"
-HELP = "fit a PTM to a capture (images + .lp light file) by SVD"
+HELP = "fit a PTM to a capture (images + .lp light file, or a parameter file) by SVD"
 DESCRIPTION = ("Least-squares fit of the biquadratic PTM to every texel of a capture (SVD pseudo-inverse computed "
-               "once per light set), quantised to 8 bits with per-coefficient scale and bias.")
+               "once per light set), quantised to 8 bits with per-coefficient scale and bias. The capture may be a "
+               "parameter file (docs/parametric.md: '# ptmsim parameters: U V' then 'path u v' lines, e.g. focus "
+               "and aperture from ptmsim synth --kind focus): the polynomial is then over those two parameters "
+               "(over u alone when the second is '-').")
 
 
 def add_arguments(s) -> None:
-    s.add_argument("capture", metavar="CAPTURE.lp", help="light file; image paths are relative to its folder")
+    s.add_argument("capture", metavar="CAPTURE.lp", help="light file or parameter file; image paths are relative to "
+                                                         "its folder")
     s.add_argument("-o", "--output", required=True, metavar="OUT.ptm")
     s.add_argument("--format", default="LRGB", choices=["LRGB", "RGB", "LUM", "JPEG_LRGB", "JPEG_RGB", "JPEGLS_LRGB",
                                                         "JPEGLS_RGB"],
@@ -31,14 +35,25 @@ def add_arguments(s) -> None:
     s.add_argument("--max-error", type=bounded_int("--max-error", 0, 255), default=8,
                    help="JPEG formats: texels decoded more than this many LSB off are stored exactly (default 8)")
     s.add_argument("--no-predict", action="store_true", help="JPEG formats: do not code planes against each other")
+    s.add_argument("--fit-error", action="store_true",
+                   help="print how far the written PTM, relit at each image's light or parameters (the canonical "
+                        "reference, rounded), is from that image: RMS and largest error in grey levels per frame")
+    s.add_argument("--holdout", metavar="HELDOUT.lp",
+                   help="with --fit-error, also the frames of this file (the same kind of capture, images the fit "
+                        "never saw: ptmsim synth --kind focus|time writes heldout.lp)")
     file_force_arg(s)
 
 
 def run(a) -> int:
-    lights = ptm.read_lp(a.capture)  # the capture's files are inputs: never the output
+    if a.holdout and not a.fit_error:
+        raise ptm.PtmError("--holdout is measured by --fit-error: add it")
+    lights = ptm.read_lights_or_params(a.capture)  # the capture's files are inputs: never the output
     images = [Path(a.capture).parent / p for p in lights.paths or ()]
     ptm.check_output(a.output, "ptm", [a.capture, *images], a.force)
+    holdout = ptm.load_capture(a.holdout, progress=BARS) if a.holdout else None
     capture = ptm.load_capture(a.capture, progress=BARS)
+    if holdout is not None:
+        _same_kind(capture, holdout, a.holdout)
     kind = "RGB" if a.format in ("RGB", "JPEG_RGB", "JPEGLS_RGB") else "LUM" if a.format == "LUM" else "LRGB"
     try:
         p = ptm.fit_ptm(capture, kind, pow2_scale=a.pow2_scale, progress=BARS)
@@ -50,5 +65,32 @@ def run(a) -> int:
     elif a.format.startswith("JPEG"):
         options = {"quality": a.quality, "max_error": a.max_error, "predict": not a.no_predict}
     ptm.write_ptm(p, a.output, a.format, a.version_tag, force=a.force, **options)
-    print(f"wrote {a.output}: {a.format} {p.width}x{p.height} from {len(capture.lights)} lights")
+    points = (f"{len(capture.lights)} parameter points, {capture.lights.describe()}"
+              if isinstance(capture.lights, ptm.ParamSet) else f"{len(capture.lights)} lights")
+    print(f"wrote {a.output}: {a.format} {p.width}x{p.height} from {points}")
+    if a.fit_error:
+        written = ptm.read_ptm(a.output)  # what the file holds (a JPEG format's decoding included)
+        for label, cap in (("fitted frames", capture), ("held-out frames", holdout)):
+            if cap is not None:
+                _print_fit_error(label, ptm.fit_error(written, cap))
     return EXIT_OK
+
+
+def _same_kind(capture, holdout, name) -> None:
+    a, b = capture.lights, holdout.lights
+    if isinstance(a, ptm.ParamSet) != isinstance(b, ptm.ParamSet) or (
+            isinstance(a, ptm.ParamSet) and a.names != b.names):
+        raise ptm.PtmError("is not the same kind of capture as the fitted one (lights against parameters, or other "
+                           "parameters)", file=name)
+    if holdout.images.shape[1:] != capture.images.shape[1:]:
+        raise ptm.PtmError(f"its images are {holdout.images.shape[2]}x{holdout.images.shape[1]}, the capture's "
+                           f"{capture.images.shape[2]}x{capture.images.shape[1]}", file=name)
+
+
+def _print_fit_error(label: str, err) -> None:
+    rms, worst = err["rms"], err["max"]
+    print(f"{label}: RMS over frames mean {rms.mean():.2f}, worst {rms.max():.2f} grey levels (frame "
+          f"{int(rms.argmax()) + 1}); largest error {int(worst.max())}")
+    if len(rms) <= 30:
+        for i, (u, v) in enumerate(err["points"]):
+            print(f"  frame {i + 1:3d} ({u:+.3f}, {v:+.3f}): RMS {rms[i]:6.2f}, max {int(worst[i]):3d}")

@@ -16,9 +16,14 @@ DESCRIPTION = ("Evaluate the PTM under light (lu, lv) with the float64 reference
 
 def add_arguments(s) -> None:
     s.add_argument("file", metavar="FILE.ptm")
-    s.add_argument("--light", nargs=2, type=bounded_float("--light", -ptm.MAX_LIGHT, ptm.MAX_LIGHT), required=True,
-                   metavar=("LU", "LV"), help=f"light projection, each within +-{ptm.MAX_LIGHT:g} (outside the unit "
-                                              "disk extrapolates); any float spelling, -1e-3 included")
+    where = s.add_mutually_exclusive_group(required=True)
+    where.add_argument("--light", nargs=2, type=bounded_float("--light", -ptm.MAX_LIGHT, ptm.MAX_LIGHT),
+                       metavar=("LU", "LV"), help=f"light projection, each within +-{ptm.MAX_LIGHT:g} (outside the "
+                                                  "unit disk extrapolates); any float spelling, -1e-3 included")
+    where.add_argument("--param", nargs=2, type=bounded_float("--param", -ptm.MAX_LIGHT, ptm.MAX_LIGHT),
+                       metavar=("U", "V"), help="a parametric PTM's point (ptmsim fit on a parameter file: focus and "
+                                                "aperture, time and 0), fitted on -1..1 (beyond extrapolates); "
+                                                "evaluated as --light is, canonical profile or a datapath")
     s.add_argument("-o", "--output", required=True, metavar="OUT.png")
     s.add_argument("--profile", default="canonical", choices=list(ptm.PROFILES),
                    help="reference engine: canonical float64, rounded (default); rtiviewer: RTIViewer's float32 "
@@ -129,6 +134,11 @@ def _refuse_combinations(a) -> None:
 
 
 def run(a) -> int:
+    if a.param is not None:
+        if a.profile != "canonical" or a.diffuse_gain is not None or a.specular:
+            raise ptm.PtmError("--param evaluates a parametric PTM's polynomial: viewers' light clamps (--profile), "
+                               "normals, gain and highlights belong to light; use --light for those")
+        a.light = a.param
     p = ptm.read_ptm(a.file)
     _refuse_combinations(a)
     specular = _specular_args(a)
@@ -157,5 +167,6 @@ def run(a) -> int:
     r = engines.relight(p, tuple(a.light), a.engine, cfg, a.profile, a.diffuse_gain, gain_cfg, specular,
                         specular_cfg, specular_model=a.specular_model, pow_mode=a.rtiviewer_pow)
     ptm.write_png(r.image, a.output, force=a.force)
-    print(f"wrote {a.output}: {r.ptm.width}x{r.ptm.height}, light ({a.light[0]:g}, {a.light[1]:g}), {r.how}")
+    where = "parameters" if a.param is not None else "light"
+    print(f"wrote {a.output}: {r.ptm.width}x{r.ptm.height}, {where} ({a.light[0]:g}, {a.light[1]:g}), {r.how}")
     return EXIT_OK
