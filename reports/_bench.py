@@ -335,12 +335,18 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
         share = min_seconds / ROUNDS
         paired = {e.probe for e in engines if e.probe}
         rounds_of, loops = {}, {}
+        times = {e.name: [] for e in engines}
+        repeats = {e.name: 0 for e in engines}
         for e in engines:
             seconds, loops[e.name] = _warm_up(e)
             slow = seconds > share and not e.probe and e.name not in paired
             rounds_of[e.name] = slow_rounds if slow else ROUNDS
-        times = {e.name: [] for e in engines}
-        repeats = {e.name: 0 for e in engines}
+            if slow and e.sync is None:
+                # a host engine (numpy) builds nothing on its first frame: that frame is its first round
+                # (a 4096^2 report pays 19 s less: the slow host engines' frames are 1-6 s each)
+                times[e.name].append(seconds)
+                repeats[e.name] += 1
+                rounds_of[e.name] -= 1
         for r in range(ROUNDS):
             for e in engines:
                 if r >= rounds_of[e.name]:

@@ -27,6 +27,7 @@ from ._bench import SEED_MPIXELS, SLOW_ROUNDS, machine_name, run_bench
 from ._fit_report import FitInput, _db, _psnr, fit_section, render_fit
 from ._compression_report import compression_section, render_compression
 from ._mip_report import mip_section, render_mip
+from ._parametric_report import parametric_section, render_parametric
 from ._palette_report import bump_section, palette_section, render_bump, render_palette
 from ._reflectance_report import reflectance_section, render_reflectance
 
@@ -394,6 +395,8 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
                 entry["heat"] = heat
                 entry["heat_plot"] = _plots.heat_maps(heat, axis, tmp / f"heat_{inp.name}.png", inp.name)
             results["inputs"].append(entry)
+        with timed("parametric"):
+            results["parametric"] = parametric_section(tmp, quick)
         with timed("precision sweep"):
             results["sweep"] = _sweep(inputs, studies, configs, lights, progress)
         if area is None:
@@ -628,6 +631,7 @@ def render_report(r: dict) -> str:
     L += render_compression(r["inputs"])
     L += render_palette(r["inputs"])
     L += render_bump(r["inputs"])
+    L += render_parametric(r.get("parametric"))
     fits = [inp["fit"] for inp in r["inputs"] if "fit" in inp]
     if fits:
         L += ["## Fit error per light", ""]

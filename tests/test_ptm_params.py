@@ -128,3 +128,18 @@ def test_refusals(tmp_path, capsys, argv, says):
     assert rc != 0
     err = capsys.readouterr().err
     assert says in err and "Traceback" not in err, err
+
+
+def test_the_report_section_measures_both_kinds(tmp_path):
+    from reports._parametric_report import parametric_section, render_parametric
+
+    r = parametric_section(tmp_path, quick=True)
+    focus, time_ = r["kinds"]["focus"], r["kinds"]["time"]
+    assert focus["frames"] == 16 and focus["held_out"] == 9 and time_["frames"] == 7
+    assert focus["held_out_error"]["rms_mean"] < 6.0
+    assert time_["fitted_error"]["rms_worst"] > focus["fitted_error"]["rms_worst"]  # the crossing highlight
+    assert set(focus["datapaths"]) == set(rtl_model.PRESETS)
+    assert time_["datapaths"]["mmx"]["events"].get("lum8", 0) > 0  # L past 255: the 8-bit wire saturates
+    text = "\n".join(render_parametric(r))
+    assert "## Parametric PTMs" in text and "parametric_focus.png" in text
+    assert (tmp_path / "parametric_focus.png").stat().st_size > 0
