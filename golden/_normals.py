@@ -32,6 +32,24 @@ def _poly_group(a: np.ndarray) -> ptm.Ptm:
     return ptm.quantise(ptm.FloatPtm(a.reshape(1, k, 6), np.zeros((1, k, 3))))
 
 
+def _tie_group(cfg: fixed.NormalsConfig) -> ptm.Ptm | None:
+    """Texels whose quotients are exact ties of the division (the rounding decides), in bytes and
+    registers chosen for them: a0 = a1 = -A with A = 2^F (centred -2^(F - j) times S = 2^j), a2 = 0 and
+    a3, a4 = odd B (centred B times S = 1): lu = B / 2A, so lu 2^F = B / 2, half an odd integer. None
+    where the scale register cannot hold 2^j (j = max(0, F - 7) keeps the centred byte in reach)."""
+    f, sf = cfg.quot_frac, cfg.scale_fmt
+    j = max(0, f - 7)
+    if (1 << j) > sf.max_raw:
+        return None
+    centred = -(1 << (f - j))
+    rows = []
+    for b3, b4 in ((1, 0), (3, 0), (-1, 0), (-3, 0), (0, 1), (0, -1), (5, -7), (-5, 7), (127, 0), (-127, 0)):
+        rows.append([128 + centred, 128 + centred, 128, 128 + b3, 128 + b4, 128])
+    raw = np.array(rows, np.uint8).reshape(1, -1, 6)
+    scale = np.array([(1 << j), (1 << j), 1, 1, 1, 1], np.float64) * 2.0 ** -sf.frac_bits
+    return ptm.Ptm(raw, np.zeros((1, raw.shape[1], 3), np.uint8), scale, np.full(6, 128))
+
+
 def _rgb_group(g: ptm.Ptm, rng: np.random.Generator, spread: int) -> ptm.Ptm:
     """An LRGB group as an RGB PTM with its registers: red the group's bytes, green and blue moved by up to
     ``spread`` either way (clipped), so the channels' sum stays near three times the polynomial."""
@@ -65,13 +83,9 @@ def _lrgb_groups(cfg: fixed.NormalsConfig, seed: int, count: int, p: ptm.Ptm | N
     q = groups[0][1]
     ends = np.array([[0] * 6, [255] * 6, [0, 0, 255, 255, 0, 0], [255, 255, 0, 0, 255, 255]], np.uint8)
     groups.append(("corner", q.replace(coeffs=ends.reshape(1, -1, 6), rgb=np.zeros((1, 4, 3), np.uint8))))
-    # division ties: numerators an odd multiple of det / 2^(F+1) (the rounding decides)
-    f = cfg.quot_frac
-    ties = []
-    for m in (1, 3, -1, -3, 2 * (1 << f) - 1):
-        lu = m / (1 << (f + 1))
-        ties.append([-64, -64, 0, 128 * lu, 0, 0])
-    groups.append(("corner", _poly_group(np.array(ties))))
+    ties = _tie_group(cfg)
+    if ties is not None:
+        groups.append(("corner", ties))
     # concave texels whose maximum lies all over the disk and just beyond it
     n_dome = max(1, count // 2)
     for s in range(0, n_dome, _GROUP):

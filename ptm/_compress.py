@@ -29,10 +29,43 @@ def compression_lights() -> list[tuple[float, float]]:
     return out
 
 
+def _per_plane(p: Ptm, max_error: int) -> list[tuple[str, tuple[int, ...]]]:
+    """JPEG-LS NEAR per plane, proposals for the search to measure: the relit error tolerates more loss
+    in the colour planes (an LRGB output moves by NEAR L / 255, at most 2 NEAR) and in a coefficient
+    whose scale is small (L moves by at most sum NEAR_i scale_i |term_i|, each term at most 1 in the
+    disk). Groups: coefficient planes at a, colour planes at b > a; by scale: coefficient i at
+    floor(t / (6 scale_i)) (so L moves by at most t), colour at t, for t = K / 2 and K."""
+    k = max_error
+    if k == 0:
+        return []
+    scale = np.abs(np.asarray(p.scale, np.float64))
+    by_scale = lambda t: tuple(int(min(32, np.floor(t / (6 * s)))) if s > 0 else 32 for s in scale)
+    out = []
+    if p.kind == "LRGB":
+        for a in range(0, min(k, 4)):
+            for b in sorted({min(32, k), min(32, 2 * k)}):
+                if b > a:
+                    out.append((f"JPEG-LS NEAR a0..a5 {a}, RGB {b}", (a,) * 6 + (b,) * 3))
+        for t in sorted({max(1, k // 2), k}):
+            c = by_scale(t)
+            out.append((f"JPEG-LS NEAR by scale a0..a5 {' '.join(map(str, c))}, RGB {min(32, t)}", c + (min(32, t),) * 3))
+    else:
+        for t in sorted({max(1, k // 2), k}):
+            c = by_scale(t)
+            out.append((f"JPEG-LS NEAR by scale a0..a5 {' '.join(map(str, c))} (each channel)", c * 3))
+    seen, unique = set(), []
+    for label, nears in out:  # a proposal equal to a uniform NEAR is tried as that already
+        if nears not in seen and len(set(nears)) > 1:
+            seen.add(nears)
+            unique.append((label, nears))
+    return unique
+
+
 def candidate_encodings(p: Ptm, max_error: int) -> list[tuple[str, str, dict]]:
     """(label, format, options) to try, for a relit bound of ``max_error`` grey levels."""
     kind = "RGB" if p.kind == "RGB" else "LRGB"
     out = [(f"JPEG-LS NEAR {k}", f"JPEGLS_{kind}", {"near": k, "max_error": k}) for k in range(min(8, max_error), -1, -1)]
+    out += [(label, f"JPEGLS_{kind}", {"near": nears, "max_error": 32}) for label, nears in _per_plane(p, max_error)]
     for q in (50, 75, 90, 95):
         for e in sorted({min(255, max_error), max(0, max_error // 2)}):
             out.append((f"JPEG q{q}, side records to {e}", f"JPEG_{kind}", {"quality": q, "max_error": e}))

@@ -638,7 +638,7 @@ def encode_ptm(
     quality: int = 95,
     predict: bool = True,
     max_error: int = 8,
-    near: int = 0,
+    near: int | tuple[int, ...] = 0,
     max_bytes: int | None = None,
 ) -> bytes | None:
     """The bytes of a `.ptm` file for `ptm`.
@@ -651,7 +651,10 @@ def encode_ptm(
     so the decoded error never exceeds it. For the JPEG-LS formats ``near``
     (0..32) is JPEG-LS's NEAR, and every decoded byte is within min(``near``,
     ``max_error``) of its value (0: lossless; a predicted plane's residual that
-    wraps mod 256 is corrected by a side record); ``quality`` is not used.
+    wraps mod 256 is corrected by a side record); ``quality`` is not used. ``near`` may also be one
+    value per plane (9 for JPEGLS_LRGB: a0..a5, R, G, B; 18 for JPEGLS_RGB: each channel's a0..a5):
+    each stream is coded at its own NEAR (JPEG-LS records it in the stream) and the compression
+    parameter line holds the largest.
 
     ``max_bytes``: for the JPEG and JPEG-LS formats, stop and return None as soon as the planes
     coded so far make the file longer than this (a search for the smallest encoding need not
@@ -689,7 +692,11 @@ def encode_ptm(
         body = np.ascontiguousarray(ptm.coeffs[up].transpose(2, 0, 1, 3)).tobytes()
     else:
         jpegls = fmt in _JPEGLS
-        if jpegls and not 0 <= int(near) <= _MAX_NEAR:
+        n_planes = 9 if fmt in (JPEG_LRGB, JPEGLS_LRGB) else 18
+        nears = tuple(int(v) for v in near) if isinstance(near, (tuple, list)) else (int(near),) * n_planes
+        if jpegls and len(nears) != n_planes:
+            raise PtmError(f"{len(nears)} NEAR values for {fmt}'s {n_planes} planes", field="near")
+        if jpegls and not all(0 <= v <= _MAX_NEAR for v in nears):
             raise PtmError(f"{near} is outside 0..{_MAX_NEAR}", field="near")
         if not jpegls and not 1 <= int(quality) <= 100:
             raise PtmError(f"{quality} is outside 1..100", field="quality")
@@ -700,12 +707,12 @@ def encode_ptm(
         else:
             planes = [ptm.coeffs[:, :, c, i] for c in range(3) for i in range(6)]
         planes = [np.ascontiguousarray(p[up]) for p in planes]
-        codec = ("jpegls", int(near)) if jpegls else ("jpeg", int(quality))
-        # JPEG-LS keeps each stream's bytes within NEAR; a residual against a reference plane wraps
+        codecs = [("jpegls", v) for v in nears] if jpegls else [("jpeg", int(quality))] * n_planes
+        # JPEG-LS keeps each stream's bytes within its NEAR; a residual against a reference plane wraps
         # mod 256, so a residual near 0 or 255 can decode to the other end: side records correct
-        # every byte off by more than NEAR (and by more than max_error, where that is smaller).
-        bound = min(int(max_error), int(near)) if jpegls else int(max_error)
-        coded = _encode_jpeg_planes(planes, codec, predict, bound, None if max_bytes is None else max_bytes - len(head))
+        # every byte off by more than its plane's NEAR (and by more than max_error, where that is smaller).
+        bounds = [min(int(max_error), v) for v in nears] if jpegls else [int(max_error)] * n_planes
+        coded = _encode_jpeg_planes(planes, codecs, predict, bounds, None if max_bytes is None else max_bytes - len(head))
         if coded is None:
             return None
         extra, body = coded
@@ -759,8 +766,9 @@ def _code_plane(target: np.ndarray, ref: np.ndarray | None, codec: tuple[str, in
     return stream, side.tobytes(), flat_d.reshape(target.shape)
 
 
-def _encode_jpeg_planes(planes, codec, predict, max_error, max_bytes=None):
-    """(header lines, body), or None once the streams and side records exceed ``max_bytes``."""
+def _encode_jpeg_planes(planes, codecs, predict, bounds, max_bytes=None):
+    """(header lines, body), or None once the streams and side records exceed ``max_bytes``. Plane k is
+    coded by ``codecs[k]`` with side records for bytes off by more than ``bounds[k]``."""
     n = len(planes)
     streams, sides, refs, transforms, decoded = [], [], [], [], []
     total = 0
@@ -769,7 +777,7 @@ def _encode_jpeg_planes(planes, codec, predict, max_error, max_bytes=None):
         candidates = [(-1, 0)] + ([(j, t) for j in range(k) for t in (0, 1)] if predict else [])
         for j, t in candidates:
             ref = None if j < 0 else (255 - decoded[j].astype(np.int16) if t else decoded[j].astype(np.int16))
-            stream, side, dec = _code_plane(target, ref, codec, max_error)
+            stream, side, dec = _code_plane(target, ref, codecs[k], bounds[k])
             cost = len(stream) + len(side)
             if best is None or cost < best[0]:
                 best = (cost, j, t, stream, side, dec)
@@ -786,7 +794,7 @@ def _encode_jpeg_planes(planes, codec, predict, max_error, max_bytes=None):
     def line(vals):
         return " ".join(str(v) for v in vals) + "\n"
 
-    extra = (f"{codec[1]}\n" + line(transforms) + line([0] * n) + line([0] * n) + line(range(n)) + line(refs)
+    extra = (f"{max(c[1] for c in codecs)}\n" + line(transforms) + line([0] * n) + line([0] * n) + line(range(n)) + line(refs)
              + line(len(s) for s in streams) + line(len(s) for s in sides)).encode("ascii")
     body = b"".join(s + side for s, side in zip(streams, sides))
     return extra, body

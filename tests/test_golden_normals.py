@@ -103,3 +103,18 @@ def test_an_rgb_set_sums_the_channels(tmp_path):
     with pytest.raises(ConfigError, match="normals or normals-table preset"):
         golden.generate_stage_set("normals", cfg, tmp_path / "bad", seed=4, count=50, p=golden.default_ptm(4))
     assert not (tmp_path / "bad").exists()
+
+
+def test_the_corners_hold_exact_division_ties(normals_set):
+    """Texels whose exact quotient lu 2^F is half an odd integer, where RND (half up) decides: a set without
+    them could not tell RND from RND_ZERO or RND_CONV (an independent implementation found none there)."""
+    d, m = normals_set
+    files = m["files"]
+    val = lambda stem: golden.decode_hex((d / f"{stem}.hex").read_bytes(), files[f"{stem}.hex"]["bits"],
+                                         files[f"{stem}.hex"]["signed"])
+    f = N.NormalsConfig().quot_frac
+    num, det, quot, concave = val("num_0"), val("det"), val("quot_0"), val("concave")
+    ties = [(int(n), int(q)) for n, dd, q, c in zip(num, det, quot, concave)
+            if c and (int(n) << (f + 1)) % int(dd) == 0 and ((int(n) << (f + 1)) // int(dd)) % 2]
+    # RND rounds half up: q = q_exact + 1/2, so 2 q - 1 = 2 q_exact (0.5 -> 1, -0.5 -> 0, -1.5 -> -1)
+    assert len(ties) >= 6 and {1, -1, 3, -3} <= {2 * q - 1 for _, q in ties}, ties

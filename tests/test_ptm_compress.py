@@ -75,3 +75,28 @@ def test_the_search_holds_a_few_copies_of_the_ptm_at_most():
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     assert peak < 6 * 9 * p.width * p.height, f"peak {peak / (9 * p.width * p.height):.1f} copies"
+
+
+def test_jpeg_ls_at_a_near_per_plane(fitted):
+    """Each plane within its own NEAR (JPEG-LS records it in the stream); the parameter line holds the largest;
+    a count that is not the format's planes is refused."""
+    p = fitted["LRGB"]
+    nears = (0, 0, 1, 0, 2, 0, 3, 3, 5)
+    q = ptm.parse_ptm(ptm.encode_ptm(p, "JPEGLS_LRGB", near=nears, max_error=32))
+    planes_p = [p.coeffs[..., i] for i in range(6)] + [p.rgb[..., c] for c in range(3)]
+    planes_q = [q.coeffs[..., i] for i in range(6)] + [q.rgb[..., c] for c in range(3)]
+    worst = [int(np.abs(a.astype(int) - b).max()) for a, b in zip(planes_p, planes_q)]
+    assert all(w <= n for w, n in zip(worst, nears)), worst
+    assert worst[8] > 0  # the loss is used where it is allowed
+    data = ptm.encode_ptm(p, "JPEGLS_LRGB", near=nears, max_error=32)
+    assert b"\n5\n" in data[:400]  # the compression parameter line: the largest NEAR
+    with pytest.raises(ptm.PtmError, match="9 planes") as e:
+        ptm.encode_ptm(p, "JPEGLS_LRGB", near=(1, 2))
+    assert e.value.field == "near"
+
+
+def test_the_search_proposes_nears_per_plane_group(fitted):
+    labels = [c[0] for c in ptm.candidate_encodings(fitted["LRGB"], 4)]
+    assert any(lb.startswith("JPEG-LS NEAR a0..a5 0, RGB 4") for lb in labels)
+    assert any("by scale" in lb for lb in labels)
+    assert not any("a0..a5" in c[0] for c in ptm.candidate_encodings(fitted["LRGB"], 0))  # lossless: none
