@@ -26,7 +26,8 @@ def add_arguments(s) -> None:
                                     "files, manifest.json with widths, counts and sha256. The same seed and config "
                                     "give byte-identical files; the directory appears whole or not at all. "
                                     "--datapath normals or normals-table: the normals datapath's set (every wire "
-                                    "of docs/reflectance.md, --set on its fields); --datapath mip or mip-trn: the "
+                                    "of docs/reflectance.md, --set on its fields), normals-rgb: its RGB form (the "
+                                    "channels summed; --ptm an RGB PTM); --datapath mip or mip-trn: the "
                                     "byte mip-map datapath's (docs/mipmaps.md, --set rounding=MODE); --datapath "
                                     "mmx-lut, vlsi-lut (any PRESET-lut): the palette lookup's, both forms (colour per "
                                     "texel and in the table) over frame lights (docs/palettes.md); --datapath gain: the "
@@ -37,7 +38,9 @@ def add_arguments(s) -> None:
     g.add_argument("--out", required=True, metavar="DIR")
     g.add_argument("--ptm", metavar="FILE.ptm", help="texels for the third case kind (default: the synthetic PTM)")
     g.add_argument("--count", type=bounded_int("--count", 1, 10**7), default=10000,
-                   help="random vectors, 1..10^7 (the PTM case adds a quarter as many; default 10000)")
+                   help="random vectors, 1..10^7 (the evaluation datapaths: the PTM case adds a quarter as many; "
+                        "the stages' sets: COUNT split over their generated kinds, the PTM case adds up to COUNT "
+                        "more; default 10000)")
     g.add_argument("--npz", action="store_true", help="also write stages.npz with every file's values")
     force_arg(g)
     g.set_defaults(run=run_generate)
