@@ -120,7 +120,7 @@ class NormalsSet(StageSet):
         return "LRGB" if cfg.channels == 1 else "RGB"
 
     def groups(self, cfg, seed, count, p) -> list[dict]:
-        fixed.check_input(cfg, p.coeffs)  # a --ptm of the other kind: refused by name
+        fixed.check_input(cfg, p.coeffs, p.kind)  # a --ptm of the other kind: refused by name
         return [{"kind": kind, "ptm": g} for kind, g in _groups(cfg, seed, count, p)]
 
     def run(self, cfg, group) -> tuple[StageResult, dict]:

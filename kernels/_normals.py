@@ -36,7 +36,7 @@ class NormalsSession(DeviceSession):
 
     def _launch(self, cfg: fixed.NormalsConfig, options: tuple[str, ...] = (), *quot_buf) -> None:
         S, b = fixed.registers(cfg, self.ptm.scale, self.ptm.bias)  # refused as the model refuses them
-        fixed.check_input(cfg, self.ptm.coeffs)
+        fixed.check_input(cfg, self.ptm.coeffs, self.ptm.kind)
         b = tuple(cfg.channels * v for v in b)  # channels 3: the bias3 registers
         key = (cfg.quot_frac, cfg.sqrt, cfg.sqrt_table_bits)
         if key not in self._tables:
@@ -89,7 +89,7 @@ class NormalsSession(DeviceSession):
 
 def run_normals_ptm(cfg: fixed.NormalsConfig, p: ptm.Ptm, carry: bool = False, context=None) -> StageResult:
     """One PTM, one config: `NormalsSession(p).run(cfg)` (every refusal before anything is uploaded)."""
-    fixed.check_input(cfg, p.coeffs)
+    fixed.check_input(cfg, p.coeffs, p.kind)
     fixed.registers(cfg, p.scale, p.bias)
     return NormalsSession(p, context).run(cfg, carry)
 

@@ -32,7 +32,7 @@ from ._ptmfile import (
     write_ptm,
 )
 from ._compress import candidate_encodings, compression_lights, smallest_encoding
-from ._brdf import BRDF_MODELS, Brdf, brdf_fit_error, brdf_ptm, brdf_shade, brdf_table, conductor_fresnel
+from ._brdf import BRDF_MODELS, Brdf, brdf_compare, brdf_fit_error, brdf_ptm, brdf_shade, brdf_table, conductor_fresnel
 from ._bump import bump_fit_error, bump_lights, bump_ptm, bump_table, normals_from_bytes, normals_from_height, shade
 from ._palette import MAX_ENTRIES, PALETTE_SAMPLE, Palette, palettise
 from ._mip import MIP_METHODS, box_mean, box_sum, mip_level, mip_levels
@@ -59,7 +59,7 @@ __all__ = [
     "encode_ptm", "parse_ptm", "read_ptm", "read_ptm_header", "write_ptm",
     "MAX_LIGHT", "PROFILES", "Relighting", "evaluate_polynomial", "parse_light", "relight", "relight_float",
     "candidate_encodings", "compression_lights", "smallest_encoding",
-    "BRDF_MODELS", "Brdf", "brdf_fit_error", "brdf_ptm", "brdf_shade", "brdf_table", "conductor_fresnel",
+    "BRDF_MODELS", "Brdf", "brdf_compare", "brdf_fit_error", "brdf_ptm", "brdf_shade", "brdf_table", "conductor_fresnel",
     "bump_fit_error", "bump_lights", "bump_ptm", "bump_table", "normals_from_bytes", "normals_from_height", "shade",
     "MAX_ENTRIES", "PALETTE_SAMPLE", "Palette", "palettise",
     "MIP_METHODS", "box_mean", "box_sum", "mip_level", "mip_levels",

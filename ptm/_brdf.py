@@ -36,7 +36,8 @@ from ._container import Ptm
 from ._errors import PtmError
 from ._fit import FloatPtm, LightSolver, quantise
 
-__all__ = ["BRDF_MODELS", "Brdf", "brdf_shade", "brdf_table", "brdf_ptm", "brdf_fit_error", "conductor_fresnel"]
+__all__ = ["BRDF_MODELS", "Brdf", "brdf_shade", "brdf_table", "brdf_ptm", "brdf_fit_error", "brdf_compare",
+           "conductor_fresnel"]
 
 BRDF_MODELS = ("cook-torrance", "ward", "lafortune")
 _VIEW = np.array([0.0, 0.0, 1.0])
@@ -190,3 +191,23 @@ def brdf_fit_error(p: Ptm, normal_bytes: np.ndarray, b: Brdf) -> dict:
     e, eh = np.concatenate(err), np.concatenate(err_high)
     return {"lights": len(err), "mean": float(e.mean()), "max": float(e.max()), "lights_high": len(err_high),
             "mean_high": float(eh.mean()), "max_high": float(eh.max())}
+
+
+def brdf_compare(p: Ptm, normal_bytes: np.ndarray, b: Brdf, lu: float, lv: float) -> np.ndarray:
+    """A grey picture (2H, 2W, 3) uint8: ``p`` relit at (lu, lv) (left) beside the model's direct shading
+    (right), four times their difference below the PTM (the unrounded luminance, rounded half up)."""
+    from ._bump import normals_from_bytes
+    from ._relight import relight
+
+    if lu * lu + lv * lv > 1.0:
+        raise PtmError(f"the light ({lu:g}, {lv:g}) lies outside the unit disk: the shading has no light there",
+                       field="light")
+    light = np.array([lu, lv, math.sqrt(max(0.0, 1.0 - lu * lu - lv * lv))])
+    relit = relight(p, (lu, lv)).luminance
+    direct = brdf_shade(b, normals_from_bytes(normal_bytes), light)
+    to_u8 = lambda x: np.clip(np.floor(x + 0.5), 0, 255).astype(np.uint8)
+    top = np.concatenate([to_u8(relit), to_u8(direct)], axis=1)
+    diff = to_u8(4 * np.abs(relit - direct))
+    grey = np.concatenate([top, np.concatenate([diff, np.zeros_like(diff)], axis=1)], axis=0)
+    return np.repeat(grey[..., None], 3, axis=2)
+

@@ -88,8 +88,10 @@ def _read_image(f, name: str, lp_file: str) -> np.ndarray:
         raise PtmError(f"image {name!r} cannot be read: {e}", file=lp_file) from None
 
 
-def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress=None) -> Capture:
-    """Load the images an `.lp` file names (paths relative to its folder).
+def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress=None, params: bool = False) -> Capture:
+    """Load the images an `.lp` file names (paths relative to its folder); with ``params``, a
+    parameter file's too (docs/parametric.md; its Capture's ``lights`` is then a `ParamSet`), which a
+    caller that needs light directions (photometric stereo, the report's fit) does not ask for.
 
     Images are held as uint8; when they would take more than ``memmap_above``
     bytes they go to an anonymous temporary file mapped into memory, so a
@@ -99,6 +101,9 @@ def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress=N
     from ._params import read_lights_or_params
 
     lights = read_lights_or_params(lp_path)  # a parameter file (its header) or an .lp
+    if not params and not hasattr(lights, "directions"):
+        raise PtmError(f"is a parameter file ({lights.describe()}), not a capture under lights: this needs light "
+                       "directions (ptmsim fit takes parameter files)", file=str(lp_path))
     if lights.paths is None:
         raise PtmError("a bare 'x y z' list names no images; a capture needs 'path x y z' lines", file=str(lp_path))
     files = [lp_path.parent / p for p in lights.paths]
@@ -131,7 +136,7 @@ class LightSolver:
     ``pinv`` is (6, N): coefficients = pinv @ observations.
     """
 
-    def __init__(self, lu, lv, terms=None) -> None:
+    def __init__(self, lu, lv, terms=None, what: str = "lights") -> None:
         """``terms``: the indices of the terms to fit (default all six); the others' rows of ``pinv``
         are 0 (a one-parameter set fits u^2, u and 1 alone)."""
         lu = np.asarray(lu, dtype=np.float64).reshape(-1)
@@ -140,7 +145,7 @@ class LightSolver:
         terms = tuple(range(N_COEFFS)) if terms is None else tuple(terms)
         k = len(terms)
         if n < k:
-            raise PtmError(f"{n} lights cannot determine {k} coefficients; at least {k} are needed", field="lights")
+            raise PtmError(f"{n} {what} cannot determine {k} coefficients; at least {k} are needed", field="lights")
         if not (np.all(np.isfinite(lu)) and np.all(np.isfinite(lv))):
             raise PtmError("light directions must be finite", field="lights")
         full = light_terms(lu, lv)
@@ -150,8 +155,8 @@ class LightSolver:
         self.condition = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
         if not self.condition <= MAX_CONDITION:
             raise PtmError(
-                f"the {n} lights are rank-deficient for a biquadratic fit (condition number "
-                f"{self.condition:.3g} > {MAX_CONDITION:.0e}); the lights need to spread in both lu and lv",
+                f"the {n} {what} are rank-deficient for a biquadratic fit (condition number "
+                f"{self.condition:.3g} > {MAX_CONDITION:.0e}); they need to spread in both lu and lv",
                 field="lights",
             )
         self.pinv = np.zeros((N_COEFFS, n))
@@ -214,7 +219,8 @@ def fit(
     n, h, w, _ = images.shape
     if n != len(lights):
         raise PtmError(f"{n} images but {len(lights)} lights", field="images")
-    solver = LightSolver(lights.lu, lights.lv, getattr(lights, "terms", None))  # a ParamSet may fit u alone
+    params = not hasattr(lights, "directions")  # a ParamSet: fits u alone when it has one parameter
+    solver = LightSolver(lights.lu, lights.lv, getattr(lights, "terms", None), "parameter points" if params else "lights")
     if band_rows is None:
         band_rows = max(1, _BAND_BYTES // max(1, n * w * 3 * 8))
     if kind == "RGB":
@@ -314,17 +320,21 @@ def fit_ptm(capture: Capture, kind: str = "LRGB", *, pow2_scale: bool = False, i
                     include_zero=include_zero)
 
 
-def fit_error(p: Ptm, capture: Capture) -> dict:
+def fit_error(p: Ptm, capture: Capture, grey: bool = False) -> dict:
     """How far ``p``, relit by the canonical reference (rounded bytes) at each image's light or
     parameter point, is from that image: ``rms`` (k,) and ``max`` (k,) in grey levels over its pixels
-    and channels, ``points`` (k, 2) the (lu, lv) or (u, v)."""
+    and channels, ``points`` (k, 2) the (lu, lv) or (u, v). ``grey``: against each image's grey level
+    round((R + G + B) / 3) on every channel (a LUM PTM models that, not the colour)."""
     from ._relight import relight
 
     k = len(capture.lights)
     points = np.stack([np.asarray(capture.lights.lu, np.float64), np.asarray(capture.lights.lv, np.float64)], axis=1)
     rms, worst = np.empty(k), np.empty(k, np.int64)
     for i in range(k):
-        d = relight(p, (float(points[i, 0]), float(points[i, 1]))).image.astype(np.int64) - capture.images[i]
+        frame = capture.images[i].astype(np.int64)
+        if grey:
+            frame = np.repeat((2 * frame.sum(axis=2, keepdims=True) + 3) // 6, 3, axis=2)  # round half up
+        d = relight(p, (float(points[i, 0]), float(points[i, 1]))).image.astype(np.int64) - frame
         rms[i] = float(np.sqrt(np.mean(d.astype(np.float64) ** 2)))
         worst[i] = int(np.abs(d).max())
     return {"rms": rms, "max": worst, "points": points}

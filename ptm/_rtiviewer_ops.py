@@ -413,8 +413,14 @@ def rtiviewer_slider_fraction(value: int) -> float:
 def _check_range(name: str, x: float, lo: float, hi: float, field: str) -> F32:
     v = F32(x)
     if not (math.isfinite(x) and lo <= float(v) <= hi):
-        raise PtmError(f"RTIViewer's {name} lies in {lo:g}..{hi:g}, got {x:g}", field=field)
+        raise PtmError(f"RTIViewer's {name} lies in {lo:g}..{hi:g}, got {x:.9g}", field=field)
     return v
+
+
+def _shl1(a: np.ndarray) -> np.ndarray:
+    """``a << 1`` of a C++ int as x86-64 GCC computes it: doubled modulo 2^32, as int32 (undefined for a
+    negative a before C++20; |a| >= 2^30 wraps)."""
+    return ((2 * a.astype(np.int64) + (1 << 31)) % (1 << 32)) - (1 << 31)
 
 
 def _apply_model(a: np.ndarray, nu, nv, lu, lv, g: F32) -> np.ndarray:
@@ -423,9 +429,9 @@ def _apply_model(a: np.ndarray, nu, nv, lu, lv, g: F32) -> np.ndarray:
     af = [x.astype(F32) for x in ai]
     a0, a1, a2 = g * af[0], g * af[1], g * af[2]
     one_g = F32(1) - g
-    a3t = (2 * ai[0]).astype(F32) * nu + af[2] * nv  # (a[0]<<1)*nu: the int doubled, then float
+    a3t = _shl1(ai[0]).astype(F32) * nu + af[2] * nv  # (a[0]<<1)*nu: the int doubled, then float
     a3 = one_g * a3t + af[3]
-    a4t = (2 * ai[1]).astype(F32) * nv + af[2] * nu
+    a4t = _shl1(ai[1]).astype(F32) * nv + af[2] * nu
     a4 = one_g * a4t + af[4]
     a5 = (one_g * (af[0] * nu * nu + af[1] * nv * nv + af[2] * nu * nv) + (af[3] - a3) * nu
           + (af[4] - a4) * nv + af[5])

@@ -138,7 +138,8 @@ def device_facts() -> dict:
 
 
 def _warm_up(e: Engine) -> tuple[float, str | None]:
-    """The first frame (builds, caches, first touch of buffers): its seconds, and for an OpenCL engine the
+    """The first frame (builds, caches, first touch of buffers: a slow host engine's is kept as its first
+    round, where a multi-second frame's page faults are a small part): its seconds, and for an OpenCL engine the
     width of the work-item loop of the last kernel it launched that is its own (not a partial vector's)."""
     if e.sync is None:  # not an OpenCL engine
         t0 = time.perf_counter()

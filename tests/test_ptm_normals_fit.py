@@ -97,7 +97,9 @@ def test_default_lights_are_the_documented_rings():
     sums = [d[:, 0].sum(), d[:, 1].sum(), (d[:, 0] * d[:, 1]).sum(), (d[:, 0] * d[:, 2]).sum(),
             (d[:, 1] * d[:, 2]).sum(), (d[:, 0] ** 2 - d[:, 1] ** 2).sum()]
     assert np.abs(sums).max() < 1e-12
-    assert np.array_equal(d, nf.hemisphere_lights())  # deterministic
+    rings = np.round(el[1:]).astype(int)  # the zenith first, then 6, 12, 17, 21, 23 at 75 .. 15 degrees
+    assert el[0] == pytest.approx(90.0)
+    assert [int((rings == e).sum()) for e in (75, 60, 45, 30, 15)] == [6, 12, 17, 21, 23]
 
 
 @pytest.mark.parametrize("kind", ["LRGB", "RGB"])

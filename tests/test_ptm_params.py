@@ -85,7 +85,7 @@ def test_command_line_focus_stack(tmp_path, capsys):
     assert "from 25 parameter points, focus and aperture (u, v)" in said
     assert "fitted frames: RMS" in said and "held-out frames: RMS" in said
     p = ptm.read_ptm(out)
-    held = ptm.load_capture(d / "heldout.lp")
+    held = ptm.load_capture(d / "heldout.lp", params=True)
     err = ptm.fit_error(p, held)
     assert err["rms"].mean() < 5.0, err["rms"]  # docs/parametric.md: six terms model a focus pull well
     png = tmp_path / "r.png"
@@ -108,7 +108,7 @@ def test_a_time_sequence_is_fitted_over_one_parameter(tmp_path, capsys):
     a = p.dequantised()
     assert np.all(a[..., [1, 2, 4]] == 0)  # v, uv, v^2: nothing to fit
     # a highlight crossing the frame is not a quadratic in t: the fit is far off at the ends
-    err = ptm.fit_error(p, ptm.load_capture(d / "params.lp"))
+    err = ptm.fit_error(p, ptm.load_capture(d / "params.lp", params=True))
     assert err["rms"].max() > 5.0
 
 
@@ -143,3 +143,26 @@ def test_the_report_section_measures_both_kinds(tmp_path):
     text = "\n".join(render_parametric(r))
     assert "## Parametric PTMs" in text and "parametric_focus.png" in text
     assert (tmp_path / "parametric_focus.png").stat().st_size > 0
+
+
+def test_review_findings_stay_fixed(tmp_path, capsys):
+    """A held-out file is an input (never overwritten); light-only commands refuse a parameter file by name;
+    --lights given with --kind focus is refused even at its default value."""
+    d = tmp_path / "fs"
+    assert main(["synth", "--kind", "focus", "-o", str(d), "--size", "32", "24", "--frames", "3"]) == 0
+    before = (d / "heldout.lp").read_bytes()
+    for target in (d / "heldout.lp", d / "heldout" / "focus_000.png"):
+        rc = main(["fit", str(d / "params.lp"), "-o", str(target), "--fit-error", "--holdout", str(d / "heldout.lp"),
+                   "--force"])
+        assert rc == 1 and "input" in capsys.readouterr().err
+    assert (d / "heldout.lp").read_bytes() == before
+    with pytest.raises(ptm.PtmError, match="parameter file"):
+        ptm.load_capture(d / "params.lp")
+    assert main(["normals", str(tmp_path / "x.ptm"), "-o", str(tmp_path / "n.png"), "--method", "ps", "--capture",
+                 str(d / "params.lp")]) == 1
+    capsys.readouterr()
+    try:
+        rc = main(["synth", "--kind", "focus", "--lights", "50", "-o", str(tmp_path / "y")])
+    except SystemExit as e:
+        rc = e.code
+    assert rc == 1 and "--lights is for --kind light" in capsys.readouterr().err

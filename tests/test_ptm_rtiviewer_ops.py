@@ -204,23 +204,36 @@ def test_every_normal_path_is_reached_by_the_oracle_comparison():
 
 
 @settings(max_examples=examples(40), deadline=None)
-@given(texels=st.lists(st.lists(st.lists(COEFF, min_size=6, max_size=6), min_size=3, max_size=3), min_size=1,
-                       max_size=6))
-def test_rgb_normals_equal_the_oracle(texels):
-    coeffs = np.array(texels, np.int64)  # (k, 3, 6)
-    total = None
-    for c in range(3):
-        nc, _ = ops._calculate_normal(coeffs[:, c])
-        total = nc if total is None else (total + nc).astype(F32)
-    with np.errstate(all="ignore"):
-        total = (total / F32(3)).astype(F32)
-    got = np.stack(ops._normalize(total[:, 0], total[:, 1], total[:, 2]), axis=1)
-    for i, (r, g, b) in enumerate(texels):
+@given(texels=st.lists(st.lists(st.lists(st.integers(0, 255), min_size=6, max_size=6), min_size=3, max_size=3),
+                       min_size=1, max_size=6),
+       scale=st.lists(st.sampled_from([0.7, 1.0, 2.0, 3.1, 8.0, 0.05, 40.0]), min_size=6, max_size=6))
+def test_rgb_normals_equal_the_oracle(texels, scale):
+    """ptm.rtiviewer_normals on an RGB PTM (ptm.cpp: the channels' normals summed, /3, normalised)."""
+    p = ptm.Ptm(np.array(texels, np.uint8).reshape(1, -1, 3, 6), None, np.array(scale, float), np.full(6, 128))
+    a = ptm._rtiviewer.rtiviewer_coefficients(p)[0]  # (k, 3, 6)
+    got, _ = ptm.rtiviewer_normals(p)
+    for i in range(a.shape[0]):
         try:
-            want = oracle.rgb_normal(r, g, b)
+            want = oracle.rgb_normal(*(a[i, c].tolist() for c in range(3)))
         except oracle.UndefinedBehaviour:
             continue
-        assert [_model_bits(c) for c in got[i]] == [_bits(c) for c in want]
+        assert [_model_bits(c) for c in got[0, i]] == [_bits(c) for c in want]
+
+
+def test_doubling_wraps_as_a_32_bit_int():
+    """applyModel's a[0] << 1 of a coefficient of 2^30 or more wraps (GCC's 32-bit shift), as the oracle's does:
+    found by review (the model had doubled in int64)."""
+    p = ptm.Ptm(np.array([0, 0, 0, 255, 0, 255], np.uint8).reshape(1, 1, 6), np.full((1, 1, 3), 200, np.uint8),
+                np.array([5e6, 5e6, 1, 3e6, 1, 8e6]), np.array([255, 255, 0, 0, 0, 0]))
+    # int coefficients (float32 products truncated): a0 = a1 = -1275000064, a3 = 765000000, a5 = 2040000000;
+    # doubled in int64 the gain rendered (0, 0, 0) at (-0.9, 0), where RTIViewer's wrapped int gives 255s
+    a = ptm._rtiviewer.rtiviewer_coefficients(p)[0, 0].tolist()
+    assert a == [-1275000064, -1275000064, 0, 765000000, 0, 2040000000]
+    n = oracle.normal(a)
+    for light in ((0.5, -0.4), (-0.9, 0.0)):
+        x, y, _ = oracle.light3(*light)
+        want = oracle.diffuse_gain_lrgb(a, [200, 200, 200], n, (x, y), Fraction(2))
+        assert ptm.rtiviewer_diffuse_gain(p, *light, 2.0)[0, 0].tolist() == want, light
 
 
 LIGHTS = st.one_of(st.floats(-1.2, 1.2, allow_nan=False), st.sampled_from([0.0, 0.6, -0.8, 1.0]))

@@ -505,6 +505,8 @@ def test_relight_with_diffuse_gain_and_specular(synth_dir, tmp_path, capsys):
                         (["--specular", "0.4", "0.7", "20", "--rtiviewer-pow", "powi"], "--rtiviewer-pow"),
                         (["--specular", "0.405", "0.7", "20", "--profile", "rtiviewer"], "steps of 1%"),
                         (["--specular", "0.4", "0.7", "7.5", "--profile", "rtiviewer"], "integer 1..150"),
+                        (["--specular", "0.4", "0.7", "nan", "--profile", "rtiviewer"], "integer 1..150"),
+                        (["--specular", "0.4", "0.7", "inf", "--profile", "rtiviewer"], "integer 1..150"),
                         (["--diffuse-gain", "0.5", "--profile", "rtiviewer"], "1..10")]:
         assert run(*extra) == 1, extra
         err = capsys.readouterr().err

@@ -132,12 +132,7 @@ def test_presets_on_a_dome_equal_the_oracle_and_the_float_normals(name):
     # z: the recurrence is within a byte; a table floored to steps of 2^-k in 1 - lu^2 - lv^2 errs up to
     # sqrt(2^-k) in z (where z is near 0), 127.5 sqrt(2^-k) bytes
     z_bound = 1 if cfg.sqrt == "exact" else int(np.ceil(127.5 * 2.0 ** (-cfg.sqrt_table_bits / 2))) + 1
-    # near the rim z = sqrt(1 - r^2) amplifies the quotients' rounding (each within 2^-F): dz <= (|lu| + |lv|)
-    # 2^-F / z, in bytes 127.5 times that; the RGB dome's perturbed channels put texels nearer the rim
-    lu, lv, z = (np.abs(fl.normals[..., i])[r.valid] for i in range(3))
-    amplified = np.ceil(127.5 * (lu + lv) * 2.0 ** -cfg.quot_frac / np.maximum(z, 1e-9))
-    assert np.all(diff[:, 2] <= z_bound + amplified), (diff[:, 2].max(), z_bound)
-    assert np.all(diff[z > 0.25, 2] <= z_bound), diff[z > 0.25, 2].max()
+    assert diff[:, 2].max() <= z_bound, (diff[:, 2].max(), z_bound)
     assert np.array_equal(r.out[~r.valid], np.broadcast_to([128, 128, 255], r.out[~r.valid].shape))
 
 
@@ -215,3 +210,18 @@ def test_the_exact_root_ignores_the_table_width():
     with pytest.raises(ConfigError) as e:
         N.NormalsConfig().replace(quot_frac=3, sqrt="table")
     assert e.value.field == "sqrt_table_bits"
+
+
+def test_an_lrgb_ptm_three_texels_wide_is_not_taken_for_rgb():
+    """Found by review: (H, 3, 6) is an LRGB PTM of width 3 as well as RGB texels; a PTM's kind decides (the
+    kernel had read past its planes)."""
+    import engines
+
+    p = _dome(h=6, w=3)
+    with pytest.raises(ConfigError, match="normals or normals-table") as e:
+        N.NORMALS.run_ptm(N.NORMALS.preset("normals-rgb"), p)
+    assert e.value.field == "format"
+    with pytest.raises(ConfigError, match="normals or normals-table"):
+        engines.run_stage_ptm("normals", "opencl", N.NORMALS.preset("normals-rgb"), p)
+    r = N.NORMALS.run_ptm(N.NORMALS.preset("normals"), p)  # its own preset runs
+    assert r.out.shape == (6, 3, 3)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 import ptm
 
 from .._args import EXIT_OK, bounded_float, file_force_arg
@@ -61,15 +59,7 @@ def run(a) -> int:
           f"over {e['lights']} lights: mean {e['mean']:.2f}, max {e['max']:.2f} grey levels (lights 30 degrees and "
           f"higher: mean {e['mean_high']:.2f}, max {e['max_high']:.2f})")
     if a.compare:
-        light = np.array([lu, lv, np.sqrt(max(0.0, 1.0 - lu * lu - lv * lv))])
-        relit = ptm.relight(p, (lu, lv)).luminance
-        direct = ptm.brdf_shade(b, ptm.normals_from_bytes(nb), light)
-        to_u8 = lambda x: np.clip(np.floor(x + 0.5), 0, 255).astype(np.uint8)
-        top = np.concatenate([to_u8(relit), to_u8(direct)], axis=1)
-        diff = to_u8(4 * np.abs(relit - direct))
-        bottom = np.concatenate([diff, np.zeros_like(diff)], axis=1)
-        grey = np.concatenate([top, bottom], axis=0)
-        ptm.write_png(np.repeat(grey[..., None], 3, axis=2), a.compare, force=a.force)
+        ptm.write_png(ptm.brdf_compare(p, nb, b, lu, lv), a.compare, force=a.force)
         print(f"wrote {a.compare}: at light ({lu:g}, {lv:g}) the PTM (left) and the model (right); below, 4 x their "
               "difference")
     return EXIT_OK

@@ -37,7 +37,8 @@ def add_arguments(s) -> None:
     s.add_argument("--no-predict", action="store_true", help="JPEG formats: do not code planes against each other")
     s.add_argument("--fit-error", action="store_true",
                    help="print how far the written PTM, relit at each image's light or parameters (the canonical "
-                        "reference, rounded), is from that image: RMS and largest error in grey levels per frame")
+                        "reference, rounded), is from that image: RMS and largest error in grey levels per frame "
+                        "(--format LUM: from the image's grey level)")
     s.add_argument("--holdout", metavar="HELDOUT.lp",
                    help="with --fit-error, also the frames of this file (the same kind of capture, images the fit "
                         "never saw: ptmsim synth --kind focus|time writes heldout.lp)")
@@ -47,11 +48,13 @@ def add_arguments(s) -> None:
 def run(a) -> int:
     if a.holdout and not a.fit_error:
         raise ptm.PtmError("--holdout is measured by --fit-error: add it")
-    lights = ptm.read_lights_or_params(a.capture)  # the capture's files are inputs: never the output
-    images = [Path(a.capture).parent / p for p in lights.paths or ()]
-    ptm.check_output(a.output, "ptm", [a.capture, *images], a.force)
-    holdout = ptm.load_capture(a.holdout, progress=BARS) if a.holdout else None
-    capture = ptm.load_capture(a.capture, progress=BARS)
+    inputs = []
+    for f in filter(None, (a.capture, a.holdout)):  # the captures' files are inputs: never the output
+        lights = ptm.read_lights_or_params(f)
+        inputs += [f] + [Path(f).parent / p for p in lights.paths or ()]
+    ptm.check_output(a.output, "ptm", inputs, a.force)
+    holdout = ptm.load_capture(a.holdout, progress=BARS, params=True) if a.holdout else None
+    capture = ptm.load_capture(a.capture, progress=BARS, params=True)
     if holdout is not None:
         _same_kind(capture, holdout, a.holdout)
     kind = "RGB" if a.format in ("RGB", "JPEG_RGB", "JPEGLS_RGB") else "LUM" if a.format == "LUM" else "LRGB"
@@ -72,7 +75,7 @@ def run(a) -> int:
         written = ptm.read_ptm(a.output)  # what the file holds (a JPEG format's decoding included)
         for label, cap in (("fitted frames", capture), ("held-out frames", holdout)):
             if cap is not None:
-                _print_fit_error(label, ptm.fit_error(written, cap))
+                _print_fit_error(label, ptm.fit_error(written, cap, grey=a.format == "LUM"))
     return EXIT_OK
 
 

@@ -137,14 +137,14 @@ def run(a) -> int:
     a.method = _method(a)
     p = ptm.read_ptm(a.file)
     _refuse_outputs(a)
+    _refuse_datapath(a, p)  # before any normals are computed or a capture is loaded
     n, how = _float_normals(a, p)
-    _refuse_datapath(a, p)
     image = None
     if a.engine != "reference":
         # an RGB PTM's channels summed by default (normals-rgb); a config of the other kind is refused by name
         default = "normals" if p.kind == "LRGB" else "normals-rgb"
         cfg = rtl_model.STAGES["normals"].configure(a.datapath or default, a.settings)
-        rtl_model.normals.check_input(cfg, p.coeffs)
+        rtl_model.normals.check_input(cfg, p.coeffs, p.kind)
         m = engines.normals_map(p, cfg, a.engine, n)
         image, n = m.image, m.normals
         how = (f"normals datapath {cfg.name} ({a.engine}): {int(m.valid.sum())} texels in fixed point, "

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import engines
 import ptm
 import rtl_model
@@ -101,7 +103,7 @@ def _specular_args(a) -> tuple[float, float, float] | None:
                                field="specular")
         steps.append(step)
     lo, hi = ptm.RTIVIEWER_SPECULAR["exp_min"], ptm.RTIVIEWER_SPECULAR["exp_max"]
-    if not (n == int(n) and lo <= n <= hi):
+    if not (math.isfinite(n) and n == int(n) and lo <= n <= hi):
         raise ptm.PtmError(f"RTIViewer's highlight size N is an integer {lo}..{hi}, got {a.specular[2]}",
                            field="specular")
     return ptm.rtiviewer_slider_fraction(steps[0]), ptm.rtiviewer_slider_fraction(steps[1]), int(n)

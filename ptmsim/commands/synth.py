@@ -22,7 +22,7 @@ def add_arguments(s) -> None:
     lo, hi = ptm.SYNTH_SIZES
     s.add_argument("--size", nargs=2, type=bounded_int("--size", lo, hi), default=(256, 192), metavar=("W", "H"),
                    help=f"image size, each side {lo}..{hi} (default 256 192)")
-    s.add_argument("--lights", type=bounded_int("--lights", 6, 1000), default=50,
+    s.add_argument("--lights", type=bounded_int("--lights", 6, 1000), default=None,
                    help="number of lights, 6..1000 (default 50; --kind light)")
     s.add_argument("--kind", default="light", choices=["light"] + list(ptm.PARAM_KINDS),
                    help="light: the tablet under a dome of lights (default); focus: a focus stack over (focus, "
@@ -35,7 +35,7 @@ def add_arguments(s) -> None:
 
 def run(a) -> int:
     if a.kind != "light":
-        if a.lights != 50:
+        if a.lights is not None:
             raise ptm.PtmError(f"--lights is for --kind light; --kind {a.kind} takes --frames")
         lp = ptm.write_param_capture(a.kind, a.output, a.size[0], a.size[1], a.frames, a.seed, force=a.force,
                                      progress=BARS)
@@ -46,7 +46,7 @@ def run(a) -> int:
         return EXIT_OK
     if a.frames is not None:
         raise ptm.PtmError("--frames is for --kind focus or time")
-    capture, surface = ptm.synth_capture(a.size[0], a.size[1], a.lights, a.seed, progress=BARS)
+    capture, surface = ptm.synth_capture(a.size[0], a.size[1], a.lights or 50, a.seed, progress=BARS)
     lp = ptm.write_capture(capture, a.output, force=a.force, progress=BARS, normals=surface.normals)
     print(f"wrote {lp}, {len(capture.lights)} images of {a.size[0]}x{a.size[1]} and the surface's normals "
           "(normals.npy, normals.png)")

@@ -117,7 +117,7 @@ def normals_wires(cfg: NormalsConfig) -> list[Wire]:
         wire("scale", "ptm", sf, rounding="RND (exact)", overflow="refused if it does not fit", lanes=5),
         wire("bias", "ptm", Format.u(8), rounding="exact", overflow="refused outside 0..255", lanes=5),
         *front,
-        wire("coeffs", "texel", Format(cb, sf.frac_bits, True), rounding="exact", note="(c - b) x S", lanes=5),
+        wire("coeffs", "texel", Format(cb, sf.frac_bits, True), rounding="exact", note="centred x S", lanes=5),
         wire("det", "texel", Format(db, 2 * sf.frac_bits, True), rounding="exact", note="4 a0 a1 - a2^2"),
         wire("num", "texel", Format(nb, 2 * sf.frac_bits, True), rounding="exact",
              note="a2 a4 - 2 a1 a3, a2 a3 - 2 a0 a4", lanes=2),
@@ -223,12 +223,18 @@ def _stages(cfg: NormalsConfig, c: np.ndarray, S, b) -> dict:
 _CHUNK = 1 << 15
 
 
-def check_input(cfg: NormalsConfig, coeffs) -> None:
-    """ConfigError unless ``coeffs`` is what the config takes: (..., 6) bytes (channels 1, an LRGB PTM's),
-    (..., 3, 6) (channels 3, an RGB PTM's)."""
+def check_input(cfg: NormalsConfig, coeffs, kind: str | None = None) -> None:
+    """ConfigError unless ``coeffs`` is what the config takes: channels 1, an LRGB PTM's (..., 6);
+    channels 3, an RGB PTM's (..., 3, 6). ``kind``: the PTM's ("LRGB" or "RGB") where the array comes
+    from one; it decides (an LRGB PTM 3 texels wide is (H, 3, 6) too); without it a (..., 3, 6) array
+    is taken as RGB texels for channels 3."""
     shape = np.shape(coeffs)
-    rgb = len(shape) >= 2 and shape[-2:] == (3, 6)
-    if cfg.channels == 1 and (not shape or shape[-1] != 6 or (len(shape) == 4 and rgb)):
+    rgb = (kind == "RGB") if kind is not None else (len(shape) >= 3 and shape[-2:] == (3, 6))
+    if kind == "RGB" and not (len(shape) >= 3 and shape[-2:] == (3, 6)):
+        raise ConfigError(f"an RGB PTM's coefficients are (..., 3, 6), got {shape}", field="format")
+    if not shape or shape[-1] != 6:
+        raise ConfigError(f"coefficients are (..., 6) bytes, got {shape}", field="format")
+    if cfg.channels == 1 and (kind == "RGB" or (kind is None and len(shape) == 4 and rgb)):  # (H, W, 3, 6): RGB
         raise ConfigError(f"{cfg.name} takes an LRGB PTM's luminance coefficients (..., 6); an RGB PTM's three "
                           "channels need channels=3 (the normals-rgb preset)", field="format")
     if cfg.channels == 3 and not rgb:
@@ -237,7 +243,7 @@ def check_input(cfg: NormalsConfig, coeffs) -> None:
 
 
 def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool = False,
-                carry: bool = False) -> StageResult:
+                carry: bool = False, kind: str | None = None) -> StageResult:
     """The datapath on coefficient bytes (..., 6) (an LRGB PTM's; five are used; channels 3: an RGB PTM's
     (..., 3, 6)) with the PTM's scale and
     bias: ``out`` uint8 (..., 3) normal-map bytes (valid texels; (128, 128, 255) elsewhere), ``valid``
@@ -247,7 +253,7 @@ def run_normals(cfg: NormalsConfig, coeffs: np.ndarray, scale, bias, trace: bool
     from .._fast import map_chunks
 
     S, b = registers(cfg, scale, bias)
-    check_input(cfg, coeffs)
+    check_input(cfg, coeffs, kind)
     shape = coeffs.shape[:-1] if cfg.channels == 1 else coeffs.shape[:-2]
     c = coeffs.reshape(-1, 6)[:, :5] if cfg.channels == 1 else coeffs.reshape(-1, 3, 6)[:, :, :5]
     regs = {"scale": S, "bias": b}
@@ -328,7 +334,7 @@ class NormalsStage(Stage):
     wires, run, oracle = staticmethod(normals_wires), staticmethod(run_normals), staticmethod(oracle_texel)
 
     def run_ptm(self, cfg: NormalsConfig, p, trace: bool = False, carry: bool = False) -> StageResult:
-        return run_normals(cfg, p.coeffs, p.scale, p.bias, trace, carry)
+        return run_normals(cfg, p.coeffs, p.scale, p.bias, trace, carry, kind=p.kind)
 
     #: A frame reads five coefficient planes and writes three bytes and a valid flag.
     bench_bytes = 9
