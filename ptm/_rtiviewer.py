@@ -91,8 +91,12 @@ def _eval_poly(a: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def _tobyte(v: np.ndarray) -> np.ndarray:
-    """util.h ``tobyte``: below 0 -> 0, above 255 -> 255, else truncated."""
-    return np.where(v < 0, F32(0), np.where(v > 255, F32(255), np.trunc(v))).astype(np.uint8)
+    """util.h ``tobyte``: below 0 -> 0, above 255 -> 255, else truncated; NaN (the operations' normals
+    can give one) -> 0: ``static_cast<unsigned char>`` of NaN is undefined in C++, and x86-64 GCC's
+    cvttss2si gives 0x80000000, whose low byte is 0."""
+    with np.errstate(invalid="ignore"):
+        out = np.where(v < 0, F32(0), np.where(v > 255, F32(255), np.trunc(v)))
+    return np.nan_to_num(out, nan=0.0).astype(np.uint8)
 
 
 def rtiviewer_relight(p: Ptm, lu, lv) -> tuple[np.ndarray, np.ndarray]:

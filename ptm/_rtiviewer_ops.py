@@ -35,12 +35,11 @@ import numpy as np
 
 from ._container import Ptm
 from ._errors import PtmError
-from ._rtiviewer import _eval_poly, rtiviewer_coefficients, rtiviewer_light_xyz
+from ._rtiviewer import F32, _eval_poly, _tobyte, rtiviewer_coefficients, rtiviewer_light_xyz
 
 __all__ = ["RTIVIEWER_GAIN", "RTIVIEWER_SPECULAR", "POW_MODES", "rtiviewer_normals", "rtiviewer_normal_map",
            "rtiviewer_diffuse_gain", "rtiviewer_specular", "rtiviewer_gain_slider", "rtiviewer_slider_fraction"]
 
-F32 = np.float32
 F64 = np.float64
 #: util.h ``static const float zerotol = 1.0e-5``; ``isZero``'s ``float limit = 1e-9``.
 _ZEROTOL = F32(1.0e-5)
@@ -385,13 +384,6 @@ def rtiviewer_normals(p: Ptm, progress=None) -> tuple[np.ndarray, np.ndarray]:
         if progress:
             progress("normals", e, n)
     return out.reshape(h, w, 3), path.reshape(h, w)
-
-
-def _tobyte(v: np.ndarray) -> np.ndarray:
-    """util.h ``tobyte``: 0 below 0, 255 above 255, else truncated; NaN gives 0 (see the module)."""
-    with np.errstate(invalid="ignore"):
-        out = np.where(v < 0, F32(0), np.where(v > 255, F32(255), np.trunc(v)))
-    return np.nan_to_num(out, nan=0.0).astype(np.uint8)
 
 
 def rtiviewer_normal_map(normals: np.ndarray) -> np.ndarray:
