@@ -88,6 +88,7 @@ class Figure:
     round_seconds: tuple = ()  # seconds per frame in each interleaved round
     round_fractions: tuple = ()  # the probe's time over the engine's in each round (the fraction is their median)
     loop: str | None = None  # the widest registers of the work-item loop PoCL compiled (kernels.loop_width)
+    estimated_from: int | None = None  # not run: the frame time of this size scaled by texels (run_bench)
 
     @property
     def texels(self) -> int:
@@ -107,7 +108,7 @@ class Figure:
                 "mpixels_per_s": self.mpixels_per_s, "gb_per_s": self.gb_per_s,
                 "roofline_probe": self.probe, "roofline_fraction": self.roofline_fraction,
                 "round_seconds": list(self.round_seconds), "round_fractions": list(self.round_fractions),
-                "loop": self.loop}
+                "loop": self.loop, "estimated_from": self.estimated_from}
 
     @property
     def fraction_range(self) -> tuple[float, float] | None:
@@ -324,17 +325,36 @@ def selected(engines: list[Engine], subjects) -> list[Engine]:
 
 
 def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, progress=None,
-              storage: bool = True, subjects=None, slow_rounds: int = SLOW_ROUNDS) -> dict:
+              storage: bool = True, subjects=None, slow_rounds: int = SLOW_ROUNDS,
+              estimate_above: float | None = None) -> dict:
     """All figures, grouped by size; ``progress(figure)`` is called as each is made; ``subjects``: only
     the engines they name (`selected`), with their probes; ``slow_rounds``: the rounds of an engine
-    slower than a round's share and paired with no probe (1 for a quick look)."""
+    slower than a round's share and paired with no probe (1 for a quick look). ``estimate_above``
+    (seconds): a host engine (numpy, no device, no probe) whose frame, scaled by texels from the last
+    size it ran at, would take longer is not run: its figure is that estimate, marked
+    (``estimated_from``), for the report's largest size (numpy's frame time grows with the texels)."""
     figures, facts = [], {}
+    measured: dict[str, tuple[int, float]] = {}  # engine -> (size, seconds per frame) last measured
     for size in sizes:
         p = bench_ptm(size)
         engines, facts[size] = engines_for(p, opencl, storage)
         engines = selected(engines, subjects)
-        share = min_seconds / ROUNDS
         paired = {e.probe for e in engines if e.probe}
+        if estimate_above is not None:
+            kept = []
+            for e in engines:
+                if e.sync is None and not e.probe and e.name not in paired and e.name in measured:
+                    at, spf = measured[e.name]
+                    guess = spf * (size * size) / (at * at)
+                    if guess > estimate_above:
+                        fig = Figure(e.name, size, guess, 0, e.bytes_per_texel, estimated_from=at)
+                        figures.append(fig)
+                        if progress:
+                            progress(fig)
+                        continue
+                kept.append(e)
+            engines = kept
+        share = min_seconds / ROUNDS
         rounds_of, loops = {}, {}
         times = {e.name: [] for e in engines}
         repeats = {e.name: 0 for e in engines}
@@ -366,6 +386,7 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
                 fraction = statistics.median(rounds)
             fig = Figure(e.name, size, median[e.name], repeats[e.name], e.bytes_per_texel, e.probe, fraction,
                          tuple(times[e.name]), rounds, loops[e.name])
+            measured[e.name] = (size, median[e.name])
             figures.append(fig)
             if progress:
                 progress(fig)

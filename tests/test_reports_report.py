@@ -64,3 +64,19 @@ def test_report_with_synthesised_area(tmp_path, monkeypatch, synth_cache):
     assert "area (GE)" in index and res["synthesis"]["configs"] == 3
     assert set(res["synthesis"]["presets"]) == set(rtl_model.PRESETS)
     assert all(p["ice40"]["luts"] > 0 for p in res["synthesis"]["presets"].values())
+
+
+def test_a_slow_host_engine_is_estimated_at_the_largest_size_and_marked():
+    """The report's 4096^2 numpy frames (1-6 s each) come from their last measured size scaled by texels,
+    marked estimated_from; without estimate_above every engine runs."""
+    from reports._bench import run_bench
+
+    r = run_bench([32, 64], 0.01, opencl=False, storage=False, estimate_above=0.0)
+    by = {(f.engine, f.size): f for f in r["figures"]}
+    est = [f for f in r["figures"] if f.estimated_from]
+    assert est and all(f.size == 64 and f.estimated_from == 32 and f.repeats == 0 for f in est)
+    for f in est:
+        assert f.seconds_per_frame == pytest.approx(4 * by[(f.engine, 32)].seconds_per_frame)
+        assert f.as_dict()["estimated_from"] == 32
+    plain = run_bench([32, 64], 0.01, opencl=False, storage=False)
+    assert not any(f.estimated_from for f in plain["figures"])
