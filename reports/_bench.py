@@ -88,7 +88,7 @@ class Figure:
     round_seconds: tuple = ()  # seconds per frame in each interleaved round
     round_fractions: tuple = ()  # the probe's time over the engine's in each round (the fraction is their median)
     loop: str | None = None  # the widest registers of the work-item loop PoCL compiled (kernels.loop_width)
-    estimated_from: int | None = None  # not run: the frame time of this size scaled by texels (run_bench)
+    single_frame: bool = False  # timed on one frame only (run_bench's one_frame_above: a slow host engine)
 
     @property
     def texels(self) -> int:
@@ -108,7 +108,7 @@ class Figure:
                 "mpixels_per_s": self.mpixels_per_s, "gb_per_s": self.gb_per_s,
                 "roofline_probe": self.probe, "roofline_fraction": self.roofline_fraction,
                 "round_seconds": list(self.round_seconds), "round_fractions": list(self.round_fractions),
-                "loop": self.loop, "estimated_from": self.estimated_from}
+                "loop": self.loop, "single_frame": self.single_frame}
 
     @property
     def fraction_range(self) -> tuple[float, float] | None:
@@ -326,13 +326,14 @@ def selected(engines: list[Engine], subjects) -> list[Engine]:
 
 def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, progress=None,
               storage: bool = True, subjects=None, slow_rounds: int = SLOW_ROUNDS,
-              estimate_above: float | None = None) -> dict:
+              one_frame_above: float | None = None) -> dict:
     """All figures, grouped by size; ``progress(figure)`` is called as each is made; ``subjects``: only
     the engines they name (`selected`), with their probes; ``slow_rounds``: the rounds of an engine
-    slower than a round's share and paired with no probe (1 for a quick look). ``estimate_above``
+    slower than a round's share and paired with no probe (1 for a quick look). ``one_frame_above``
     (seconds): a host engine (numpy, no device, no probe) whose frame, scaled by texels from the last
-    size it ran at, would take longer is not run: its figure is that estimate, marked
-    (``estimated_from``), for the report's largest size (numpy's frame time grows with the texels)."""
+    size it ran at, would take longer is timed on its first frame alone (``single_frame``): the
+    report's 4096^2 numpy frames take 1-6 s each. (Scaling the 1024^2 frame instead was tried and
+    rejected: numpy's frames at 4096^2 were 1.3-2.6x slower per texel than that predicts.)"""
     figures, facts = [], {}
     measured: dict[str, tuple[int, float]] = {}  # engine -> (size, seconds per frame) last measured
     for size in sizes:
@@ -340,20 +341,13 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
         engines, facts[size] = engines_for(p, opencl, storage)
         engines = selected(engines, subjects)
         paired = {e.probe for e in engines if e.probe}
-        if estimate_above is not None:
-            kept = []
+        once = set()
+        if one_frame_above is not None:
             for e in engines:
                 if e.sync is None and not e.probe and e.name not in paired and e.name in measured:
                     at, spf = measured[e.name]
-                    guess = spf * (size * size) / (at * at)
-                    if guess > estimate_above:
-                        fig = Figure(e.name, size, guess, 0, e.bytes_per_texel, estimated_from=at)
-                        figures.append(fig)
-                        if progress:
-                            progress(fig)
-                        continue
-                kept.append(e)
-            engines = kept
+                    if spf * (size * size) / (at * at) > one_frame_above:
+                        once.add(e.name)
         share = min_seconds / ROUNDS
         rounds_of, loops = {}, {}
         times = {e.name: [] for e in engines}
@@ -362,7 +356,11 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
             seconds, loops[e.name] = _warm_up(e)
             slow = seconds > share and not e.probe and e.name not in paired
             rounds_of[e.name] = slow_rounds if slow else ROUNDS
-            if slow and e.sync is None:
+            if e.name in once:  # one frame: the warm-up's is the measurement
+                times[e.name].append(seconds)
+                repeats[e.name] += 1
+                rounds_of[e.name] = 0
+            elif slow and e.sync is None:
                 # a host engine (numpy) builds nothing on its first frame: that frame is its first round
                 # (a 4096^2 report pays 19 s less: the slow host engines' frames are 1-6 s each)
                 times[e.name].append(seconds)
@@ -385,7 +383,7 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
                 rounds = tuple(p / t for p, t in zip(times[e.probe], times[e.name]))
                 fraction = statistics.median(rounds)
             fig = Figure(e.name, size, median[e.name], repeats[e.name], e.bytes_per_texel, e.probe, fraction,
-                         tuple(times[e.name]), rounds, loops[e.name])
+                         tuple(times[e.name]), rounds, loops[e.name], single_frame=e.name in once)
             measured[e.name] = (size, median[e.name])
             figures.append(fig)
             if progress:

@@ -92,8 +92,7 @@ def throughput(t: dict, out: Path) -> dict:
     sizes = sorted({f["size"] for f in figs})
     big = [f for f in figs if f["size"] == sizes[-1]]
     fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
-    ax.barh([f["engine"] + (" (estimated)" if f.get("estimated_from") else "") for f in big],
-            [f["gb_per_s"] for f in big], color=["tab:gray" if f.get("estimated_from") else "tab:blue" for f in big])
+    ax.barh([f["engine"] for f in big], [f["gb_per_s"] for f in big], color="tab:blue")
     for probe in [f for f in big if "probe" in f["engine"]]:
         ax.axvline(probe["gb_per_s"], color="red", lw=0.8, ls="--")
     ax.set_xlabel(f"GB/s at {sizes[-1]}^2 (dashed: roofline probes)")

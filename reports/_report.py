@@ -419,10 +419,10 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
         sizes = bench_sizes or ([256, 1024] if quick else [256, 1024, 4096])
         figures = iter(range(1, 1 << 30))
         with timed("throughput"):
-            # at 4096^2 a numpy engine's frame (1-6 s, ~60 s of the report in all) is estimated from its
-            # 1024^2 one, marked; the kernels are measured at every size (ptmsim bench measures everything)
+            # at 4096^2 a numpy engine's frame (1-6 s) is timed once, not in three rounds after a warm-up
+            # (~60 s of the report in all); the kernels get every round (ptmsim bench times all alike)
             bench = run_bench(sizes, 0.05 if quick else 0.3, opencl=studies[0].session is not None,
-                              estimate_above=None if quick else 0.5,
+                              one_frame_above=None if quick else 0.5,
                               progress=(lambda fig: progress("throughput", next(figures), None)) if progress else None,
                               storage=not quick, slow_rounds=1 if quick else SLOW_ROUNDS)
             results["throughput"] = {"machine": bench["machine"], "device": bench.get("device"),
@@ -594,20 +594,18 @@ def render_report(r: dict) -> str:
           f"![roofline]({r['throughput_plots']['roofline']}) ![scaling]({r['throughput_plots']['scaling']})", "",
           "Of roofline: the median over the interleaved rounds of probe time / engine time, and the lowest and "
           "highest round (how far this run's rounds disagree); loop: the widest registers of the work-item loop "
-          "PoCL compiled (zmm 512-bit, ymm, xmm, gpr not vectorised). `~`: not run here, a host (numpy) engine "
-          "whose frame would take over half a second: its frame time at the size in brackets times the texels' "
-          "ratio (`ptmsim bench` measures it).", "",
+          "PoCL compiled (zmm 512-bit, ymm, xmm, gpr not vectorised). *(1 frame)*: a host (numpy) engine whose "
+          "frame takes over half a second at this size, timed on one frame (`ptmsim bench` times it in rounds)."
+          , "",
           _row(["engine", "size", "Mpixel/s", "GB/s", "of roofline", "rounds", "loop", "x seed"]),
           _row(["---"] + ["---:"] * 5 + ["---", "---:"])]
     for f in t["figures"]:
         roof = "-" if f["roofline_fraction"] is None else f"{100 * f['roofline_fraction']:.1f}%"
         rf = f.get("round_fractions") or []
         spread = f"{100 * min(rf):.0f}-{100 * max(rf):.0f}%" if rf else "-"
-        est = f.get("estimated_from")
-        mark = "~" if est else ""
-        L.append(_row([f["engine"] + (f" (~ from {est}^2)" if est else ""), f"{f['size']}^2",
-                       f"{mark}{f['mpixels_per_s']:.1f}", f"{mark}{f['gb_per_s']:.2f}", roof, spread,
-                       f.get("loop") or "-", f"{mark}{f['mpixels_per_s'] / t['seed_mpixels_per_s']:.1f}"]))
+        L.append(_row([f["engine"] + (" *(1 frame)*" if f.get("single_frame") else ""), f"{f['size']}^2",
+                       f"{f['mpixels_per_s']:.1f}", f"{f['gb_per_s']:.2f}", roof, spread,
+                       f.get("loop") or "-", f"{f['mpixels_per_s'] / t['seed_mpixels_per_s']:.1f}"]))
     if t["lights_per_pass"]:
         L += ["", "Study on the device (vlsi: eval_ptm and the statistics kernel per light, host frame constants included), lights per call:", "", _row(["lights", "Mtexel-lights/s"]),
               _row(["---:", "---:"])]

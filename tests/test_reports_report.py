@@ -66,17 +66,15 @@ def test_report_with_synthesised_area(tmp_path, monkeypatch, synth_cache):
     assert all(p["ice40"]["luts"] > 0 for p in res["synthesis"]["presets"].values())
 
 
-def test_a_slow_host_engine_is_estimated_at_the_largest_size_and_marked():
-    """The report's 4096^2 numpy frames (1-6 s each) come from their last measured size scaled by texels,
-    marked estimated_from; without estimate_above every engine runs."""
+def test_a_slow_host_engine_is_timed_on_one_frame_at_the_largest_size():
+    """The report's 4096^2 numpy frames (1-6 s each) are timed once (marked single_frame), the kernels and
+    fast engines in rounds; without one_frame_above every engine gets its rounds."""
     from reports._bench import run_bench
 
-    r = run_bench([32, 64], 0.01, opencl=False, storage=False, estimate_above=0.0)
-    by = {(f.engine, f.size): f for f in r["figures"]}
-    est = [f for f in r["figures"] if f.estimated_from]
-    assert est and all(f.size == 64 and f.estimated_from == 32 and f.repeats == 0 for f in est)
-    for f in est:
-        assert f.seconds_per_frame == pytest.approx(4 * by[(f.engine, 32)].seconds_per_frame)
-        assert f.as_dict()["estimated_from"] == 32
+    r = run_bench([32, 64], 0.01, opencl=False, storage=False, one_frame_above=0.0)
+    once = [f for f in r["figures"] if f.single_frame]
+    assert once and all(f.size == 64 and f.repeats == 1 and len(f.round_seconds) == 1 for f in once)
+    assert all(not f.single_frame for f in r["figures"] if f.size == 32)
+    assert once[0].as_dict()["single_frame"] is True
     plain = run_bench([32, 64], 0.01, opencl=False, storage=False)
-    assert not any(f.estimated_from for f in plain["figures"])
+    assert not any(f.single_frame for f in plain["figures"])
