@@ -33,7 +33,8 @@ from ._ptmfile import (
 )
 from ._compress import candidate_encodings, compression_lights, smallest_encoding
 from ._brdf import BRDF_MODELS, Brdf, brdf_compare, brdf_fit_error, brdf_ptm, brdf_shade, brdf_table, conductor_fresnel
-from ._bump import bump_fit_error, bump_lights, bump_ptm, bump_table, normals_from_bytes, normals_from_height, shade
+from ._bump import (bump_fit_error, bump_lights, bump_ptm, bump_table, normals_from_bytes, normals_from_height,
+                    read_bump_map, shade)
 from ._palette import MAX_ENTRIES, PALETTE_SAMPLE, Palette, palettise
 from ._mip import MIP_METHODS, box_mean, box_sum, mip_level, mip_levels
 from ._reflectance import (MAX_DIFFUSE_GAIN, NORMAL_PATHS, SPECULAR_MODELS, Normals, angular_error, diffuse_gain,
@@ -61,6 +62,7 @@ __all__ = [
     "candidate_encodings", "compression_lights", "smallest_encoding",
     "BRDF_MODELS", "Brdf", "brdf_compare", "brdf_fit_error", "brdf_ptm", "brdf_shade", "brdf_table", "conductor_fresnel",
     "bump_fit_error", "bump_lights", "bump_ptm", "bump_table", "normals_from_bytes", "normals_from_height", "shade",
+    "read_bump_map",
     "MAX_ENTRIES", "PALETTE_SAMPLE", "Palette", "palettise",
     "MIP_METHODS", "box_mean", "box_sum", "mip_level", "mip_levels",
     "MAX_DIFFUSE_GAIN", "NORMAL_PATHS", "Normals", "angular_error", "diffuse_gain", "diffuse_gain_ptm", "half_vector", "light_vector",

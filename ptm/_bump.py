@@ -15,7 +15,7 @@ from ._errors import PtmError
 from ._fit import FloatPtm, LightSolver, quantise
 
 __all__ = ["bump_lights", "normals_from_bytes", "normals_from_height", "bump_table", "bump_ptm", "shade",
-           "bump_fit_error"]
+           "bump_fit_error", "read_bump_map"]
 
 #: Lights the table is fitted over: rings of the hemisphere down to this elevation (degrees).
 _MIN_ELEVATION = 5.0
@@ -116,3 +116,25 @@ def bump_fit_error(p: Ptm, normal_bytes: np.ndarray, specular: float | None = No
     e, eh = np.concatenate(err), np.concatenate(err_high)
     return {"lights": len(err), "mean": float(e.mean()), "max": float(e.max()), "lights_high": len(err_high),
             "mean_high": float(eh.mean()), "max_high": float(eh.max())}
+
+
+def read_bump_map(path, height_scale: float = 1.0) -> tuple[np.ndarray, str]:
+    """The normal-map bytes (H, W, 3) of an image file: an RGB image as a normal map, a grey one (8 or 16
+    bits) as a height map in ``height_scale`` pixels per grey level (normals by central differences);
+    and what it was, in words. An unreadable image is refused naming the file."""
+    from PIL import Image, UnidentifiedImageError
+
+    from ._files import open_regular
+    from ._reflectance import normal_map_bytes
+
+    try:
+        with open_regular(path, "an image file") as f, Image.open(f) as im:
+            im.load()
+            mode = im.mode
+            img = np.asarray(im.convert("RGB") if mode in ("RGB", "RGBA", "P") else im)
+    except (OSError, UnidentifiedImageError) as e:
+        raise PtmError(f"cannot read the image: {e}", file=str(path)) from None
+    if img.ndim == 3:
+        return img[..., :3].astype(np.uint8), "normal map"
+    return normal_map_bytes(normals_from_height(img, height_scale)), f"height map ({mode}, scale {height_scale:g})"
+

@@ -5,7 +5,6 @@ from __future__ import annotations
 import ptm
 
 from .._args import EXIT_OK, bounded_float, file_force_arg
-from .bump2ptm import read_bump_map
 
 NAME = "brdf2ptm"
 HELP = "an analytic BRDF (Cook-Torrance with Fresnel, Ward, an off-specular lobe) over a bump map, as a PTM"
@@ -51,7 +50,7 @@ def run(a) -> int:
         raise ptm.PtmError(f"--light ({lu:g}, {lv:g}) lies outside the unit disk: the shading has no light there")
     b = ptm.Brdf(model=a.model, kd=a.kd, ks=a.ks, roughness=a.roughness, n=a.ior[0], k=a.ior[1], ax=a.alpha[0],
                  ay=a.alpha[1], cz=a.lobe[0], exponent=a.lobe[1])
-    nb, what = read_bump_map(a.file, a.height_scale)
+    nb, what = ptm.read_bump_map(a.file, a.height_scale)
     p = ptm.brdf_ptm(nb, b)
     ptm.write_ptm(p, a.output, force=a.force)
     e = ptm.brdf_fit_error(p, nb, b)

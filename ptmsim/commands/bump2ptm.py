@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 import ptm
 
 from .._args import EXIT_OK, bounded_float, file_force_arg
@@ -27,27 +25,9 @@ def add_arguments(s) -> None:
     file_force_arg(s)
 
 
-def read_bump_map(path, height_scale: float) -> tuple[np.ndarray, str]:
-    """The normal-map bytes (H, W, 3) of an image file: an RGB image as a normal map, a grey one as a
-    height map (normals by central differences); and what it was, in words."""
-    from PIL import Image, UnidentifiedImageError
-
-    try:
-        with ptm.open_regular(path, "an image file") as f, Image.open(f) as im:
-            im.load()
-            mode = im.mode
-            img = np.asarray(im.convert("RGB") if mode in ("RGB", "RGBA", "P") else im)
-    except (OSError, UnidentifiedImageError) as e:
-        raise ptm.PtmError(f"cannot read the image: {e}", file=str(path)) from None
-    if img.ndim == 3:
-        return img[..., :3].astype(np.uint8), "normal map"
-    return (ptm.normal_map_bytes(ptm.normals_from_height(img, height_scale)),
-            f"height map ({mode}, scale {height_scale:g})")
-
-
 def run(a) -> int:
     ptm.check_output(a.output, "ptm", [a.file], a.force)
-    nb, what = read_bump_map(a.file, a.height_scale)
+    nb, what = ptm.read_bump_map(a.file, a.height_scale)
     p = ptm.bump_ptm(nb, a.specular)
     ptm.write_ptm(p, a.output, force=a.force)
     e = ptm.bump_fit_error(p, nb, a.specular)
