@@ -137,14 +137,11 @@ def brdf_shade(b: Brdf, nrm: np.ndarray, light: np.ndarray) -> np.ndarray:
 def _entries(b: Brdf, xb: np.ndarray, yb: np.ndarray) -> np.ndarray:
     """The table's entries (k, 6) for normal-map bytes (x, y): the least-squares biquadratic of
     `brdf_shade` over the bump table's lights of the normal they encode (z from x and y)."""
-    from ._bump import bump_lights
+    from ._bump import bump_lights, table_normals
 
     lights = bump_lights()
     solver = LightSolver(lights[:, 0], lights[:, 1])
-    nx, ny = xb * (2.0 / 255.0) - 1.0, yb * (2.0 / 255.0) - 1.0
-    nz = np.sqrt(np.clip(1.0 - nx * nx - ny * ny, 0.0, None))
-    nrm = np.stack([nx, ny, nz], axis=-1)
-    nrm /= np.linalg.norm(nrm, axis=-1, keepdims=True)
+    nrm = table_normals(xb, yb)
     shades = np.stack([brdf_shade(b, nrm, l) for l in lights])  # (lights, k)
     return (solver.pinv @ shades).T
 

@@ -70,6 +70,15 @@ def shade(n: np.ndarray, light: np.ndarray, specular: float | None = None) -> np
     return out
 
 
+def table_normals(xb, yb) -> np.ndarray:
+    """The unit normals (..., 3) a bump table holds for normal-map x and y bytes: N = 2 b / 255 - 1 for x
+    and y, z = sqrt(1 - x^2 - y^2) (0 beyond the unit disk), normalised (the z byte is implied)."""
+    nx, ny = np.asarray(xb) * (2.0 / 255.0) - 1.0, np.asarray(yb) * (2.0 / 255.0) - 1.0
+    nz = np.sqrt(np.clip(1.0 - nx * nx - ny * ny, 0.0, None))
+    n = np.stack([nx, ny, nz], axis=-1)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
 @functools.lru_cache(maxsize=4)
 def bump_table(specular: float | None = None) -> np.ndarray:
     """Float coefficients (256, 256, 6): the least-squares biquadratic of each normal's shading over
@@ -78,10 +87,7 @@ def bump_table(specular: float | None = None) -> np.ndarray:
     solver = LightSolver(lights[:, 0], lights[:, 1])
     b = np.arange(256, dtype=np.uint8)
     grid = np.stack(np.meshgrid(b, b, indexing="ij"), axis=-1)  # [x byte, y byte]
-    nx, ny = grid[..., 0] * (2.0 / 255.0) - 1.0, grid[..., 1] * (2.0 / 255.0) - 1.0
-    nz = np.sqrt(np.clip(1.0 - nx * nx - ny * ny, 0.0, None))
-    n = np.stack([nx, ny, nz], axis=-1)
-    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    n = table_normals(grid[..., 0], grid[..., 1])
     shades = np.stack([shade(n, l, specular) for l in lights])  # (k, 256, 256)
     return (solver.pinv @ shades.reshape(len(lights), -1)).T.reshape(256, 256, 6)
 
