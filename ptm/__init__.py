@@ -42,7 +42,8 @@ from ._reflectance import (MAX_DIFFUSE_GAIN, NORMAL_PATHS, SPECULAR_MODELS, Norm
                            photometric_stereo, specular)
 from ._normals_fit import NORMAL_METHODS, hemisphere_lights, normals_by, normals_lstsq, normals_robust
 from ._rtiviewer_ops import (NORMAL_PATHS as RTIVIEWER_NORMAL_PATHS, POW_MODES, RTIVIEWER_GAIN, RTIVIEWER_SPECULAR, rtiviewer_diffuse_gain, rtiviewer_gain_slider,
-                             rtiviewer_normal_map, rtiviewer_normals, rtiviewer_slider_fraction, rtiviewer_specular)
+                             rtiviewer_normal_map, rtiviewer_normals, rtiviewer_slider_fraction, rtiviewer_specular,
+                             rtiviewer_specular_parameters)
 from ._relight import MAX_LIGHT, PROFILES, Relighting, evaluate_polynomial, parse_light, relight, relight_float
 from ._synth import SYNTH_SIZES, SYNTH_EXPOSURE, Surface, dome_lights, render_capture, shadow_mask, specular_term, synth_capture, synth_surface, write_capture
 
@@ -70,5 +71,6 @@ __all__ = [
     "NORMAL_METHODS", "hemisphere_lights", "normals_by", "normals_lstsq", "normals_robust",
     "POW_MODES", "RTIVIEWER_NORMAL_PATHS", "RTIVIEWER_GAIN", "RTIVIEWER_SPECULAR", "rtiviewer_diffuse_gain", "rtiviewer_gain_slider",
     "rtiviewer_normal_map", "rtiviewer_normals", "rtiviewer_slider_fraction", "rtiviewer_specular",
+    "rtiviewer_specular_parameters",
     "SYNTH_EXPOSURE", "Surface", "dome_lights", "render_capture", "shadow_mask", "specular_term", "synth_capture", "synth_surface", "write_capture",
 ]

@@ -38,7 +38,8 @@ from ._errors import PtmError
 from ._rtiviewer import F32, _eval_poly, _tobyte, rtiviewer_coefficients, rtiviewer_light_xyz
 
 __all__ = ["RTIVIEWER_GAIN", "RTIVIEWER_SPECULAR", "POW_MODES", "rtiviewer_normals", "rtiviewer_normal_map",
-           "rtiviewer_diffuse_gain", "rtiviewer_specular", "rtiviewer_gain_slider", "rtiviewer_slider_fraction"]
+           "rtiviewer_diffuse_gain", "rtiviewer_specular", "rtiviewer_gain_slider", "rtiviewer_slider_fraction",
+           "rtiviewer_specular_parameters"]
 
 F64 = np.float64
 #: util.h ``static const float zerotol = 1.0e-5``; ``isZero``'s ``float limit = 1e-9``.
@@ -400,6 +401,23 @@ def rtiviewer_gain_slider(value: int) -> float:
 def rtiviewer_slider_fraction(value: int) -> float:
     """SpecularEnhancement::setKd / setKs: ``0.0f + value * (1.0f - 0.0f) / 100`` in float32."""
     return float(F32(0) + F32(value) * (F32(1) - F32(0)) / F32(100))
+
+
+def rtiviewer_specular_parameters(kd: float, ks: float, n: float) -> tuple[float, float, int]:
+    """kd, ks (fractions) and the exponent as RTIViewer's sliders can set them: kd and ks on 1% steps
+    (each then ``v / 100`` in float32, `rtiviewer_slider_fraction`), n an integer 1..150; anything else
+    is refused naming the slider (``field`` specular)."""
+    steps = []
+    for name, v in (("KD", kd), ("KS", ks)):
+        step = round(v * 100) if math.isfinite(v) else -1
+        if not (0 <= step <= 100 and abs(v * 100 - step) <= 1e-9):
+            raise PtmError(f"RTIViewer's {name} slider moves in steps of 1% over 0..100%: {v * 100:g}% is not one",
+                           field="specular")
+        steps.append(step)
+    lo, hi = RTIVIEWER_SPECULAR["exp_min"], RTIVIEWER_SPECULAR["exp_max"]
+    if not (math.isfinite(n) and n == int(n) and lo <= n <= hi):
+        raise PtmError(f"RTIViewer's highlight size N is an integer {lo}..{hi}, got {n:g}", field="specular")
+    return rtiviewer_slider_fraction(steps[0]), rtiviewer_slider_fraction(steps[1]), int(n)
 
 
 def _check_range(name: str, x: float, lo: float, hi: float, field: str) -> F32:

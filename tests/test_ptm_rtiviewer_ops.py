@@ -347,3 +347,14 @@ def test_the_two_pow_builds_part_on_some_bytes():
         for m in ptm.POW_MODES:
             assert images[m][y, x].tolist() == oracle.specular_lrgb(a[y, x].tolist(), p.rgb[y, x].tolist(), n, light,
                                                                     oracle.slider_fraction(40), Fraction(1), 150, m)
+
+
+def test_the_sliders_set_the_specular_parameters():
+    assert ptm.rtiviewer_specular_parameters(0.4, 0.7, 75.0) == (float(F32(0.4)), float(F32(0.7)), 75)
+    assert ptm.rtiviewer_specular_parameters(0.0, 1.0, 1) == (0.0, 1.0, 1)
+    for kd, ks, n, says in ((0.405, 0.7, 75, "steps of 1%"), (0.4, 1.2, 75, "steps of 1%"),
+                            (0.4, 0.7, 7.5, "integer 1..150"), (0.4, 0.7, float("nan"), "integer 1..150"),
+                            (float("inf"), 0.7, 75, "steps of 1%")):
+        with pytest.raises(ptm.PtmError, match=says) as e:
+            ptm.rtiviewer_specular_parameters(kd, ks, n)
+        assert e.value.field == "specular"

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import engines
 import ptm
 import rtl_model
@@ -95,18 +93,7 @@ def _specular_args(a) -> tuple[float, float, float] | None:
         raise ptm.PtmError(f"the specular exponent N must be a number, got {a.specular[2]!r}", field="specular") from None
     if a.profile != "rtiviewer":
         return kd, ks, n
-    steps = []
-    for name, v in (("KD", kd), ("KS", ks)):
-        step = round(v * 100)
-        if abs(v * 100 - step) > 1e-9:
-            raise ptm.PtmError(f"RTIViewer's {name} slider moves in steps of 1%: {v * 100:g}% is not one",
-                               field="specular")
-        steps.append(step)
-    lo, hi = ptm.RTIVIEWER_SPECULAR["exp_min"], ptm.RTIVIEWER_SPECULAR["exp_max"]
-    if not (math.isfinite(n) and n == int(n) and lo <= n <= hi):
-        raise ptm.PtmError(f"RTIViewer's highlight size N is an integer {lo}..{hi}, got {a.specular[2]}",
-                           field="specular")
-    return ptm.rtiviewer_slider_fraction(steps[0]), ptm.rtiviewer_slider_fraction(steps[1]), int(n)
+    return ptm.rtiviewer_specular_parameters(kd, ks, n)
 
 
 def _refuse_combinations(a) -> None:
