@@ -17,8 +17,10 @@ _MANT = 24
 _EMIN = -126  # smallest normal exponent: values below 2^-126 keep a fixed quantum of 2^-149
 
 
-def f32(x: Fraction) -> Fraction:
-    """The float32 nearest ``x``, ties to even (finite results only)."""
+def nearest(x: Fraction, mant: int, emin: int, emax: int) -> Fraction:
+    """The binary floating-point value nearest ``x`` with a ``mant``-bit significand, smallest normal
+    exponent ``emin`` (a fixed quantum of 2^(emin - mant + 1) below it) and largest exponent ``emax``,
+    ties to even (finite results only)."""
     x = Fraction(x)
     if x == 0:
         return Fraction(0)
@@ -29,14 +31,19 @@ def f32(x: Fraction) -> Fraction:
         e -= 1
     while Fraction(2) ** (e + 1) <= a:
         e += 1
-    quantum_exp = max(e, _EMIN) - (_MANT - 1)
+    quantum_exp = max(e, emin) - (mant - 1)
     scaled = a / Fraction(2) ** quantum_exp
     q, r = divmod(scaled.numerator, scaled.denominator)
     if 2 * r > scaled.denominator or (2 * r == scaled.denominator and q % 2 == 1):
         q += 1
     out = sign * Fraction(q) * Fraction(2) ** quantum_exp
-    assert abs(out) < Fraction(2) ** 128, "float32 overflow: not modelled"
+    assert abs(out) < Fraction(2) ** (emax + 1), "overflow: not modelled"
     return out
+
+
+def f32(x: Fraction) -> Fraction:
+    """The float32 nearest ``x``, ties to even (finite results only)."""
+    return nearest(x, _MANT, _EMIN, 127)
 
 
 def f32_sqrt(x: Fraction) -> Fraction:

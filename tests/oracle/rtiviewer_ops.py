@@ -89,30 +89,9 @@ class UndefinedBehaviour(ArithmeticError):
 # Rounding
 # ---------------------------------------------------------------------------------------------
 
-_MANT64 = 53
-_EMIN64 = -1022
-
-
 def f64(x: Fraction) -> Fraction:
-    """The float64 nearest ``x``, ties to even (finite results only); `rtiviewer.f32`'s twin."""
-    x = Fraction(x)
-    if x == 0:
-        return Fraction(0)
-    sign = -1 if x < 0 else 1
-    a = abs(x)
-    e = a.numerator.bit_length() - a.denominator.bit_length()
-    while Fraction(2) ** e > a:
-        e -= 1
-    while Fraction(2) ** (e + 1) <= a:
-        e += 1
-    quantum_exp = max(e, _EMIN64) - (_MANT64 - 1)
-    scaled = a / Fraction(2) ** quantum_exp
-    q, r = divmod(scaled.numerator, scaled.denominator)
-    if 2 * r > scaled.denominator or (2 * r == scaled.denominator and q % 2 == 1):
-        q += 1
-    out = sign * Fraction(q) * Fraction(2) ** quantum_exp
-    assert abs(out) < Fraction(2) ** 1024, "float64 overflow: not modelled"
-    return out
+    """The float64 nearest ``x``, ties to even (finite results only): `rtiviewer.nearest` at 53 bits."""
+    return _rv.nearest(x, 53, -1022, 1023)
 
 
 F32, F64 = "f32", "f64"
