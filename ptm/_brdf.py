@@ -175,19 +175,9 @@ def brdf_fit_error(p: Ptm, normal_bytes: np.ndarray, b: Brdf) -> dict:
     """How far ``p`` (from `brdf_ptm`) relights from the model's direct shading of its normal map, in grey
     levels of the unrounded luminance, over the bump table's lights: mean and max, and over the lights
     30 degrees and higher (as `bump_fit_error`)."""
-    from ._bump import bump_lights, normals_from_bytes
-    from ._relight import relight
+    from ._bump import shading_fit_error
 
-    n = normals_from_bytes(normal_bytes)
-    err, err_high = [], []
-    for l in bump_lights():
-        e = np.abs(relight(p, (float(l[0]), float(l[1]))).luminance - brdf_shade(b, n, l))
-        err.append(e.ravel())
-        if l[2] >= 0.5:
-            err_high.append(e.ravel())
-    e, eh = np.concatenate(err), np.concatenate(err_high)
-    return {"lights": len(err), "mean": float(e.mean()), "max": float(e.max()), "lights_high": len(err_high),
-            "mean_high": float(eh.mean()), "max_high": float(eh.max())}
+    return shading_fit_error(p, normal_bytes, lambda n, l: brdf_shade(b, n, l))
 
 
 def brdf_compare(p: Ptm, normal_bytes: np.ndarray, b: Brdf, lu: float, lv: float) -> np.ndarray:

@@ -15,7 +15,7 @@ from ._errors import PtmError
 from ._fit import FloatPtm, LightSolver, quantise
 
 __all__ = ["bump_lights", "normals_from_bytes", "normals_from_height", "bump_table", "bump_ptm", "shade",
-           "bump_fit_error", "read_bump_map"]
+           "bump_fit_error", "shading_fit_error", "read_bump_map", "table_normals"]
 
 #: Lights the table is fitted over: rings of the hemisphere down to this elevation (degrees).
 _MIN_ELEVATION = 5.0
@@ -110,12 +110,18 @@ def bump_fit_error(p: Ptm, normal_bytes: np.ndarray, specular: float | None = No
     """How far bump PTM ``p`` (from `bump_ptm`) relights from direct shading of its normal map, in grey
     levels of the unrounded luminance, over `bump_lights`: mean and max over every light, and over the
     lights 30 degrees and higher (where a biquadratic in (lu, lv) fits a clamped cosine best)."""
+    return shading_fit_error(p, normal_bytes, lambda n, l: shade(n, l, specular))
+
+
+def shading_fit_error(p: Ptm, normal_bytes: np.ndarray, shading) -> dict:
+    """`bump_fit_error` for any ``shading(normals (..., 3), light (3,))`` in grey levels (a BRDF's too):
+    |relit luminance - shading| over `bump_lights`, mean and max, and over the lights 30 degrees and up."""
     from ._relight import relight
 
     n = normals_from_bytes(normal_bytes)
     err, err_high = [], []
     for l in bump_lights():
-        e = np.abs(relight(p, (float(l[0]), float(l[1]))).luminance - shade(n, l, specular))
+        e = np.abs(relight(p, (float(l[0]), float(l[1]))).luminance - shading(n, l))
         err.append(e.ravel())
         if l[2] >= 0.5:
             err_high.append(e.ravel())
