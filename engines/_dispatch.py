@@ -111,8 +111,7 @@ def specular_image(p: ptm.Ptm, cfg, light, kd: float, ks: float, n: float, datap
     if invalid.any():
         lu, lv = rtl_model.specular.chain_light(cfg, p, light, kd, ks, n)
         normals = ptm.normals(p).normals
-        hx, hy, hz = ptm.half_vector(lu, lv)
-        hl = 255.0 * ks * np.clip(normals[..., 0] * hx + normals[..., 1] * hy + normals[..., 2] * hz, 0.0, None) ** n
+        hl = 255.0 * ks * ptm.specular_power(normals, lu, lv, n)
         fill = np.floor(kd * diffuse.astype(np.float64) + hl[..., None] + 0.5)
         image[invalid] = np.clip(fill, 0, 255).astype(np.uint8)[invalid]
     dev = res.carry.get("diffuse_events", {})

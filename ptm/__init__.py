@@ -39,7 +39,7 @@ from ._palette import MAX_ENTRIES, PALETTE_SAMPLE, Palette, palettise
 from ._mip import MIP_METHODS, box_mean, box_sum, mip_level, mip_levels
 from ._reflectance import (MAX_DIFFUSE_GAIN, NORMAL_PATHS, SPECULAR_MODELS, Normals, angular_error, diffuse_gain,
                            diffuse_gain_ptm, half_vector, light_vector, luminance_coefficients, normal_map_bytes, normals,
-                           photometric_stereo, specular)
+                           photometric_stereo, specular, specular_power)
 from ._normals_fit import NORMAL_METHODS, hemisphere_lights, normals_by, normals_lstsq, normals_robust
 from ._rtiviewer_ops import (NORMAL_PATHS as RTIVIEWER_NORMAL_PATHS, POW_MODES, RTIVIEWER_GAIN, RTIVIEWER_SPECULAR, rtiviewer_diffuse_gain, rtiviewer_gain_slider,
                              rtiviewer_normal_map, rtiviewer_normals, rtiviewer_slider_fraction, rtiviewer_specular,
@@ -67,7 +67,7 @@ __all__ = [
     "MAX_ENTRIES", "PALETTE_SAMPLE", "Palette", "palettise",
     "MIP_METHODS", "box_mean", "box_sum", "mip_level", "mip_levels",
     "MAX_DIFFUSE_GAIN", "NORMAL_PATHS", "Normals", "angular_error", "diffuse_gain", "diffuse_gain_ptm", "half_vector", "light_vector",
-    "luminance_coefficients", "normal_map_bytes", "normals", "photometric_stereo", "specular", "SPECULAR_MODELS",
+    "luminance_coefficients", "normal_map_bytes", "normals", "photometric_stereo", "specular", "specular_power", "SPECULAR_MODELS",
     "NORMAL_METHODS", "hemisphere_lights", "normals_by", "normals_lstsq", "normals_robust",
     "POW_MODES", "RTIVIEWER_NORMAL_PATHS", "RTIVIEWER_GAIN", "RTIVIEWER_SPECULAR", "rtiviewer_diffuse_gain", "rtiviewer_gain_slider",
     "rtiviewer_normal_map", "rtiviewer_normals", "rtiviewer_slider_fraction", "rtiviewer_specular",

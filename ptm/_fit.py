@@ -19,7 +19,8 @@ import numpy as np
 from ._container import N_COEFFS, Ptm
 from ._errors import PtmError
 from ._files import open_regular
-from ._lp import LightSet, read_lp
+from ._lp import LightSet
+from ._params import ParamSet, read_lights_or_params
 
 __all__ = [
     "Capture",
@@ -98,10 +99,8 @@ def load_capture(lp_path: str | Path, *, memmap_above: int = 1 << 30, progress=N
     capture larger than RAM still fits band by band.
     """
     lp_path = Path(lp_path)
-    from ._params import read_lights_or_params
-
     lights = read_lights_or_params(lp_path)  # a parameter file (its header) or an .lp
-    if not params and not hasattr(lights, "directions"):
+    if not params and isinstance(lights, ParamSet):
         raise PtmError(f"is a parameter file ({lights.describe()}), not a capture under lights: this needs light "
                        "directions (ptmsim fit takes parameter files)", file=str(lp_path))
     if lights.paths is None:
@@ -219,8 +218,9 @@ def fit(
     n, h, w, _ = images.shape
     if n != len(lights):
         raise PtmError(f"{n} images but {len(lights)} lights", field="images")
-    params = not hasattr(lights, "directions")  # a ParamSet: fits u alone when it has one parameter
-    solver = LightSolver(lights.lu, lights.lv, getattr(lights, "terms", None), "parameter points" if params else "lights")
+    params = isinstance(lights, ParamSet)  # fits u alone when it has one parameter
+    solver = LightSolver(lights.lu, lights.lv, lights.terms if params else None,
+                         "parameter points" if params else "lights")
     if band_rows is None:
         band_rows = max(1, _BAND_BYTES // max(1, n * w * 3 * 8))
     if kind == "RGB":

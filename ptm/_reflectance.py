@@ -20,7 +20,7 @@ from ._relight import _round_half_up, _to_u8, evaluate_polynomial, parse_light
 
 __all__ = ["NORMAL_PATHS", "Normals", "normals", "luminance_coefficients", "normal_map_bytes",
            "photometric_stereo", "angular_error", "diffuse_gain", "diffuse_gain_ptm", "MAX_DIFFUSE_GAIN",
-           "specular", "SPECULAR_MODELS", "light_vector", "half_vector"]
+           "specular", "SPECULAR_MODELS", "light_vector", "half_vector", "specular_power"]
 
 #: How a texel's normal was found, by code (`Normals.path`).
 NORMAL_PATHS = (
@@ -240,6 +240,14 @@ def half_vector(lu: float, lv: float) -> np.ndarray:
     return np.array([x / norm, y / norm, z / norm])
 
 
+def specular_power(normals: np.ndarray, lu: float, lv: float, n: float) -> np.ndarray:
+    """``max(N . H, 0)^n`` (...) for unit normals (..., 3), H = `half_vector(lu, lv)`, N . H summed left
+    to right in float64: the highlight's shape, which `specular` and the datapath chain's software fill
+    (`engines.specular_image`) both scale by 255 ks."""
+    hx, hy, hz = half_vector(lu, lv)
+    return np.clip(normals[..., 0] * hx + normals[..., 1] * hy + normals[..., 2] * hz, 0.0, None) ** n
+
+
 #: `specular`'s forms of the highlight: the seed's shading equation adds it; RTIViewer modulates it.
 SPECULAR_MODELS = ("additive", "modulated")
 
@@ -269,9 +277,7 @@ def specular(p: Ptm, light, kd: float, ks: float, n: float, nrm: Normals | None 
     if per_texel:
         raise PtmError("specular enhancement takes one light (lu, lv), not light maps", field="light")
     nrm = nrm or normals(p)
-    hx, hy, hz = half_vector(lu, lv)
-    nn = nrm.normals
-    power = np.clip(nn[..., 0] * hx + nn[..., 1] * hy + nn[..., 2] * hz, 0.0, None) ** n  # N . H, left to right
+    power = specular_power(nrm.normals, lu, lv, n)
     lum = evaluate_polynomial(p.dequantised(), lu, lv)
     if model == "additive":
         diffuse = p.rgb * lum[..., None] / 255.0 if p.kind == "LRGB" else lum
