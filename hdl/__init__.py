@@ -10,9 +10,9 @@ from .arch import BUILDERS, builder
 from ._cocotb import run_cocotb
 from ._design import Design, generate, write_design
 from ._lint import lint
-from ._synth import FLOWS, synthesise, synthesise_many, yosys_version
+from ._synth import FLOWS, BackgroundSynthesis, synthesise, synthesise_many, yosys_version
 from ._timing import PARTS, Timing, constraints, fpga_timing
 from ._tools import yosys_available
 
 __all__ = ["BUILDERS", "builder", "Design", "FLOWS", "PARTS", "Timing", "constraints", "fpga_timing", "generate", "lint",
-           "run_cocotb", "synthesise", "synthesise_many", "write_design", "yosys_available", "yosys_version"]
+           "run_cocotb", "BackgroundSynthesis", "synthesise", "synthesise_many", "write_design", "yosys_available", "yosys_version"]

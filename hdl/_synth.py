@@ -17,6 +17,7 @@ import hashlib
 import json
 import os
 import re
+import shutil
 import subprocess
 import tempfile
 import time
@@ -28,7 +29,7 @@ import ptm
 from ._design import Design
 from ._tools import yosys
 
-__all__ = ["synthesise", "synthesise_many", "yosys_version", "FLOWS"]
+__all__ = ["synthesise", "synthesise_many", "yosys_version", "FLOWS", "BackgroundSynthesis"]
 
 FLOWS = {
     "generic": "synth -top {top}; tee -q -o {stat} stat -json -tech cmos",
@@ -95,8 +96,9 @@ def _flip_flops(cells: dict) -> int:
     return sum(n for t, n in cells.items() if "DFF" in t.upper())
 
 
-def synthesise(design: Design, flow: str = "generic", cache: bool = True) -> dict:
-    """The synthesised cost of ``design``: totals, and per stage (logic) plus the top's registers."""
+def synthesise(design: Design, flow: str = "generic", cache: bool = True, nice: int = 0) -> dict:
+    """The synthesised cost of ``design``: totals, and per stage (logic) plus the top's registers; ``nice``:
+    run Yosys at that lower priority (through ``nice``, where there is one)."""
     if flow not in FLOWS:
         raise ptm.PtmError(f"unknown synthesis flow {flow!r}; choose one of {', '.join(FLOWS)}")
     command = yosys()
@@ -113,7 +115,8 @@ def synthesise(design: Design, flow: str = "generic", cache: bool = True) -> dic
         stat = Path(tmp) / "stat.json"
         script = f"read_verilog -sv {src.name}; " + FLOWS[flow].format(top=design.top, stat=stat.name)
         t0 = time.perf_counter()
-        r = subprocess.run([command, "-q", "-p", script], capture_output=True, text=True, cwd=tmp)
+        niced = ["nice", "-n", str(nice)] if nice and shutil.which("nice") else []
+        r = subprocess.run(niced + [command, "-q", "-p", script], capture_output=True, text=True, cwd=tmp)
         seconds = time.perf_counter() - t0
         if r.returncode != 0:
             raise ptm.PtmError(f"yosys failed on {design.top} ({flow} flow): {(r.stderr or r.stdout).strip()[-400:]}")
@@ -169,3 +172,24 @@ def synthesise_many(designs: list[Design], flow: str = "generic", progress=None)
 
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
         return list(pool.map(one, designs))
+
+
+class BackgroundSynthesis:
+    """Designs synthesised one at a time at low priority (nice 10) while the caller does other work (a
+    report's single-threaded sections leave a core idle): the results land in the cache, where the
+    caller's own `synthesise` calls find them. `finish` waits for the synthesis running and drops the
+    ones not started, which the caller's calls then do on every core. A background failure is not
+    raised: the caller's own call of that design meets it again and reports it."""
+
+    NICE = 10
+
+    def __init__(self, jobs: list[tuple[Design, str]]):
+        self._pool = ThreadPoolExecutor(max_workers=1)
+        self._futures = [self._pool.submit(synthesise, d, flow, True, self.NICE) for d, flow in jobs]
+
+    def finish(self) -> int:
+        """Stop taking designs; wait for the one running; the number synthesised (or found cached)."""
+        for f in self._futures:
+            f.cancel()
+        self._pool.shutdown(wait=True)
+        return sum(1 for f in self._futures if not f.cancelled() and f.exception() is None)

@@ -13,7 +13,6 @@ import numpy as np
 from ._container import Ptm
 from ._errors import PtmError
 from ._fit import FloatPtm, LightSolver, quantise
-from ._fixed_order import matmul
 
 __all__ = ["bump_lights", "normals_from_bytes", "normals_from_height", "bump_table", "bump_ptm", "shade",
            "bump_fit_error", "shading_fit_error", "read_bump_map", "table_normals"]
@@ -89,8 +88,13 @@ def bump_table(specular: float | None = None) -> np.ndarray:
     b = np.arange(256, dtype=np.uint8)
     grid = np.stack(np.meshgrid(b, b, indexing="ij"), axis=-1)  # [x byte, y byte]
     n = table_normals(grid[..., 0], grid[..., 1])
-    shades = np.stack([shade(n, l, specular) for l in lights])  # (k, 256, 256)
-    return matmul(solver.pinv, shades.reshape(len(lights), -1)).T.reshape(256, 256, 6)
+    # matmul(pinv, shades) with the shading made light by light and added in at once: the same operations in
+    # the same order (out + pinv[:, j] * shade_j, j ascending), without the (k, 256, 256) stack of shades
+    # (540 MB, most of the table's time in page faults)
+    out = np.zeros((6, 256 * 256))
+    for j, l in enumerate(lights):
+        out += solver.pinv[:, j:j + 1] * shade(n, l, specular).reshape(-1)
+    return out.T.reshape(256, 256, 6)
 
 
 def bump_ptm(normal_bytes: np.ndarray, specular: float | None = None) -> Ptm:
@@ -117,18 +121,24 @@ def bump_fit_error(p: Ptm, normal_bytes: np.ndarray, specular: float | None = No
 def shading_fit_error(p: Ptm, normal_bytes: np.ndarray, shading) -> dict:
     """`bump_fit_error` for any ``shading(normals (..., 3), light (3,))`` in grey levels (a BRDF's too):
     |relit luminance - shading| over `bump_lights`, mean and max, and over the lights 30 degrees and up."""
-    from ._relight import relight
+    from ._relight import evaluate_polynomial, parse_light
 
     n = normals_from_bytes(normal_bytes)
-    err, err_high = [], []
-    for l in bump_lights():
-        e = np.abs(relight(p, (float(l[0]), float(l[1]))).luminance - shading(n, l))
-        err.append(e.ravel())
-        if l[2] >= 0.5:
-            err_high.append(e.ravel())
-    e, eh = np.concatenate(err), np.concatenate(err_high)
-    return {"lights": len(err), "mean": float(e.mean()), "max": float(e.max()), "lights_high": len(err_high),
-            "mean_high": float(eh.mean()), "max_high": float(eh.max())}
+    lights = bump_lights()
+    # relight()'s luminance is evaluate_polynomial on the dequantised coefficients, elementwise (so the same
+    # values, band or not); dequantised once here, not once per light as relight() would (two thirds of the
+    # report's bump section). One row per light, in light order: the means are those of the concatenation.
+    coeffs = p.dequantised()
+    err = None
+    for j, l in enumerate(lights):
+        lu, lv, _ = parse_light(p, (float(l[0]), float(l[1])))
+        e = np.abs(evaluate_polynomial(coeffs, lu, lv) - shading(n, l)).ravel()
+        if err is None:
+            err = np.empty((len(lights), e.size))
+        err[j] = e
+    high = err[lights[:, 2] >= 0.5]
+    return {"lights": len(err), "mean": float(err.mean()), "max": float(err.max()), "lights_high": len(high),
+            "mean_high": float(high.mean()), "max_high": float(high.max())}
 
 
 def read_bump_map(path, height_scale: float = 1.0) -> tuple[np.ndarray, str]:

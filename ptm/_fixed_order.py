@@ -8,6 +8,8 @@ once (IEEE 754), so sums written as a fixed sequence of them are reproducible: t
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 __all__ = ["matmul", "solve3", "det3", "exact_pinv"]
@@ -58,6 +60,20 @@ def solve3(A: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def exact_pinv(a: np.ndarray) -> np.ndarray:
+    """`_exact_pinv` of ``a``, remembered by its values (read-only): a report asks for the same light set's
+    pseudo-inverse several times (the bump table's two shadings, the fit), at about 2 s each in rationals."""
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    return _exact_pinv_cached(a.shape, a.tobytes())
+
+
+@functools.lru_cache(maxsize=16)
+def _exact_pinv_cached(shape: tuple, data: bytes) -> np.ndarray:
+    out = _exact_pinv(np.frombuffer(data, np.float64).reshape(shape))
+    out.setflags(write=False)
+    return out
+
+
+def _exact_pinv(a: np.ndarray) -> np.ndarray:
     """The pseudo-inverse (A^T A)^-1 A^T of a full-column-rank float64 matrix A (N, k), computed exactly in
     rationals from A's float64 values and rounded to float64 once per entry: the same bits on every machine
     (LAPACK's SVD, like any BLAS-built result, changes in its last bits with the CPU's kernels: an AMD host's

@@ -31,7 +31,8 @@ import numpy as np
 
 import rtl_model
 
-__all__ = ["MODEL_TEXT", "CALIBRATION_PER_ARCH", "MARGIN_FLOOR", "MARGIN_LOO_FACTOR", "AreaPlan", "features", "plan_areas"]
+__all__ = ["MODEL_TEXT", "CALIBRATION_PER_ARCH", "MARGIN_FLOOR", "MARGIN_LOO_FACTOR", "AreaPlan", "calibration", "features",
+           "plan_areas"]
 
 CALIBRATION_PER_ARCH = 4
 MARGIN_FLOOR = 0.15
@@ -80,6 +81,24 @@ def _loo(x: np.ndarray, y: np.ndarray) -> float:
     return float(worst)
 
 
+def _by_arch(configs: list) -> dict[str, list[int]]:
+    by_arch: dict[str, list[int]] = {}
+    for i, c in enumerate(configs):
+        by_arch.setdefault(c.arch, []).append(i)
+    return by_arch
+
+
+def calibration(configs: list) -> list[int]:
+    """The calibration spread: per architecture, `CALIBRATION_PER_ARCH` configs evenly over total bits
+    (what `plan_areas` synthesises first beside ``must``; it needs no errors, so it can start early)."""
+    first: set[int] = set()
+    for idx in _by_arch(configs).values():
+        spread = sorted(idx, key=lambda i: (rtl_model.datapath_bits(configs[i]), i))
+        k = min(len(spread), CALIBRATION_PER_ARCH)
+        first.update(spread[j] for j in np.linspace(0, len(spread) - 1, k).round().astype(int))
+    return sorted(first)
+
+
 def plan_areas(configs: list, errors: list, must: set[int], synthesise: Callable[[list[int]], list[float]],
                batch: int | None = None) -> AreaPlan:
     """Areas for ``configs``: ``errors[i]`` is config i's worst error (None: refused, on no front),
@@ -88,15 +107,8 @@ def plan_areas(configs: list, errors: list, must: set[int], synthesise: Callable
     candidates at a time, ``batch`` = the cores by default)."""
     batch = batch or os.cpu_count() or 1
     plan = AreaPlan()
-    by_arch: dict[str, list[int]] = {}
-    for i, c in enumerate(configs):
-        by_arch.setdefault(c.arch, []).append(i)
-    first = set(must)
-    for idx in by_arch.values():
-        spread = sorted(idx, key=lambda i: (rtl_model.datapath_bits(configs[i]), i))
-        k = min(len(spread), CALIBRATION_PER_ARCH)
-        first.update(spread[j] for j in np.linspace(0, len(spread) - 1, k).round().astype(int))
-    todo = sorted(first)
+    by_arch = _by_arch(configs)
+    todo = sorted(set(must) | set(calibration(configs)))
     feats = [features(c) for c in configs]
     while todo:  # the first list whole (the synthesiser spreads it over the cores), then a batch at a time
         for i, a in zip(todo, synthesise(todo)):

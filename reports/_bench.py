@@ -331,8 +331,9 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
     the engines they name (`selected`), with their probes; ``slow_rounds``: the rounds of an engine
     slower than a round's share and paired with no probe (1 for a quick look). ``one_frame_above``
     (seconds): a host engine (numpy, no device, no probe) whose frame, scaled by texels from the last
-    size it ran at, would take longer is timed on its first frame alone (``single_frame``): the
-    report's 4096^2 numpy frames take 1-6 s each. (Scaling the 1024^2 frame instead was tried and
+    size it ran at, would take longer, or whose first frame did (at the first size: the palettiser's
+    256^2 frame is 3.5 s), is timed on its first frame alone (``single_frame``): the report's 4096^2
+    numpy frames take 1-6 s each. (Scaling the 1024^2 frame instead was tried and
     rejected: numpy's frames at 4096^2 were 1.3-2.6x slower per texel than that predicts.)"""
     figures, facts = [], {}
     measured: dict[str, tuple[int, float]] = {}  # engine -> (size, seconds per frame) last measured
@@ -355,6 +356,8 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
         for e in engines:
             seconds, loops[e.name] = _warm_up(e)
             slow = seconds > share and not e.probe and e.name not in paired
+            if one_frame_above is not None and slow and e.sync is None and seconds > one_frame_above:
+                once.add(e.name)
             rounds_of[e.name] = slow_rounds if slow else ROUNDS
             if e.name in once:  # one frame: the warm-up's is the measurement
                 times[e.name].append(seconds)

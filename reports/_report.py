@@ -239,6 +239,35 @@ def _cheapest(rows, part: str, by: str = "bits") -> dict | None:
     return min(good, key=lambda r: (cost(r), r[part]["max_abs"], r[part]["rms"])) if good else None
 
 
+def _synthesised_rtl(cfg):
+    """The design synthesised for a swept config: a preset's own RTL when the config equals a preset (its
+    name is only in a comment, but the cache keys the text: one synthesis for both, 16 s of Yosys less on a
+    first report)."""
+    import hdl
+
+    presets = {c.config_hash(): c for c in map(rtl_model.preset, rtl_model.PRESETS)}
+    return hdl.generate(presets.get(cfg.config_hash(), cfg))
+
+
+@contextlib.contextmanager
+def _background_synthesis(configs, area: bool):
+    """`hdl.BackgroundSynthesis` of the presets (both flows) and `_area_model.calibration`'s configs while
+    the block runs (None without ``area``), finished however the block ends."""
+    if not area:
+        yield None
+        return
+    import hdl
+
+    presets = [hdl.generate(rtl_model.preset(n)) for n in rtl_model.PRESETS]
+    jobs = ([(d, "generic") for d in presets] + [(d, "ice40") for d in presets]
+            + [(_synthesised_rtl(configs[i]), "generic") for i in _area_model.calibration(configs)])
+    background = hdl.BackgroundSynthesis(jobs)
+    try:
+        yield background
+    finally:
+        background.finish()
+
+
 def _areas(configs, rows, progress) -> dict | None:
     """Area of every swept config into its row: synthesised (Yosys, cached by the RTL's hash) where the
     Pareto front or the cheapest-by-area could need it, estimated by a calibrated model elsewhere
@@ -263,7 +292,7 @@ def _areas(configs, rows, progress) -> dict | None:
     synthesised = {}
 
     def synthesise(indices):
-        out = hdl.synthesise_many([hdl.generate(configs[i]) for i in indices], progress=one_done)
+        out = hdl.synthesise_many([_synthesised_rtl(configs[i]) for i in indices], progress=one_done)
         synthesised.update(zip(indices, out))
         return [r["gate_equivalents"] for r in out]
 
@@ -367,7 +396,13 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
         finally:
             seconds[section] = seconds.get(section, 0.0) + time.perf_counter() - t0
 
-    with ptm.atomic_directory(out, "report", force) as tmp:
+    if area is None:
+        import hdl
+
+        area = not quick and hdl.yosys_available()
+    # What synthesis needs no sweep result for (the presets on both flows, the area model's calibration
+    # spread) starts now at low priority on the core the single-threaded sections leave idle.
+    with _background_synthesis(configs, area) as background, ptm.atomic_directory(out, "report", force) as tmp:
         with timed("study engines"):
             studies = [engines.Study(inp.ptm) for inp in inputs]
         results["study_engine"] = studies[0].name
@@ -415,12 +450,12 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
             # format in doubles at ~2.6 Mtexel/s, and the full light set would add a minute to make run
             results["float_wires"] = shader_section(inputs, dense_lights(True), "opencl" if studies[0].session is not None
                                                     else "model", progress, quick)
-        if area is None:
-            import hdl
-
-            area = not quick and hdl.yosys_available()
         with timed("synthesis"):
+            if background is not None:
+                done_before = background.finish()
             results["synthesis"] = _areas(configs, results["sweep"], progress) if area else None
+            if background is not None:
+                results["synthesis"]["background"] = done_before
         results["cheapest"] = {}
         for by in ("bits", "area") if area else ("bits",):
             for part in ("hemisphere", "all"):
@@ -661,8 +696,11 @@ def render_report(r: dict) -> str:
         for fit in fits:
             L += ["#" + line if line.startswith("## ") else line for line in render_fit(fit).split("\n")]
     if r.get("seconds"):
+        bg = (r.get("synthesis") or {}).get("background")
         L += ["## Run time", "", "Wall time of each section in this run (synthesis cached by RTL hash and Yosys "
-              "version: a rerun pays only for configs it has not synthesised).", "",
+              "version: a rerun pays only for configs it has not synthesised"
+              + (f"; {bg} designs, the presets and the area model's calibration spread, were synthesised or found "
+                 "cached at low priority while the sections before synthesis ran" if bg else "") + ").", "",
               _row(["section", "seconds"]), _row(["---", "---:"])]
         L += [_row([name, f"{sec:.1f}"]) for name, sec in r["seconds"].items()]
         L += [_row(["**total**", f"**{sum(r['seconds'].values()):.1f}**"]), ""]

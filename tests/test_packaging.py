@@ -14,7 +14,10 @@ from tests.helpers import REPO
 pytestmark = pytest.mark.slow
 SUBSET = ["tests/test_ptm_container.py", "tests/test_ptm_lp.py", "tests/test_rtl_model_config.py",
           "tests/test_rtl_model_formats.py", "tests/test_golden_generate.py", "tests/test_hdl_rtl.py::"
-          "test_drawn_configs_generate_lint_clean_rtl", "tests/test_docs_examples.py"]
+          "test_drawn_configs_generate_lint_clean_rtl", "tests/test_docs_examples.py",
+          # the scalar oracles on two architectures, not all five (the suite runs them all; here they only show
+          # the oracles and the golden sets work from the sdist): 7 s less
+          "-k", "not scalar_oracles or [mmx] or [vlsi-texel]"]
 
 
 def test_the_sdist_runs_its_tests(tmp_path):

@@ -75,8 +75,26 @@ def test_a_slow_host_engine_is_timed_on_one_frame_at_the_largest_size():
 
     r = run_bench([32, 64], 0.01, opencl=False, storage=False, one_frame_above=0.0)
     once = [f for f in r["figures"] if f.single_frame]
-    assert once and all(f.size == 64 and f.repeats == 1 and len(f.round_seconds) == 1 for f in once)
-    assert all(not f.single_frame for f in r["figures"] if f.size == 32)
+    assert any(f.size == 64 for f in once) and all(f.repeats == 1 and len(f.round_seconds) == 1 for f in once)
     assert once[0].as_dict()["single_frame"] is True
     plain = run_bench([32, 64], 0.01, opencl=False, storage=False)
     assert not any(f.single_frame for f in plain["figures"])
+
+
+def test_an_engine_whose_first_frame_is_slow_is_timed_once_at_the_first_size(monkeypatch):
+    """At the first size nothing was measured before: a host engine whose first frame took longer than
+    one_frame_above (the palettiser's 3.5 s at 256^2) is timed on that frame; a fast one gets its rounds."""
+    import time
+
+    from reports import _bench
+
+    def engines_for(p, opencl, storage):
+        return [_bench.Engine("slow", 9, lambda i: time.sleep(0.06)),
+                _bench.Engine("fast", 9, lambda i: None)], {}
+
+    monkeypatch.setattr(_bench, "engines_for", engines_for)
+    figures = {f.engine: f for f in _bench.run_bench([8], 0.07, opencl=False, one_frame_above=0.05)["figures"]}
+    assert figures["slow"].single_frame and figures["slow"].repeats == 1 and figures["slow"].seconds_per_frame >= 0.06
+    assert not figures["fast"].single_frame and len(figures["fast"].round_seconds) == _bench.ROUNDS
+    figures = {f.engine: f for f in _bench.run_bench([8], 0.07, opencl=False, one_frame_above=0.5)["figures"]}
+    assert not figures["slow"].single_frame and figures["slow"].repeats == _bench.SLOW_ROUNDS
