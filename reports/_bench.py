@@ -329,7 +329,8 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
               one_frame_above: float | None = None) -> dict:
     """All figures, grouped by size; ``progress(figure)`` is called as each is made; ``subjects``: only
     the engines they name (`selected`), with their probes; ``slow_rounds``: the rounds of an engine
-    slower than a round's share and paired with no probe (1 for a quick look). ``one_frame_above``
+    slower than a round's share and paired with no probe (1 for a quick look, which takes one round of
+    a slow engine with a probe too). ``one_frame_above``
     (seconds): a host engine (numpy, no device, no probe) whose frame, scaled by texels from the last
     size it ran at, would take longer, or whose first frame did (at the first size: the palettiser's
     256^2 frame is 3.5 s), is timed on its first frame alone (``single_frame``): the report's 4096^2
@@ -355,7 +356,9 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
         repeats = {e.name: 0 for e in engines}
         for e in engines:
             seconds, loops[e.name] = _warm_up(e)
-            slow = seconds > share and not e.probe and e.name not in paired
+            # a quick look (one round) times a slow kernel once too, against its probe's round beside it (the
+            # shader kernel's seven 1024^2 rounds were 2 of the quick report's 30 s)
+            slow = seconds > share and e.name not in paired and (not e.probe or slow_rounds == 1)
             if one_frame_above is not None and slow and e.sync is None and seconds > one_frame_above:
                 once.add(e.name)
             rounds_of[e.name] = slow_rounds if slow else ROUNDS

@@ -98,3 +98,22 @@ def test_an_engine_whose_first_frame_is_slow_is_timed_once_at_the_first_size(mon
     assert not figures["fast"].single_frame and len(figures["fast"].round_seconds) == _bench.ROUNDS
     figures = {f.engine: f for f in _bench.run_bench([8], 0.07, opencl=False, one_frame_above=0.5)["figures"]}
     assert not figures["slow"].single_frame and figures["slow"].repeats == _bench.SLOW_ROUNDS
+
+
+def test_a_quick_look_times_a_slow_engine_with_a_probe_once(monkeypatch):
+    """slow_rounds=1 (the quick report): a slow engine measured against a probe gets one round, its fraction
+    from the probe's round beside it; in the full benchmark it keeps every round."""
+    import time
+
+    from reports import _bench
+
+    def engines_for(p, opencl, storage):
+        return [_bench.Engine("probe", 9, lambda i: time.sleep(0.001)),
+                _bench.Engine("slow kernel", 9, lambda i: time.sleep(0.03), "probe")], {}
+
+    monkeypatch.setattr(_bench, "engines_for", engines_for)
+    for slow_rounds, rounds in ((1, 1), (_bench.SLOW_ROUNDS, _bench.ROUNDS)):
+        figures = {f.engine: f for f in _bench.run_bench([8], 0.07, opencl=False, slow_rounds=slow_rounds)["figures"]}
+        slow = figures["slow kernel"]
+        assert len(slow.round_seconds) == len(slow.round_fractions) == rounds
+        assert len(figures["probe"].round_seconds) == _bench.ROUNDS and 0 < slow.roofline_fraction < 0.5
