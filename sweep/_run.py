@@ -274,8 +274,9 @@ def _noop(x):
 
 def bench_sweep(spec: Spec, workers: int = 2, progress=None) -> dict:
     """Tasks per second of the spec's study tasks in this process and on a ``workers``-worker
-    LocalCluster, in steady state: each side runs every task once to warm up (OpenCL contexts, kernel
-    builds, the input resident on each worker), then the median of three timed passes; the scaling
+    LocalCluster, in steady state: this process and every worker run every task once to warm up (OpenCL
+    contexts, kernel builds, the input resident on each worker), then three rounds, each of three passes in this process
+    and three on the cluster (submitted together), every figure the median over the rounds; the scaling
     efficiency, the CPU-bound ceiling, and the scheduler's overhead per task, from no-op tasks."""
     from distributed import Client, wait
 
@@ -285,44 +286,58 @@ def bench_sweep(spec: Spec, workers: int = 2, progress=None) -> dict:
     digests = [input_digest(p) for _, p in inputs]
     tasks = make_tasks(configs, digests, lights, spec.configs_per_task, spec.lights_per_task, False)
 
-    def in_process():
-        for t in tasks:
-            run_task(t, inputs[t.input_index][1])
+    passes, rounds = 3, 3
 
-    def timed(fn, rounds=3):
-        """The median wall time of ``rounds`` passes after one warm-up pass, and the CPU time of this
-        process per pass (every thread, PoCL's included)."""
-        fn()
-        walls, cpus = [], []
-        for _ in range(rounds):
-            t0, c0 = time.perf_counter(), time.process_time()
-            fn()
-            walls.append(time.perf_counter() - t0)
-            cpus.append(time.process_time() - c0)
-        return float(np.median(walls)), float(np.median(cpus))
+    def in_process(n):
+        for _ in range(n):
+            for t in tasks:
+                run_task(t, inputs[t.input_index][1])
 
-    local, cpu = timed(in_process)
-    cpu_per_task = cpu / len(tasks)
+    def timed(fn):
+        """The wall time of ``passes`` passes, and the CPU time of this process in them (every thread,
+        PoCL's included)."""
+        t0, c0 = time.perf_counter(), time.process_time()
+        fn(passes)
+        return time.perf_counter() - t0, time.process_time() - c0
+
     with _quiet_cluster(workers) as cluster, Client(cluster) as client:
         data = {k: client.scatter(p, broadcast=True, hash=False) for k, (_, p) in enumerate(inputs)}
 
-        def on_cluster():
-            wait([client.submit(run_task, t, data[t.input_index], pure=False) for t in tasks])
+        def on_cluster(n):
+            # the passes submitted at once, as a sweep's tasks are: a pass waited for on its own ends with one
+            # worker idle behind the other's last task (6 tasks on 2 workers), which a sweep of many tasks
+            # does not have
+            wait([client.submit(run_task, t, data[t.input_index], pure=False) for _ in range(n) for t in tasks])
 
-        distributed, _ = timed(on_cluster)
+        in_process(1)
+        # every task once on every worker: a worker builds the kernels of the configs it is given, and a timed
+        # pass that handed one a task it had not run before timed a kernel build (0.2 s each here)
+        wait([client.submit(run_task, t, data[t.input_index], pure=False, workers=[w])
+              for w in client.scheduler_info()["workers"] for t in tasks])
+        # In-process and cluster side by side, round after round, each figure the median over rounds: this
+        # machine's speed drifts by 1.5x between runs (69 and 99 ms of CPU per task minutes apart), so a
+        # ceiling from one moment and a cluster rate from another compared two machines.
+        measured = []
+        for _ in range(rounds):
+            local, cpu = timed(in_process)
+            distributed, _ = timed(on_cluster)
+            measured.append((local, cpu, distributed))
         n_noop = 400
         t0 = time.perf_counter()
         wait([client.submit(_noop, i, pure=False) for i in range(n_noop)])
         overhead = (time.perf_counter() - t0) / n_noop
-    in_proc_rate = len(tasks) / local
-    cluster_rate = len(tasks) / distributed
+    n = passes * len(tasks)
     cores = os.cpu_count() or 1
+    in_proc_rate = float(np.median([n / local for local, _, _ in measured]))
+    cluster_rate = float(np.median([n / dist for _, _, dist in measured]))
+    cpu_per_task = float(np.median([cpu / n for _, cpu, _ in measured]))
+    fraction = float(np.median([(n / dist) / (cores * n / cpu) for _, cpu, dist in measured]))
+    speedup = float(np.median([local / dist for local, _, dist in measured]))
     # The in-process run already uses more than one core (PoCL runs each kernel on every core), so
     # the honest ceiling for any scheduler here is the machine's cores over the CPU time of a task.
     ceiling = cores / cpu_per_task
     return {"tasks": len(tasks), "in_process_tasks_per_s": in_proc_rate,
             "in_process_cores_used": cpu_per_task * in_proc_rate, "cluster_tasks_per_s": cluster_rate,
-            "workers": workers, "cores": cores, "speedup": cluster_rate / in_proc_rate,
-            "efficiency": cluster_rate / in_proc_rate / workers, "cpu_ms_per_task": 1e3 * cpu_per_task,
-            "cpu_bound_tasks_per_s": ceiling, "fraction_of_cpu_bound": cluster_rate / ceiling,
+            "workers": workers, "cores": cores, "speedup": speedup, "efficiency": speedup / workers, "cpu_ms_per_task": 1e3 * cpu_per_task,
+            "cpu_bound_tasks_per_s": ceiling, "fraction_of_cpu_bound": fraction, "rounds": rounds,
             "overhead_ms_per_task": 1e3 * overhead}
