@@ -7,12 +7,13 @@ Imports rtl_model and golden.
 """
 
 from .arch import BUILDERS, builder
-from ._cocotb import run_cocotb
+from ._cocotb import SIMULATORS, default_simulator, run_cocotb
 from ._design import Design, generate, write_design
 from ._lint import lint
 from ._synth import FLOWS, BackgroundSynthesis, synthesise, synthesise_many, yosys_version
 from ._timing import PARTS, Timing, constraints, fpga_timing
-from ._tools import yosys_available
+from ._tools import verilator_for_cocotb, yosys_available
 
 __all__ = ["BUILDERS", "builder", "Design", "FLOWS", "PARTS", "Timing", "constraints", "fpga_timing", "generate", "lint",
-           "run_cocotb", "BackgroundSynthesis", "synthesise", "synthesise_many", "write_design", "yosys_available", "yosys_version"]
+           "run_cocotb", "SIMULATORS", "default_simulator", "BackgroundSynthesis", "synthesise", "synthesise_many",
+           "verilator_for_cocotb", "write_design", "yosys_available", "yosys_version"]

@@ -11,12 +11,13 @@ are.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import tempfile
 from pathlib import Path
 
 from ._design import Design
-from ._tools import require
+from ._tools import verilator_lint
 
 __all__ = ["lint", "lint_verilator", "lint_slang"]
 
@@ -29,11 +30,12 @@ def lint(design: Design, sv_text: str | None = None) -> list[str]:
 
 def lint_verilator(top: str, sv_text: str) -> list[str]:
     """``verilator --lint-only -Wall``: its ``%Warning``/``%Error`` lines."""
-    verilator = require("verilator")
+    verilator, env = verilator_lint()
     with tempfile.TemporaryDirectory(prefix="ptmsim_lint_") as tmp:
         src = Path(tmp) / f"{top}.sv"
         src.write_text(sv_text)
-        r = subprocess.run([verilator, "--lint-only", "-Wall", str(src)], capture_output=True, text=True)
+        r = subprocess.run([verilator, "--lint-only", "-Wall", str(src)], capture_output=True, text=True,
+                           env={**os.environ, **env})
     return [ln for ln in (r.stdout + r.stderr).splitlines() if ln.startswith("%")]
 
 
