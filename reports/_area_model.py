@@ -14,7 +14,7 @@ first two need exact figures, and only for configs that can be on the front or c
    `MARGIN_FLOOR` and `MARGIN_LOO_FACTOR` times the worst leave-one-out error;
 3. a config not yet synthesised is a candidate when its estimate, lowered by the margin, is below the
    smallest synthesised area among configs with no larger worst error (it could be on the front);
-   synthesise the most promising candidates, a batch per core, refit, and repeat until none is left.
+   synthesise the most promising candidates, three per core at a time, refit, and repeat until none is left.
 
 So the front and the cheapest are made of synthesised points whenever every estimate is within its
 margin; every other row's area is an estimate, marked as one. Measured on the report's sweep (87
@@ -104,8 +104,11 @@ def plan_areas(configs: list, errors: list, must: set[int], synthesise: Callable
     """Areas for ``configs``: ``errors[i]`` is config i's worst error (None: refused, on no front),
     ``must`` the indices synthesised whatever the model says, ``synthesise(indices)`` the gate
     equivalents of those configs (called first with the calibration list, then with a batch of
-    candidates at a time, ``batch`` = the cores by default)."""
-    batch = batch or os.cpu_count() or 1
+    candidates at a time, ``batch`` = three per core by default)."""
+    # Three per core, not one: each batch ends when its slowest design does, with the other cores idle, and
+    # a refit between batches. On the recorded sweep (tests/data/sweep_areas.json) a batch of 2 took 9 rounds
+    # of candidates, a batch of 6 three, and both synthesised the same 31 configs.
+    batch = batch or 3 * (os.cpu_count() or 1)
     plan = AreaPlan()
     by_arch = _by_arch(configs)
     todo = sorted(set(must) | set(calibration(configs)))

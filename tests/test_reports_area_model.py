@@ -63,7 +63,8 @@ def test_the_front_is_synthesised_and_the_same_as_synthesising_everything(seed, 
         assert abs(plan.areas[i] - true[i]) / true[i] <= plan.margin[CONFIGS[i].arch]
 
 
-def test_on_the_recorded_sweep_it_synthesises_a_third_and_finds_the_same_front():
+@pytest.mark.parametrize("batch", [2, 6])  # 6: the default on 2 cores (three per core)
+def test_on_the_recorded_sweep_it_synthesises_a_third_and_finds_the_same_front(batch):
     """A replay of a full report's sweep (tests/data/sweep_areas.json: every config's worst error and its
     Yosys area, all 87 synthesised): the plan asks for 30 and its front is the full synthesis's."""
     recorded = json.loads((Path(__file__).parent / "data" / "sweep_areas.json").read_text())["configs"]
@@ -73,7 +74,7 @@ def test_on_the_recorded_sweep_it_synthesises_a_third_and_finds_the_same_front()
     errors = [recorded[c.name]["hemisphere_max_abs"] for c in CONFIGS]
     presets = {rtl_model.preset(n).config_hash() for n in rtl_model.PRESETS}
     must = {i for i, c in enumerate(CONFIGS) if c.config_hash() in presets or (errors[i] is not None and errors[i] <= 1)}
-    plan = _area_model.plan_areas(CONFIGS, errors, must, lambda idx: [true[i] for i in idx], batch=2)
+    plan = _area_model.plan_areas(CONFIGS, errors, must, lambda idx: [true[i] for i in idx], batch=batch)
     assert len(plan.synthesised) <= 40, len(plan.synthesised)
     assert _front(plan.areas, errors) == _front(true, errors)
     for i in plan.estimated:
