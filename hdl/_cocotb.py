@@ -46,9 +46,17 @@ def default_simulator() -> str:
     return "icarus" if shutil.which("iverilog") else "verilator"
 
 
+def _tail(log: Path, lines: int = 15) -> str:
+    try:
+        return "\n".join(log.read_text(errors="replace").splitlines()[-lines:])
+    except OSError:
+        return "(no log written)"
+
+
 @contextlib.contextmanager
 def _environment(changes: dict[str, str]):
-    """``changes`` in os.environ while the block runs (cocotb's runner reads the process environment)."""
+    """``changes`` in os.environ while the block runs (cocotb's runner reads the process environment). The
+    process's environment is global: not for two threads at once (the command line and the tests run one)."""
     saved = {k: os.environ.get(k) for k in changes}
     os.environ.update(changes)
     try:
@@ -71,8 +79,12 @@ def _run(get_runner, design, golden_dir, random, seed, simulator, build_dir, sv_
     summary = work / "summary.json"
     summary.unlink(missing_ok=True)
     runner = get_runner(simulator)
-    runner.build(sources=[src], hdl_toplevel=design.top, build_dir=work / "build", always=True,
-                 timescale=("1ns", "1ps"), log_file=work / "build.log", waves=waves)
+    try:
+        runner.build(sources=[src], hdl_toplevel=design.top, build_dir=work / "build", always=True,
+                     timescale=("1ns", "1ps"), log_file=work / "build.log", waves=waves)
+    except (RuntimeError, SystemExit) as e:  # cocotb's "Command failed with return code: N", or its exit
+        raise ptm.PtmError(f"{simulator} could not build {design.top} ({e}); the end of {work / 'build.log'}:\n"
+                           + _tail(work / "build.log")) from None
     env = {"PTMSIM_PORTS": str(ports), "PTMSIM_RANDOM": str(random), "PTMSIM_SEED": str(seed),
            "PTMSIM_SUMMARY": str(summary), "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
     if golden_dir is not None:
@@ -84,6 +96,9 @@ def _run(get_runner, design, golden_dir, random, seed, simulator, build_dir, sv_
                     extra_env=env, log_file=work / "sim.log", results_xml=results, waves=waves)
     except SystemExit:
         pass  # under pytest the runner exits when a test fails; the results file still says which
+    except RuntimeError as e:  # the simulator would not start: no results, say why
+        raise ptm.PtmError(f"{simulator} could not run {design.top} ({e}); the end of {work / 'sim.log'}:\n"
+                           + _tail(work / "sim.log")) from None
     out = json.loads(summary.read_text()) if summary.exists() else {}
     from cocotb_tools.check_results import get_results
 

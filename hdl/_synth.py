@@ -183,6 +183,7 @@ class BackgroundSynthesis:
     NICE = 10
 
     def __init__(self, jobs: list[tuple[Design, str]]):
+        self.queued = len(jobs)
         self._pool = ThreadPoolExecutor(max_workers=1)
         self._futures = [self._pool.submit(synthesise, d, flow, True, self.NICE) for d, flow in jobs]
 

@@ -60,11 +60,15 @@ SPECULAR_BYTES = rtl_model.STAGES["specular"].bench_bytes
 FLOAT_REFLECTANCE_LIMIT = 256
 #: Storing a PTM: palettising it (K-means, 256 entries) and coding it as lossless JPEG-LS (every plane against
 #: every earlier one, 45 encodes) and decoding that, measured up to this size only: seconds per frame (about 2
-#: and 0.3 at 256^2, 3.5 and 5 at 1024^2), and not at all in the quick report (``storage=False``).
+#: and 0.3 at 256^2 on the Xeon, the palettiser 3.5 on the AMD host; 3.5 and 5 at 1024^2), and not at all in the quick report (``storage=False``).
 STORE_LIMIT = 256
 STORE_BYTES = 9  # the PTM's own bytes per texel
 ROUNDS = 7
 SLOW_ROUNDS = 3
+#: With nothing measured before, a first frame must pass twice one_frame_above to be the figure alone: a first
+#: frame pays its page faults and built tables (float64 normals at 256^2: 0.8-1.0 s cold, 0.5 s after), and an
+#: engine just under the limit would otherwise be published at its cold time.
+FIRST_FRAME_FACTOR = 2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -332,9 +336,9 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
     slower than a round's share and paired with no probe (1 for a quick look, which takes one round of
     a slow engine with a probe too). ``one_frame_above``
     (seconds): a host engine (numpy, no device, no probe) whose frame, scaled by texels from the last
-    size it ran at, would take longer, or whose first frame did (at the first size: the palettiser's
-    256^2 frame is 3.5 s), is timed on its first frame alone (``single_frame``): the report's 4096^2
-    numpy frames take 1-6 s each. (Scaling the 1024^2 frame instead was tried and
+    size it ran at, would take longer, or (measured at no earlier size) whose first frame took
+    `FIRST_FRAME_FACTOR` times longer, is timed on its first frame alone (``single_frame``): the
+    report's 4096^2 numpy frames take 1-6 s each, the palettiser's 256^2 frame 3.5 s on the AMD host. (Scaling the 1024^2 frame instead was tried and
     rejected: numpy's frames at 4096^2 were 1.3-2.6x slower per texel than that predicts.)"""
     figures, facts = [], {}
     measured: dict[str, tuple[int, float]] = {}  # engine -> (size, seconds per frame) last measured
@@ -359,7 +363,8 @@ def run_bench(sizes: list[int], min_seconds: float = 0.3, opencl: bool = True, p
             # a quick look (one round) times a slow kernel once too, against its probe's round beside it (the
             # shader kernel's seven 1024^2 rounds were 2 of the quick report's 30 s)
             slow = seconds > share and e.name not in paired and (not e.probe or slow_rounds == 1)
-            if one_frame_above is not None and slow and e.sync is None and seconds > one_frame_above:
+            if (one_frame_above is not None and slow and e.sync is None and e.name not in measured
+                    and seconds > FIRST_FRAME_FACTOR * one_frame_above):
                 once.add(e.name)
             rounds_of[e.name] = slow_rounds if slow else ROUNDS
             if e.name in once:  # one frame: the warm-up's is the measurement

@@ -29,14 +29,20 @@ def _errors(n: np.ndarray, truth: np.ndarray) -> dict:
     return {"mean": float(e.mean()), "median": float(np.median(e)), "p95": float(np.percentile(e, 95))}
 
 
-def reflectance_section(name: str, p: ptm.Ptm, fit_input: FitInput | None, tmp: Path, progress=None) -> dict:
-    """Measure one input's reflectance operations and draw them; a JSON-able dict."""
+def time_normals(p: ptm.Ptm) -> dict:
+    """``ptm.normals`` on ``p`` timed once: the reflectance table's speed column. The report calls it in its
+    throughput phase, after the background synthesis, so nothing else runs beside it."""
     t0 = time.perf_counter()
-    nrm = ptm.normals(p, progress=progress)
+    ptm.normals(p)
     seconds = time.perf_counter() - t0
-    out = {"counts": nrm.counts, "normals_seconds": seconds,
-           "normals_mtexels_per_s": p.width * p.height / seconds / 1e6,
-           "light": list(SHOW_LIGHT), "gain": SHOW_GAIN, "specular": list(SHOW_SPECULAR)}
+    return {"normals_seconds": seconds, "normals_mtexels_per_s": p.width * p.height / seconds / 1e6}
+
+
+def reflectance_section(name: str, p: ptm.Ptm, fit_input: FitInput | None, tmp: Path, progress=None) -> dict:
+    """Measure one input's reflectance operations and draw them; a JSON-able dict (the normals' speed is
+    `time_normals`'s, taken later with nothing running beside it)."""
+    nrm = ptm.normals(p, progress=progress)
+    out = {"counts": nrm.counts, "light": list(SHOW_LIGHT), "gain": SHOW_GAIN, "specular": list(SHOW_SPECULAR)}
     pictures = [("relit", ptm.relight(p, SHOW_LIGHT).image),
                 (f"diffuse gain {SHOW_GAIN:g}", ptm.relight_float(ptm.diffuse_gain(p, SHOW_GAIN, nrm), SHOW_LIGHT)),
                 ("specular kd {:g} ks {:g} n {:g}".format(*SHOW_SPECULAR), ptm.specular(p, SHOW_LIGHT, *SHOW_SPECULAR,

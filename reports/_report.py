@@ -30,7 +30,7 @@ from ._mip_report import mip_section, render_mip
 from ._parametric_report import parametric_section, render_parametric
 from ._shader_report import render_shader, shader_section
 from ._palette_report import bump_section, palette_section, render_bump, render_palette
-from ._reflectance_report import reflectance_section, render_reflectance
+from ._reflectance_report import reflectance_section, render_reflectance, time_normals
 
 __all__ = ["ReportInput", "build_report", "render_report", "sweep_configs", "dense_lights", "heat_lights"]
 
@@ -261,7 +261,8 @@ def _background_synthesis(configs, area: bool):
     presets = [hdl.generate(rtl_model.preset(n)) for n in rtl_model.PRESETS]
     jobs = ([(d, "generic") for d in presets] + [(d, "ice40") for d in presets]
             + [(_synthesised_rtl(configs[i]), "generic") for i in _area_model.calibration(configs)])
-    background = hdl.BackgroundSynthesis(jobs)
+    distinct = list({(d.sv, flow): (d, flow) for d, flow in jobs}.values())  # a calibration config may be a preset
+    background = hdl.BackgroundSynthesis(distinct)
     try:
         yield background
     finally:
@@ -402,7 +403,7 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
         area = not quick and hdl.yosys_available()
     # What synthesis needs no sweep result for (the presets on both flows, the area model's calibration
     # spread) starts now at low priority on the core the single-threaded sections leave idle.
-    with _background_synthesis(configs, area) as background, ptm.atomic_directory(out, "report", force) as tmp:
+    with ptm.atomic_directory(out, "report", force) as tmp, _background_synthesis(configs, area) as background:
         with timed("study engines"):
             studies = [engines.Study(inp.ptm) for inp in inputs]
         results["study_engine"] = studies[0].name
@@ -455,7 +456,7 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
                 done_before = background.finish()
             results["synthesis"] = _areas(configs, results["sweep"], progress) if area else None
             if background is not None:
-                results["synthesis"]["background"] = done_before
+                results["synthesis"]["background"] = {"done": done_before, "queued": background.queued}
         results["cheapest"] = {}
         for by in ("bits", "area") if area else ("bits",):
             for part in ("hemisphere", "all"):
@@ -470,6 +471,8 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
         sizes = bench_sizes or ([256, 1024] if quick else [256, 1024, 4096])
         figures = iter(range(1, 1 << 30))
         with timed("throughput"):
+            for inp, entry in zip(inputs, results["inputs"]):  # after the background synthesis: nothing beside it
+                entry["reflectance"].update(time_normals(inp.ptm))
             # at 4096^2 a numpy engine's frame (1-6 s) is timed once, not in three rounds after a warm-up
             # (~60 s of the report in all); the kernels get every round (ptmsim bench times all alike)
             bench = run_bench(sizes, 0.05 if quick else 0.3, opencl=studies[0].session is not None,
@@ -699,8 +702,10 @@ def render_report(r: dict) -> str:
         bg = (r.get("synthesis") or {}).get("background")
         L += ["## Run time", "", "Wall time of each section in this run (synthesis cached by RTL hash and Yosys "
               "version: a rerun pays only for configs it has not synthesised"
-              + (f"; {bg} designs, the presets and the area model's calibration spread, were synthesised or found "
-                 "cached at low priority while the sections before synthesis ran" if bg else "") + ").", "",
+              + (f"; {bg['done']} of the {bg['queued']} designs queued at the start (the presets on both flows and "
+                 "the area model's calibration spread) were synthesised or found cached at low priority while the "
+                 "sections before synthesis ran, the synthesis section did the rest" if bg else "") + "; the "
+              "throughput section includes timing the normals of each input for the reflectance table).", "",
               _row(["section", "seconds"]), _row(["---", "---:"])]
         L += [_row([name, f"{sec:.1f}"]) for name, sec in r["seconds"].items()]
         L += [_row(["**total**", f"**{sum(r['seconds'].values()):.1f}**"]), ""]

@@ -276,7 +276,7 @@ def bench_sweep(spec: Spec, workers: int = 2, progress=None) -> dict:
     """Tasks per second of the spec's study tasks in this process and on a ``workers``-worker
     LocalCluster, in steady state: this process and every worker run every task once to warm up (OpenCL
     contexts, kernel builds, the input resident on each worker), then three rounds, each of three passes in this process
-    and three on the cluster (submitted together), every figure the median over the rounds; the scaling
+    and three on the cluster (submitted together), every figure the median round's; the scaling
     efficiency, the CPU-bound ceiling, and the scheduler's overhead per task, from no-op tasks."""
     from distributed import Client, wait
 
@@ -328,14 +328,13 @@ def bench_sweep(spec: Spec, workers: int = 2, progress=None) -> dict:
         overhead = (time.perf_counter() - t0) / n_noop
     n = passes * len(tasks)
     cores = os.cpu_count() or 1
-    in_proc_rate = float(np.median([n / local for local, _, _ in measured]))
-    cluster_rate = float(np.median([n / dist for _, _, dist in measured]))
-    cpu_per_task = float(np.median([cpu / n for _, cpu, _ in measured]))
-    fraction = float(np.median([(n / dist) / (cores * n / cpu) for _, cpu, dist in measured]))
-    speedup = float(np.median([local / dist for local, _, dist in measured]))
     # The in-process run already uses more than one core (PoCL runs each kernel on every core), so
-    # the honest ceiling for any scheduler here is the machine's cores over the CPU time of a task.
+    # the honest ceiling for any scheduler here is the machine's cores over the CPU time of a task. Every
+    # figure is the median round's (by its fraction of that ceiling), so they agree with one another.
+    local, cpu, distributed = sorted(measured, key=lambda m: (n / m[2]) / (cores * n / m[1]))[len(measured) // 2]
+    in_proc_rate, cluster_rate, cpu_per_task = n / local, n / distributed, cpu / n
     ceiling = cores / cpu_per_task
+    fraction, speedup = cluster_rate / ceiling, cluster_rate / in_proc_rate
     return {"tasks": len(tasks), "in_process_tasks_per_s": in_proc_rate,
             "in_process_cores_used": cpu_per_task * in_proc_rate, "cluster_tasks_per_s": cluster_rate,
             "workers": workers, "cores": cores, "speedup": speedup, "efficiency": speedup / workers, "cpu_ms_per_task": 1e3 * cpu_per_task,

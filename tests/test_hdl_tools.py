@@ -70,3 +70,13 @@ def test_a_missing_build_tool_is_named(monkeypatch, gone):
 def test_an_unknown_simulator_is_refused():
     with pytest.raises(ptm.PtmError, match="unknown simulator 'xcelium'; choose one of icarus, verilator"):
         hdl.run_cocotb(hdl.generate(rtl_model.preset("mmx")), simulator="xcelium")
+
+
+def test_a_failed_verilator_build_is_a_clear_error_and_the_environment_is_restored(tmp_path):
+    """RTL Verilator will not parse: a PtmError naming the build log and quoting it (not cocotb's bare
+    "Command failed"), and PATH, VERILATOR_ROOT and CXXFLAGS as they were."""
+    before = dict(os.environ)
+    with pytest.raises(ptm.PtmError, match=r"(?s)verilator could not build ptm_mmx .*build\.log.*syntax error"):
+        hdl.run_cocotb(hdl.generate(rtl_model.preset("mmx")), simulator="verilator",
+                       sv_text="module broken(; endmodule\n", build_dir=tmp_path / "sim")
+    assert dict(os.environ) == before

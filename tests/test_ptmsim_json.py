@@ -111,7 +111,12 @@ def test_sweep_bench_on_one_config_and_one_light(tmp_path, capsys):
     spec.write_text(NO_VALID_POINT.replace('base = "mmx"\n[fields]\nweight_bits = [8]', 'base = "vlsi"\n[fields]\n'
                                            'weight_bits = [8]').replace("count = 2", "count = 1"))
     doc = _json(capsys, "sweep", str(spec), "--bench", "--workers", "1", "--json")
-    assert doc["tasks"] == 1 and doc["in_process_tasks_per_s"] > 0
+    assert doc["tasks"] == 1 and doc["in_process_tasks_per_s"] > 0 and doc["rounds"] == 3
+    # one round's figures: the fraction, speedup and efficiency are those of the rates printed beside them
+    assert doc["fraction_of_cpu_bound"] == pytest.approx(doc["cluster_tasks_per_s"] / doc["cpu_bound_tasks_per_s"])
+    assert doc["speedup"] == pytest.approx(doc["cluster_tasks_per_s"] / doc["in_process_tasks_per_s"])
+    assert doc["efficiency"] == pytest.approx(doc["speedup"] / doc["workers"])
+    assert doc["cpu_bound_tasks_per_s"] == pytest.approx(doc["cores"] / (doc["cpu_ms_per_task"] / 1e3))
 
 
 def test_bench_takes_the_engines_it_is_asked_for(capsys):

@@ -68,36 +68,44 @@ def test_report_with_synthesised_area(tmp_path, monkeypatch, synth_cache):
     assert all(p["ice40"]["luts"] > 0 for p in res["synthesis"]["presets"].values())
 
 
-def test_a_slow_host_engine_is_timed_on_one_frame_at_the_largest_size():
-    """The report's 4096^2 numpy frames (1-6 s each) are timed once (marked single_frame), the kernels and
-    fast engines in rounds; without one_frame_above every engine gets its rounds."""
-    from reports._bench import run_bench
+def test_a_host_engine_predicted_slow_at_a_larger_size_is_timed_on_one_frame_there(monkeypatch):
+    """The report's 4096^2 numpy frames (1-6 s each) are timed once (marked single_frame): the prediction from
+    the last size (frame time scaled by texels) passes one_frame_above; at the first size the same engine is
+    fast and gets its rounds; without one_frame_above every engine gets its rounds."""
+    import time
 
-    r = run_bench([32, 64], 0.01, opencl=False, storage=False, one_frame_above=0.0)
-    once = [f for f in r["figures"] if f.single_frame]
-    assert any(f.size == 64 for f in once) and all(f.repeats == 1 and len(f.round_seconds) == 1 for f in once)
-    assert once[0].as_dict()["single_frame"] is True
-    plain = run_bench([32, 64], 0.01, opencl=False, storage=False)
-    assert not any(f.single_frame for f in plain["figures"])
+    from reports import _bench
+
+    def engines_for(p, opencl, storage):  # 0.15 ms per texel: 10 ms at 8^2, 150 ms at 32^2
+        return [_bench.Engine("grows", 9, lambda i: time.sleep(1.5e-4 * p.width * p.height))], {}
+
+    monkeypatch.setattr(_bench, "engines_for", engines_for)
+    small, large = _bench.run_bench([8, 32], 0.07, opencl=False, one_frame_above=0.05)["figures"]
+    assert not small.single_frame and small.repeats > 1
+    assert large.single_frame and large.repeats == 1 and len(large.round_seconds) == 1
+    assert large.as_dict()["single_frame"] is True
+    plain = _bench.run_bench([8, 32], 0.07, opencl=False)["figures"]
+    assert not any(f.single_frame for f in plain)
 
 
 def test_an_engine_whose_first_frame_is_slow_is_timed_once_at_the_first_size(monkeypatch):
     """At the first size nothing was measured before: a host engine whose first frame took longer than
-    one_frame_above (the palettiser's 3.5 s at 256^2) is timed on that frame; a fast one gets its rounds."""
+    FIRST_FRAME_FACTOR x one_frame_above (the palettiser's 3.5 s at 256^2) is timed on that frame; a frame
+    between one and two times the limit (cold page faults could put it there) and a fast one get their rounds."""
     import time
 
     from reports import _bench
 
     def engines_for(p, opencl, storage):
-        return [_bench.Engine("slow", 9, lambda i: time.sleep(0.06)),
+        return [_bench.Engine("slow", 9, lambda i: time.sleep(0.12)),
+                _bench.Engine("near", 9, lambda i: time.sleep(0.07)),
                 _bench.Engine("fast", 9, lambda i: None)], {}
 
     monkeypatch.setattr(_bench, "engines_for", engines_for)
     figures = {f.engine: f for f in _bench.run_bench([8], 0.07, opencl=False, one_frame_above=0.05)["figures"]}
-    assert figures["slow"].single_frame and figures["slow"].repeats == 1 and figures["slow"].seconds_per_frame >= 0.06
+    assert figures["slow"].single_frame and figures["slow"].repeats == 1 and figures["slow"].seconds_per_frame >= 0.12
+    assert not figures["near"].single_frame and figures["near"].repeats == _bench.SLOW_ROUNDS
     assert not figures["fast"].single_frame and len(figures["fast"].round_seconds) == _bench.ROUNDS
-    figures = {f.engine: f for f in _bench.run_bench([8], 0.07, opencl=False, one_frame_above=0.5)["figures"]}
-    assert not figures["slow"].single_frame and figures["slow"].repeats == _bench.SLOW_ROUNDS
 
 
 def test_a_quick_look_times_a_slow_engine_with_a_probe_once(monkeypatch):
@@ -107,9 +115,9 @@ def test_a_quick_look_times_a_slow_engine_with_a_probe_once(monkeypatch):
 
     from reports import _bench
 
-    def engines_for(p, opencl, storage):
-        return [_bench.Engine("probe", 9, lambda i: time.sleep(0.001)),
-                _bench.Engine("slow kernel", 9, lambda i: time.sleep(0.03), "probe")], {}
+    def engines_for(p, opencl, storage):  # a device engine: it has a sync, as every kernel does
+        return [_bench.Engine("probe", 9, lambda i: time.sleep(0.001), sync=lambda: None),
+                _bench.Engine("slow kernel", 9, lambda i: time.sleep(0.03), "probe", lambda: None)], {}
 
     monkeypatch.setattr(_bench, "engines_for", engines_for)
     for slow_rounds, rounds in ((1, 1), (_bench.SLOW_ROUNDS, _bench.ROUNDS)):
