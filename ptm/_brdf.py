@@ -35,7 +35,7 @@ import numpy as np
 from ._container import Ptm
 from ._errors import PtmError
 from ._fit import FloatPtm, LightSolver, quantise
-from ._fixed_order import matmul
+from ._fixed_order import dot3, matmul, unit3
 
 __all__ = ["BRDF_MODELS", "Brdf", "brdf_shade", "brdf_table", "brdf_ptm", "brdf_fit_error", "brdf_compare",
            "conductor_fresnel"]
@@ -108,15 +108,14 @@ def _frame(nrm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def brdf_shade(b: Brdf, nrm: np.ndarray, light: np.ndarray) -> np.ndarray:
     """Grey levels (...) of normals ``nrm`` (..., 3) under unit ``light`` (3,), seen from (0, 0, 1)."""
     light = np.asarray(light, np.float64)
-    ndotl = nrm @ light
+    ndotl = dot3(nrm, light)  # every product with a vector in a fixed order (ptm._fixed_order.dot3), not BLAS's
     ndotv = nrm[..., 2]
     lit = (ndotl > 0) & (ndotv > 0)
     nl, nv = np.where(lit, ndotl, 1.0), np.where(lit, ndotv, 1.0)
-    half = light + _VIEW
-    half = half / np.linalg.norm(half)
-    nh = np.clip(nrm @ half, 1e-12, 1.0)
+    half = unit3(light + _VIEW)
+    nh = np.clip(dot3(nrm, half), 1e-12, 1.0)
     if b.model == "cook-torrance":
-        vh = float(np.clip(half @ _VIEW, 1e-12, 1.0))
+        vh = float(np.clip(dot3(half, _VIEW), 1e-12, 1.0))
         m2 = b.roughness ** 2
         tan2 = (1.0 - nh * nh) / (nh * nh)
         d = np.exp(-tan2 / m2) / (m2 * nh ** 4)
@@ -125,11 +124,11 @@ def brdf_shade(b: Brdf, nrm: np.ndarray, light: np.ndarray) -> np.ndarray:
         spec = f * d * g / (math.pi * nl * nv)
     elif b.model == "ward":
         tx, ty = _frame(nrm)
-        hx, hy = tx @ half, ty @ half
+        hx, hy = dot3(tx, half), dot3(ty, half)
         spec = np.exp(-((hx / b.ax) ** 2 + (hy / b.ay) ** 2) / (nh * nh)) / (4 * math.pi * b.ax * b.ay * np.sqrt(nl * nv))
     else:
         tx, ty = _frame(nrm)
-        lx, ly, lz = tx @ light, ty @ light, ndotl
+        lx, ly, lz = dot3(tx, light), dot3(ty, light), ndotl
         vx, vy, vz = tx[..., 2], ty[..., 2], ndotv  # V = (0, 0, 1) in the frame
         spec = np.maximum(0.0, -lx * vx - ly * vy + b.cz * lz * vz) ** b.exponent
     return np.where(lit, 255.0 * (b.kd * nl + b.ks * nl * spec), 0.0)

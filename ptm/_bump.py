@@ -13,6 +13,7 @@ import numpy as np
 from ._container import Ptm
 from ._errors import PtmError
 from ._fit import FloatPtm, LightSolver, quantise
+from ._fixed_order import dot3, unit3
 
 __all__ = ["bump_lights", "normals_from_bytes", "normals_from_height", "bump_table", "bump_ptm", "shade",
            "bump_fit_error", "shading_fit_error", "read_bump_map", "table_normals"]
@@ -61,12 +62,11 @@ def normals_from_height(height: np.ndarray, scale: float = 1.0) -> np.ndarray:
 
 def shade(n: np.ndarray, light: np.ndarray, specular: float | None = None) -> np.ndarray:
     """255 max(N.L, 0) (plus 255 (N.H)^specular where N.L > 0, H = normalize(L + V), V = z), float."""
-    ndotl = n @ light
+    ndotl = dot3(n, light)  # not n @ light: BLAS's products differ by CPU in the last bit (ptm._fixed_order)
     out = 255.0 * np.clip(ndotl, 0.0, None)
     if specular:
-        half = light + np.array([0.0, 0.0, 1.0])
-        half /= np.linalg.norm(half)
-        out = out + 255.0 * np.clip(n @ half, 0.0, None) ** specular * (ndotl > 0)
+        half = unit3(light + np.array([0.0, 0.0, 1.0]))
+        out = out + 255.0 * np.clip(dot3(n, half), 0.0, None) ** specular * (ndotl > 0)
     return out
 
 

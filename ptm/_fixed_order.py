@@ -12,7 +12,7 @@ import functools
 
 import numpy as np
 
-__all__ = ["matmul", "solve3", "det3", "exact_pinv"]
+__all__ = ["matmul", "solve3", "det3", "exact_pinv", "dot3", "unit3"]
 
 
 _BLOCK_BYTES = 1 << 19  # an output block that stays in a core's L2 while the k products are added into it
@@ -37,6 +37,20 @@ def matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
             for j in range(a.shape[1]):
                 blk += a[r:r + step, j:j + 1] * b[j]
     return out
+
+
+def dot3(a: np.ndarray, v) -> np.ndarray:
+    """``a @ v`` for vectors a (..., 3) and one v (3,): a0 v0 + a1 v1 + a2 v2, left to right. numpy's ``@``
+    with a vector is BLAS's dot or gemv, whose FMA use varies with the CPU's kernel: OpenBLAS's Haswell and
+    Sandybridge kernels gave a third of a bump table's shadings other last bits."""
+    return a[..., 0] * v[0] + a[..., 1] * v[1] + a[..., 2] * v[2]
+
+
+def unit3(v) -> np.ndarray:
+    """One 3-vector over its length, the squares summed left to right (``np.linalg.norm`` of a vector is
+    BLAS's dot product)."""
+    v = np.asarray(v, np.float64)
+    return v / np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
 
 
 def det3(A: np.ndarray) -> np.ndarray:

@@ -204,6 +204,16 @@ def compute(work: Path, progress=None) -> dict[str, str]:
             relight(f"RGB {engine} {name}", rgb, "--engine", engine, "--datapath", name)
         relight(f"LRGB {engine} shader --set", lrgb, "--engine", engine, "--datapath", "shader-mediump", "--set",
                 "fragment_fmt=e4m9,ftz", "--set", "rounding=RTZ", "--set", "contract=0")
+    # Bump maps and BRDFs as PTMs from the capture's normal map: their tables' shadings once went through
+    # BLAS (n @ light), whose last bits differ by CPU kernel (tests/test_ptm_fixed_order.py)
+    say("bump2ptm, brdf2ptm")
+    for key, command, args in (("bump2ptm", "bump2ptm", ()), ("bump2ptm --specular 20", "bump2ptm", ("--specular", "20")),
+                               *((f"brdf2ptm {m}", "brdf2ptm", ("--model", m))
+                                 for m in ("cook-torrance", "ward", "lafortune"))):
+        out = work / f"{key.replace(' ', '_')}.ptm"
+        said = _run([command, str(work / "cap" / "normals.png"), "-o", str(out), *args])
+        d[f"{key} file"] = _sha(out.read_bytes())
+        d[f"{key} stdout"] = _sha(said.replace(str(work), "WORK").encode())
     return d
 
 

@@ -45,3 +45,37 @@ def test_exact_pinv_is_a_left_inverse_and_is_remembered_read_only():
     assert other is not p and not np.array_equal(other, p)
     a[:] = 0.0  # the caller's array changing later does not reach the remembered result
     assert np.array_equal(_fixed_order.exact_pinv(_matrix(3, 50, 6)), p)
+
+
+_SHADINGS = """
+import hashlib, sys
+import numpy as np
+from ptm import _brdf, _bump
+n = _bump.table_normals(*np.random.default_rng(0).integers(0, 256, (2, 64, 64)))
+h = hashlib.sha256()
+for light in _bump.bump_lights()[::97]:
+    h.update(_bump.shade(n, light).tobytes() + _bump.shade(n, light, 20.0).tobytes())
+    for model in _brdf.BRDF_MODELS:
+        h.update(_brdf.brdf_shade(_brdf.Brdf(model), n, light).tobytes())
+sys.stdout.write(h.hexdigest())
+"""
+
+
+def test_bump_and_brdf_shading_do_not_depend_on_the_blas_kernel():
+    """The shadings behind bump2ptm's and brdf2ptm's tables, here and under OpenBLAS's SSE3 kernels (Prescott:
+    no FMA, any x86-64): the same bits. With ``n @ light`` (BLAS) a third of them differed between kernels."""
+    import os
+    import subprocess
+    import sys
+
+    from tests.helpers import REPO
+
+    def digest(coretype):
+        env = {**os.environ, "PYTHONPATH": str(REPO)}
+        if coretype:
+            env["OPENBLAS_CORETYPE"] = coretype
+        r = subprocess.run([sys.executable, "-c", _SHADINGS], capture_output=True, text=True, env=env, cwd=REPO)
+        assert r.returncode == 0, r.stderr[-2000:]
+        return r.stdout
+
+    assert digest(None) == digest("Prescott")
