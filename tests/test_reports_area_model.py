@@ -52,9 +52,9 @@ def test_the_front_is_synthesised_and_the_same_as_synthesising_everything(seed, 
         calls.append(list(indices))
         return [true[i] for i in indices]
 
-    plan = _area_model.plan_areas(CONFIGS, errors, must, synthesise, batch=2)
+    plan = _area_model.plan_areas(CONFIGS, errors, must, synthesise, batch=6)  # the default on 2 cores
     assert must <= plan.synthesised and set(plan.areas) == set(range(len(CONFIGS)))
-    assert all(len(c) <= 2 for c in calls[1:])  # after the calibration list, a batch at a time
+    assert all(len(c) <= 6 for c in calls[1:])  # after the calibration list, a batch at a time
     assert all(plan.areas[i] == true[i] for i in plan.synthesised)
     front = _front(true, errors)
     assert set(front) <= plan.synthesised
