@@ -10,7 +10,7 @@ from pathlib import Path
 
 import ptm
 
-from ._cocotb import SIMULATORS, default_simulator
+from ._cocotb import check_simulator, default_simulator
 from ._design import Design, write_design
 from ._tools import environment, log_tail, require, verilator_for_cocotb
 
@@ -24,8 +24,7 @@ def run_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_text
     printed ("PASS N vectors ..." or its MISMATCH lines). ``simulator``: icarus or verilator (default
     `default_simulator`). A build or a run that fails is a PtmError quoting its output."""
     simulator = simulator or default_simulator()
-    if simulator not in SIMULATORS:
-        raise ptm.PtmError(f"unknown simulator {simulator!r}; choose one of {', '.join(SIMULATORS)}", field="simulator")
+    check_simulator(simulator)
     work = Path(work).resolve()  # the builds run in it, with the sources named from here
     files = write_design(design, work / "rtl")
     if sv_text is not None:
