@@ -3,7 +3,8 @@ every vector as a $readmemh file, the per-PTM registers repeated per vector, a m
 checker (regenerate and compare byte for byte, then the OpenCL kernel's outputs).
 
 Cases: directed corners (flat, all 0 and all 255 bytes, a saddle, a minimum, a parabolic
-cylinder, a saturating quotient, the disk's rim, each rounding tie of the division), concave
+cylinder, a saturating quotient, the disk's rim, each rounding tie of the division, a quotient
+exactly +-2^e at every bit e), concave
 texels with their maximum all over the disk (a dome), random bytes, and a PTM's texels. For an RGB
 config (channels 3) every texel has three channels' bytes: the corners' equal (so their ties stay
 ties), the other kinds' apart by a few units (docs/reflectance.md)."""
@@ -50,6 +51,37 @@ def _tie_group(cfg: fixed.NormalsConfig) -> ptm.Ptm | None:
     return ptm.Ptm(raw, np.zeros((1, raw.shape[1], 3), np.uint8), scale, np.full(6, 128))
 
 
+def _bit_groups(cfg: fixed.NormalsConfig) -> list[ptm.Ptm]:
+    """Texels whose quotient is exactly +-2^e for every e = 0..F + 1, on each lane: a divider that sets
+    quotient bit e must meet its partial remainder equal to D 2^e there (a digit recurrence's boundary,
+    which random texels almost never reach). With a2 = 0, a0 = -2^(m+j) (centred -2^m times S = 2^j
+    raw), a1 = -2^j (centred -1, the same S) and a3 = c 2^i (centred c = +-1 times S = 2^i raw):
+    det = 2^(m + 2j + 2), nu = -2 a1 a3 = c 2^(i + j + 1), so lu 2^F = c 2^(F - 1 - m - j + i) exactly
+    (v the same way with a0, a1 and a3, a4 swapped); m = 0..7 spans eight bits per group, and groups of
+    other (i, j) span the rest (at F + 1 the positive one saturates). Groups whose scale the register
+    cannot hold are left out."""
+    f, sf = cfg.quot_frac, cfg.scale_fmt
+    out, covered, top = [], set(), f + 1
+    while top >= 0:
+        i, j = (top - (f - 1), 0) if top >= f - 1 else (0, f - 1 - top)
+        if max(1 << i, 1 << j) > sf.max_raw:
+            break
+        rows = []
+        for m in range(8):
+            e = top - m
+            if e < 0:
+                break
+            covered.add(e)
+            for c in (1, -1):  # lane u (a0 large, a1 = -1), then lane v (a1 large, a0 = -1)
+                rows.append([128 - (1 << m), 127, 128, 128 + c, 128, 128])
+                rows.append([127, 128 - (1 << m), 128, 128, 128 + c, 128])
+        raw = np.array(rows, np.uint8).reshape(1, -1, 6)
+        scale = np.array([1 << j, 1 << j, 1, 1 << i, 1 << i, 1], np.float64) * 2.0 ** -sf.frac_bits
+        out.append(ptm.Ptm(raw, np.zeros((1, raw.shape[1], 3), np.uint8), scale, np.full(6, 128)))
+        top -= 8
+    return out
+
+
 def _rgb_group(g: ptm.Ptm, rng: np.random.Generator, spread: int) -> ptm.Ptm:
     """An LRGB group as an RGB PTM with its registers: red the group's bytes, green and blue moved by up to
     ``spread`` either way (clipped), so the channels' sum stays near three times the polynomial."""
@@ -86,6 +118,7 @@ def _lrgb_groups(cfg: fixed.NormalsConfig, seed: int, count: int, p: ptm.Ptm | N
     ties = _tie_group(cfg)
     if ties is not None:
         groups.append(("corner", ties))
+    groups += [("corner", g) for g in _bit_groups(cfg)]
     # concave texels whose maximum lies all over the disk and just beyond it
     n_dome = max(1, count // 2)
     for s in range(0, n_dome, _GROUP):

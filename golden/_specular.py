@@ -78,7 +78,10 @@ class SpecularSet(StageSet):
         r = fixed.run_specular(cfg, gr["quot"], gr["z"], gr["valid"], gr["diffuse"], gr["light"], gr["kd"], gr["ks"],
                                gr["n"], trace=True)
         fr = r.registers["frame"]
-        return r, {"half": ("half", np.array(fr.half)[None, :]), "kd": ("kd", fr.kd), "ks": ("ks", fr.ks)}
+        regs = {"half": ("half", np.array(fr.half)[None, :]), "kd": ("kd", fr.kd), "ks": ("ks", fr.ks)}
+        if fr.table is None:  # squaring: the exponent is a frame register (a table config's is in its ROM)
+            regs["n"] = ("n", int(fr.n))
+        return r, regs
 
     def case(self, j, gr, result) -> dict:
         case = {"light": [float(x) for x in gr["light"]], "kd": gr["kd"], "ks": gr["ks"], "n": gr["n"]}

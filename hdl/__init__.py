@@ -1,12 +1,13 @@
 """hdl: SystemVerilog for every datapath, generated from its config's wire table; testbenches and tools.
 
-`generate(cfg)` builds the RTL of any valid config (one builder per architecture in `hdl.arch`, each
-registered in the one registry `BUILDERS` by the architecture or stage it builds);
+`generate(cfg)` builds the RTL of any valid config (one builder per architecture in `hdl.arch` and per
+stage in `hdl.stage`, each registered in the one registry `BUILDERS` by the architecture or stage it builds);
 `write_design` writes it with its port map and a plain SystemVerilog testbench for golden sets.
 Imports rtl_model and golden.
 """
 
 from .arch import BUILDERS, builder
+from . import stage  # noqa: F401  (the stages' builders register in the same registry)
 from ._cocotb import SIMULATORS, default_simulator, run_cocotb
 from ._design import Design, generate, write_design
 from ._lint import lint

@@ -10,6 +10,7 @@ import tempfile
 from pathlib import Path
 
 import ptm
+import rtl_model
 
 from ._design import Design
 from ._tools import environment, log_tail, require, verilator_for_cocotb
@@ -22,7 +23,8 @@ REPO = Path(__file__).resolve().parents[1]
 def run_cocotb(design: Design, golden_dir=None, random: int = 0, seed: int = 0, simulator: str = "icarus",
                build_dir=None, sv_text: str | None = None, waves: bool = False) -> dict:
     """Run the scoreboards on ``design`` (``sv_text`` replaces its SystemVerilog, e.g. a mutant);
-    returns the counts per test: ``{"golden_files": {...}, "random_transactions": {...}, "passed": bool}``,
+    returns the counts per test: ``{"golden_files": {...}, "random_transactions": {...}, "passed": bool}``
+    (a stage's random transactions: a set of ``random`` vectors its golden generator draws with ``seed``),
     and with ``waves`` the path of the waveform (FST, every signal of the design) as ``"waves"``."""
     try:
         from cocotb_tools.runner import get_runner
@@ -69,6 +71,14 @@ def _run(get_runner, design, golden_dir, random, seed, simulator, build_dir, sv_
            "PTMSIM_SUMMARY": str(summary), "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
     if golden_dir is not None:
         env["PTMSIM_GOLDEN"] = str(Path(golden_dir).resolve())
+    if random > 0 and isinstance(design.cfg, rtl_model.StageConfig):  # a stage's random vectors: its own generator's
+        import golden
+
+        from .stage._common import stage_of
+
+        random_set = work / "random_set"
+        golden.generate_stage_set(stage_of(design.cfg).name, design.cfg, random_set, seed=seed, count=random, force=True)
+        env["PTMSIM_RANDOM_SET"] = str(random_set)
     results = work / "results.xml"
     results.unlink(missing_ok=True)
     try:

@@ -52,6 +52,7 @@ class Port:
     lane: int = 0
     latency: int = 0
     format: str = ""
+    file: str = ""  # the golden file (without .hex) its values are read from or compared with
 
 
 @dataclasses.dataclass
@@ -61,19 +62,25 @@ class _Signal:
     signed: bool
     lanes: int
     cycle: int  # 0: an input port; k: stage k's register; -1: a frame register (never delayed)
-    delays: int = 0  # how many delayed copies the pipeline needs
+    delays: dict = dataclasses.field(default_factory=dict)  # lane -> how many delayed copies the pipeline needs
 
 
 class Pipeline:
     """One top module: texel inputs, frame registers, stages, in order."""
 
-    def __init__(self, top: str, doc: str):
+    def __init__(self, top: str, doc: str, wire_files: bool = False):
         self.top = top
         self.doc = doc
+        # the golden files a port reads: named as the port (an evaluator's set: in_*, frame_*, exp_*), or,
+        # for a stage's set, as its wire (``<wire>[_<lane>].hex``: the stage sets name files by wire)
+        self.wire_files = wire_files
+        self.cycles = 0  # register boundaries so far: a parallel stage shares the last one
         self.signals: dict[str, _Signal] = {}
         self.stage_order: list[str] = []
         self.stage_logic: dict[str, tuple[dict, list[str]]] = {}  # stage -> (signals read, lane expressions)
+        self.stage_conn: dict[str, dict[str, str]] = {}  # stage -> {its port: what the top connects} (bit-selects)
         self._reads: dict = {}
+        self._conn: dict = {}
         self.functions: dict[str, str] = {}
         self.ports: list[Port] = []
         self._building: int | None = None
@@ -85,26 +92,38 @@ class Pipeline:
         port = port or name
         self.signals[name] = _Signal(port, fmt.bits, fmt.signed, lanes, 0)
         for lane in range(lanes):
-            self.ports.append(Port(_lane_name(port, lane, lanes), "input", fmt.bits, fmt.signed, "input",
-                                   stage or name, lane, 0, str(fmt)))
+            pname = _lane_name(port, lane, lanes)
+            self.ports.append(Port(pname, "input", fmt.bits, fmt.signed, "input", stage or name, lane, 0, str(fmt),
+                                   self._file(stage or name, lane, lanes, pname)))
 
     def frame(self, name: str, bits: int, signed: bool, lanes: int = 1, port: str | None = None,
-              text: str = "", role: str = "frame") -> None:
-        """A frame (or per-PTM) register, loaded from its port when frame_load is high."""
+              text: str = "", role: str = "frame", file: str | None = None) -> None:
+        """A frame (or per-PTM) register, loaded from its port when frame_load is high (``file``: its
+        golden files' stem where the set does not name them by the wire)."""
         port = port or f"frame_{name}"
         self.signals[name] = _Signal(f"r_{port}", bits, signed, lanes, -1)
         for lane in range(lanes):
-            self.ports.append(Port(_lane_name(port, lane, lanes), "input", bits, signed, role, name, lane, 0, text))
+            pname = _lane_name(port, lane, lanes)
+            self.ports.append(Port(pname, "input", bits, signed, role, name, lane, 0, text,
+                                   self._file(file or name, lane, lanes, pname)))
 
-    def stage(self, name: str, fmt: Format | tuple[int, bool], lanes: int, body, text: str = "") -> None:
+    def _file(self, wire: str, lane: int, lanes: int, port: str) -> str:
+        return _lane_name(wire, lane, lanes) if self.wire_files else port
+
+    def stage(self, name: str, fmt: Format | tuple[int, bool], lanes: int, body, text: str = "",
+              parallel: bool = False, observe: bool = True) -> None:
         """Stage ``name``: ``body(ref)`` returns one SV expression per lane, where ``ref(signal, lane)``
         names a signal's value for this texel. Its logic becomes the module ``<top>__<name>`` (so
         synthesis reports its area), its register lives in the top, and its observation ports are
-        ``exp_<name>[_<lane>]``."""
+        ``exp_<name>[_<lane>]``. ``parallel``: registered at the same boundary as the stage before it
+        (it reads what that stage reads, not that stage). ``observe=False``: a register of the
+        pipeline that is no wire of the table (a step of a chain), so it has no port and no golden file."""
         bits, signed = (fmt.bits, fmt.signed) if isinstance(fmt, Format) else fmt
-        cycle = len(self.stage_order) + 1
+        if not parallel or not self.stage_order:
+            self.cycles += 1
+        cycle = self.cycles
         self._building = cycle
-        self._reads = {}
+        self._reads, self._conn = {}, {}
         exprs = body(self.ref)
         self._building = None
         if isinstance(exprs, str):
@@ -115,20 +134,31 @@ class Pipeline:
         self.signals[name] = sig
         self.stage_order.append(name)
         self.stage_logic[name] = (dict(self._reads), exprs)
-        for lane in range(lanes):
-            self.ports.append(Port(_lane_name(f"exp_{name}", lane, lanes), "output", bits, signed, "expected",
-                                   name, lane, cycle, text or (str(fmt) if isinstance(fmt, Format) else "")))
+        self.stage_conn[name] = dict(self._conn)
+        for lane in range(lanes if observe else 0):
+            pname = _lane_name(f"exp_{name}", lane, lanes)
+            self.ports.append(Port(pname, "output", bits, signed, "expected", name, lane, cycle,
+                                   text or (str(fmt) if isinstance(fmt, Format) else ""),
+                                   self._file(name, lane, lanes, pname)))
 
     def function(self, name: str, text: str) -> str:
         self.functions.setdefault(name, text)
         return name
 
-    def ref(self, name: str, lane: int | None = None) -> str:
-        """The SV name of ``name`` (lane ``lane``) aligned to the stage being built."""
+    def ref(self, name: str, lane: int | None = None, bit: int | None = None) -> str:
+        """The SV name of ``name`` (lane ``lane``) aligned to the stage being built; with ``bit``, one bit of
+        a frame register (the stage's module takes that bit alone, not the register)."""
         sig = self.signals[name]
         if lane is None and sig.lanes > 1:
             raise ValueError(f"{name} has {sig.lanes} lanes: name one")
         base = _lane_name(sig.name, lane or 0, sig.lanes)
+        if bit is not None:
+            if sig.cycle >= 0 or not 0 <= bit < sig.bits:
+                raise ValueError(f"bit {bit} of {name}: only a frame register's bits 0..{sig.bits - 1} are taken one by one")
+            port = f"{base}_b{bit}"
+            self._reads[port] = (1, False)
+            self._conn[port] = f"{base}[{bit}]"
+            return port
         if sig.cycle < 0:
             aligned = base
         else:
@@ -136,7 +166,7 @@ class Pipeline:
             if delay < 0:
                 raise ValueError(f"stage {self.stage_order[-1] if self.stage_order else '?'} reads {name}, "
                                  "which is not computed yet")
-            sig.delays = max(sig.delays, delay)
+            sig.delays[lane or 0] = max(sig.delays.get(lane or 0, 0), delay)
             aligned = base if delay == 0 else f"{base}_d{delay}"
         self._reads[aligned] = (sig.bits, sig.signed)
         return aligned
@@ -144,7 +174,7 @@ class Pipeline:
     # -- output -------------------------------------------------------------------
     @property
     def latency(self) -> int:
-        return len(self.stage_order)
+        return self.cycles
 
     def _stage_module(self, name: str) -> list[str]:
         reads, exprs = self.stage_logic[name]
@@ -163,7 +193,7 @@ class Pipeline:
     def emit(self) -> str:
         n = self.latency
         fc = self.flow_control
-        lines = [f"// {self.top}: generated by ptmsim (hdl/) from a DatapathConfig's wire table; do not edit.",
+        lines = [f"// {self.top}: generated by ptmsim (hdl/) from its config's wire table; do not edit.",
                  *(f"// {ln}" if ln else "//" for ln in self.doc.splitlines()),
                  "//",
                  f"// Pipeline: {n} stages, one register each; stage k's exp_* ports hold texel t's value k cycles",
@@ -209,7 +239,7 @@ class Pipeline:
         for name in self.stage_order:
             s = self.signals[name]
             reads, _ = self.stage_logic[name]
-            conn = [f".{r}({r})" for r in reads]
+            conn = [f".{r}({self.stage_conn[name].get(r, r)})" for r in reads]
             for lane in range(s.lanes):
                 body.append(f"    {sv_type(s.bits, s.signed)} {_lane_name(s.name, lane, s.lanes)};")
                 body.append(f"    {sv_type(s.bits, s.signed)} {_lane_name('c_' + name, lane, s.lanes)};")
@@ -218,11 +248,11 @@ class Pipeline:
             instances.append(f"    {self.top}__{name} u_{name} ({', '.join(conn)});")
         delay_lines = []
         for s in self.signals.values():
-            if s.cycle < 0 or s.delays == 0:
+            if s.cycle < 0 or not any(s.delays.values()):
                 continue
             for lane in range(s.lanes):
                 base = _lane_name(s.name, lane, s.lanes)
-                for d in range(1, s.delays + 1):
+                for d in range(1, s.delays.get(lane, 0) + 1):
                     body.append(f"    {sv_type(s.bits, s.signed)} {base}_d{d};")
                     prev = base if d == 1 else f"{base}_d{d - 1}"
                     delay_lines.append(f"        {base}_d{d} <= {prev};")

@@ -138,12 +138,12 @@ def testbench(design) -> str:
           "        errors = 0; checks = 0; valid_checks = 0;"]
     L.append("        // Every file holds exactly N vectors, none X or Z.")
     for p in files:
-        L += [f"        lines = count_lines(\"{p.name}.hex\");",
-              f"        if (lines != N) begin $display(\"FAIL {p.name}.hex holds %0d vectors, not N = %0d\", lines, N); "
+        L += [f"        lines = count_lines(\"{p.file}.hex\");",
+              f"        if (lines != N) begin $display(\"FAIL {p.file}.hex holds %0d vectors, not N = %0d\", lines, N); "
               "errors = errors + 1; end",
-              f"        else $readmemh(\"{p.name}.hex\", f_{p.name});",
+              f"        else $readmemh(\"{p.file}.hex\", f_{p.name});",
               f"        for (i = 0; i < N && lines == N; i = i + 1) if ($isunknown(f_{p.name}[i])) begin",
-              f"            if (errors < 10) $display(\"FAIL {p.name}.hex vector %0d is X or Z\", i);",
+              f"            if (errors < 10) $display(\"FAIL {p.file}.hex vector %0d is X or Z\", i);",
               "            errors = errors + 1;", "        end"]
     L += ["        if (errors != 0) begin $display(\"FAIL %0d problems in the files\", errors); $finish; end",
           f"        for (k = 1; k <= {lat}; k = k + 1) at[k] = -1;",

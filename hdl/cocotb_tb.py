@@ -6,11 +6,13 @@ cycle, ``stage_valid`` and ``out_valid`` with the transactions in flight; both i
 
 - ``random_transactions``: seeded random frames (scale, bias, light) and texels; the expected value
   of every stage comes from `golden.expected_stages`, the scalar oracle, one transaction at a time.
+  A stage's design (normals, gain, specular, mip) replays instead a set its own generator drew
+  with the seed (PTMSIM_RANDOM_SET, written by the runner: corners, seeded random inputs, a PTM).
 - ``golden_files``: the vectors of a `ptmsim golden generate` set, every file.
 
 Configured by environment variables set by the runner: PTMSIM_PORTS (the design's port map JSON),
 PTMSIM_GOLDEN (a golden set's directory), PTMSIM_RANDOM (transactions) and PTMSIM_SEED,
-PTMSIM_SUMMARY (where to write the counts as JSON).
+PTMSIM_RANDOM_SET (a stage's seeded set), PTMSIM_SUMMARY (where to write the counts as JSON).
 """
 
 from __future__ import annotations
@@ -82,7 +84,10 @@ class _Scoreboard:
                 continue
             v = getattr(self.dut, p["name"]).value
             self.checks += 1
-            got = (v.to_signed() if p["signed"] else v.to_unsigned()) if v.is_resolvable else str(v)
+            if not hasattr(v, "to_unsigned"):  # a one-bit port reads as a Logic, not a LogicArray
+                got = _flags(v)
+            else:
+                got = (v.to_signed() if p["signed"] else v.to_unsigned()) if v.is_resolvable else str(v)
             if got != t["expected"][p["name"]]:
                 self.mismatches.append(f"transaction {t['id']}: {p['name']} (stage {p['stage']} lane {p['lane']}): "
                                        f"rtl {got}, expected {t['expected'][p['name']]}")
@@ -151,6 +156,9 @@ async def random_transactions(dut):
     n = int(os.environ.get("PTMSIM_RANDOM", "0"))
     if n <= 0:
         return
+    if os.environ.get("PTMSIM_RANDOM_SET"):  # a stage: its seeded set, drawn by the stage's own generator
+        await _replay(dut, Path(os.environ["PTMSIM_RANDOM_SET"]), "random_transactions")
+        return
     pm = _port_map()
     cfg = config_from_manifest(pm["config"])
     rng = np.random.default_rng(int(os.environ.get("PTMSIM_SEED", "0")))
@@ -192,7 +200,11 @@ async def golden_files(dut):
     directory = os.environ.get("PTMSIM_GOLDEN")
     if not directory:
         return
-    directory = Path(directory)
+    await _replay(dut, Path(directory), "golden_files")
+
+
+async def _replay(dut, directory: Path, board: str) -> None:
+    """Every vector of the set in ``directory`` through the scoreboard, its counts under ``board``."""
     pm = _port_map()
     manifest = json.loads((directory / "manifest.json").read_text())
     files = {name[:-4]: decode_hex((directory / name).read_bytes(), meta["bits"], meta["signed"])
@@ -200,8 +212,10 @@ async def golden_files(dut):
     frame_ports = [p["name"] for p in pm["ports"] if p["role"] in ("frame", "ptm")]
     input_ports = [p["name"] for p in pm["ports"] if p["role"] == "input"]
     exp_ports = [p["name"] for p in pm["ports"] if p["role"] == "expected"]
-    missing = [p for p in frame_ports + input_ports + exp_ports if p not in files]
+    file_of = {p["name"]: p["file"] or p["name"] for p in pm["ports"]}  # a stage's set names files by wire
+    missing = [p for p in frame_ports + input_ports + exp_ports if file_of[p] not in files]
     assert not missing, f"ports without a golden file: {missing}"
+    files = {p: files[file_of[p]] for p in frame_ports + input_ports + exp_ports}
     sb = _Scoreboard(dut, pm)
     await sb.start()
     n = manifest["vectors"]
@@ -212,6 +226,6 @@ async def golden_files(dut):
                        "inputs": {p: int(files[p][i]) for p in input_ports},
                        "expected": {p: int(files[p][i]) for p in exp_ports}})
     await sb.finish()
-    _summary("golden_files", sb, n)
+    _summary(board, sb, n)
     assert sb.checks > 0
     assert not sb.mismatches, "\n".join(sb.mismatches[:10])

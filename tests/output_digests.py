@@ -214,6 +214,11 @@ def compute(work: Path, progress=None) -> dict[str, str]:
         said = _run([command, str(work / "cap" / "normals.png"), "-o", str(out), *args])
         d[f"{key} file"] = _sha(out.read_bytes())
         d[f"{key} stdout"] = _sha(said.replace(str(work), "WORK").encode())
+    say("hdl stages")  # the stages' RTL (hdl.stage): its text and port map as written
+    for name in ("mip", "mip-trn", "gain", "specular-squaring", "normals", "normals-table"):
+        out = work / f"rtl-{name}"
+        _run(["hdl", "generate", "--datapath", name, "-o", str(out)])
+        d[f"hdl generate {name}"] = _tree(out)
     return d
 
 

@@ -133,3 +133,33 @@ def try_config(make):
         return make()
     except ConfigError:
         return None
+
+
+@st.composite
+def gain_configs(draw):
+    """Diffuse-gain stage configs (with their normals datapaths) across every field's range."""
+    sb = draw(st.integers(4, 16))
+    f = draw(st.integers(2, min(14, 63 - (2 * (9 + sb) + 1))))  # the normals datapath's own host limit
+    ncfg = rtl_model.normals.NormalsConfig(name="drawn", scale_fmt=Format(sb, draw(st.integers(0, sb)), False),
+                                           quot_frac=f, sqrt_table_bits=min(8, 2 * f))
+    fg = draw(st.integers(1, 16))
+    sf = ncfg.scale_fmt.frac_bits
+    ft = draw(st.integers(max(0, sf - fg), 30))
+    try:
+        return rtl_model.gain.GainConfig(name="drawn", normals=ncfg, gain_frac=fg, term_frac=ft,
+                                         term_round=draw(ROUNDINGS), out_bits=draw(st.integers(8, 40)),
+                                         out_frac=draw(st.integers(0, 24)), out_round=draw(ROUNDINGS))
+    except ConfigError:
+        return rtl_model.gain.GainConfig()  # a drawn combination beyond the host's 60 bits: refused, tested there
+
+
+@st.composite
+def normals_configs(draw, channels=1):
+    """Normals datapath configs of either form across every field's range."""
+    sb = draw(st.integers(4, 14 if channels == 3 else 16))
+    f = draw(st.integers(2, min(16, 63 - (2 * ((9 if channels == 1 else 11) + sb) + 1))))
+    sqrt = draw(st.sampled_from(rtl_model.normals.SQRT_MODES))
+    return rtl_model.normals.NormalsConfig(
+        name="drawn", scale_fmt=Format(sb, draw(st.integers(0, sb)), False), quot_frac=f, div_round=draw(ROUNDINGS),
+        sqrt=sqrt, sqrt_round=draw(st.sampled_from([Rounding.TRN, Rounding.RND])),
+        sqrt_table_bits=draw(st.integers(1, min(2 * f, 16))), channels=channels)

@@ -16,25 +16,7 @@ from rtl_model import ConfigError, Format, Rounding
 from rtl_model import gain as G
 from rtl_model import normals as N
 from tests.helpers import examples
-
-ROUNDINGS = st.sampled_from(list(Rounding))
-
-
-@st.composite
-def gain_configs(draw):
-    sb = draw(st.integers(4, 16))
-    f = draw(st.integers(2, min(14, 63 - (2 * (9 + sb) + 1))))  # the normals datapath's own host limit
-    ncfg = N.NormalsConfig(name="drawn", scale_fmt=Format(sb, draw(st.integers(0, sb)), False), quot_frac=f,
-                           sqrt_table_bits=min(8, 2 * f))
-    fg = draw(st.integers(1, 16))
-    sf = ncfg.scale_fmt.frac_bits
-    ft = draw(st.integers(max(0, sf - fg), 30))
-    try:
-        return G.GainConfig(name="drawn", normals=ncfg, gain_frac=fg, term_frac=ft, term_round=draw(ROUNDINGS),
-                            out_bits=draw(st.integers(8, 40)), out_frac=draw(st.integers(0, 24)),
-                            out_round=draw(ROUNDINGS))
-    except ConfigError:
-        return G.GainConfig()  # a drawn combination beyond the host's 60 bits: refused, tested below
+from tests.strategies import gain_configs
 
 
 def _inputs(rng, cfg, k):

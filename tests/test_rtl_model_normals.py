@@ -12,20 +12,9 @@ import ptm
 from rtl_model import ConfigError, Format, Rounding
 from rtl_model import normals as N
 from tests.helpers import examples
-from tests.strategies import BYTES
+from tests.strategies import BYTES, normals_configs
 
 ROUNDINGS = st.sampled_from(list(Rounding))
-
-
-@st.composite
-def normals_configs(draw, channels=1):
-    sb = draw(st.integers(4, 14 if channels == 3 else 16))
-    f = draw(st.integers(2, min(16, 63 - (2 * ((9 if channels == 1 else 11) + sb) + 1))))
-    sqrt = draw(st.sampled_from(N.SQRT_MODES))
-    return N.NormalsConfig(name="drawn", scale_fmt=Format(sb, draw(st.integers(0, sb)), False),
-                           quot_frac=f, div_round=draw(ROUNDINGS), sqrt=sqrt,
-                           sqrt_round=draw(st.sampled_from([Rounding.TRN, Rounding.RND])),
-                           sqrt_table_bits=draw(st.integers(1, min(2 * f, 16))), channels=channels)
 
 
 def _texel_bytes(cfg, coeffs, y, x):

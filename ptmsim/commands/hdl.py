@@ -12,7 +12,11 @@ NAME = "hdl"
 HELP = "SystemVerilog of a datapath: generate it, lint it, test it, cost it, time it on an FPGA"
 DESCRIPTION = ('RTL for any valid datapath config, generated from the same wire table the model uses (docs/hdl.md): one '
                'top module with a valid-in/valid-out pipeline (one register per stage), frame registers, and an '
-               'observation port per stage named as the golden files name it.')
+               'observation port per stage named as the golden files name it. --datapath also takes the stages '
+               'that have RTL: normals, normals-table (the normals datapath, LRGB form: a pipelined divider and '
+               'root), gain (the diffuse-gain stage; --set normals.FIELD=V on its normals config), specular-squaring '
+               '(the specular unit by repeated squaring) and mip, mip-trn (the byte mip), whose ports read their '
+               'golden sets\' files by wire (docs/hdl.md, "The stages\' RTL").')
 
 
 def _outputs_only_arg(h) -> None:
@@ -24,11 +28,18 @@ def _outputs_only_arg(h) -> None:
                         "pipeline drains (frame_ready); the top is named <top>_fc")
 
 
+def _config(a):
+    """An evaluation preset's config, or a stage's (``--datapath mip``, ``gain``, ...) with its ``--set``s."""
+    import rtl_model
+
+    stage = rtl_model.stage_of(a.datapath)
+    return config(a.datapath, a.settings) if stage is None else stage.configure(a.datapath, a.settings)
+
+
 def _design(a, cfg=None):
     import hdl
 
-    return hdl.generate(cfg or config(a.datapath, a.settings), observe=not a.outputs_only,
-                        flow_control=a.flow_control)
+    return hdl.generate(cfg or _config(a), observe=not a.outputs_only, flow_control=a.flow_control)
 
 
 def add_arguments(s) -> None:
@@ -49,7 +60,7 @@ def add_arguments(s) -> None:
     datapath_args(h)
     _outputs_only_arg(h)
     h.set_defaults(run=run_lint)
-    h = hsub.add_parser("test", help="run the cocotb scoreboards on the generated design (Icarus Verilog)",
+    h = hsub.add_parser("test", help="run the cocotb scoreboards on the generated design (Icarus Verilog or Verilator)",
                         description="Random transactions against the scalar oracle (golden.expected_stages), and, "
                                     "with --golden, every vector of a golden set: every stage compared at its "
                                     "latency. Exit status 0 only if nothing differs.")
@@ -147,15 +158,22 @@ def run_lint(a) -> int:
 
 def run_test(a) -> int:
     import hdl
+    import rtl_model
 
-    cfg = config(a.datapath, a.settings)
+    cfg = _config(a)
     if a.golden:
         import golden
 
         m = golden.read_manifest(a.golden)
-        if golden.config_from_manifest(m).config_hash() != cfg.config_hash():
+        sset = next((s for s in golden.STAGE_SETS.values() if s.kind == m.get("kind")), None)
+        try:
+            recorded = (golden.config_from_manifest(m) if sset is None else sset.config(m)).config_hash()
+        except (rtl_model.ConfigError, KeyError, TypeError, ValueError):
+            recorded = None
+        if recorded != cfg.config_hash():
             raise ptm.PtmError(f"{a.golden} holds vectors for config {m.get('datapath')} "
-                               f"({m.get('config_hash')}), not {cfg.name} ({cfg.config_hash()})")
+                               f"({recorded or 'a config this version cannot read'}), not {cfg.name} "
+                               f"({cfg.config_hash()})")
     design = _design(a, cfg)
     simulator = a.simulator or hdl.default_simulator()
     result = hdl.run_cocotb(design, golden_dir=a.golden, random=a.random, seed=a.seed, waves=a.waves,

@@ -10,6 +10,8 @@ the manifest form of a config, the per-texel bit count, the wire-table check of 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 from typing import Callable
 
 import numpy as np
@@ -35,6 +37,17 @@ class StageConfig:
 
     def replace(self, **changes):
         return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        """Every field as a golden manifest records it (`Stage.config_dict`)."""
+        return _BY_CONFIG[type(self)].config_dict(self)
+
+    def config_hash(self) -> str:
+        """sha256 (first 16 hex digits) of the fields that shape the arithmetic (not the name), as
+        `DatapathConfig.config_hash`: RTL module names, synthesis caches and sweep rows key on it."""
+        d = self.as_dict()
+        d.pop("name")
+        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
     def need(self, ok: bool, field: str, msg: str) -> None:
         if not ok:

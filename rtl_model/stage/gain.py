@@ -250,7 +250,7 @@ class GainStage(Stage):
 
     name, title, config_type, presets = "gain", "diffuse-gain stage", GainConfig, GAIN_PRESETS
     doc = ("docs/reflectance.md", "Fixed point: the diffuse-gain stage")
-    kernel, no_rtl = "ptm_gain.cl", "no RTL yet (issue 23)"
+    kernel = "ptm_gain.cl"
     wires, run, oracle = staticmethod(gain_wires), staticmethod(run_gain), staticmethod(oracle_texel)
 
     def run_ptm(self, cfg: GainConfig, p, g: float) -> StageResult:

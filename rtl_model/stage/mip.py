@@ -67,7 +67,7 @@ class MipStage(Stage):
     name, title, config_type, presets = "mip", "byte mip datapath", MipConfig, MIP_PRESETS
     doc = ("docs/mipmaps.md", "The byte way as a datapath")
     no_kernel = "no kernel yet: a mip level is built once per PTM, not per frame (ptm.mip_levels runs it in numpy)"
-    no_rtl, takes = "no RTL yet (issue 23)", ""  # it takes blocks of bytes, not a PTM
+    takes = ""  # it takes blocks of bytes, not a PTM (its RTL: hdl.stage.mip)
     wires, run, oracle = staticmethod(mip_wires), staticmethod(run_mip), staticmethod(oracle_quad)
 
 

@@ -330,7 +330,6 @@ class NormalsStage(Stage):
     name, title, config_type, presets = "normals", "normals datapath", NormalsConfig, NORMALS_PRESETS
     doc = ("docs/reflectance.md", "Fixed point: the normals datapath")
     kernel, takes = "ptm_normals.cl", "config"  # channels 1: an LRGB PTM; 3: an RGB one (check_input)
-    no_rtl = "no RTL yet (issue 23: a pipelined divider, the root by table or digit recurrence)"
     wires, run, oracle = staticmethod(normals_wires), staticmethod(run_normals), staticmethod(oracle_texel)
 
     def run_ptm(self, cfg: NormalsConfig, p, trace: bool = False, carry: bool = False) -> StageResult:

@@ -19,13 +19,10 @@ session and the registry's checks to a datapath whose wires are float formats (d
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 from fractions import Fraction
 
 import numpy as np
 
-from .._config import show_value
 from .._errors import ConfigError
 from .._float import FLOAT_FORMATS, FloatFormat, FloatRounding, add, fused_multiply_add, multiply, quantise
 from .._float import format_spec, quantise_fraction
@@ -66,12 +63,6 @@ class ShaderConfig(StageConfig):
     rounding: FloatRounding = RNE
     contract: int = 1
     output_round: Rounding = Rounding.RND_CONV
-
-    def config_hash(self) -> str:
-        """sha256 (first 16 hex digits) of the fields that shape the arithmetic (not the name), as
-        `DatapathConfig.config_hash`: a sweep's rows and tasks key on it."""
-        d = {f.name: show_value(getattr(self, f.name)) for f in dataclasses.fields(self) if f.name != "name"}
-        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
     def __post_init__(self) -> None:
         for f in ("vertex_fmt", "fragment_fmt"):

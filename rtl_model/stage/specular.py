@@ -26,6 +26,8 @@ __all__ = ["SpecularConfig", "SPECULAR_PRESETS", "SPECULAR", "SpecularStage", "S
 POWERS = ("table", "squaring")
 #: The exponents squaring takes: integers 1..1024 (ten squarings at most).
 MAX_SQUARING_N = 1024
+#: The squaring form's exponent register: n's bits, the lowest first, each one a step of the chain.
+N_BITS = MAX_SQUARING_N.bit_length()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,6 +85,7 @@ def specular_wires(cfg: SpecularConfig) -> list[Wire]:
         wire("half", "frame", _S(fh + 2, fh), rounding="RND of the float64 H (exact)", lanes=3),
         wire("kd", "frame", _U(7 + fk, fk), rounding="RND of the float64 kd (exact)", note="(0..100)"),
         wire("ks", "frame", _U(7 + fk, fk), rounding="RND of the float64 ks (exact)", note="(0..100)"),
+        *([] if table else [wire("n", "frame", _U(N_BITS, 0), note=f"the exponent (1..{MAX_SQUARING_N})")]),
         wire("in_quot", "texel", _S(f + 2, f), note="u0, v0 from the normals datapath", lanes=2),
         wire("in_z", "texel", _U(f + 1, f), note="z from the normals datapath"),
         wire("in_valid", "texel", Format.u(1), note="the normals datapath's valid"),
@@ -262,7 +265,6 @@ class SpecularStage(Stage):
     name, title, config_type, presets = "specular", "specular unit", SpecularConfig, SPECULAR_PRESETS
     doc = ("docs/reflectance.md", "Fixed point: the specular unit")
     kernel = "ptm_specular.cl"
-    no_rtl = "no RTL yet (issue 23: the power table as a ROM loaded per frame, or the squaring chain)"
     wires, run, oracle = staticmethod(specular_wires), staticmethod(run_specular), staticmethod(oracle_texel)
 
     def run_ptm(self, cfg: SpecularConfig, p, light, kd: float, ks: float, n: float, datapath) -> StageResult:

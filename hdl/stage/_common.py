@@ -1,0 +1,50 @@
+"""What the stages' RTL builders share: the module name, the doc header, and the stage's registers and
+texel inputs read from its wire table (rtl_model.STAGES). A stage's golden set names its files by wire
+(``<wire>[_<lane>].hex``), so a stage pipeline reads its files by wire (`Pipeline` ``wire_files``)."""
+
+from __future__ import annotations
+
+import rtl_model
+
+from .._emit import Pipeline
+
+__all__ = ["stage_of", "stage_module_name", "stage_pipeline", "registers", "wires"]
+
+
+def stage_of(cfg) -> rtl_model.Stage:
+    return next(s for s in rtl_model.STAGES.values() if isinstance(cfg, s.config_type))
+
+
+def stage_module_name(cfg) -> str:
+    """``ptm_<preset>`` for a stage's preset (``ptm_mip_trn``); any other config ``ptm_<stage>_<hash8>``, as
+    the evaluators' (every module name starts with the top's, so two configs sit in one design)."""
+    stage = stage_of(cfg)
+    for name, p in stage.presets.items():
+        if p.config_hash() == cfg.config_hash():
+            return "ptm_" + name.replace("-", "_")
+    return f"ptm_{stage.name}_{cfg.config_hash()[:8]}"
+
+
+def wires(cfg) -> dict:
+    return {w.stage: w for w in stage_of(cfg).wires(cfg)}
+
+
+def stage_pipeline(cfg, summary: str) -> Pipeline:
+    stage = stage_of(cfg)
+    doc, section = stage.doc
+    header = (f"{summary}\nConfig {cfg.name} ({stage.title}, config hash {cfg.config_hash()}): "
+              + ", ".join(f"{k}={v}" for k, v in cfg.as_dict().items() if k != "name")
+              + f"\nSee {doc} (\"{section}\": the wires) and docs/hdl.md (ports, pipeline, frame loading).")
+    return Pipeline(stage_module_name(cfg), header, wire_files=True)
+
+
+def registers(pipe: Pipeline, cfg, names: list[str], files: dict[str, str] | None = None) -> None:
+    """The per-PTM (``ptm_<wire>``) and frame (``frame_<wire>``) registers ``names`` of the wire table,
+    loaded with frame_load while no texel is in flight; ``files``: a register's golden-file stem where the
+    set does not name it by its wire (the normals set's ``reg_scale``)."""
+    w = wires(cfg)
+    for name in names:
+        x = w[name]
+        assert x.when in ("ptm", "frame"), (name, x.when)
+        pipe.frame(name, x.bits, x.signed, x.lanes, port=f"{x.when}_{name}", text=str(x.format()), role=x.when,
+                   file=(files or {}).get(name))

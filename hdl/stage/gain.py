@@ -1,0 +1,98 @@
+"""RTL for the diffuse-gain stage (docs/reflectance.md, "Fixed point: the diffuse-gain stage"): each
+texel's six coefficients transformed about the normals datapath's (u0, v0) with the frame's gain, one
+texel per clock. Seven register stages, one per row group of the wire table:
+
+    1 centred, one_minus_g   2 coeffs   3 p3, p4, q, curv   4 p3r, p4r, qr
+    5 d3, d4, e5             6 lin3, lin4, const5            7 out (the valid mux after both roundings)
+
+Every product is written at its wire's width with both operands sign-extended to it: the wire holds
+the exact value (the table's widths are bounds), so arithmetic modulo 2^W gives it exactly."""
+
+from __future__ import annotations
+
+from rtl_model import Format, Overflow, gain
+
+from .._emit import as_signed, lit, requantise
+from .._registry import builds
+from ._common import registers, stage_pipeline, wires
+
+__all__ = ["build_gain"]
+
+
+@builds("gain")
+def build_gain(cfg: gain.GainConfig):
+    w = wires(cfg)
+    f = {name: x.format() for name, x in w.items()}
+    pipe = stage_pipeline(cfg, "gain: the seed's diffuse-gain transform of a texel's six coefficients about its "
+                               "normal (u0, v0), in fixed point.")
+    registers(pipe, cfg, ["scale", "bias", "gain"])
+    pipe.input("in_coef", f["in_coef"], 6, port="in_coef", stage="in_coef")
+    pipe.input("in_quot", f["in_quot"], 2, port="in_quot", stage="in_quot")
+    # in_valid is the top's handshake: the normals datapath's flag comes in as in_normal_valid
+    pipe.input("in_valid", f["in_valid"], 1, port="in_normal_valid", stage="in_valid")
+
+    def sx(x: str, fmt: Format, bits: int) -> str:
+        """x (of format fmt) as a signed value of ``bits`` bits (no cast where it is one already)."""
+        y = as_signed(x, fmt.signed)
+        return y if fmt.bits + (not fmt.signed) == bits else f"{bits}'({y})"
+
+    c9 = f["centred"]
+    pipe.stage("centred", c9, 6, lambda r: [f"{sx(r('in_coef', i), f['in_coef'], 9)} - {sx(r('bias', i), f['bias'], 9)}"
+                                            for i in range(6)])
+    om = f["one_minus_g"]  # 1 - g as the frame's register G gives it: 2^FG - G, exact
+    pipe.stage("one_minus_g", om, 1,
+               lambda r: f"{lit(1 << cfg.gain_frac, om.bits)} - {sx(r('gain'), f['gain'], om.bits)}", parallel=True)
+    co = f["coeffs"]
+    pipe.stage("coeffs", co, 6, lambda r: [f"{sx(r('centred', i), c9, co.bits)} * {sx(r('scale', i), f['scale'], co.bits)}"
+                                           for i in range(6)])
+    qf = f["in_quot"]
+
+    def products(r, bits, *terms):
+        """The sum of products, each factor sign-extended to ``bits``: terms are (factor, ...) tuples of
+        (signal, lane, format) and an optional leading integer constant."""
+        out = []
+        for t in terms:
+            k = t[0] if isinstance(t[0], int) else 1
+            factors = [sx(r(s, lane), fmt, bits) for s, lane, fmt in (t[1:] if isinstance(t[0], int) else t)]
+            out.append(" * ".join(([lit(k, bits)] if k != 1 else []) + factors))
+        return " + ".join(out)
+
+    a = lambda i: ("coeffs", i, co)  # noqa: E731
+    u, v = ("in_quot", 0, qf), ("in_quot", 1, qf)
+    p3 = f["p3"]
+    pipe.stage("p3", p3, 1, lambda r: products(r, p3.bits, (2, a(0), u), (a(2), v)))
+    pipe.stage("p4", f["p4"], 1, lambda r: products(r, p3.bits, (2, a(1), v), (a(2), u)), parallel=True)
+    q = f["q"]
+    pipe.stage("q", q, 1, lambda r: products(r, q.bits, (a(0), u, u), (a(1), v, v), (a(2), u, v)), parallel=True)
+    cv = f["curv"]
+    pipe.stage("curv", cv, 3, lambda r: [f"{sx(r('gain'), f['gain'], cv.bits)} * {sx(r('coeffs', i), co, cv.bits)}"
+                                         for i in range(3)], parallel=True)
+    rq_p = requantise(pipe, p3, f["p3r"], cfg.term_round, Overflow.SAT)  # cannot saturate: the widths are bounds
+    rq_q = requantise(pipe, q, f["qr"], cfg.term_round, Overflow.SAT)
+    pipe.stage("p3r", f["p3r"], 1, lambda r: f"{rq_p}({r('p3')})")
+    pipe.stage("p4r", f["p4r"], 1, lambda r: f"{rq_p}({r('p4')})", parallel=True)
+    pipe.stage("qr", f["qr"], 1, lambda r: f"{rq_q}({r('q')})", parallel=True)
+    for name, src in (("d3", "p3r"), ("d4", "p4r"), ("e5", "qr")):
+        d = f[name]
+        pipe.stage(name, d, 1, lambda r, d=d, src=src: f"{sx(r('one_minus_g'), om, d.bits)} * {sx(r(src), f[src], d.bits)}",
+                   parallel=name != "d3")
+    align = cfg.term_frac + cfg.gain_frac - cfg.normals.scale_fmt.frac_bits  # >= 0, a config precondition
+    for name, lane, src, op in (("lin3", 3, "d3", "+"), ("lin4", 4, "d4", "+"), ("const5", 5, "e5", "-")):
+        d = f[name]
+        pipe.stage(name, d, 1, lambda r, d=d, lane=lane, src=src, op=op:
+                   f"({sx(r('coeffs', lane), co, d.bits)} <<< {align}) {op} {sx(r(src), f[src], d.bits)}",
+                   parallel=name != "lin3")
+    out = f["out"]
+    rq_c = requantise(pipe, cv, out, cfg.out_round, Overflow.SAT)
+    rq_l = requantise(pipe, f["lin3"], out, cfg.out_round, Overflow.SAT)
+    rq_k = requantise(pipe, f["const5"], out, cfg.out_round, Overflow.SAT)
+    rq_a = requantise(pipe, co, out, cfg.out_round, Overflow.SAT)
+
+    def mux(r):
+        gained = [f"{rq_c}({r('curv', i)})" for i in range(3)] + [f"{rq_l}({r('lin3')})", f"{rq_l}({r('lin4')})",
+                                                                    f"{rq_k}({r('const5')})"]
+        # a texel the normals datapath flags invalid passes its own coefficients, rounded the same way
+        return [f"{r('in_valid')} ? {g} : {rq_a}({r('coeffs', i)})" for i, g in enumerate(gained)]
+
+    pipe.stage("out", out, 6, mux)
+    return pipe

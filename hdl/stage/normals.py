@@ -1,0 +1,197 @@
+"""RTL for the normals datapath (docs/reflectance.md, "Fixed point: the normals datapath"), LRGB form
+(channels 1): the polynomial's stationary point by two exact divisions, pipelined one quotient bit per
+clock, and z by a pipelined digit-recurrence square root (or the config's ROM); one texel per clock.
+
+    1 centred   2 coeffs   3 det, num   4 concave and the divider's operands (no port)
+    5 .. 4 + K  one quotient bit per step, K = F + 3, both quotients at once (no port)
+    5 + K  the rounding of the exact quotient (no port)   6 + K  quot (SAT)   7 + K  r2
+    8 + K  valid   then the root: M steps (exact; M = F + 1 floored, F + 2 rounded) or one ROM read
+    z   out
+
+The divider is restoring division of |N| = |num| 2^F by D (det where concave, else 1, as the model's
+divisor) on magnitudes: step k (k = K-1 .. 0) subtracts D 2^k from the partial remainder where it
+fits and sets quotient bit k. |N| >= D 2^K is flagged first: such a quotient is at least 2^K > 2^(F+1)
+in magnitude and saturates whatever its low bits. Then the floor of N / D and its remainder r (0 <= r
+< D) follow from the sign (for N < 0 with a remainder: -Q - 1 and D - r), and div_round adds one from
+2r against D and the sign: the model's `_round_div`, exactly. The square root is the classic bit-pair
+recurrence (res, rem; a trial res + b against rem, b = 4^j from the top), which gives floor(sqrt(x))
+exactly; RND takes x = 4t and rounds (res + 1) / 2, as the model does."""
+
+from __future__ import annotations
+
+from rtl_model import ConfigError, Format, Rounding, normals
+
+from .._emit import _round_up, as_signed, clamp_fn, lit, sv_type
+from .._registry import builds
+from ._common import registers, stage_pipeline, wires
+
+__all__ = ["build_normals"]
+
+
+@builds("normals")
+def build_normals(cfg: normals.NormalsConfig):
+    if cfg.channels != 1:
+        raise ConfigError(f"{cfg.name}: the RGB form (channels=3, three channels summed) has no RTL yet; the LRGB "
+                          "form (channels=1, the normals and normals-table presets) has", field="channels")
+    w = wires(cfg)
+    fm = {name: x.format() for name, x in w.items()}
+    f = cfg.quot_frac
+    pipe = stage_pipeline(cfg, f"{cfg.name}: the seed's surface normal of an LRGB PTM's luminance polynomial, a "
+                               "pipelined divider and square root, in fixed point.")
+    registers(pipe, cfg, ["scale", "bias"], files={"scale": "reg_scale", "bias": "reg_bias"})
+    u8 = Format.u(8)
+    pipe.input("in_coef", u8, 5, port="in_coef", stage="in_coef")
+
+    def sx(x: str, fmt: Format, bits: int) -> str:
+        y = as_signed(x, fmt.signed)
+        return y if fmt.bits + (not fmt.signed) == bits else f"{bits}'({y})"
+
+    c9, co = fm["centred"], fm["coeffs"]
+    pipe.stage("centred", c9, 5, lambda r: [f"{sx(r('in_coef', i), u8, 9)} - {sx(r('bias', i), fm['bias'], 9)}"
+                                            for i in range(5)])
+    pipe.stage("coeffs", co, 5, lambda r: [f"{sx(r('centred', i), c9, co.bits)} * {sx(r('scale', i), fm['scale'], co.bits)}"
+                                           for i in range(5)])
+    det, num = fm["det"], fm["num"]
+    a = lambda r, i, bits: sx(r("coeffs", i), co, bits)  # noqa: E731
+    pipe.stage("det", det, 1, lambda r: f"{lit(4, det.bits)} * {a(r, 0, det.bits)} * {a(r, 1, det.bits)} - "
+                                        f"{a(r, 2, det.bits)} * {a(r, 2, det.bits)}")
+    nb = num.bits
+    pipe.stage("num", num, 2, lambda r: [f"{a(r, 2, nb)} * {a(r, 4, nb)} - {lit(2, nb)} * {a(r, 1, nb)} * {a(r, 3, nb)}",
+                                         f"{a(r, 2, nb)} * {a(r, 3, nb)} - {lit(2, nb)} * {a(r, 0, nb)} * {a(r, 4, nb)}"],
+               parallel=True)
+    # concave (det > 0 and a0 < 0) is read from det's register, a cycle later, with the divider's operands:
+    # a comparison, where the same cycle as det would have taken a second copy of det's multipliers
+    is_concave = lambda r: f"(({r('det')} > 0) && ({r('coeffs', 0)} < 0))"  # noqa: E731
+    pipe.stage("concave", fm["concave"], 1, is_concave)
+
+    # -- the divider: magnitudes, one quotient bit per step -------------------------------------------------
+    K = f + 3  # quotient bits: |q| < 2^K unless flagged; SAT's range is [-2^(F+1), 2^(F+1))
+    MW = nb + f  # |num| 2^F <= 2^(nb - 1 + F)
+    DW = det.bits  # D: 0 < D < 2^(db - 1), as an unsigned register of det's width (its top bit 0)
+    RW = max(MW, DW + K) + 1
+    q_fmt, rw_fmt, d_fmt = (K, False), (RW, False), (DW, False)
+    pipe.stage("dv_d", d_fmt, 1, lambda r: f"{is_concave(r)} ? $unsigned({r('det')}) : {DW}'d1", parallel=True,
+               observe=False)
+
+    def magnitude(r, i):
+        n = f"({RW}'({r('num', i)}) <<< {f})"
+        return f"$unsigned(({r('num', i)} < 0) ? -{n} : {n})"
+
+    pipe.stage("dv_neg", (1, False), 2, lambda r: [f"{r('num', i)} < 0" for i in range(2)], parallel=True,
+               observe=False)
+    pipe.stage("dv_r", rw_fmt, 2, lambda r: [magnitude(r, i) for i in range(2)], parallel=True, observe=False)
+    # D in this cycle, zero-extended (a concatenation: its operand keeps its own width)
+    d_inline = lambda r: f"{{{RW - DW}'d0, ({is_concave(r)} ? $unsigned({r('det')}) : {DW}'d1)}}"  # noqa: E731
+    pipe.stage("dv_ovf", (1, False), 2, lambda r: [f"{magnitude(r, i)} >= ({d_inline(r)} << {K})" for i in range(2)],
+               parallel=True, observe=False)
+    prev_r, prev_q = "dv_r", None
+    for k in range(K - 1, -1, -1):
+        def fits(r, i, k=k, prev_r=prev_r):
+            return f"({r(prev_r, i)} >= ({RW}'({r('dv_d')}) << {k}))"
+        pipe.stage(f"dv_r{k}", rw_fmt, 2, lambda r, k=k, prev_r=prev_r, fits=fits: [
+            f"{fits(r, i)} ? {r(prev_r, i)} - ({RW}'({r('dv_d')}) << {k}) : {r(prev_r, i)}" for i in range(2)],
+            observe=False)
+        pipe.stage(f"dv_q{k}", q_fmt, 2, lambda r, k=k, prev_q=prev_q, fits=fits: [
+            (f"{r(prev_q, i)} | " if prev_q else "") + f"({K}'({fits(r, i)}) << {k})" for i in range(2)],
+            parallel=True, observe=False)
+        prev_r, prev_q = f"dv_r{k}", f"dv_q{k}"
+    # the floor of N / D and its remainder from the magnitudes, then div_round, before saturation
+    Y = K + 3
+    qmax, qmin = (1 << (f + 1)) - 1, -(1 << (f + 1))
+    up = _round_up(cfg.div_round, "{neg, 1'b1}", "qf", "rf2", f"{DW + 2}'(d)", Y)
+    floor_only = cfg.div_round is Rounding.TRN  # the floor itself: no remainder is looked at
+    rem = (lambda *lines: []) if floor_only else (lambda *lines: list(lines))
+    pipe.function("dv_round", "\n".join([
+        f"    // floor(N / D) and r = N - floor D (0 <= r < D) from |N| = q D + rm, then {cfg.div_round.name};",
+        "    // a flagged quotient (|N| >= D 2^K) lies beyond both ends of the wire, so it saturates",
+        f"    function automatic logic signed [{Y - 1}:0] dv_round(input logic [{K - 1}:0] q, input logic [{RW - 1}:0] rm,",
+        "                                                        input logic neg, input logic ovf"
+        + ("" if floor_only else f", input logic [{DW - 1}:0] d") + ");",
+        f"        logic signed [{Y - 1}:0] qf;",
+        *rem(f"        logic [{DW + 1}:0] rf2;"),
+        "        if (!neg) begin",
+        f"            qf = {Y}'($signed({{1'b0, q}}));",
+        *rem(f"            rf2 = {DW + 2}'(rm) << 1;"),
+        "        end else if (rm == '0) begin",
+        f"            qf = -({Y}'($signed({{1'b0, q}})));  // parenthesised: Yosys 0.23 reads -W'(x) as a cast of size -W",
+        *rem("            rf2 = '0;"),
+        "        end else begin",
+        f"            qf = -({Y}'($signed({{1'b0, q}}))) - {lit(1, Y)};",
+        *rem(f"            rf2 = ({DW + 2}'(d) - {DW + 2}'(rm)) << 1;"),
+        "        end",
+        f"        dv_round = qf + {up};" if not floor_only else "        dv_round = qf;",
+        f"        if (ovf) dv_round = neg ? {lit(qmin - 1, Y)} : {lit(qmax + 1, Y)};",
+        "    endfunction"]))
+    pipe.stage("dv_y", (Y, True), 2, lambda r: [
+        f"dv_round({r(prev_q, i)}, {r(prev_r, i)}, {r('dv_neg', i)}, {r('dv_ovf', i)}"
+        + ("" if floor_only else f", {r('dv_d')}") + ")" for i in range(2)], observe=False)
+    qt = fm["quot"]
+    sat = clamp_fn(pipe, Y, True, qt.bits, True, qmin, qmax, f"sat_quot_{qt.bits}")
+    pipe.stage("quot", qt, 2, lambda r: [f"{sat}({r('dv_y', i)})" for i in range(2)])
+    pipe.stage("dv_sat", (1, False), 2, lambda r: [f"({r('dv_y', i)} > {lit(qmax, Y)}) || ({r('dv_y', i)} < {lit(qmin, Y)})"
+                                                    for i in range(2)], parallel=True, observe=False)
+    r2 = fm["r2"]
+    pipe.stage("r2", r2, 1, lambda r: " + ".join(f"$unsigned({r2.bits}'({r('quot', i)}) * {r2.bits}'({r('quot', i)}))"
+                                                 for i in range(2)))
+    one = 1 << (2 * f)
+    ok = lambda r: (f"{r('concave')} && !{r('dv_sat', 0)} && !{r('dv_sat', 1)} && "  # noqa: E731
+                    f"({r('r2')} <= {r2.bits}'d{one})")
+    pipe.stage("valid", fm["valid"], 1, ok)
+    tw = 2 * f + 1  # t = 2^(2F) - r2 (2F fraction bits) where valid, else 0
+    pipe.stage("sq_t", (tw, False), 1, lambda r: f"({ok(r)}) ? {tw}'({r2.bits}'d{one} - {r('r2')}) : {tw}'d0",
+               parallel=True, observe=False)
+    z = fm["z"]
+    if cfg.sqrt == "exact":
+        rounded = cfg.sqrt_round.name == "RND"
+        M = f + 2 if rounded else f + 1  # isqrt(4t) <= 2^(F+1), isqrt(t) <= 2^F
+        XW = 2 * M + 1
+        x0 = (lambda r: f"{XW}'({r('sq_t')}) << 2") if rounded else (lambda r: f"{XW}'({r('sq_t')})")
+        pipe.stage("sq_rem", (XW, False), 1, x0, observe=False)
+        prev_rem, prev_res = "sq_rem", None
+        for j in range(M - 1, -1, -1):
+            b = f"({XW}'d1 << {2 * j})"
+            res = (lambda r, prev_res=prev_res: r(prev_res)) if prev_res else (lambda r: f"{XW}'d0")
+            trial = lambda r, res=res, b=b: f"({res(r)} + {b})"  # noqa: E731
+            if j > 0:  # the last step's remainder is not needed
+                pipe.stage(f"sq_rem{j}", (XW, False), 1, lambda r, prev_rem=prev_rem, trial=trial:
+                           f"({r(prev_rem)} >= {trial(r)}) ? {r(prev_rem)} - {trial(r)} : {r(prev_rem)}", observe=False)
+            # the last step's res is floor(sqrt(x)) < 2^M (M bits; one more where RND adds 1 to it)
+            width = XW if j > 0 else M + rounded
+            step = lambda r, prev_rem=prev_rem, trial=trial, res=res, b=b: (  # noqa: E731
+                f"({r(prev_rem)} >= {trial(r)}) ? ({res(r)} >> 1) + {b} : ({res(r)} >> 1)")
+            pipe.stage(f"sq_res{j}", (width, False), 1,
+                       step if j > 0 else (lambda r, step=step: f"{width}'({step(r)})"), parallel=j > 0, observe=False)
+            prev_rem, prev_res = f"sq_rem{j}", f"sq_res{j}"
+        pipe.stage("z", z, 1, (lambda r: f"{z.bits}'(({r(prev_res)} + {M + 1}'d1) >> 1)") if rounded
+                   else (lambda r: r(prev_res)))
+    else:
+        k = cfg.sqrt_table_bits
+        table = normals.sqrt_table(cfg)
+        cases = [f"            {k + 1}'d{i}: sqrt_rom = {z.bits}'d{int(v)};" for i, v in enumerate(table)]
+        pipe.function("sqrt_rom", "\n".join([
+            "    // z = sqrt(i 2^(2F - k)) to F bits, nearest, for i = 0..2^k (the model's sqrt_table, a ROM)",
+            f"    function automatic {sv_type(z.bits, False)} sqrt_rom(input logic [{k}:0] i);",
+            "        case (i)", *cases, f"            default: sqrt_rom = {z.bits}'d0;  // i > 2^k: t <= 2^(2F) excludes it",
+            "        endcase", "    endfunction"]))
+        s = 2 * f - k  # the index: t's top k + 1 bits (all of them when k = 2F)
+        pipe.stage("z", z, 1, lambda r: f"sqrt_rom({k + 1}'({r('sq_t')} >> {s}))" if s else f"sqrt_rom({r('sq_t')})")
+    out = fm["out"]
+    bw = f + 14
+
+    def byte_fn(src_bits: int, signed: bool, name: str) -> str:
+        return pipe.function(name, "\n".join([
+            "    // RND(255 (x + 2^F) / 2^(F+1)), clamped to 0..255: the normal map's byte of x",
+            f"    function automatic logic [7:0] {name}(input {sv_type(src_bits, signed)} x);",
+            f"        logic signed [{bw - 1}:0] v;",
+            f"        v = ({lit(255, bw)} * ({bw}'({as_signed('x', signed)}) + {lit(1 << f, bw)}) + {lit(1 << f, bw)}) >>> {f + 1};",
+            f"        if (v > {lit(255, bw)}) v = {lit(255, bw)};",
+            f"        else if (v < {lit(0, bw)}) v = {lit(0, bw)};",
+            "        " + name + " = v[7:0];",
+            "    endfunction"]))
+
+    bq, bz = byte_fn(qt.bits, True, "nbyte_quot"), byte_fn(z.bits, False, "nbyte_z")
+    flat = (128, 128, 255)  # a texel with no normal: straight up
+    pipe.stage("out", out, 3, lambda r: [
+        f"{r('valid')} ? {bq}({r('quot', 0)}) : 8'd{flat[0]}", f"{r('valid')} ? {bq}({r('quot', 1)}) : 8'd{flat[1]}",
+        f"{r('valid')} ? {bz}({r('z')}) : 8'd{flat[2]}"])
+    return pipe

@@ -1,0 +1,91 @@
+"""RTL for the specular unit's squaring form (docs/reflectance.md, "Fixed point: the specular unit"): the dot
+product with the frame's half vector, the power by a chain of squarings (one pipeline step per bit of the
+frame's exponent n), the two scaled terms added and rounded once; one texel per clock.
+
+    1 dot   2 ndoth   3 x_0 (ndoth to P bits)   4..14 the chain (n's bits 0..10; the last is pow)
+    15 spec   16 mix   17 out
+
+Step j holds r_j and x_j: r_(j+1) = n_j ? RND(r_j x_j) : r_j and x_(j+1) = RND(x_j x_j), each product of two
+u(P + 1).P rounded back to P by pow_round. Squaring x past n's highest set bit changes no r: the model
+squares only while higher bits remain, and the chain's r is the model's for every n. The table form
+(a 2^k + 1 entry ROM written per frame) has no RTL yet."""
+
+from __future__ import annotations
+
+from rtl_model import ConfigError, Format, Overflow, Rounding, specular
+
+from .._emit import as_signed, clamp_fn, requantise
+from .._registry import builds
+from ._common import registers, stage_pipeline, wires
+
+__all__ = ["build_specular"]
+
+
+@builds("specular")
+def build_specular(cfg: specular.SpecularConfig):
+    if cfg.power != "squaring":
+        raise ConfigError(f"{cfg.name}: the specular unit's table form (a power ROM written per frame) has no RTL "
+                          "yet; --set power=squaring (or --datapath specular-squaring) has", field="power")
+    w = wires(cfg)
+    f = {name: x.format() for name, x in w.items()}
+    p = cfg.pow_frac
+    pipe = stage_pipeline(cfg, "specular-squaring: the seed's kd D + 255 ks (N.H)^n, the power by repeated "
+                               "squaring, in fixed point.")
+    registers(pipe, cfg, ["half", "kd", "ks", "n"])
+    pipe.input("in_quot", f["in_quot"], 2, port="in_quot", stage="in_quot")
+    pipe.input("in_z", f["in_z"], 1, port="in_z", stage="in_z")
+    # in_valid is the top's handshake: the normals datapath's flag comes in as in_normal_valid
+    pipe.input("in_valid", f["in_valid"], 1, port="in_normal_valid", stage="in_valid")
+    pipe.input("in_diffuse", f["in_diffuse"], 3, port="in_diffuse", stage="in_diffuse")
+
+    def sx(x: str, fmt: Format, bits: int) -> str:
+        y = as_signed(x, fmt.signed)
+        return y if fmt.bits + (not fmt.signed) == bits else f"{bits}'({y})"
+
+    dot = f["dot"]
+    pipe.stage("dot", dot, 1, lambda r: " + ".join(
+        f"{sx(r(a, la), f[a], dot.bits)} * {sx(r('half', h), f['half'], dot.bits)}"
+        for a, la, h in (("in_quot", 0, 0), ("in_quot", 1, 1), ("in_z", None, 2))))
+    d = cfg.dot_frac
+    shrink = Format(dot.bits - (dot.frac_bits - d), d, True)  # dot at D fraction bits: the model's intermediate
+    rq_dot = requantise(pipe, dot, shrink, cfg.dot_round, Overflow.SAT)  # cannot saturate: the width drops with the fraction
+    nd = f["ndoth"]
+    # N.H below 0 is 0 by definition; above 1 (a rounding up) saturates to 1.0 (the model's ndoth events)
+    clip = clamp_fn(pipe, shrink.bits, True, nd.bits, False, 0, 1 << d, f"clamp_unit_{nd.bits}")
+    pipe.stage("ndoth", nd, 1, lambda r: f"{clip}({rq_dot}({r('dot')}))")
+    pw = f["pow"]
+    sq = Format(2 * p + 2, 2 * p, False)  # a product of two u(P + 1).P
+    rq_pow = requantise(pipe, nd, pw, cfg.pow_round, Overflow.SAT)
+    rq_sq = requantise(pipe, sq, pw, cfg.pow_round, Overflow.SAT)  # at most 1.0: cannot saturate
+    pipe.stage("x_0", pw, 1, lambda r: f"{rq_pow}({r('ndoth')})", observe=False)
+    steps = specular.N_BITS
+    one = f"{pw.bits}'d{1 << p}"
+
+    def product(a: str, b: str) -> str:
+        return f"{rq_sq}({sq.bits}'({a}) * {sq.bits}'({b}))"
+
+    for j in range(steps):
+        last = j == steps - 1
+        r_name = "pow" if last else f"r_{j + 1}"
+        r_prev = (lambda r: one) if j == 0 else (lambda r, j=j: r(f"r_{j}"))
+        pipe.stage(r_name, pw, 1, lambda r, j=j, r_prev=r_prev:
+                   f"{r('n', bit=j)} ? {product(r_prev(r), r(f'x_{j}'))} : {r_prev(r)}", observe=last)
+        if not last:
+            pipe.stage(f"x_{j + 1}", pw, 1, lambda r, j=j: product(r(f"x_{j}"), r(f"x_{j}")), parallel=True,
+                       observe=False)
+    def ux(x: str, fmt: Format, bits: int) -> str:
+        """An unsigned x (of format fmt) zero-extended to ``bits`` (no cast where it has them)."""
+        return x if fmt.bits == bits else f"{bits}'({x})"
+
+    sp = f["spec"]
+    pipe.stage("spec", sp, 1, lambda r: f"{sp.bits}'d255 * {ux(r('ks'), f['ks'], sp.bits)} * "
+                                        f"{ux(r('pow'), pw, sp.bits)}")
+    mx = f["mix"]
+    pipe.stage("mix", mx, 3, lambda r: [f"({ux(r('kd'), f['kd'], mx.bits)} * {ux(r('in_diffuse', c), f['in_diffuse'], mx.bits)}"
+                                        f" <<< {p}) + {ux(r('spec'), sp, mx.bits)}" for c in range(3)])
+    out = f["out"]
+    rq_out = requantise(pipe, mx, out, Rounding.RND, Overflow.SAT)
+    # no normal: the diffuse term alone, KD D_c 2^P = mix_c - spec exactly, rounded and saturated the same way
+    pipe.stage("out", out, 3, lambda r: [f"{r('in_valid')} ? {rq_out}({r('mix', c)}) : "
+                                         f"{rq_out}({r('mix', c)} - {ux(r('spec'), sp, mx.bits)})" for c in range(3)])
+    return pipe
