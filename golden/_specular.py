@@ -15,7 +15,7 @@ import numpy as np
 
 import ptm
 import rtl_model
-from rtl_model import StageResult
+from rtl_model import Format, StageResult
 from rtl_model import normals as nfixed
 from rtl_model import specular as fixed
 
@@ -25,6 +25,8 @@ from ._stage_set import CASE_FIELDS, PTM_FIELDS, StageSet, register, run_kernel
 __all__ = ["SPECULAR_SET"]
 
 _GROUP = 4096
+#: Each vector's case number in a table config's set (table_case.hex): up to 2^16 cases of 4096 vectors.
+TABLE_CASE = Format.u(16)
 
 
 def _groups(cfg: fixed.SpecularConfig, seed: int, count: int, p: ptm.Ptm) -> list[dict]:
@@ -71,7 +73,7 @@ def _groups(cfg: fixed.SpecularConfig, seed: int, count: int, p: ptm.Ptm) -> lis
 
 
 class SpecularSet(StageSet):
-    stage, kinds, groups = fixed.SPECULAR, ("corner", "random", "ptm"), staticmethod(_groups)
+    stage, kinds = fixed.SPECULAR, ("corner", "random", "ptm")
     fields = {**PTM_FIELDS, **CASE_FIELDS, "events": (dict, None, "")}
 
     def run(self, cfg, gr) -> tuple[StageResult, dict]:
@@ -81,7 +83,15 @@ class SpecularSet(StageSet):
         regs = {"half": ("half", np.array(fr.half)[None, :]), "kd": ("kd", fr.kd), "ks": ("ks", fr.ks)}
         if fr.table is None:  # squaring: the exponent is a frame register (a table config's is in its ROM)
             regs["n"] = ("n", int(fr.n))
+        else:  # which case's table (pow_table_NNN.hex) fills the ROM for this vector: a bench reloads it there
+            regs["table_case"] = ("table_case", gr["case"])
         return r, regs
+
+    def groups(self, cfg, seed, count, p) -> list[dict]:
+        return [dict(g, case=j) for j, g in enumerate(_groups(cfg, seed, count, p))]
+
+    def file_format(self, cfg, wire: str):
+        return TABLE_CASE if wire == "table_case" else super().file_format(cfg, wire)
 
     def case(self, j, gr, result) -> dict:
         case = {"light": [float(x) for x in gr["light"]], "kd": gr["kd"], "ks": gr["ks"], "n": gr["n"]}

@@ -26,6 +26,7 @@ class Design:
     ports: tuple[Port, ...]
     latency: int
     flow_control: bool = False
+    tables: tuple = ()  # the RAMs written per frame (`hdl._emit.Table`), where the datapath has one
 
     def port_map(self) -> dict:
         pm = {"top": self.top, "latency": self.latency, "datapath": self.cfg.name, "config": self.cfg.as_dict(),
@@ -33,6 +34,8 @@ class Design:
               "ports": [dataclasses.asdict(p) for p in self.ports]}
         if self.flow_control:
             pm["flow_control"] = True
+        if self.tables:
+            pm["tables"] = [dataclasses.asdict(t) | {"we": t.we, "addr": t.addr, "data": t.data} for t in self.tables]
         return pm
 
 
@@ -49,7 +52,7 @@ def generate(cfg: rtl_model.DatapathConfig, observe: bool = True, flow_control: 
     if flow_control:
         pipe.flow_control = True
         pipe.top += "_fc"
-    return Design(cfg, pipe.top, pipe.emit(), tuple(pipe.ports), pipe.latency, flow_control)
+    return Design(cfg, pipe.top, pipe.emit(), tuple(pipe.ports), pipe.latency, flow_control, tuple(pipe.tables))
 
 
 def write_design(design: Design, out, force: bool = False, part: str | None = None, mhz: float = 100.0) -> list[Path]:

@@ -20,7 +20,7 @@ import dataclasses
 
 from rtl_model import Format, Overflow, Rounding
 
-__all__ = ["Port", "Pipeline", "as_signed", "lit", "sv_type", "requantise", "requantise_dynamic", "clamp_fn"]
+__all__ = ["Port", "Pipeline", "Table", "as_signed", "lit", "sv_type", "requantise", "requantise_dynamic", "clamp_fn"]
 
 
 def sv_type(bits: int, signed: bool) -> str:
@@ -85,6 +85,8 @@ class Pipeline:
         self.ports: list[Port] = []
         self._building: int | None = None
         self.flow_control = False  # ready/valid with backpressure and a held frame load (docs/hdl.md)
+        self.tables: list[Table] = []  # RAMs written per frame through their ports, read by lookup stages
+        self.lookups: dict[str, str] = {}  # stage -> the table it reads (its logic is the read, in the top)
 
     # -- declarations -------------------------------------------------------------
     def input(self, name: str, fmt: Format, lanes: int = 1, port: str | None = None, stage: str = "") -> None:
@@ -106,6 +108,24 @@ class Pipeline:
             pname = _lane_name(port, lane, lanes)
             self.ports.append(Port(pname, "input", bits, signed, role, name, lane, 0, text,
                                    self._file(file or name, lane, lanes, pname)))
+
+    def table(self, name: str, bits: int, depth: int, file_pattern: str, case_file: str, text: str = "") -> "Table":
+        """A RAM of ``depth`` entries of ``bits`` bits written through ``table_<name>_we``, ``_addr`` and
+        ``_data`` (one entry per clock, only while no texel is in flight, as a frame register), read by a
+        `lookup` stage. A golden set holds a table per case (``file_pattern`` % case: a $readmemh file of
+        ``depth`` entries) and each vector's case number (``<case_file>.hex``): the testbenches reload
+        the table where the case changes."""
+        t = Table(name, bits, depth, max(1, (depth - 1).bit_length()), file_pattern, case_file)
+        self.tables.append(t)
+        for port, b in ((t.we, 1), (t.addr, t.addr_bits), (t.data, bits)):
+            self.ports.append(Port(port, "input", b, False, "table", name, 0, 0, text, ""))
+        return t
+
+    def lookup(self, name: str, fmt: Format, table: "Table", index) -> None:
+        """Stage ``name``: the entry of ``table`` at ``index(ref)`` (an expression of ``table.addr_bits``
+        bits), registered as any stage; the read is in the top, where the RAM is (no module of its own)."""
+        self.stage(name, fmt, 1, index)
+        self.lookups[name] = table.name
 
     def _file(self, wire: str, lane: int, lanes: int, port: str) -> str:
         return _lane_name(wire, lane, lanes) if self.wire_files else port
@@ -235,10 +255,22 @@ class Pipeline:
             body += ["        end", "    end", ""]
         # stage logic (a module each), stage registers, and delay chains for every signal read later:
         # every net declared before any instance reads it (strict tools refuse a use before the declaration)
+        for t in self.tables:  # written while nothing is in flight; read by its lookup stage
+            body += [f"    logic [{t.bits - 1}:0] {t.mem} [0:{t.depth - 1}];",
+                     "    always_ff @(posedge clk) begin",
+                     f"        if ({t.we}) {t.mem}[{t.addr}] <= {t.data};",
+                     "    end", ""]
         reg_lines, instances = [], []
         for name in self.stage_order:
             s = self.signals[name]
-            reads, _ = self.stage_logic[name]
+            reads, exprs = self.stage_logic[name]
+            if name in self.lookups:
+                t = next(t for t in self.tables if t.name == self.lookups[name])
+                body.append(f"    {sv_type(s.bits, s.signed)} {s.name};")
+                body.append(f"    {sv_type(s.bits, s.signed)} c_{name};")
+                instances.append(f"    assign c_{name} = {t.mem}[{exprs[0]}];  // the table's read")
+                reg_lines.append(f"        {s.name} <= c_{name};")
+                continue
             conn = [f".{r}({self.stage_conn[name].get(r, r)})" for r in reads]
             for lane in range(s.lanes):
                 body.append(f"    {sv_type(s.bits, s.signed)} {_lane_name(s.name, lane, s.lanes)};")
@@ -287,6 +319,9 @@ class Pipeline:
                  "        if (rst_n && frame_load && (in_valid || valid_q != '0))",
                  f"            $error(\"{self.top}: frame_load while texels are in flight (stage_valid %b, in_valid %b)\","
                  " valid_q, in_valid);",
+                 *(f"        if (rst_n && {t.we} && (in_valid || valid_q != '0))\n"
+                   f"            $error(\"{self.top}: {t.we} while texels are in flight (stage_valid %b, in_valid %b)\","
+                   " valid_q, in_valid);" for t in self.tables),
                  "    end",
                  "`endif"]
         for p in self.ports:
@@ -297,10 +332,39 @@ class Pipeline:
                   "// The stages' logic. Kept in the top's file, so that one file is the design.",
                   "/* verilator lint_off DECLFILENAME */"]
         for name in self.stage_order:
-            lines += self._stage_module(name)
+            if name not in self.lookups:
+                lines += self._stage_module(name)
         lines.append("/* verilator lint_on DECLFILENAME */")
         lines.append("`default_nettype wire  // as the next file expects it")
         return "\n".join(lines) + "\n"
+
+
+@dataclasses.dataclass(frozen=True)
+class Table:
+    """A RAM of the pipeline (`Pipeline.table`): its write ports and the golden files that fill it."""
+
+    name: str
+    bits: int
+    depth: int
+    addr_bits: int
+    file_pattern: str  # a case's table file, %-formatted with the case number ("pow_table_%03d.hex")
+    case_file: str  # the per-vector file of case numbers, without .hex
+
+    @property
+    def mem(self) -> str:
+        return f"t_{self.name}"
+
+    @property
+    def we(self) -> str:
+        return f"table_{self.name}_we"
+
+    @property
+    def addr(self) -> str:
+        return f"table_{self.name}_addr"
+
+    @property
+    def data(self) -> str:
+        return f"table_{self.name}_data"
 
 
 def _lane_name(base: str, lane: int, lanes: int) -> str:

@@ -19,7 +19,8 @@ def testbench(design) -> str:
     top = design.top
     lat = design.latency
     ports = design.ports
-    drive = [p for p in ports if p.direction == "input"]
+    drive = [p for p in ports if p.direction == "input" and p.role != "table"]
+    tables = list(getattr(design, "tables", ()))
     frames = [p for p in ports if p.role in ("frame", "ptm")]
     texel_inputs = [p for p in ports if p.role == "input"]
     expected = [p for p in ports if p.role == "expected"]
@@ -38,8 +39,13 @@ def testbench(design) -> str:
     for p in files:
         L.append(f"    {sv_type(p.bits, p.signed)} {p.name};")
         L.append(f"    logic [{p.bits - 1}:0] f_{p.name} [0:N-1];")
+    for t in tables:  # a RAM the bench fills from the case's table file wherever the vectors' case changes
+        L += [f"    logic {t.we} = 0;", f"    logic [{t.addr_bits - 1}:0] {t.addr};", f"    logic [{t.bits - 1}:0] {t.data};",
+              f"    logic [{t.bits - 1}:0] tb_{t.name} [0:{t.depth - 1}];", f"    logic [15:0] f_{t.case_file} [0:N-1];",
+              f"    reg [8*64-1:0] name_{t.name};", f"    integer e_{t.name};"]
     conn = ", ".join([".clk", ".rst_n", ".in_valid", ".frame_load", ".out_valid", ".stage_valid"]
-                     + ([".out_ready", ".in_ready", ".frame_ready"] if fc else []) + [f".{p.name}" for p in files])
+                     + ([".out_ready", ".in_ready", ".frame_ready"] if fc else []) + [f".{p.name}" for p in files]
+                     + [f".{x}" for t in tables for x in (t.we, t.addr, t.data)])
     L += ["", f"    {top} dut ({conn});", "    always #5 clk = ~clk;", "",
           f"    integer at [1:{lat}];  // the vector in each stage, -1 for none",
           "    integer i, k, t, v, errors, checks, valid_checks, lines;  // t and v: the tasks' own loops", "    logic frame_changed;", "",
@@ -145,11 +151,17 @@ def testbench(design) -> str:
               f"        for (i = 0; i < N && lines == N; i = i + 1) if ($isunknown(f_{p.name}[i])) begin",
               f"            if (errors < 10) $display(\"FAIL {p.file}.hex vector %0d is X or Z\", i);",
               "            errors = errors + 1;", "        end"]
+    for t in tables:
+        L += [f"        lines = count_lines(\"{t.case_file}.hex\");",
+              f"        if (lines != N) begin $display(\"FAIL {t.case_file}.hex holds %0d vectors, not N = %0d\", lines, N); "
+              "errors = errors + 1; end",
+              f"        else $readmemh(\"{t.case_file}.hex\", f_{t.case_file});"]
     L += ["        if (errors != 0) begin $display(\"FAIL %0d problems in the files\", errors); $finish; end",
           f"        for (k = 1; k <= {lat}; k = k + 1) at[k] = -1;",
           "        @(posedge clk); @(posedge clk); rst_n = 1;",
           "        for (i = 0; i < N; i = i + 1) begin"]
-    cond = " || ".join(f"f_{p.name}[i] !== f_{p.name}[i - 1]" for p in frames) or "1'b0"
+    cond = " || ".join([f"f_{p.name}[i] !== f_{p.name}[i - 1]" for p in frames]
+                       + [f"f_{t.case_file}[i] !== f_{t.case_file}[i - 1]" for t in tables]) or "1'b0"
     L += [f"            frame_changed = (i == 0) || {cond};",
           "            if (frame_changed) begin",
           "                in_valid = 0;"]
@@ -158,11 +170,22 @@ def testbench(design) -> str:
     for p in frames:
         L.append(f"                {p.name} = f_{p.name}[i];")
     if not fc:
-        L += ["                frame_load = 1;", "                tick(-1);", "                frame_load = 0;",
-              "            end"]
+        L += ["                frame_load = 1;", "                tick(-1);", "                frame_load = 0;"]
     else:  # held until the design takes it, once what is in flight has left
         L += ["                frame_load = 1;", "                loaded = 0;", "                while (!loaded) tick(-1);",
-              "                frame_load = 0;", "            end"]
+              "                frame_load = 0;"]
+    for t in tables:  # nothing in flight now: the case's table, one entry per clock
+        L += [f"                $sformat(name_{t.name}, \"{t.file_pattern}\", f_{t.case_file}[i]);",
+              f"                lines = count_lines(name_{t.name});",
+              f"                if (lines != {t.depth}) begin",
+              f"                    $display(\"FAIL %0s holds %0d entries, not {t.depth}\", name_{t.name}, lines);",
+              "                    $finish;", "                end",
+              f"                $readmemh(name_{t.name}, tb_{t.name});",
+              f"                for (e_{t.name} = 0; e_{t.name} < {t.depth}; e_{t.name} = e_{t.name} + 1) begin",
+              f"                    {t.we} = 1; {t.addr} = {t.addr_bits}'(e_{t.name}); {t.data} = tb_{t.name}[e_{t.name}];",
+              "                    tick(-1);", "                end",
+              f"                {t.we} = 0;"]
+    L += ["            end"]
     # Bubbles: a deterministic 23% of the vectors follow one or two idle cycles, with X on every texel input,
     # so a stage that latched an idle cycle, or a valid bit that moved wrongly, shows.
     L += ["            if (BUBBLES != 0 && (i * 37 + 11) % 13 < 3) begin",

@@ -129,6 +129,19 @@ class _Scoreboard:
         d.in_valid.value = 1
         await self._cycle(transaction)
 
+    async def load_table(self, table: dict, entries) -> None:
+        """Drain, then write every entry of ``table`` (the port map's) through its write port, one per clock."""
+        d = self.dut
+        d.in_valid.value = 0
+        for _ in range(self.latency):
+            await self._cycle(None)
+        for e, v in enumerate(entries):
+            getattr(d, table["we"]).value = 1
+            getattr(d, table["addr"]).value = e
+            getattr(d, table["data"]).value = int(v)
+            await self._cycle(None)
+        getattr(d, table["we"]).value = 0
+
     async def finish(self) -> None:
         self.dut.in_valid.value = 0
         for _ in range(self.latency):
@@ -216,10 +229,18 @@ async def _replay(dut, directory: Path, board: str) -> None:
     missing = [p for p in frame_ports + input_ports + exp_ports if file_of[p] not in files]
     assert not missing, f"ports without a golden file: {missing}"
     files = {p: files[file_of[p]] for p in frame_ports + input_ports + exp_ports}
+    tables = pm.get("tables", [])  # RAMs filled per case from the set's table files
+    cases = {t["name"]: decode_hex((directory / f"{t['case_file']}.hex").read_bytes(), 16, False) for t in tables}
     sb = _Scoreboard(dut, pm)
     await sb.start()
+    for t in tables:
+        getattr(dut, t["we"]).value = 0
     n = manifest["vectors"]
     for i in range(n):
+        for t in tables:
+            case = int(cases[t["name"]][i])
+            if i == 0 or case != int(cases[t["name"]][i - 1]):
+                await sb.load_table(t, decode_hex((directory / (t["file_pattern"] % case)).read_bytes(), t["bits"], False))
         if (i * 37 + 11) % 13 < 3:  # the plain testbench's bubbles
             await sb.idle(1 + i % 2)
         await sb.send({"id": i, "frame": {p: int(files[p][i]) for p in frame_ports},

@@ -5,6 +5,7 @@ bubbles); the bench fails on mutants, and drawn configs pass theirs too."""
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -21,7 +22,7 @@ from tests.strategies import ROUNDINGS, gain_configs, normals_configs
 pytestmark = pytest.mark.rtl
 
 #: Presets of a built stage whose form has no RTL yet (the builder refuses them, naming why).
-NOT_BUILT = {"specular": "table form", "normals-rgb": "RGB form"}
+NOT_BUILT = {"normals-rgb": "RGB form"}
 
 #: Every stage preset with an RTL builder.
 BUILT = [(s.name, p) for s in rtl_model.STAGES.values() if s.name in hdl.BUILDERS for p in s.presets
@@ -65,9 +66,14 @@ def test_every_built_preset_is_lint_clean_and_named_as_its_golden_files(stage_se
     assert hdl.lint(design) == []
     files = {f[:-4]: m for f, m in json.loads((stage_sets[preset] / "manifest.json").read_text())["files"].items()
              if f.endswith(".hex")}
-    # every file of the set is a port's, and every port reads or checks one, at the file's width and signedness
-    assert sorted(p.file for p in design.ports) == sorted(files)
-    for p in design.ports:
+    # every file of the set is a port's, and every port reads or checks one, at the file's width and signedness;
+    # a table's files (each case's entries, each vector's case) fill the RAM through its write port instead
+    for t in design.tables:
+        tabled = {f for f in files if f == t.case_file or re.fullmatch(re.sub(r"%0(\d)d", r"\\d{\1}", t.file_pattern[:-4]), f)}
+        assert t.case_file in tabled and len(tabled) > 1
+        files = {f: m for f, m in files.items() if f not in tabled}
+    assert sorted(p.file for p in design.ports if p.role != "table") == sorted(files)
+    for p in (p for p in design.ports if p.role != "table"):
         assert (p.bits, p.signed) == (files[p.file]["bits"], files[p.file]["signed"]), p.name
     # the wire table's registers are frame (ptm_/frame_) ports, its inputs in_ ports, the rest observed:
     # every wire of the table is a port, and every other port is an input the table leaves out (the
@@ -76,7 +82,7 @@ def test_every_built_preset_is_lint_clean_and_named_as_its_golden_files(stage_se
     assert set(when) <= {p.stage for p in design.ports}
     assert all(p.role == "input" for p in design.ports if p.stage not in when)
     for p in design.ports:
-        if p.stage not in when:
+        if p.stage not in when or p.role == "table":
             continue
         role = {"ptm": "ptm", "frame": "frame"}.get(when[p.stage], "input" if p.direction == "input" else "expected")
         if p.stage == "one_minus_g":  # a frame wire the stage computes from G: observed at stage 1
@@ -114,6 +120,7 @@ MUTANTS = {"mip": ("10'(in_byte_3)", "10'(in_byte_2)"),
            "mip-trn": ("10'(in_byte_0) + ", "10'(in_byte_0) - "),
            "gain": ("<<< 12) - ", "<<< 11) - "),
            "specular-squaring": ("r_frame_n[3]", "r_frame_n[4]"),
+           "specular": ("11'(s_ndoth >> 2)", "11'(s_ndoth >> 3)"),
            "normals": ("(s_dv_r6_0 >= (68'(s_dv_d_d9) << 5)) ?", "(s_dv_r6_0 > (68'(s_dv_d_d9) << 5)) ?"),
            "normals-table": ("qf = -(16'($signed({1'b0, q}))) - 16'sd1;", "qf = -(16'($signed({1'b0, q})));")}
 
@@ -170,6 +177,28 @@ def test_the_squaring_chain_for_every_bit_of_n(tmp_path, n):
     _passes(hdl.generate(cfg), d, tmp_path / "sim")
 
 
+def test_the_benches_load_each_cases_table(stage_sets, tmp_path):
+    """The table form's RAM is filled from the case's own table file: an entry changed in one case's file
+    fails that case's vectors (and only a table the vectors read shows), and a missing file fails."""
+    import shutil
+
+    design = hdl.generate(rtl_model.specular.SPECULAR.preset())
+    d = tmp_path / "set"
+    shutil.copytree(stage_sets["specular"], d)
+    m = json.loads((d / "manifest.json").read_text())
+    case = next(c for c in m["cases"] if c["kind"] == "random")
+    index = golden.decode_hex((d / "index.hex").read_bytes(), 11, False)[case["first"]]
+    lines = (d / case["table"]).read_text().splitlines(keepends=True)
+    at = next(k for k, ln in enumerate(lines) if not ln.startswith("//")) + int(index)
+    lines[at] = f"{(int(lines[at], 16) + 1) % 2**13:04x}\n"
+    (d / case["table"]).write_text("".join(lines))
+    out = _simulate(design, d, tmp_path / "sim")
+    assert "PASS" not in out and f"MISMATCH vector {case['first']} stage pow" in out, out[-1500:]
+    (d / case["table"]).unlink()
+    out = _simulate(design, d, tmp_path / "sim2")
+    assert "PASS" not in out and f"FAIL {case['table']} holds -1 entries" in out, out[-1500:]
+
+
 def test_outputs_only_and_flow_control_on_a_stage(stage_sets, tmp_path):
     cfg = rtl_model.gain.GAIN.preset()
     design = hdl.generate(cfg, observe=False, flow_control=True)
@@ -181,7 +210,8 @@ def test_outputs_only_and_flow_control_on_a_stage(stage_sets, tmp_path):
 def _drawn_specular(data) -> rtl_model.specular.SpecularConfig:
     ints = lambda lo, hi: data.draw(st.integers(lo, hi))  # noqa: E731
     return rtl_model.specular.SpecularConfig(
-        name="drawn", power="squaring", half_frac=ints(4, 20), dot_frac=ints(2, 20), dot_round=data.draw(ROUNDINGS),
+        name="drawn", power=data.draw(st.sampled_from(rtl_model.specular.POWERS)), half_frac=ints(4, 20),
+        dot_frac=ints(2, 20), dot_round=data.draw(ROUNDINGS), table_bits=ints(1, 10),  # a RAM the bench fills
         pow_frac=ints(1, 20), pow_round=data.draw(ROUNDINGS), coef_frac=ints(1, 16))
 
 

@@ -1,18 +1,20 @@
-"""RTL for the specular unit's squaring form (docs/reflectance.md, "Fixed point: the specular unit"): the dot
-product with the frame's half vector, the power by a chain of squarings (one pipeline step per bit of the
-frame's exponent n), the two scaled terms added and rounded once; one texel per clock.
+"""RTL for the specular unit (docs/reflectance.md, "Fixed point: the specular unit"): the dot product with
+the frame's half vector, the power by a table written per frame or by a chain of squarings (one pipeline
+step per bit of the frame's exponent n), the two scaled terms added and rounded once; one texel per clock.
 
-    1 dot   2 ndoth   3 x_0 (ndoth to P bits)   4..14 the chain (n's bits 0..10; the last is pow)
-    15 spec   16 mix   17 out
+    table:     1 dot   2 ndoth   3 index   4 pow (the RAM's read)   5 spec   6 mix   7 out
+    squaring:  1 dot   2 ndoth   3 x_0 (ndoth to P bits)   4..14 the chain (n's bits 0..10; the last is
+               pow)   15 spec   16 mix   17 out
 
 Step j holds r_j and x_j: r_(j+1) = n_j ? RND(r_j x_j) : r_j and x_(j+1) = RND(x_j x_j), each product of two
 u(P + 1).P rounded back to P by pow_round. Squaring x past n's highest set bit changes no r: the model
-squares only while higher bits remain, and the chain's r is the model's for every n. The table form
-(a 2^k + 1 entry ROM written per frame) has no RTL yet."""
+squares only while higher bits remain, and the chain's r is the model's for every n. The table is a RAM
+of 2^k + 1 entries written through table_pow_we/_addr/_data while no texel is in flight (the golden set
+holds each case's table and each vector's case)."""
 
 from __future__ import annotations
 
-from rtl_model import ConfigError, Format, Overflow, Rounding, specular
+from rtl_model import Format, Overflow, Rounding, specular
 
 from .._emit import as_signed, clamp_fn, requantise
 from .._registry import builds
@@ -23,15 +25,13 @@ __all__ = ["build_specular"]
 
 @builds("specular")
 def build_specular(cfg: specular.SpecularConfig):
-    if cfg.power != "squaring":
-        raise ConfigError(f"{cfg.name}: the specular unit's table form (a power ROM written per frame) has no RTL "
-                          "yet; --set power=squaring (or --datapath specular-squaring) has", field="power")
+    table = cfg.power == "table"
     w = wires(cfg)
     f = {name: x.format() for name, x in w.items()}
     p = cfg.pow_frac
-    pipe = stage_pipeline(cfg, "specular-squaring: the seed's kd D + 255 ks (N.H)^n, the power by repeated "
-                               "squaring, in fixed point.")
-    registers(pipe, cfg, ["half", "kd", "ks", "n"])
+    pipe = stage_pipeline(cfg, f"{cfg.name}: the seed's kd D + 255 ks (N.H)^n, the power by "
+                               + ("a table written per frame" if table else "repeated squaring") + ", in fixed point.")
+    registers(pipe, cfg, ["half", "kd", "ks"] + ([] if table else ["n"]))
     pipe.input("in_quot", f["in_quot"], 2, port="in_quot", stage="in_quot")
     pipe.input("in_z", f["in_z"], 1, port="in_z", stage="in_z")
     # in_valid is the top's handshake: the normals datapath's flag comes in as in_normal_valid
@@ -54,6 +54,17 @@ def build_specular(cfg: specular.SpecularConfig):
     clip = clamp_fn(pipe, shrink.bits, True, nd.bits, False, 0, 1 << d, f"clamp_unit_{nd.bits}")
     pipe.stage("ndoth", nd, 1, lambda r: f"{clip}({rq_dot}({r('dot')}))")
     pw = f["pow"]
+    if table:
+        k = cfg.table_bits
+        ix = f["index"]
+        # the bin ndoth falls in: TRN to k fraction bits (a left shift when k > D)
+        pipe.stage("index", ix, 1, lambda r: f"{ix.bits}'({r('ndoth')} >> {d - k})" if d > k else
+                   (f"{ix.bits}'({r('ndoth')}) << {k - d}" if k > d else r("ndoth")))
+        rom = pipe.table("pow", pw.bits, (1 << k) + 1, "pow_table_%03d.hex", "table_case",
+                         text=f"entry i = RND((i / 2^k)^n 2^P), {pw}")
+        pipe.lookup("pow", pw, rom, lambda r: r("index"))
+        _terms(pipe, cfg, f, pw)
+        return pipe
     sq = Format(2 * p + 2, 2 * p, False)  # a product of two u(P + 1).P
     rq_pow = requantise(pipe, nd, pw, cfg.pow_round, Overflow.SAT)
     rq_sq = requantise(pipe, sq, pw, cfg.pow_round, Overflow.SAT)  # at most 1.0: cannot saturate
@@ -73,6 +84,14 @@ def build_specular(cfg: specular.SpecularConfig):
         if not last:
             pipe.stage(f"x_{j + 1}", pw, 1, lambda r, j=j: product(r(f"x_{j}"), r(f"x_{j}")), parallel=True,
                        observe=False)
+    _terms(pipe, cfg, f, pw)
+    return pipe
+
+
+def _terms(pipe, cfg, f: dict, pw: Format) -> None:
+    """spec, mix and out after the power, in both forms."""
+    p = cfg.pow_frac
+
     def ux(x: str, fmt: Format, bits: int) -> str:
         """An unsigned x (of format fmt) zero-extended to ``bits`` (no cast where it has them)."""
         return x if fmt.bits == bits else f"{bits}'({x})"
@@ -88,4 +107,3 @@ def build_specular(cfg: specular.SpecularConfig):
     # no normal: the diffuse term alone, KD D_c 2^P = mix_c - spec exactly, rounded and saturated the same way
     pipe.stage("out", out, 3, lambda r: [f"{r('in_valid')} ? {rq_out}({r('mix', c)}) : "
                                          f"{rq_out}({r('mix', c)} - {ux(r('spec'), sp, mx.bits)})" for c in range(3)])
-    return pipe
