@@ -131,13 +131,14 @@ class Pipeline:
         return _lane_name(wire, lane, lanes) if self.wire_files else port
 
     def stage(self, name: str, fmt: Format | tuple[int, bool], lanes: int, body, text: str = "",
-              parallel: bool = False, observe: bool = True) -> None:
+              parallel: bool = False, observe: bool = True, file: str | None = None) -> None:
         """Stage ``name``: ``body(ref)`` returns one SV expression per lane, where ``ref(signal, lane)``
         names a signal's value for this texel. Its logic becomes the module ``<top>__<name>`` (so
         synthesis reports its area), its register lives in the top, and its observation ports are
         ``exp_<name>[_<lane>]``. ``parallel``: registered at the same boundary as the stage before it
         (it reads what that stage reads, not that stage). ``observe=False``: a register of the
-        pipeline that is no wire of the table (a step of a chain), so it has no port and no golden file."""
+        pipeline that is no wire of the table (a step of a chain), so it has no port and no golden file.
+        ``file``: its golden files' stem where the set does not name them by the stage."""
         bits, signed = (fmt.bits, fmt.signed) if isinstance(fmt, Format) else fmt
         if not parallel or not self.stage_order:
             self.cycles += 1
@@ -159,7 +160,7 @@ class Pipeline:
             pname = _lane_name(f"exp_{name}", lane, lanes)
             self.ports.append(Port(pname, "output", bits, signed, "expected", name, lane, cycle,
                                    text or (str(fmt) if isinstance(fmt, Format) else ""),
-                                   self._file(name, lane, lanes, pname)))
+                                   self._file(file or name, lane, lanes, pname)))
 
     def function(self, name: str, text: str) -> str:
         self.functions.setdefault(name, text)

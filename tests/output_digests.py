@@ -215,7 +215,7 @@ def compute(work: Path, progress=None) -> dict[str, str]:
         d[f"{key} file"] = _sha(out.read_bytes())
         d[f"{key} stdout"] = _sha(said.replace(str(work), "WORK").encode())
     say("hdl stages")  # the stages' RTL (hdl.stage): its text and port map as written
-    for name in ("mip", "mip-trn", "gain", "specular-squaring", "normals", "normals-table", "specular"):
+    for name in ("mip", "mip-trn", "gain", "specular-squaring", "normals", "normals-table", "specular", "normals-rgb"):
         out = work / f"rtl-{name}"
         _run(["hdl", "generate", "--datapath", name, "-o", str(out)])
         d[f"hdl generate {name}"] = _tree(out)

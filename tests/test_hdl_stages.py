@@ -22,7 +22,7 @@ from tests.strategies import ROUNDINGS, gain_configs, normals_configs
 pytestmark = pytest.mark.rtl
 
 #: Presets of a built stage whose form has no RTL yet (the builder refuses them, naming why).
-NOT_BUILT = {"normals-rgb": "RGB form"}
+NOT_BUILT: dict[str, str] = {}
 
 #: Every stage preset with an RTL builder.
 BUILT = [(s.name, p) for s in rtl_model.STAGES.values() if s.name in hdl.BUILDERS for p in s.presets
@@ -85,7 +85,7 @@ def test_every_built_preset_is_lint_clean_and_named_as_its_golden_files(stage_se
         if p.stage not in when or p.role == "table":
             continue
         role = {"ptm": "ptm", "frame": "frame"}.get(when[p.stage], "input" if p.direction == "input" else "expected")
-        if p.stage == "one_minus_g":  # a frame wire the stage computes from G: observed at stage 1
+        if p.stage in ("one_minus_g", "bias3"):  # a frame or PTM wire computed from a register: observed at stage 1
             role = "expected"
         assert p.role == role, p
 
@@ -121,6 +121,7 @@ MUTANTS = {"mip": ("10'(in_byte_3)", "10'(in_byte_2)"),
            "gain": ("<<< 12) - ", "<<< 11) - "),
            "specular-squaring": ("r_frame_n[3]", "r_frame_n[4]"),
            "specular": ("11'(s_ndoth >> 2)", "11'(s_ndoth >> 3)"),
+           "normals-rgb": ("10'd3 * ", "10'd2 * "),
            "normals": ("(s_dv_r6_0 >= (68'(s_dv_d_d9) << 5)) ?", "(s_dv_r6_0 > (68'(s_dv_d_d9) << 5)) ?"),
            "normals-table": ("qf = -(16'($signed({1'b0, q}))) - 16'sd1;", "qf = -(16'($signed({1'b0, q})));")}
 
@@ -207,6 +208,15 @@ def test_outputs_only_and_flow_control_on_a_stage(stage_sets, tmp_path):
     _passes(design, stage_sets["gain"], tmp_path)
 
 
+def _small_rom(c) -> bool:
+    """A drawn normals config whose root ROM, if any, has at most 2^10 + 1 entries: a 2^16-entry case
+    statement is valid RTL but takes the linters minutes (the presets' ROM has 2^8 + 1)."""
+    return c.sqrt != "table" or c.sqrt_table_bits <= 10
+
+
+DRAWN_NORMALS = (normals_configs() | normals_configs(channels=3)).filter(_small_rom)
+
+
 def _drawn_specular(data) -> rtl_model.specular.SpecularConfig:
     ints = lambda lo, hi: data.draw(st.integers(lo, hi))  # noqa: E731
     return rtl_model.specular.SpecularConfig(
@@ -216,7 +226,7 @@ def _drawn_specular(data) -> rtl_model.specular.SpecularConfig:
 
 
 @settings(max_examples=examples(10), deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(cfg=gain_configs(), ncfg=normals_configs(), mip_rounding=ROUNDINGS, data=st.data())
+@given(cfg=gain_configs(), ncfg=DRAWN_NORMALS, mip_rounding=ROUNDINGS, data=st.data())
 def test_drawn_stage_configs_generate_lint_clean_rtl(cfg, ncfg, mip_rounding, data):
     """Any valid config of a built stage gives RTL clean under both linters (widths at their ends: a
     cast that changes nothing, a bit never read, are warnings there)."""
@@ -231,7 +241,7 @@ def test_drawn_stage_configs_generate_lint_clean_rtl(cfg, ncfg, mip_rounding, da
 def test_drawn_configs_pass_their_stage_sets(cfg, mip_rounding, seed, data, tmp_path_factory):
     spec = _drawn_specular(data)
     for c, stage in ((cfg, "gain"), (rtl_model.mip.MipConfig(name="m", rounding=mip_rounding), "mip"),
-                     (spec, "specular"), (data.draw(normals_configs()), "normals")):
+                     (spec, "specular"), (data.draw(DRAWN_NORMALS), "normals")):
         d = tmp_path_factory.mktemp("drawn") / "set"
         try:
             golden.generate_stage_set(stage, c, d, seed=seed, count=150)

@@ -1,6 +1,7 @@
-"""RTL for the normals datapath (docs/reflectance.md, "Fixed point: the normals datapath"), LRGB form
-(channels 1): the polynomial's stationary point by two exact divisions, pipelined one quotient bit per
-clock, and z by a pipelined digit-recurrence square root (or the config's ROM); one texel per clock.
+"""RTL for the normals datapath (docs/reflectance.md, "Fixed point: the normals datapath"), both forms:
+the polynomial's stationary point by two exact divisions, pipelined one quotient bit per clock, and z
+by a pipelined digit-recurrence square root (or the config's ROM); one texel per clock. The RGB form
+(channels 3) first sums the three channels' bytes and takes 3 b from them (two stages more).
 
     1 centred   2 coeffs   3 det, num   4 concave and the divider's operands (no port)
     5 .. 4 + K  one quotient bit per step, K = F + 3, both quotients at once (no port)
@@ -19,7 +20,7 @@ exactly; RND takes x = 4t and rounds (res + 1) / 2, as the model does."""
 
 from __future__ import annotations
 
-from rtl_model import ConfigError, Format, Rounding, normals
+from rtl_model import Format, Rounding, normals
 
 from .._emit import _round_up, as_signed, clamp_fn, lit, sv_type
 from .._registry import builds
@@ -30,9 +31,6 @@ __all__ = ["build_normals"]
 
 @builds("normals")
 def build_normals(cfg: normals.NormalsConfig):
-    if cfg.channels != 1:
-        raise ConfigError(f"{cfg.name}: the RGB form (channels=3, three channels summed) has no RTL yet; the LRGB "
-                          "form (channels=1, the normals and normals-table presets) has", field="channels")
     w = wires(cfg)
     fm = {name: x.format() for name, x in w.items()}
     f = cfg.quot_frac
@@ -40,15 +38,26 @@ def build_normals(cfg: normals.NormalsConfig):
                                "pipelined divider and square root, in fixed point.")
     registers(pipe, cfg, ["scale", "bias"], files={"scale": "reg_scale", "bias": "reg_bias"})
     u8 = Format.u(8)
-    pipe.input("in_coef", u8, 5, port="in_coef", stage="in_coef")
 
     def sx(x: str, fmt: Format, bits: int) -> str:
         y = as_signed(x, fmt.signed)
         return y if fmt.bits + (not fmt.signed) == bits else f"{bits}'({y})"
 
     c9, co = fm["centred"], fm["coeffs"]
-    pipe.stage("centred", c9, 5, lambda r: [f"{sx(r('in_coef', i), u8, 9)} - {sx(r('bias', i), fm['bias'], 9)}"
+    if cfg.channels == 1:
+        pipe.input("in_coef", u8, 5, port="in_coef", stage="in_coef")
+        pipe.stage("centred", c9, 5, lambda r: [f"{sx(r('in_coef', i), u8, c9.bits)} - "
+                                                f"{sx(r('bias', i), fm['bias'], c9.bits)}" for i in range(5)])
+    else:  # RGB: the three channels' bytes summed (u10), less 3 b (computed from the bias registers, observed)
+        for ch in "rgb":
+            pipe.input(f"in_coef_{ch}", u8, 5, port=f"in_coef_{ch}", stage=f"in_coef_{ch}")
+        sm, b3 = fm["sum"], fm["bias3"]
+        pipe.stage("sum", sm, 5, lambda r: [" + ".join(f"{sm.bits}'({r(f'in_coef_{ch}', i)})" for ch in "rgb")
                                             for i in range(5)])
+        pipe.stage("bias3", b3, 5, lambda r: [f"{b3.bits}'d3 * {b3.bits}'({r('bias', i)})" for i in range(5)],
+                   parallel=True, file="reg_bias3")
+        pipe.stage("centred", c9, 5, lambda r: [f"{sx(r('sum', i), sm, c9.bits)} - {sx(r('bias3', i), b3, c9.bits)}"
+                                                for i in range(5)])
     pipe.stage("coeffs", co, 5, lambda r: [f"{sx(r('centred', i), c9, co.bits)} * {sx(r('scale', i), fm['scale'], co.bits)}"
                                            for i in range(5)])
     det, num = fm["det"], fm["num"]

@@ -13,10 +13,11 @@ HELP = "SystemVerilog of a datapath: generate it, lint it, test it, cost it, tim
 DESCRIPTION = ('RTL for any valid datapath config, generated from the same wire table the model uses (docs/hdl.md): one '
                'top module with a valid-in/valid-out pipeline (one register per stage), frame registers, and an '
                'observation port per stage named as the golden files name it. --datapath also takes the stages '
-               'that have RTL: normals, normals-table (the normals datapath, LRGB form: a pipelined divider and '
-               'root), gain (the diffuse-gain stage; --set normals.FIELD=V on its normals config), specular-squaring '
-               '(the specular unit by repeated squaring) and mip, mip-trn (the byte mip), whose ports read their '
-               'golden sets\' files by wire (docs/hdl.md, "The stages\' RTL").')
+               'that have RTL: normals, normals-table, normals-rgb (the normals datapath: a pipelined divider and '
+               'root), gain (the diffuse-gain stage; --set normals.FIELD=V on its normals config), specular (the '
+               'specular unit, its power table a RAM written per frame) and specular-squaring (by repeated '
+               'squaring), mip, mip-trn (the byte mip), whose ports read their golden sets\' files by wire '
+               '(docs/hdl.md, "The stages\' RTL").')
 
 
 def _outputs_only_arg(h) -> None:
