@@ -25,7 +25,7 @@ from ._design import Design
 from ._synth import _cache_dir, _work_root, read_cached, write_cached, yosys_version
 from ._tools import _find, yosys
 
-__all__ = ["PARTS", "Part", "Timing", "constraints", "fpga_timing", "parse_report", "port_bits"]
+__all__ = ["PARTS", "Part", "Timing", "constraints", "fpga_timing", "parse_report", "pin_wrapper", "port_bits"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,6 +59,7 @@ class Timing:
     from_frame_register: bool
     tools: dict  # yosys and nextpnr versions
     seconds: float
+    wrapped: bool = False  # timed inside `pin_wrapper` (its ports more than the part's pins)
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -116,26 +117,86 @@ def port_bits(design: Design) -> int:
     return sum(int(hi) - int(lo) + 1 if hi else 1 for hi, lo in _PORT.findall(header))
 
 
+#: Output bits folded per register of the pin wrapper's XOR tree (a LUT4 level is 4; two levels of 16).
+_FOLD = 16
+
+
+def pin_wrapper(design: Design) -> tuple[str, str]:
+    """A top (its name and SystemVerilog, to compile after the design's) that times ``design`` on a part
+    with fewer pins than its ports: every data input bit comes from a shift chain loaded from one pin
+    (``si``), so each is a flip-flop, as an integration's input registers would be; every output bit
+    (results, valid flags, ready) is registered and XOR-folded, 16 bits per register, then once more,
+    into one pin (``so``), so no logic is pruned and no path from the design runs to a pin. Paths inside
+    the design are the design's own; the wrapper adds register-to-register paths of one XOR level and a
+    shift chain. The control inputs (clk, rst_n, in_valid, frame_load, out_ready) stay pins."""
+    header = design.sv[design.sv.index(f"module {design.top} ("):]
+    header = header[:header.index(");")]
+    decl = re.compile(r"^\s*(input|output)\s+logic\s+(signed\s+)?(?:\[(\d+):(\d+)\]\s*)?(\w+)\s*,?\s*$", re.M)
+    control = {"clk", "rst_n", "in_valid", "frame_load", "out_ready"}
+    ins, outs = [], []
+    for direction, signed, hi, lo, name in decl.findall(header):
+        bits = int(hi) - int(lo) + 1 if hi else 1
+        if name not in control:
+            (ins if direction == "input" else outs).append((name, bits, bool(signed)))
+    n_in, n_out = max(1, sum(b for _, b, _ in ins)), sum(b for _, b, _ in outs)
+    top = f"{design.top}_pins"
+    conn, wires, at = [f".{c}({c})" for c in sorted(control) if re.search(rf"\b{c}\b", header)], [], 0
+    for name, bits, signed in ins:  # each port through a wire of its own type (strict tools check signedness)
+        wires += [f"    logic {'signed ' if signed else ''}[{bits - 1}:0] w_{name};",
+                  f"    assign w_{name} = {'$signed' if signed else ''}(chain[{at + bits - 1}:{at}]);"]
+        conn.append(f".{name}(w_{name})")
+        at += bits
+    at = 0
+    for name, bits, signed in outs:
+        wires += [f"    logic {'signed ' if signed else ''}[{bits - 1}:0] w_{name};",
+                  f"    assign outs[{at + bits - 1}:{at}] = {'$unsigned' if signed else ''}(w_{name});"]
+        conn.append(f".{name}(w_{name})")
+        at += bits
+    groups = (n_out + _FOLD - 1) // _FOLD
+    lines = [f"// {top}: ptmsim's pin wrapper for timing {design.top} on a part with fewer pins than its ports",
+             "`default_nettype none", "/* verilator lint_off DECLFILENAME */",
+             f"module {top} (", "    input  logic clk,", "    input  logic rst_n,", "    input  logic in_valid,",
+             "    input  logic frame_load,", *(["    input  logic out_ready,"] if "out_ready" in header else []),
+             "    input  logic si,", "    output logic so", ");",
+             f"    logic [{n_in - 1}:0] chain;", f"    logic [{n_out - 1}:0] outs, outs_q;",
+             f"    logic [{groups - 1}:0] folded;", *wires,
+             "    always_ff @(posedge clk) begin",
+             f"        chain <= {{chain[{n_in - 2}:0], si}};" if n_in > 1 else "        chain <= si;",
+             "        outs_q <= outs;",
+             *(f"        folded[{g}] <= ^outs_q[{min(n_out, (g + 1) * _FOLD) - 1}:{g * _FOLD}];" for g in range(groups)),
+             "        so <= ^folded;",
+             "    end",
+             f"    {design.top} dut ({', '.join(conn)});",
+             "endmodule", "/* verilator lint_on DECLFILENAME */", "`default_nettype wire", ""]
+    return top, "\n".join(lines)
+
+
 def _version(command: str) -> str:
     r = subprocess.run([command, "--version"], capture_output=True, text=True)
     return (r.stdout or r.stderr).strip().splitlines()[-1] if (r.stdout or r.stderr).strip() else "unknown"
 
 
 def fpga_timing(design: Design, part: str = "ecp5-85k", mhz: float = 100.0, seed: int = 1,
-                cache: bool = True) -> Timing:
+                cache: bool = True, wrap: bool = False) -> Timing:
     """Synthesise, place and route ``design`` on ``part`` with a ``mhz`` clock target and report its
-    timing (cached by the RTL, part, target, seed and tool versions)."""
+    timing (cached by the RTL, part, target, seed and tool versions). ``wrap``: inside `pin_wrapper`,
+    for a design with more port bits than the part has pins."""
     if part not in PARTS:
         raise ptm.PtmError(f"unknown FPGA part {part!r}; choose one of {', '.join(PARTS)}", field="--part")
     p = PARTS[part]
     pins = port_bits(design)
-    if pins > p.ios:
+    if pins > p.ios and not wrap:
         larger = [k for k, q in PARTS.items() if q.ios >= pins]
         raise ptm.PtmError(f"{design.top} has {pins} port bits, more than the {p.ios} pins of {p.title}"
-                           + (f": choose {' or '.join(larger)}" if larger else ""), field="--part")
+                           + (f": choose {' or '.join(larger)}, or" if larger else ";")
+                           + " time it inside the pin wrapper (--pin-wrapper)", field="--part")
+    top, sv = design.top, design.sv
+    if wrap:
+        top, extra = pin_wrapper(design)
+        sv = sv + extra
     yosys_cmd, pnr = yosys(), _nextpnr(p.family)
     tools = {"yosys": yosys_version(), "nextpnr": _version(pnr)}
-    key = hashlib.sha256("\0".join([design.sv, part, repr(mhz), str(seed), json.dumps(tools, sort_keys=True)])
+    key = hashlib.sha256("\0".join([sv, part, repr(mhz), str(seed), json.dumps(tools, sort_keys=True)])
                          .encode()).hexdigest()
     cached = _cache_dir() / f"timing-{key}.json"
     doc = read_cached(cached) if cache else None
@@ -147,14 +208,14 @@ def fpga_timing(design: Design, part: str = "ecp5-85k", mhz: float = 100.0, seed
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="ptmsim_pnr_", dir=_work_root()) as tmp:
         work = Path(tmp)
-        (work / f"{design.top}.sv").write_text(design.sv)
+        (work / f"{top}.sv").write_text(sv)
         name, text = constraints(design, part, mhz)
         (work / name).write_text(text)
-        script = f"read_verilog -sv {design.top}.sv; synth_{p.family} -top {design.top} -json {design.top}.json"
+        script = f"read_verilog -sv {top}.sv; synth_{p.family} -top {top} -json {top}.json"
         r = subprocess.run([yosys_cmd, "-q", "-p", script], capture_output=True, text=True, cwd=work)
         if r.returncode != 0:
-            raise ptm.PtmError(f"yosys synth_{p.family} failed on {design.top}: {(r.stderr or r.stdout).strip()[-400:]}")
-        cmd = [pnr, *p.args, "--json", f"{design.top}.json", "--freq", f"{mhz:g}", "--report", "report.json",
+            raise ptm.PtmError(f"yosys synth_{p.family} failed on {top}: {(r.stderr or r.stdout).strip()[-400:]}")
+        cmd = [pnr, *p.args, "--json", f"{top}.json", "--freq", f"{mhz:g}", "--report", "report.json",
                "--timing-allow-fail", "--seed", str(seed), "--quiet"]
         if p.family == "ecp5":
             cmd += ["--lpf", name, "--lpf-allow-unconstrained"]  # pins placed by nextpnr
@@ -164,9 +225,9 @@ def fpga_timing(design: Design, part: str = "ecp5-85k", mhz: float = 100.0, seed
         report = work / "report.json"
         if r.returncode != 0 or not report.exists():
             lines = [ln for ln in (r.stderr + r.stdout).splitlines() if "ERROR" in ln] or (r.stderr + r.stdout).splitlines()
-            raise ptm.PtmError(f"nextpnr-{p.family} failed on {design.top}: {(lines or ['no output'])[-1][-400:]}")
+            raise ptm.PtmError(f"nextpnr-{p.family} failed on {top}: {(lines or ['no output'])[-1][-400:]}")
         facts = parse_report(json.loads(report.read_text()))
-    result = Timing(part=part, top=design.top, tools=tools, seconds=time.perf_counter() - t0, **facts)
+    result = Timing(part=part, top=design.top, tools=tools, seconds=time.perf_counter() - t0, wrapped=wrap, **facts)
     if cache:
         write_cached(cached, result.as_dict())
     return result

@@ -72,3 +72,41 @@ def test_mmx_places_and_routes_on_the_ecp5(tmp_path, monkeypatch):
                                                                        "PYTHONPATH": str(REPO)})
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["fmax_mhz"] == t.fmax_mhz
+
+
+@pytest.mark.parametrize("cfg", [rtl_model.gain.GAIN.preset(), rtl_model.preset("mmx16"),
+                                 rtl_model.normals.NORMALS.preset("normals-table")], ids=lambda c: c.name)
+@pytest.mark.parametrize("fc", [False, True])
+def test_the_pin_wrapper_is_lint_clean_and_leaves_two_data_pins(cfg, fc):
+    """Every data port of the design behind a flip-flop of the wrapper: the shift chain covers the input
+    bits, the fold every output bit (valid flags included), and both linters pass the two together."""
+    from hdl._lint import lint_slang, lint_verilator
+
+    d = hdl.generate(cfg, observe=False, flow_control=fc)
+    top, sv = hdl._timing.pin_wrapper(d)
+    assert top == d.top + "_pins"
+    assert lint_verilator(d.top, d.sv + sv) == [] and lint_slang(d.top, d.sv + sv) == []
+    controls = 5 if fc else 4  # clk, rst_n, in_valid, frame_load (, out_ready)
+    wrapped = hdl.Design(d.cfg, top, sv, (), d.latency)
+    assert hdl._timing.port_bits(wrapped) == controls + 2
+    data_in = sum(p.bits for p in d.ports if p.direction == "input")
+    data_out = sum(p.bits for p in d.ports if p.direction == "output") + d.latency + 1 + (2 if fc else 0)
+    assert f"logic [{data_in - 1}:0] chain;" in sv and f"logic [{data_out - 1}:0] outs, outs_q;" in sv
+
+
+def test_a_design_past_the_pins_is_pointed_to_the_wrapper():
+    d = hdl.generate(rtl_model.gain.GAIN.preset(), observe=False)
+    with pytest.raises(ptm.PtmError, match=r"416 port bits, more than the 365 pins.*--pin-wrapper"):
+        hdl.fpga_timing(d, "ecp5-85k")
+
+
+@pytest.mark.slow
+def test_a_wrapped_stage_places_and_routes(tmp_path, monkeypatch):
+    """The byte mip inside the pin wrapper on the smaller ECP5: six pins, every flip-flop of the design and
+    the wrapper placed, and the figure differs from the unwrapped one's cache entry."""
+    monkeypatch.setenv("PTMSIM_CACHE", str(tmp_path / "cache"))
+    d = hdl.generate(rtl_model.mip.MIP.preset(), observe=False)
+    t = hdl.fpga_timing(d, "ecp5-25k", 100, wrap=True)
+    assert t.wrapped and 20 < t.fmax_mhz < 1000 and t.utilisation["TRELLIS_IO"][0] == 6
+    assert t.utilisation["TRELLIS_FF"][0] >= 32 + 10 + 8 + 2  # the chain's 32 and the design's registers
+    assert not hdl.fpga_timing(d, "ecp5-25k", 100).wrapped

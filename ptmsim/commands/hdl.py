@@ -101,6 +101,10 @@ def add_arguments(s) -> None:
     h.add_argument("--seed", type=bounded_int("--seed", 1, 2**31 - 1), default=1, help="nextpnr's placer seed "
                    "(default 1)")
     h.add_argument("--flow-control", action="store_true", help="the ready/valid design (<top>_fc)")
+    h.add_argument("--pin-wrapper", action="store_true",
+                   help="time the design inside a wrapper of two data pins (its inputs from a shift chain of "
+                        "flip-flops, its outputs registered and XOR-folded into one pin), for a design with more "
+                        "port bits than the part has pins (the diffuse-gain stage's 416 on any part here)")
     h.add_argument("--json", action="store_true", help="print the result as JSON")
     h.set_defaults(run=run_timing, outputs_only=True)
 
@@ -118,13 +122,14 @@ def run_timing(a) -> int:
     import hdl
 
     design = _design(a)
-    t = hdl.fpga_timing(design, a.part, a.freq, a.seed)
+    t = hdl.fpga_timing(design, a.part, a.freq, a.seed, wrap=a.pin_wrapper)
     if a.json:
         print(json.dumps(t.as_dict(), indent=2))
         return EXIT_OK
     print(f"{design.top} ({design.cfg.name}) on {hdl.PARTS[a.part].title}: Fmax {t.fmax_mhz:.1f} MHz against "
           f"{t.target_mhz:g} MHz ({'met' if t.fmax_mhz >= t.target_mhz else 'not met'}); {t.tools['nextpnr']}, "
-          f"{t.tools['yosys']}")
+          f"{t.tools['yosys']}" + ("; inside the pin wrapper (inputs from a shift chain, outputs XOR-folded)"
+                                   if t.wrapped else ""))
     print("utilisation: " + ", ".join(f"{k} {u}/{n}" for k, (u, n) in sorted(t.utilisation.items())))
     print(f"critical path: {t.critical_from} -> {t.critical_to}, {t.critical_ns:.2f} ns, {t.logic_levels} logic levels"
           + ("; it starts at a frame register, which holds still while texels flow: a multicycle constraint "
