@@ -13,9 +13,9 @@ from ._design import Design, generate, write_design
 from ._lint import lint
 from ._plain import run_plain_bench
 from ._synth import FLOWS, BackgroundSynthesis, synthesise, synthesise_many, yosys_version
-from ._timing import PARTS, Timing, constraints, fpga_timing
+from ._timing import PARTS, Timing, constraints, fpga_timing, sdc
 from ._tools import verilator_for_cocotb, yosys_available
 
 __all__ = ["BUILDERS", "builder", "Design", "FLOWS", "PARTS", "Timing", "constraints", "fpga_timing", "generate", "lint",
-           "run_cocotb", "run_plain_bench", "SIMULATORS", "default_simulator", "BackgroundSynthesis", "synthesise", "synthesise_many",
+           "run_cocotb", "run_plain_bench", "sdc", "SIMULATORS", "default_simulator", "BackgroundSynthesis", "synthesise", "synthesise_many",
            "verilator_for_cocotb", "write_design", "yosys_available", "yosys_version"]

@@ -27,6 +27,7 @@ class Design:
     latency: int
     flow_control: bool = False
     tables: tuple = ()  # the RAMs written per frame (`hdl._emit.Table`), where the datapath has one
+    frame_reads: tuple = ()  # (stage, cycle, frame registers and tables read): `Pipeline.frame_reads`
 
     def port_map(self) -> dict:
         pm = {"top": self.top, "latency": self.latency, "datapath": self.cfg.name, "config": self.cfg.as_dict(),
@@ -52,21 +53,24 @@ def generate(cfg: rtl_model.DatapathConfig, observe: bool = True, flow_control: 
     if flow_control:
         pipe.flow_control = True
         pipe.top += "_fc"
-    return Design(cfg, pipe.top, pipe.emit(), tuple(pipe.ports), pipe.latency, flow_control, tuple(pipe.tables))
+    return Design(cfg, pipe.top, pipe.emit(), tuple(pipe.ports), pipe.latency, flow_control, tuple(pipe.tables),
+                  tuple(pipe.frame_reads()))
 
 
 def write_design(design: Design, out, force: bool = False, part: str | None = None, mhz: float = 100.0) -> list[Path]:
     """``<top>.sv``, ``<top>.json`` (the port map) and ``tb_<top>.sv`` (the plain SystemVerilog
     testbench that reads a golden set), written atomically into the directory ``out``; with ``part``
-    (`hdl.PARTS`) also its constraint file for a ``mhz`` clock (`hdl.constraints`)."""
+    (`hdl.PARTS`) also its constraint file for a ``mhz`` clock (`hdl.constraints`) and an SDC with the
+    frame registers' multicycle paths (`hdl.sdc`), for the tools that read one."""
     from ._tb_sv import testbench
-    from ._timing import constraints
+    from ._timing import constraints, sdc
 
     files = {f"{design.top}.sv": design.sv, f"{design.top}.json": json.dumps(design.port_map(), indent=1) + "\n",
              f"tb_{design.top}.sv": testbench(design)}
     if part is not None:
         name, text = constraints(design, part, mhz)
         files[name] = text
+        files[f"{design.top}.sdc"] = sdc(design, mhz)
     with ptm.atomic_directory(out, "hdl", force) as tmp:
         for name, text in files.items():
             (tmp / name).write_text(text)

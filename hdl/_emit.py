@@ -197,6 +197,24 @@ class Pipeline:
     def latency(self) -> int:
         return self.cycles
 
+    def frame_reads(self) -> list[tuple[str, int, tuple[str, ...], tuple[str, ...]]]:
+        """(stage, its cycle, the frame registers and tables its logic reads, the stage's registers) for
+        every stage that reads one: under the frame protocol such a path has as many cycles as the stage's
+        number (docs/hdl.md)."""
+        out = []
+        for name in self.stage_order:
+            reads, _ = self.stage_logic[name]
+            regs = {self.stage_conn[name].get(r, r).split("[")[0] for r in reads}
+            frame = sorted(r for r in regs if any(r == _lane_name(sig.name, lane, sig.lanes) for sig in self.signals.values()
+                                                  if sig.cycle < 0 for lane in range(sig.lanes)))
+            if name in self.lookups:
+                frame.append(f"t_{self.lookups[name]}")
+            if frame:
+                sig = self.signals[name]
+                out.append((name, sig.cycle, tuple(frame), tuple(_lane_name(sig.name, lane, sig.lanes)
+                                                                for lane in range(sig.lanes))))
+        return out
+
     def _stage_module(self, name: str) -> list[str]:
         reads, exprs = self.stage_logic[name]
         sig = self.signals[name]

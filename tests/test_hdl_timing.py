@@ -110,3 +110,29 @@ def test_a_wrapped_stage_places_and_routes(tmp_path, monkeypatch):
     assert t.wrapped and 20 < t.fmax_mhz < 1000 and t.utilisation["TRELLIS_IO"][0] == 6
     assert t.utilisation["TRELLIS_FF"][0] >= 32 + 10 + 8 + 2  # the chain's 32 and the design's registers
     assert not hdl.fpga_timing(d, "ecp5-25k", 100).wrapped
+
+
+@pytest.mark.parametrize("cfg", [rtl_model.preset("mmx"), rtl_model.preset("vlsi"), rtl_model.specular.SPECULAR.preset(),
+                                 rtl_model.normals.NORMALS.preset("normals-table")], ids=lambda c: c.name)
+def test_the_sdc_gives_each_frame_path_its_stages_cycles(cfg, tmp_path):
+    """Every multicycle path of the SDC runs from a frame register (or table) that the stage's own logic
+    reads to that stage's registers, with as many cycles as the stage is registered after its texel entered
+    (the port map's latency), hold one fewer; a stage of cycle 1 keeps the default; generate writes it."""
+    import re
+
+    d = hdl.generate(cfg)
+    text = hdl.sdc(d, 125)
+    assert "create_clock -name clk -period 8.000 [get_ports clk]" in text
+    setups = re.findall(r"set_multicycle_path -setup (\d+) -from \[get_cells \{([^}]*)\}\] -to \[get_cells \{([^}]*)\}\]", text)
+    holds = re.findall(r"set_multicycle_path -hold (\d+) ", text)
+    assert setups and [int(h) for h in holds] == [int(k) - 1 for k, _, _ in setups]
+    latency = {p.stage: p.latency for p in d.ports if p.role == "expected"}
+    for k, src, dst in setups:
+        regs = {n for n in src.split() if "\\" not in n and not n.endswith("*")}
+        stages = {n for n in dst.split() if "\\" not in n and not n.endswith("*")}
+        stage = next(s for s in latency if {f"s_{s}"} == stages or all(re.fullmatch(rf"s_{s}_\d+", x) for x in stages))
+        assert latency[stage] == int(k) >= 2
+        body = d.sv[d.sv.index(f"module {d.top}__{stage} ("):] if f"module {d.top}__{stage} (" in d.sv else d.sv
+        assert all(r in body for r in regs) and all(r.startswith(("r_frame_", "r_ptm_", "t_")) for r in regs)
+    files = hdl.write_design(d, tmp_path / "out", part="ecp5-85k", mhz=125)
+    assert (tmp_path / "out" / f"{d.top}.sdc").read_text() == text and len(files) == 5

@@ -55,7 +55,8 @@ def add_arguments(s) -> None:
     force_arg(h)
     _outputs_only_arg(h)
     _part_args(h, "also write the part's constraint file (<top>.lpf for ECP5, <top>.pcf for iCE40): "
-                  "the clock at --freq; ")
+                  "the clock at --freq, and <top>.sdc (the clock and the frame registers' multicycle "
+                  "paths, for tools that read SDC); ")
     h.set_defaults(run=run_generate, part=None)
     h = hsub.add_parser("lint", help="Verilator --lint-only -Wall and slang -Weverything on the generated design")
     datapath_args(h)
