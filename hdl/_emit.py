@@ -410,16 +410,55 @@ def _round_up(mode: Rounding, x: str, q: str, r: str, half: str, width: int) -> 
 
 
 def _overflow(y: str, dst: Format, overflow: Overflow, width: int, fname: str) -> list[str]:
+    """y (``width`` bits, signed) narrowed to ``dst`` by ``overflow``. Saturation tests bits, not
+    magnitudes: a signed y fits D bits exactly when its bits D-1 .. width-1 are all equal (all 0 or all
+    1), an unsigned destination when bits D .. width-1 are all 0; the sign bit then says which end. Two
+    comparators (a carry chain each) became an AND and an OR of the high bits (fewer logic levels)."""
     # Results are assigned to the function's name, not returned: Yosys 0.23 reads no `return`.
     # a part-select is unsigned: a signed result says so ($signed), as strict tools ask
-    low = f"$signed({y}[{dst.bits - 1}:0])" if dst.signed else f"{y}[{dst.bits - 1}:0]"
+    d = dst.bits
+    low = f"$signed({y}[{d - 1}:0])" if dst.signed else f"{y}[{d - 1}:0]"
     if overflow is Overflow.WRAP:
         return [f"        {fname} = {low};"]
-    # SAT_SYM: a signed wire saturates to -max..max, so its most negative value is never produced
-    lo = dst.min_raw + 1 if (overflow is Overflow.SAT_SYM and dst.signed) else dst.min_raw
-    return [f"        if ({y} > {lit(dst.max_raw, width)}) {y} = {lit(dst.max_raw, width)};",
-            f"        else if ({y} < {lit(lo, width)}) {y} = {lit(lo, width)};",
-            f"        {fname} = {low};"]
+    neg = f"{y}[{width - 1}]"
+    hi_max, hi_min = lit(dst.max_raw, d), lit(dst.min_raw, d)
+    if dst.signed:
+        top = f"{y}[{width - 1}:{d - 1}]"
+        lines = [f"        if (!(&{top} || !(|{top}))) {fname} = {neg} ? {hi_min} : {hi_max};",
+                 f"        else {fname} = {low};"]
+        if overflow is Overflow.SAT_SYM:  # -max..max: the most negative value is never produced
+            lines.append(f"        if ({fname} == {hi_min}) {fname} = {lit(dst.min_raw + 1, d)};")
+        return lines
+    top = f"{y}[{width - 1}:{d}]"
+    return [f"        if ({neg}) {fname} = {d}'d0;",
+            f"        else if (|{top}) {fname} = {d}'d{dst.max_raw};",
+            f"        else {fname} = {low};"]
+
+
+def _round_up_bits(mode: Rounding, x: str, q: str, s: int, width: int) -> str:
+    """Whether x (``width`` bits, signed) shifted right by a constant s > 0 rounds up from floor(x / 2^s)
+    = q: from the remainder's bits, x[s-1] being the half (r >= half) and x[s-2:0] any bit below it
+    (r > half when both); the same rules as `_round_up` (a test runs every mode against the model)."""
+    below = f"(|{x}[{s - 2}:0])" if s > 1 else "1'b0"
+    return _round_rule(mode, f"{x}[{s - 1}]", below, f"{x}[{width - 1}]", f"{q}[0]")
+
+
+def _round_rule(mode: Rounding, half: str, below: str, neg: str, q0: str) -> str:
+    """The round-up condition from the remainder's top bit ``half`` (r >= 2^(s-1)), ``below`` (a bit under
+    it is set), the sign ``neg`` and q's lowest bit ``q0``."""
+    if mode is Rounding.TRN_ZERO:
+        return f"{neg} && ({half} || {below})"
+    if mode is Rounding.RND:
+        return half
+    if mode is Rounding.RND_ZERO:
+        return f"{half} && ({below} || {neg})"
+    if mode is Rounding.RND_INF:
+        return f"{half} && ({below} || !{neg})"
+    if mode is Rounding.RND_MIN_INF:
+        return f"{half} && {below}"
+    if mode is Rounding.RND_CONV:
+        return f"{half} && ({below} || {q0})"
+    raise ValueError(f"no bit rule for {mode!r}")
 
 
 def _function(name: str, header: str, local_decl: list[str], body: list[str], wraps: bool) -> str:
@@ -440,10 +479,11 @@ def requantise(pipe: Pipeline, src: Format, dst: Format, rounding: Rounding, ove
     body = [f"        xw = {w}'({as_signed('x', src.signed)});"]
     names = ["xw", "y"]
     if s > 0 and rounding is not Rounding.TRN:
-        names += ["q", "r"]
+        # q = floor(x / 2^s) is wiring; the remainder r is x's low s bits (no subtractor); the rounding
+        # looks at r's top bit (the half) and whether any bit below it is set: one adder in all
+        names.append("q")
         body += [f"        q = xw >>> {s};",
-                 f"        r = xw - (q <<< {s});",
-                 f"        y = q + {_round_up(rounding, 'xw', 'q', 'r', lit(1 << (s - 1), w), w)};"]
+                 f"        y = q + (({_round_up_bits(rounding, 'xw', 'q', s, w)}) ? {w}'sd1 : {w}'sd0);"]
     elif s > 0:
         body.append(f"        y = xw >>> {s};")
     elif s < 0:
@@ -478,16 +518,19 @@ def requantise_dynamic(pipe: Pipeline, src: Format, dst_bits: int, dst_signed: b
     if rounding is Rounding.TRN:
         body.append("            y = xw >>> sr;")
     else:
-        names += ["q", "r"]
+        # the remainder's bits instead of the remainder: its top bit (the half) by a shift, the bits under
+        # it by a mask, so the rounding is one adder after the shifter (no subtractor, no comparator)
+        names.append("q")
+        uses_below = rounding is not Rounding.RND  # RND looks at the half bit alone
         body += ["            q = xw >>> sr;",
-                 "            r = xw - (q <<< sr);"]
-        if rounding is not Rounding.TRN_ZERO:  # toward zero looks at the sign and r only, not the half
-            names.append("half")
-            body.append(f"            half = {w}'sd1 <<< (sr - 1);")
-        body.append(f"            y = q + {_round_up(rounding, 'xw', 'q', 'r', 'half', w)};")
+                 "            hb = xw[sr - 1];",
+                 *([f"            below = |($unsigned(xw) & ~({{{w}{{1'b1}}}} << (sr - 1)));"] if uses_below else []),
+                 f"            y = q + (({_round_rule(rounding, 'hb', 'below', f'xw[{w - 1}]', 'q[0]')}) ? {w}'sd1 : {w}'sd0);"]
     body += ["        end else begin", "            y = xw <<< (-s);", "        end"]
     body += _overflow("y", dst, overflow, w, name)
     decl = [f"        logic signed [{w - 1}:0] {', '.join(names)};", f"        logic signed [{shift_bits - 1}:0] sr;"]
+    if rounding is not Rounding.TRN:
+        decl.append("        logic hb, below;" if rounding is not Rounding.RND else "        logic hb;")
     return pipe.function(name, _function(name, header, decl, body, overflow is Overflow.WRAP))
 
 
