@@ -48,17 +48,23 @@ def _groups(cfg: fixed.SpecularConfig, seed: int, count: int, p: ptm.Ptm) -> lis
     dif = np.tile(colours, (len(normals), 1))
     k = q.shape[0]
     groups = []
-    for kd, ks, n in ((1.0, 1.0, 20.0), (0.0, 1.0, 1.0), (1.0, 0.0, 64.0), (100.0, 100.0, 5.0),
-                      (0.5, 2.0, 64.0 if integer else 7.5)):
+    frames = [(1.0, 1.0, 20.0), (0.0, 1.0, 1.0), (1.0, 0.0, 64.0), (100.0, 100.0, 5.0), (0.5, 2.0, 64.0 if integer else 7.5)]
+    if integer:  # the exponent register's top bits: n = 1023 sets bits 0..9, 1024 bit 10 alone
+        frames += [(0.5, 1.0, 1023.0), (0.5, 1.0, 1024.0)]
+    for kd, ks, n in frames:
         for valid in (True, False):
             groups.append({"kind": "corner", "quot": q, "z": zz, "valid": np.full(k, valid), "diffuse": dif,
                            "light": light, "kd": kd, "ks": ks, "n": n})
-    for s in range(0, max(1, count), _GROUP):
-        k = min(_GROUP, max(1, count) - s)
+    # random frames, each with its own light, kd, ks and n (at least eight frames where count allows: every
+    # bit of a squaring config's exponent register is then likely set in some frame)
+    size = max(16, min(_GROUP, max(1, count) // 8))
+    for s in range(0, max(1, count), size):
+        k = min(size, max(1, count) - s)
         th, ph = rng.uniform(0, 2 * np.pi, k), rng.uniform(0, np.pi / 2, k)
         qq = np.rint(np.stack([np.sin(ph) * np.cos(th), np.sin(ph) * np.sin(th)], axis=1) * one).astype(np.int64)
         r, t = float(np.sqrt(rng.uniform(0, 1.3))), float(rng.uniform(0, 2 * np.pi))
-        n = float(rng.integers(1, 129)) if integer else float(rng.uniform(0.5, 128))
+        # squaring: n log-uniform over the register's 1..1024, so that its high bits are drawn too
+        n = float(min(1024, max(1, round(2.0 ** rng.uniform(0, 10))))) if integer else float(rng.uniform(0.5, 128))
         groups.append({"kind": "random", "quot": np.clip(qq, -lim, lim - 1), "z": np.rint(np.cos(ph) * one).astype(np.int64),
                        "valid": rng.integers(0, 8, k) > 0, "diffuse": rng.integers(0, 256, (k, 3)),
                        "light": (r * np.cos(t), r * np.sin(t)), "kd": float(rng.uniform(0, 2)),

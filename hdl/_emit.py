@@ -257,7 +257,8 @@ class Pipeline:
         if fc:  # the handshake first: the registers below read it
             body += [f"    logic [{n - 1}:0] valid_q;", "    logic advance;",
                      f"    assign advance = !valid_q[{n - 1}] || out_ready;  // the last stage's texel leaves, or none",
-                     "    assign in_ready = advance && !frame_load;",
+                     "    assign in_ready = advance && !frame_load"
+                     + "".join(f" && !{t.we}" for t in self.tables) + ";  // a load or a table write drains the pipeline",
                      "    assign frame_ready = (valid_q == '0);", ""]
         # frame registers
         frame = [s for s in self.signals.values() if s.cycle < 0]
@@ -275,9 +276,11 @@ class Pipeline:
         # stage logic (a module each), stage registers, and delay chains for every signal read later:
         # every net declared before any instance reads it (strict tools refuse a use before the declaration)
         for t in self.tables:  # written while nothing is in flight; read by its lookup stage
+            # with flow control a write is taken only with nothing in flight (frame_ready), as a frame load
+            # is: hold it until then; while it is high no texel enters
             body += [f"    logic [{t.bits - 1}:0] {t.mem} [0:{t.depth - 1}];",
                      "    always_ff @(posedge clk) begin",
-                     f"        if ({t.we}) {t.mem}[{t.addr}] <= {t.data};",
+                     f"        if ({t.we}{' && frame_ready' if fc else ''}) {t.mem}[{t.addr}] <= {t.data};",
                      "    end", ""]
         reg_lines, instances = [], []
         for name in self.stage_order:

@@ -34,7 +34,7 @@ def testbench(design) -> str:
          f"    logic [{lat - 1}:0] stage_valid;"]
     if fc:  # the testbench's own model of the handshake, checked against the design's every cycle
         L += ["    logic out_ready = 1, in_ready, frame_ready;",
-              "    logic adv, took, loaded, empty;",
+              "    logic adv, took, loaded, empty, writing;",
               "    integer cyc = 0;"]
     for p in files:
         L.append(f"    {sv_type(p.bits, p.signed)} {p.name};")
@@ -50,17 +50,21 @@ def testbench(design) -> str:
           f"    integer at [1:{lat}];  // the vector in each stage, -1 for none",
           "    integer i, k, t, v, errors, checks, valid_checks, lines;  // t and v: the tasks' own loops", "    logic frame_changed;", "",
           "    // The data lines of a $readmemh file (lines not starting with //). $fgets fills the",
-          "    // register right-aligned: the line's first character is byte n - 1.",
+          "    // register right-aligned: the chunk's first character is byte n - 1, its last byte 0. A line",
+          "    // longer than the register comes in several chunks: only a chunk that starts a line counts.",
           "    function automatic integer count_lines(input reg [8*64-1:0] name);",
           "        integer fd, n, count;",
           "        reg [8*256-1:0] line;",
+          "        reg at_start;",
           "        count = 0;",
+          "        at_start = 1;",
           "        fd = $fopen(name, \"r\");",
           "        if (fd == 0) return -1;",
           "        n = $fgets(line, fd);",
           "        while (n > 0) begin",
-          "            if (!(n >= 2 && line[8*(n-1) +: 8] == 8'h2f && line[8*(n-2) +: 8] == 8'h2f)"
+          "            if (at_start && !(n >= 2 && line[8*(n-1) +: 8] == 8'h2f && line[8*(n-2) +: 8] == 8'h2f)"
           " && line[8*(n-1) +: 8] != 8'h0a) count = count + 1;",
+          "            at_start = (line[7:0] == 8'h0a);",
           "            n = $fgets(line, fd);",
           "        end",
           "        $fclose(fd);",
@@ -116,13 +120,14 @@ def testbench(design) -> str:
               f"            adv = (at[{lat}] < 0) || out_ready;",
               "            empty = 1;",
               f"            for (t = 1; t <= {lat}; t = t + 1) if (at[t] >= 0) empty = 0;",
-              "            took = adv && !frame_load && in_valid;",
+              "            writing = 1'b0" + "".join(f" || {t.we}" for t in tables) + ";  // a table write blocks texels too",
+              "            took = adv && !frame_load && !writing && in_valid;",
               "            loaded = frame_load && empty;",
               "            valid_checks = valid_checks + 2;",
-              "            if (in_ready !== (adv && !frame_load) || frame_ready !== empty) begin",
+              "            if (in_ready !== (adv && !frame_load && !writing) || frame_ready !== empty) begin",
               "                if (errors < 10)",
               "                    $display(\"HANDSHAKE MISMATCH in_ready rtl %b, expected %b; frame_ready rtl %b, "
-              "expected %b\", in_ready, adv && !frame_load, frame_ready, empty);",
+              "expected %b\", in_ready, adv && !frame_load && !writing, frame_ready, empty);",
               "                errors = errors + 1;",
               "            end",
               "            @(posedge clk);",

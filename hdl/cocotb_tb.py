@@ -131,6 +131,7 @@ class _Scoreboard:
 
     async def load_table(self, table: dict, entries) -> None:
         """Drain, then write every entry of ``table`` (the port map's) through its write port, one per clock."""
+        assert len(entries) == table["depth"], f"a table file holds {len(entries)} entries, not {table['depth']}"
         d = self.dut
         d.in_valid.value = 0
         for _ in range(self.latency):

@@ -122,7 +122,7 @@ MUTANTS = {"mip": ("10'(in_byte_3)", "10'(in_byte_2)"),
            "specular-squaring": ("r_frame_n[3]", "r_frame_n[4]"),
            "specular": ("11'(s_ndoth >> 2)", "11'(s_ndoth >> 3)"),
            "normals-rgb": ("10'd3 * ", "10'd2 * "),
-           "normals": ("(s_dv_r6_0 >= (68'(s_dv_d_d9) << 5)) ?", "(s_dv_r6_0 > (68'(s_dv_d_d9) << 5)) ?"),
+           "normals": ("rf2 = 54'(rm) << 1;", "rf2 = 54'(rm);"),
            "normals-table": ("qf = -(16'($signed({1'b0, q}))) - 16'sd1;", "qf = -(16'($signed({1'b0, q})));")}
 
 
@@ -143,6 +143,28 @@ def test_the_gain_bench_catches_the_valid_mux_reversed(stage_sets, tmp_path):
     assert design.sv.count(old) == 6
     out = _simulate(design, stage_sets["gain"], tmp_path, sv=design.sv.replace(old, "= !in_normal_valid_d6 ? "))
     assert "PASS" not in out and "MISMATCH vector" in out and "stage out lane" in out, out[-1500:]
+
+
+@pytest.mark.parametrize("bit", range(rtl_model.specular.N_BITS))
+def test_the_squaring_set_catches_each_step_reading_the_wrong_bit(stage_sets, tmp_path, bit):
+    """Every bit of the exponent register is set in some frame of the set and clear in another (the
+    corners' n = 1023 and 1024, random n over 1..1024): a step that reads its neighbour's bit fails."""
+    design = hdl.generate(rtl_model.specular.SPECULAR.preset("specular-squaring"))
+    other = bit - 1 if bit else 1
+    old = f"r_frame_n[{bit}]"
+    assert design.sv.count(old) == 1
+    out = _simulate(design, stage_sets["specular-squaring"], tmp_path, sv=design.sv.replace(old, f"r_frame_n[{other}]"))
+    assert "PASS" not in out and "stage pow" in out, out[-1500:]
+
+
+def test_a_table_write_blocks_texels_with_flow_control(stage_sets, tmp_path):
+    """With flow control a table write drains the pipeline as a frame load does (in_ready low while it is
+    requested): the bench's handshake model catches an in_ready that ignores it."""
+    design = hdl.generate(rtl_model.specular.SPECULAR.preset(), flow_control=True)
+    old = " && !table_pow_we;"
+    assert old in design.sv
+    out = _simulate(design, stage_sets["specular"], tmp_path, sv=design.sv.replace(old, ";"))
+    assert "PASS" not in out and "HANDSHAKE MISMATCH" in out, out[-1500:]
 
 
 def test_the_specular_sets_reach_both_saturations(stage_sets):
@@ -258,6 +280,21 @@ def test_a_stage_without_rtl_says_why():
         hdl.generate(rtl_model.lookup.LOOKUP.preset("mmx-lut"))
 
 
+@pytest.mark.parametrize("mode", [Rounding.TRN, Rounding.TRN_ZERO])
+def test_a_strict_compare_in_the_divider_fails_a_floored_config(tmp_path, mode):
+    """R > D 2^k for R >= D 2^k in every step gives (Q - 1, R = D) wherever a step meets R = D 2^k exactly:
+    the nearest modes round that back to the same quotient (the mutant is equivalent there), the floored
+    ones do not, and the set's quotients exactly +-2^e make such steps happen at every bit."""
+    cfg = rtl_model.normals.NormalsConfig(name="d", div_round=mode)
+    d = tmp_path / "set"
+    golden.generate_stage_set("normals", cfg, d, seed=4, count=100)
+    design = hdl.generate(cfg)
+    old = "fits = r >= dk;"
+    assert design.sv.count(old) == cfg.quot_frac + 3  # the step function, in each step's module
+    out = _simulate(design, d, tmp_path / "sim", sv=design.sv.replace(old, "fits = r > dk;"))
+    assert "PASS" not in out and "stage quot" in out, out[-1500:]
+
+
 @pytest.mark.parametrize("mode", list(Rounding))
 def test_the_divider_in_every_rounding_and_both_roots(tmp_path, mode):
     """div_round in every mode (ties happen: the corner and concave cases hold exact halves), with the exact
@@ -286,3 +323,13 @@ def test_yosys_reads_every_built_preset(tmp_path, stage, preset):
     r = subprocess.run([yosys(), "-q", "-p", f"read_verilog -sv {src.name}; hierarchy -check -top {design.top}; proc; "
                         "check -assert"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, (r.stdout + r.stderr)[-2000:]
+
+
+def test_a_header_line_longer_than_the_benchs_buffer_is_one_line(tmp_path):
+    """A set's `// command:` line past 256 characters (nested --set options make one) comes to $fgets in
+    chunks; only the chunk that starts a line counts, so the file still holds N vectors."""
+    cfg = rtl_model.mip.MIP.preset()
+    d = tmp_path / "set"
+    golden.generate_stage_set("mip", cfg, d, seed=1, count=40, command="ptmsim golden generate " + "--set x=y " * 60)
+    assert max(len(ln) for ln in (d / "out.hex").read_text().splitlines()) > 600
+    _passes(hdl.generate(cfg), d, tmp_path / "sim")

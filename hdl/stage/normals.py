@@ -78,7 +78,7 @@ def build_normals(cfg: normals.NormalsConfig):
     MW = nb + f  # |num| 2^F <= 2^(nb - 1 + F)
     DW = det.bits  # D: 0 < D < 2^(db - 1), as an unsigned register of det's width (its top bit 0)
     RW = max(MW, DW + K) + 1
-    q_fmt, rw_fmt, d_fmt = (K, False), (RW, False), (DW, False)
+    rw_fmt, d_fmt = (RW, False), (DW, False)
     pipe.stage("dv_d", d_fmt, 1, lambda r: f"{is_concave(r)} ? $unsigned({r('det')}) : {DW}'d1", parallel=True,
                observe=False)
 
@@ -93,17 +93,24 @@ def build_normals(cfg: normals.NormalsConfig):
     d_inline = lambda r: f"{{{RW - DW}'d0, ({is_concave(r)} ? $unsigned({r('det')}) : {DW}'d1)}}"  # noqa: E731
     pipe.stage("dv_ovf", (1, False), 2, lambda r: [f"{magnitude(r, i)} >= ({d_inline(r)} << {K})" for i in range(2)],
                parallel=True, observe=False)
-    prev_r, prev_q = "dv_r", None
+    # step k: {Q, R} in one register per lane (one comparison for both: a stage's logic is a module, and
+    # Yosys shares nothing across modules)
+    pipe.function("dv_step", "\n".join([
+        "    // a restoring division step: where R >= D 2^k, subtract it and set quotient bit k (mk = 2^k)",
+        f"    function automatic logic [{K + RW - 1}:0] dv_step(input logic [{RW - 1}:0] r, input logic [{K - 1}:0] q,",
+        f"                                                   input logic [{RW - 1}:0] dk, input logic [{K - 1}:0] mk);",
+        "        logic fits;",
+        "        fits = r >= dk;",
+        "        dv_step = {fits ? (q | mk) : q, fits ? r - dk : r};",
+        "    endfunction"]))
+    R_of = lambda x: f"{x}[{RW - 1}:0]"  # noqa: E731  (the parts of a step's register)
+    Q_of = lambda x: f"{x}[{K + RW - 1}:{RW}]"  # noqa: E731
+    prev = None
     for k in range(K - 1, -1, -1):
-        def fits(r, i, k=k, prev_r=prev_r):
-            return f"({r(prev_r, i)} >= ({RW}'({r('dv_d')}) << {k}))"
-        pipe.stage(f"dv_r{k}", rw_fmt, 2, lambda r, k=k, prev_r=prev_r, fits=fits: [
-            f"{fits(r, i)} ? {r(prev_r, i)} - ({RW}'({r('dv_d')}) << {k}) : {r(prev_r, i)}" for i in range(2)],
-            observe=False)
-        pipe.stage(f"dv_q{k}", q_fmt, 2, lambda r, k=k, prev_q=prev_q, fits=fits: [
-            (f"{r(prev_q, i)} | " if prev_q else "") + f"({K}'({fits(r, i)}) << {k})" for i in range(2)],
-            parallel=True, observe=False)
-        prev_r, prev_q = f"dv_r{k}", f"dv_q{k}"
+        pipe.stage(f"dv_s{k}", (K + RW, False), 2, lambda r, k=k, prev=prev: [
+            f"dv_step({R_of(r(prev, i)) if prev else r('dv_r', i)}, {Q_of(r(prev, i)) if prev else f'{K}' + chr(39) + 'd0'}, "
+            f"{RW}'({r('dv_d')}) << {k}, {K}'d1 << {k})" for i in range(2)], observe=False)
+        prev = f"dv_s{k}"
     # the floor of N / D and its remainder from the magnitudes, then div_round, before saturation
     Y = K + 3
     qmax, qmin = (1 << (f + 1)) - 1, -(1 << (f + 1))
@@ -132,7 +139,7 @@ def build_normals(cfg: normals.NormalsConfig):
         f"        if (ovf) dv_round = neg ? {lit(qmin - 1, Y)} : {lit(qmax + 1, Y)};",
         "    endfunction"]))
     pipe.stage("dv_y", (Y, True), 2, lambda r: [
-        f"dv_round({r(prev_q, i)}, {r(prev_r, i)}, {r('dv_neg', i)}, {r('dv_ovf', i)}"
+        f"dv_round({Q_of(r(prev, i))}, {R_of(r(prev, i))}, {r('dv_neg', i)}, {r('dv_ovf', i)}"
         + ("" if floor_only else f", {r('dv_d')}") + ")" for i in range(2)], observe=False)
     qt = fm["quot"]
     sat = clamp_fn(pipe, Y, True, qt.bits, True, qmin, qmax, f"sat_quot_{qt.bits}")
@@ -156,21 +163,37 @@ def build_normals(cfg: normals.NormalsConfig):
         XW = 2 * M + 1
         x0 = (lambda r: f"{XW}'({r('sq_t')}) << 2") if rounded else (lambda r: f"{XW}'({r('sq_t')})")
         pipe.stage("sq_rem", (XW, False), 1, x0, observe=False)
-        prev_rem, prev_res = "sq_rem", None
+        pipe.function("sq_step", "\n".join([
+            "    // a bit-pair square-root step: trial = res + b (b = 4^j); where rem >= trial, rem -= trial and",
+            "    // res = res / 2 + b, else res = res / 2; {res, rem} out",
+            f"    function automatic logic [{2 * XW - 1}:0] sq_step(input logic [{XW - 1}:0] rem, input logic [{XW - 1}:0] res,",
+            f"                                                   input logic [{XW - 1}:0] b);",
+            f"        logic [{XW - 1}:0] trial;",
+            "        logic fits;",
+            "        trial = res + b;",
+            "        fits = rem >= trial;",
+            "        sq_step = {fits ? (res >> 1) + b : (res >> 1), fits ? rem - trial : rem};",
+            "    endfunction"]))
+        pipe.function("sq_last", "\n".join([
+            "    // the last step (b = 1): res alone (its remainder is not needed)",
+            f"    function automatic logic [{XW - 1}:0] sq_last(input logic [{XW - 1}:0] rem, input logic [{XW - 1}:0] res);",
+            f"        sq_last = (rem >= res + {XW}'d1) ? (res >> 1) + {XW}'d1 : (res >> 1);",
+            "    endfunction"]))
+        rem_of = lambda x: f"{x}[{XW - 1}:0]"  # noqa: E731
+        res_of = lambda x: f"{x}[{2 * XW - 1}:{XW}]"  # noqa: E731
+        prev = None
         for j in range(M - 1, -1, -1):
-            b = f"({XW}'d1 << {2 * j})"
-            res = (lambda r, prev_res=prev_res: r(prev_res)) if prev_res else (lambda r: f"{XW}'d0")
-            trial = lambda r, res=res, b=b: f"({res(r)} + {b})"  # noqa: E731
-            if j > 0:  # the last step's remainder is not needed
-                pipe.stage(f"sq_rem{j}", (XW, False), 1, lambda r, prev_rem=prev_rem, trial=trial:
-                           f"({r(prev_rem)} >= {trial(r)}) ? {r(prev_rem)} - {trial(r)} : {r(prev_rem)}", observe=False)
-            # the last step's res is floor(sqrt(x)) < 2^M (M bits; one more where RND adds 1 to it)
-            width = XW if j > 0 else M + rounded
-            step = lambda r, prev_rem=prev_rem, trial=trial, res=res, b=b: (  # noqa: E731
-                f"({r(prev_rem)} >= {trial(r)}) ? ({res(r)} >> 1) + {b} : ({res(r)} >> 1)")
-            pipe.stage(f"sq_res{j}", (width, False), 1,
-                       step if j > 0 else (lambda r, step=step: f"{width}'({step(r)})"), parallel=j > 0, observe=False)
-            prev_rem, prev_res = f"sq_rem{j}", f"sq_res{j}"
+            args = lambda r, j=j, prev=prev: (  # noqa: E731
+                f"sq_step({rem_of(r(prev)) if prev else r('sq_rem')}, {res_of(r(prev)) if prev else f'{XW}' + chr(39) + 'd0'}, "
+                f"{XW}'d1 << {2 * j})")
+            if j > 0:
+                pipe.stage(f"sq_s{j}", (2 * XW, False), 1, args, observe=False)
+            else:  # the last step (b = 1): res alone, floor(sqrt(x)) < 2^M (one bit more where RND adds 1 to it)
+                width = M + rounded
+                pipe.stage("sq_s0", (width, False), 1, lambda r, prev=prev: f"{width}'(sq_last({rem_of(r(prev))}, "
+                           f"{res_of(r(prev))}))", observe=False)
+            prev = f"sq_s{j}"
+        prev_res = "sq_s0"
         pipe.stage("z", z, 1, (lambda r: f"{z.bits}'(({r(prev_res)} + {M + 1}'d1) >> 1)") if rounded
                    else (lambda r: r(prev_res)))
     else:
