@@ -2,7 +2,7 @@
 texel's six coefficients transformed about the normals datapath's (u0, v0) with the frame's gain, one
 texel per clock. Seven register stages, one per row group of the wire table:
 
-    1 centred, one_minus_g   2 coeffs   3 p3, p4, q, curv   4 p3r, p4r, qr
+    1 centred, one_minus_g   2 coeffs (and u0^2, v0^2, u0 v0: no port)   3 p3, p4, q, curv   4 p3r, p4r, qr
     5 d3, d4, e5             6 lin3, lin4, const5            7 out (the valid mux after both roundings)
 
 Every product is written at its wire's width with both operands sign-extended to it: the wire holds
@@ -46,6 +46,10 @@ def build_gain(cfg: gain.GainConfig):
     pipe.stage("coeffs", co, 6, lambda r: [f"{sx(r('centred', i), c9, co.bits)} * {sx(r('scale', i), f['scale'], co.bits)}"
                                            for i in range(6)])
     qf = f["in_quot"]
+    # u0^2, v0^2, u0 v0 beside coeffs (no port): q is then one multiply deep, as p3 and p4 are
+    uvf = Format(2 * qf.bits, 2 * qf.frac_bits, True)  # a product of two s(F + 2).F, exact
+    pipe.stage("uv", uvf, 3, lambda r: [f"{sx(r('in_quot', a), qf, uvf.bits)} * {sx(r('in_quot', b), qf, uvf.bits)}"
+                                        for a, b in ((0, 0), (1, 1), (0, 1))], parallel=True, observe=False)
 
     def products(r, bits, *terms):
         """The sum of products, each factor sign-extended to ``bits``: terms are (factor, ...) tuples of
@@ -63,7 +67,8 @@ def build_gain(cfg: gain.GainConfig):
     pipe.stage("p3", p3, 1, lambda r: products(r, p3.bits, (2, a(0), u), (a(2), v)))
     pipe.stage("p4", f["p4"], 1, lambda r: products(r, p3.bits, (2, a(1), v), (a(2), u)), parallel=True)
     q = f["q"]
-    pipe.stage("q", q, 1, lambda r: products(r, q.bits, (a(0), u, u), (a(1), v, v), (a(2), u, v)), parallel=True)
+    pipe.stage("q", q, 1, lambda r: products(r, q.bits, (a(0), ("uv", 0, uvf)), (a(1), ("uv", 1, uvf)),
+                                             (a(2), ("uv", 2, uvf))), parallel=True)
     cv = f["curv"]
     pipe.stage("curv", cv, 3, lambda r: [f"{sx(r('gain'), f['gain'], cv.bits)} * {sx(r('coeffs', i), co, cv.bits)}"
                                          for i in range(3)], parallel=True)

@@ -97,8 +97,11 @@ def _terms(pipe, cfg, f: dict, pw: Format) -> None:
         return x if fmt.bits == bits else f"{bits}'({x})"
 
     sp = f["spec"]
-    pipe.stage("spec", sp, 1, lambda r: f"{sp.bits}'d255 * {ux(r('ks'), f['ks'], sp.bits)} * "
-                                        f"{ux(r('pow'), pw, sp.bits)}")
+    # 255 KS beside pow (no port; from the frame register): spec is then one multiply
+    ks255 = Format(f["ks"].bits + 8, f["ks"].frac_bits, False)
+    pipe.stage("ks255", ks255, 1, lambda r: f"{ks255.bits}'d255 * {ks255.bits}'({r('ks')})", parallel=True,
+               observe=False)
+    pipe.stage("spec", sp, 1, lambda r: f"{ux(r('ks255'), ks255, sp.bits)} * {ux(r('pow'), pw, sp.bits)}")
     mx = f["mix"]
     pipe.stage("mix", mx, 3, lambda r: [f"({ux(r('kd'), f['kd'], mx.bits)} * {ux(r('in_diffuse', c), f['in_diffuse'], mx.bits)}"
                                         f" <<< {p}) + {ux(r('spec'), sp, mx.bits)}" for c in range(3)])
