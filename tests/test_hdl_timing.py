@@ -127,6 +127,8 @@ def test_the_sdc_gives_each_frame_path_its_stages_cycles(cfg, tmp_path):
     holds = re.findall(r"set_multicycle_path -hold (\d+) ", text)
     assert setups and [int(h) for h in holds] == [int(k) - 1 for k, _, _ in setups]
     latency = {p.stage: p.latency for p in d.ports if p.role == "expected"}
+    pipe = hdl.builder(cfg)(cfg)  # an unobserved stage (a chain step, 255 KS) has no port: its register's cycle
+    latency |= {name: pipe.signals[name].cycle for name in pipe.stage_order if name not in latency}
     for k, src, dst in setups:
         regs = {n for n in src.split() if "\\" not in n and not n.endswith("*")}
         stages = {n for n in dst.split() if "\\" not in n and not n.endswith("*")}
