@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import rtl_model
 
-from .._emit import Pipeline
+from .._emit import Pipeline, as_signed
 
-__all__ = ["stage_of", "stage_module_name", "stage_pipeline", "registers", "wires"]
+__all__ = ["stage_of", "stage_module_name", "stage_pipeline", "registers", "wires", "sx"]
 
 
 def stage_of(cfg) -> rtl_model.Stage:
@@ -48,3 +48,10 @@ def registers(pipe: Pipeline, cfg, names: list[str], files: dict[str, str] | Non
         assert x.when in ("ptm", "frame"), (name, x.when)
         pipe.frame(name, x.bits, x.signed, x.lanes, port=f"{x.when}_{name}", text=str(x.format()), role=x.when,
                    file=(files or {}).get(name))
+
+
+def sx(x: str, fmt, bits: int) -> str:
+    """x (of format ``fmt``) as a signed value of ``bits`` bits: an unsigned one zero-extended by a bit
+    first; no cast where it has that width already (strict tools warn of a cast that changes nothing)."""
+    y = as_signed(x, fmt.signed)
+    return y if fmt.bits + (not fmt.signed) == bits else f"{bits}'({y})"

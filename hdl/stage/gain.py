@@ -12,9 +12,9 @@ from __future__ import annotations
 
 from rtl_model import Format, Overflow, gain
 
-from .._emit import as_signed, lit, requantise
+from .._emit import lit, requantise
 from .._registry import builds
-from ._common import registers, stage_pipeline, wires
+from ._common import registers, stage_pipeline, sx, wires
 
 __all__ = ["build_gain"]
 
@@ -30,11 +30,6 @@ def build_gain(cfg: gain.GainConfig):
     pipe.input("in_quot", f["in_quot"], 2, port="in_quot", stage="in_quot")
     # in_valid is the top's handshake: the normals datapath's flag comes in as in_normal_valid
     pipe.input("in_valid", f["in_valid"], 1, port="in_normal_valid", stage="in_valid")
-
-    def sx(x: str, fmt: Format, bits: int) -> str:
-        """x (of format fmt) as a signed value of ``bits`` bits (no cast where it is one already)."""
-        y = as_signed(x, fmt.signed)
-        return y if fmt.bits + (not fmt.signed) == bits else f"{bits}'({y})"
 
     c9 = f["centred"]
     pipe.stage("centred", c9, 6, lambda r: [f"{sx(r('in_coef', i), f['in_coef'], 9)} - {sx(r('bias', i), f['bias'], 9)}"

@@ -24,7 +24,7 @@ from rtl_model import Format, Rounding, normals
 
 from .._emit import _round_up, as_signed, clamp_fn, lit, sv_type
 from .._registry import builds
-from ._common import registers, stage_pipeline, wires
+from ._common import registers, stage_pipeline, sx, wires
 
 __all__ = ["build_normals"]
 
@@ -38,10 +38,6 @@ def build_normals(cfg: normals.NormalsConfig):
                                "pipelined divider and square root, in fixed point.")
     registers(pipe, cfg, ["scale", "bias"], files={"scale": "reg_scale", "bias": "reg_bias"})
     u8 = Format.u(8)
-
-    def sx(x: str, fmt: Format, bits: int) -> str:
-        y = as_signed(x, fmt.signed)
-        return y if fmt.bits + (not fmt.signed) == bits else f"{bits}'({y})"
 
     c9, co = fm["centred"], fm["coeffs"]
     if cfg.channels == 1:

@@ -16,9 +16,9 @@ from __future__ import annotations
 
 from rtl_model import Format, Overflow, Rounding, specular
 
-from .._emit import as_signed, clamp_fn, requantise
+from .._emit import clamp_fn, requantise
 from .._registry import builds
-from ._common import registers, stage_pipeline, wires
+from ._common import registers, stage_pipeline, sx, wires
 
 __all__ = ["build_specular"]
 
@@ -37,10 +37,6 @@ def build_specular(cfg: specular.SpecularConfig):
     # in_valid is the top's handshake: the normals datapath's flag comes in as in_normal_valid
     pipe.input("in_valid", f["in_valid"], 1, port="in_normal_valid", stage="in_valid")
     pipe.input("in_diffuse", f["in_diffuse"], 3, port="in_diffuse", stage="in_diffuse")
-
-    def sx(x: str, fmt: Format, bits: int) -> str:
-        y = as_signed(x, fmt.signed)
-        return y if fmt.bits + (not fmt.signed) == bits else f"{bits}'({y})"
 
     dot = f["dot"]
     pipe.stage("dot", dot, 1, lambda r: " + ".join(
