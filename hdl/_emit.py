@@ -20,7 +20,7 @@ import dataclasses
 
 from rtl_model import Format, Overflow, Rounding
 
-__all__ = ["Port", "Pipeline", "Table", "as_signed", "lit", "sv_type", "requantise", "requantise_dynamic", "clamp_fn"]
+__all__ = ["Port", "Pipeline", "Table", "round_up", "as_signed", "lit", "sv_type", "requantise", "requantise_dynamic", "clamp_fn"]
 
 
 def sv_type(bits: int, signed: bool) -> str:
@@ -396,7 +396,9 @@ def _lane_name(base: str, lane: int, lanes: int) -> str:
 # ---------------------------------------------------------------------------
 # narrowing functions, specialised per (source, destination, rounding, overflow)
 # ---------------------------------------------------------------------------
-def _round_up(mode: Rounding, x: str, q: str, r: str, half: str, width: int) -> str:
+def round_up(mode: Rounding, x: str, q: str, r: str, half: str, width: int) -> str:
+    """The round-up condition of x = q 2^s + r against half = 2^(s-1) (any two expressions compared as
+    r against half: the normals divider passes 2r and D), in SystemVerilog, by `rtl_model.round_up`'s rules."""
     if mode is Rounding.TRN:
         return f"{width}'sd0"
     if mode is Rounding.TRN_ZERO:
@@ -441,7 +443,7 @@ def _overflow(y: str, dst: Format, overflow: Overflow, width: int, fname: str) -
 def _round_up_bits(mode: Rounding, x: str, q: str, s: int, width: int) -> str:
     """Whether x (``width`` bits, signed) shifted right by a constant s > 0 rounds up from floor(x / 2^s)
     = q: from the remainder's bits, x[s-1] being the half (r >= half) and x[s-2:0] any bit below it
-    (r > half when both); the same rules as `_round_up` (a test runs every mode against the model)."""
+    (r > half when both); the same rules as `round_up` (a test runs every mode against the model)."""
     below = f"(|{x}[{s - 2}:0])" if s > 1 else "1'b0"
     return _round_rule(mode, f"{x}[{s - 1}]", below, f"{x}[{width - 1}]", f"{q}[0]")
 

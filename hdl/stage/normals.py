@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from rtl_model import Format, Rounding, normals
 
-from .._emit import _round_up, as_signed, clamp_fn, lit, sv_type
+from .._emit import as_signed, clamp_fn, lit, round_up, sv_type
 from .._registry import builds
 from ._common import registers, stage_pipeline, sx, wires
 
@@ -110,7 +110,7 @@ def build_normals(cfg: normals.NormalsConfig):
     # the floor of N / D and its remainder from the magnitudes, then div_round, before saturation
     Y = K + 3
     qmax, qmin = (1 << (f + 1)) - 1, -(1 << (f + 1))
-    up = _round_up(cfg.div_round, "{neg, 1'b1}", "qf", "rf2", f"{DW + 2}'(d)", Y)
+    up = round_up(cfg.div_round, "{neg, 1'b1}", "qf", "rf2", f"{DW + 2}'(d)", Y)
     floor_only = cfg.div_round is Rounding.TRN  # the floor itself: no remainder is looked at
     rem = (lambda *lines: []) if floor_only else (lambda *lines: list(lines))
     pipe.function("dv_round", "\n".join([
