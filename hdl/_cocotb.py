@@ -74,10 +74,8 @@ def _run(get_runner, design, golden_dir, random, seed, simulator, build_dir, sv_
     if random > 0 and isinstance(design.cfg, rtl_model.StageConfig):  # a stage's random vectors: its own generator's
         import golden
 
-        from .stage._common import stage_of
-
         random_set = work / "random_set"
-        golden.generate_stage_set(stage_of(design.cfg).name, design.cfg, random_set, seed=seed, count=random, force=True)
+        golden.generate_stage_set(design.cfg.stage.name, design.cfg, random_set, seed=seed, count=random, force=True)
         env["PTMSIM_RANDOM_SET"] = str(random_set)
     results = work / "results.xml"
     results.unlink(missing_ok=True)

@@ -20,7 +20,7 @@ class Design:
     """``sv``: the top module's SystemVerilog; ``ports``: every port with its role, stage, lane and
     latency (the cycle after input at which an exp_* port holds its texel's value)."""
 
-    cfg: rtl_model.DatapathConfig
+    cfg: rtl_model.DatapathConfig | rtl_model.StageConfig
     top: str
     sv: str
     ports: tuple[Port, ...]
@@ -40,7 +40,7 @@ class Design:
         return pm
 
 
-def generate(cfg: rtl_model.DatapathConfig, observe: bool = True, flow_control: bool = False) -> Design:
+def generate(cfg: rtl_model.DatapathConfig | rtl_model.StageConfig, observe: bool = True, flow_control: bool = False) -> Design:
     """The RTL of ``cfg`` (any valid config of any architecture). ``observe=False``: the top keeps the
     last stage's ports only (``exp_out_*``, the result), not every stage's, for integration; the
     testbenches then compare the result alone. ``flow_control``: ready/valid with backpressure

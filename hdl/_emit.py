@@ -201,12 +201,13 @@ class Pipeline:
         """(stage, its cycle, the frame registers and tables its logic reads, the stage's registers) for
         every stage that reads one: under the frame protocol such a path has as many cycles as the stage's
         number (docs/hdl.md)."""
+        registers = {_lane_name(s.name, lane, s.lanes) for s in self.signals.values() if s.cycle < 0
+                     for lane in range(s.lanes)}
         out = []
         for name in self.stage_order:
             reads, _ = self.stage_logic[name]
-            regs = {self.stage_conn[name].get(r, r).split("[")[0] for r in reads}
-            frame = sorted(r for r in regs if any(r == _lane_name(sig.name, lane, sig.lanes) for sig in self.signals.values()
-                                                  if sig.cycle < 0 for lane in range(sig.lanes)))
+            # what the top connects to each of the stage's inputs, a bit-select read as its register
+            frame = sorted({self.stage_conn[name].get(r, r).split("[")[0] for r in reads} & registers)
             if name in self.lookups:
                 frame.append(f"t_{self.lookups[name]}")
             if frame:

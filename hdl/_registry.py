@@ -33,7 +33,7 @@ def builder(cfg) -> Callable:
     """The builder of a config: by its architecture (evaluation datapaths) or its stage."""
     name = getattr(cfg, "arch", None)
     if name is None:
-        stage = next((s for s in rtl_model.STAGES.values() if isinstance(cfg, s.config_type)), None)
+        stage = cfg.stage if isinstance(cfg, rtl_model.StageConfig) else None
         name = stage.name if stage is not None else type(cfg).__name__
         if stage is not None and name not in BUILDERS:
             raise ConfigError(f"the {stage.title} has no RTL builder: {stage.no_rtl}")

@@ -20,7 +20,7 @@ def testbench(design) -> str:
     lat = design.latency
     ports = design.ports
     drive = [p for p in ports if p.direction == "input" and p.role != "table"]
-    tables = list(getattr(design, "tables", ()))
+    tables = list(design.tables)
     frames = [p for p in ports if p.role in ("frame", "ptm")]
     texel_inputs = [p for p in ports if p.role == "input"]
     expected = [p for p in ports if p.role == "expected"]

@@ -132,15 +132,20 @@ def parse_report(doc: dict) -> dict:
             "from_frame_register": bool(re.search(r"(^|\.)r_frame_", start))}
 
 
-_PORT = re.compile(r"^\s*(?:input|output)\s+logic\s+(?:signed\s+)?(?:\[(\d+):(\d+)\]\s*)?\w+\s*,?\s*$", re.M)
+_PORT = re.compile(r"^\s*(input|output)\s+logic\s+(signed\s+)?(?:\[(\d+):(\d+)\]\s*)?(\w+)\s*,?\s*$", re.M)
+
+
+def _header_ports(design: Design) -> list[tuple[str, int, bool, str]]:
+    """(direction, bits, signed, name) of every port of the top module, read from its header (the port
+    map lists the data ports, not clk, rst_n and the valid and ready signals)."""
+    header = design.sv[design.sv.index(f"module {design.top} ("):]
+    header = header[:header.index(");")]
+    return [(d, int(hi) - int(lo) + 1 if hi else 1, bool(sg), name) for d, sg, hi, lo, name in _PORT.findall(header)]
 
 
 def port_bits(design: Design) -> int:
-    """The top module's port bits, every one a pin: read from its header (the port map lists the data
-    ports, not clk, rst_n and the valid and ready signals)."""
-    header = design.sv[design.sv.index(f"module {design.top}"):]
-    header = header[:header.index(");")]
-    return sum(int(hi) - int(lo) + 1 if hi else 1 for hi, lo in _PORT.findall(header))
+    """The top module's port bits, every one a pin."""
+    return sum(bits for _, bits, _, _ in _header_ports(design))
 
 
 #: Output bits folded per register of the pin wrapper's XOR tree (a LUT4 level is 4; two levels of 16).
@@ -153,20 +158,16 @@ def pin_wrapper(design: Design) -> tuple[str, str]:
     (``si``), so each is a flip-flop, as an integration's input registers would be; every output bit
     (results, valid flags, ready) is registered and XOR-folded, 16 bits per register, then once more,
     into one pin (``so``), so no logic is pruned and no path from the design runs to a pin. Paths inside
-    the design are the design's own; the wrapper adds register-to-register paths of one XOR level and a
-    shift chain. The control inputs (clk, rst_n, in_valid, frame_load, out_ready) stay pins."""
-    header = design.sv[design.sv.index(f"module {design.top} ("):]
-    header = header[:header.index(");")]
-    decl = re.compile(r"^\s*(input|output)\s+logic\s+(signed\s+)?(?:\[(\d+):(\d+)\]\s*)?(\w+)\s*,?\s*$", re.M)
+    the design are the design's own; the wrapper adds register-to-register paths of a 16-input XOR (two
+    LUT4 levels) and the shift chain. The control inputs (clk, rst_n, in_valid, frame_load, out_ready) stay pins."""
     control = {"clk", "rst_n", "in_valid", "frame_load", "out_ready"}
-    ins, outs = [], []
-    for direction, signed, hi, lo, name in decl.findall(header):
-        bits = int(hi) - int(lo) + 1 if hi else 1
-        if name not in control:
-            (ins if direction == "input" else outs).append((name, bits, bool(signed)))
+    ports = _header_ports(design)
+    ins = [(name, bits, signed) for d, bits, signed, name in ports if d == "input" and name not in control]
+    outs = [(name, bits, signed) for d, bits, signed, name in ports if d == "output"]
+    present = {name for _, _, _, name in ports}
     n_in, n_out = max(1, sum(b for _, b, _ in ins)), sum(b for _, b, _ in outs)
     top = f"{design.top}_pins"
-    conn, wires, at = [f".{c}({c})" for c in sorted(control) if re.search(rf"\b{c}\b", header)], [], 0
+    conn, wires, at = [f".{c}({c})" for c in sorted(control & present)], [], 0
     for name, bits, signed in ins:  # each port through a wire of its own type (strict tools check signedness)
         wires += [f"    logic {'signed ' if signed else ''}[{bits - 1}:0] w_{name};",
                   f"    assign w_{name} = {'$signed' if signed else ''}(chain[{at + bits - 1}:{at}]);"]
@@ -182,7 +183,7 @@ def pin_wrapper(design: Design) -> tuple[str, str]:
     lines = [f"// {top}: ptmsim's pin wrapper for timing {design.top} on a part with fewer pins than its ports",
              "`default_nettype none", "/* verilator lint_off DECLFILENAME */",
              f"module {top} (", "    input  logic clk,", "    input  logic rst_n,", "    input  logic in_valid,",
-             "    input  logic frame_load,", *(["    input  logic out_ready,"] if "out_ready" in header else []),
+             "    input  logic frame_load,", *(["    input  logic out_ready,"] if "out_ready" in present else []),
              "    input  logic si,", "    output logic so", ");",
              f"    logic [{n_in - 1}:0] chain;", f"    logic [{n_out - 1}:0] outs, outs_q;",
              f"    logic [{groups - 1}:0] folded;", *wires,

@@ -226,7 +226,7 @@ async def _replay(dut, directory: Path, board: str) -> None:
     frame_ports = [p["name"] for p in pm["ports"] if p["role"] in ("frame", "ptm")]
     input_ports = [p["name"] for p in pm["ports"] if p["role"] == "input"]
     exp_ports = [p["name"] for p in pm["ports"] if p["role"] == "expected"]
-    file_of = {p["name"]: p["file"] or p["name"] for p in pm["ports"]}  # a stage's set names files by wire
+    file_of = {p["name"]: p["file"] for p in pm["ports"]}  # an evaluator's set names files by port, a stage's by wire
     missing = [p for p in frame_ports + input_ports + exp_ports if file_of[p] not in files]
     assert not missing, f"ports without a golden file: {missing}"
     files = {p: files[file_of[p]] for p in frame_ports + input_ports + exp_ports}

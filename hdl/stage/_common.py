@@ -4,33 +4,23 @@ texel inputs read from its wire table (rtl_model.STAGES). A stage's golden set n
 
 from __future__ import annotations
 
-import rtl_model
-
 from .._emit import Pipeline, as_signed
 
-__all__ = ["stage_of", "stage_module_name", "stage_pipeline", "registers", "wires", "sx"]
-
-
-def stage_of(cfg) -> rtl_model.Stage:
-    return next(s for s in rtl_model.STAGES.values() if isinstance(cfg, s.config_type))
+__all__ = ["stage_module_name", "stage_pipeline", "registers", "sx"]
 
 
 def stage_module_name(cfg) -> str:
     """``ptm_<preset>`` for a stage's preset (``ptm_mip_trn``); any other config ``ptm_<stage>_<hash8>``, as
     the evaluators' (every module name starts with the top's, so two configs sit in one design)."""
-    stage = stage_of(cfg)
+    stage = cfg.stage
     for name, p in stage.presets.items():
         if p.config_hash() == cfg.config_hash():
             return "ptm_" + name.replace("-", "_")
     return f"ptm_{stage.name}_{cfg.config_hash()[:8]}"
 
 
-def wires(cfg) -> dict:
-    return {w.stage: w for w in stage_of(cfg).wires(cfg)}
-
-
 def stage_pipeline(cfg, summary: str) -> Pipeline:
-    stage = stage_of(cfg)
+    stage = cfg.stage
     doc, section = stage.doc
     header = (f"{summary}\nConfig {cfg.name} ({stage.title}, config hash {cfg.config_hash()}): "
               + ", ".join(f"{k}={v}" for k, v in cfg.as_dict().items() if k != "name")
@@ -42,7 +32,7 @@ def registers(pipe: Pipeline, cfg, names: list[str], files: dict[str, str] | Non
     """The per-PTM (``ptm_<wire>``) and frame (``frame_<wire>``) registers ``names`` of the wire table,
     loaded with frame_load while no texel is in flight; ``files``: a register's golden-file stem where the
     set does not name it by its wire (the normals set's ``reg_scale``)."""
-    w = wires(cfg)
+    w = {x.stage: x for x in cfg.stage.wires(cfg)}
     for name in names:
         x = w[name]
         assert x.when in ("ptm", "frame"), (name, x.when)

@@ -14,15 +14,14 @@ from rtl_model import Format, Overflow, gain
 
 from .._emit import lit, requantise
 from .._registry import builds
-from ._common import registers, stage_pipeline, sx, wires
+from ._common import registers, stage_pipeline, sx
 
 __all__ = ["build_gain"]
 
 
 @builds("gain")
 def build_gain(cfg: gain.GainConfig):
-    w = wires(cfg)
-    f = {name: x.format() for name, x in w.items()}
+    f = cfg.stage.formats(cfg)
     pipe = stage_pipeline(cfg, "gain: the seed's diffuse-gain transform of a texel's six coefficients about its "
                                "normal (u0, v0), in fixed point.")
     registers(pipe, cfg, ["scale", "bias", "gain"])

@@ -24,15 +24,14 @@ from rtl_model import Format, Rounding, normals
 
 from .._emit import as_signed, clamp_fn, lit, round_up, sv_type
 from .._registry import builds
-from ._common import registers, stage_pipeline, sx, wires
+from ._common import registers, stage_pipeline, sx
 
 __all__ = ["build_normals"]
 
 
 @builds("normals")
 def build_normals(cfg: normals.NormalsConfig):
-    w = wires(cfg)
-    fm = {name: x.format() for name, x in w.items()}
+    fm = cfg.stage.formats(cfg)
     f = cfg.quot_frac
     pipe = stage_pipeline(cfg, f"{cfg.name}: the seed's surface normal of an LRGB PTM's luminance polynomial, a "
                                "pipelined divider and square root, in fixed point.")

@@ -18,7 +18,7 @@ from rtl_model import Format, Overflow, Rounding, specular
 
 from .._emit import clamp_fn, requantise
 from .._registry import builds
-from ._common import registers, stage_pipeline, sx, wires
+from ._common import registers, stage_pipeline, sx
 
 __all__ = ["build_specular"]
 
@@ -26,8 +26,7 @@ __all__ = ["build_specular"]
 @builds("specular")
 def build_specular(cfg: specular.SpecularConfig):
     table = cfg.power == "table"
-    w = wires(cfg)
-    f = {name: x.format() for name, x in w.items()}
+    f = cfg.stage.formats(cfg)
     p = cfg.pow_frac
     pipe = stage_pipeline(cfg, f"{cfg.name}: the seed's kd D + 255 ks (N.H)^n, the power by "
                                + ("a table written per frame" if table else "repeated squaring") + ", in fixed point.")

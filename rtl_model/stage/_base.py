@@ -38,9 +38,14 @@ class StageConfig:
     def replace(self, **changes):
         return dataclasses.replace(self, **changes)
 
+    @property
+    def stage(self) -> "Stage":
+        """The stage this config type belongs to (registered as the stage is made)."""
+        return _BY_CONFIG[type(self)]
+
     def as_dict(self) -> dict:
         """Every field as a golden manifest records it (`Stage.config_dict`)."""
-        return _BY_CONFIG[type(self)].config_dict(self)
+        return self.stage.config_dict(self)
 
     def config_hash(self) -> str:
         """sha256 (first 16 hex digits) of the fields that shape the arithmetic (not the name), as
