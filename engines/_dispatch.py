@@ -122,7 +122,7 @@ def lookup(p: ptm.Ptm, light, cfg, engine: str) -> tuple[np.ndarray, dict, dict]
     """A palette lookup datapath on a palettised PTM by ``engine``: (the image, the non-zero events
     counted per entry, those counted per texel)."""
     r = run_stage_ptm("lookup", engine, cfg, p, light=light)
-    entry, texel = rtl_model.lookup.split_events(cfg, p.palette.colour_in_table, r.events)
+    entry, texel = rtl_model.lookup.split_events(cfg, p.palette.colour_in_table, r.events, p.palette.kind == "RGB")
     return r.out, {k: v for k, v in entry.items() if v}, {k: v for k, v in texel.items() if v}
 
 

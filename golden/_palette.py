@@ -4,7 +4,8 @@ frame lights. Per form: the table (per PTM), each frame's registers, every entry
 (the K evaluations that fill the luminance RAM or the output table), and per frame the wires of a
 set of texels (every entry's index at least once, colour bytes 0 and 255 among them); a $readmemh
 file per wire and lane, a manifest, and the checker (regenerate and compare byte for byte, then the
-OpenCL kernel's outputs for the same texels and frames)."""
+OpenCL kernel's outputs for the same texels and frames). An RGB PTM's set has the same two forms of
+its palette (`ptm.Palette`: an index per channel, or an entry per texel) and no colour files."""
 
 from __future__ import annotations
 
@@ -32,7 +33,8 @@ def palette_digest(p: ptm.Ptm) -> str:
     """sha256 of a palettised PTM's content: size, scale, bias, the palette (table, colour, index) and
     the per-texel colour."""
     pal = p.palette
-    h = hashlib.sha256(f"palette {p.width}x{p.height} {pal.entries} {pal.colour_in_table}\n".encode())
+    kind = " RGB" if pal.kind == "RGB" else ""  # (LRGB digests as before RGB palettes existed)
+    h = hashlib.sha256(f"palette {p.width}x{p.height} {pal.entries} {pal.colour_in_table}{kind}\n".encode())
     for a in (pal.table, pal.colour, pal.index, p.rgb, np.asarray(p.scale, "<f8"), np.asarray(p.bias, "<i8")):
         if a is not None:
             h.update(np.ascontiguousarray(a).tobytes())
@@ -43,8 +45,6 @@ def _inputs(seed: int, p: ptm.Ptm | None) -> dict[bool, ptm.Ptm]:
     """The PTM in both forms: its own palette where it has one (the other form palettised from its
     expansion with the same entry count), else both palettised with 256 entries and ``seed``."""
     base = default_ptm(seed) if p is None else p
-    if base.kind != "LRGB":
-        raise ptm.PtmError("the lookup datapaths take an LRGB PTM", field="format")
     k = base.palette.entries if base.palette is not None else 256
     out = {}
     for in_table in (False, True):
@@ -62,14 +62,17 @@ def _lights(seed: int) -> list[tuple[float, float]]:
 
 
 def _texels(q: ptm.Ptm, seed: int, count: int) -> np.ndarray:
-    """Flat texel numbers: the first texel of every entry the index uses, the texels with a colour byte
-    0 or 255 (up to 64 of them), then seeded random ones, ``count`` in all at least the first group."""
-    idx = q.palette.index.reshape(-1)
-    _, first = np.unique(idx, return_index=True)
-    rgb = q.rgb.reshape(-1, 3)
-    ends = np.flatnonzero(np.any((rgb == 0) | (rgb == 255), axis=1))[:64]
+    """Flat texel numbers: the first texel of every entry the index uses (an RGB LUT's: in any channel),
+    the texels with a colour byte 0 or 255 (up to 64 of them; LRGB), then seeded random ones, ``count`` in
+    all at least the first group."""
+    index = q.palette.index
+    per_texel = index.size // (q.width * q.height)
+    _, first = np.unique(index.reshape(-1), return_index=True)
+    first = first // per_texel
+    ends = (np.flatnonzero(np.any((q.rgb.reshape(-1, 3) == 0) | (q.rgb.reshape(-1, 3) == 255), axis=1))[:64]
+            if q.rgb is not None else np.zeros(0, np.int64))
     chosen = list(dict.fromkeys(first.tolist() + ends.tolist()))
-    rest = np.setdiff1d(np.arange(idx.size), chosen)
+    rest = np.setdiff1d(np.arange(q.width * q.height), chosen)
     extra = max(0, min(count - len(chosen), rest.size))
     chosen += np.sort(np.random.default_rng(seed).choice(rest, extra, replace=False)).tolist() if extra else []
     return np.array(chosen, np.int64)
@@ -84,12 +87,12 @@ def _columns(cfg: lookup.LookupConfig, q: ptm.Ptm, lights, texels) -> tuple[dict
     def add(stem, wire, lane, v):
         cols.setdefault(stem, [wire, lane, []])[2].append(np.asarray(v, np.int64).reshape(-1))
 
-    for k in range(6):
-        add(f"table_{k}", "table", k, pal.table[:, k])
-    if pal.colour_in_table:
+    table = pal.table.reshape(pal.entries, -1)  # an RGB C_LUT entry: 18 lanes, R's a0..a5 first
+    for k in range(table.shape[1]):
+        add(f"table_{k}", "table", k, table[:, k])
+    if pal.colour is not None:
         for c in range(3):
             add(f"table_colour_{c}", "table_colour", c, pal.colour[:, c])
-    flat_rgb = q.rgb.reshape(-1, 3)
     shifts = []
     for light in lights:
         ev = lookup.run_lookup(q, light, cfg, trace=True)
@@ -103,9 +106,9 @@ def _columns(cfg: lookup.LookupConfig, q: ptm.Ptm, lights, texels) -> tuple[dict
             v = np.asarray(v).reshape(pal.entries, -1)
             for lane in range(v.shape[1]):
                 add(f"entry_{name}_{lane}" if v.shape[1] > 1 else f"entry_{name}", name, lane, v[:, lane])
-        if not pal.colour_in_table:
+        if q.rgb is not None and not pal.colour_in_table:
             for c in range(3):
-                add(f"texel_in_rgb_{c}", "rgb", c, flat_rgb[texels, c])
+                add(f"texel_in_rgb_{c}", "rgb", c, q.rgb.reshape(-1, 3)[texels, c])
         for name, v in ev.stages.items():
             v = np.asarray(v).reshape(q.width * q.height, -1)[texels]
             for lane in range(v.shape[1]):
@@ -121,7 +124,7 @@ def _build(cfg: lookup.LookupConfig, seed: int, count: int, p: ptm.Ptm | None, c
         q = forms[in_table]
         texels = _texels(q, seed, count)
         cols, info = _columns(cfg, q, lights, texels)
-        wires = {w.stage: w for w in lookup.lookup_wires(cfg, in_table)}
+        wires = {w.stage: w for w in lookup.lookup_wires(cfg, in_table, q.kind == "RGB")}
         for stem, (wire, lane, v) in sorted(cols.items()):
             w = wires.get(wire)
             bits, signed = (8, False) if w is None else (w.bits, w.signed)  # rgb: the texel's colour bytes
@@ -135,7 +138,7 @@ def _build(cfg: lookup.LookupConfig, seed: int, count: int, p: ptm.Ptm | None, c
             files[name] = data
             meta[name] = {"wire": wire, "lane": lane, "role": role, "bits": bits, "signed": signed,
                           "values": int(v.size), "sha256": hashlib.sha256(data).hexdigest()}
-        form_meta[prefix] = {"entries": q.palette.entries, "texels": [int(t) for t in texels],
+        form_meta[prefix] = {"entries": q.palette.entries, "ptm_kind": q.kind, "texels": [int(t) for t in texels],
                              "texels_per_frame": int(texels.size), "weight_shifts": info["shifts"],
                              "ptm_sha256": palette_digest(q), "width": q.width, "height": q.height}
     manifest = {"tool": TOOL, "kind": "palette", "command": command, "seed": seed, "count": count,

@@ -12,8 +12,12 @@
  * 4 texels wide (vpgatherdq into ymm), with an int table 16 wide; C_LUT's three byte gathers
  * per texel became one dword gather of the packed word.
  *
- * palette_texels (LUT) / palette_texels_c (C_LUT): one work-item per texel, planar colour
- * and output as eval_ptm's. Counting events, the global size is n rounded up to WG_SIZE and
+ * PALETTE_RGB (an RGB PTM's palette): every table polynomial (K, or 3K entry-major for C_LUT)
+ * is one work-item, and its output byte (channel_out: the base's RGB output stage) is out_table[i];
+ * nothing is computed per texel.
+ *
+ * palette_texels (LUT) / palette_texels_c (C_LUT) / palette_texels_rgb (RGB PTMs): one work-item
+ * per texel, planar colour and output as eval_ptm's. Counting events, the global size is n rounded up to WG_SIZE and
  * the work-group adds its counts in local memory, as in ptm_eval.cl. */
 #include "ptm_datapath.h"
 
@@ -24,7 +28,9 @@ __kernel void palette_entries(__global const uchar *table, __global const uchar 
     int ev[EV_LEN] = {0};
     lum_t lum = LUMINANCE_AT(table + i);
     lum_table[i] = (LUM_TABLE_T)lum;
-#if PALETTE_COLOUR
+#if PALETTE_RGB
+    out_table[i] = (uint)channel_out(lum, ev);
+#elif PALETTE_COLOUR
     colour_t lc = colour_lum(lum, ev);
     out_table[i] = (uint)colour(lc, colour_planes[i], ev) | ((uint)colour(lc, colour_planes[n + i], ev) << 8)
                  | ((uint)colour(lc, colour_planes[2 * n + i], ev) << 16);
@@ -76,4 +82,21 @@ __kernel void palette_texels_c(__global const uchar *index, __global const uint 
     out[i] = (uchar)w;
     out[n + i] = (uchar)(w >> 8);
     out[2 * n + i] = (uchar)(w >> 16);
+}
+
+/* An RGB PTM's palette: each polynomial's output byte read. LUT: each channel has its own index (3 planes
+ * of n); C_LUT: one index per texel, entry e's channel c is polynomial 3e + c. */
+__kernel void palette_texels_rgb(__global const uchar *index, __global const uint *out_table, __global uchar *out,
+                                 const int n) {
+    const int i = get_global_id(0);
+#if PALETTE_COLOUR
+    const int e = 3 * index[i];
+    out[i] = (uchar)out_table[e];
+    out[n + i] = (uchar)out_table[e + 1];
+    out[2 * n + i] = (uchar)out_table[e + 2];
+#else
+    out[i] = (uchar)out_table[index[i]];
+    out[n + i] = (uchar)out_table[index[n + i]];
+    out[2 * n + i] = (uchar)out_table[index[2 * n + i]];
+#endif
 }

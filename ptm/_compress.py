@@ -69,10 +69,9 @@ def candidate_encodings(p: Ptm, max_error: int) -> list[tuple[str, str, dict]]:
     for q in (50, 75, 90, 95):
         for e in sorted({min(255, max_error), max(0, max_error // 2)}):
             out.append((f"JPEG q{q}, side records to {e}", f"JPEG_{kind}", {"quality": q, "max_error": e}))
-    if kind == "LRGB":  # palettes hold one polynomial per entry
-        for k in PALETTE_ENTRIES:
-            out.append((f"palette {k}, colour in the table", "PTM_C_LUT", {"entries": k, "colour_in_table": True}))
-            out.append((f"palette {k}, colour per texel", "PTM_LUT", {"entries": k}))
+    for k in PALETTE_ENTRIES:  # an RGB PTM's colour is its polynomials: whole texels, or an index per channel
+        out.append((f"palette {k}, colour in the table", "PTM_C_LUT", {"entries": k, "colour_in_table": True}))
+        out.append((f"palette {k}, colour per texel", "PTM_LUT", {"entries": k}))
     return out
 
 
@@ -101,12 +100,13 @@ def relit_max_error(p: Ptm, q: Ptm, lights, stop: int | None = None) -> int:
 
 def _encode_candidate(p: Ptm, fmt: str, opts: dict, cap: int | None) -> bytes | None:
     """A candidate's file, or None when it is known to exceed ``cap`` bytes: a palette's size is
-    known before its K-means (6K + 4n or 9K + n payload bytes), a JPEG form's once its planes so far
-    exceed it."""
+    known before its K-means (LRGB: 6K + 4n or 9K + n payload bytes; RGB: 6K + 3n or 18K + n), a JPEG
+    form's once its planes so far exceed it."""
     if "entries" in opts:
         k, in_table = opts.pop("entries"), opts.pop("colour_in_table", False)
-        n = p.width * p.height
-        if cap is not None and (9 * k + n if in_table else 6 * k + 4 * n) > cap:
+        n, rgb = p.width * p.height, p.kind == "RGB"
+        payload = (18 * k + n if rgb else 9 * k + n) if in_table else 6 * k + (3 if rgb else 4) * n
+        if cap is not None and payload > cap:
             return None
         data = encode_ptm(palettise(p, k, in_table), fmt)
         return data if cap is None or len(data) <= cap else None

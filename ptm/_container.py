@@ -35,7 +35,7 @@ class Ptm:
     - ``format``/``version``: the file format name and version it was read as
       (``None`` for a PTM made in memory); informational, never used to
       interpret the arrays.
-    - ``palette``: for a palettised LRGB PTM (`ptm.palettise`, or read from a
+    - ``palette``: for a palettised PTM (`ptm.palettise`, or read from a
       `PTM_FORMAT_PTM_LUT` / `_C_LUT` file), its `Palette`: ``coeffs`` (and, with
       the colour in the table, ``rgb``) are then exactly what the palette gives,
       checked here; every engine reads the expanded arrays, the lookup datapaths
@@ -105,9 +105,9 @@ class Ptm:
         pal = self.palette
         if not isinstance(pal, Palette):
             raise PtmError(f"must be a Palette or None, got {type(pal).__name__}", field="palette")
-        if kind != "LRGB":
-            raise PtmError("palettes apply to LRGB PTMs; this PTM is RGB", field="palette")
-        if pal.index.shape != self.coeffs.shape[:2]:
+        if pal.kind != kind:
+            raise PtmError(f"this palette is an {pal.kind} PTM's and this PTM is {kind}", field="palette")
+        if pal.index.shape[:2] != self.coeffs.shape[:2]:
             raise PtmError(f"index shape {pal.index.shape} is not the image's {self.coeffs.shape[:2]}",
                            field="palette index")
         where = pal.agrees_with(self.coeffs, self.rgb)

@@ -51,7 +51,9 @@ LUM = "PTM_FORMAT_LUM"
 #: Palettes (ptm.palettise). The note names them without a byte layout; ptmsim's (docs/formats.md):
 #: a seventh header line holding the entry count K (1..256), then the table (K entries of a0..a5,
 #: with C_LUT also R, G, B), then one index byte per texel (rows bottom-up), then for PTM_LUT the
-#: LRGB 1.2 colour block.
+#: LRGB 1.2 colour block. An RGB PTM's palette says ``K RGB``: its LUT table holds polynomials and
+#: each texel three indices (R, G, B), its C_LUT table whole texels (R, G, B's a0..a5) and each
+#: texel one index.
 PTM_LUT = "PTM_FORMAT_PTM_LUT"
 PTM_C_LUT = "PTM_FORMAT_PTM_C_LUT"
 _PALETTES = (PTM_LUT, PTM_C_LUT)
@@ -103,10 +105,12 @@ class PtmHeader:
     jpeg: JpegHeader | None = None
     #: The palette formats' table size K.
     entries: int | None = None
+    #: A palette format holding an RGB PTM (line 7 ``K RGB``).
+    palette_rgb: bool = False
 
     @property
     def kind(self) -> str:
-        return "RGB" if self.format in (RGB, JPEG_RGB, JPEGLS_RGB) else "LRGB"
+        return "RGB" if self.format in (RGB, JPEG_RGB, JPEGLS_RGB) or self.palette_rgb else "LRGB"
 
     def layout(self) -> list[tuple[str, int, int]]:
         """(part name, byte offset, byte length) for every part of the payload."""
@@ -117,9 +121,12 @@ class PtmHeader:
         if self.format == LUM:
             return [("coefficients a0..a5 (6 bytes/texel), no colour", off, 6 * n)]
         if self.format in _PALETTES:
-            k, per = self.entries, _entry_bytes(self.format)
-            parts = [(f"palette: {k} entries of " + ("a0..a5,R,G,B" if per == 9 else "a0..a5") + f" ({per} bytes each)",
-                      off, per * k), ("index (1 byte/texel)", off + per * k, n)]
+            k, per = self.entries, _entry_bytes(self.format, self.palette_rgb)
+            what = {6: "a0..a5", 9: "a0..a5,R,G,B", 18: "R, G, B's a0..a5"}[per]
+            parts = [(f"palette: {k} entries of {what} ({per} bytes each)", off, per * k)]
+            if self.palette_rgb and self.format == PTM_LUT:
+                return parts + [("R, G, B channels' indices (3 bytes/texel)", off + per * k, 3 * n)]
+            parts.append(("index (1 byte/texel)", off + per * k, n))
             if self.format == PTM_LUT:
                 parts.append(("R,G,B (3 bytes/texel)", off + per * k + n, 3 * n))
             return parts
@@ -270,8 +277,14 @@ def _parse_header(data: bytes, file_size: int | None = None, limit: int | None =
         raise PtmError(f"values must fit in 32 bits, got {list(bias)}", field="bias", offset=off, line=lines.lineno)
 
     jpeg = entries = None
+    palette_rgb = False
     if fmt in _PALETTES:
         toks, off = lines.next("entries")
+        if len(toks) == 2 and toks[1] == "RGB":  # an RGB PTM's palette says so
+            palette_rgb = bool(toks.pop())
+        elif len(toks) == 2:
+            raise PtmError(f"expected the entry count K, or 'K RGB' for an RGB PTM's palette; found "
+                           f"{' '.join(toks)[:80]!r}", field="entries", offset=off, line=lines.lineno)
         (entries,) = _parse_ints(toks, 1, "entries", off, lines.lineno)
         if not 1 <= entries <= 256:
             raise PtmError(f"{entries} palette entries is outside 1..256 (an index is one byte)", field="entries",
@@ -290,7 +303,7 @@ def _parse_header(data: bytes, file_size: int | None = None, limit: int | None =
 
     header = PtmHeader(version=version, format=fmt, width=width, height=height, scale=scale, bias=bias,
                        payload_offset=lines.pos, file_size=len(data) if file_size is None else file_size, jpeg=jpeg,
-                       entries=entries)
+                       entries=entries, palette_rgb=palette_rgb)
     _check_payload_size(header)
     return header
 
@@ -329,15 +342,21 @@ def _check_jpeg_header(f: dict, n: int) -> JpegHeader:
     return JpegHeader(**{k: v for k, v in f.items() if not k.endswith("_offset")})
 
 
-def _entry_bytes(fmt: str) -> int:
-    """Bytes per palette entry: a0..a5, and R, G, B in a C_LUT table."""
-    return 9 if fmt == PTM_C_LUT else 6
+def _entry_bytes(fmt: str, rgb: bool = False) -> int:
+    """Bytes per palette entry: a0..a5, and R, G, B in an LRGB C_LUT table; an RGB C_LUT entry holds the three
+    channels' a0..a5."""
+    if fmt != PTM_C_LUT:
+        return 6
+    return 18 if rgb else 9
 
 
 def _raw_payload_bytes(hd: "PtmHeader") -> int:
     n = hd.width * hd.height
     if hd.format in _PALETTES:
-        return _entry_bytes(hd.format) * hd.entries + n + (3 * n if hd.format == PTM_LUT else 0)
+        table = _entry_bytes(hd.format, hd.palette_rgb) * hd.entries
+        if hd.palette_rgb:
+            return table + (3 * n if hd.format == PTM_LUT else n)  # three indices per texel, or one
+        return table + n + (3 * n if hd.format == PTM_LUT else 0)
     return {LRGB: 9, LUM: 6}.get(hd.format, 18) * n
 
 
@@ -448,15 +467,27 @@ def parse_ptm(data: bytes, header: PtmHeader | None = None, max_texels: int | No
 def _parse_palette(payload: np.ndarray, hd: PtmHeader) -> Ptm:
     from ._palette import Palette
 
-    w, h, n, k, per = hd.width, hd.height, hd.width * hd.height, hd.entries, _entry_bytes(hd.format)
+    rgb_ptm = hd.palette_rgb
+    w, h, n, k = hd.width, hd.height, hd.width * hd.height, hd.entries
+    per = _entry_bytes(hd.format, rgb_ptm)
     entries = payload[: per * k].reshape(k, per)
-    stored = payload[per * k: per * k + n]
+    per_texel = 3 if rgb_ptm and hd.format == PTM_LUT else 1  # an RGB LUT texel has an index per channel
+    stored = payload[per * k: per * k + per_texel * n]
     bad = np.flatnonzero(stored >= k)
     if bad.size:
-        p = int(bad[0])
-        raise PtmError(f"texel {p} (stored order, row {p // w} from the bottom, column {p % w}) has index "
-                       f"{int(stored[p])}, outside the table's 0..{k - 1}", field="index",
-                       offset=hd.payload_offset + per * k + p)
+        b = int(bad[0])
+        p, c = divmod(b, per_texel)
+        channel = f", channel {'RGB'[c]}" if per_texel == 3 else ""
+        raise PtmError(f"texel {p} (stored order, row {p // w} from the bottom, column {p % w}{channel}) has index "
+                       f"{int(stored[b])}, outside the table's 0..{k - 1}", field="index",
+                       offset=hd.payload_offset + per * k + b)
+    if rgb_ptm:
+        shape = (h, w, 3) if per_texel == 3 else (h, w)
+        table = entries.reshape(k, 6) if hd.format == PTM_LUT else entries.reshape(k, 3, 6)
+        pal = Palette(table=np.ascontiguousarray(table), colour=None,
+                      index=np.ascontiguousarray(stored.reshape(shape)[::-1]))
+        return Ptm(coeffs=pal.coeffs(), rgb=None, scale=np.array(hd.scale), bias=np.array(hd.bias, dtype=np.int64),
+                   format=hd.format, version=hd.version, palette=pal)
     index = np.ascontiguousarray(stored.reshape(h, w)[::-1])
     colour = np.ascontiguousarray(entries[:, 6:]) if per == 9 else None
     pal = Palette(table=np.ascontiguousarray(entries[:, :6]), colour=colour, index=index)
@@ -664,7 +695,7 @@ def encode_ptm(
     if version not in VERSIONS:
         raise PtmError(f"unknown version {version!r}; choose one of {', '.join(VERSIONS)}", field="version")
     want_kind = "RGB" if fmt in (RGB, JPEG_RGB, JPEGLS_RGB) else "LRGB"
-    if want_kind != ptm.kind:
+    if want_kind != ptm.kind and fmt not in _PALETTES:  # a palette format holds either kind
         raise PtmError(f"cannot write an {ptm.kind} PTM as {fmt}", field="format")
     if fmt == LUM and not np.all(ptm.rgb == 255):
         raise PtmError(f"{LUM} stores no colour, and this PTM's is not white (255, 255, 255) everywhere: writing it "
@@ -679,6 +710,12 @@ def encode_ptm(
         if fmt == PTM_C_LUT and not pal.colour_in_table:
             raise PtmError(f"{fmt} keeps the colour in the table and this palette keeps it per texel: palettise "
                            "with the colour in the table (--colour-in-table), or write PTM_LUT", field="palette")
+        if ptm.kind == "RGB":
+            if fmt == PTM_LUT and pal.colour_in_table:
+                raise PtmError(f"{fmt} holds an RGB PTM's channels' indices and this palette's entries are whole "
+                               "texels (three polynomials): write PTM_C_LUT, or palettise without "
+                               "--colour-in-table", field="palette")
+            return head + f"{pal.entries} RGB\n".encode("ascii") + pal.table.tobytes() + pal.index[up].tobytes()
         table = pal.table if fmt == PTM_LUT else np.concatenate([pal.table, pal.colour], axis=1)
         body = table.tobytes() + pal.index[up].tobytes() + (ptm.rgb[up].tobytes() if fmt == PTM_LUT else b"")
         return head + f"{pal.entries}\n".encode("ascii") + body

@@ -28,7 +28,7 @@ def palette_section(name: str, p: ptm.Ptm, tmp: Path) -> dict | None:
     """Per K and form: bits per texel, the largest coefficient and colour byte errors, the relit error
     (canonical reference, 13 lights in the unit disk); whether mmx-lut and vlsi-lut equal mmx and vlsi
     on the palettised PTM under those lights (np.array_equal on every image); a picture strip. None
-    for RGB PTMs."""
+    for RGB PTMs (no report input is one; their palettes are tested in tests/test_*palette.py)."""
     if p.kind != "LRGB":
         return None
     lights = mip_lights()

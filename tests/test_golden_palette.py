@@ -96,3 +96,32 @@ def test_a_set_from_a_ptm_needs_that_ptm(tmp_path, fitted, capsys):
     ptm.write_ptm(ptm.palettise(fitted["LRGB"], 12), other, "PTM_LUT")
     assert main(["golden", "check", str(d), "--ptm", str(other)]) == 1
     assert "not the PTM the set was made from" in capsys.readouterr().out
+
+
+def test_an_rgb_ptms_set(tmp_path, fitted, capsys):
+    """An RGB PTM's palette: both forms, no colour files, the channels' indices as three lanes; the files
+    are the model's per-polynomial tables read by each texel's indices; the set checks (kernel included)."""
+    q = ptm.palettise(fitted["RGB"], 24)
+    f = tmp_path / "rgb.ptm"
+    ptm.write_ptm(q, f, "PTM_LUT")
+    d = tmp_path / "set"
+    assert main(["golden", "generate", "--datapath", "mmx-wide-lut", "--count", "60", "--ptm", str(f),
+                 "--out", str(d)]) == 0
+    m = golden.read_manifest(d)
+    assert {v["ptm_kind"] for v in m["forms"].values()} == {"RGB"}
+    names = set(m["files"])
+    assert not any("rgb" in n or "colour" in n for n in names)
+    assert {"lut.texel_index_0.hex", "lut.texel_index_2.hex", "clut.texel_index.hex", "clut.table_17.hex"} <= names
+    cfg = L.LOOKUP.preset("mmx-wide-lut")
+    texels = np.array(m["forms"]["lut"]["texels"])
+    t, k = texels.size, m["forms"]["lut"]["entries"]
+    out_table = decode_hex((d / "lut.entry_out_table.hex").read_bytes(), 8, False)
+    index_b = decode_hex((d / "lut.texel_index_2.hex").read_bytes(), 8, False)
+    out_b = decode_hex((d / "lut.texel_out_2.hex").read_bytes(), 8, False)
+    for j, light in enumerate(m["lights"]):
+        table_j = out_table[j * k:(j + 1) * k]
+        assert np.array_equal(out_b[j * t:(j + 1) * t], table_j[index_b[j * t:(j + 1) * t]])  # B reads its entry
+        img = L.run_lookup(q, tuple(light), cfg).out.reshape(-1, 3)[texels]
+        assert np.array_equal(out_b[j * t:(j + 1) * t], img[:, 2])
+    assert main(["golden", "check", str(d), "--ptm", str(f)]) == 0
+    assert "OK" in capsys.readouterr().out

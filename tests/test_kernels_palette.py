@@ -15,10 +15,12 @@ from tests.test_rtl_model_palette import LIGHTS
 
 @pytest.fixture(scope="module")
 def sessions(fitted, ctx):
+    """{(kind, in_table): (palettised PTM, its session)} for both PTM kinds and both forms."""
     out = {}
-    for in_table in (False, True):
-        q = ptm.palettise(fitted["LRGB"], 48, colour_in_table=in_table)
-        out[in_table] = (q, kernels.PaletteSession(q, ctx))
+    for kind in ("LRGB", "RGB"):
+        for in_table in (False, True):
+            q = ptm.palettise(fitted[kind], 48, colour_in_table=in_table)
+            out[kind, in_table] = (q, kernels.PaletteSession(q, ctx))
     return out
 
 
@@ -28,8 +30,9 @@ def _nonzero(d):
 
 @pytest.mark.parametrize("name", list(L.LOOKUP_PRESETS))
 @pytest.mark.parametrize("in_table", [False, True])
-def test_kernel_equals_model(sessions, name, in_table):
-    q, s = sessions[in_table]
+@pytest.mark.parametrize("kind", ["LRGB", "RGB"])
+def test_kernel_equals_model(sessions, name, in_table, kind):
+    q, s = sessions[kind, in_table]
     cfg = L.LOOKUP_PRESETS[name]
     counted = False
     for light in LIGHTS:
@@ -44,7 +47,7 @@ def test_kernel_equals_model(sessions, name, in_table):
 
 
 def test_a_per_texel_light_is_refused(sessions):
-    q, s = sessions[False]
+    q, s = sessions["LRGB", False]
     maps = (np.zeros(q.coeffs.shape[:2]), np.zeros(q.coeffs.shape[:2]))
     with pytest.raises(ConfigError, match="frame-light"):
         s.run(maps, L.LOOKUP.preset("mmx-lut"))

@@ -30,9 +30,15 @@ def test_the_bound_holds_and_the_choice_is_smallest(fitted, bound):
 
 
 def test_rgb_ptms_take_the_rgb_forms(fitted):
-    data, best, _ = ptm.smallest_encoding(fitted["RGB"], 4)
+    data, best, tried = ptm.smallest_encoding(fitted["RGB"], 4)
     assert best["format"] in ("PTM_FORMAT_JPEGLS_RGB", "PTM_FORMAT_JPEG_RGB")
     assert ptm.parse_ptm(data).kind == "RGB"
+    # an RGB PTM's palettes are candidates too; at a loose bound the smallest that qualifies wins
+    assert any(t["format"] == "PTM_FORMAT_PTM_C_LUT" for t in tried)
+    data, best, tried = ptm.smallest_encoding(fitted["RGB"], 255)
+    q = ptm.parse_ptm(data)
+    assert best["format"] == "PTM_FORMAT_PTM_C_LUT" and q.kind == "RGB" and q.palette.colour_in_table
+    assert len(data) == min(t["bytes"] for t in tried if t.get("bytes") and t["relit_max"] <= 255)
 
 
 def test_command_line(tmp_path, fitted, capsys):

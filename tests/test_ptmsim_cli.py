@@ -656,7 +656,29 @@ def test_palettise_info_and_relight_through_a_lookup(synth_dir, in_table, capsys
         err = capsys.readouterr().err
         assert says in err and "Traceback" not in err, err
     assert main(["datapath", "show", "mmx-lut"]) == 0
-    assert "lum_table" in capsys.readouterr().out
+    shown = capsys.readouterr().out
+    assert "lum_table" in shown and "an RGB PTM: a table of polynomials, an index per channel" in shown
+
+
+@pytest.mark.parametrize("in_table", [False, True])
+def test_palettise_info_and_relight_an_rgb_ptm(synth_dir, in_table, capsys, tmp_path):
+    d = synth_dir
+    rgb = tmp_path / "rgb.ptm"
+    assert main(["fit", str(d / "cap" / "capture.lp"), "-o", str(rgb), "--format", "RGB"]) == 0
+    out = tmp_path / "pal.ptm"
+    assert main(["palettise", str(rgb), "-o", str(out), "--entries", "32", "--seed", "4"]
+                + (["--colour-in-table"] if in_table else [])) == 0
+    said = capsys.readouterr().out
+    q = ptm.read_ptm(out)
+    assert q.kind == "RGB" and q.palette.colour_in_table == in_table and "colour byte error" not in said
+    assert q.equal(ptm.palettise(ptm.read_ptm(rgb), 32, in_table, seed=4).replace(format=q.format, version="PTM_1.2"))
+    assert main(["info", str(out)]) == 0
+    assert ("each a texel's R, G, B polynomials" if in_table else "an index per channel") in capsys.readouterr().out
+    for engine in ("model", "opencl"):
+        png = tmp_path / f"{engine}.png"
+        assert main(["relight", str(out), "--light", "0.4", "0.2", "--engine", engine, "--datapath", "mmx16-lut",
+                     "-o", str(png)]) == 0
+        assert np.array_equal(np.asarray(Image.open(png)), rtl_model.evaluate(q, (0.4, 0.2), rtl_model.preset("mmx16")))
 
 
 # -- the shader datapath: float wires (docs/shader.md) -----------------------------------

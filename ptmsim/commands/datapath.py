@@ -127,10 +127,12 @@ def _bound_ptm(a):
 
 
 def _show_lookup(a) -> int:
-    """datapath show for a palette lookup: its wire tables with the colour per texel and in the table."""
+    """datapath show for a palette lookup: its wire tables with the colour per texel and in the table, of an
+    LRGB PTM's palette and of an RGB PTM's."""
     stage = rtl_model.STAGES["lookup"]
     cfg = stage.configure(a.preset, a.settings)
-    tables = {form: stage.wires(cfg, form == "C_LUT") for form in ("LUT", "C_LUT")}
+    tables = {kind + form: stage.wires(cfg, form == "C_LUT", kind == "RGB ")
+              for kind in ("", "RGB ") for form in ("LUT", "C_LUT")}
     if a.json:
         print(json.dumps({"datapath": cfg.name, "base": cfg.base.name, "config": cfg.base.as_dict(),
                           "config_hash": cfg.base.config_hash(),
@@ -139,7 +141,10 @@ def _show_lookup(a) -> int:
     print(f"datapath {cfg.name}: palette lookup on {cfg.base.name} (config hash {cfg.base.config_hash()}); its image "
           f"is {cfg.base.name}'s on the expanded PTM, bit for bit, so its error bound is {cfg.base.name}'s")
     for form, wires in tables.items():
-        print(f"\nPTM_{form} (colour " + ("in the table" if form == "C_LUT" else "per texel") + "):")
+        what = {"LUT": "colour per texel", "C_LUT": "colour in the table",
+                "RGB LUT": "an RGB PTM: a table of polynomials, an index per channel",
+                "RGB C_LUT": "an RGB PTM: entries of three polynomials, an index per texel"}[form]
+        print(f"\nPTM_{form.split()[-1]} ({what}):")
         print_wires(wires)
     return EXIT_OK
 

@@ -40,8 +40,12 @@ def run(a) -> int:
     print(f"scale:    {' '.join(f'{s:g}' for s in hd.scale)}")
     print(f"bias:     {' '.join(str(b) for b in hd.bias)}")
     if hd.entries is not None:
-        print(f"palette:  {hd.entries} entries, colour " + ("in the table" if hd.format.endswith("C_LUT")
-                                                            else "per texel"))
+        c_lut = hd.format.endswith("C_LUT")
+        if hd.palette_rgb:  # an RGB PTM's colour is its polynomials
+            print(f"palette:  {hd.entries} entries, " + ("each a texel's R, G, B polynomials, one index per texel"
+                                                         if c_lut else "each one polynomial, an index per channel"))
+        else:
+            print(f"palette:  {hd.entries} entries, colour " + ("in the table" if c_lut else "per texel"))
     if hd.jpeg is not None:
         print(f"jpeg:     quality {hd.jpeg.quality}, refs {list(hd.jpeg.refs)}, transforms {list(hd.jpeg.transforms)}")
     print(f"header:   {hd.payload_offset} bytes; file {hd.file_size} bytes")

@@ -137,6 +137,11 @@ class Architecture:
     def formats(self, cfg: "DatapathConfig", shift: int | None) -> dict[str, Format]:
         return {w.stage: w.format(shift) for w in self.wires(cfg) if shift is not None or not w.shifted}
 
+    def rgb_out_wire(self, cfg: "DatapathConfig") -> Wire:
+        """An RGB PTM's ``out`` wire, one lane per polynomial: each channel's luminance as its byte
+        (docs/datapath.md); the `wires` table's ``out`` is the LRGB colour stage's."""
+        raise NotImplementedError
+
     # -- evaluation --------------------------------------------------------------
     def prepare(self, cfg: "DatapathConfig", scale, bias, lu, lv, per_texel: bool, shape: tuple[int, int]):
         """The frame constants or registers for this PTM and light; refusals are raised here."""

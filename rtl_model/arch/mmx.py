@@ -127,6 +127,9 @@ class Mmx(FrameArchitecture):
             wire("out", "texel", U8, rounding="PACKUSWB", overflow="cannot", lanes=3),
         ]
 
+    def rgb_out_wire(self, cfg) -> Wire:
+        return wire("out", "texel", U8, rounding="= lum8", overflow="cannot (lum8 counts the clamp)")
+
     # -- frame constants -----------------------------------------------------------
     def _registers(self, cfg, targets, bias, f: int):
         raw = [round_dyadic(x, f, Rounding.RND) for x in targets]

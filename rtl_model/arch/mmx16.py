@@ -117,6 +117,9 @@ class Mmx16(FrameArchitecture):
         return FrameConstants(f, tuple(w), 0, sum(a != b for a, b in zip(raw, w)), Format(16, f, True),
                               round_offset(cfg, f), weight_errors(targets, w, f), ok, tuple(bias))
 
+    def rgb_out_wire(self, cfg) -> Wire:
+        return wire("out", "texel", U8, rounding="= lum8", overflow="cannot (lum8 counts the clamp)")
+
     def stages(self, cfg, c, rgb, fc, ev, keep):
         ev.record("coeff_words", c, keep=keep)  # PUNPCKLBW / PUNPCKHBW with zero: the bytes as words
         centred = simd.psubw(c, np.array(fc.bias, dtype=np.int64))

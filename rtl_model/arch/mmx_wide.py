@@ -54,6 +54,9 @@ class MmxWide(Mmx):
             wire("out", "texel", U8, rounding="PACKUSWB", overflow="SAT (counted)", lanes=3),
         ]
 
+    def rgb_out_wire(self, cfg) -> Wire:
+        return wire("out", "texel", U8, rounding="PACKUSWB(lum16)", overflow="SAT (counted)")
+
     def stages(self, cfg, c, rgb, fc, ev, keep):
         lum16 = luminance16(c, fc, ev, keep)
         if rgb is None:  # RGB PTM: PACKUSWB of each channel's L is its output

@@ -20,7 +20,7 @@ from .._wires import Wire, wire
 from ._base import (OVERFLOW_CODE, ROUND_CODE, FrameArchitecture, OutputError, need, span, step, weight_errors,
                     weight_targets)
 
-__all__ = ["Vlsi", "VLSI", "output_wires", "output_stage", "fast_output", "output_error", "output_thresholds",
+__all__ = ["Vlsi", "VLSI", "output_wires", "rgb_out_wire", "output_stage", "fast_output", "output_error", "output_thresholds",
            "output_defines", "validate_output", "divide_255"]
 
 U8 = Format.u(8)
@@ -48,6 +48,11 @@ def output_wires(cfg) -> list[Wire]:
         wire("out", "texel", U8, rounding=f"{cfg.color_norm} {cfg.color_round.name}", overflow="SAT (counted)",
              lanes=3),
     ]
+
+
+def rgb_out_wire(cfg) -> Wire:
+    """An RGB PTM's out, per channel: its luminance requantised to a byte (`output_stage`)."""
+    return wire("out", "texel", U8, rounding=f"requantise lum {cfg.color_round.name}", overflow="SAT (counted)")
 
 
 def divide_255(p: np.ndarray, frac: int, rounding: Rounding) -> np.ndarray:
@@ -380,6 +385,9 @@ class Vlsi(FrameArchitecture):
             wire("acc", "texel", bits=aw, signed=True, frac_from_shift=-drop, rounding="exact (sum - K)",
                  overflow=f"{cfg.acc_overflow.name} (counted)"),
         ] + output_wires(cfg)
+
+    def rgb_out_wire(self, cfg) -> Wire:
+        return rgb_out_wire(cfg)
 
     def _registers(self, cfg, targets, bias, f: int):
         wb = cfg.weight_bits

@@ -17,7 +17,7 @@ from .._formats import Format, Overflow, Rounding, requantise, requantise_mask
 from .._wires import Wire, wire
 from ._base import OVERFLOW_CODE, ROUND_CODE, Architecture, need, span, step
 from .vlsi import (fast_output, output_defines, output_error, output_stage, output_thresholds, output_wires,
-                   validate_output)
+                   rgb_out_wire, validate_output)
 
 __all__ = ["VlsiTexel", "VLSI_TEXEL", "scale_register", "quantise_light"]
 
@@ -111,6 +111,9 @@ class VlsiTexel(Architecture):
             wire("acc", "texel", Format(acc_bits(cfg), cfg.product_fmt.frac_bits, True), rounding="exact",
                  overflow=f"{cfg.acc_overflow.name} (counted)"),
         ] + output_wires(cfg)
+
+    def rgb_out_wire(self, cfg) -> Wire:
+        return rgb_out_wire(cfg)
 
     def prepare(self, cfg, scale, bias, lu, lv, per_texel, shape) -> TexelRegisters:
         bias = tuple(int(b) for b in bias)

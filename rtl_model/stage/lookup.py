@@ -8,6 +8,11 @@ stage with its own colour (`PTM_FORMAT_PTM_LUT`). With the colour in the table
 (`PTM_FORMAT_PTM_C_LUT`) the colour stage runs per entry too (``out_table``) and a texel is one
 read of three bytes.
 
+An RGB PTM's texel has no colour stage (each channel's luminance is its output byte), so every
+stage runs per table polynomial and a texel only reads: with the colour per texel, one table of
+K polynomials and three indices per texel (``out_table`` one byte per entry); with the colour in
+the table, K entries of three polynomials and one index (``out_table`` three bytes per entry).
+
 The image is the base datapath's on the expanded PTM, bit for bit (tested against the stage
 model and the scalar oracle). Events differ in what they count: a luminance stage's overflow is
 counted once per table entry (it happens once per entry in this hardware), the colour stage's
@@ -61,28 +66,46 @@ LOOKUP_PRESETS: dict[str, LookupConfig] = {
     f"{name}-lut": LookupConfig(cfg) for name, cfg in PRESETS.items() if isinstance(architecture(cfg), FrameArchitecture)}
 
 
-def entry_wire_names(cfg: LookupConfig, colour_in_table: bool) -> list[str]:
+def entry_wire_names(cfg: LookupConfig, colour_in_table: bool, rgb: bool = False) -> list[str]:
     """The base's per-texel wires that run once per table entry: up to and including the luminance
     wire (LUT), or all of them (C_LUT, where the base's ``out`` is called ``entry_out`` so that ``out``
-    stays the texel's output)."""
+    stays the texel's output). An RGB PTM's (``rgb``): all but the colour stage's, in both forms."""
     arch = architecture(cfg.base)
-    texel = [w.stage for w in arch.wires(cfg.base) if w.when == "texel"]
-    return texel if colour_in_table else texel[: texel.index(arch.lum_stage) + 1]
+    texel = [w.stage for w in arch.wires(cfg.base) if w.when == "texel" and not (rgb and w.lrgb_only)]
+    return texel if colour_in_table or rgb else texel[: texel.index(arch.lum_stage) + 1]
 
 
 def _entry_name(stage: str) -> str:
     return "entry_out" if stage == "out" else stage
 
 
-def lookup_wires(cfg: LookupConfig, colour_in_table: bool) -> list[Wire]:
+def lookup_wires(cfg: LookupConfig, colour_in_table: bool, rgb: bool = False) -> list[Wire]:
     """The wire table: the base's frame registers; the palette (a per-PTM register file); the base's
     luminance wires, now per entry (``when="entry"``); the tables they fill; then per texel the
-    index, the looked-up value and (LUT) the base's colour wires."""
+    index, the looked-up value and (LUT) the base's colour wires. ``rgb``: an RGB PTM's palette, whose
+    entry wires run per table polynomial (three per entry in the C_LUT form)."""
     arch = architecture(cfg.base)
     base = arch.wires(cfg.base)
-    entry = set(entry_wire_names(cfg, colour_in_table))
+    entry = set(entry_wire_names(cfg, colour_in_table, rgb))
     lum = next(w for w in base if w.stage == arch.lum_stage)
     out = [w for w in base if w.when == "frame"]
+    if rgb:
+        out.append(wire("table", "ptm", U8, rounding="-", lanes=18 if colour_in_table else 6,
+                        note="K entries x R, G, B's a0..a5" if colour_in_table else "K polynomials a0..a5"))
+        per_entry = 3 if colour_in_table else 1  # an entry of three polynomials: R's lanes, then G's, then B's
+        base = [arch.rgb_out_wire(cfg.base) if w.stage == "out" else w for w in base]  # not the colour stage's
+        out += [dataclasses.replace(w, stage=_entry_name(w.stage), when="entry", lanes=per_entry * w.lanes,
+                                    note=(w.note + " (R's lanes, then G's, B's)").strip() if colour_in_table
+                                    else w.note)
+                for w in base if w.stage in entry]
+        out += [wire("out_table", "frame", U8, rounding="-", lanes=3 if colour_in_table else 1,
+                     note="K entries x R, G, B: the entries' output bytes" if colour_in_table
+                     else "K entries: each polynomial's output byte"),
+                wire("index", "texel", U8, rounding="-", lanes=1 if colour_in_table else 3,
+                     note="(0..K-1)" if colour_in_table else "(0..K-1) per channel R, G, B"),
+                wire("out", "texel", U8, overflow="cannot", lanes=3,
+                     rounding="read out_table[index]" if colour_in_table else "read out_table[index_c] per channel")]
+        return out
     out.append(wire("table", "ptm", U8, rounding="-", note="K entries x a0..a5 (the palette, per PTM)", lanes=6))
     if colour_in_table:
         out.append(wire("table_colour", "ptm", U8, rounding="-", note="K entries x R, G, B", lanes=3))
@@ -124,6 +147,8 @@ def run_lookup(p: ptm_mod.Ptm, light, cfg: LookupConfig, trace: bool = False, fa
     base, arch = cfg.base, architecture(cfg.base)
     fc = arch.frame_constants(base, p.scale, p.bias, float(lu), float(lv))
     formats = arch.formats(base, fc.shift)
+    if pal.kind == "RGB":
+        return _run_rgb(cfg, pal, fc, formats, trace)
     in_table = pal.colour_in_table
     names = entry_wire_names(cfg, in_table)
     # The K entries through the base's stages (an LUT's entries meet a zero colour: only their
@@ -158,6 +183,27 @@ def run_lookup(p: ptm_mod.Ptm, light, cfg: LookupConfig, trace: bool = False, fa
     return _result(out.astype(np.uint8), fc, formats, entry_stages, entry_events, ev_t.stages, events)
 
 
+def _run_rgb(cfg: LookupConfig, pal, fc, formats, trace: bool) -> StageResult:
+    """An RGB PTM's palette: the base's stages on each table polynomial (a one-channel RGB texel: the
+    base's RGB output is each channel's luminance as a byte), then per texel only reads."""
+    base, arch, in_table = cfg.base, architecture(cfg.base), pal.colour_in_table
+    names = entry_wire_names(cfg, in_table, rgb=True)
+    ev_e = Evaluation(image=None, stages={}, formats=dict(formats), events={}, frame=fc)
+    polys = pal.polynomials.astype(np.int64)[:, None, :]  # (M, 1, 6): M one-channel texels
+    out_poly = arch.stages(base, polys, None, fc, ev_e, True)[:, 0].astype(np.uint8)
+    per_entry = (pal.entries, 3) if in_table else (pal.entries,)
+    entry_stages = {_entry_name(k): ev_e.stages[k][:, 0].reshape(per_entry + ev_e.stages[k].shape[2:])
+                    for k in names}
+    entry_events = {_entry_name(k): ev_e.events.get(k, 0) for k in names}
+    entry_events["weights"] = fc.weight_saturations
+    out_table = out_poly.reshape(per_entry)
+    entry_stages["out_table"] = out_table
+    formats.update({w.stage: w.format(fc.shift) for w in lookup_wires(cfg, in_table, True) if w.stage not in formats})
+    image = _read_out_table(out_table, pal.index) if in_table else np.take(out_table, pal.index)
+    stages = {"index": pal.index.astype(np.int64), "out": image.astype(np.int64)} if trace else {}
+    return _result(image, fc, formats, entry_stages, entry_events, stages, {})
+
+
 def _result(image, fc, formats, entry_stages, entry_events, stages, events) -> StageResult:
     # the entry wires and the texel wires have distinct names (C_LUT's entry "out" is "entry_out")
     assert not entry_events.keys() & events.keys()
@@ -165,10 +211,10 @@ def _result(image, fc, formats, entry_stages, entry_events, stages, events) -> S
                        {"frame": fc, "formats": formats, "entries": entry_stages})
 
 
-def split_events(cfg: LookupConfig, colour_in_table: bool, events: dict) -> tuple[dict, dict]:
+def split_events(cfg: LookupConfig, colour_in_table: bool, events: dict, rgb: bool = False) -> tuple[dict, dict]:
     """A lookup run's events as (counted once per table entry or frame, counted per texel), by each
     wire's ``when`` in the form's wire table (dict order kept)."""
-    texel = {w.stage for w in lookup_wires(cfg, colour_in_table) if w.when == "texel"}
+    texel = {w.stage for w in lookup_wires(cfg, colour_in_table, rgb) if w.when == "texel"}
     return ({k: v for k, v in events.items() if k not in texel}, {k: v for k, v in events.items() if k in texel})
 
 
@@ -210,6 +256,13 @@ def oracle_texel(cfg: LookupConfig, p: ptm_mod.Ptm, y: int, x: int, light) -> di
     from .._scalar import texel_stages
 
     pal = _palette(p)
+    if pal.kind == "RGB":  # each channel's polynomial from its entry, evaluated alone
+        ix = pal.index[y, x]
+        polys = ([pal.table[int(ix), c] for c in range(3)] if pal.colour_in_table
+                 else [pal.table[int(ix[c])] for c in range(3)])
+        st = texel_stages(cfg.base, [[int(v) for v in q] for q in polys], None, p.scale, p.bias, light)
+        st["index"] = int(ix) if pal.colour_in_table else [int(v) for v in ix]
+        return st
     e = int(pal.index[y, x])
     colour = pal.colour[e] if pal.colour_in_table else p.rgb[y, x]
     st = texel_stages(cfg.base, [int(v) for v in pal.table[e]], [int(v) for v in colour], p.scale, p.bias, light)
@@ -246,8 +299,8 @@ class LookupStage(Stage):
     def config_from_dict(self, d: dict, name: str = "") -> LookupConfig:
         return LookupConfig(DatapathConfig.from_dict(d), name=name)
 
-    def wires(self, cfg: LookupConfig, colour_in_table: bool = False) -> list[Wire]:
-        return lookup_wires(cfg, colour_in_table)
+    def wires(self, cfg: LookupConfig, colour_in_table: bool = False, rgb: bool = False) -> list[Wire]:
+        return lookup_wires(cfg, colour_in_table, rgb)
 
     def bits(self, cfg: LookupConfig) -> int:
         return sum(w.bits * w.lanes for w in lookup_wires(cfg, False) if w.when == "texel")
