@@ -31,8 +31,8 @@ def relight(p: ptm.Ptm, light, engine: str = "reference", cfg=None, profile: str
     """``p`` under ``light``: the reference (``profile``; ``diffuse_gain`` or ``specular`` (kd, ks, n) in
     float64), or a datapath engine on ``cfg`` (a `DatapathConfig`, or a `LookupConfig` for a palettised
     PTM) with the diffuse gain by ``gain_cfg``'s fixed-point stage (else in float64, re-quantised) or the
-    specular enhancement by ``specular_cfg``'s unit. The rtiviewer profile's diffuse gain and specular
-    enhancement are RTIViewer's own (``pow_mode`` its build's pow); ``specular_model`` is the canonical
+    specular enhancement by ``specular_cfg``'s unit. The rtiviewer and jpview profiles' diffuse gain and
+    specular enhancement are those viewers' own (``pow_mode`` its build's pow); ``specular_model`` is the canonical
     reference's highlight form."""
     if engine == "reference" and profile == "rtiviewer" and (specular or diffuse_gain is not None):
         if specular:
@@ -42,6 +42,14 @@ def relight(p: ptm.Ptm, light, engine: str = "reference", cfg=None, profile: str
                          f"{pow_mode})")
         return Relit(ptm.rtiviewer_diffuse_gain(p, *light, diffuse_gain), p,
                      f"RTIViewer's diffuse gain {diffuse_gain:g} (float32)")
+    if engine == "reference" and profile == "jpview" and (specular or diffuse_gain is not None):
+        if specular:
+            kd, ks, n = specular
+            return Relit(ptm.jpview_specular(p, *light, kd, ks, int(n)), p,
+                         f"jpview's specular enhancement kd {kd:g}, ks {ks:g}, exponent {n} (its float and int "
+                         "arithmetic)")
+        return Relit(ptm.jpview_diffuse_gain(p, *light, diffuse_gain), p,
+                     f"jpview's diffuse gain {diffuse_gain:g} (its float and int arithmetic)")
     if engine == "reference":
         if specular:
             return Relit(ptm.specular(p, tuple(light), *specular, model=specular_model), p,

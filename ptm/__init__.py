@@ -41,6 +41,8 @@ from ._reflectance import (MAX_DIFFUSE_GAIN, NORMAL_PATHS, SPECULAR_MODELS, Norm
                            diffuse_gain_ptm, half_vector, light_vector, luminance_coefficients, normal_map_bytes, normals,
                            photometric_stereo, specular, specular_power)
 from ._normals_fit import NORMAL_METHODS, hemisphere_lights, normals_by, normals_lstsq, normals_robust
+from ._jpview import (NORMAL_PATHS as JPVIEW_NORMAL_PATHS, JPVIEW_GAIN, JPVIEW_SPECULAR, jpview_coefficients, jpview_diffuse_gain, jpview_normal_map,
+                      jpview_normals, jpview_specular, jpview_specular_parameters)
 from ._rtiviewer_ops import (NORMAL_PATHS as RTIVIEWER_NORMAL_PATHS, POW_MODES, RTIVIEWER_GAIN, RTIVIEWER_SPECULAR, rtiviewer_diffuse_gain, rtiviewer_gain_slider,
                              rtiviewer_normal_map, rtiviewer_normals, rtiviewer_slider_fraction, rtiviewer_specular,
                              rtiviewer_specular_parameters)
@@ -71,6 +73,7 @@ __all__ = [
     "NORMAL_METHODS", "hemisphere_lights", "normals_by", "normals_lstsq", "normals_robust",
     "POW_MODES", "RTIVIEWER_NORMAL_PATHS", "RTIVIEWER_GAIN", "RTIVIEWER_SPECULAR", "rtiviewer_diffuse_gain", "rtiviewer_gain_slider",
     "rtiviewer_normal_map", "rtiviewer_normals", "rtiviewer_slider_fraction", "rtiviewer_specular",
-    "rtiviewer_specular_parameters",
+    "rtiviewer_specular_parameters", "JPVIEW_NORMAL_PATHS", "JPVIEW_GAIN", "JPVIEW_SPECULAR", "jpview_coefficients", "jpview_diffuse_gain",
+    "jpview_normal_map", "jpview_normals", "jpview_specular", "jpview_specular_parameters",
     "SYNTH_EXPOSURE", "Surface", "dome_lights", "render_capture", "shadow_mask", "specular_term", "synth_capture", "synth_surface", "write_capture",
 ]

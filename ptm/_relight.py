@@ -14,6 +14,7 @@ import numpy as np
 from ._container import Ptm
 from ._errors import PtmError
 from ._fit import light_terms
+from ._jpview import jpview_relight
 from ._rtiviewer import rtiviewer_relight
 
 __all__ = ["PROFILES", "Relighting", "relight", "parse_light", "evaluate_polynomial"]
@@ -117,10 +118,11 @@ def relight(ptm: Ptm, light, profile: str = "canonical") -> Relighting:
       (see `ptm._rtiviewer`): int coefficients ``trunc((c - bias) * scale)``,
       the light clamped to the unit disk and normalised with its z, L summed
       from a5, then ``tobyte(RGB * (L / 255))`` (``tobyte(L_c)`` for RGB PTMs).
-    - ``jpview``: integer arithmetic: coefficients truncated toward zero, light
-      in Q8 (``trunc(l * 256)``), each term product ``>> 8`` (floor), so L is
-      an integer; colour ``(RGB * L * 256) >> 16`` then clamped, i.e. divide by
-      256; RGB PTMs clamp L_c.
+    - ``jpview``: the HP Java viewer's default view byte for byte (see
+      `ptm._jpview`): int coefficients ``(int)((raw - bias) * scale)`` in
+      float32, light terms ``Math.round(256 x)`` of the float32 u^2, v^2, uv,
+      u, v (no clamp to the disk), L the int sum of ``(a_i t_i) >> 8`` and a5,
+      colour ``(RGB (256 L)) >> 16`` clamped; RGB PTMs clamp L_c.
     """
     if profile not in PROFILES:
         raise PtmError(f"unknown profile {profile!r}; choose one of {', '.join(PROFILES)}", field="profile")
@@ -148,32 +150,11 @@ BAND_TEXELS = 1 << 20
 
 
 def _relight_whole(ptm: Ptm, lu, lv, profile: str) -> Relighting:
-    coeffs = ptm.dequantised()
     if profile == "canonical":
-        lum = evaluate_polynomial(coeffs, lu, lv)
+        lum = evaluate_polynomial(ptm.dequantised(), lu, lv)
         if ptm.kind == "LRGB":
             return Relighting(_to_u8(_round_half_up(ptm.rgb * lum[..., None] / 255.0)), lum)
         return Relighting(_to_u8(_round_half_up(lum)), lum)
     if profile == "rtiviewer":
         return Relighting(*rtiviewer_relight(ptm, lu, lv))
-    # jpview: exact integers. With |a| < 2^31 and |l| <= 64 (Q8 below 2^15),
-    # every product stays below 2^51 and RGB * L * 256 below 2^62: int64 holds it.
-    if np.max(np.abs(coeffs)) >= 2**31:
-        raise PtmError("dequantised coefficients reach 2^31; jpview's integer arithmetic would overflow",
-                       field="coeffs")
-    if max(np.max(np.abs(lu)), np.max(np.abs(lv))) > 64:
-        raise PtmError("the jpview profile models |lu|, |lv| <= 64", field="light")
-    a = np.trunc(coeffs).astype(np.int64)
-    lu8 = np.trunc(np.asarray(lu) * 256).astype(np.int64)
-    lv8 = np.trunc(np.asarray(lv) * 256).astype(np.int64)
-    terms = [(lu8 * lu8) >> 8, (lv8 * lv8) >> 8, (lu8 * lv8) >> 8, lu8, lv8, np.full_like(lu8, 256)]
-    lum = np.zeros(a.shape[:-1], dtype=np.int64)
-    for i, t in enumerate(terms):
-        t = np.asarray(t)
-        if t.ndim == 2 and a.ndim == 4:
-            t = t[:, :, None]
-        lum += (a[..., i] * t) >> 8
-    if ptm.kind == "LRGB":
-        out = (ptm.rgb.astype(np.int64) * lum[..., None] * 256) >> 16
-        return Relighting(_to_u8(out), lum.astype(np.float64))
-    return Relighting(_to_u8(lum), lum.astype(np.float64))
+    return Relighting(*jpview_relight(ptm, lu, lv))

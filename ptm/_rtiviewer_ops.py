@@ -26,8 +26,6 @@ C++'s undefined behaviour, as x86-64 GCC compiles it: ``static_cast<unsigned cha
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import functools
 import math
 
@@ -35,6 +33,7 @@ import numpy as np
 
 from ._container import Ptm
 from ._errors import PtmError
+from ._libm import libm_call, libm_masked
 from ._rtiviewer import F32, _eval_poly, _tobyte, rtiviewer_coefficients, rtiviewer_light_xyz
 
 __all__ = ["RTIVIEWER_GAIN", "RTIVIEWER_SPECULAR", "POW_MODES", "rtiviewer_normals", "rtiviewer_normal_map",
@@ -54,51 +53,6 @@ RTIVIEWER_SPECULAR = {"kd": 0.4, "ks": 0.7, "exp": 75, "exp_min": 1, "exp_max": 
 POW_MODES = ("double", "powi")
 
 
-# ---- libm: the functions an RTIViewer build links, on the exact float32 / float64 arguments ----
-
-@functools.cache
-def _libm():
-    path = ctypes.util.find_library("m")
-    if path is None:
-        raise PtmError("the rtiviewer profile calls the C library's libm (cosf, acosf, powf), and none was found",
-                       field="profile")
-    lib = ctypes.CDLL(path)
-    for name, t in (("cosf", ctypes.c_float), ("sinf", ctypes.c_float), ("acosf", ctypes.c_float),
-                    ("cos", ctypes.c_double), ("pow", ctypes.c_double)):
-        getattr(lib, name).restype = t
-    lib.cosf.argtypes = lib.sinf.argtypes = lib.acosf.argtypes = [ctypes.c_float]
-    lib.cos.argtypes = [ctypes.c_double]
-    lib.pow.argtypes = [ctypes.c_double, ctypes.c_double]
-    lib.powf.restype = ctypes.c_float
-    lib.powf.argtypes = [ctypes.c_float, ctypes.c_float]
-    return lib
-
-
-def _call(name: str, x: np.ndarray, *const) -> np.ndarray:
-    """libm's ``name`` on every element of ``x`` (float32 for the float functions, float64 for the
-    double ones), extra arguments constant. Called once per distinct bit pattern (so -0 and +0
-    stay apart)."""
-    fn = getattr(_libm(), name)
-    dtype = F32 if name.endswith("f") else F64
-    x = np.ascontiguousarray(x, dtype=dtype)
-    if x.size == 0:
-        return x.copy()
-    bits = x.view(np.uint32 if dtype == F32 else np.uint64).reshape(-1)
-    uniq, inverse = np.unique(bits, return_inverse=True)
-    args = uniq.view(dtype)
-    out = np.fromiter((fn(float(v), *const) for v in args), dtype=dtype, count=args.size)
-    return out[inverse].reshape(x.shape)
-
-
-def _masked(name: str, x: np.ndarray, mask: np.ndarray, *const) -> np.ndarray:
-    """``_call`` where ``mask`` holds (NaN elsewhere): libm runs only on the taken branch."""
-    dtype = F32 if name.endswith("f") else F64
-    out = np.full(x.shape, np.nan, dtype)
-    if mask.any():
-        out[mask] = _call(name, x[mask], *const)
-    return out
-
-
 def _sqrtf(x):
     return np.sqrt(np.asarray(x, F32))  # IEEE square root: the hardware's sqrtss
 
@@ -116,8 +70,8 @@ def _cube_root(x: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """``cubeRoot``: powf(x, 1/3f) for x > 0, -powf(-x, 1/3f) for x < 0, else 0 (NaN included)."""
     pos, neg = mask & (x > 0), mask & (x < 0)
     out = np.zeros(x.shape, F32)
-    out[pos] = _call("powf", x[pos], float(_THIRD_F))
-    out[neg] = -_call("powf", -x[neg], float(_THIRD_F))
+    out[pos] = libm_call("powf", x[pos], float(_THIRD_F))
+    out[neg] = -libm_call("powf", -x[neg], float(_THIRD_F))
     return out
 
 
@@ -157,12 +111,12 @@ def _solve_cubic(c0, c1, c2, c3, mask):
     # casus irreducibilis: acos(float), cos(float) for s0, the double cos for s1, s2
     m3 = mask & three
     arg = np.where(three, -q / _sqrtf(np.where(three, -cb_p, F32(1))), F32(0))
-    phi = (F64(1.0 / 3) * _masked("acosf", arg, m3).astype(F64)).astype(F32)
+    phi = (F64(1.0 / 3) * libm_masked("acosf", arg, m3).astype(F64)).astype(F32)
     t = F32(2) * _sqrtf(np.where(three, -p, F32(0)))
-    s[:, 0] = np.where(three, t * _masked("cosf", phi, m3), s[:, 0])
+    s[:, 0] = np.where(three, t * libm_masked("cosf", phi, m3), s[:, 0])
     phi64 = phi.astype(F64)
-    s[:, 1] = np.where(three, ((-t).astype(F64) * _masked("cos", phi64 + math.pi / 3, m3)).astype(F32), s[:, 1])
-    s[:, 2] = np.where(three, ((-t).astype(F64) * _masked("cos", phi64 - math.pi / 3, m3)).astype(F32), s[:, 2])
+    s[:, 1] = np.where(three, ((-t).astype(F64) * libm_masked("cos", phi64 + math.pi / 3, m3)).astype(F32), s[:, 1])
+    s[:, 2] = np.where(three, ((-t).astype(F64) * libm_masked("cos", phi64 - math.pi / 3, m3)).astype(F32), s[:, 2])
     # one real solution
     m1 = mask & one
     sqrt_d = _sqrtf(d)  # NaN where D < 0: those lanes are not taken
@@ -238,7 +192,7 @@ def _search_points() -> tuple[np.ndarray, np.ndarray]:
     ``u = cosf(arg)``, ``v = sinf(arg)``."""
     inc = (F64((1 / 9.0) / 20) * np.arange(21, dtype=F64)).astype(F32)
     arg = (F64(math.pi) * (F64(26.0 / 18.0) + inc.astype(F64))).astype(F32)
-    return _call("cosf", arg), _call("sinf", arg)
+    return libm_call("cosf", arg), libm_call("sinf", arg)
 
 
 def _maximum_on_circle(a, lx, ly):
@@ -465,7 +419,7 @@ def rtiviewer_diffuse_gain(p: Ptm, lu, lv, gain: float = RTIVIEWER_GAIN["default
 
 def _power(x: np.ndarray, n: int, pow_mode: str) -> np.ndarray:
     if pow_mode == "double":  # C++11: pow(double(x), double(n)), stored in a float
-        return _call("pow", x.astype(F64), float(n)).astype(F32)
+        return libm_call("pow", x.astype(F64), float(n)).astype(F32)
     y = x if n % 2 else np.ones_like(x)  # libgcc __powisf2, in float
     m = n
     while m > 1:

@@ -219,6 +219,15 @@ def compute(work: Path, progress=None) -> dict[str, str]:
         out = work / f"rtl-{name}"
         _run(["hdl", "generate", "--datapath", name, "-o", str(out)])
         d[f"hdl generate {name}"] = _tree(out)
+
+    say("jpview operations")
+    for kind, src in (("LRGB", lrgb), ("RGB", rgb)):
+        relight(f"{kind} jpview diffuse gain", src, "--profile", "jpview", "--diffuse-gain", "3.5")
+        relight(f"{kind} jpview specular", src, "--profile", "jpview", "--specular", "40%", "78%", "75")
+    png, npy = work / "normals-jpview.png", work / "normals-jpview.npy"
+    said = _run(["normals", str(lrgb), "-o", str(png), "--npy", str(npy), "--profile", "jpview"])
+    d["normals jpview png"], d["normals jpview npy"] = _pixels(png), _npy(npy)
+    d["normals jpview stdout"] = _sha(said.replace(str(work), "WORK").encode())
     return d
 
 

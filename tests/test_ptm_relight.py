@@ -137,11 +137,24 @@ def test_rtiviewer_refuses_what_its_int_arithmetic_cannot_hold():
 
 
 def test_jpview_by_hand():
-    # lu8 = 128, lv8 = trunc(-76.8) = -76; terms 64, 22, -38, 128, -76, 256
-    # (a*t) >> 8: 12, -2, 0, 7, 7, 178 -> L = 202; colour (R*L*256) >> 16: 78, 157, 201
+    # a = (int)((raw - bias) * 0.7f): 50.399999 -> 50, -19.59 -> -19, 0, 15.39 -> 15, -26.59 -> -26, 178.49 -> 178.
+    # u = 0.5f, v = -0.3f = -0.300000011920929; jpview's terms are Math.round(256 x) of the float u^2, v^2, uv,
+    # u, v: 64, round(23.04) = 23, round(-38.4) = -38, 128, round(-76.8) = -77 (ties and negatives round,
+    # never truncate); (a t) >> 8: 12, floor(-1.7) = -2, 0, 7, floor(7.82) = 7, then + a5 178 -> L = 202;
+    # colour (c (256 L)) >> 16: 78, 157, 201
     r = ptm.relight(_texel(0.7), (0.5, -0.3), "jpview")
     assert r.luminance[0, 0] == 202
     assert r.image[0, 0].tolist() == [78, 157, 201]
+    # where rounding the terms matters: a4 = (0 - 128) * 2 = -256 alone gives L = -_v = 77 (a truncated Q8
+    # light would give 76); a1 = (255 - 127) * 2 = 256 alone gives L = _vv = 23 (a Q8 square, 76^2 >> 8, 22)
+    for raw, bias, want in (([128, 128, 128, 128, 0, 0], [128, 128, 128, 128, 128, 0], 77),
+                            ([0, 255, 0, 0, 0, 0], [0, 127, 0, 0, 0, 0], 23)):
+        p = ptm.Ptm(np.array(raw, np.uint8).reshape(1, 1, 6), np.array([255, 128, 0], np.uint8).reshape(1, 1, 3),
+                    np.full(6, 2.0), np.array(bias))
+        r = ptm.relight(p, (0.5, -0.3), "jpview")
+        assert r.luminance[0, 0] == want
+        # (255 (256 L)) >> 16 and (128 (256 L)) >> 16
+        assert r.image[0, 0].tolist() == [(255 * 256 * want) >> 16, (128 * 256 * want) >> 16, 0]
 
 
 def test_rgb_ptm_profiles_by_hand():
@@ -159,7 +172,7 @@ def test_rgb_ptm_profiles_by_hand():
     assert r.luminance[0, 0].tolist() == [168.75, 82.5, 375.0]
     assert r.image[0, 0].tolist() == [169, 83, 255]
     assert ptm.relight(p, (0.5, -0.5), "rtiviewer").image[0, 0].tolist() == [168, 82, 255]
-    # jpview: lu8 = 128, lv8 = -128; terms 64, 64, -64, 128, -128, 256;
+    # jpview: u = 0.5, v = -0.5 exactly; Math.round(256 x) of u^2, v^2, uv, u, v: 64, 64, -64, 128, -128;
     # R (15*64 >> 8) + (30*128 >> 8) + (150*256 >> 8) = 3 + 15 + 150 = 168;
     # G (60*64 >> 8) + (15*-128 >> 8) + 75 = 15 - 8 + 75 = 82; B 300 * 320 / 256 -> 375 -> 255.
     assert ptm.relight(p, (0.5, -0.5), "jpview").image[0, 0].tolist() == [168, 82, 255]

@@ -12,6 +12,7 @@ import reports
 import rtl_model
 from ptmsim.cli import main
 from reports._report import area_text
+from tests.helpers import random_ptm
 
 
 @pytest.mark.parametrize("command, says", [
@@ -224,8 +225,6 @@ def test_datapath_show_bad_setting_exits_1(capsys):
 
 
 def test_relight_with_the_model_engine(tmp_path, rng):
-    from tests.helpers import random_ptm
-    import rtl_model
 
     p = random_ptm(rng, 5, 6)
     ptm.write_ptm(p, tmp_path / "p.ptm")
@@ -501,7 +500,10 @@ def test_relight_with_diffuse_gain_and_specular(synth_dir, tmp_path, capsys):
                         (["--specular", "1", "1", "5.5", "--engine", "model", "--specular-datapath",
                           "specular-squaring"], "integer 1..1024"),
                         (["--diffuse-gain", "2", "--specular", "1", "1", "5"], "choose one"),
-                        (["--diffuse-gain", "2", "--profile", "jpview"], "not modelled for the jpview"),
+                        (["--diffuse-gain", "2.3", "--profile", "jpview"], "steps of 0.125"),
+                        (["--diffuse-gain", "0.5", "--profile", "jpview"], "1..12.5"),
+                        (["--specular", "0.4", "0.7", "101", "--profile", "jpview"], "integer in 0..100"),
+                        (["--specular", "0.405", "0.7", "20", "--profile", "jpview"], "steps of 0.01"),
                         (["--specular", "40", "70", "75"], "KD 40 is above 1"),
                         (["--specular", "0.4", "70", "75"], "KS 70 is above 1"),
                         (["--specular", "0.4", "x", "75"], "fraction 0..1 or a percentage"),
@@ -542,6 +544,19 @@ def test_relight_specular_units_and_rtiviewer_operations(synth_dir, tmp_path):
     n, _ = ptm.rtiviewer_normals(p)
     assert np.array_equal(image(), ptm.rtiviewer_normal_map(n))
     assert np.array_equal(np.load(tmp_path / "n.npy"), n)
+    # jpview's own, at its defaults
+    assert run("--profile", "jpview", "--specular", "40%", "78%", "75") == 0
+    assert np.array_equal(image(), ptm.jpview_specular(p, 0.4, -0.2))
+    assert run("--profile", "jpview", "--diffuse-gain", "3.5") == 0
+    assert np.array_equal(image(), ptm.jpview_diffuse_gain(p, 0.4, -0.2))
+    assert main(["normals", str(d / "p.ptm"), "-o", str(out), "--force", "--profile", "jpview",
+                 "--npy", str(tmp_path / "n.npy")]) == 0
+    n, _ = ptm.jpview_normals(p)
+    assert np.array_equal(image(), ptm.jpview_normal_map(n))
+    assert np.array_equal(np.load(tmp_path / "n.npy"), n)
+    rgb = tmp_path / "rgb.ptm"
+    ptm.write_ptm(random_ptm(np.random.default_rng(3), 5, 4, "RGB"), rgb)
+    assert main(["normals", str(rgb), "-o", str(out), "--force", "--profile", "jpview"]) == 1
 
 
 def test_normals_command_on_the_fixed_point_datapath(synth_dir, capsys):

@@ -40,10 +40,12 @@ def add_arguments(s) -> None:
     s.add_argument("--bits", type=int, choices=[8, 16], default=8, help="PNG bits per channel (default 8)")
     s.add_argument("--truth", metavar="NORMALS.npy",
                    help="ground-truth normals (ptmsim synth writes normals.npy): print the angular error")
-    s.add_argument("--profile", default="canonical", choices=["canonical", "rtiviewer"],
+    s.add_argument("--profile", default="canonical", choices=["canonical", "rtiviewer", "jpview"],
                    help="--method seed, reference engine: canonical, ptmsim's float64 normals (default); "
                         "rtiviewer, RTIViewer 1.1's own in float32 (its stationary point, its quartic rim solver), "
-                        "and its normal map ((N + 1) / 2 x 255 truncated)")
+                        "and its normal map ((N + 1) / 2 x 255 truncated); jpview, the HP Java viewer's own "
+                        "(HPNormals in double, its rim solver) and its normal map ((N + 1) / 2 x 255 rounded), "
+                        "LRGB PTMs only (jpview's normal map of an RGB PTM fails)")
     s.add_argument("--engine", default="reference", choices=list(engines.ENGINES),
                    help="--method seed: reference, float64 (default); model: the fixed-point normals datapath "
                         "(rtl_model.normals; an RGB PTM's channels summed), its rim texels (out of the hardware's scope) from the "
@@ -66,6 +68,18 @@ def _float_normals(a, p: ptm.Ptm) -> tuple[np.ndarray, str]:
         counts = np.bincount(path.reshape(-1), minlength=len(ptm.RTIVIEWER_NORMAL_PATHS))
         return n, "RTIViewer's (float32): " + ", ".join(f"{k} {int(v)}" for k, v in
                                                         zip(ptm.RTIVIEWER_NORMAL_PATHS, counts))
+    if a.profile == "jpview":
+        if a.method != "seed" or a.capture or a.engine != "reference" or a.bits != 8:
+            raise ptm.PtmError("--profile jpview is jpview's normals from the PTM (HPNormals): --method seed with "
+                               "the reference engine, 8-bit map, no --capture")
+        if p.kind != "LRGB":
+            raise ptm.PtmError("jpview draws no normal map of an RGB PTM (its NormalMapOp reads the LRGB normals, "
+                               "which an RGBPTM does not have, and throws): use --profile canonical or rtiviewer",
+                               field="kind")
+        n, path = ptm.jpview_normals(p, progress=BARS)
+        counts = np.bincount(path.reshape(-1), minlength=len(ptm.JPVIEW_NORMAL_PATHS))
+        return n, "jpview's (HPNormals, double, stored as float): " + ", ".join(
+            f"{k} {int(v)}" for k, v in zip(ptm.JPVIEW_NORMAL_PATHS, counts))
     if a.method == "ps":
         if not a.capture:
             raise ptm.PtmError("--method ps needs the capture: --capture CAPTURE.lp")
@@ -125,11 +139,11 @@ def _refuse_outputs(a) -> None:
 
 def _method(a) -> str:
     """--method, its older name ptm read as seed; unset: robust, or seed where only the seed's method exists
-    (a datapath engine, the rtiviewer profile)."""
+    (a datapath engine, the viewer profiles)."""
     if a.method == "ptm":
         return "seed"
     if a.method is None:
-        return "seed" if a.engine != "reference" or a.profile == "rtiviewer" else "robust"
+        return "seed" if a.engine != "reference" or a.profile in ("rtiviewer", "jpview") else "robust"
     return a.method
 
 
@@ -153,6 +167,8 @@ def run(a) -> int:
     truth = _truth(a, n.shape)
     if a.profile == "rtiviewer":
         image = ptm.rtiviewer_normal_map(n)
+    elif a.profile == "jpview":
+        image = ptm.jpview_normal_map(n)
     ptm.write_png(ptm.normal_map_bytes(n, a.bits) if image is None else image, a.output, force=a.force)
     if a.npy:
         buf = io.BytesIO()
@@ -161,7 +177,7 @@ def run(a) -> int:
     print(f"wrote {a.output}{' and ' + a.npy if a.npy else ''}: {p.width}x{p.height} normals, {how}")
     if truth is not None:
         unit = n.astype(np.float64)
-        unit /= np.linalg.norm(unit, axis=-1, keepdims=True)  # RTIViewer's float32 unit vectors, to float64
+        unit /= np.linalg.norm(unit, axis=-1, keepdims=True)  # a viewer's float32 unit vectors, to float64
         err = ptm.angular_error(unit, truth)
         print(f"angular error against {a.truth}: mean {err.mean():.2f}, median {np.median(err):.2f}, "
               f"95th percentile {np.percentile(err, 95):.2f} degrees")

@@ -28,7 +28,7 @@ def add_arguments(s) -> None:
     s.add_argument("--profile", default="canonical", choices=list(ptm.PROFILES),
                    help="reference engine: canonical float64, rounded (default); rtiviewer: RTIViewer's float32 "
                         "rendering byte for byte (it clamps the light to the unit disk); jpview: the HP Java "
-                        "viewer's integer arithmetic")
+                        "viewer's default view byte for byte (its float and int arithmetic; no clamp)")
     s.add_argument("--engine", default="reference", choices=list(engines.ENGINES),
                    help="reference: the float64 reference (default); model: the bit-accurate datapath model; "
                         "opencl: the same datapath as an OpenCL kernel (PoCL)")
@@ -36,7 +36,9 @@ def add_arguments(s) -> None:
                    help=f"the seed's diffuse gain, 0 < G <= {ptm.MAX_DIFFUSE_GAIN:g}: curvature scaled by G about "
                         "each texel's normal (docs/reflectance.md); the reference evaluates it in float64, "
                         "the datapath engines on the coefficients re-quantised to 8 bits; with --profile "
-                        "rtiviewer, RTIViewer's own in float32 about its normals, G in 1..10 (its default 2)")
+                        "rtiviewer, RTIViewer's own in float32 about its normals, G in 1..10 (its default 2); with "
+                        "--profile jpview, jpview's own about its normals, G on its slider's 1/8 steps in 1..12.5 "
+                        "(0..12.5 for RGB PTMs; its default 3.5)")
     s.add_argument("--gain-datapath", default=None, choices=list(rtl_model.gain.GAIN_PRESETS),
                    help="with --diffuse-gain and --engine model or opencl: transform the coefficients by the "
                         "fixed-point diffuse-gain stage after the normals datapath (docs/reflectance.md; texels "
@@ -45,7 +47,9 @@ def add_arguments(s) -> None:
                    help="specular enhancement: KD x the relit colour + 255 KS (N.H)^N. KD and KS are fractions "
                         "0..1 (0.4) or percentages (40%%) as RTIViewer's sliders show them; a bare number above 1 "
                         "is refused. 0 < N <= 10000 (with --profile rtiviewer, RTIViewer's own in float32: KD, KS "
-                        "on its sliders' 1%% steps, N an integer 1..150; its defaults 40%% 70%% 75). With --engine "
+                        "on its sliders' 1%% steps, N an integer 1..150; its defaults 40%% 70%% 75; with --profile "
+                        "jpview, jpview's own: KD, KS in 1%% steps, N an integer 0..100; its defaults 40%% (25%% for "
+                        "RGB PTMs) 78%% 75). With --engine "
                         "model or opencl the datapath's image is the colour and the fixed-point specular unit adds "
                         "the highlight (docs/reflectance.md)")
     s.add_argument("--specular-model", default="additive", choices=list(ptm.SPECULAR_MODELS),
@@ -83,7 +87,8 @@ def strength(option: str, text: str) -> float:
 
 
 def _specular_args(a) -> tuple[float, float, float] | None:
-    """--specular's (kd, ks, n) as fractions and the exponent; for --profile rtiviewer, on its sliders."""
+    """--specular's (kd, ks, n) as fractions and the exponent; for --profile rtiviewer or jpview, on that
+    viewer's sliders."""
     if not a.specular:
         return None
     kd, ks = strength("KD", a.specular[0]), strength("KS", a.specular[1])
@@ -91,6 +96,8 @@ def _specular_args(a) -> tuple[float, float, float] | None:
         n = float(a.specular[2])
     except ValueError:
         raise ptm.PtmError(f"the specular exponent N must be a number, got {a.specular[2]!r}", field="specular") from None
+    if a.profile == "jpview":
+        return ptm.jpview_specular_parameters(kd, ks, n)
     if a.profile != "rtiviewer":
         return kd, ks, n
     return ptm.rtiviewer_specular_parameters(kd, ks, n)
@@ -100,9 +107,6 @@ def _refuse_combinations(a) -> None:
     """Options that do not go together, refused before the PTM is read further."""
     if a.diffuse_gain is not None and a.specular:
         raise ptm.PtmError("choose one of --diffuse-gain and --specular")
-    if (a.diffuse_gain is not None or a.specular) and a.profile == "jpview":
-        raise ptm.PtmError(f"--{'specular' if a.specular else 'diffuse-gain'} is not modelled for the jpview "
-                           "profile (ptmsim has its evaluation only): use --profile canonical or rtiviewer")
     if a.specular_model != "additive" and not (a.specular and a.profile == "canonical" and a.engine == "reference"):
         raise ptm.PtmError("--specular-model chooses the canonical reference's highlight: give --specular with "
                            "the reference engine and the canonical profile (rtiviewer's is modulated already)")
