@@ -23,7 +23,9 @@ REPO = Path(__file__).resolve().parents[1]
 def run_cocotb(design: Design, golden_dir=None, random: int = 0, seed: int = 0, simulator: str = "icarus",
                build_dir=None, sv_text: str | None = None, waves: bool = False) -> dict:
     """Run the scoreboards on ``design`` (``sv_text`` replaces its SystemVerilog, e.g. a mutant);
-    returns the counts per test: ``{"golden_files": {...}, "random_transactions": {...}, "passed": bool}``
+    returns the counts per test: ``{"golden_files": {...}, "random_transactions": {...}, "passed": bool}``,
+    each test's with its functional coverage (``coverage``: `hdl._coverage`; cocotb-coverage's YAML at
+    ``coverage_file``)
     (a stage's random transactions: a set of ``random`` vectors its golden generator draws with ``seed``),
     and with ``waves`` the path of the waveform (FST, every signal of the design) as ``"waves"``."""
     try:
@@ -96,6 +98,7 @@ def _run(get_runner, design, golden_dir, random, seed, simulator, build_dir, sv_
         total, failed = 0, 1
     out["passed"] = failed == 0 and total > 0
     out["log"] = str(work / "sim.log")
+    out["coverage_file"] = str(work / "coverage.yml") if (work / "coverage.yml").exists() else None
     if waves:  # Icarus writes an FST beside the build, Verilator (built with --trace) a VCD where it runs
         found = [f for f in (work / "build" / f"{design.top}.fst", work / "dump.vcd") if f.exists()]
         out["waves"] = str(found[0]) if found else None

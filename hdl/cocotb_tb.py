@@ -10,6 +10,10 @@ cycle, ``stage_valid`` and ``out_valid`` with the transactions in flight; both i
   with the seed (PTMSIM_RANDOM_SET, written by the runner: corners, seeded random inputs, a PTM).
 - ``golden_files``: the vectors of a `ptmsim golden generate` set, every file.
 
+Both sample functional coverage (`hdl._coverage`, cocotb-coverage) on every transaction they drive:
+the evaluation datapaths' rounding ties and saturation thresholds, written with the counts and as
+cocotb-coverage's YAML (``coverage.yml`` beside the summary).
+
 Configured by environment variables set by the runner: PTMSIM_PORTS (the design's port map JSON),
 PTMSIM_GOLDEN (a golden set's directory), PTMSIM_RANDOM (transactions) and PTMSIM_SEED,
 PTMSIM_RANDOM_SET (a stage's seeded set), PTMSIM_SUMMARY (where to write the counts as JSON).
@@ -29,6 +33,7 @@ from cocotb.types import LogicArray
 
 import golden
 from golden import config_from_manifest, decode_hex
+from hdl._coverage import Coverage
 from rtl_model import ConfigError
 
 
@@ -56,6 +61,7 @@ class _Scoreboard:
         self.valid_checks = 0
         self.cycles = 0
         self.mismatches: list[str] = []
+        self.coverage: Coverage | None = None  # sampled on every transaction sent
 
     async def start(self):
         cocotb.start_soon(Clock(self.dut.clk, 10, unit="ns").start())
@@ -127,6 +133,8 @@ class _Scoreboard:
         for name, v in transaction["inputs"].items():
             getattr(d, name).value = v & self.mask[name]
         d.in_valid.value = 1
+        if self.coverage is not None:
+            self.coverage.sample(transaction["frame"], transaction["expected"])
         await self._cycle(transaction)
 
     async def load_table(self, table: dict, entries) -> None:
@@ -156,8 +164,10 @@ def _summary(name: str, sb: _Scoreboard, transactions: int) -> None:
         data = json.loads(p.read_text()) if p.exists() else {}
         data[name] = {"transactions": transactions, "comparisons": sb.checks, "valid_checks": sb.valid_checks,
                       "cycles": sb.cycles, "mismatches": len(sb.mismatches),
-                      "first": sb.mismatches[:5]}
+                      "first": sb.mismatches[:5], "coverage": sb.coverage.result() if sb.coverage else None}
         p.write_text(json.dumps(data, indent=1))
+        if sb.coverage is not None:
+            sb.coverage.db.export_to_yaml(str(p.with_name("coverage.yml")))
 
 
 def _port_map() -> dict:
@@ -178,6 +188,7 @@ async def random_transactions(dut):
     rng = np.random.default_rng(int(os.environ.get("PTMSIM_SEED", "0")))
     port_names = {p["name"] for p in pm["ports"]}
     sb = _Scoreboard(dut, pm)
+    sb.coverage = Coverage(cfg, pm, "random_transactions")
     await sb.start()
     sent = 0
     while sent < n:
@@ -233,6 +244,10 @@ async def _replay(dut, directory: Path, board: str) -> None:
     tables = pm.get("tables", [])  # RAMs filled per case from the set's table files
     cases = {t["name"]: decode_hex((directory / f"{t['case_file']}.hex").read_bytes(), 16, False) for t in tables}
     sb = _Scoreboard(dut, pm)
+    try:  # an evaluation datapath's thresholds are its coverage bins; a stage's design has none
+        sb.coverage = Coverage(config_from_manifest(pm["config"]), pm, board)
+    except (ConfigError, KeyError, TypeError, ValueError):
+        sb.coverage = None
     await sb.start()
     for t in tables:
         getattr(dut, t["we"]).value = 0

@@ -26,6 +26,16 @@ def test_both_scoreboards_pass(tmp_path, name):
         stages = sum(p.role == "expected" for p in hdl.generate(cfg).ports)
         assert r[board]["comparisons"] >= stages * 300  # every stage of every transaction
         assert r[board]["valid_checks"] == r[board]["cycles"] > r[board]["transactions"]  # bubbles, checked
+    # Functional coverage: every tie and saturation bin the golden generator found a vector for (its manifest's
+    # thresholds_found, counted on the model's values) was hit on the board that drove that set, and the board
+    # samples the same bins as the architecture names; a bin the search could not reach is not hit by either.
+    found = golden.read_manifest(tmp_path / "set")["thresholds_found"]
+    bins = r["golden_files"]["coverage"]["bins"]
+    sampled = {f"{name}: {p}": n for name, points in bins.items() for p, n in points.items()}
+    assert set(sampled) == set(found) and not r["golden_files"]["coverage"]["unobserved"]
+    assert all((sampled[k] > 0) >= (v > 0) for k, v in found.items()), (sampled, found)
+    assert set(r["random_transactions"]["coverage"]["bins"]) == set(bins)
+    assert r["coverage_file"] and "golden_files" in Path(r["coverage_file"]).read_text()
 
 
 @pytest.mark.parametrize("board", ["random", "golden"])

@@ -391,6 +391,9 @@ def test_hdl_generate_lint_and_test(tmp_path, capsys):
     assert main(["hdl", "test", "--datapath", "mmx", "--random", "200", "--golden", str(tmp_path / "g")]) == 0
     out = capsys.readouterr().out
     assert "golden_files:" in out and "0 mismatches" in out and out.strip().endswith("PASS")
+    # each board's functional coverage of ties and saturations, and the YAML cocotb-coverage wrote
+    assert out.count("tie and saturation bins hit") == 2 and "lum8 clamp at 255, L > 255 (PACKUSWB)" in out
+    assert "coverage (cocotb-coverage YAML): " in out
     assert main(["hdl", "test", "--datapath", "mmx", "--random", "30", "--waves"]) == 0
     line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("waveform: "))
     assert Path(line.split(": ", 1)[1]).suffix == ".fst" and Path(line.split(": ", 1)[1]).stat().st_size > 0

@@ -193,6 +193,9 @@ def run_test(a) -> int:
                   f"comparisons, {r['valid_checks']} valid-chain checks, {r['mismatches']} mismatches")
             for line in r["first"]:
                 print(f"  {line}")
+            _print_coverage(r.get("coverage"))
+    if result.get("coverage_file"):
+        print(f"coverage (cocotb-coverage YAML): {result['coverage_file']}")
     if a.waves:
         print(f"waveform: {result['waves']}" if result.get("waves") else "waveform: none written (see the log)")
     if not result["passed"]:
@@ -200,6 +203,21 @@ def run_test(a) -> int:
         return EXIT_BAD_INPUT
     print("PASS")
     return EXIT_OK
+
+
+def _print_coverage(cov: dict | None) -> None:
+    """A board's functional coverage: its ties' and saturations' bins, each with its hits."""
+    if not cov:
+        print("  coverage: none (a stage's design has no threshold bins)")
+        return
+    bins = cov["bins"]
+    hit = sum(1 for b in bins.values() for n in b.values() if n)
+    total = sum(len(b) for b in bins.values())
+    print(f"  coverage: {hit} of {total} tie and saturation bins hit")
+    for name, b in bins.items():
+        print(f"    {name}: " + ", ".join(f"{p} x{n}" if n else f"{p} NOT HIT" for p, n in b.items()))
+    if cov["unobserved"]:
+        print(f"    not sampled (stages without an observation port): {', '.join(cov['unobserved'])}")
 
 
 def run_cost(a) -> int:
