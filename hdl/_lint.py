@@ -28,14 +28,17 @@ def lint(design: Design, sv_text: str | None = None) -> list[str]:
     return lint_verilator(design.top, text) + lint_slang(design.top, text)
 
 
-def lint_verilator(top: str, sv_text: str) -> list[str]:
-    """``verilator --lint-only -Wall``: its ``%Warning``/``%Error`` lines."""
+def lint_verilator(top: str, sv_text: str, others: dict[str, str] | None = None) -> list[str]:
+    """``verilator --lint-only -Wall``: its ``%Warning``/``%Error`` lines. ``others``: more modules the top
+    instantiates, {module: text}, each in a file of its own name (as -Wall's DECLFILENAME wants)."""
     verilator, env = verilator_lint()
     with tempfile.TemporaryDirectory(prefix="ptmsim_lint_") as tmp:
-        src = Path(tmp) / f"{top}.sv"
-        src.write_text(sv_text)
-        r = subprocess.run([verilator, "--lint-only", "-Wall", str(src)], capture_output=True, text=True,
-                           env={**os.environ, **env})
+        srcs = []
+        for name, text in {top: sv_text, **(others or {})}.items():
+            srcs.append(Path(tmp) / f"{name}.sv")
+            srcs[-1].write_text(text)
+        r = subprocess.run([verilator, "--lint-only", "-Wall", "--top-module", top, *map(str, srcs)],
+                           capture_output=True, text=True, env={**os.environ, **env})
     return [ln for ln in (r.stdout + r.stderr).splitlines() if ln.startswith("%")]
 
 

@@ -54,6 +54,10 @@ def add_arguments(s) -> None:
     h.add_argument("-o", "--out", required=True, metavar="DIR")
     force_arg(h)
     _outputs_only_arg(h)
+    h.add_argument("--axis", action="store_true",
+                   help="also write <top>_axis.sv, an AXI4-Stream wrapper (one texel per beat, TLAST carried through; "
+                        "frame registers sideband), and its testbench tb_<top>_axis.sv; implies --flow-control "
+                        "--outputs-only (the wrapper takes the integration core)")
     _part_args(h, "also write the part's constraint file (<top>.lpf for ECP5, <top>.pcf for iCE40): "
                   "the clock at --freq, and <top>.sdc (the clock and the frame registers' multicycle "
                   "paths, for tools that read SDC); ")
@@ -141,8 +145,10 @@ def run_timing(a) -> int:
 def run_generate(a) -> int:
     import hdl
 
+    if a.axis:
+        a.flow_control, a.outputs_only = True, True
     design = _design(a)
-    files = hdl.write_design(design, a.out, a.force, a.part, a.freq)
+    files = hdl.write_design(design, a.out, a.force, a.part, a.freq, axis=a.axis)
     observed = {p.stage for p in design.ports if p.role == "expected"}
     ports = (f"an observation port for each of its {len(observed)} stages" if len(observed) > 1
              else "the result ports only")
