@@ -197,6 +197,33 @@ class Pipeline:
     def latency(self) -> int:
         return self.cycles
 
+    def _assertions(self, frame) -> list[str]:
+        """The SVA block: without flow control, a frame load (or table write) only with nothing in flight
+        and no texel entering; with it, what the handshake promises: no texel enters while a load or a
+        write is requested, a frame register changes only on an edge with frame_load and frame_ready,
+        and a result not taken stays valid and unchanged."""
+        fc = getattr(self, "flow_control", False)
+        regs = [_lane_name(s.name, lane, s.lanes) for s in frame for lane in range(s.lanes)]
+        outs = [p.name for p in self.ports if p.role == "expected" and p.stage == self.stage_order[-1]]
+        clk = "@(posedge clk) disable iff (!rst_n)"
+        out = ["", _assertions_doc(), "`ifdef PTMSIM_SVA"]
+        if not fc:
+            for req in ["frame_load"] + [t.we for t in self.tables]:
+                out.append(f"    a_{req}_idle: assert property ({clk} {req} |-> !in_valid && valid_q == '0)")
+                out.append(f"        else $error(\"{self.top}: {req} while texels are in flight\");")
+        else:
+            for req in ["frame_load"] + [t.we for t in self.tables]:
+                out.append(f"    a_{req}_blocks_texels: assert property ({clk} {req} |-> !in_ready)")
+                out.append(f"        else $error(\"{self.top}: a texel could enter during {req}\");")
+            if regs:
+                out.append(f"    a_frame_stable: assert property ({clk} !(frame_load && frame_ready) |=> "
+                           f"$stable({{{', '.join(regs)}}}))")
+                out.append(f"        else $error(\"{self.top}: a frame register changed without a load\");")
+            out.append(f"    a_result_held: assert property ({clk} out_valid && !out_ready |=> out_valid && "
+                       f"$stable({{{', '.join(outs)}}}))")
+            out.append(f"        else $error(\"{self.top}: a result not taken changed or left\");")
+        return out + ["`endif"]
+
     def frame_reads(self) -> list[tuple[str, int, tuple[str, ...], tuple[str, ...]]]:
         """(stage, its cycle, the frame registers and tables its logic reads, the stage's registers) for
         every stage that reads one: under the frame protocol such a path has as many cycles as the stage's
@@ -350,6 +377,7 @@ class Pipeline:
         for p in self.ports:
             if p.role == "expected":
                 body.append(f"    assign {p.name} = {_lane_name('s_' + p.stage, p.lane, self.signals[p.stage].lanes)};")
+        body += self._assertions(frame)
         lines += body
         lines += ["endmodule", "",
                   "// The stages' logic. Kept in the top's file, so that one file is the design.",
@@ -360,6 +388,11 @@ class Pipeline:
         lines.append("/* verilator lint_on DECLFILENAME */")
         lines.append("`default_nettype wire  // as the next file expects it")
         return "\n".join(lines) + "\n"
+
+
+def _assertions_doc() -> str:
+    return ("    // SystemVerilog assertions of the frame protocol (docs/hdl.md, \"Assertions\"): compiled only with\n"
+            "    // +define+PTMSIM_SVA (Verilator --assert runs them; Icarus and Yosys never see them).")
 
 
 @dataclasses.dataclass(frozen=True)

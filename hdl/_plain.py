@@ -18,13 +18,18 @@ __all__ = ["run_plain_bench"]
 
 
 def run_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_text: str | None = None,
-                    simulator: str | None = None, plusargs=(), timeout: float = 300) -> str:
+                    simulator: str | None = None, plusargs=(), timeout: float = 300, sva: bool = False) -> str:
     """Compile ``design`` (``sv_text`` in place of its RTL: a mutant) with its testbench for ``n`` vectors
     (default: the set's), run it in ``set_dir`` (where the bench reads the hex files), and return what it
     printed ("PASS N vectors ..." or its MISMATCH lines). ``simulator``: icarus or verilator (default
-    `default_simulator`). A build or a run that fails is a PtmError quoting its output."""
-    simulator = simulator or default_simulator()
+    `default_simulator`). ``sva``: with the design's SystemVerilog assertions (+define+PTMSIM_SVA, Verilator
+    --assert; Icarus cannot run concurrent assertions). A build or a run that fails is a PtmError quoting its
+    output."""
+    simulator = simulator or ("verilator" if sva else default_simulator())
     check_simulator(simulator)
+    if sva and simulator != "verilator":
+        raise ptm.PtmError("the design's assertions (concurrent SVA) run on Verilator; Icarus cannot compile them",
+                           field="simulator")
     work = Path(work).resolve()  # the builds run in it, with the sources named from here
     files = write_design(design, work / "rtl")
     if sv_text is not None:
@@ -43,6 +48,7 @@ def run_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_text
         # the header for a file to link: give it the -include a g++-configured Verilator has
         pch = ["-MAKEFLAGS", "CFG_CXXFLAGS_PCH_I=-include"] if "VERILATOR_ROOT" in env else []
         _must([verilator, "--binary", "--timing", "-j", "0", "-Wno-fatal", "-Wno-lint", "-Wno-style", f"-GN={n}",
+               *(["--assert", "+define+PTMSIM_SVA"] if sva else []),
                "--top-module", f"tb_{design.top}", "-Mdir", str(work / "obj"), *pch, str(files[0]), str(files[2])],
               "verilator", work)
     return _run([str(work / "obj" / f"Vtb_{design.top}"), *plusargs], set_dir, timeout)
