@@ -6,20 +6,27 @@ jpview``, commit 9dd05da, the 2004 code; the 2016 edition there changes no arith
 ``cFinal``, io/LRGBReader, io/RGBReader, transforms/DirectionalLightOp (the default view),
 DiffuseGainOp, SpecularOp, NormalMapOp, ptms/HPNormals with graphics/GraphicsGems (Schwarze's
 quadric, cubic and quartic solvers in double), graphics/Vec3f, Utils. docs/reflectance.md, "jpview",
-says what each step is and where jpview's code does something surprising.
+says what each step is and where jpview's code does something surprising. The sliders (gui/
+SpecularControls, DiffuseGainControls: ``((float) val) / 100`` and ``/ 8`` of a 0..100 JSlider) are
+from the 2004 gui classes, which the synergynet copy does not keep (read in a public code index).
 
 Java's arithmetic, modelled exactly: float is binary32 with every operation rounded (numpy float32),
 double is float64, int is 32 bits and wraps (`_i32`), ``>>`` floors, ``(int)`` truncates, saturates
 and takes NaN to 0 (`_to_int`), ``Math.round(float)`` is floor(x + 1/2) exactly, saturating
-(`_round`). Java's Math.pow, acos, cos and sin may differ from a correctly rounded result in the last
-bit, and differ between JVMs; this machine's libm stands in for them (`ptm._libm`), which moves a
-rim normal by an ulp at most where a JVM's differs, and a phong table entry only where its double lies
-within an ulp of a float32 rounding boundary.
+(`_round`: Java 7's rule; Java 6's floor(x + 0.5f), with a float add, differs only at 0.49999997f
+and odd integers from 2^23 to 2^24). Java's Math.pow, acos, cos and sin are specified to an ulp and
+differ between JVMs; this machine's libm stands in for them (`ptm._libm`). Measured against
+jpview's own classes on OpenJDK 17 (docs/reflectance.md, "jpview's operations"): every image byte
+equal; a rim normal's x and y equal; its z, where 1 - n0^2 - n1^2 is within rounding of 0, can be 0
+here and at most 2^-26 there (HotSpot's Math.cos differs from glibc's cos in the last bit on such
+arguments), which moved no byte of any image. A phong table entry would move only where its double
+lies within an ulp of a float32 rounding boundary.
 
 What ptmsim gives jpview: the light's float (u, v) directly (jpview computes it from the mouse,
 ``u = (x - W/2) / (W/2)``, and never clamps it to the unit disk); the luminance slider at its default
 1.0; the scale rounded to float32 from ptmsim's float64 (jpview's Float.parseFloat of the header text
-is the same float unless the text lies within 2^-29 of a float32 rounding boundary).
+is the same float unless the decimal lies within about 2^-53, relative, of a midpoint between two
+floats, where rounding through float64 first can land on the other one).
 """
 
 from __future__ import annotations
@@ -151,7 +158,8 @@ def _cbrt(x: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 
 def _solve_quadric(c0, c1, c2):
-    """``SolveQuadric`` (x^2 + px + q): (num, s0, s1); num -1 where D is NaN ("never reached")."""
+    """``SolveQuadric`` (x^2 + px + q): (num, s0, s1); num -1 where D is NaN (the source's "never reached":
+    only the quadric-only rim case, db2 = 0, reaches it, and returns it as a failed solve)."""
     p = c1 / (2 * c2)
     q = c0 / c2
     d = p * p - q
@@ -225,10 +233,8 @@ def _solve_quartic(c0, c1, c2, c3, c4, mask):
     neg_q = q < 0
     n1, a1, b1 = _solve_quadric(z - u, np.where(neg_q, -v, v), ones)
     n2, a2, b2 = _solve_quadric(z + u, np.where(neg_q, v, -v), ones)
-    taken = mask & ~zero_r & ~no_roots
-    if np.any(taken & (n1 < 0)):
-        raise PtmError("a texel's rim solve reaches SolveQuadric's 'never reached' -1, where jpview's next "
-                       "SolveQuadric(c, s, -1) throws ArrayIndexOutOfBoundsException", field="coeffs")
+    # SolveQuadric's "never reached" -1 needs a NaN D, and with coefficients of ints / 256 z, u and v stay
+    # finite (below about 1e125), so n1 is never -1 here and the second quadric's offset never negative.
     s_b = np.zeros((k, 4), F64)
     s_b[:, 0] = np.where(n1 >= 1, a1, s_z[:, 0])  # an unwritten s keeps the cubic's value (never read)
     s_b[:, 1] = np.where(n1 >= 2, b1, s_z[:, 1])
@@ -414,6 +420,9 @@ def jpview_diffuse_gain(p: Ptm, lu, lv, gain: float = JPVIEW_GAIN["default"], no
     lrgb = p.kind == "LRGB"
     _check("diffuse gain", gain, JPVIEW_GAIN["min_lrgb"] if lrgb else JPVIEW_GAIN["min_rgb"], JPVIEW_GAIN["max"],
            JPVIEW_GAIN["step"], "diffuse_gain")
+    from ._relight import parse_light  # (which imports this module)
+
+    lu, lv, _ = parse_light(p, (lu, lv))  # finite and within +-MAX_LIGHT, as every profile's
     a = jpview_coefficients(p)
     nrm = jpview_normals(p)[0] if normals is None else normals
     ap = _gain_coefficients(a, nrm, F32(gain))
@@ -428,8 +437,7 @@ def jpview_specular_parameters(kd: float, ks: float, exp: float) -> tuple[float,
     otherwise: (kd, ks, exp)."""
     _check("kd", kd, 0.0, 1.0, 0.01, "specular")
     _check("ks", ks, 0.0, 1.0, 0.01, "specular")
-    if not float(exp).is_integer() or not JPVIEW_SPECULAR["exp_min"] <= exp <= JPVIEW_SPECULAR["exp_max"]:
-        raise PtmError(f"jpview's exponent slider is an integer in 0..100, got {exp}", field="specular")
+    _check("exponent", exp, JPVIEW_SPECULAR["exp_min"], JPVIEW_SPECULAR["exp_max"], 1, "specular")
     return float(kd), float(ks), int(exp)
 
 
@@ -461,7 +469,10 @@ def jpview_specular(p: Ptm, lu, lv, kd: float | None = None, ks: float = JPVIEW_
     KD = Math.round(kd 256): no N . L, the highlight white and times the luminance I. RGB: each channel
     ``Math.round(((I_c KD) >> 8) (N_c . L) + k_c (3 ks) I_c)``, ``(x 256) >> 8``, clamped.
     kd defaults to the PTM kind's (0.4 LRGB, 0.25 RGB)."""
+    from ._relight import parse_light  # (which imports this module)
+
     lrgb = p.kind == "LRGB"
+    lu, lv, _ = parse_light(p, (lu, lv))
     kd = JPVIEW_SPECULAR["kd" if lrgb else "kd_rgb"] if kd is None else kd
     kd, ks, exp = jpview_specular_parameters(kd, ks, exp)
     kd32, ks32 = _slider_float(kd), _slider_float(ks)

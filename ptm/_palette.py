@@ -26,7 +26,7 @@ MAX_ENTRIES = 256
 #: Texels K-means fits on: all of them up to this many, else a seeded sample of this many
 #: (every texel is still assigned to its nearest entry).
 PALETTE_SAMPLE = 1 << 16
-_CHUNK = 1 << 16  # texels per assignment chunk (features float32: 2.4 MB)
+_CHUNK = 1 << 16  # vectors per assignment chunk (float32 features: 2.4 MB of 9, 4.7 MB of 18)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

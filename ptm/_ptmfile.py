@@ -281,7 +281,8 @@ def _parse_header(data: bytes, file_size: int | None = None, limit: int | None =
     if fmt in _PALETTES:
         toks, off = lines.next("entries")
         if len(toks) == 2 and toks[1] == "RGB":  # an RGB PTM's palette says so
-            palette_rgb = bool(toks.pop())
+            toks.pop()
+            palette_rgb = True
         elif len(toks) == 2:
             raise PtmError(f"expected the entry count K, or 'K RGB' for an RGB PTM's palette; found "
                            f"{' '.join(toks)[:80]!r}", field="entries", offset=off, line=lines.lineno)

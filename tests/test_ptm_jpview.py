@@ -242,3 +242,27 @@ def test_fitted_operations_equal_the_oracle(fitted):
                 else:
                     assert gain[y, x].tolist() == oracle.diffuse_gain_rgb(a, *light, 3.5)
                     assert spec[y, x].tolist() == oracle.specular_rgb(a, *light, kd, 0.78, 75)
+
+
+def test_per_texel_light_maps_are_the_frame_light_texel_by_texel(rng):
+    """Light maps (H, W): each texel as if its own light were the frame's, for every operation and kind."""
+    for kind in ("LRGB", "RGB"):
+        p = random_ptm(rng, 3, 4, kind)
+        lu, lv = rng.uniform(-1.5, 1.5, (3, 4)), rng.uniform(-1.5, 1.5, (3, 4))
+        maps = {"view": ptm.relight(p, (lu, lv), "jpview").image, "gain": ptm.jpview_diffuse_gain(p, lu, lv, 2.5),
+                "specular": ptm.jpview_specular(p, lu, lv, 0.5, 0.6, 30)}
+        for y in range(3):
+            for x in range(4):
+                light = (float(lu[y, x]), float(lv[y, x]))
+                assert maps["view"][y, x].tolist() == ptm.relight(p, light, "jpview").image[y, x].tolist()
+                assert maps["gain"][y, x].tolist() == ptm.jpview_diffuse_gain(p, *light, 2.5)[y, x].tolist()
+                assert maps["specular"][y, x].tolist() == ptm.jpview_specular(p, *light, 0.5, 0.6, 30)[y, x].tolist()
+
+
+def test_the_operations_refuse_a_light_as_the_default_view_does(rng):
+    p = random_ptm(rng, 2, 2)
+    for light in ((float("nan"), 0.0), (0.0, 2000.0)):
+        for op in (lambda: ptm.jpview_diffuse_gain(p, *light), lambda: ptm.jpview_specular(p, *light)):
+            with pytest.raises(ptm.PtmError) as e:
+                op()
+            assert e.value.field == "light"

@@ -508,7 +508,7 @@ def test_relight_with_diffuse_gain_and_specular(synth_dir, tmp_path, capsys):
                         (["--diffuse-gain", "2", "--specular", "1", "1", "5"], "choose one"),
                         (["--diffuse-gain", "2.3", "--profile", "jpview"], "steps of 0.125"),
                         (["--diffuse-gain", "0.5", "--profile", "jpview"], "1..12.5"),
-                        (["--specular", "0.4", "0.7", "101", "--profile", "jpview"], "integer in 0..100"),
+                        (["--specular", "0.4", "0.7", "101", "--profile", "jpview"], "exponent lies in 0..100"),
                         (["--specular", "0.405", "0.7", "20", "--profile", "jpview"], "steps of 0.01"),
                         (["--specular", "40", "70", "75"], "KD 40 is above 1"),
                         (["--specular", "0.4", "70", "75"], "KS 70 is above 1"),

@@ -132,6 +132,8 @@ def test_rgb_lookup_is_the_base_datapath_on_the_expanded_ptm(rgb_palettised, nam
         assert texel == {}  # nothing is computed per texel
         per_poly = rtl_model.run(_polynomials_as_rgb_texels(q), light, cfg.base).events
         repeat = 1 if in_table else 3
+        # no entry event the base does not count (the base's names; its out is the entries' entry_out)
+        assert {("out" if k == "entry_out" else k) for k, v in entry.items() if v} <= set(per_poly)
         for k, v in per_poly.items():
             got = entry["entry_out" if k == "out" else k]
             assert v == (got if k == "weights" else repeat * got), (k, v, got)  # weights: once per frame

@@ -40,7 +40,9 @@ Java semantics modelled
   pow(+-1, +-inf)). A JVM's Math functions are only specified to within 1 ulp (HotSpot uses its own
   intrinsics), so on rare arguments a JVM may differ from libm in the last bit; that can move a
   normal found on the circle (cos/sin samples, cbrt, acos) or a phong table entry (pow) by one
-  float32 ulp, or flip a near-tie comparison.
+  float32 ulp, or flip a near-tie comparison. This oracle calls the same libm as ptm._jpview, so
+  it shares that difference and cannot see it: a run of jpview's own classes on a JVM did (a rim
+  normal's z, 0 here against 1.4e-8 there, no image byte; docs/reflectance.md).
 * A Java double expression is FP-strict on any SSE2 JVM (and always from Java 17); the extended
   exponent range an x87 JVM could use without `strictfp` is not modelled.
 * Java arrays are zero-filled and bounds-checked: the root solvers write into `_JavaArray`, which
