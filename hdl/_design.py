@@ -58,12 +58,13 @@ def generate(cfg: rtl_model.DatapathConfig | rtl_model.StageConfig, observe: boo
 
 
 def write_design(design: Design, out, force: bool = False, part: str | None = None, mhz: float = 100.0,
-                 axis: bool = False) -> list[Path]:
+                 axis: bool = False, axis_slices: bool = False) -> list[Path]:
     """``<top>.sv``, ``<top>.json`` (the port map) and ``tb_<top>.sv`` (the plain SystemVerilog
     testbench that reads a golden set), written atomically into the directory ``out``; with ``part``
     (`hdl.PARTS`) also its constraint file for a ``mhz`` clock (`hdl.constraints`) and an SDC with the
     frame registers' multicycle paths (`hdl.sdc`), for the tools that read one; with ``axis`` also the
-    AXI4-Stream wrapper and its testbench (`hdl.axis_wrapper`: ``design`` is then the integration core)."""
+    AXI4-Stream wrapper and its testbench (`hdl.axis_wrapper`: ``design`` is then the integration core;
+    ``axis_slices``: with a register slice on each stream)."""
     from ._axis import axis_testbench, axis_top, axis_wrapper
     from ._tb_sv import testbench
     from ._timing import constraints, sdc
@@ -71,7 +72,7 @@ def write_design(design: Design, out, force: bool = False, part: str | None = No
     files = {f"{design.top}.sv": design.sv, f"{design.top}.json": json.dumps(design.port_map(), indent=1) + "\n",
              f"tb_{design.top}.sv": testbench(design)}
     if axis:
-        files[f"{axis_top(design)}.sv"] = axis_wrapper(design)
+        files[f"{axis_top(design)}.sv"] = axis_wrapper(design, axis_slices)
         files[f"tb_{axis_top(design)}.sv"] = axis_testbench(design)
     if part is not None:
         name, text = constraints(design, part, mhz)

@@ -1,6 +1,7 @@
-"""The AXI4-Stream wrapper (hdl._axis): every preset's golden set streams through it under Icarus with gaps on
-TVALID and backpressure on TREADY, each output beat and its TLAST in order; lint-clean under both linters;
-mutants of its TLAST pipe and its TDATA packing fail."""
+"""The AXI4-Stream wrapper (hdl._axis), without and with register slices: every preset's golden set streams
+through it under Icarus with gaps on TVALID, backpressure on TREADY and each frame's load requested while the
+old frame's beats are in flight, each output beat and its TLAST in order; lint-clean under both linters;
+mutants of its TLAST pipe, its TDATA packing, its slices and their frame gating fail."""
 
 from __future__ import annotations
 
@@ -23,31 +24,47 @@ def test_every_preset_streams_its_golden_set(tmp_path, name):
     design = _core(name)
     golden.generate(design.cfg, tmp_path / "set", seed=8, count=150)
     n = golden.read_manifest(tmp_path / "set")["vectors"]
-    said = hdl.run_axis_bench(design, tmp_path / "set", tmp_path / "sim")
-    assert f"PASS {n} beats through the AXI4-Stream wrapper" in said, said
-    wrapper = hdl.axis_wrapper(design)
-    assert lint_verilator(hdl.axis_top(design), wrapper, {design.top: design.sv}) == []
-    assert lint_slang(hdl.axis_top(design), design.sv + "\n" + wrapper) == []
+    for slices in (False, True):
+        said = hdl.run_axis_bench(design, tmp_path / "set", tmp_path / f"sim{slices}", slices=slices)
+        assert f"PASS {n} beats through the AXI4-Stream wrapper" in said, (slices, said)
+        wrapper = hdl.axis_wrapper(design, slices)
+        assert lint_verilator(hdl.axis_top(design), wrapper, {design.top: design.sv}) == []
+        assert lint_slang(hdl.axis_top(design), design.sv + "\n" + wrapper) == []
 
 
-@pytest.mark.parametrize("mutation, says", [
-    ("tlast a stage early", "TLAST"),
-    ("output bytes swapped", "MISMATCH beat"),
-    ("input fields swapped", "MISMATCH beat"),
-])
-def test_mutants_of_the_wrapper_fail(tmp_path, mutation, says):
+def _mutants(design) -> dict[str, tuple[bool, str, list[tuple[str, str]]]]:
+    """name -> (slices, what the bench says, the text replacements that make it)."""
+    lat = design.latency
+    return {
+        "tlast a stage early": (False, "TLAST", [(f"assign c_out = {{last_q[{lat - 1}],", f"assign c_out = {{last_q[{lat - 2}],")]),
+        "output bytes swapped": (False, "MISMATCH beat", [("exp_out_2, exp_out_1, exp_out_0}", "exp_out_2, exp_out_0, exp_out_1}")]),
+        "input fields swapped": (False, "MISMATCH beat", [(".in_coeff_0(c_in[7:0])", ".in_coeff_0(c_in[15:8])"),
+                                                          (".in_coeff_1(c_in[15:8])", ".in_coeff_1(c_in[7:0])")]),
+        "slice: the parked beat skipped": (True, "MISMATCH beat", [("out_data <= spare_valid ? spare : in_data;",
+                                                                    "out_data <= in_data;")]),
+        "slice: in_ready not from the spare": (True, "beats came out", [("assign in_ready = !spare_valid;",
+                                                                         "assign in_ready = 1'b1;")]),
+        "slice: the load not held for a parked beat": (True, "MISMATCH beat", [
+            ("assign c_frame_load = frame_load && !c_in_valid;", "assign c_frame_load = frame_load;"),
+            ("assign frame_ready = c_frame_ready && !c_in_valid;", "assign frame_ready = c_frame_ready;")]),
+        "slice: beats taken during a load": (True, "accepted while a frame load is pending", [
+            ("assign s_take = s_axis_tvalid && !frame_load;", "assign s_take = s_axis_tvalid;"),
+            ("assign s_axis_tready = s_ready && !frame_load;", "assign s_axis_tready = s_ready;")]),
+    }
+
+
+@pytest.mark.parametrize("mutation", list(_mutants(hdl.generate(rtl_model.preset("vlsi"), observe=False,
+                                                                 flow_control=True))))
+def test_mutants_of_the_wrapper_fail(tmp_path, mutation):
     design = _core("vlsi")
     golden.generate(design.cfg, tmp_path / "set", seed=8, count=60)
-    good = hdl.axis_wrapper(design)
-    lat = design.latency
-    bad = {"tlast a stage early": good.replace(f"assign m_axis_tlast = last_q[{lat - 1}];",
-                                               f"assign m_axis_tlast = last_q[{lat - 2}];"),
-           "output bytes swapped": good.replace("{exp_out_2, exp_out_1, exp_out_0}", "{exp_out_2, exp_out_0, exp_out_1}"),
-           "input fields swapped": good.replace(".in_coeff_0(s_axis_tdata[7:0])", ".in_coeff_0(s_axis_tdata[15:8])")
-                                       .replace(".in_coeff_1(s_axis_tdata[15:8])", ".in_coeff_1(s_axis_tdata[7:0])")}[mutation]
-    assert bad != good
+    slices, says, edits = _mutants(design)[mutation]
+    good = bad = hdl.axis_wrapper(design, slices)
+    for old, new in edits:
+        assert old in bad, old
+        bad = bad.replace(old, new)
     said = hdl.run_axis_bench(design, tmp_path / "set", tmp_path / "sim", sv_text=bad)
-    assert "FAIL" in said and says in said and "PASS" not in said, said
+    assert bad != good and "FAIL" in said and says in said and "PASS" not in said, said
 
 
 def test_the_wrapper_refuses_a_design_it_cannot_stream():

@@ -387,6 +387,10 @@ def test_hdl_generate_lint_and_test(tmp_path, capsys):
     assert main(["hdl", "generate", "--datapath", "vlsi", "--axis", "-o", str(tmp_path / "axis")]) == 0
     assert "ptm_vlsi_fc, 5 pipeline stages, the result ports only" in capsys.readouterr().out
     assert {"ptm_vlsi_axis.sv", "tb_ptm_vlsi_axis.sv", "ptm_vlsi_fc.sv"} <= {p.name for p in (tmp_path / "axis").iterdir()}
+    assert main(["hdl", "generate", "--datapath", "vlsi", "--axis", "--register-slices", "-o", str(tmp_path / "sl")]) == 0
+    assert "module ptm_vlsi_axis_slice" in (tmp_path / "sl" / "ptm_vlsi_axis.sv").read_text()
+    assert main(["hdl", "generate", "--datapath", "vlsi", "--register-slices", "-o", str(tmp_path / "x")]) == 1
+    assert "give --axis too" in capsys.readouterr().err
     assert main(["hdl", "lint", "--datapath", "mmx16"]) == 0
     assert "lint-only -Wall and slang -Weverything are clean" in capsys.readouterr().out
     assert main(["golden", "generate", "--datapath", "mmx", "--count", "200", "--out", str(tmp_path / "g")]) == 0

@@ -58,6 +58,9 @@ def add_arguments(s) -> None:
                    help="also write <top>_axis.sv, an AXI4-Stream wrapper (one texel per beat, TLAST carried through; "
                         "frame registers sideband), and its testbench tb_<top>_axis.sv; implies --flow-control "
                         "--outputs-only (the wrapper takes the integration core)")
+    h.add_argument("--register-slices", action="store_true",
+                   help="with --axis: a two-entry register slice on each stream (TREADY and the master's TVALID, "
+                        "TDATA from flops, one more cycle each way, full throughput)")
     _part_args(h, "also write the part's constraint file (<top>.lpf for ECP5, <top>.pcf for iCE40): "
                   "the clock at --freq, and <top>.sdc (the clock and the frame registers' multicycle "
                   "paths, for tools that read SDC); ")
@@ -145,10 +148,12 @@ def run_timing(a) -> int:
 def run_generate(a) -> int:
     import hdl
 
+    if a.register_slices and not a.axis:
+        raise ptm.PtmError("--register-slices shapes the AXI4-Stream wrapper: give --axis too")
     if a.axis:
         a.flow_control, a.outputs_only = True, True
     design = _design(a)
-    files = hdl.write_design(design, a.out, a.force, a.part, a.freq, axis=a.axis)
+    files = hdl.write_design(design, a.out, a.force, a.part, a.freq, axis=a.axis, axis_slices=a.register_slices)
     observed = {p.stage for p in design.ports if p.role == "expected"}
     ports = (f"an observation port for each of its {len(observed)} stages" if len(observed) > 1
              else "the result ports only")
