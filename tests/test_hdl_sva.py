@@ -22,9 +22,10 @@ def vlsi_set(tmp_path_factory):
     return d
 
 
-@pytest.mark.parametrize("fc", [False, True])
-def test_the_assertions_hold_on_the_golden_set(tmp_path, vlsi_set, fc):
-    design = hdl.generate(rtl_model.preset("vlsi"), flow_control=fc)
+def test_the_assertions_hold_on_the_golden_set(tmp_path, vlsi_set):
+    """The flow-control form, whose assertions the handshake exercises (the form without it asserts what its
+    `$error` check already stops on, under Icarus in every bench run; its block is linted below)."""
+    design = hdl.generate(rtl_model.preset("vlsi"), flow_control=True)
     assert "`ifdef PTMSIM_SVA" in design.sv and "assert property" in design.sv
     n = golden.read_manifest(vlsi_set)["vectors"]
     assert f"PASS {n} vectors" in hdl.run_plain_bench(design, vlsi_set, tmp_path, sva=True)
