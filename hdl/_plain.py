@@ -25,6 +25,19 @@ def run_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_text
     `default_simulator`). ``sva``: with the design's SystemVerilog assertions (+define+PTMSIM_SVA, Verilator
     --assert; Icarus cannot run concurrent assertions). A build or a run that fails is a PtmError quoting its
     output."""
+    return run_built_bench(build_plain_bench(design, set_dir, work, n, sv_text, simulator, sva), set_dir, plusargs,
+                           timeout)
+
+
+def run_built_bench(command: list[str], set_dir, plusargs=(), timeout: float = 300) -> str:
+    """Run a bench `build_plain_bench` built, in ``set_dir``, with ``plusargs``: what it printed."""
+    return _run([*command, *plusargs], set_dir, timeout)
+
+
+def build_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_text: str | None = None,
+                      simulator: str | None = None, sva: bool = False) -> list[str]:
+    """`run_plain_bench`'s build alone: the command that runs the compiled bench (run it in ``set_dir``),
+    so that one build serves several runs (a design whose plusargs select what it does)."""
     simulator = simulator or ("verilator" if sva else default_simulator())
     check_simulator(simulator)
     if sva and simulator != "verilator":
@@ -40,7 +53,7 @@ def run_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_text
         exe = work / "tb.vvp"
         _must([require("iverilog"), "-g2012", "-o", str(exe), f"-Ptb_{design.top}.N={n}", str(files[0]), str(files[2])],
               "iverilog", work)
-        return _run([require("vvp"), "-n", str(exe), *plusargs], set_dir, timeout)
+        return [require("vvp"), "-n", str(exe)]
     env = verilator_for_cocotb()  # cocotb's needs (5.036, a compiler, make, perl) cover --binary's
     with environment(env):
         verilator = shutil.which("verilator")
@@ -51,7 +64,7 @@ def run_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_text
                *(["--assert", "+define+PTMSIM_SVA"] if sva else []),
                "--top-module", f"tb_{design.top}", "-Mdir", str(work / "obj"), *pch, str(files[0]), str(files[2])],
               "verilator", work)
-    return _run([str(work / "obj" / f"Vtb_{design.top}"), *plusargs], set_dir, timeout)
+    return [str(work / "obj" / f"Vtb_{design.top}")]
 
 
 def _must(cmd: list[str], tool: str, work: Path) -> None:

@@ -1,7 +1,7 @@
 """The designs' SystemVerilog assertions (+define+PTMSIM_SVA, Verilator --assert): silent while the plain
-testbench keeps the frame protocol, on both forms; each fires, by name, on a mutant that breaks what it
-states (a frame register loaded without frame_ready, a texel let in during a load, a result dropped under
-backpressure)."""
+testbench keeps the frame protocol; each fires, by name, on a mutant that breaks what it states (a frame
+register loaded without frame_ready, a texel let in during a load, a result dropped under backpressure);
+the block lint-clean."""
 
 from __future__ import annotations
 
@@ -11,41 +11,53 @@ import golden
 import hdl
 import ptm
 import rtl_model
+from hdl._plain import build_plain_bench, run_built_bench
 
 pytestmark = [pytest.mark.rtl, pytest.mark.slow]
 
+#: Each mutation, its plusarg, and the assertion it must fire: one build holds all three (a Verilator build
+#: is some 15 s; the runs take milliseconds), each switched on at run time by its plusarg.
+MUTANTS = [
+    ("if (frame_load && frame_ready) begin", 'if (frame_load && (frame_ready || $test$plusargs("m_load"))) begin',
+     "m_load", "a_frame_stable"),
+    ("assign in_ready = advance && !frame_load;", 'assign in_ready = advance && (!frame_load || $test$plusargs("m_ready"));',
+     "m_ready", "a_frame_load_blocks_texels"),
+    ("assign advance = !valid_q[4] || out_ready;", 'assign advance = !valid_q[4] || out_ready || $test$plusargs("m_hold");',
+     "m_hold", "a_result_held"),
+]
+
 
 @pytest.fixture(scope="module")
-def vlsi_set(tmp_path_factory):
-    d = tmp_path_factory.mktemp("sva") / "set"
-    golden.generate(rtl_model.preset("vlsi"), d, seed=8, count=60)
-    return d
-
-
-def test_the_assertions_hold_on_the_golden_set(tmp_path, vlsi_set):
-    """The flow-control form, whose assertions the handshake exercises (the form without it asserts what its
-    `$error` check already stops on, under Icarus in every bench run; its block is linted below)."""
+def bench(tmp_path_factory):
+    """vlsi's flow-control design with the three switchable mutations, built once with its assertions."""
+    d = tmp_path_factory.mktemp("sva")
+    golden.generate(rtl_model.preset("vlsi"), d / "set", seed=8, count=60)
     design = hdl.generate(rtl_model.preset("vlsi"), flow_control=True)
+    text = design.sv
+    for old, new, _, _ in MUTANTS:
+        assert old in text, old
+        text = text.replace(old, new)
+    return design, d / "set", build_plain_bench(design, d / "set", d / "sim", sv_text=text, sva=True)
+
+
+def test_the_assertions_hold_on_the_golden_set(bench):
+    """No plusarg: the design as generated (the flow-control form, whose assertions the handshake exercises;
+    the other form asserts what its $error check already stops on in every Icarus run, and is linted below)."""
+    design, set_dir, command = bench
     assert "`ifdef PTMSIM_SVA" in design.sv and "assert property" in design.sv
-    n = golden.read_manifest(vlsi_set)["vectors"]
-    assert f"PASS {n} vectors" in hdl.run_plain_bench(design, vlsi_set, tmp_path, sva=True)
+    assert f"PASS {golden.read_manifest(set_dir)['vectors']} vectors" in run_built_bench(command, set_dir)
 
 
-@pytest.mark.parametrize("old, new, fires", [
-    ("if (frame_load && frame_ready) begin", "if (frame_load) begin", "a_frame_stable"),
-    ("assign in_ready = advance && !frame_load;", "assign in_ready = advance;", "a_frame_load_blocks_texels"),
-    ("assign advance = !valid_q[4] || out_ready;", "assign advance = 1'b1;", "a_result_held"),
-])
-def test_each_assertion_fires_on_its_mutant(tmp_path, vlsi_set, old, new, fires):
-    design = hdl.generate(rtl_model.preset("vlsi"), flow_control=True)
-    assert old in design.sv
+@pytest.mark.parametrize("plusarg, fires", [(m[2], m[3]) for m in MUTANTS])
+def test_each_assertion_fires_on_its_mutant(bench, plusarg, fires):
+    _, set_dir, command = bench
     with pytest.raises(ptm.PtmError, match=f"Assertion failed in .*{fires}"):
-        hdl.run_plain_bench(design, vlsi_set, tmp_path, sv_text=design.sv.replace(old, new), sva=True)
+        run_built_bench(command, set_dir, [f"+{plusarg}"])
 
 
-def test_icarus_is_refused_with_the_assertions(tmp_path, vlsi_set):
+def test_icarus_is_refused_with_the_assertions(tmp_path, bench):
     with pytest.raises(ptm.PtmError, match="run on Verilator") as e:
-        hdl.run_plain_bench(hdl.generate(rtl_model.preset("vlsi")), vlsi_set, tmp_path, simulator="icarus", sva=True)
+        hdl.run_plain_bench(hdl.generate(rtl_model.preset("vlsi")), bench[1], tmp_path, simulator="icarus", sva=True)
     assert e.value.field == "simulator"
 
 
