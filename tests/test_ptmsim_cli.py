@@ -395,18 +395,34 @@ def test_hdl_generate_lint_and_test(tmp_path, capsys):
     assert "lint-only -Wall and slang -Weverything are clean" in capsys.readouterr().out
     assert main(["golden", "generate", "--datapath", "mmx", "--count", "200", "--out", str(tmp_path / "g")]) == 0
     capsys.readouterr()
-    assert main(["hdl", "test", "--datapath", "mmx", "--random", "200", "--golden", str(tmp_path / "g")]) == 0
+    assert main(["hdl", "test", "--datapath", "mmx", "--random", "200", "--golden", str(tmp_path / "g"), "--axis",
+                 "--register-slices"]) == 0
     out = capsys.readouterr().out
+    assert "AXI4-Stream wrapper with register slices: PASS" in out
     assert "golden_files:" in out and "0 mismatches" in out and out.strip().endswith("PASS")
     # each board's functional coverage of ties and saturations, and the YAML cocotb-coverage wrote
     assert out.count("tie and saturation bins hit") == 2 and "lum8 clamp at 255, L > 255 (PACKUSWB)" in out
     assert "coverage (cocotb-coverage YAML): " in out
+    for extra, says in ((["--sva"], "give --golden DIR"), (["--golden", str(tmp_path / "g"), "--register-slices"],
+                                                            "give --axis too")):
+        assert main(["hdl", "test", "--datapath", "mmx", *extra]) == 1
+        assert says in capsys.readouterr().err
     assert main(["hdl", "test", "--datapath", "mmx", "--random", "30", "--waves"]) == 0
     line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("waveform: "))
     assert Path(line.split(": ", 1)[1]).suffix == ".fst" and Path(line.split(": ", 1)[1]).stat().st_size > 0
     # a set made for another config is refused, naming both
     assert main(["hdl", "test", "--datapath", "mmx-wide", "--golden", str(tmp_path / "g")]) == 1
     assert "holds vectors for config mmx" in capsys.readouterr().err
+
+
+def test_hdl_test_verdict_lines():
+    from ptmsim.commands.hdl import _verdict
+
+    assert _verdict("- V e r i l a t i o n\nPASS 3 vectors, 9 stage comparisons\n- Verilator: $finish") == \
+        "PASS 3 vectors, 9 stage comparisons"
+    assert _verdict("MISMATCH vector 2 stage out lane 0\nFAIL 1 of 9 comparisons") == "FAIL 1 of 9 comparisons"
+    assert _verdict("MISMATCH vector 2 stage out lane 0") == "FAIL MISMATCH vector 2 stage out lane 0"
+    assert _verdict("%Error: Assertion failed") == "FAIL (no verdict printed)"
 
 
 @pytest.mark.slow
