@@ -9,6 +9,7 @@ import pytest
 
 import golden
 import hdl
+import ptm
 import rtl_model
 from hdl._lint import lint_slang, lint_verilator
 
@@ -68,5 +69,19 @@ def test_mutants_of_the_wrapper_fail(tmp_path, mutation):
 
 
 def test_the_wrapper_refuses_a_design_it_cannot_stream():
-    with pytest.raises(ValueError, match="observe=False, flow_control=True"):
+    with pytest.raises(ptm.PtmError, match="observe=False, flow_control=True"):
         hdl.axis_wrapper(hdl.generate(rtl_model.preset("mmx")))
+    table = hdl.generate(rtl_model.STAGES["specular"].preset("specular"), observe=False, flow_control=True)
+    with pytest.raises(ptm.PtmError, match="has a table written per case"):
+        hdl.axis_wrapper(table)
+
+
+def test_a_stage_without_tables_streams_its_set(tmp_path):
+    """The wrapper is generic over the core's ports: the normals datapath (40 stages, its files named by wire)."""
+    cfg = rtl_model.STAGES["normals"].preset("normals")
+    design = hdl.generate(cfg, observe=False, flow_control=True)
+    golden.generate_stage_set("normals", cfg, tmp_path / "set", seed=3, count=80)
+    n = golden.read_manifest(tmp_path / "set")["vectors"]
+    for slices in (False, True):
+        said = hdl.run_axis_bench(design, tmp_path / "set", tmp_path / f"sim{slices}", slices=slices)
+        assert f"PASS {n} beats" in said, said
