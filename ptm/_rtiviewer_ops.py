@@ -207,8 +207,7 @@ def _maximum_on_circle(a, lx, ly):
                 & (np.abs(db3) < _ZEROTOL))
     k = a0.shape[0]
     quartic = ~constant & (db0 != 0)
-    cubic = ~constant & ~quartic & (db1 != 0)
-    quadric = ~constant & ~quartic & ~cubic
+    cubic = ~constant & ~quartic & (db1 != 0)  # else the quadric, whose result np.where takes last
     ones = np.ones(k, F32)
     with np.errstate(all="ignore"):
         n4, s4 = _solve_quartic(db4, db3, db2, db1, np.where(quartic, db0, ones), quartic)
@@ -287,7 +286,6 @@ def _calculate_normal(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         length2d = lx * lx + ly * ly
         maxfound = ((F32(4) * a0 * a1 - a2 * a2) > _ZEROTOL) & (a0 < -_ZEROTOL)
         rim = ~flat & ((length2d > F32(1) - _ZEROTOL) | ~maxfound)
-    k = c.shape[0]
     path = np.where(flat, 4, 0).astype(np.uint8)
     if rim.any():
         stat, rx, ry, searched = _maximum_on_circle([v[rim] for v in a], lx[rim], ly[rim])
