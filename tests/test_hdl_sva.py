@@ -16,7 +16,7 @@ from hdl._plain import build_plain_bench, run_built_bench
 pytestmark = [pytest.mark.rtl, pytest.mark.slow]
 
 #: Each mutation, its plusarg, and the assertion it must fire: one build holds all three (a Verilator build
-#: is some 15 s; the runs take milliseconds), each switched on at run time by its plusarg.
+#: took 15-19 s here; the runs take milliseconds), each switched on at run time by its plusarg.
 MUTANTS = [
     ("if (frame_load && frame_ready) begin", 'if (frame_load && (frame_ready || $test$plusargs("m_load"))) begin',
      "m_load", "a_frame_stable"),

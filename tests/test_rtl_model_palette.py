@@ -60,15 +60,16 @@ def test_lookup_is_the_base_datapath_on_the_expanded_ptm(palettised, name, in_ta
 
 
 @pytest.mark.parametrize("name", list(L.LOOKUP_PRESETS))
-def test_sampled_texels_equal_the_scalar_oracle(palettised, name):
+@pytest.mark.parametrize("forms", ["palettised", "rgb_palettised"])  # an LRGB PTM's palettes, an RGB PTM's
+def test_sampled_texels_equal_the_scalar_oracle(request, forms, name):
     cfg = L.LOOKUP_PRESETS[name]
     rng = np.random.default_rng(7)
-    for in_table, q in palettised.items():
+    for in_table, q in request.getfixturevalue(forms).items():
         for light in ((0.3, 0.2), (1.7, 0.0)):
             img = L.run_lookup(q, light, cfg).out
             for y, x in zip(rng.integers(0, q.height, 12), rng.integers(0, q.width, 12)):
                 o = L.oracle_texel(cfg, q, int(y), int(x), light)
-                assert o["index"] == q.palette.index[y, x]
+                assert np.array_equal(o["index"], q.palette.index[y, x])  # an RGB LUT texel's: three
                 assert list(img[y, x]) == list(o["out"]), (y, x)
 
 
@@ -139,19 +140,6 @@ def test_rgb_lookup_is_the_base_datapath_on_the_expanded_ptm(rgb_palettised, nam
             assert v == (got if k == "weights" else repeat * got), (k, v, got)  # weights: once per frame
         seen_events |= any(v for k, v in entry.items() if k != "weights")
     assert seen_events
-
-
-@pytest.mark.parametrize("name", list(L.LOOKUP_PRESETS))
-def test_rgb_sampled_texels_equal_the_scalar_oracle(rgb_palettised, name):
-    cfg = L.LOOKUP_PRESETS[name]
-    rng = np.random.default_rng(8)
-    for in_table, q in rgb_palettised.items():
-        for light in ((0.3, 0.2), (1.7, 0.0)):
-            img = L.run_lookup(q, light, cfg).out
-            for y, x in zip(rng.integers(0, q.height, 12), rng.integers(0, q.width, 12)):
-                o = L.oracle_texel(cfg, q, int(y), int(x), light)
-                assert np.array_equal(o["index"], q.palette.index[y, x])
-                assert list(img[y, x]) == list(o["out"]), (y, x)
 
 
 def test_rgb_wire_tables(rgb_palettised):

@@ -155,8 +155,7 @@ def run_timing(a) -> int:
 def run_generate(a) -> int:
     import hdl
 
-    if a.register_slices and not a.axis:
-        raise ptm.PtmError("--register-slices shapes the AXI4-Stream wrapper: give --axis too")
+    _check_slices(a)
     if a.axis:
         a.flow_control, a.outputs_only = True, True
     design = _design(a)
@@ -201,8 +200,7 @@ def run_test(a) -> int:
                                f"({cfg.config_hash()})")
     if (a.sva or a.axis) and not a.golden:
         raise ptm.PtmError(f"--{'sva' if a.sva else 'axis'} runs a golden set through a testbench: give --golden DIR")
-    if a.register_slices and not a.axis:
-        raise ptm.PtmError("--register-slices shapes the AXI4-Stream wrapper: give --axis too")
+    _check_slices(a)
     design = _design(a, cfg)
     simulator = a.simulator or hdl.default_simulator()
     extra = _extra_benches(a, cfg, design)  # before cocotb: a refusal here costs no simulation
@@ -231,6 +229,11 @@ def run_test(a) -> int:
         return EXIT_BAD_INPUT
     print("PASS")
     return EXIT_OK
+
+
+def _check_slices(a) -> None:
+    if a.register_slices and not a.axis:
+        raise ptm.PtmError("--register-slices shapes the AXI4-Stream wrapper: give --axis too")
 
 
 def _extra_benches(a, cfg, design) -> list[str]:
