@@ -94,14 +94,17 @@ def _columns(cfg: lookup.LookupConfig, q: ptm.Ptm, lights, texels) -> tuple[dict
         for c in range(3):
             add(f"table_colour_{c}", "table_colour", c, pal.colour[:, c])
     shifts = []
+    # the base's frame registers, each as its wire table names it (mmx16's bias and round_offset too)
+    frame_wires = [w for w in lookup.lookup_wires(cfg, pal.colour_in_table, pal.kind == "RGB")
+                   if w.when == "frame" and w.stage not in ("lum_table", "out_table")]
     for light in lights:
         ev = lookup.run_lookup(q, light, cfg, trace=True)
         fc = ev.registers["frame"]
         shifts.append(fc.shift)
-        add("frame_weight_shift", "weight_shift", 0, [fc.shift])
-        for i in range(6):
-            add(f"frame_weights_{i}", "weights", i, [fc.weights[i]])
-        add("frame_bias_constant", "bias_constant", 0, [fc.bias_constant])
+        for w in frame_wires:
+            value = np.asarray(fc.register(w.stage), np.int64).reshape(-1)
+            for i in range(w.lanes):
+                add(f"frame_{w.stage}_{i}" if w.lanes > 1 else f"frame_{w.stage}", w.stage, i, value[i:i + 1])
         for name, v in ev.registers["entries"].items():
             v = np.asarray(v).reshape(pal.entries, -1)
             for lane in range(v.shape[1]):

@@ -28,6 +28,9 @@ def run_cocotb(design: Design, golden_dir=None, random: int = 0, seed: int = 0, 
     ``coverage_file``)
     (a stage's random transactions: a set of ``random`` vectors its golden generator draws with ``seed``),
     and with ``waves`` the path of the waveform (FST, every signal of the design) as ``"waves"``."""
+    if design.entry_latency:
+        raise ptm.PtmError(f"{design.top} has two phases (entries, then texels); cocotb's boards drive one: run its "
+                           "SystemVerilog bench (hdl.run_plain_bench, `ptmsim hdl test`)")
     try:
         from cocotb_tools.runner import get_runner
     except ImportError:

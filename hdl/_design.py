@@ -28,6 +28,9 @@ class Design:
     flow_control: bool = False
     tables: tuple = ()  # the RAMs written per frame (`hdl._emit.Table`), where the datapath has one
     frame_reads: tuple = ()  # (stage, cycle, frame registers and tables read): `Pipeline.frame_reads`
+    # a two-phase design's first phase (the palette lookups: K entries per frame through the base's stages
+    # fill the tables, then texels): its pipeline's latency; 0 for a one-phase design
+    entry_latency: int = 0
 
     def port_map(self) -> dict:
         pm = {"top": self.top, "latency": self.latency, "datapath": self.cfg.name, "config": self.cfg.as_dict(),
@@ -35,6 +38,8 @@ class Design:
               "ports": [dataclasses.asdict(p) for p in self.ports]}
         if self.flow_control:
             pm["flow_control"] = True
+        if self.entry_latency:
+            pm["entry_latency"] = self.entry_latency
         if self.tables:
             pm["tables"] = [dataclasses.asdict(t) | {"we": t.we, "addr": t.addr, "data": t.data} for t in self.tables]
         return pm
@@ -48,13 +53,15 @@ def generate(cfg: rtl_model.DatapathConfig | rtl_model.StageConfig, observe: boo
     the top's name gains ``_fc``, since its ports differ."""
     pipe = builder(cfg)(cfg)
     if not observe:
-        last = pipe.stage_order[-1]
-        pipe.ports = [p for p in pipe.ports if p.role != "expected" or p.stage == last]
+        pipe.outputs_only()
     if flow_control:
+        why = getattr(pipe, "no_flow_control", "")
+        if why:
+            raise rtl_model.ConfigError(f"{cfg.name}: no --flow-control design yet ({why})", field="flow_control")
         pipe.flow_control = True
         pipe.top += "_fc"
     return Design(cfg, pipe.top, pipe.emit(), tuple(pipe.ports), pipe.latency, flow_control, tuple(pipe.tables),
-                  tuple(pipe.frame_reads()))
+                  tuple(pipe.frame_reads()), getattr(pipe, "entry_latency", 0))
 
 
 def write_design(design: Design, out, force: bool = False, part: str | None = None, mhz: float = 100.0,
@@ -66,11 +73,12 @@ def write_design(design: Design, out, force: bool = False, part: str | None = No
     AXI4-Stream wrapper and its testbench (`hdl.axis_wrapper`: ``design`` is then the integration core;
     ``axis_slices``: with a register slice on each stream)."""
     from ._axis import axis_testbench, axis_top, axis_wrapper
+    from ._tb_lookup import lookup_testbench
     from ._tb_sv import testbench
     from ._timing import constraints, sdc
 
     files = {f"{design.top}.sv": design.sv, f"{design.top}.json": json.dumps(design.port_map(), indent=1) + "\n",
-             f"tb_{design.top}.sv": testbench(design)}
+             f"tb_{design.top}.sv": lookup_testbench(design) if design.entry_latency else testbench(design)}
     if axis:
         files[f"{axis_top(design)}.sv"] = axis_wrapper(design, axis_slices)
         files[f"tb_{axis_top(design)}.sv"] = axis_testbench(design)

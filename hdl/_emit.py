@@ -87,6 +87,10 @@ class Pipeline:
         self.flow_control = False  # ready/valid with backpressure and a held frame load (docs/hdl.md)
         self.tables: list[Table] = []  # RAMs written per frame through their ports, read by lookup stages
         self.lookups: dict[str, str] = {}  # stage -> the table it reads (its logic is the read, in the top)
+        self.aliases: dict[str, str] = {}  # a name a stage body reads -> the signal it reads (`alias`)
+        # every stage as declared, (name, format, lanes, body, options): another pipeline can replay a
+        # run of them on its own inputs (the palette lookup's colour stage after its table read)
+        self.recorded: list[tuple] = []
 
     # -- declarations -------------------------------------------------------------
     def input(self, name: str, fmt: Format, lanes: int = 1, port: str | None = None, stage: str = "") -> None:
@@ -121,11 +125,22 @@ class Pipeline:
             self.ports.append(Port(port, "input", b, False, "table", name, 0, 0, text, ""))
         return t
 
-    def lookup(self, name: str, fmt: Format, table: "Table", index) -> None:
+    def lookup(self, name: str, fmt: Format, table: "Table", index, parallel: bool = False,
+               observe: bool = True) -> None:
         """Stage ``name``: the entry of ``table`` at ``index(ref)`` (an expression of ``table.addr_bits``
         bits), registered as any stage; the read is in the top, where the RAM is (no module of its own)."""
-        self.stage(name, fmt, 1, index)
+        self.stage(name, fmt, 1, index, parallel=parallel, observe=observe)
         self.lookups[name] = table.name
+
+    def alias(self, name: str, signal: str) -> None:
+        """Stage bodies that read ``name`` read ``signal`` instead (a replayed stage written for another
+        pipeline: the base's colour stage reading the looked-up luminance by the base's name for it)."""
+        self.aliases[name] = signal
+
+    def outputs_only(self) -> None:
+        """Keep the last stage's observation ports only (the result), for integration."""
+        last = self.stage_order[-1]
+        self.ports = [p for p in self.ports if p.role != "expected" or p.stage == last]
 
     def _file(self, wire: str, lane: int, lanes: int, port: str) -> str:
         return _lane_name(wire, lane, lanes) if self.wire_files else port
@@ -139,6 +154,8 @@ class Pipeline:
         (it reads what that stage reads, not that stage). ``observe=False``: a register of the
         pipeline that is no wire of the table (a step of a chain), so it has no port and no golden file.
         ``file``: its golden files' stem where the set does not name them by the stage."""
+        self.recorded.append((name, fmt, lanes, body, {"text": text, "parallel": parallel, "observe": observe,
+                                                      "file": file}))
         bits, signed = (fmt.bits, fmt.signed) if isinstance(fmt, Format) else fmt
         if not parallel or not self.stage_order:
             self.cycles += 1
@@ -169,7 +186,7 @@ class Pipeline:
     def ref(self, name: str, lane: int | None = None, bit: int | None = None) -> str:
         """The SV name of ``name`` (lane ``lane``) aligned to the stage being built; with ``bit``, one bit of
         a frame register (the stage's module takes that bit alone, not the register)."""
-        sig = self.signals[name]
+        sig = self.signals[self.aliases.get(name, name)]
         if lane is None and sig.lanes > 1:
             raise ValueError(f"{name} has {sig.lanes} lanes: name one")
         base = _lane_name(sig.name, lane or 0, sig.lanes)
@@ -318,7 +335,8 @@ class Pipeline:
                 t = next(t for t in self.tables if t.name == self.lookups[name])
                 body.append(f"    {sv_type(s.bits, s.signed)} {s.name};")
                 body.append(f"    {sv_type(s.bits, s.signed)} c_{name};")
-                instances.append(f"    assign c_{name} = {t.mem}[{exprs[0]}];  // the table's read")
+                read = f"{t.mem}[{exprs[0]}]"  # a RAM word is unsigned: a signed stage says so ($signed)
+                instances.append(f"    assign c_{name} = {f'$signed({read})' if s.signed else read};  // the table's read")
                 reg_lines.append(f"        {s.name} <= c_{name};")
                 continue
             conn = [f".{r}({self.stage_conn[name].get(r, r)})" for r in reads]

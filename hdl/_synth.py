@@ -16,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import tempfile
@@ -64,7 +65,7 @@ def _parse(text: str) -> dict:
     a module with submodules including theirs (the top's figure equals the design's). So where a
     module's figure equals the design total and it has submodules, theirs are subtracted."""
     try:
-        doc = json.loads(text)
+        doc = json.loads(_without_hierarchy_listing(text))
         raw = {name.lstrip("\\"): m for name, m in doc["modules"].items()}
         design_total = _transistors(doc.get("design", {}).get("estimated_num_transistors"))
     except (ValueError, KeyError, AttributeError, TypeError) as e:
@@ -76,12 +77,26 @@ def _parse(text: str) -> dict:
         own = {t: n for t, n in by_type.items() if t not in subs}
         modules[name] = {"cells": sum(own.values()), "cells_by_type": own,
                          "transistors": _transistors(m.get("estimated_num_transistors")), "subs": subs}
-    for m in modules.values():
-        if m["subs"] and m["transistors"] is not None and m["transistors"] == design_total:
-            m["transistors"] -= sum(n * (modules[t.lstrip("\\")]["transistors"] or 0) for t, n in m["subs"].items())
+    # 0.71's layout: every module with submodules counts theirs (a unit inside the top too, as the
+    # palette lookup's): its own figure is its total less its instances' totals
+    inclusive = {name: m["transistors"] for name, m in modules.items()}
+    if any(m["subs"] and m["transistors"] is not None and m["transistors"] == design_total for m in modules.values()):
+        for m in modules.values():
+            if m["subs"] and m["transistors"] is not None:
+                m["transistors"] -= sum(n * (inclusive[t.lstrip("\\")] or 0) for t, n in m["subs"].items())
     for m in modules.values():
         del m["subs"]
     return modules
+
+
+def _without_hierarchy_listing(text: str) -> str:
+    """Yosys 0.23's stat -json writes, for a design more than one level deep, its hierarchy as text lines
+    (``name  count``) between ``modules`` and ``design``, which is no JSON: those lines dropped."""
+    try:
+        json.loads(text)
+        return text
+    except ValueError:
+        return "\n".join(ln for ln in text.splitlines() if not re.fullmatch(r"\s*[\w$\\.]+\s+\d+\s*", ln))
 
 
 def _transistors(value) -> int | None:

@@ -12,7 +12,31 @@ from __future__ import annotations
 
 from ._emit import sv_type
 
-__all__ = ["testbench"]
+__all__ = ["testbench", "COUNT_LINES"]
+
+#: The bench's function counting a $readmemh file's data lines (shared with the lookup bench).
+COUNT_LINES = [
+    "    // The data lines of a $readmemh file (lines not starting with //). $fgets fills the",
+    "    // register right-aligned: the chunk's first character is byte n - 1, its last byte 0. A line",
+    "    // longer than the register comes in several chunks: only a chunk that starts a line counts.",
+    "    function automatic integer count_lines(input reg [8*64-1:0] name);",
+    "        integer fd, n, count;",
+    "        reg [8*256-1:0] line;",
+    "        reg at_start;",
+    "        count = 0;",
+    "        at_start = 1;",
+    "        fd = $fopen(name, \"r\");",
+    "        if (fd == 0) return -1;",
+    "        n = $fgets(line, fd);",
+    "        while (n > 0) begin",
+    "            if (at_start && !(n >= 2 && line[8*(n-1) +: 8] == 8'h2f && line[8*(n-2) +: 8] == 8'h2f)"
+    " && line[8*(n-1) +: 8] != 8'h0a) count = count + 1;",
+    "            at_start = (line[7:0] == 8'h0a);",
+    "            n = $fgets(line, fd);",
+    "        end",
+    "        $fclose(fd);",
+    "        return count;",
+    "    endfunction", ""]
 
 
 def testbench(design) -> str:
@@ -49,27 +73,7 @@ def testbench(design) -> str:
     L += ["", f"    {top} dut ({conn});", "    always #5 clk = ~clk;", "",
           f"    integer at [1:{lat}];  // the vector in each stage, -1 for none",
           "    integer i, k, t, v, errors, checks, valid_checks, lines;  // t and v: the tasks' own loops", "    logic frame_changed;", "",
-          "    // The data lines of a $readmemh file (lines not starting with //). $fgets fills the",
-          "    // register right-aligned: the chunk's first character is byte n - 1, its last byte 0. A line",
-          "    // longer than the register comes in several chunks: only a chunk that starts a line counts.",
-          "    function automatic integer count_lines(input reg [8*64-1:0] name);",
-          "        integer fd, n, count;",
-          "        reg [8*256-1:0] line;",
-          "        reg at_start;",
-          "        count = 0;",
-          "        at_start = 1;",
-          "        fd = $fopen(name, \"r\");",
-          "        if (fd == 0) return -1;",
-          "        n = $fgets(line, fd);",
-          "        while (n > 0) begin",
-          "            if (at_start && !(n >= 2 && line[8*(n-1) +: 8] == 8'h2f && line[8*(n-2) +: 8] == 8'h2f)"
-          " && line[8*(n-1) +: 8] != 8'h0a) count = count + 1;",
-          "            at_start = (line[7:0] == 8'h0a);",
-          "            n = $fgets(line, fd);",
-          "        end",
-          "        $fclose(fd);",
-          "        return count;",
-          "    endfunction", "",
+          *COUNT_LINES,
           "    task automatic compare;",
           "        begin"]
     for p in expected:

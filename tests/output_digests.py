@@ -228,6 +228,12 @@ def compute(work: Path, progress=None) -> dict[str, str]:
     said = _run(["normals", str(lrgb), "-o", str(png), "--npy", str(npy), "--profile", "jpview"])
     d["normals jpview png"], d["normals jpview npy"] = _pixels(png), _npy(npy)
     d["normals jpview stdout"] = _sha(said.replace(str(work), "WORK").encode())
+
+    say("hdl lookups")  # the palette lookups' two-phase RTL and its bench, as written
+    for name in ("mmx-lut", "vlsi-lut"):
+        out = work / f"rtl-{name}"
+        _run(["hdl", "generate", "--datapath", name, "-o", str(out)])
+        d[f"hdl generate {name}"] = _tree(out)
     return d
 
 

@@ -24,9 +24,11 @@ pytestmark = pytest.mark.rtl
 #: Presets of a built stage whose form has no RTL yet (the builder refuses them, naming why).
 NOT_BUILT: dict[str, str] = {}
 
-#: Every stage preset with an RTL builder.
-BUILT = [(s.name, p) for s in rtl_model.STAGES.values() if s.name in hdl.BUILDERS for p in s.presets
-         if p not in NOT_BUILT]
+#: Every stage preset with an RTL builder, the palette lookups aside: their two-phase designs (entries, then
+#: texels) have a bench of their own (tests/test_hdl_lookup.py).
+TWO_PHASE = {"lookup"}
+BUILT = [(s.name, p) for s in rtl_model.STAGES.values() if s.name in hdl.BUILDERS and s.name not in TWO_PHASE
+         for p in s.presets if p not in NOT_BUILT]
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +54,7 @@ def _passes(design, set_dir, tmp_path) -> str:
 
 
 def test_the_stages_with_rtl():
-    assert {s for s, _ in BUILT} == {"mip", "gain", "specular", "normals"}
+    assert {s for s, _ in BUILT} | TWO_PHASE == {"mip", "gain", "specular", "normals", "lookup"}
     for preset, form in NOT_BUILT.items():
         with pytest.raises(rtl_model.ConfigError, match=form):
             hdl.generate(rtl_model.stage_of(preset).preset(preset))
@@ -276,8 +278,9 @@ def test_drawn_configs_pass_their_stage_sets(cfg, mip_rounding, seed, data, tmp_
 
 
 def test_a_stage_without_rtl_says_why():
-    with pytest.raises(rtl_model.ConfigError, match="palette lookup datapath has no RTL builder: no RTL yet"):
-        hdl.generate(rtl_model.lookup.LOOKUP.preset("mmx-lut"))
+    shader = rtl_model.STAGES["shader"]
+    with pytest.raises(rtl_model.ConfigError, match="shader datapath has no RTL builder: no RTL yet: a float unit"):
+        hdl.generate(shader.preset())
 
 
 @pytest.mark.parametrize("mode", [Rounding.TRN, Rounding.TRN_ZERO])

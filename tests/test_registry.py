@@ -79,4 +79,4 @@ def test_a_builder_registers_once_and_only_for_what_exists():
     with pytest.raises(ValueError, match="has a builder already"):
         hdl._registry.builds("mmx")(lambda cfg: None)
     with pytest.raises(rtl_model.ConfigError, match="no RTL builder"):
-        hdl.generate(rtl_model.STAGES["lookup"].preset("mmx-lut"))
+        hdl.generate(rtl_model.STAGES["shader"].preset())

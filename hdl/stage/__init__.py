@@ -4,6 +4,6 @@ without one says why in its ``no_rtl``."""
 
 from __future__ import annotations
 
-from . import gain, mip, normals, specular  # noqa: F401  (each registers its builder)
+from . import gain, lookup, mip, normals, specular  # noqa: F401  (each registers its builder)
 
 __all__: list[str] = []

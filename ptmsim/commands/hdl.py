@@ -17,7 +17,9 @@ DESCRIPTION = ('RTL for any valid datapath config, generated from the same wire 
                'root), gain (the diffuse-gain stage; --set normals.FIELD=V on its normals config), specular (the '
                'specular unit, its power table a RAM written per frame) and specular-squaring (by repeated '
                'squaring), mip, mip-trn (the byte mip), whose ports read their golden sets\' files by wire '
-               '(docs/hdl.md, "The stages\' RTL").')
+               '(docs/hdl.md, "The stages\' RTL"), and the palette lookups mmx-lut, mmx-wide-lut, mmx16-lut, '
+               'vlsi-lut (two phases per frame: the table entries through the base\'s pipeline fill two RAMs, '
+               'then the texels read them; docs/palettes.md, "The lookup RTL").')
 
 
 def _outputs_only_arg(h) -> None:
@@ -203,6 +205,8 @@ def run_test(a) -> int:
     _check_slices(a)
     design = _design(a, cfg)
     simulator = a.simulator or hdl.default_simulator()
+    if design.entry_latency:
+        return _test_two_phase(a, cfg, design, simulator)
     extra = _extra_benches(a, cfg, design)  # before cocotb: a refusal here costs no simulation
     result = hdl.run_cocotb(design, golden_dir=a.golden, random=a.random, seed=a.seed, waves=a.waves,
                             simulator=simulator)
@@ -229,6 +233,48 @@ def run_test(a) -> int:
         return EXIT_BAD_INPUT
     print("PASS")
     return EXIT_OK
+
+
+def _test_two_phase(a, cfg, design, simulator: str) -> int:
+    """A palette lookup design: its two-phase plain bench (entries, then texels, per frame and form) on a
+    palette set drawn with --seed (--random texels per frame and form) and on --golden; --sva on Verilator."""
+    import tempfile
+
+    import golden
+    import hdl
+
+    if a.axis:
+        raise ptm.PtmError(f"{design.top} has no AXI4-Stream wrapper: its two phases have no flow control yet")
+    if a.waves:
+        raise ptm.PtmError(f"--waves records cocotb's run; {design.top} runs on its SystemVerilog bench: write it with "
+                           "`ptmsim hdl generate` and run tb_" + design.top + " with +vcd in the set's directory")
+    if not a.random and not a.golden:
+        raise ptm.PtmError("nothing to run: give --random N (N > 0) or --golden DIR")
+    print(f"simulator: {simulator} (the two-phase SystemVerilog bench: cocotb's boards drive one phase)")
+    said = []
+    with tempfile.TemporaryDirectory(prefix="ptmsim_hdl_test_") as work:
+        if a.random:
+            drawn = f"{work}/random_set"
+            golden.generate_stage_set("lookup", cfg, drawn, seed=a.seed, count=a.random)
+            said.append((f"random palette set (seed {a.seed}, {a.random} texels per frame and form)",
+                         hdl.run_plain_bench(design, drawn, f"{work}/random", simulator=simulator)))
+        if a.golden:
+            said.append(("golden_files", hdl.run_plain_bench(design, a.golden, f"{work}/golden", simulator=simulator)))
+        if a.sva:
+            try:
+                out = hdl.run_plain_bench(design, a.golden, f"{work}/sva", sva=True)
+            except ptm.PtmError as e:  # an assertion stops the simulation: its message is the result
+                out = f"FAIL {e}"
+            said.append(("assertions (Verilator --assert)", out))
+    failed = False
+    for name, out in said:
+        verdict = _verdict(out)
+        print(f"{name}: {verdict}")
+        for line in [ln.strip() for ln in out.splitlines() if "MISMATCH" in ln][:10]:
+            print(f"  {line}")
+        failed |= not verdict.startswith("PASS")
+    print("FAIL (a testbench above did not pass)" if failed else "PASS")
+    return EXIT_BAD_INPUT if failed else EXIT_OK
 
 
 def _check_slices(a) -> None:
@@ -292,11 +338,12 @@ def run_cost(a) -> int:
     print(f"{design.top} ({design.cfg.name}, config hash {design.cfg.config_hash()}), {g['yosys']}")
     print(f"generic flow ({g['script']}): {g['transistors']} transistors = {g['gate_equivalents']:.0f} gate "
           f"equivalents (NAND2), {g['cells']} cells, {g['flip_flops']} flip-flops")
-    print(f"{'stage':<16} {'transistors':>12} {'GE':>9} {'share':>7}")
     rows = list(g["stages"].items()) + [("(registers)", g["registers"])]
+    w = max(16, *(len(name) for name, _ in rows))  # a unit's stages: entry__madd_pairs
+    print(f"{'stage':<{w}} {'transistors':>12} {'GE':>9} {'share':>7}")
     for name, st in rows:
         t = st["transistors"] or 0
-        print(f"{name:<16} {t:>12} {t / 4:>9.0f} {100 * t / max(1, g['transistors']):>6.1f}%")
+        print(f"{name:<{w}} {t:>12} {t / 4:>9.0f} {100 * t / max(1, g['transistors']):>6.1f}%")
     if a.fpga:
         f = results[1]
         print(f"iCE40 flow ({f['script']}): {f['luts']} LUT4, {f['carries']} carries, {f['flip_flops']} flip-flops, "

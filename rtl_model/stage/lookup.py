@@ -277,7 +277,6 @@ class LookupStage(Stage):
     name, title, config_type, presets = "lookup", "palette lookup datapath", LookupConfig, LOOKUP_PRESETS
     doc = ("docs/palettes.md", "The lookup datapaths")
     kernel, takes = "ptm_palette.cl", "palette"
-    no_rtl = "no RTL yet (issue 23: the K-entry RAM filled per frame by the base's luminance stages)"
     oracle = staticmethod(oracle_texel)
 
     def preset(self, name: str | None = None):
