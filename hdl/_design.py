@@ -10,6 +10,7 @@ import ptm
 import rtl_model
 
 from ._emit import Port
+from ._registry import cut_points
 from .arch import builder
 
 __all__ = ["Design", "generate", "write_design"]
@@ -45,13 +46,23 @@ class Design:
         return pm
 
 
-def generate(cfg: rtl_model.DatapathConfig | rtl_model.StageConfig, observe: bool = True, flow_control: bool = False) -> Design:
+def generate(cfg: rtl_model.DatapathConfig | rtl_model.StageConfig, observe: bool = True, flow_control: bool = False,
+             cuts: int = 0) -> Design:
     """The RTL of ``cfg`` (any valid config of any architecture). ``observe=False``: the top keeps the
     last stage's ports only (``exp_out_*``, the result), not every stage's, for integration; the
     testbenches then compare the result alone. ``flow_control``: ready/valid with backpressure
     (``out_ready``, ``in_ready``) and a frame load held until the pipeline drains (``frame_ready``);
-    the top's name gains ``_fc``, since its ports differ."""
-    pipe = builder(cfg)(cfg)
+    the top's name gains ``_fc``, since its ports differ. ``cuts``: split the first ``cuts`` of the
+    builder's cut points (`hdl.cut_points`: its deepest stages, each into two register stages, every
+    wire's value unchanged; docs/hdl.md, "Pipeline cuts"); the top's name gains ``_c<cuts>``."""
+    points = cut_points(cfg)
+    if not isinstance(cuts, int) or isinstance(cuts, bool) or not 0 <= cuts <= len(points):
+        raise rtl_model.ConfigError(f"{cfg.name}: --pipeline-cuts {cuts!r} is outside 0..{len(points)}"
+                                    + (f" (its cut points, in order: {', '.join(points)})" if points else
+                                       " (its builder has no cut points)"), field="cuts")
+    pipe = builder(cfg)(cfg, cuts=points[:cuts]) if cuts else builder(cfg)(cfg)
+    if cuts:
+        pipe.top += f"_c{cuts}"
     if not observe:
         pipe.outputs_only()
     if flow_control:

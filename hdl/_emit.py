@@ -20,7 +20,8 @@ import dataclasses
 
 from rtl_model import Format, Overflow, Rounding
 
-__all__ = ["Port", "Pipeline", "Table", "round_up", "as_signed", "lit", "sv_type", "requantise", "requantise_dynamic", "clamp_fn"]
+__all__ = ["Port", "Pipeline", "Table", "round_up", "as_signed", "lit", "sv_type", "requantise", "requantise_dynamic",
+           "requantise_dynamic_split", "shift_amount", "below_mask", "clamp_fn"]
 
 
 def sv_type(bits: int, signed: bool) -> str:
@@ -88,6 +89,7 @@ class Pipeline:
         self.tables: list[Table] = []  # RAMs written per frame through their ports, read by lookup stages
         self.lookups: dict[str, str] = {}  # stage -> the table it reads (its logic is the read, in the top)
         self.aliases: dict[str, str] = {}  # a name a stage body reads -> the signal it reads (`alias`)
+        self.derived: dict[str, list[str]] = {}  # frame registers computed from the frame ports (`derived_frame`)
         # every stage as declared, (name, format, lanes, body, options): another pipeline can replay a
         # run of them on its own inputs (the palette lookup's colour stage after its table read)
         self.recorded: list[tuple] = []
@@ -112,6 +114,22 @@ class Pipeline:
             pname = _lane_name(port, lane, lanes)
             self.ports.append(Port(pname, "input", bits, signed, role, name, lane, 0, text,
                                    self._file(file or name, lane, lanes, pname)))
+
+    def derived_frame(self, name: str, bits: int, signed: bool, exprs) -> None:
+        """A frame register with no port of its own: loaded with frame_load, as the others are, from
+        ``exprs(port)`` (one SV expression per lane over the frame ports, ``port(register, lane)`` naming
+        the port a register loads from), so that a stage reads a per-frame value (a shift amount, a
+        mask) from a register instead of computing it from one every cycle."""
+        def port(register: str, lane: int | None = None) -> str:
+            sig = self.signals[register]
+            assert sig.cycle < 0 and register not in self.derived, register
+            return _lane_name(sig.name, lane or 0, sig.lanes)[2:]
+
+        values = exprs(port)
+        values = [values] if isinstance(values, str) else values
+        # named as the frame registers are (r_frame_*): the timing report and the SDC know them by it
+        self.signals[name] = _Signal(f"r_frame_{name}", bits, signed, len(values), -1)
+        self.derived[name] = values
 
     def table(self, name: str, bits: int, depth: int, file_pattern: str, case_file: str, text: str = "") -> "Table":
         """A RAM of ``depth`` entries of ``bits`` bits written through ``table_<name>_we``, ``_addr`` and
@@ -241,6 +259,14 @@ class Pipeline:
             out.append(f"        else $error(\"{self.top}: a result not taken changed or left\");")
         return out + ["`endif"]
 
+    def _frame_registers(self) -> list[_Signal]:
+        """The frame registers some stage reads: a register whose port only feeds a derived register
+        (`derived_frame`: vlsi's weight_shift under the lum cut) is no register of its own."""
+        read = {x.split("[")[0] for name in self.stage_order for r in self.stage_logic[name][0]
+                for x in (r, self.stage_conn[name].get(r, r))}
+        return [s for s in self.signals.values() if s.cycle < 0
+                and any(_lane_name(s.name, lane, s.lanes) in read for lane in range(s.lanes))]
+
     def frame_reads(self) -> list[tuple[str, int, tuple[str, ...], tuple[str, ...]]]:
         """(stage, its cycle, the frame registers and tables its logic reads, the stage's registers) for
         every stage that reads one: under the frame protocol such a path has as many cycles as the stage's
@@ -306,17 +332,18 @@ class Pipeline:
                      + "".join(f" && !{t.we}" for t in self.tables) + ";  // a load or a table write drains the pipeline",
                      "    assign frame_ready = (valid_q == '0);", ""]
         # frame registers
-        frame = [s for s in self.signals.values() if s.cycle < 0]
+        frame = self._frame_registers()
         for s in frame:
             for lane in range(s.lanes):
                 body.append(f"    {sv_type(s.bits, s.signed)} {_lane_name(s.name, lane, s.lanes)};")
         if frame:
             body.append("    always_ff @(posedge clk) begin")
             body.append("        if (frame_load && frame_ready) begin" if fc else "        if (frame_load) begin")
+            derived = {self.signals[n].name: v for n, v in self.derived.items()}
             for s in frame:
                 for lane in range(s.lanes):
                     reg = _lane_name(s.name, lane, s.lanes)
-                    body.append(f"            {reg} <= {reg[2:]};")
+                    body.append(f"            {reg} <= {derived[s.name][lane] if s.name in derived else reg[2:]};")
             body += ["        end", "    end", ""]
         # stage logic (a module each), stage registers, and delay chains for every signal read later:
         # every net declared before any instance reads it (strict tools refuse a use before the declaration)
@@ -589,6 +616,57 @@ def requantise_dynamic(pipe: Pipeline, src: Format, dst_bits: int, dst_signed: b
     if rounding is not Rounding.TRN:
         decl.append("        logic hb, below;" if rounding is not Rounding.RND else "        logic hb;")
     return pipe.function(name, _function(name, header, decl, body, overflow is Overflow.WRAP))
+
+
+def requantise_dynamic_split(pipe: Pipeline, src: Format, dst_bits: int, dst_signed: bool, shift_bits: int,
+                             rounding: Rounding, overflow: Overflow, max_left: int, name: str):
+    """`requantise_dynamic` in two steps for two register stages (a pipeline cut), its per-frame parts in
+    frame registers: ``<name>_shift(x, sr[, mask])`` returns {y0, up} (the shifted value, w bits, and whether
+    it rounds up, from the same bits as the one-step form), where ``sr`` is the amount already clamped
+    (`shift_amount`) and ``mask`` the bits below the half (`below_mask`; only the modes that look below
+    it take one); ``<name>_round(v)`` is y0 + up narrowed by ``overflow``. The barrel shifter and the
+    remainder's bits in one cycle, the adder and the saturation in the next, the amount's arithmetic
+    once per frame. Returns (both names, the width of {y0, up}, the working width w, whether a mask is
+    taken). Every value is the one-step function's (tested on every rounding mode through the vlsi cuts)."""
+    dst = Format(dst_bits, 0, dst_signed)
+    w = max(src.bits + max_left, dst_bits) + 3
+    first, second = f"{name}_shift", f"{name}_round"
+    uses_below = rounding not in (Rounding.TRN, Rounding.RND)
+    header = (f"    function automatic logic [{w}:0] {first}(input {sv_type(src.bits, src.signed)} x, "
+              f"input logic signed [{shift_bits - 1}:0] sr" + (f", input logic [{w - 1}:0] mask" if uses_below else "")
+              + ");")
+    body = [f"        xw = {w}'({as_signed('x', src.signed)});", "        up = 1'b0;", "        if (sr > 0) begin"]
+    decl = [f"        logic signed [{w - 1}:0] xw, y0;", "        logic up;"]
+    if rounding is Rounding.TRN:
+        body.append("            y0 = xw >>> sr;")
+    else:
+        decl.append("        logic hb, below;" if uses_below else "        logic hb;")
+        body += ["            y0 = xw >>> sr;",
+                 "            hb = xw[sr - 1];",
+                 *(["            below = |($unsigned(xw) & mask);"] if uses_below else []),
+                 f"            up = {_round_rule(rounding, 'hb', 'below', f'xw[{w - 1}]', 'y0[0]')};"]
+    body += ["        end else begin", "            y0 = xw <<< (-sr);", "        end",
+             f"        {first} = {{y0, up}};"]
+    pipe.function(first, _function(first, header, decl, body, False))
+    header = f"    function automatic {sv_type(dst_bits, dst_signed)} {second}(input logic [{w}:0] v);"
+    body = [f"        y = $signed(v[{w}:1]) + (v[0] ? {w}'sd1 : {w}'sd0);"] + _overflow("y", dst, overflow, w, second)
+    pipe.function(second, _function(second, header, [f"        logic signed [{w - 1}:0] y;"], body,
+                                    overflow is Overflow.WRAP))
+    return first, second, w + 1, w, uses_below
+
+
+def shift_amount(src_bits: int, shift_bits: int, s: str) -> str:
+    """The amount s (``shift_bits``, signed) clamped as `requantise_dynamic` clamps it: a right shift past
+    B + 1 is one of B + 1 (B the source's width; see there why every mode agrees)."""
+    cap = src_bits + 1
+    if cap >= 1 << (shift_bits - 1):
+        return s
+    return f"(({s}) > {shift_bits}'sd{cap}) ? {shift_bits}'sd{cap} : ({s})"
+
+
+def below_mask(w: int, sr: str) -> str:
+    """The bits of a w-bit value below the half of a right shift by sr > 0: ~({w{1}} << (sr - 1))."""
+    return f"~({{{w}{{1'b1}}}} << (({sr}) - 1))"
 
 
 def clamp_fn(pipe: Pipeline, src_bits: int, src_signed: bool, dst_bits: int, dst_signed: bool, lo: int, hi: int,

@@ -128,8 +128,8 @@ def parse_report(doc: dict) -> dict:
             "critical_from": start, "critical_to": path[-1]["to"]["cell"] if path else "",
             "critical_ns": float(sum(s["delay"] for s in path)),
             "logic_levels": sum(s["type"] == "logic" for s in path),
-            # Yosys keeps a register's name in the flip-flop cells it maps it to: r_frame_* is a frame register.
-            "from_frame_register": bool(re.search(r"(^|\.)r_frame_", start))}
+            # Yosys keeps a register's name in the flip-flop cells it maps it to: r_frame_* (and r_ptm_*) is a frame register.
+            "from_frame_register": bool(re.search(r"(^|\.)r_(frame|ptm)_", start))}
 
 
 _PORT = re.compile(r"^\s*(input|output)\s+logic\s+(signed\s+)?(?:\[(\d+):(\d+)\]\s*)?(\w+)\s*,?\s*$", re.M)

@@ -138,3 +138,15 @@ def test_entries_the_index_never_names_cannot_reach_a_texel(sets):
     for prefix, form in m["forms"].items():
         idx = golden.decode_hex((sets["mmx-lut"] / f"{prefix}.texel_index.hex").read_bytes(), 8, False)
         assert set(np.unique(idx).tolist()) == set(range(form["entries"]))
+
+
+@pytest.mark.parametrize("name,k", [("vlsi-lut", 3), ("mmx16-lut", 2)])
+def test_a_lookup_takes_its_bases_pipeline_cuts(sets, tmp_path, name, k):
+    """The base's cuts split the base's stages in both units (the texel unit replays the cut colour stages)."""
+    cfg = lookup.LOOKUP.preset(name)
+    assert hdl.cut_points(cfg) == hdl.cut_points(cfg.base)
+    design = hdl.generate(cfg, cuts=k)
+    assert design.top == f"ptm_{name.replace('-', '_')}_c{k}" and f"module {design.top}__texel (" in design.sv
+    assert design.entry_latency == hdl.generate(cfg.base, cuts=k).latency and hdl.lint(design) == []
+    out = _run(design, sets[name], tmp_path)
+    assert f"PASS {_manifest(sets[name])['vectors']} vectors" in out, out[-1500:]

@@ -6,7 +6,7 @@ from rtl_model import PRESETS, Format, preset, wire_table
 
 from .._emit import Pipeline
 
-__all__ = ["U8", "module_name", "wires", "coefficient_inputs", "frame_registers", "doc_header"]
+__all__ = ["U8", "module_name", "wires", "coefficient_inputs", "frame_registers", "doc_header", "narrowed_stage"]
 
 U8 = Format.u(8)
 
@@ -40,3 +40,15 @@ def frame_registers(pipe: Pipeline, cfg) -> None:
     for w in wire_table(cfg):
         if w.when == "frame":
             pipe.frame(w.stage, w.bits, w.signed, w.lanes, text=w.text)
+
+
+def narrowed_stage(pipe: Pipeline, name: str, fmt, lanes: int, exact: Format, inner, narrow: str, cut: bool,
+                   text: str = "") -> None:
+    """Stage ``name`` = ``narrow``(inner) per lane, ``inner(ref)`` the exact values (products, sums) of
+    format ``exact``; with ``cut`` the exact values are a register stage of their own (``<name>_exact``,
+    no port) and the narrowing (rounding, saturation) the next: the multiplier's output meets a register."""
+    if not cut:
+        pipe.stage(name, fmt, lanes, lambda r: [f"{narrow}({e})" for e in inner(r)], text=text)
+        return
+    pipe.stage(f"{name}_exact", exact, lanes, inner, observe=False)
+    pipe.stage(name, fmt, lanes, lambda r: [f"{narrow}({r(f'{name}_exact', i)})" for i in range(lanes)], text=text)

@@ -10,8 +10,8 @@ from .mmx import mmx_colour
 __all__ = ["build_mmx16"]
 
 
-@builds("mmx16")
-def build_mmx16(cfg) -> Pipeline:
+@builds("mmx16", cuts=("acc", "acc_2"))
+def build_mmx16(cfg, cuts: tuple[str, ...] = ()) -> Pipeline:
     w = wires(cfg)
     pipe = Pipeline(module_name(cfg), doc_header(cfg, "mmx16: sixteen-bit lanes only (PMULHW products, PADDSW "
                                                        "accumulation, PSRAW), then mmx's clamp and colour stage."))
@@ -40,14 +40,37 @@ def build_mmx16(cfg) -> Pipeline:
         "        paddsw = $signed(s[15:0]);",
         "    endfunction"]))
     acc = w["acc"]
+    # PADDSW in register order, four saturating adds deep: level 1 (t0 + t4, t1 + t5), level 2 (+ t2, + t3),
+    # level 3 their sum, level 4 the rounding offset. The cuts register levels: acc after 2, acc_2 after 1 and 3.
+    after = {1: "acc_2" in cuts, 2: "acc" in cuts, 3: "acc_2" in cuts}
+    lanes = {1: 2, 2: 2, 3: 1}
 
-    def tree(r):
-        t_ = [r("terms", i) for i in range(6)]
-        b0 = f"paddsw(paddsw({t_[0]}, {t_[4]}), {t_[2]})"
-        b1 = f"paddsw(paddsw({t_[1]}, {t_[5]}), {t_[3]})"
-        return f"paddsw(paddsw({b0}, {b1}), {r('round_offset')})"
+    def level(r, k: int, lane: int) -> str:
+        """Level k's lane, reading level k - 1 from its register where a cut put one."""
+        def prev(j: int) -> str:
+            if after.get(k - 1):
+                return r(f"acc_l{k - 1}", j if lanes[k - 1] > 1 else None)
+            return level(r, k - 1, j)
 
-    pipe.stage("acc", (acc.bits, True), 1, tree, text=acc.text)
+        if k == 1:
+            return f"paddsw({r('terms', lane)}, {r('terms', 4 + lane)})"
+        if k == 2:
+            return f"paddsw({prev(lane)}, {r('terms', 2 + lane)})"
+        if k == 3:
+            return f"paddsw({prev(0)}, {prev(1)})"
+        return f"paddsw({prev(0)}, {r('round_offset')})"
+
+    for k in (1, 2, 3):
+        if after[k]:
+            pipe.stage(f"acc_l{k}", (16, True), lanes[k], lambda r, k=k: [level(r, k, j) for j in range(lanes[k])],
+                       observe=False)
+    def acc_body(r) -> str:
+        if not cuts:  # the terms in lane order first: the uncut design's port order, as before the cuts
+            for i in range(6):
+                r("terms", i)
+        return level(r, 4, 0)
+
+    pipe.stage("acc", (acc.bits, True), 1, acc_body, text=acc.text)
     l16 = w["lum16"].format()
     fb = w["weight_shift"].bits
     pipe.stage("lum16", l16, 1, lambda r: f"{r('acc')} >>> ({r('weight_shift')} - {fb}'d9)")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from rtl_model import Format, Overflow, Rounding
 
 from .._registry import builds
-from .._emit import Pipeline, requantise, requantise_dynamic
+from .._emit import Pipeline, below_mask, requantise, requantise_dynamic, requantise_dynamic_split, shift_amount
 from ._common import coefficient_inputs, doc_header, frame_registers, module_name, wires
 
 __all__ = ["build_vlsi", "colour_stages", "reciprocal_255"]
@@ -49,13 +49,81 @@ def _norm255(pipe: Pipeline, cp: Format, frac: int, rounding: Rounding) -> str:
     return name
 
 
-def colour_stages(pipe: Pipeline, cfg, w: dict) -> None:
-    """color_product = R x lum (exact), then out: /255 exactly or >> 8, rounded, saturated."""
+def _norm255_split(pipe: Pipeline, cp: Format, frac: int, rounding: Rounding) -> tuple[str, str, str, int, bool]:
+    """`_norm255` in steps for register stages of their own (the ``out`` and ``out_2`` cuts):
+    ``div255q_*(p)``, the quotient q = floor(p / d), d = 255 x 2^frac, by the reciprocal's multiply;
+    ``div255u_*(p, q)``, {q, up}: whether q rounds up, from the sign (and zero) of 2 (p - q d) - d =
+    2p + (2q + 1) 2^frac - (2q + 1) 2^(frac + 8), adders and no multiplier; ``div255s_*({q, up})``, q + up
+    saturated to a byte, the saturation decided beside the increment (q > 255, or q = 255 and up).
+    Returns the three names, the quotient's bits and whether a step after the first reads p (only
+    the nearest modes do; the truncations' up is 0)."""
+    hb = cp.bits - frac
+    m, k = reciprocal_255(hb)
+    mb = m.bit_length()
+    qb = hb + mb - k  # prod < 2^(hb + mb): the quotient's bits
+    tag = f"u{cp.bits}f{frac}_{rounding.name.lower()}"
+    quot, up_fn, sat = f"div255q_{tag}", f"div255u_{tag}", f"div255s_{tag}"
+    high = f"{hb}'(p >> {frac})" if frac > 0 else "p"
+    pipe.function(quot, "\n".join([
+        "    /* verilator lint_off UNUSEDSIGNAL */  // the product's low k bits are the fraction dropped",
+        f"    function automatic logic [{qb - 1}:0] {quot}(input logic [{cp.bits - 1}:0] p);",
+        f"        logic [{hb + mb - 1}:0] prod;",
+        f"        prod = {hb + mb}'({high}) * {hb + mb}'d{m};  // floor(p / 2^{frac}) x ceil(2^{k} / 255)",
+        f"        {quot} = {qb}'(prod >> {k});",
+        "    endfunction",
+        "    /* verilator lint_on UNUSEDSIGNAL */"]))
+    rounds = rounding.nearest
+    if rounds:
+        e = max(cp.bits, qb + 9 + frac) + 3  # room for 2p and (2q + 1) 2^(frac + 8), signed
+        # up from t = 2 (p - q d) - d: t >= 0 is 2r >= d; t > 0 is 2r > d; t = 0 a tie
+        rule = {Rounding.RND: "!t[E]", Rounding.RND_INF: "!t[E]", Rounding.RND_ZERO: "!t[E] && t != '0",
+                Rounding.RND_MIN_INF: "!t[E] && t != '0",
+                Rounding.RND_CONV: "(!t[E] && t != '0) || (t == '0 && q[0])"}[rounding].replace("E", str(e - 1))
+        pipe.function(up_fn, "\n".join([
+            "    /* verilator lint_off UNUSEDSIGNAL */  // RND and RND_INF read t's sign alone",
+            f"    function automatic logic [{qb}:0] {up_fn}(input logic [{cp.bits - 1}:0] p, input logic [{qb - 1}:0] q);",
+            f"        logic signed [{e - 1}:0] t, q2;",
+            f"        q2 = $signed({e}'({{q, 1'b1}}));  // 2q + 1",
+            f"        t = ($signed({e}'(p)) <<< 1) + (q2 <<< {frac}) - (q2 <<< {frac + 8});",
+            f"        {up_fn} = {{q, {rule}}};",
+            "    endfunction",
+            "    /* verilator lint_on UNUSEDSIGNAL */"]))
+    big = f"|v[{qb}:9]" if qb > 8 else "1'b0"
+    top8 = f"v[{qb}:1]" if qb <= 8 else "v[8:1]"
+    pipe.function(sat, "\n".join([
+        *(["    /* verilator lint_off UNUSEDSIGNAL */  // a quotient of 8 bits or fewer never saturates"] if qb <= 8 else []),
+        f"    function automatic logic [7:0] {sat}(input logic [{qb}:0] v);",
+        f"        logic [8:0] inc;",
+        f"        inc = 9'({top8}) + 9'(v[0]);",
+        f"        {sat} = ({big} || inc[8]) ? 8'd255 : inc[7:0];  // q > 255, or q = 255 and up",
+        "    endfunction",
+        *(["    /* verilator lint_on UNUSEDSIGNAL */"] if qb <= 8 else [])]))
+    return quot, up_fn, sat, qb, rounds
+
+
+def colour_stages(pipe: Pipeline, cfg, w: dict, cuts: tuple[str, ...] = ()) -> None:
+    """color_product = R x lum (exact), then out: /255 exactly or >> 8, rounded, saturated (with the
+    ``out`` cut, the /255's quotient a register stage of its own, ``out_quot``, no port)."""
     cp = w["color_product"].format()
     lum = w["lum"].format()
     pipe.stage("color_product", cp, 3, lambda r: [f"{cp.bits}'({r('rgb', i)}) * {cp.bits}'({r('lum')})"
                                                   for i in range(3)])
     out = w["out"].format()
+    if cfg.color_norm == "div255" and "out" in cuts:
+        quot, up_fn, sat, qb, rounds = _norm255_split(pipe, cp, lum.frac_bits, cfg.color_round)
+        pipe.stage("out_quot", (qb, False), 3, lambda r: [f"{quot}({r('color_product', i)})" for i in range(3)],
+                   observe=False)
+
+        def with_up(r, i):
+            return (f"{up_fn}({r('color_product', i)}, {r('out_quot', i)})" if rounds
+                    else f"{{{r('out_quot', i)}, 1'b0}}")
+
+        if "out_2" in cuts:  # the rounding decision a register stage ahead of the increment and saturation
+            pipe.stage("out_up", (qb + 1, False), 3, lambda r: [with_up(r, i) for i in range(3)], observe=False)
+            pipe.stage("out", out, 3, lambda r: [f"{sat}({r('out_up', i)})" for i in range(3)])
+        else:
+            pipe.stage("out", out, 3, lambda r: [f"{sat}({with_up(r, i)})" for i in range(3)])
+        return
     if cfg.color_norm == "div255":
         fn = _norm255(pipe, cp, lum.frac_bits, cfg.color_round)
     else:
@@ -63,8 +131,14 @@ def colour_stages(pipe: Pipeline, cfg, w: dict) -> None:
     pipe.stage("out", out, 3, lambda r: [f"{fn}({r('color_product', i)})" for i in range(3)])
 
 
-@builds("vlsi")
-def build_vlsi(cfg) -> Pipeline:
+def vlsi_cuts(cfg) -> tuple[str, ...]:
+    """vlsi's cut points, deepest first (measured on ECP5: docs/hdl.md, "Pipeline cuts"); ``out`` only where
+    the colour is divided by 255 (``shift8``'s out is a shift and a rounding)."""
+    return (("out", "lum", "out_2") if cfg.color_norm == "div255" else ("lum",)) + ("acc",)
+
+
+@builds("vlsi", cuts=vlsi_cuts)
+def build_vlsi(cfg, cuts: tuple[str, ...] = ()) -> Pipeline:
     w = wires(cfg)
     pipe = Pipeline(module_name(cfg), doc_header(cfg, "vlsi: six u8 x weight products, the bias constant folded per "
                                                        "frame, the accumulator, the luminance shifter, the colour stage."))
@@ -80,17 +154,38 @@ def build_vlsi(cfg) -> Pipeline:
     acc = w["acc"]
     exact = max(pr.bits + 4, acc.bits)  # docs/datapath.md: the exact sum fits s(max(pb + 4, acc_bits))
     rq_a = requantise(pipe, Format(exact, 0, True), Format(acc.bits, 0, True), Rounding.TRN, cfg.acc_overflow)
-    pipe.stage("acc", (acc.bits, True), 1,
-               lambda r: f"{rq_a}(" + " + ".join(f"{exact}'({r('products', i)})" for i in range(6))
-                         + f" - {exact}'({r('bias_constant')}))", text=acc.text)
+    if "acc" in cuts:  # two sums of three a register stage ahead (each fits s(pb + 2), so exact bits hold it)
+        pipe.stage("acc_halves", (exact, True), 2, lambda r: [
+            " + ".join(f"{exact}'({r('products', i)})" for i in range(3)),
+            " + ".join(f"{exact}'({r('products', i)})" for i in range(3, 6)) + f" - {exact}'({r('bias_constant')})"],
+            observe=False)
+        pipe.stage("acc", (acc.bits, True), 1, lambda r: f"{rq_a}({r('acc_halves', 0)} + {r('acc_halves', 1)})",
+                   text=acc.text)
+    else:
+        pipe.stage("acc", (acc.bits, True), 1,
+                   lambda r: f"{rq_a}(" + " + ".join(f"{exact}'({r('products', i)})" for i in range(6))
+                             + f" - {exact}'({r('bias_constant')}))", text=acc.text)
     lum = w["lum"].format()
     fw = w["weight_shift"].bits
     left = drop + lum.frac_bits  # the largest left shift, at F = 0
     sb = max(fw, (left + 1).bit_length()) + 2
-    rq_l = requantise_dynamic(pipe, Format(acc.bits, 0, True), lum.bits, False, sb, cfg.lum_round,
-                              cfg.lum_overflow, left, f"shift_lum_{cfg.lum_round.name.lower()}_"
-                                                      f"{cfg.lum_overflow.name.lower()}")
-    pipe.stage("lum", lum, 1, lambda r: f"{rq_l}({r('acc')}, $signed({{{sb - fw}'b0, {r('weight_shift')}}}) - "
-                                        f"{sb}'sd{left})")
-    colour_stages(pipe, cfg, w)
+    name = f"shift_lum_{cfg.lum_round.name.lower()}_{cfg.lum_overflow.name.lower()}"
+    amount = lambda r: f"$signed({{{sb - fw}'b0, {r('weight_shift')}}}) - {sb}'sd{left}"  # noqa: E731
+    if "lum" in cuts:  # the shifter and the rounding bits, then the adder and the saturation
+        src = Format(acc.bits, 0, True)
+        shift, rnd, vb, wb, masked = requantise_dynamic_split(pipe, src, lum.bits, False, sb, cfg.lum_round,
+                                                              cfg.lum_overflow, left, name)
+        # the clamped amount and the mask below the half, once per frame (frame registers, no ports)
+        clamped = lambda port: shift_amount(acc.bits, sb, amount(port))  # noqa: E731
+        pipe.derived_frame("lum_shift", sb, True, lambda port: clamped(port))
+        if masked:
+            pipe.derived_frame("lum_below", wb, False, lambda port: below_mask(wb, clamped(port)))
+        pipe.stage("lum_shifted", (vb, False), 1, lambda r: f"{shift}({r('acc')}, {r('lum_shift')}"
+                                                            + (f", {r('lum_below')})" if masked else ")"), observe=False)
+        pipe.stage("lum", lum, 1, lambda r: f"{rnd}({r('lum_shifted')})")
+    else:
+        rq_l = requantise_dynamic(pipe, Format(acc.bits, 0, True), lum.bits, False, sb, cfg.lum_round,
+                                  cfg.lum_overflow, left, name)
+        pipe.stage("lum", lum, 1, lambda r: f"{rq_l}({r('acc')}, {amount(r)})")
+    colour_stages(pipe, cfg, w, cuts)
     return pipe

@@ -19,7 +19,7 @@ from rtl_model import Format, lookup
 from rtl_model.arch import architecture
 
 from .._emit import Pipeline, Port, sv_type
-from .._registry import builder, builds
+from .._registry import builder, builds, cut_points
 from ._common import stage_module_name
 
 __all__ = ["build_lookup", "LookupPipeline"]
@@ -29,9 +29,15 @@ DEPTH = 256  # entries: the index is one byte
 ENTRY_ROLES = {"input": "entry_input", "expected": "entry_expected"}
 
 
-@builds("lookup")
-def build_lookup(cfg: lookup.LookupConfig) -> "LookupPipeline":
-    return LookupPipeline(cfg)
+def lookup_cuts(cfg: lookup.LookupConfig) -> tuple[str, ...]:
+    """The base's cut points: a cut splits the base's stage in both units (the texel unit replays the
+    base's colour stages as the cut base has them)."""
+    return cut_points(cfg.base)
+
+
+@builds("lookup", cuts=lookup_cuts)
+def build_lookup(cfg: lookup.LookupConfig, cuts: tuple[str, ...] = ()) -> "LookupPipeline":
+    return LookupPipeline(cfg, cuts)
 
 
 class LookupPipeline:
@@ -42,18 +48,28 @@ class LookupPipeline:
                        "backpressure on the entry and texel streams is not built")
     tables: tuple = ()  # its RAMs are written by its own entry unit, not through ports
 
-    def __init__(self, cfg: lookup.LookupConfig):
+    def __init__(self, cfg: lookup.LookupConfig, cuts: tuple[str, ...] = ()):
         self.cfg = cfg
         base, arch = cfg.base, architecture(cfg.base)
-        self.top = stage_module_name(cfg)
+        self._top = stage_module_name(cfg)
         self.lum_stage = arch.lum_stage
-        self.entry = builder(base)(base)
+        self.entry = builder(base)(base, cuts=cuts) if cuts else builder(base)(base)
         self.entry.top = f"{self.top}__entry"
         self.lum_cycle = self.entry.signals[self.lum_stage].cycle
         self.entry_latency = self.entry.latency
         self.texel = self._texel_unit()
         self.latency = self.texel.latency
         self.observe = True
+
+    @property
+    def top(self) -> str:
+        return self._top
+
+    @top.setter
+    def top(self, name: str) -> None:
+        """A renamed top (`hdl.generate`'s ``_c<k>``) renames its units with it."""
+        self._top = name
+        self.entry.top, self.texel.top = f"{name}__entry", f"{name}__texel"
 
     # -- the texel unit ---------------------------------------------------------------
     def _texel_unit(self) -> Pipeline:

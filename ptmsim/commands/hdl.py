@@ -22,7 +22,15 @@ DESCRIPTION = ('RTL for any valid datapath config, generated from the same wire 
                'then the texels read them; docs/palettes.md, "The lookup RTL").')
 
 
+def _cuts_arg(h) -> None:
+    h.add_argument("--pipeline-cuts", type=bounded_int("--pipeline-cuts", 0, 16), default=0, metavar="K",
+                   help="split the datapath's K deepest stages, each into two register stages (every wire's value "
+                        "unchanged, the latency K more; docs/hdl.md, \"Pipeline cuts\"); the top is named "
+                        "<top>_c<K>. Default 0")
+
+
 def _outputs_only_arg(h) -> None:
+    _cuts_arg(h)
     h.add_argument("--outputs-only", action="store_true",
                    help="keep only the result ports (exp_out_*), not every stage's observation port: the design "
                         "to integrate; the testbenches then compare the result alone")
@@ -42,7 +50,8 @@ def _config(a):
 def _design(a, cfg=None):
     import hdl
 
-    return hdl.generate(cfg or _config(a), observe=not a.outputs_only, flow_control=a.flow_control)
+    return hdl.generate(cfg or _config(a), observe=not a.outputs_only, flow_control=a.flow_control,
+                        cuts=a.pipeline_cuts)
 
 
 def add_arguments(s) -> None:
@@ -118,6 +127,11 @@ def add_arguments(s) -> None:
     h.add_argument("--seed", type=bounded_int("--seed", 1, 2**31 - 1), default=1, help="nextpnr's placer seed "
                    "(default 1)")
     h.add_argument("--flow-control", action="store_true", help="the ready/valid design (<top>_fc)")
+    _cuts_arg(h)
+    h.add_argument("--target-mhz", type=bounded_float("--target-mhz", 1.0, 1000.0), default=None, metavar="MHZ",
+                   help="find the fewest --pipeline-cuts that meet MHZ: time the design with 0, 1, 2, ... cuts "
+                        "(each a place and route, cached) against a MHZ clock until one does; exit status 1 if "
+                        "none of its cut points do")
     h.add_argument("--pin-wrapper", action="store_true",
                    help="time the design inside a wrapper of two data pins (its inputs from a shift chain of "
                         "flip-flops, its outputs registered and XOR-folded into one pin), for a design with more "
@@ -138,11 +152,53 @@ def _part_args(h, what: str) -> None:
 def run_timing(a) -> int:
     import hdl
 
+    if a.target_mhz is not None:
+        return _timing_search(a)
     design = _design(a)
     t = hdl.fpga_timing(design, a.part, a.freq, a.seed, wrap=a.pin_wrapper)
     if a.json:
         print(json.dumps(t.as_dict(), indent=2))
         return EXIT_OK
+    _print_timing(a, design, t)
+    return EXIT_OK
+
+
+def _timing_search(a) -> int:
+    """--target-mhz: the fewest cuts whose design meets the target, each tried in order."""
+    import hdl
+
+    if a.pipeline_cuts:
+        raise ptm.PtmError("--target-mhz chooses the cuts: give it without --pipeline-cuts")
+    cfg = _config(a)
+    points = hdl.cut_points(cfg)
+    tried = []
+    for k in range(len(points) + 1):
+        a.pipeline_cuts = k
+        design = _design(a, cfg)
+        t = hdl.fpga_timing(design, a.part, a.target_mhz, a.seed, wrap=a.pin_wrapper)
+        tried.append({"cuts": k, "split": list(points[:k]), "latency": design.latency, "timing": t.as_dict()})
+        if not a.json:
+            print(f"--pipeline-cuts {k} ({', '.join(points[:k]) or 'no cut'}; {design.latency} stages): Fmax "
+                  f"{t.fmax_mhz:.1f} MHz" + (", met" if t.fmax_mhz >= a.target_mhz else ""))
+        if t.fmax_mhz >= a.target_mhz:
+            if a.json:
+                print(json.dumps({"target_mhz": a.target_mhz, "met": True, "cuts": k, "tried": tried}, indent=2))
+            else:
+                _print_timing(a, design, t)
+            return EXIT_OK
+    if a.json:
+        print(json.dumps({"target_mhz": a.target_mhz, "met": False, "cuts": None, "tried": tried}, indent=2))
+    else:
+        _print_timing(a, design, t)
+        print(f"not met: {cfg.name} reaches {max(x['timing']['fmax_mhz'] for x in tried):.1f} MHz at best on "
+              f"{hdl.PARTS[a.part].title} with its {len(points)} cut points" + (f" ({', '.join(points)})" if points else "")
+              + "; the critical path above says where the next cut would go")
+    return EXIT_BAD_INPUT
+
+
+def _print_timing(a, design, t) -> None:
+    import hdl
+
     print(f"{design.top} ({design.cfg.name}) on {hdl.PARTS[a.part].title}: Fmax {t.fmax_mhz:.1f} MHz against "
           f"{t.target_mhz:g} MHz ({'met' if t.fmax_mhz >= t.target_mhz else 'not met'}); {t.tools['nextpnr']}, "
           f"{t.tools['yosys']}" + ("; inside the pin wrapper (inputs from a shift chain, outputs XOR-folded)"
@@ -151,7 +207,6 @@ def run_timing(a) -> int:
     print(f"critical path: {t.critical_from} -> {t.critical_to}, {t.critical_ns:.2f} ns, {t.logic_levels} logic levels"
           + ("; it starts at a frame register, which holds still while texels flow: a multicycle constraint "
              "(which nextpnr lacks) would relax it" if t.from_frame_register else ""))
-    return EXIT_OK
 
 
 def run_generate(a) -> int:
@@ -297,7 +352,7 @@ def _extra_benches(a, cfg, design) -> list[str]:
                 said = f"FAIL {e}"
             out.append("assertions (Verilator --assert): " + _verdict(said))
         if a.axis:
-            core = hdl.generate(cfg, observe=False, flow_control=True)
+            core = hdl.generate(cfg, observe=False, flow_control=True, cuts=a.pipeline_cuts)
             said = hdl.run_axis_bench(core, a.golden, f"{work}/axis", slices=a.register_slices)
             out.append(f"AXI4-Stream wrapper{' with register slices' if a.register_slices else ''}: " + _verdict(said))
     return out
