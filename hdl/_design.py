@@ -76,20 +76,27 @@ def generate(cfg: rtl_model.DatapathConfig | rtl_model.StageConfig, observe: boo
 
 
 def write_design(design: Design, out, force: bool = False, part: str | None = None, mhz: float = 100.0,
-                 axis: bool = False, axis_slices: bool = False) -> list[Path]:
+                 axis: bool = False, axis_slices: bool = False, c_model: bool = False) -> list[Path]:
     """``<top>.sv``, ``<top>.json`` (the port map) and ``tb_<top>.sv`` (the plain SystemVerilog
     testbench that reads a golden set), written atomically into the directory ``out``; with ``part``
     (`hdl.PARTS`) also its constraint file for a ``mhz`` clock (`hdl.constraints`) and an SDC with the
     frame registers' multicycle paths (`hdl.sdc`), for the tools that read one; with ``axis`` also the
     AXI4-Stream wrapper and its testbench (`hdl.axis_wrapper`: ``design`` is then the integration core;
-    ``axis_slices``: with a register slice on each stream)."""
+    ``axis_slices``: with a register slice on each stream); with ``c_model`` the C reference model (its
+    sources, ``ptm_config.h`` for the config, and the DPI-C wrapper), the testbench then taking its
+    expected values from it (docs/cmodel.md)."""
     from ._axis import axis_testbench, axis_top, axis_wrapper
     from ._tb_lookup import lookup_testbench
     from ._tb_sv import testbench
     from ._timing import constraints, sdc
 
     files = {f"{design.top}.sv": design.sv, f"{design.top}.json": json.dumps(design.port_map(), indent=1) + "\n",
-             f"tb_{design.top}.sv": lookup_testbench(design) if design.entry_latency else testbench(design)}
+             f"tb_{design.top}.sv": lookup_testbench(design) if design.entry_latency else testbench(design, c_model)}
+    if c_model:
+        from ._cmodel import C_SOURCES, c_config_header
+
+        files["ptm_config.h"] = c_config_header(design.cfg)
+        files.update({name: path.read_text() for name, path in C_SOURCES.items()})
     if axis:
         files[f"{axis_top(design)}.sv"] = axis_wrapper(design, axis_slices)
         files[f"tb_{axis_top(design)}.sv"] = axis_testbench(design)

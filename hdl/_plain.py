@@ -18,15 +18,17 @@ __all__ = ["run_plain_bench"]
 
 
 def run_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_text: str | None = None,
-                    simulator: str | None = None, plusargs=(), timeout: float = 300, sva: bool = False) -> str:
+                    simulator: str | None = None, plusargs=(), timeout: float = 300, sva: bool = False,
+                    model: bool = False) -> str:
     """Compile ``design`` (``sv_text`` in place of its RTL: a mutant) with its testbench for ``n`` vectors
     (default: the set's), run it in ``set_dir`` (where the bench reads the hex files), and return what it
     printed ("PASS N vectors ..." or its MISMATCH lines). ``simulator``: icarus or verilator (default
     `default_simulator`). ``sva``: with the design's SystemVerilog assertions (+define+PTMSIM_SVA, Verilator
-    --assert; Icarus cannot run concurrent assertions). A build or a run that fails is a PtmError quoting its
-    output."""
-    return run_built_bench(build_plain_bench(design, set_dir, work, n, sv_text, simulator, sva), set_dir, plusargs,
-                           timeout)
+    --assert; Icarus cannot run concurrent assertions). ``model``: the expected values from the C reference
+    model through DPI-C, each checked against the set's file first (Verilator; docs/cmodel.md). A build or a
+    run that fails is a PtmError quoting its output."""
+    return run_built_bench(build_plain_bench(design, set_dir, work, n, sv_text, simulator, sva, model), set_dir,
+                           plusargs, timeout)
 
 
 def run_built_bench(command: list[str], set_dir, plusargs=(), timeout: float = 300) -> str:
@@ -35,18 +37,22 @@ def run_built_bench(command: list[str], set_dir, plusargs=(), timeout: float = 3
 
 
 def build_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_text: str | None = None,
-                      simulator: str | None = None, sva: bool = False) -> list[str]:
+                      simulator: str | None = None, sva: bool = False, model: bool = False) -> list[str]:
     """`run_plain_bench`'s build alone: the command that runs the compiled bench (run it in ``set_dir``),
     so that one build serves several runs (a design whose plusargs select what it does)."""
-    simulator = simulator or ("verilator" if sva else default_simulator())
+    simulator = simulator or ("verilator" if sva or model else default_simulator())
     check_simulator(simulator)
     if sva and simulator != "verilator":
         raise ptm.PtmError("the design's assertions (concurrent SVA) run on Verilator; Icarus cannot compile them",
                            field="simulator")
+    if model and simulator != "verilator":
+        raise ptm.PtmError("the C model's bench calls it through DPI-C, which Verilator runs and Icarus does not",
+                           field="simulator")
     work = Path(work).resolve()  # the builds run in it, with the sources named from here
-    files = write_design(design, work / "rtl")
+    files = write_design(design, work / "rtl", c_model=model)
     if sv_text is not None:
         files[0].write_text(sv_text)
+    c_files = [f for f in files if f.suffix == ".c"]
     params = _parameters(design, set_dir, n)
     if simulator == "icarus":
         exe = work / "tb.vvp"
@@ -62,7 +68,9 @@ def build_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_te
         _must([verilator, "--binary", "--timing", "-j", "0", "-Wno-fatal", "-Wno-lint", "-Wno-style",
                *(f"-G{k}={v}" for k, v in params.items()),
                *(["--assert", "+define+PTMSIM_SVA"] if sva else []),
-               "--top-module", f"tb_{design.top}", "-Mdir", str(work / "obj"), *pch, str(files[0]), str(files[2])],
+               *(["-CFLAGS", f"-I{work / 'rtl'}"] if c_files else []),
+               "--top-module", f"tb_{design.top}", "-Mdir", str(work / "obj"), *pch, str(files[0]), str(files[2]),
+               *map(str, c_files)],
               "verilator", work)
     return [str(work / "obj" / f"Vtb_{design.top}")]
 

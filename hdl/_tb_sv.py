@@ -39,7 +39,11 @@ COUNT_LINES = [
     "    endfunction", ""]
 
 
-def testbench(design) -> str:
+def testbench(design, model: bool = False) -> str:
+    """The bench's text. ``model``: the C reference model through DPI-C (hdl/cmodel, docs/cmodel.md) gives
+    every expected value: each vector's inputs go to ``ptm_model_texel``, its outputs are checked against
+    the set's files (MODEL MISMATCH), then the RTL is compared with the model's values (Verilator only:
+    Icarus has no DPI-C)."""
     top = design.top
     lat = design.latency
     ports = design.ports
@@ -67,6 +71,14 @@ def testbench(design) -> str:
         L += [f"    logic {t.we} = 0;", f"    logic [{t.addr_bits - 1}:0] {t.addr};", f"    logic [{t.bits - 1}:0] {t.data};",
               f"    logic [{t.bits - 1}:0] tb_{t.name} [0:{t.depth - 1}];", f"    logic [15:0] f_{t.case_file} [0:N-1];",
               f"    reg [8*64-1:0] name_{t.name};", f"    integer e_{t.name};"]
+    if model:
+        from ._cmodel import c_inputs, c_outputs
+
+        L += ["    // The C reference model (docs/cmodel.md), one call per texel.",
+              f"    import \"DPI-C\" function int ptm_model_texel(input longint in_values[{len(c_inputs(design.cfg))}], "
+              f"output longint out_values[{len(c_outputs(design.cfg))}]);",
+              f"    longint model_in [{len(c_inputs(design.cfg))}];", f"    longint model_out [{len(c_outputs(design.cfg))}];",
+              "    integer model_n, model_checks;"]
     conn = ", ".join([".clk", ".rst_n", ".in_valid", ".frame_load", ".out_valid", ".stage_valid"]
                      + ([".out_ready", ".in_ready", ".frame_ready"] if fc else []) + [f".{p.name}" for p in files]
                      + [f".{x}" for t in tables for x in (t.we, t.addr, t.data)])
@@ -165,6 +177,8 @@ def testbench(design) -> str:
               f"        if (lines != N) begin $display(\"FAIL {t.case_file}.hex holds %0d vectors, not N = %0d\", lines, N); "
               "errors = errors + 1; end",
               f"        else $readmemh(\"{t.case_file}.hex\", f_{t.case_file});"]
+    if model:
+        L += _model_lines(design, files)
     L += ["        if (errors != 0) begin $display(\"FAIL %0d problems in the files\", errors); $finish; end",
           f"        for (k = 1; k <= {lat}; k = k + 1) at[k] = -1;",
           "        @(posedge clk); @(posedge clk); rst_n = 1;",
@@ -214,3 +228,42 @@ def testbench(design) -> str:
           "        else $display(\"FAIL %0d of %0d comparisons\", errors, checks + valid_checks);",
           "        $finish;", "    end", "endmodule"]
     return "\n".join(L) + "\n"
+
+
+def _model_lines(design, files) -> list[str]:
+    """After the files are read: every vector through the model, its outputs against the set's files, and
+    then the model's values where the RTL will be compared (the files' arrays overwritten)."""
+    from ._cmodel import c_inputs, c_outputs
+
+    arrays = {p.file: p.name for p in files}
+    ins = c_inputs(design.cfg)
+    missing = [stem for stem in ins if stem not in arrays]
+    if missing:
+        raise ValueError(f"{design.top}: the model's inputs {missing} are no port of the design")
+    L = ["        // The model's value of every observed wire, checked against the set's file, then used as the",
+         "        // expected value: the RTL below is compared with the C model.",
+         "        model_checks = 0;",
+         "        for (i = 0; i < N && errors == 0; i = i + 1) begin"]
+    L += [f"            model_in[{j}] = longint'({'$signed(' if _signed(design, arrays[stem]) else ''}f_{arrays[stem]}[i]"
+          f"{')' if _signed(design, arrays[stem]) else ''});" for j, stem in enumerate(ins)]
+    L += ["            model_n = ptm_model_texel(model_in, model_out);",
+          f"            if (model_n != {len(c_outputs(design.cfg))}) begin $display(\"FAIL the model returned %0d values\", model_n); "
+          "errors = errors + 1; end"]
+    for j, (stem, bits, _) in enumerate(c_outputs(design.cfg)):
+        if stem not in arrays:
+            continue  # not observed (--outputs-only): the model's value is not compared
+        name = arrays[stem]
+        L += ["            model_checks = model_checks + 1;",
+              f"            if (f_{name}[i] !== {bits}'(model_out[{j}])) begin",
+              f"                if (errors < 10) $display(\"MODEL MISMATCH vector %0d {stem}: model %h, file %h\", i, "
+              f"{bits}'(model_out[{j}]), f_{name}[i]);",
+              "                errors = errors + 1;",
+              "            end",
+              f"            f_{name}[i] = {bits}'(model_out[{j}]);"]
+    L += ["        end",
+          "        if (errors == 0) $display(\"MODEL %0d values of %0d vectors equal the set's files\", model_checks, N);"]
+    return L
+
+
+def _signed(design, port_name: str) -> bool:
+    return next(p.signed for p in design.ports if p.name == port_name)

@@ -82,10 +82,12 @@ def _instance(text_ports, module: str, outputs: str) -> str:
     return f"    {module} u_{module} ({', '.join(conn)});"
 
 
-def _equivalence_bench(one, cut) -> str:
+def _equivalence_bench(one, cut, every_product: bool = True) -> str:
     """A bench of the one-step out and lum stages of ``one`` beside the split ones of ``cut``: every 21-bit
-    colour product through both /255s, and for every weight shift, accumulators at every rounding point of
-    that shift (ties and their neighbours), powers of two and their neighbours, and random ones."""
+    colour product through both /255s (``every_product``; else each multiple of d = 255 x 2^4 and each
+    tie, with their neighbours, and 20,000 random products: where the modes differ), and for every
+    weight shift, accumulators at every rounding point of that shift (ties and their neighbours),
+    powers of two and their neighbours, and random ones."""
     mods = {m: _module(one.sv, f"{one.top}__{m}") for m in ("out", "lum")}
     cuts = {m: _module(cut.sv, f"{cut.top}__{m}") for m in ("out_quot", "out_up", "out", "lum_shifted", "lum")}
     derived = dict(re.findall(r"^\s*(r_frame_lum_\w+) <= (.*);$", cut.sv, re.M))
@@ -109,6 +111,16 @@ def _equivalence_bench(one, cut) -> str:
               _instance(cuts["out"], f"{cut.top}__out", "cut"),
               _instance(cuts["lum_shifted"], f"{cut.top}__lum_shifted", "ls"),
               _instance(cuts["lum"], f"{cut.top}__lum", "lum_cut"),
+              "    task automatic check_out(input integer at);",
+              "        begin",
+              "            #1; n = n + 3;",
+              "            if (one0 !== cut0 || one1 !== cut1 || one2 !== cut2) begin",
+              "                if (bad < 10) $display(\"OUT MISMATCH p %0d %0d %0d (at %0d): one %h %h %h cut %h %h %h\", p0, p1, p2,"
+              " at, one0, one1, one2, cut0, cut1, cut2);",
+              "                bad = bad + 1;",
+              "            end",
+              "        end",
+              "    endtask",
               "    task automatic check_lum;",
               "        begin",
               "            #1; n = n + 1;",
@@ -120,13 +132,17 @@ def _equivalence_bench(one, cut) -> str:
               "    endtask",
               "    initial begin",
               "        bad = 0; n = 0;",
-              "        for (i = 0; i < (1 << 21); i = i + 3) begin",
-              "            p0 = 21'(i); p1 = 21'(i + 1); p2 = 21'(i + 2); #1; n = n + 3;",
-              "            if (one0 !== cut0 || one1 !== cut1 || one2 !== cut2) begin",
-              "                if (bad < 10) $display(\"OUT MISMATCH p %0d: one %h %h %h cut %h %h %h\", i, one0, one1, one2, cut0, cut1, cut2);",
-              "                bad = bad + 1;",
-              "            end",
-              "        end",
+              *(["        for (i = 0; i < (1 << 21); i = i + 3) begin",
+                 "            p0 = 21'(i); p1 = 21'(i + 1); p2 = 21'(i + 2); check_out(i);",
+                 "        end"] if every_product else
+                ["        for (m = 0; m * 4080 < (1 << 21) + 4080; m = m + 1) begin  // d = 255 x 2^4: multiples and ties",
+                 "            for (e = -1; e <= 1; e = e + 1) begin",
+                 "                p0 = 21'(m * 4080 + e); p1 = 21'(m * 4080 + 2040 + e); p2 = 21'(m * 4080 + 2040 - 2 * e);"
+                 " check_out(m * 4080 + e);",
+                 "            end",
+                 "        end",
+                 "        for (m = 0; m < 20000; m = m + 1) begin p0 = 21'($urandom); p1 = 21'($urandom); p2 = 21'($urandom);"
+                 " check_out(-1); end"]),
               f"        for (s = 0; s < {1 << wsb}; s = s + 1) begin",
               f"            ws = {wsb}'(s);",
               f"            for (e = 0; e < {acc_bits - 1}; e = e + 1) begin  // powers of two, their neighbours, and negatives",
@@ -154,20 +170,23 @@ def _equivalence_bench(one, cut) -> str:
 
 @pytest.mark.parametrize("mode", list(Rounding))
 def test_the_split_functions_equal_the_one_step_ones(tmp_path, mode):
-    """Every 21-bit colour product through the one-step /255 and the cut one (quotient, rounding decision,
-    increment and saturation, three modules), and every weight shift of the luminance shifter at its ties,
-    powers of two and random accumulators, in both forms: equal, for each rounding mode of both."""
+    """The colour products through the one-step /255 and the cut one (quotient, rounding decision, increment
+    and saturation, three modules): every 21-bit product for RND (the preset's), the multiples, ties and
+    their neighbours and 60,000 random ones for the other modes (they differ from RND only there); and
+    every weight shift of the luminance shifter at its ties, powers of two and random accumulators: equal,
+    for each rounding mode of both."""
     cfg = rtl_model.preset("vlsi").replace(name="m", color_round=mode, lum_round=mode)
     one, cut = hdl.generate(cfg), hdl.generate(cfg, cuts=4)
     if mode not in (Rounding.TRN, Rounding.RND):
         assert "r_frame_lum_below" in cut.sv  # the modes that look below the half take the mask as a frame register
+    every = mode is Rounding.RND  # the preset's mode on every product; the others where modes differ
     src = tmp_path / "tb.sv"
-    src.write_text(_equivalence_bench(one, cut))
+    src.write_text(_equivalence_bench(one, cut, every_product=every))
     subprocess.run(["iverilog", "-g2012", "-o", str(tmp_path / "tb.vvp"), str(src)], check=True, capture_output=True)
     out = subprocess.run(["vvp", "-n", str(tmp_path / "tb.vvp")], capture_output=True, text=True).stdout
     assert "PASS" in out and "MISMATCH" not in out, out[-1500:]
     n = int(re.search(r"PASS (\d+) comparisons", out).group(1))
-    assert n > (1 << 21) + 64 * 500  # every product, and every shift's accumulators
+    assert n > ((1 << 21) if every else 60000) + 64 * 500  # the products, and every shift's accumulators
 
 
 def test_a_wrong_split_fails_the_equivalence_bench(tmp_path):
@@ -179,7 +198,7 @@ def test_a_wrong_split_fails_the_equivalence_bench(tmp_path):
     assert old in cut.sv
     cut_bad = hdl._design.Design(cut.cfg, cut.top, cut.sv.replace(old, "(|v[10:9])"), cut.ports, cut.latency)
     src = tmp_path / "tb.sv"
-    src.write_text(_equivalence_bench(one, cut_bad))
+    src.write_text(_equivalence_bench(one, cut_bad, every_product=False))  # the tie at q = 255 is among the points
     subprocess.run(["iverilog", "-g2012", "-o", str(tmp_path / "tb.vvp"), str(src)], check=True, capture_output=True)
     out = subprocess.run(["vvp", "-n", str(tmp_path / "tb.vvp")], capture_output=True, text=True).stdout
     assert "PASS" not in out and "OUT MISMATCH" in out, out[-1500:]

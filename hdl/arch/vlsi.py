@@ -93,7 +93,7 @@ def _norm255_split(pipe: Pipeline, cp: Format, frac: int, rounding: Rounding) ->
     pipe.function(sat, "\n".join([
         *(["    /* verilator lint_off UNUSEDSIGNAL */  // a quotient of 8 bits or fewer never saturates"] if qb <= 8 else []),
         f"    function automatic logic [7:0] {sat}(input logic [{qb}:0] v);",
-        f"        logic [8:0] inc;",
+        "        logic [8:0] inc;",
         f"        inc = 9'({top8}) + 9'(v[0]);",
         f"        {sat} = ({big} || inc[8]) ? 8'd255 : inc[7:0];  // q > 255, or q = 255 and up",
         "    endfunction",

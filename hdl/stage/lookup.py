@@ -153,7 +153,7 @@ class LookupPipeline:
                 f"// The palette lookup of {self.cfg.base.name} (config hash {self.cfg.config_hash()}): see "
                 "docs/palettes.md (\"The lookup RTL\") and docs/hdl.md.",
                 "//",
-                f"// Two phases per frame. Entries: in_entry_valid with in_entry_addr (0..K-1) and the entry's a0..a5",
+                "// Two phases per frame. Entries: in_entry_valid with in_entry_addr (0..K-1) and the entry's a0..a5",
                 f"// (and, C_LUT, its R, G, B) run the base's {le}-stage pipeline; an entry's {self.lum_stage} is written into",
                 f"// lum_table[addr] {lc} cycles after it entered, its out bytes into out_table[addr] {le} cycles after.",
                 f"// Texels: in_valid with in_index (and, LUT, in_rgb_*): {lt} stages; out = ptm_colour_in_table ?",
@@ -206,9 +206,9 @@ class LookupPipeline:
         body += ["", "    // The phases' protocol: an entry never meets a texel in flight, nor a texel an entry (its table",
                  "    // write may still be on its way). Simulation only.",
                  "`ifndef SYNTHESIS", "    always_ff @(posedge clk) begin",
-                 f"        if (rst_n && in_entry_valid && (stage_valid != '0))",
+                 "        if (rst_n && in_entry_valid && (stage_valid != '0))",
                  f"            $error(\"{self.top}: an entry while texels are in flight (stage_valid %b)\", stage_valid);",
-                 f"        if (rst_n && in_valid && (entry_stage_valid != '0))",
+                 "        if (rst_n && in_valid && (entry_stage_valid != '0))",
                  f"            $error(\"{self.top}: a texel while entries are in flight (entry_stage_valid %b)\","
                  " entry_stage_valid);",
                  "    end", "`endif",
