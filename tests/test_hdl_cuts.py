@@ -46,7 +46,14 @@ def preset_sets(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("arch,k", [(a, k) for a in CUT_ARCHS for k in range(1, len(hdl.cut_points(rtl_model.preset(a))) + 1)])
+def _first_and_all(arch: str) -> list[int]:
+    """One cut and every cut: each split appears once alone and once beside all the others (the designs
+    between differ from these only in which of the same splits they take; hdl lint and the report's
+    --target-mhz runs build them)."""
+    return sorted({1, len(hdl.cut_points(rtl_model.preset(arch)))})
+
+
+@pytest.mark.parametrize("arch,k", [(a, k) for a in CUT_ARCHS for k in _first_and_all(a)])
 def test_every_cut_design_passes_its_presets_set(preset_sets, tmp_path, arch, k):
     design = hdl.generate(rtl_model.preset(arch), cuts=k)
     assert hdl.lint(design) == []
@@ -95,11 +102,14 @@ def _equivalence_bench(one, cut, every_product: bool = True) -> str:
     lb = int(re.search(r"output logic \[(\d+):0\] result", cuts["lum_shifted"][0]).group(1)) + 1
     acc_bits = int(re.search(r"input  logic signed \[(\d+):0\] s_acc", mods["lum"][0]).group(1)) + 1
     wsb = int(re.search(r"input  logic \[(\d+):0\] r_frame_weight_shift", mods["lum"][0]).group(1)) + 1
+    pb = int(re.search(r"input  logic \[(\d+):0\] s_color_product_0", mods["out"][0]).group(1)) + 1
+    lum_bits = int(re.search(r"output logic \[(\d+):0\] result", mods["lum"][0]).group(1)) + 1
+    d = 255 << one.cfg.lum_frac_bits  # the /255's divisor: its multiples and ties are where the modes differ
     lines = ["`timescale 1ns / 1ps", "module tb_cuts;",
-             "    logic [20:0] p0, p1, p2;", f"    logic [{qb - 1}:0] q0, q1, q2;", f"    logic [{qb}:0] v0, v1, v2;",
+             f"    logic [{pb - 1}:0] p0, p1, p2;", f"    logic [{qb - 1}:0] q0, q1, q2;", f"    logic [{qb}:0] v0, v1, v2;",
              "    logic [7:0] one0, one1, one2, cut0, cut1, cut2;",
              f"    logic signed [{acc_bits - 1}:0] acc;", f"    logic [{wsb - 1}:0] ws, frame_weight_shift;",
-             f"    logic [{lb - 1}:0] ls;", "    logic [12:0] lum_one, lum_cut;",
+             f"    logic [{lb - 1}:0] ls;", f"    logic [{lum_bits - 1}:0] lum_one, lum_cut;",
              "    integer i, s, m, e, n, bad;"]
     for name, expr in derived.items():
         width = re.search(rf"logic (signed )?\[(\d+):0\] {name};", cut.sv)
@@ -132,16 +142,16 @@ def _equivalence_bench(one, cut, every_product: bool = True) -> str:
               "    endtask",
               "    initial begin",
               "        bad = 0; n = 0;",
-              *(["        for (i = 0; i < (1 << 21); i = i + 3) begin",
-                 "            p0 = 21'(i); p1 = 21'(i + 1); p2 = 21'(i + 2); check_out(i);",
+              *([f"        for (i = 0; i < (1 << {pb}); i = i + 3) begin",
+                 f"            p0 = {pb}'(i); p1 = {pb}'(i + 1); p2 = {pb}'(i + 2); check_out(i);",
                  "        end"] if every_product else
-                ["        for (m = 0; m * 4080 < (1 << 21) + 4080; m = m + 1) begin  // d = 255 x 2^4: multiples and ties",
+                [f"        for (m = 0; m * {d} < (1 << {pb}) + {d}; m = m + 1) begin  // d = 255 x 2^lum_frac: multiples, ties",
                  "            for (e = -1; e <= 1; e = e + 1) begin",
-                 "                p0 = 21'(m * 4080 + e); p1 = 21'(m * 4080 + 2040 + e); p2 = 21'(m * 4080 + 2040 - 2 * e);"
-                 " check_out(m * 4080 + e);",
+                 f"                p0 = {pb}'(m * {d} + e); p1 = {pb}'(m * {d} + {d // 2} + e); p2 = {pb}'(m * {d} + {d // 2} - 2 * e);"
+                 f" check_out(m * {d} + e);",
                  "            end",
                  "        end",
-                 "        for (m = 0; m < 20000; m = m + 1) begin p0 = 21'($urandom); p1 = 21'($urandom); p2 = 21'($urandom);"
+                 f"        for (m = 0; m < 20000; m = m + 1) begin p0 = {pb}'($urandom); p1 = {pb}'($urandom); p2 = {pb}'($urandom);"
                  " check_out(-1); end"]),
               f"        for (s = 0; s < {1 << wsb}; s = s + 1) begin",
               f"            ws = {wsb}'(s);",
@@ -210,3 +220,26 @@ def test_hdl_generate_takes_the_cuts(tmp_path, capsys):
     assert main(["hdl", "generate", "--datapath", "mmx", "--pipeline-cuts", "1", "-o", str(tmp_path / "x")]) != 0
     err = capsys.readouterr().err
     assert "has no cut points" in err and "Traceback" not in err
+
+
+#: Widths and modes away from the preset's: a wider fraction with WRAP, no fraction with SAT_SYM, a narrow
+#: accumulator that wraps and an 8.8 luminance.
+DRAWN = [dict(lum_int_bits=11, lum_frac_bits=6, lum_overflow="WRAP", lum_round="RND_CONV", color_round="RND_ZERO"),
+         dict(lum_frac_bits=0, lum_overflow="SAT_SYM", weight_bits=12, lum_round="RND_INF", color_round="RND_MIN_INF"),
+         dict(lum_int_bits=8, lum_frac_bits=8, product_bits=18, acc_bits=24, acc_overflow="WRAP", lum_round="TRN_ZERO",
+              color_round="RND")]
+
+
+@pytest.mark.parametrize("fields", DRAWN, ids=["frac6-wrap", "frac0-satsym", "acc24-wrap"])
+def test_the_split_functions_equal_the_one_step_ones_on_other_widths(tmp_path, fields):
+    from rtl_model import Overflow
+
+    conv = {k: (Rounding.parse(v) if k.endswith("_round") else Overflow.parse(v) if k.endswith("_overflow") else v)
+            for k, v in fields.items()}
+    cfg = rtl_model.preset("vlsi").replace(name="drawn", **conv)
+    one, cut = hdl.generate(cfg), hdl.generate(cfg, cuts=4)
+    src = tmp_path / "tb.sv"
+    src.write_text(_equivalence_bench(one, cut, every_product=False))
+    subprocess.run(["iverilog", "-g2012", "-o", str(tmp_path / "tb.vvp"), str(src)], check=True, capture_output=True)
+    out = subprocess.run(["vvp", "-n", str(tmp_path / "tb.vvp")], capture_output=True, text=True).stdout
+    assert "PASS" in out and "MISMATCH" not in out, out[-1500:]

@@ -150,3 +150,28 @@ def test_a_lookup_takes_its_bases_pipeline_cuts(sets, tmp_path, name, k):
     assert design.entry_latency == hdl.generate(cfg.base, cuts=k).latency and hdl.lint(design) == []
     out = _run(design, sets[name], tmp_path)
     assert f"PASS {_manifest(sets[name])['vectors']} vectors" in out, out[-1500:]
+
+
+def test_an_entry_beside_a_texel_in_the_same_cycle_is_reported(tmp_path):
+    """Both pipelines empty, in_entry_valid and in_valid high in one cycle: the texel would read a word still on
+    its way; the design's simulation check (the same rule as its SVA) says so."""
+    import subprocess
+
+    design = hdl.generate(lookup.LOOKUP.preset("vlsi-lut"), observe=False)
+    ports = [p for p in design.ports if p.direction == "input"]
+    tb = ["`timescale 1ns / 1ps", "module tb;", "    logic clk = 0, rst_n = 0, frame_load = 0, in_entry_valid = 0, in_valid = 0;",
+          "    logic entry_out_valid, out_valid;", f"    logic [{design.entry_latency - 1}:0] entry_stage_valid;",
+          f"    logic [{design.latency - 1}:0] stage_valid;",
+          *(f"    logic [{p.bits - 1}:0] {p.name} = '0;" for p in ports),
+          *(f"    logic [{p.bits - 1}:0] {p.name};" for p in design.ports if p.direction == "output"),
+          f"    {design.top} dut (.*);", "    always #5 clk = ~clk;",
+          "    initial begin", "        @(posedge clk); rst_n = 1; @(posedge clk); #1;",
+          "        in_entry_valid = 1; in_valid = 1; @(posedge clk); #1; in_entry_valid = 0; in_valid = 0;",
+          "        repeat (8) @(posedge clk);", "        $display(\"DONE\"); $finish;", "    end", "endmodule"]
+    (tmp_path / "tb.sv").write_text("\n".join(tb) + "\n")
+    (tmp_path / "d.sv").write_text(design.sv)
+    subprocess.run(["iverilog", "-g2012", "-o", str(tmp_path / "tb.vvp"), str(tmp_path / "d.sv"), str(tmp_path / "tb.sv")],
+                   check=True, capture_output=True)
+    out = subprocess.run(["vvp", "-n", str(tmp_path / "tb.vvp")], capture_output=True, text=True)
+    said = out.stdout + out.stderr
+    assert "an entry and a texel in flight together" in said and "DONE" in said, said[-1500:]

@@ -46,6 +46,7 @@ def test_sweep_is_dataclasses_replace():
     ("vlsi-texel", ["light_fmt=s1.14"], r"cover \+-1"),
     ("vlsi-texel", ["coef_fmt=u13.6"], "signed"),
     ("vlsi-texel", ["coef_fmt=s40.0", "term_fmt=s4.20"], "exceeds 60 bits"),
+    ("vlsi-texel", ["term_fmt=s6.-2"], "needs 0 or more fraction bits"),  # its RTL's 1.0 is 1 << frac
 ])
 def test_invalid_settings_are_refused_with_the_value(preset, settings, text):
     with pytest.raises(ConfigError, match=text):

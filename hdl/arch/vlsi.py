@@ -173,13 +173,13 @@ def build_vlsi(cfg, cuts: tuple[str, ...] = ()) -> Pipeline:
     amount = lambda r: f"$signed({{{sb - fw}'b0, {r('weight_shift')}}}) - {sb}'sd{left}"  # noqa: E731
     if "lum" in cuts:  # the shifter and the rounding bits, then the adder and the saturation
         src = Format(acc.bits, 0, True)
-        shift, rnd, vb, wb, masked = requantise_dynamic_split(pipe, src, lum.bits, False, sb, cfg.lum_round,
-                                                              cfg.lum_overflow, left, name)
+        shift, rnd, vb, work_bits, masked = requantise_dynamic_split(pipe, src, lum.bits, False, sb, cfg.lum_round,
+                                                                     cfg.lum_overflow, left, name)
         # the clamped amount and the mask below the half, once per frame (frame registers, no ports)
         clamped = lambda port: shift_amount(acc.bits, sb, amount(port))  # noqa: E731
         pipe.derived_frame("lum_shift", sb, True, lambda port: clamped(port))
         if masked:
-            pipe.derived_frame("lum_below", wb, False, lambda port: below_mask(wb, clamped(port)))
+            pipe.derived_frame("lum_below", work_bits, False, lambda port: below_mask(work_bits, clamped(port)))
         pipe.stage("lum_shifted", (vb, False), 1, lambda r: f"{shift}({r('acc')}, {r('lum_shift')}"
                                                             + (f", {r('lum_below')})" if masked else ")"), observe=False)
         pipe.stage("lum", lum, 1, lambda r: f"{rnd}({r('lum_shifted')})")

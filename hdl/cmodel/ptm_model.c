@@ -1,6 +1,6 @@
 /* ptm_model.c: see ptm_model.h. Every operation is exact integer arithmetic on int64_t (every value of
- * every datapath here fits: the widest, vlsi's accumulator before its narrowing, is under 48 bits), and
- * every rounding is docs/datapath.md's: round on the exact value, then wrap or saturate. */
+ * every datapath here fits: the validation bounds every wire, accumulators and products included, by 60
+ * bits), and every rounding is docs/datapath.md's: round on the exact value, then wrap or saturate. */
 #include "ptm_model.h"
 
 /* floor(x / 2^s), s > 0: C's >> of a negative value is implementation-defined, so written out */
@@ -26,10 +26,13 @@ static int64_t round_div(int64_t x, int64_t d, int mode) {
     }
 }
 
-/* x / 2^s rounded (s >= 0; s = 0: x itself) */
+/* x / 2^s rounded (s >= 0; s = 0: x itself). Every x here is below 2^60 in magnitude (the wire tables
+ * bound every width by 60 bits), so for s >= 62, x / 2^s lies within +-1/4, where no mode has a tie and
+ * each gives what it gives at s = 62 (0, or -1 for the floor of a negative x): s is clamped there, as
+ * the RTL clamps its run-time shift (a shift of 63 or more is undefined in C). */
 static int64_t round_shift(int64_t x, int s, int mode) {
     if (s <= 0) return x;
-    return round_div(x, (int64_t)1 << s, mode);
+    return round_div(x, (int64_t)1 << (s > 62 ? 62 : s), mode);
 }
 
 /* x into bits (signed or not) by overflow */

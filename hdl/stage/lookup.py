@@ -203,14 +203,12 @@ class LookupPipeline:
         body.append(f"    {self.texel.top} u_texel ({', '.join(conn)});")
         entry_busy = "in_entry_valid || entry_stage_valid != '0"
         texel_busy = "in_valid || stage_valid != '0"
-        body += ["", "    // The phases' protocol: an entry never meets a texel in flight, nor a texel an entry (its table",
-                 "    // write may still be on its way). Simulation only.",
+        body += ["", "    // The phases' protocol: no entry (entering or in flight) beside a texel (entering or in flight):",
+                 "    // a texel would read a table word still on its way. Simulation only; the same rule as the SVA.",
                  "`ifndef SYNTHESIS", "    always_ff @(posedge clk) begin",
-                 "        if (rst_n && in_entry_valid && (stage_valid != '0))",
-                 f"            $error(\"{self.top}: an entry while texels are in flight (stage_valid %b)\", stage_valid);",
-                 "        if (rst_n && in_valid && (entry_stage_valid != '0))",
-                 f"            $error(\"{self.top}: a texel while entries are in flight (entry_stage_valid %b)\","
-                 " entry_stage_valid);",
+                 f"        if (rst_n && ({entry_busy}) && ({texel_busy}))",
+                 f"            $error(\"{self.top}: an entry and a texel in flight together (entry_stage_valid %b, in_entry_valid"
+                 " %b, stage_valid %b, in_valid %b)\", entry_stage_valid, in_entry_valid, stage_valid, in_valid);",
                  "    end", "`endif",
                  "`ifdef PTMSIM_SVA",
                  f"    a_entry_texel_apart: assert property (@(posedge clk) disable iff (!rst_n) !(({entry_busy}) && "

@@ -25,8 +25,8 @@ DESCRIPTION = ('RTL for any valid datapath config, generated from the same wire 
 def _cuts_arg(h) -> None:
     h.add_argument("--pipeline-cuts", type=bounded_int("--pipeline-cuts", 0, 16), default=0, metavar="K",
                    help="split the datapath's K deepest stages, each into two register stages (every wire's value "
-                        "unchanged, the latency K more; docs/hdl.md, \"Pipeline cuts\"); the top is named "
-                        "<top>_c<K>. Default 0")
+                        "unchanged; the latency one more per cut, two for mmx16's second; docs/hdl.md, \"Pipeline "
+                        "cuts\"); the top is named <top>_c<K>. Default 0")
 
 
 def _outputs_only_arg(h) -> None:
@@ -180,6 +180,8 @@ def _timing_search(a) -> int:
 
     if a.pipeline_cuts:
         raise ptm.PtmError("--target-mhz chooses the cuts: give it without --pipeline-cuts")
+    if a.freq != 100.0:
+        raise ptm.PtmError("--target-mhz is the clock each try is placed and routed against: give it without --freq")
     cfg = _config(a)
     points = hdl.cut_points(cfg)
     tried = []

@@ -88,6 +88,7 @@ class VlsiTexel(Architecture):
         need(lf.signed and lf.int_bits >= 2, f"light_fmt {lf} must be signed and cover +-1 (int bits >= 2)")
         need(lf.bits <= 30, f"light_fmt {lf} is wider than 30 bits (its square must fit the host)")
         need(tf.signed and tf.int_bits >= 2, f"term_fmt {tf} must be signed and hold 1.0")
+        need(tf.frac_bits >= 0, f"term_fmt {tf} needs 0 or more fraction bits: its constant term 1.0 is 2^frac")
         need(cf.signed, f"coef_fmt {cf} must be signed: (c - bias) * scale can be negative")
         need(pf.signed, f"product_fmt {pf} must be signed")
         need(cf.bits + tf.bits <= 60, f"coef_fmt {cf} x term_fmt {tf} exceeds 60 bits")
