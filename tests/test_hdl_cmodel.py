@@ -122,3 +122,20 @@ def test_hdl_generate_writes_the_model_beside_the_design(tmp_path, capsys):
     assert "import \"DPI-C\" function int ptm_model_texel" in (tmp_path / "rtl" / "tb_ptm_mmx.sv").read_text()
     assert main(["hdl", "generate", "--datapath", "mip", "--c-model", "-o", str(tmp_path / "mip")]) != 0
     assert "covers the evaluation datapaths" in capsys.readouterr().err
+
+
+def test_a_product_shifted_past_63_bits(model):
+    """A vlsi-texel format whose product moves 66 bits (coef s2.30 x term s2.26 into s40.-10): C's shift of 63 or
+    more is undefined, so the model clamps it where every mode agrees; it equals the oracle on every texel drawn."""
+    from rtl_model import Format
+
+    cfg = rtl_model.preset("vlsi-texel").replace(name="wide", coef_fmt=Format.s(2, 30), term_fmt=Format.s(2, 26),
+                                                 product_fmt=Format.s(40, -10))
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        coeffs, rgb, bias = rng.integers(0, 256, 6).tolist(), rng.integers(0, 256, 3).tolist(), rng.integers(0, 256, 6).tolist()
+        light = tuple(rng.uniform(-1.5, 1.5, 2))
+        want = golden.expected_stages(cfg, coeffs, rgb, [1.5] * 6, bias, light)
+        ins = [want.get(s, (coeffs + rgb)[int(s[-1]) + (6 if s.startswith("in_rgb") else 0)]) for s in cm.c_inputs(cfg)]
+        out = model.texels(cfg, np.array([ins], np.int64))[0]
+        assert [int(v) for v in out] == [want[s] for s, _, _ in cm.c_outputs(cfg)]
