@@ -243,3 +243,18 @@ def test_the_split_functions_equal_the_one_step_ones_on_other_widths(tmp_path, f
     subprocess.run(["iverilog", "-g2012", "-o", str(tmp_path / "tb.vvp"), str(src)], check=True, capture_output=True)
     out = subprocess.run(["vvp", "-n", str(tmp_path / "tb.vvp")], capture_output=True, text=True).stdout
     assert "PASS" in out and "MISMATCH" not in out, out[-1500:]
+
+
+def test_a_stages_cut_the_specular_tables_read(tmp_path):
+    """A stage builder registers cut points too: the specular unit's table read registered once more and its
+    N.H rounding ahead of its clamp pass the specular sets (every wire, the tables reloaded per case)."""
+    cfg = rtl_model.STAGES["specular"].preset("specular")
+    squaring = rtl_model.STAGES["specular"].preset("specular-squaring")
+    assert hdl.cut_points(cfg) == ("pow", "ndoth") and hdl.cut_points(squaring) == ("ndoth",)
+    for c, k in ((cfg, 2), (squaring, 1)):
+        d = tmp_path / c.name / "set"
+        golden.generate_stage_set("specular", c, d, seed=5, count=300)
+        design = hdl.generate(c, cuts=k)
+        assert design.latency == hdl.generate(c).latency + k and hdl.lint(design) == []
+        out = hdl.run_plain_bench(design, d, tmp_path / c.name / "sim", simulator="icarus")
+        assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]

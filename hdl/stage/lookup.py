@@ -70,13 +70,14 @@ class LookupPipeline:
         """A renamed top (`hdl.generate`'s ``_c<k>``) renames its units with it."""
         self._top = name
         self.entry.top, self.texel.top = f"{name}__entry", f"{name}__texel"
+        self.texel.doc = _texel_doc(name)
 
     # -- the texel unit ---------------------------------------------------------------
     def _texel_unit(self) -> Pipeline:
         e = self.entry
         lum = e.signals[self.lum_stage]
         lum_fmt = Format(lum.bits, 0, lum.signed)
-        t = Pipeline(f"{self.top}__texel", f"The texel unit of {self.top}: one table read, then the base's colour stages.")
+        t = Pipeline(f"{self.top}__texel", _texel_doc(self.top))
         t.functions = dict(e.functions)  # the replayed stages' narrowing functions
         t.frame("colour_in_table", 1, False, port="ptm_colour_in_table", role="ptm",
                 text="1: the colour in the table (PTM_C_LUT), 0: per texel (PTM_LUT)")
@@ -218,6 +219,10 @@ class LookupPipeline:
         # the units follow the top in its file (each one's stage modules after it, as in any design)
         off = "/* verilator lint_off DECLFILENAME */\n"
         return "\n".join(head + body) + off + self.entry.emit() + off + self.texel.emit()
+
+
+def _texel_doc(top: str) -> str:
+    return f"The texel unit of {top}: one table read, then the base's colour stages."
 
 
 def _choose_form(body):

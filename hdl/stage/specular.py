@@ -23,8 +23,15 @@ from ._common import registers, stage_pipeline, sx
 __all__ = ["build_specular"]
 
 
-@builds("specular")
-def build_specular(cfg: specular.SpecularConfig):
+def specular_cuts(cfg: specular.SpecularConfig) -> tuple[str, ...]:
+    """The cut points (docs/hdl.md, "Pipeline cuts"): the table form's ``pow``, its RAM read registered once
+    more (``pow_read``, no port), so that a block RAM's read meets a register and not the spec multiply;
+    ``ndoth``, the dot product's rounding (``dot_rounded``, no port) a register ahead of the clamp to 0..1."""
+    return (("pow",) if cfg.power == "table" else ()) + ("ndoth",)
+
+
+@builds("specular", cuts=specular_cuts)
+def build_specular(cfg: specular.SpecularConfig, cuts: tuple[str, ...] = ()):
     table = cfg.power == "table"
     f = cfg.stage.formats(cfg)
     p = cfg.pow_frac
@@ -47,7 +54,11 @@ def build_specular(cfg: specular.SpecularConfig):
     nd = f["ndoth"]
     # N.H below 0 is 0 by definition; above 1 (a rounding up) saturates to 1.0 (the model's ndoth events)
     clip = clamp_fn(pipe, shrink.bits, True, nd.bits, False, 0, 1 << d, f"clamp_unit_{nd.bits}")
-    pipe.stage("ndoth", nd, 1, lambda r: f"{clip}({rq_dot}({r('dot')}))")
+    if "ndoth" in cuts:
+        pipe.stage("dot_rounded", shrink, 1, lambda r: f"{rq_dot}({r('dot')})", observe=False)
+        pipe.stage("ndoth", nd, 1, lambda r: f"{clip}({r('dot_rounded')})")
+    else:
+        pipe.stage("ndoth", nd, 1, lambda r: f"{clip}({rq_dot}({r('dot')}))")
     pw = f["pow"]
     if table:
         k = cfg.table_bits
@@ -58,7 +69,9 @@ def build_specular(cfg: specular.SpecularConfig):
         rom = pipe.table("pow", pw.bits, (1 << k) + 1, "pow_table_%03d.hex", "table_case",
                          text=f"entry i = RND((i / 2^k)^n 2^P), {pw}")
         pipe.lookup("pow", pw, rom, lambda r: r("index"))
-        _terms(pipe, cfg, f, pw)
+        if "pow" in cuts:
+            pipe.stage("pow_read", pw, 1, lambda r: r("pow"), observe=False)
+        _terms(pipe, cfg, f, pw, "pow_read" if "pow" in cuts else "pow")
         return pipe
     sq = Format(2 * p + 2, 2 * p, False)  # a product of two u(P + 1).P
     rq_pow = requantise(pipe, nd, pw, cfg.pow_round, Overflow.SAT)
@@ -83,8 +96,8 @@ def build_specular(cfg: specular.SpecularConfig):
     return pipe
 
 
-def _terms(pipe, cfg, f: dict, pw: Format) -> None:
-    """spec, mix and out after the power, in both forms."""
+def _terms(pipe, cfg, f: dict, pw: Format, power: str = "pow") -> None:
+    """spec, mix and out after the power (read from ``power``), in both forms."""
     p = cfg.pow_frac
 
     def ux(x: str, fmt: Format, bits: int) -> str:
@@ -96,7 +109,7 @@ def _terms(pipe, cfg, f: dict, pw: Format) -> None:
     ks255 = Format(f["ks"].bits + 8, f["ks"].frac_bits, False)
     pipe.stage("ks255", ks255, 1, lambda r: f"{ks255.bits}'d255 * {ks255.bits}'({r('ks')})", parallel=True,
                observe=False)
-    pipe.stage("spec", sp, 1, lambda r: f"{ux(r('ks255'), ks255, sp.bits)} * {ux(r('pow'), pw, sp.bits)}")
+    pipe.stage("spec", sp, 1, lambda r: f"{ux(r('ks255'), ks255, sp.bits)} * {ux(r(power), pw, sp.bits)}")
     mx = f["mix"]
     pipe.stage("mix", mx, 3, lambda r: [f"({ux(r('kd'), f['kd'], mx.bits)} * {ux(r('in_diffuse', c), f['in_diffuse'], mx.bits)}"
                                         f" <<< {p}) + {ux(r('spec'), sp, mx.bits)}" for c in range(3)])
