@@ -94,6 +94,7 @@ def test_what_the_model_does_not_cover():
 
 
 @pytest.mark.rtl
+@pytest.mark.slow  # a Verilator build (some 15 s)
 def test_the_model_drives_the_rtl_through_dpi_on_verilator(preset_sets, tmp_path):
     """vlsi with 3 pipeline cuts, its expected values from the model (each first checked against the set's
     file); a set whose file was altered is caught by the model, not by the RTL."""

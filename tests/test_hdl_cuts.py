@@ -178,8 +178,8 @@ def _equivalence_bench(one, cut, every_product: bool = True) -> str:
                                                                             else _module(cut.sv, name))[0]])
 
 
-@pytest.mark.parametrize("mode", list(Rounding))
-def test_the_split_functions_equal_the_one_step_ones(tmp_path, mode):
+@pytest.mark.parametrize("mode", [pytest.param(m, marks=pytest.mark.slow) if m is Rounding.RND else m for m in Rounding])
+def test_the_split_functions_equal_the_one_step_ones(tmp_path, mode):  # RND: every product, some 10 s (slow)
     """The colour products through the one-step /255 and the cut one (quotient, rounding decision, increment
     and saturation, three modules): every 21-bit product for RND (the preset's), the multiples, ties and
     their neighbours and 60,000 random ones for the other modes (they differ from RND only there); and
@@ -246,12 +246,13 @@ def test_the_split_functions_equal_the_one_step_ones_on_other_widths(tmp_path, f
 
 
 def test_a_stages_cut_the_specular_tables_read(tmp_path):
-    """A stage builder registers cut points too: the specular unit's table read registered once more and its
-    N.H rounding ahead of its clamp pass the specular sets (every wire, the tables reloaded per case)."""
+    """A stage builder registers cut points too: the specular unit's table read registered once more, its N.H
+    rounding ahead of its clamp and its products ahead of their sum pass the specular sets (every wire, the
+    tables reloaded per case)."""
     cfg = rtl_model.STAGES["specular"].preset("specular")
     squaring = rtl_model.STAGES["specular"].preset("specular-squaring")
-    assert hdl.cut_points(cfg) == ("pow", "ndoth") and hdl.cut_points(squaring) == ("ndoth",)
-    for c, k in ((cfg, 2), (squaring, 1)):
+    assert hdl.cut_points(cfg) == ("pow", "ndoth", "dot") and hdl.cut_points(squaring) == ("ndoth", "dot")
+    for c, k in ((cfg, 3), (squaring, 2)):
         d = tmp_path / c.name / "set"
         golden.generate_stage_set("specular", c, d, seed=5, count=300)
         design = hdl.generate(c, cuts=k)

@@ -96,6 +96,7 @@ def test_the_bench_catches_a_mutant(sets, tmp_path, what):
     assert "PASS" not in out and "MISMATCH" in out, out[-1500:]
 
 
+@pytest.mark.slow  # a Verilator build (some 20 s): make test runs it, the quick loop leaves it out
 def test_the_assertions_hold_on_verilator(sets, tmp_path):
     """The units' frame-protocol assertions and the top's (an entry and a texel never in flight together),
     on Verilator --assert; the same bench built by Verilator passes."""

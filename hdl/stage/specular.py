@@ -26,8 +26,9 @@ __all__ = ["build_specular"]
 def specular_cuts(cfg: specular.SpecularConfig) -> tuple[str, ...]:
     """The cut points (docs/hdl.md, "Pipeline cuts"): the table form's ``pow``, its RAM read registered once
     more (``pow_read``, no port), so that a block RAM's read meets a register and not the spec multiply;
-    ``ndoth``, the dot product's rounding (``dot_rounded``, no port) a register ahead of the clamp to 0..1."""
-    return (("pow",) if cfg.power == "table" else ()) + ("ndoth",)
+    ``ndoth``, the dot product's rounding (``dot_rounded``, no port) a register ahead of the clamp to 0..1;
+    ``dot``, its three products (``dot_products``, no port) a register ahead of their sum."""
+    return (("pow",) if cfg.power == "table" else ()) + ("ndoth", "dot")
 
 
 @builds("specular", cuts=specular_cuts)
@@ -45,9 +46,16 @@ def build_specular(cfg: specular.SpecularConfig, cuts: tuple[str, ...] = ()):
     pipe.input("in_diffuse", f["in_diffuse"], 3, port="in_diffuse", stage="in_diffuse")
 
     dot = f["dot"]
-    pipe.stage("dot", dot, 1, lambda r: " + ".join(
-        f"{sx(r(a, la), f[a], dot.bits)} * {sx(r('half', h), f['half'], dot.bits)}"
-        for a, la, h in (("in_quot", 0, 0), ("in_quot", 1, 1), ("in_z", None, 2))))
+
+    def products(r) -> list[str]:
+        return [f"{sx(r(a, la), f[a], dot.bits)} * {sx(r('half', h), f['half'], dot.bits)}"
+                for a, la, h in (("in_quot", 0, 0), ("in_quot", 1, 1), ("in_z", None, 2))]
+
+    if "dot" in cuts:  # each product fits the sum's width, which the wire table bounds over every input
+        pipe.stage("dot_products", dot, 3, products, observe=False)
+        pipe.stage("dot", dot, 1, lambda r: " + ".join(r("dot_products", i) for i in range(3)))
+    else:
+        pipe.stage("dot", dot, 1, lambda r: " + ".join(products(r)))
     d = cfg.dot_frac
     shrink = Format(dot.bits - (dot.frac_bits - d), d, True)  # dot at D fraction bits: the model's intermediate
     rq_dot = requantise(pipe, dot, shrink, cfg.dot_round, Overflow.SAT)  # cannot saturate: the width drops with the fraction
