@@ -259,3 +259,17 @@ def test_a_stages_cut_the_specular_tables_read(tmp_path):
         assert design.latency == hdl.generate(c).latency + k and hdl.lint(design) == []
         out = hdl.run_plain_bench(design, d, tmp_path / c.name / "sim", simulator="icarus")
         assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]
+
+
+def test_the_normals_tables_root_read_is_cut_as_the_specular_tables(tmp_path):
+    """normals-table's root ROM read registered once more (z_read) ahead of the byte conversion: its set passes;
+    the exact root has no cut point."""
+    stage = rtl_model.STAGES["normals"]
+    cfg = stage.preset("normals-table")
+    assert hdl.cut_points(cfg) == ("z",) and hdl.cut_points(stage.preset("normals")) == ()
+    d = tmp_path / "set"
+    golden.generate_stage_set("normals", cfg, d, seed=5, count=300)
+    design = hdl.generate(cfg, cuts=1)
+    assert design.latency == hdl.generate(cfg).latency + 1 and hdl.lint(design) == []
+    out = hdl.run_plain_bench(design, d, tmp_path / "sim", simulator="icarus")
+    assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]

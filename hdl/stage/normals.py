@@ -29,8 +29,14 @@ from ._common import registers, stage_pipeline, sx
 __all__ = ["build_normals"]
 
 
-@builds("normals")
-def build_normals(cfg: normals.NormalsConfig):
+def normals_cuts(cfg: normals.NormalsConfig) -> tuple[str, ...]:
+    """The table form's cut point (docs/hdl.md, "Pipeline cuts"): ``z``, the root ROM's read registered once
+    more (``z_read``, no port) ahead of the byte conversion 255 (x + 2^F), as the specular table's ``pow``."""
+    return ("z",) if cfg.sqrt != "exact" else ()
+
+
+@builds("normals", cuts=normals_cuts)
+def build_normals(cfg: normals.NormalsConfig, cuts: tuple[str, ...] = ()):
     fm = cfg.stage.formats(cfg)
     f = cfg.quot_frac
     pipe = stage_pipeline(cfg, f"{cfg.name}: the seed's surface normal of an LRGB PTM's luminance polynomial, a "
@@ -218,7 +224,11 @@ def build_normals(cfg: normals.NormalsConfig):
 
     bq, bz = byte_fn(qt.bits, True, "nbyte_quot"), byte_fn(z.bits, False, "nbyte_z")
     flat = (128, 128, 255)  # a texel with no normal: straight up
+    root = "z"
+    if "z" in cuts:
+        pipe.stage("z_read", z, 1, lambda r: r("z"), observe=False)
+        root = "z_read"
     pipe.stage("out", out, 3, lambda r: [
         f"{r('valid')} ? {bq}({r('quot', 0)}) : 8'd{flat[0]}", f"{r('valid')} ? {bq}({r('quot', 1)}) : 8'd{flat[1]}",
-        f"{r('valid')} ? {bz}({r('z')}) : 8'd{flat[2]}"])
+        f"{r('valid')} ? {bz}({r(root)}) : 8'd{flat[2]}"])
     return pipe
