@@ -261,15 +261,35 @@ def test_a_stages_cut_the_specular_tables_read(tmp_path):
         assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]
 
 
-def test_the_normals_tables_root_read_is_cut_as_the_specular_tables(tmp_path):
-    """normals-table's root ROM read registered once more (z_read) ahead of the byte conversion: its set passes;
-    the exact root has no cut point."""
-    stage = rtl_model.STAGES["normals"]
-    cfg = stage.preset("normals-table")
-    assert hdl.cut_points(cfg) == ("z",) and hdl.cut_points(stage.preset("normals")) == ()
+@pytest.mark.parametrize("preset", ["normals", "normals-table", "normals-rgb"])
+def test_the_normals_cuts_pass_their_sets(tmp_path, preset):
+    """normals-table's root ROM read registered once more (z_read) ahead of the byte conversion, every form's
+    quotient floor and rounding decision ({qf, up}) a register ahead of their sum, and the bytes' scaling ahead
+    of their clamp: each set passes; a tie rounded the wrong way in the cut form, or its up bit dropped, fails."""
+    cfg = rtl_model.STAGES["normals"].preset(preset)
+    assert hdl.cut_points(cfg) == (("z",) if preset == "normals-table" else ()) + ("dv_y", "out")
     d = tmp_path / "set"
     golden.generate_stage_set("normals", cfg, d, seed=5, count=300)
+    k = len(hdl.cut_points(cfg))
+    design = hdl.generate(cfg, cuts=k)
+    assert design.latency == hdl.generate(cfg).latency + k and hdl.lint(design) == []
+    out = hdl.run_plain_bench(design, d, tmp_path / "sim", simulator="icarus")
+    assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]
+    if preset == "normals":  # RND: the set's ties catch a strict compare, and the up bit not added
+        old = "dv_floor_up = {qf, |(18'((rf2 >= 54'(d)) ? 1 : 0))};"
+        assert old in design.sv
+        for mutant in (design.sv.replace(old, old.replace(">=", ">")),
+                       design.sv.replace("(s_dv_fu_0[0]) ? 18'sd1", "(s_dv_fu_0[0]) ? 18'sd0")):
+            out = hdl.run_plain_bench(design, d, tmp_path / "mutant", sv_text=mutant, simulator="icarus")
+            assert "PASS" not in out and "MISMATCH" in out, out[-1500:]
+
+
+@pytest.mark.parametrize("mode", list(Rounding))
+def test_the_normals_divider_cut_in_every_rounding_mode(tmp_path, mode):
+    cfg = rtl_model.STAGES["normals"].preset("normals").replace(name="m", div_round=mode)
+    d = tmp_path / "set"
+    golden.generate_stage_set("normals", cfg, d, seed=4, count=200)
     design = hdl.generate(cfg, cuts=1)
-    assert design.latency == hdl.generate(cfg).latency + 1 and hdl.lint(design) == []
+    assert hdl.lint(design) == []
     out = hdl.run_plain_bench(design, d, tmp_path / "sim", simulator="icarus")
     assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]

@@ -30,9 +30,12 @@ __all__ = ["build_normals"]
 
 
 def normals_cuts(cfg: normals.NormalsConfig) -> tuple[str, ...]:
-    """The table form's cut point (docs/hdl.md, "Pipeline cuts"): ``z``, the root ROM's read registered once
-    more (``z_read``, no port) ahead of the byte conversion 255 (x + 2^F), as the specular table's ``pow``."""
-    return ("z",) if cfg.sqrt != "exact" else ()
+    """The cut points (docs/hdl.md, "Pipeline cuts"): the table form's ``z``, the root ROM's read registered
+    once more (``z_read``, no port) ahead of the byte conversion 255 (x + 2^F), as the specular table's
+    ``pow``; ``dv_y``, the quotient's floor and rounding decision ({qf, up}, ``dv_fu``, no port) a register
+    ahead of their sum; ``out``, the bytes' RND(255 (x + 2^F) / 2^(F+1)) (``out_v``, no port) a register
+    ahead of the clamp and the no-normal mux."""
+    return (("z",) if cfg.sqrt != "exact" else ()) + ("dv_y", "out")
 
 
 @builds("normals", cuts=normals_cuts)
@@ -139,9 +142,24 @@ def build_normals(cfg: normals.NormalsConfig, cuts: tuple[str, ...] = ()):
         f"        dv_round = qf + {up};" if not floor_only else "        dv_round = qf;",
         f"        if (ovf) dv_round = neg ? {lit(qmin - 1, Y)} : {lit(qmax + 1, Y)};",
         "    endfunction"]))
-    pipe.stage("dv_y", (Y, True), 2, lambda r: [
-        f"dv_round({Q_of(r(prev, i))}, {R_of(r(prev, i))}, {r('dv_neg', i)}, {r('dv_ovf', i)}"
-        + ("" if floor_only else f", {r('dv_d')}") + ")" for i in range(2)], observe=False)
+    def dv_args(r, i) -> str:
+        return (f"{Q_of(r(prev, i))}, {R_of(r(prev, i))}, {r('dv_neg', i)}, {r('dv_ovf', i)}"
+                + ("" if floor_only else f", {r('dv_d')}"))
+
+    if "dv_y" in cuts:  # dv_round's body cut at its last adder: {qf, up}, then qf + up
+        text = pipe.functions["dv_round"]
+        pipe.function("dv_floor_up", text.replace(f"logic signed [{Y - 1}:0] dv_round(", f"logic [{Y}:0] dv_floor_up(")
+                      .replace(f"        dv_round = qf + {up};" if not floor_only else "        dv_round = qf;",
+                               f"        dv_floor_up = {{qf, {'|(' + up + ')' if not floor_only else chr(49) + chr(39) + 'b0'}}};")
+                      .replace(f"        if (ovf) dv_round = neg ? {lit(qmin - 1, Y)} : {lit(qmax + 1, Y)};",
+                               f"        if (ovf) dv_floor_up = {{neg ? {lit(qmin - 1, Y)} : {lit(qmax + 1, Y)}, 1'b0}};")
+                      .replace("dv_round", "dv_floor_up"))
+        pipe.stage("dv_fu", (Y + 1, False), 2, lambda r: [f"dv_floor_up({dv_args(r, i)})" for i in range(2)],
+                   observe=False)
+        pipe.stage("dv_y", (Y, True), 2, lambda r: [f"$signed({r('dv_fu', i)}[{Y}:1]) + (({r('dv_fu', i)}[0]) ? "
+                                                     f"{lit(1, Y)} : {lit(0, Y)})" for i in range(2)], observe=False)
+    else:
+        pipe.stage("dv_y", (Y, True), 2, lambda r: [f"dv_round({dv_args(r, i)})" for i in range(2)], observe=False)
     qt = fm["quot"]
     sat = clamp_fn(pipe, Y, True, qt.bits, True, qmin, qmax, f"sat_quot_{qt.bits}")
     pipe.stage("quot", qt, 2, lambda r: [f"{sat}({r('dv_y', i)})" for i in range(2)])
@@ -228,6 +246,14 @@ def build_normals(cfg: normals.NormalsConfig, cuts: tuple[str, ...] = ()):
     if "z" in cuts:
         pipe.stage("z_read", z, 1, lambda r: r("z"), observe=False)
         root = "z_read"
+    if "out" in cuts:  # the scaled value a register ahead of its clamp (the byte functions' two halves)
+        scaled = lambda src_bits, signed, x: (  # noqa: E731
+            f"({lit(255, bw)} * ({bw}'({as_signed(x, signed)}) + {lit(1 << f, bw)}) + {lit(1 << f, bw)}) >>> {f + 1}")
+        pipe.stage("out_v", (bw, True), 3, lambda r: [scaled(qt.bits, True, r("quot", 0)), scaled(qt.bits, True, r("quot", 1)),
+                                                      scaled(z.bits, False, r(root))], observe=False)
+        clip = clamp_fn(pipe, bw, True, 8, False, 0, 255, "clamp_byte")
+        pipe.stage("out", out, 3, lambda r: [f"{r('valid')} ? {clip}({r('out_v', c)}) : 8'd{flat[c]}" for c in range(3)])
+        return pipe
     pipe.stage("out", out, 3, lambda r: [
         f"{r('valid')} ? {bq}({r('quot', 0)}) : 8'd{flat[0]}", f"{r('valid')} ? {bq}({r('quot', 1)}) : 8'd{flat[1]}",
         f"{r('valid')} ? {bz}({r(root)}) : 8'd{flat[2]}"])
