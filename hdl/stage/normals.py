@@ -121,45 +121,53 @@ def build_normals(cfg: normals.NormalsConfig, cuts: tuple[str, ...] = ()):
     up = round_up(cfg.div_round, "{neg, 1'b1}", "qf", "rf2", f"{DW + 2}'(d)", Y)
     floor_only = cfg.div_round is Rounding.TRN  # the floor itself: no remainder is looked at
     rem = (lambda *lines: []) if floor_only else (lambda *lines: list(lines))
-    pipe.function("dv_round", "\n".join([
-        f"    // floor(N / D) and r = N - floor D (0 <= r < D) from |N| = q D + rm, then {cfg.div_round.name};",
-        "    // a flagged quotient (|N| >= D 2^K) lies beyond both ends of the wire, so it saturates",
-        f"    function automatic logic signed [{Y - 1}:0] dv_round(input logic [{K - 1}:0] q, input logic [{RW - 1}:0] rm,",
-        "                                                        input logic neg, input logic ovf"
-        + ("" if floor_only else f", input logic [{DW - 1}:0] d") + ");",
-        f"        logic signed [{Y - 1}:0] qf;",
-        *rem(f"        logic [{DW + 1}:0] rf2;"),
-        "        if (!neg) begin",
-        f"            qf = {Y}'($signed({{1'b0, q}}));",
-        *rem(f"            rf2 = {DW + 2}'(rm) << 1;"),
-        "        end else if (rm == '0) begin",
-        f"            qf = -({Y}'($signed({{1'b0, q}})));  // parenthesised: Yosys 0.23 reads -W'(x) as a cast of size -W",
-        *rem("            rf2 = '0;"),
-        "        end else begin",
-        f"            qf = -({Y}'($signed({{1'b0, q}}))) - {lit(1, Y)};",
-        *rem(f"            rf2 = ({DW + 2}'(d) - {DW + 2}'(rm)) << 1;"),
-        "        end",
-        f"        dv_round = qf + {up};" if not floor_only else "        dv_round = qf;",
-        f"        if (ovf) dv_round = neg ? {lit(qmin - 1, Y)} : {lit(qmax + 1, Y)};",
-        "    endfunction"]))
+
+    def rounding_fn(name: str, split: bool) -> str:
+        """The floor and r = N - floor D from |N| = q D + rm, then div_round: ``name`` returns qf + up
+        (signed, Y bits), or with ``split`` {qf, up} (Y + 1 bits), the last adder left to the next stage;
+        one text for both, so the cut form computes what the one-step form does."""
+        ovf = f"neg ? {lit(qmin - 1, Y)} : {lit(qmax + 1, Y)}"
+        if split:
+            result, last = f"logic [{Y}:0]", f"        {name} = {{qf, {'1' + chr(39) + 'b0' if floor_only else '|(' + up + ')'}}};"
+            saturated = f"        if (ovf) {name} = {{{ovf}, 1'b0}};"
+        else:
+            result = f"logic signed [{Y - 1}:0]"
+            last = f"        {name} = qf + {up};" if not floor_only else f"        {name} = qf;"
+            saturated = f"        if (ovf) {name} = {ovf};"
+        return pipe.function(name, "\n".join([
+            f"    // floor(N / D) and r = N - floor D (0 <= r < D) from |N| = q D + rm, then {cfg.div_round.name};",
+            "    // a flagged quotient (|N| >= D 2^K) lies beyond both ends of the wire, so it saturates",
+            f"    function automatic {result} {name}(input logic [{K - 1}:0] q, input logic [{RW - 1}:0] rm,",
+            "                                                        input logic neg, input logic ovf"
+            + ("" if floor_only else f", input logic [{DW - 1}:0] d") + ");",
+            f"        logic signed [{Y - 1}:0] qf;",
+            *rem(f"        logic [{DW + 1}:0] rf2;"),
+            "        if (!neg) begin",
+            f"            qf = {Y}'($signed({{1'b0, q}}));",
+            *rem(f"            rf2 = {DW + 2}'(rm) << 1;"),
+            "        end else if (rm == '0) begin",
+            f"            qf = -({Y}'($signed({{1'b0, q}})));  // parenthesised: Yosys 0.23 reads -W'(x) as a cast of size -W",
+            *rem("            rf2 = '0;"),
+            "        end else begin",
+            f"            qf = -({Y}'($signed({{1'b0, q}}))) - {lit(1, Y)};",
+            *rem(f"            rf2 = ({DW + 2}'(d) - {DW + 2}'(rm)) << 1;"),
+            "        end",
+            last, saturated,
+            "    endfunction"]))
+
     def dv_args(r, i) -> str:
         return (f"{Q_of(r(prev, i))}, {R_of(r(prev, i))}, {r('dv_neg', i)}, {r('dv_ovf', i)}"
                 + ("" if floor_only else f", {r('dv_d')}"))
 
-    if "dv_y" in cuts:  # dv_round's body cut at its last adder: {qf, up}, then qf + up
-        text = pipe.functions["dv_round"]
-        pipe.function("dv_floor_up", text.replace(f"logic signed [{Y - 1}:0] dv_round(", f"logic [{Y}:0] dv_floor_up(")
-                      .replace(f"        dv_round = qf + {up};" if not floor_only else "        dv_round = qf;",
-                               f"        dv_floor_up = {{qf, {'|(' + up + ')' if not floor_only else chr(49) + chr(39) + 'b0'}}};")
-                      .replace(f"        if (ovf) dv_round = neg ? {lit(qmin - 1, Y)} : {lit(qmax + 1, Y)};",
-                               f"        if (ovf) dv_floor_up = {{neg ? {lit(qmin - 1, Y)} : {lit(qmax + 1, Y)}, 1'b0}};")
-                      .replace("dv_round", "dv_floor_up"))
-        pipe.stage("dv_fu", (Y + 1, False), 2, lambda r: [f"dv_floor_up({dv_args(r, i)})" for i in range(2)],
+    if "dv_y" in cuts:  # {qf, up}, then qf + up
+        floor_up = rounding_fn("dv_floor_up", split=True)
+        pipe.stage("dv_fu", (Y + 1, False), 2, lambda r: [f"{floor_up}({dv_args(r, i)})" for i in range(2)],
                    observe=False)
         pipe.stage("dv_y", (Y, True), 2, lambda r: [f"$signed({r('dv_fu', i)}[{Y}:1]) + (({r('dv_fu', i)}[0]) ? "
                                                      f"{lit(1, Y)} : {lit(0, Y)})" for i in range(2)], observe=False)
     else:
-        pipe.stage("dv_y", (Y, True), 2, lambda r: [f"dv_round({dv_args(r, i)})" for i in range(2)], observe=False)
+        dv_round = rounding_fn("dv_round", split=False)
+        pipe.stage("dv_y", (Y, True), 2, lambda r: [f"{dv_round}({dv_args(r, i)})" for i in range(2)], observe=False)
     qt = fm["quot"]
     sat = clamp_fn(pipe, Y, True, qt.bits, True, qmin, qmax, f"sat_quot_{qt.bits}")
     pipe.stage("quot", qt, 2, lambda r: [f"{sat}({r('dv_y', i)})" for i in range(2)])
