@@ -20,15 +20,22 @@ def reciprocal_255(bits: int) -> tuple[int, int]:
     return -(-(1 << k) // 255), k
 
 
+def _reciprocal_product(cp: Format, frac: int) -> tuple[int, int, str]:
+    """floor(p / 2^frac) x M, M = ceil(2^k / 255), as both /255 forms compute it: (k, the product's bits,
+    the statement assigning it to ``prod``); floor(p / (255 x 2^frac)) is then prod >> k."""
+    hb = cp.bits - frac  # p >> frac
+    m, k = reciprocal_255(hb)
+    pb = hb + m.bit_length()
+    high = f"{hb}'(p >> {frac})" if frac > 0 else "p"  # the shift reads all of p (no unused bits to lint)
+    return k, pb, f"        prod = {pb}'({high}) * {pb}'d{m};  // floor(p / 2^{frac}) x ceil(2^{k} / 255)"
+
+
 def _norm255(pipe: Pipeline, cp: Format, frac: int, rounding: Rounding) -> str:
     """p / (255 x 2^frac), rounded exactly by ``rounding``, saturated to a byte. floor(p / (255 x 2^frac))
     = floor(floor(p / 2^frac) / 255), and the division by 255 is a multiply by its reciprocal (no divider)."""
-    hb = cp.bits - frac  # p >> frac
-    m, k = reciprocal_255(hb)
-    mb = m.bit_length()
+    k, pb, product = _reciprocal_product(cp, frac)
     b = cp.bits + 2
     name = f"div255_u{cp.bits}f{frac}_{rounding.name.lower()}"
-    high = f"{hb}'(p >> {frac})" if frac > 0 else "p"  # the shift reads all of p (no unused bits to lint)
     # p >= 0: a tie (2r = d) goes up for RND and RND_INF (away from zero is up), stays for RND_ZERO and
     # RND_MIN_INF, goes to even for RND_CONV; the truncations floor.
     up = {Rounding.RND: "(2 * r >= d)", Rounding.RND_INF: "(2 * r >= d)", Rounding.RND_ZERO: "(2 * r > d)",
@@ -36,9 +43,9 @@ def _norm255(pipe: Pipeline, cp: Format, frac: int, rounding: Rounding) -> str:
     rounds = rounding.nearest  # only these need the remainder
     pipe.function(name, "\n".join([
         f"    function automatic logic [7:0] {name}(input logic [{cp.bits - 1}:0] p);",
-        f"        logic [{hb + mb - 1}:0] prod;",
+        f"        logic [{pb - 1}:0] prod;",
         f"        logic [{b - 1}:0] q" + (", r, d;" if rounds else ";"),
-        f"        prod = {hb + mb}'({high}) * {hb + mb}'d{m};  // floor(p / 2^{frac}) x ceil(2^{k} / 255)",
+        product,
         f"        q = {b}'(prod >> {k});",
         *([f"        d = {b}'(255) << {frac};",
            f"        r = {b}'(p) - q * d;",
@@ -57,18 +64,15 @@ def _norm255_split(pipe: Pipeline, cp: Format, frac: int, rounding: Rounding) ->
     saturated to a byte, the saturation decided beside the increment (q > 255, or q = 255 and up).
     Returns the three names, the quotient's bits and whether a step after the first reads p (only
     the nearest modes do; the truncations' up is 0)."""
-    hb = cp.bits - frac
-    m, k = reciprocal_255(hb)
-    mb = m.bit_length()
-    qb = hb + mb - k  # prod < 2^(hb + mb): the quotient's bits
+    k, pb, product = _reciprocal_product(cp, frac)
+    qb = pb - k  # prod < 2^pb: the quotient's bits
     tag = f"u{cp.bits}f{frac}_{rounding.name.lower()}"
     quot, up_fn, sat = f"div255q_{tag}", f"div255u_{tag}", f"div255s_{tag}"
-    high = f"{hb}'(p >> {frac})" if frac > 0 else "p"
     pipe.function(quot, "\n".join([
         "    /* verilator lint_off UNUSEDSIGNAL */  // the product's low k bits are the fraction dropped",
         f"    function automatic logic [{qb - 1}:0] {quot}(input logic [{cp.bits - 1}:0] p);",
-        f"        logic [{hb + mb - 1}:0] prod;",
-        f"        prod = {hb + mb}'({high}) * {hb + mb}'d{m};  // floor(p / 2^{frac}) x ceil(2^{k} / 255)",
+        f"        logic [{pb - 1}:0] prod;",
+        product,
         f"        {quot} = {qb}'(prod >> {k});",
         "    endfunction",
         "    /* verilator lint_on UNUSEDSIGNAL */"]))
