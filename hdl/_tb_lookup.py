@@ -151,8 +151,7 @@ def lookup_testbench(design) -> str:
           "        end",
           "        errors = 0; checks = 0; valid_checks = 0; table_checks = 0; entries = 0; texels = 0;",
           "        // Every file holds exactly its count of values, none X or Z."]
-    for _, name, file, bits, n in arrays:
-        count = n
+    for _, name, file, bits, count in arrays:
         L += [f"        lines = count_lines(\"{file}\");",
               f"        if (lines != {count}) begin $display(\"FAIL {file} holds %0d values, not %0d\", lines, {count}); "
               "errors = errors + 1; end",
@@ -177,22 +176,11 @@ def lookup_testbench(design) -> str:
             if p.file in have[prefix]:
                 L.append(f"            {p.name} = f_{prefix}_{p.name}[j];")
         L += ["            frame_load = 1;", "            tick(-1, -1);", "            frame_load = 0;",
-              f"            for (e = 0; e < K_{F}; e = e + 1) begin",
-              "                if (BUBBLES != 0 && (e * 37 + 11) % 13 < 3) begin",
-              "                    in_entry_valid = 0;",
-              *(f"                    {p.name} = 'x;" for p in ports if p.role == "entry_input"),
-              "                    for (k = 0; k < 1 + e % 2; k = k + 1) tick(-1, -1);",
-              "                end",
-              "                in_entry_addr = 8'(e);"]
-        for p in entry_in:
-            L.append(f"                {p.name} = f_{prefix}_{p.name}[e];" if p.file in have[prefix]
-                     else f"                {p.name} = 'x;  // the form never reads it")
-        L += ["                in_entry_valid = 1;",
-              f"                tick(j * K_{F} + e, -1);",
-              "                entries = entries + 1;",
-              "            end",
-              "            in_entry_valid = 0;",
-              *(f"            {p.name} = 'x;" for p in ports if p.role == "entry_input"),
+              *_stream("e", f"K_{F}", "in_entry_valid", [p.name for p in ports if p.role == "entry_input"],
+                       ["                in_entry_addr = 8'(e);"]
+                       + [f"                {p.name} = f_{prefix}_{p.name}[e];" if p.file in have[prefix]
+                          else f"                {p.name} = 'x;  // the form never reads it" for p in entry_in],
+                       f"j * K_{F} + e, -1", "entries"),
               f"            for (k = 0; k < {le}; k = k + 1) tick(-1, -1);  // the last entry's table write lands",
               f"            for (e = 0; e < K_{F}; e = e + 1) begin  // every entry written where its address says"]
         if in_table:
@@ -207,21 +195,10 @@ def lookup_testbench(design) -> str:
               "                    errors = errors + 1;",
               "                end",
               "            end",
-              f"            for (t = 0; t < T_{F}; t = t + 1) begin",
-              "                if (BUBBLES != 0 && (t * 37 + 11) % 13 < 3) begin",
-              "                    in_valid = 0;",
-              *(f"                    {p.name} = 'x;" for p in texel_in),
-              "                    for (k = 0; k < 1 + t % 2; k = k + 1) tick(-1, -1);",
-              "                end"]
-        for p in texel_in:
-            L.append(f"                {p.name} = f_{prefix}_{p.name}[j * T_{F} + t];" if p.file in have[prefix]
-                     else f"                {p.name} = 'x;  // the form never reads it")
-        L += ["                in_valid = 1;",
-              f"                tick(-1, j * T_{F} + t);",
-              "                texels = texels + 1;",
-              "            end",
-              "            in_valid = 0;",
-              *(f"            {p.name} = 'x;" for p in texel_in),
+              *_stream("t", f"T_{F}", "in_valid", [p.name for p in texel_in],
+                       [f"                {p.name} = f_{prefix}_{p.name}[j * T_{F} + t];" if p.file in have[prefix]
+                        else f"                {p.name} = 'x;  // the form never reads it" for p in texel_in],
+                       f"-1, j * T_{F} + t", "texels"),
               "        end"]
     L += [f"        for (k = 0; k < {lt}; k = k + 1) tick(-1, -1);",
           "        if (errors == 0) $display(\"PASS %0d vectors (texels; %0d entries), %0d stage comparisons, %0d table checks, "
@@ -229,6 +206,25 @@ def lookup_testbench(design) -> str:
           "        else $display(\"FAIL %0d of %0d comparisons\", errors, checks + table_checks + valid_checks);",
           "        $finish;", "    end", "endmodule"]
     return "\n".join(L) + "\n"
+
+
+def _stream(var: str, count: str, valid: str, inputs: list[str], assign: list[str], tick: str, counter: str) -> list[str]:
+    """One phase's stream: ``count`` items, loop variable ``var``, each presented with ``valid`` after the
+    ``assign`` lines (a deterministic 23% follow one or two idle cycles with X on ``inputs``), clocked with
+    ``tick(<tick>)``; then ``valid`` low and X on the inputs again."""
+    return [f"            for ({var} = 0; {var} < {count}; {var} = {var} + 1) begin",
+            f"                if (BUBBLES != 0 && ({var} * 37 + 11) % 13 < 3) begin",
+            f"                    {valid} = 0;",
+            *(f"                    {name} = 'x;" for name in inputs),
+            f"                    for (k = 0; k < 1 + {var} % 2; k = k + 1) tick(-1, -1);",
+            "                end",
+            *assign,
+            f"                {valid} = 1;",
+            f"                tick({tick});",
+            f"                {counter} = {counter} + 1;",
+            "            end",
+            f"            {valid} = 0;",
+            *(f"            {name} = 'x;" for name in inputs)]
 
 
 def _lum_table_bits(design) -> int:
