@@ -15,6 +15,7 @@ import golden
 import hdl
 import ptm
 import rtl_model
+from golden._check import set_values
 from hdl import _cmodel as cm
 from ptmsim.cli import main
 from tests.helpers import examples
@@ -28,30 +29,19 @@ def model(tmp_path_factory):
     return cm.CModel(tmp_path_factory.mktemp("cmodel"))
 
 
-@pytest.fixture(scope="module")
-def preset_sets(tmp_path_factory):
-    out = {}
-    for name in PRESETS:
-        d = tmp_path_factory.mktemp(name.replace("-", "_")) / "set"
-        golden.generate(rtl_model.preset(name), d, count=600, seed=9)
-        out[name] = d
-    return out
-
-
 def _columns(d, stems) -> dict:
-    m = golden.read_manifest(d)
-    return {s: golden.decode_hex((d / f"{s}.hex").read_bytes(), m["files"][f"{s}.hex"]["bits"],
-                                 m["files"][f"{s}.hex"]["signed"]) for s in stems}
+    files = golden.read_manifest(d)["files"]
+    return {s: set_values(d, files, s) for s in stems}
 
 
 @pytest.mark.parametrize("name", PRESETS)
-def test_the_model_equals_every_file_of_the_presets_set(model, preset_sets, name):
-    """Every vector (the set's ties, saturations and thresholds among them) and every wire."""
+def test_the_model_equals_every_file_of_the_presets_set(model, golden_sets, name):
+    """Every vector of the run's shared set (its ties, saturations and thresholds among them) and every wire."""
     cfg = rtl_model.preset(name)
-    ins = _columns(preset_sets[name], cm.c_inputs(cfg))
+    ins = _columns(golden_sets[name], cm.c_inputs(cfg))
     out = model.texels(cfg, np.stack([ins[s] for s in cm.c_inputs(cfg)], axis=1))
-    want = _columns(preset_sets[name], [s for s, _, _ in cm.c_outputs(cfg)])
-    assert out.shape[0] == golden.read_manifest(preset_sets[name])["vectors"] > 0
+    want = _columns(golden_sets[name], [s for s, _, _ in cm.c_outputs(cfg)])
+    assert out.shape[0] == golden.read_manifest(golden_sets[name])["vectors"] > 0
     for j, (stem, _, _) in enumerate(cm.c_outputs(cfg)):
         assert np.array_equal(out[:, j], want[stem]), stem
 
@@ -74,16 +64,16 @@ def test_the_model_equals_the_scalar_oracle_on_drawn_configs(model, cfg, coeffs,
         assert out[j] == want[stem], (stem, cfg)
 
 
-def test_a_wrong_model_fails(preset_sets, tmp_path):
+def test_a_wrong_model_fails(golden_sets, tmp_path):
     """RND's tie rounded down (2r > d for 2r >= d): the set's ties catch it."""
     src = cm.C_SOURCES["ptm_model.c"].read_text()
     old = "if (mode == PTM_RND) return 2 * rem >= d ? fl + 1 : fl;"
     assert src.count(old) == 1
     mutant = cm.CModel(tmp_path, source=src.replace(old, "if (mode == PTM_RND) return 2 * rem > d ? fl + 1 : fl;"))
     cfg = rtl_model.preset("vlsi")
-    ins = _columns(preset_sets["vlsi"], cm.c_inputs(cfg))
+    ins = _columns(golden_sets["vlsi"], cm.c_inputs(cfg))
     out = mutant.texels(cfg, np.stack([ins[s] for s in cm.c_inputs(cfg)], axis=1))
-    want = _columns(preset_sets["vlsi"], ["exp_out_0"])["exp_out_0"]
+    want = _columns(golden_sets["vlsi"], ["exp_out_0"])["exp_out_0"]
     j = [s for s, _, _ in cm.c_outputs(cfg)].index("exp_out_0")
     assert not np.array_equal(out[:, j], want)
 
@@ -95,17 +85,17 @@ def test_what_the_model_does_not_cover():
 
 @pytest.mark.rtl
 @pytest.mark.slow  # a Verilator build (some 15 s)
-def test_the_model_drives_the_rtl_through_dpi_on_verilator(preset_sets, tmp_path):
+def test_the_model_drives_the_rtl_through_dpi_on_verilator(golden_sets, tmp_path):
     """vlsi with 3 pipeline cuts, its expected values from the model (each first checked against the set's
     file); a set whose file was altered is caught by the model, not by the RTL."""
     cfg = rtl_model.preset("vlsi")
     design = hdl.generate(cfg, cuts=3)
-    command = hdl._plain.build_plain_bench(design, preset_sets["vlsi"], tmp_path / "build", model=True)
-    out = hdl._plain.run_built_bench(command, preset_sets["vlsi"])
-    n = golden.read_manifest(preset_sets["vlsi"])["vectors"]
+    command = hdl._plain.build_plain_bench(design, golden_sets["vlsi"], tmp_path / "build", model=True)
+    out = hdl._plain.run_built_bench(command, golden_sets["vlsi"])
+    n = golden.read_manifest(golden_sets["vlsi"])["vectors"]
     assert f"values of {n} vectors equal the set's files" in out and f"PASS {n} vectors" in out, out[-1500:]
     altered = tmp_path / "altered"
-    shutil.copytree(preset_sets["vlsi"], altered)
+    shutil.copytree(golden_sets["vlsi"], altered)
     f = altered / "exp_lum.hex"
     lines = f.read_text().splitlines()
     i = next(k for k, ln in enumerate(lines) if not ln.startswith("//"))

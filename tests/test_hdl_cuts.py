@@ -36,16 +36,6 @@ def test_the_cut_points_and_what_is_refused():
     assert "ptm_vlsi__" not in d.sv  # every module carries the cut design's name: both can sit in one design
 
 
-@pytest.fixture(scope="module")
-def preset_sets(tmp_path_factory):
-    out = {}
-    for arch in CUT_ARCHS:
-        d = tmp_path_factory.mktemp(arch.replace("-", "_")) / "set"
-        golden.generate(rtl_model.preset(arch), d, count=800, seed=3)
-        out[arch] = d
-    return out
-
-
 def _first_and_all(arch: str) -> list[int]:
     """One cut and every cut: each split appears once alone and once beside all the others (the designs
     between differ from these only in which of the same splits they take; hdl lint and the report's
@@ -54,11 +44,11 @@ def _first_and_all(arch: str) -> list[int]:
 
 
 @pytest.mark.parametrize("arch,k", [(a, k) for a in CUT_ARCHS for k in _first_and_all(a)])
-def test_every_cut_design_passes_its_presets_set(preset_sets, tmp_path, arch, k):
+def test_every_cut_design_passes_its_presets_set(golden_sets, tmp_path, arch, k):
     design = hdl.generate(rtl_model.preset(arch), cuts=k)
     assert hdl.lint(design) == []
-    out = hdl.run_plain_bench(design, preset_sets[arch], tmp_path, simulator="icarus")
-    n = golden.read_manifest(preset_sets[arch])["vectors"]
+    out = hdl.run_plain_bench(design, golden_sets[arch], tmp_path, simulator="icarus")
+    n = golden.read_manifest(golden_sets[arch])["vectors"]
     assert f"PASS {n} vectors" in out, out[-1500:]
 
 

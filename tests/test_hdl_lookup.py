@@ -133,7 +133,7 @@ def test_hdl_test_runs_the_two_phase_bench(sets, capsys):
     assert "nothing to run" in err and "Traceback" not in err
 
 
-def test_entries_the_index_never_names_cannot_reach_a_texel(sets):
+def test_the_sets_texels_read_every_entry(sets):
     """The set's texels use every entry (so every table word written is also read through the texel path)."""
     m = _manifest(sets["mmx-lut"])
     for prefix, form in m["forms"].items():
