@@ -15,6 +15,8 @@ luminance on its own inputs), so every wire keeps the base's width and rounding.
 
 from __future__ import annotations
 
+from dataclasses import replace as _replace
+
 from rtl_model import Format, lookup
 from rtl_model.arch import architecture
 
@@ -241,9 +243,3 @@ def _as_bits(x: str, signed: bool) -> str:
 
 def _lanes(pipe: Pipeline, stage: str) -> int:
     return pipe.signals[stage].lanes
-
-
-def _replace(p: Port, **changes) -> Port:
-    import dataclasses
-
-    return dataclasses.replace(p, **changes)
