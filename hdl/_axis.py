@@ -284,13 +284,12 @@ def axis_testbench(design: Design) -> str:
 
 
 def run_axis_bench(design: Design, set_dir, work, sv_text: str | None = None, timeout: float = 300,
-                   slices: bool = False) -> str:
+                   slices: bool = False, simulator: str | None = None) -> str:
     """Compile the core, its wrapper (with ``slices``: register slices; ``sv_text`` in place of it: a
-    mutant) and the wrapper's testbench with
-    Icarus Verilog, run it in the golden set ``set_dir`` for all its vectors, and return what it printed
-    ("PASS N beats ..." or its MISMATCH lines and FAIL)."""
-    from ._plain import _must, _run
-    from ._tools import require
+    mutant) and the wrapper's testbench (on ``simulator``, default `hdl._sim.default_simulator`), run it in
+    the golden set ``set_dir`` for all its vectors, and return what it printed ("PASS N beats ..." or its
+    MISMATCH lines and FAIL)."""
+    from . import _sim
 
     _check(design)
     work = Path(work).resolve()
@@ -301,7 +300,5 @@ def run_axis_bench(design: Design, set_dir, work, sv_text: str | None = None, ti
     for name, text in srcs.items():
         (work / f"{name}.sv").write_text(text)
     n = json.loads((Path(set_dir) / "manifest.json").read_text())["vectors"]
-    exe = work / "tb_axis.vvp"
-    _must([require("iverilog"), "-g2012", "-o", str(exe), f"-Ptb_{top}.N={n}", *(str(work / f"{k}.sv") for k in srcs)],
-          "iverilog", work)
-    return _run([require("vvp"), "-n", str(exe)], set_dir, timeout)
+    return _sim.simulate([work / f"{k}.sv" for k in srcs], f"tb_{top}", work, cwd=set_dir, params={"N": n},
+                         simulator=simulator, timeout=timeout)

@@ -76,7 +76,8 @@ def generate(cfg: rtl_model.DatapathConfig | rtl_model.StageConfig, observe: boo
 
 
 def write_design(design: Design, out, force: bool = False, part: str | None = None, mhz: float = 100.0,
-                 axis: bool = False, axis_slices: bool = False, c_model: bool = False) -> list[Path]:
+                 axis: bool = False, axis_slices: bool = False, c_model: bool = False,
+                 fusesoc: bool = False) -> list[Path]:
     """``<top>.sv``, ``<top>.json`` (the port map) and ``tb_<top>.sv`` (the plain SystemVerilog
     testbench that reads a golden set), written atomically into the directory ``out``; with ``part``
     (`hdl.PARTS`) also its constraint file for a ``mhz`` clock (`hdl.constraints`) and an SDC with the
@@ -84,7 +85,8 @@ def write_design(design: Design, out, force: bool = False, part: str | None = No
     AXI4-Stream wrapper and its testbench (`hdl.axis_wrapper`: ``design`` is then the integration core;
     ``axis_slices``: with a register slice on each stream); with ``c_model`` the C reference model (its
     sources, ``ptm_config.h`` for the config, and the DPI-C wrapper), the testbench then taking its
-    expected values from it (docs/cmodel.md)."""
+    expected values from it (docs/cmodel.md); with ``fusesoc`` a FuseSoC core file ``<top>.core`` naming
+    them all (`hdl._fusesoc.core_file`)."""
     from ._axis import axis_testbench, axis_top, axis_wrapper
     from ._tb_lookup import lookup_testbench
     from ._tb_sv import testbench
@@ -104,6 +106,11 @@ def write_design(design: Design, out, force: bool = False, part: str | None = No
         name, text = constraints(design, part, mhz)
         files[name] = text
         files[f"{design.top}.sdc"] = sdc(design, mhz)
+    if fusesoc:
+        from ._fusesoc import core_file
+
+        name, text = core_file(design, list(files))
+        files[name] = text
     with ptm.atomic_directory(out, "hdl", force) as tmp:
         for name, text in files.items():
             (tmp / name).write_text(text)

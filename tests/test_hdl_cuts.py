@@ -7,7 +7,6 @@ uncut design is the design it was."""
 from __future__ import annotations
 
 import re
-import subprocess
 
 import pytest
 
@@ -47,7 +46,7 @@ def _first_and_all(arch: str) -> list[int]:
 def test_every_cut_design_passes_its_presets_set(golden_sets, tmp_path, arch, k):
     design = hdl.generate(rtl_model.preset(arch), cuts=k)
     assert hdl.lint(design) == []
-    out = hdl.run_plain_bench(design, golden_sets[arch], tmp_path, simulator="icarus")
+    out = hdl.run_plain_bench(design, golden_sets[arch], tmp_path)
     n = golden.read_manifest(golden_sets[arch])["vectors"]
     assert f"PASS {n} vectors" in out, out[-1500:]
 
@@ -182,8 +181,7 @@ def test_the_split_functions_equal_the_one_step_ones(tmp_path, mode):  # RND: ev
     every = mode is Rounding.RND  # the preset's mode on every product; the others where modes differ
     src = tmp_path / "tb.sv"
     src.write_text(_equivalence_bench(one, cut, every_product=every))
-    subprocess.run(["iverilog", "-g2012", "-o", str(tmp_path / "tb.vvp"), str(src)], check=True, capture_output=True)
-    out = subprocess.run(["vvp", "-n", str(tmp_path / "tb.vvp")], capture_output=True, text=True).stdout
+    out = hdl.simulate([src], "tb_cuts", tmp_path / "sim")
     assert "PASS" in out and "MISMATCH" not in out, out[-1500:]
     n = int(re.search(r"PASS (\d+) comparisons", out).group(1))
     assert n > ((1 << 21) if every else 60000) + 64 * 500  # the products, and every shift's accumulators
@@ -199,8 +197,7 @@ def test_a_wrong_split_fails_the_equivalence_bench(tmp_path):
     cut_bad = hdl._design.Design(cut.cfg, cut.top, cut.sv.replace(old, "(|v[10:9])"), cut.ports, cut.latency)
     src = tmp_path / "tb.sv"
     src.write_text(_equivalence_bench(one, cut_bad, every_product=False))  # the tie at q = 255 is among the points
-    subprocess.run(["iverilog", "-g2012", "-o", str(tmp_path / "tb.vvp"), str(src)], check=True, capture_output=True)
-    out = subprocess.run(["vvp", "-n", str(tmp_path / "tb.vvp")], capture_output=True, text=True).stdout
+    out = hdl.simulate([src], "tb_cuts", tmp_path / "sim")
     assert "PASS" not in out and "OUT MISMATCH" in out, out[-1500:]
 
 
@@ -230,8 +227,7 @@ def test_the_split_functions_equal_the_one_step_ones_on_other_widths(tmp_path, f
     one, cut = hdl.generate(cfg), hdl.generate(cfg, cuts=4)
     src = tmp_path / "tb.sv"
     src.write_text(_equivalence_bench(one, cut, every_product=False))
-    subprocess.run(["iverilog", "-g2012", "-o", str(tmp_path / "tb.vvp"), str(src)], check=True, capture_output=True)
-    out = subprocess.run(["vvp", "-n", str(tmp_path / "tb.vvp")], capture_output=True, text=True).stdout
+    out = hdl.simulate([src], "tb_cuts", tmp_path / "sim")
     assert "PASS" in out and "MISMATCH" not in out, out[-1500:]
 
 
@@ -247,7 +243,7 @@ def test_a_stages_cut_the_specular_tables_read(tmp_path):
         golden.generate_stage_set("specular", c, d, seed=5, count=300)
         design = hdl.generate(c, cuts=k)
         assert design.latency == hdl.generate(c).latency + k and hdl.lint(design) == []
-        out = hdl.run_plain_bench(design, d, tmp_path / c.name / "sim", simulator="icarus")
+        out = hdl.run_plain_bench(design, d, tmp_path / c.name / "sim")
         assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]
 
 
@@ -263,14 +259,14 @@ def test_the_normals_cuts_pass_their_sets(tmp_path, preset):
     k = len(hdl.cut_points(cfg))
     design = hdl.generate(cfg, cuts=k)
     assert design.latency == hdl.generate(cfg).latency + k and hdl.lint(design) == []
-    out = hdl.run_plain_bench(design, d, tmp_path / "sim", simulator="icarus")
+    out = hdl.run_plain_bench(design, d, tmp_path / "sim")
     assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]
     if preset == "normals":  # RND: the set's ties catch a strict compare, and the up bit not added
         old = "dv_floor_up = {qf, |(18'((rf2 >= 54'(d)) ? 1 : 0))};"
         assert old in design.sv
         for mutant in (design.sv.replace(old, old.replace(">=", ">")),
                        design.sv.replace("(s_dv_fu_0[0]) ? 18'sd1", "(s_dv_fu_0[0]) ? 18'sd0")):
-            out = hdl.run_plain_bench(design, d, tmp_path / "mutant", sv_text=mutant, simulator="icarus")
+            out = hdl.run_plain_bench(design, d, tmp_path / "mutant", sv_text=mutant)
             assert "PASS" not in out and "MISMATCH" in out, out[-1500:]
 
 
@@ -281,5 +277,5 @@ def test_the_normals_divider_cut_in_every_rounding_mode(tmp_path, mode):
     golden.generate_stage_set("normals", cfg, d, seed=4, count=200)
     design = hdl.generate(cfg, cuts=1)
     assert hdl.lint(design) == []
-    out = hdl.run_plain_bench(design, d, tmp_path / "sim", simulator="icarus")
+    out = hdl.run_plain_bench(design, d, tmp_path / "sim")
     assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]

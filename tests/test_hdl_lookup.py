@@ -33,7 +33,7 @@ def sets(tmp_path_factory):
     return out
 
 
-def _run(design, set_dir, work, sv=None, simulator="icarus") -> str:
+def _run(design, set_dir, work, sv=None, simulator=None) -> str:
     return hdl.run_plain_bench(design, set_dir, work, sv_text=sv, simulator=simulator)
 
 
@@ -156,7 +156,6 @@ def test_a_lookup_takes_its_bases_pipeline_cuts(sets, tmp_path, name, k):
 def test_an_entry_beside_a_texel_in_the_same_cycle_is_reported(tmp_path):
     """Both pipelines empty, in_entry_valid and in_valid high in one cycle: the texel would read a word still on
     its way; the design's simulation check (the same rule as its SVA) says so."""
-    import subprocess
 
     design = hdl.generate(lookup.LOOKUP.preset("vlsi-lut"), observe=False)
     ports = [p for p in design.ports if p.direction == "input"]
@@ -171,8 +170,5 @@ def test_an_entry_beside_a_texel_in_the_same_cycle_is_reported(tmp_path):
           "        repeat (8) @(posedge clk);", "        $display(\"DONE\"); $finish;", "    end", "endmodule"]
     (tmp_path / "tb.sv").write_text("\n".join(tb) + "\n")
     (tmp_path / "d.sv").write_text(design.sv)
-    subprocess.run(["iverilog", "-g2012", "-o", str(tmp_path / "tb.vvp"), str(tmp_path / "d.sv"), str(tmp_path / "tb.sv")],
-                   check=True, capture_output=True)
-    out = subprocess.run(["vvp", "-n", str(tmp_path / "tb.vvp")], capture_output=True, text=True)
-    said = out.stdout + out.stderr
+    said = hdl.simulate([tmp_path / "d.sv", tmp_path / "tb.sv"], "tb", tmp_path / "sim", stderr=True, keep_going=True)
     assert "an entry and a texel in flight together" in said and "DONE" in said, said[-1500:]

@@ -43,7 +43,7 @@ def stage_sets(tmp_path_factory):
 
 
 def _simulate(design, set_dir, tmp_path, sv=None) -> str:
-    return hdl.run_plain_bench(design, set_dir, tmp_path, sv_text=sv, simulator="icarus")
+    return hdl.run_plain_bench(design, set_dir, tmp_path, sv_text=sv)
 
 
 def _passes(design, set_dir, tmp_path) -> str:
@@ -93,7 +93,7 @@ def test_every_built_preset_is_lint_clean_and_named_as_its_golden_files(stage_se
 
 
 @pytest.mark.parametrize("stage,preset", BUILT)
-def test_every_vector_of_every_built_preset_passes_in_icarus(stage_sets, tmp_path, stage, preset):
+def test_every_vector_of_every_built_preset_passes_in_the_simulator(stage_sets, tmp_path, stage, preset):
     _passes(hdl.generate(rtl_model.STAGES[stage].preset(preset)), stage_sets[preset], tmp_path)
 
 

@@ -76,6 +76,11 @@ def add_arguments(s) -> None:
                    help="also write the C reference model (ptm_model.c, ptm_model.h), its config (ptm_config.h) and "
                         "its DPI-C wrapper (ptm_dpi.c), and make tb_<top>.sv take its expected values from the "
                         "model (Verilator; docs/cmodel.md). Evaluation datapaths only")
+    h.add_argument("--fusesoc", action="store_true",
+                   help="also write <top>.core, a FuseSoC core file (CAPI2) naming every file written: targets "
+                        "default (the design and its constraint files), lint (Verilator) and sim (the plain "
+                        "testbench on Icarus; run it in a golden set's directory with --N=<vectors>; "
+                        "docs/hdl.md, \"FuseSoC\")")
     _part_args(h, "also write the part's constraint file (<top>.lpf for ECP5, <top>.pcf for iCE40): "
                   "the clock at --freq, and <top>.sdc (the clock and the frame registers' multicycle "
                   "paths, for tools that read SDC); ")
@@ -141,8 +146,8 @@ def _test_parser(hsub) -> None:
                    help="with --golden: also the plain SystemVerilog testbench on Verilator with the design's "
                         "assertions (+define+PTMSIM_SVA, --assert; docs/hdl.md, \"Assertions\")")
     h.add_argument("--axis", action="store_true",
-                   help="with --golden: also stream the set through the AXI4-Stream wrapper (Icarus; the "
-                        "integration core with flow control)")
+                   help="with --golden: also stream the set through the AXI4-Stream wrapper (the integration "
+                        "core with flow control; on --simulator's choice)")
     h.add_argument("--register-slices", action="store_true", help="with --axis: the wrapper with register slices")
     h.add_argument("--c-model", action="store_true",
                    help="with --golden: also the plain bench with its expected values from the C reference model "
@@ -234,7 +239,7 @@ def run_generate(a) -> int:
 
         c_config(design.cfg)  # refused here, before anything is written, for a datapath it does not cover
     files = hdl.write_design(design, a.out, a.force, a.part, a.freq, axis=a.axis, axis_slices=a.register_slices,
-                             c_model=a.c_model)
+                             c_model=a.c_model, fusesoc=a.fusesoc)
     observed = {p.stage for p in design.ports if p.role == "expected"}
     ports = (f"an observation port for each of its {len(observed)} stages" if len(observed) > 1
              else "the result ports only")
