@@ -24,6 +24,10 @@ SIMULATORS = ("icarus", "verilator")
 #: protocol's check) asks `build` to keep going, and Verilator is then told to.
 _VERILATOR_KEEP_GOING = "+verilator+error+limit+1000000"
 
+#: Verilator's generated C++ compiled without optimisation: a bench runs for milliseconds and its build for
+#: tens of seconds, which -O0 halves (vlsi's plain bench: 23.7 s at the default -Os, 13.0 s at -O0, 2 cores).
+VERILATOR_FAST_BUILD = ("-MAKEFLAGS", "OPT_FAST=-O0 OPT_SLOW=-O0 OPT_GLOBAL=-O0")
+
 
 def check_simulator(simulator: str) -> None:
     if simulator not in SIMULATORS:
@@ -64,7 +68,8 @@ def build(sources, top: str, work, params: dict[str, int] | None = None, simulat
         pch = ["-MAKEFLAGS", "CFG_CXXFLAGS_PCH_I=-include"] if "VERILATOR_ROOT" in env else []
         _must([verilator, "--binary", "--timing", "-j", "0", "-Wno-fatal", "-Wno-lint", "-Wno-style",
                *(f"-G{k}={v}" for k, v in params.items()), *(["--trace"] if waves else []), *verilator_args,
-               "--top-module", top, "-Mdir", str(work / "obj"), *pch, *sources, *map(str, c_sources)],
+               "--top-module", top, "-Mdir", str(work / "obj"), *VERILATOR_FAST_BUILD, *pch, *sources,
+               *map(str, c_sources)],
               "verilator", work)
     return [str(work / "obj" / f"V{top}"), *([_VERILATOR_KEEP_GOING] if keep_going else [])]
 
