@@ -25,7 +25,8 @@ from ._design import Design
 from ._synth import _cache_dir, _work_root, read_cached, write_cached, yosys_version
 from ._tools import _find, yosys
 
-__all__ = ["PARTS", "Part", "Timing", "constraints", "fpga_timing", "parse_report", "pin_wrapper", "port_bits", "sdc"]
+__all__ = ["PARTS", "Part", "Timing", "constraints", "fpga_timing", "parse_report", "pin_wrapper", "port_bits", "sdc",
+           "timing_search"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -258,3 +259,28 @@ def fpga_timing(design: Design, part: str = "ecp5-85k", mhz: float = 100.0, seed
     if cache:
         write_cached(cached, result.as_dict())
     return result
+
+
+def timing_search(cfg, part: str, target_mhz: float = 100.0, seed: int = 1, wrap: bool = False, design_for=None,
+                  on_try=None) -> list[tuple[Design, Timing]]:
+    """The fewest pipeline cuts whose design meets ``target_mhz`` on ``part``: 0, 1, 2, ... of ``cfg``'s cut
+    points (`hdl.cut_points`, deepest first) placed and routed in turn (each cached), stopping at the first
+    that meets it or after the last cut point. Returns every try, ``(design, timing)``, in order: the last
+    is the one that met it, or (none did) the design with every cut. ``design_for(k)``: the design with ``k`` cuts (default
+    ``generate(cfg, cuts=k)``: observation ports on, no flow control); ``on_try(k, design, timing)`` is
+    called after each."""
+    from ._design import generate
+    from ._registry import cut_points
+
+    design_for = design_for or (lambda k: generate(cfg, cuts=k))
+    tried = []
+    for k in range(len(cut_points(cfg)) + 1):
+        design = design_for(k)
+        t = fpga_timing(design, part, target_mhz, seed, wrap=wrap)
+        tried.append((design, t))
+        if on_try is not None:
+            on_try(k, design, t)
+        if t.fmax_mhz >= target_mhz:
+            break
+    return tried
+

@@ -86,6 +86,34 @@ def pareto(rows: list[dict], path: Path) -> str:
     return _save(fig, path)
 
 
+def hardware_pareto(rows: list[dict], path: Path, part: str) -> str:
+    """Each preset's RTL: throughput on an FPGA part (Fmax x texels per clock) against its synthesised area,
+    the front of the designs no other beats on both; the seed's 6.5 Mpixel/s as a line."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 4), dpi=100)
+    pts = [(r["gate_equivalents"], r["mtexels_per_s"], r["name"]) for r in rows if r["gate_equivalents"]]
+    for area, mt, name in pts:
+        ax.scatter([area], [mt], s=28)
+        ax.annotate(name, (area, mt), fontsize=8, xytext=(4, 4), textcoords="offset points")
+    front, best = [], None
+    for area, mt, _ in sorted(pts):  # by area; on the front when faster than everything smaller
+        if best is None or mt > best:
+            front.append((area, mt))
+            best = mt
+    if front:
+        ax.step(*zip(*front), where="post", color="grey", lw=0.8, label="Pareto front")
+    if rows:
+        ax.axhline(rows[0]["mtexels_per_s"] / rows[0]["vs_seed"], color="red", lw=0.6, ls="--",
+                   label="the seed's 6.5 Mpixel/s (MMX, 1 GHz)")
+    ax.set_yscale("log")
+    ax.set_xlabel("synthesised area (gate equivalents, Yosys generic flow)")
+    ax.set_ylabel(f"Mtexel/s on {part} (Fmax x 1 texel per clock)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def throughput(t: dict, out: Path) -> dict:
     plt = _plt()
     figs = t["figures"]

@@ -24,6 +24,7 @@ from rtl_model import ConfigError, Overflow, Rounding
 
 from . import _area_model, _plots
 from ._bench import SEED_MPIXELS, SLOW_ROUNDS, machine_name, run_bench
+from ._hardware_report import hardware_section, render_hardware
 from ._fit_report import FitInput, _db, _psnr, fit_section, render_fit
 from ._compression_report import compression_section, render_compression
 from ._mip_report import mip_section, render_mip
@@ -377,11 +378,14 @@ def _box(img: np.ndarray, r: int = 2) -> np.ndarray:
 
 
 def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False, progress=None,
-                 bench_sizes: list[int] | None = None, area: bool | None = None, force: bool = False) -> dict:
+                 bench_sizes: list[int] | None = None, area: bool | None = None, force: bool = False,
+                 timing_part: str | None = None) -> dict:
     """Measure everything, write results.json, index.md and the plots into ``out`` (atomically).
 
     ``area``: synthesise every swept config with Yosys (default: when Yosys is installed and not
-    ``quick``; results are cached, so only a config's first report pays for it)."""
+    ``quick``; results are cached, so only a config's first report pays for it). ``timing_part``: also
+    place and route every evaluation preset on that FPGA part (`hdl.PARTS`) for the hardware-throughput
+    section (minutes the first time; cached)."""
     configs = sweep_configs(quick)
     lights = dense_lights(quick)
     axis, grid = heat_lights(quick)
@@ -485,6 +489,9 @@ def build_report(inputs: list[ReportInput], out: str | Path, quick: bool = False
                                      "upload_seconds": {str(k): v for k, v in bench["upload_seconds"].items()},
                                      "lights_per_pass": _lights_per_pass(studies[0], quick)}
             results["throughput_plots"] = _plots.throughput(results["throughput"], tmp)
+        if timing_part is not None:
+            with timed("hardware timing"):
+                results["hardware"] = hardware_section(timing_part, tmp, results["throughput"], progress=progress)
         results["claims"] = _claims(results)
         (tmp / "results.json").write_text(json.dumps(results, indent=1, allow_nan=False) + "\n")
         (tmp / "index.md").write_text(render_report(results))
@@ -641,6 +648,7 @@ def render_report(r: dict) -> str:
         L += [f"{inp['name']}: worst |error| per light over lu, lv in [-2, 2] (the unit circle drawn):", "",
               f"![heat]({inp['heat_plot']})", ""]
     t = r["throughput"]
+    hardware = render_hardware(r["hardware"]) if r.get("hardware") else []  # placed after the throughput table
     device = (f", the kernels on {t['device']}" + (f" (compiling for {t['target_cpu']})" if t.get("target_cpu") else "")
               if t.get("device") else "")
     L += ["## Throughput", "", f"Measured in this run on {t['machine']}{device}; the seed's MMX code did "
@@ -664,6 +672,8 @@ def render_report(r: dict) -> str:
         L += ["", "Study on the device (vlsi: eval_ptm and the statistics kernel per light, host frame constants included), lights per call:", "", _row(["lights", "Mtexel-lights/s"]),
               _row(["---:", "---:"])]
         L += [_row([x["lights"], f"{x['mtexel_lights_per_s']:.1f}"]) for x in t["lights_per_pass"]]
+    if hardware:
+        L += [""] + hardware[:-1]  # the section ends on a blank line, as the next one starts with one
     L += ["", "## Viewer compatibility", "", "How far the viewers' arithmetic sits from the canonical reference "
           "over the study lights inside the unit disk (rows `viewer ...` of each error budget; RTIViewer "
           "clamps any other light onto the disk's edge):", "", _row(["input", "profile", "max", "mean", "exact"]),

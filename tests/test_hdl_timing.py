@@ -72,6 +72,21 @@ def test_mmx_places_and_routes_on_the_ecp5(tmp_path, monkeypatch):
                                                                        "PYTHONPATH": str(REPO)})
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["fmax_mhz"] == t.fmax_mhz
+    # the report's hardware-throughput section on the same design (its place and route from the cache)
+    from reports._hardware_report import SEED_MPIXELS, hardware_section, render_hardware
+
+    h = hardware_section("ecp5-85k", tmp_path, {"figures": [{"engine": "opencl mmx", "size": 256, "mpixels_per_s": 9e9},
+                                                           {"engine": "opencl mmx", "size": 1024, "mpixels_per_s": 500.0},
+                                                           {"engine": "opencl vlsi", "size": 4096, "mpixels_per_s": 1.0}]},
+                         names=["mmx"])
+    (row,) = h["rows"]
+    assert (row["fmax_mhz"], row["cuts"], row["met"], row["wrapped"]) == (t.fmax_mhz, 0, t.fmax_mhz >= 100, False)
+    assert row["mtexels_per_s"] == t.fmax_mhz and row["vs_seed"] == t.fmax_mhz / SEED_MPIXELS == t.fmax_mhz / 6.5
+    assert row["vs_kernel"] == t.fmax_mhz / 500.0  # the kernel's figure at the largest size timed
+    assert row["gate_equivalents"] == hdl.synthesise(d)["gate_equivalents"] > 0
+    assert (tmp_path / h["plot"]).stat().st_size > 0
+    text = "\n".join(render_hardware(h))
+    assert f"| mmx | 0 | {d.latency} | {t.fmax_mhz:.1f}" in text and f"![throughput against area]({h['plot']})" in text
 
 
 @pytest.mark.parametrize("cfg", [rtl_model.gain.GAIN.preset(), rtl_model.preset("mmx16"),

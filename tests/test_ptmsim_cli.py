@@ -91,11 +91,14 @@ def test_missing_files_and_bad_values_exit_1(tmp_path, capsys):
     assert not (tmp_path / "x.ptm").exists() and not (tmp_path / "x.png").exists()
 
 
-def test_usage_errors_exit_2():
-    for argv in (["relight", "x.ptm", "--light", "0"], ["synth", "-o", "s", "--lights", "3"]):
+def test_usage_errors_exit_2(capsys):
+    for argv in (["relight", "x.ptm", "--light", "0"], ["synth", "-o", "s", "--lights", "3"],
+                 ["report", "--timing", "ecp5-25f"]):
         with pytest.raises(SystemExit) as e:
             main(argv)
         assert e.value.code == 2
+    err = capsys.readouterr().err  # argparse quotes the choices differently across Python versions
+    assert "--timing: invalid choice: 'ecp5-25f'" in err and all(part in err for part in ("ecp5-25k", "ice40-hx8k"))
 
 
 @pytest.mark.slow

@@ -190,20 +190,25 @@ def _timing_search(a) -> int:
     cfg = _config(a)
     points = hdl.cut_points(cfg)
     tried = []
-    for k in range(len(points) + 1):
+
+    def design_for(k):
         a.pipeline_cuts = k
-        design = _design(a, cfg)
-        t = hdl.fpga_timing(design, a.part, a.target_mhz, a.seed, wrap=a.pin_wrapper)
+        return _design(a, cfg)
+
+    def on_try(k, design, t):
         tried.append({"cuts": k, "split": list(points[:k]), "latency": design.latency, "timing": t.as_dict()})
         if not a.json:
             print(f"--pipeline-cuts {k} ({', '.join(points[:k]) or 'no cut'}; {design.latency} stages): Fmax "
                   f"{t.fmax_mhz:.1f} MHz" + (", met" if t.fmax_mhz >= a.target_mhz else ""))
-        if t.fmax_mhz >= a.target_mhz:
-            if a.json:
-                print(json.dumps({"target_mhz": a.target_mhz, "met": True, "cuts": k, "tried": tried}, indent=2))
-            else:
-                _print_timing(a, design, t)
-            return EXIT_OK
+
+    design, t = hdl.timing_search(cfg, a.part, a.target_mhz, a.seed, a.pin_wrapper, design_for, on_try)[-1]
+    if t.fmax_mhz >= a.target_mhz:
+        if a.json:
+            print(json.dumps({"target_mhz": a.target_mhz, "met": True, "cuts": len(tried) - 1, "tried": tried},
+                             indent=2))
+        else:
+            _print_timing(a, design, t)
+        return EXIT_OK
     if a.json:
         print(json.dumps({"target_mhz": a.target_mhz, "met": False, "cuts": None, "tried": tried}, indent=2))
     else:

@@ -30,6 +30,13 @@ def add_arguments(s) -> None:
                            "the rest (the default without --quick, when Yosys is installed; cached, so only the "
                            "first report pays for it: 31 of 87 configs, under 2 minutes here)")
     area.add_argument("--no-area", dest="area", action="store_false", help="skip synthesis")
+    import hdl
+
+    s.add_argument("--timing", choices=list(hdl.PARTS), default=None, metavar="PART",
+                   help="also place and route every evaluation preset on this FPGA part (one of %(choices)s) at the "
+                        "fewest pipeline cuts that meet 100 MHz, for a hardware-throughput section: Fmax x texels "
+                        "per clock against area, the seed's 6.5 Mpixel/s and the OpenCL kernels (nextpnr from "
+                        "YoWASP; several minutes the first time, cached)")
     force_arg(s)
 
 
@@ -55,7 +62,8 @@ def run(a) -> int:
         inputs.append(reports.ReportInput(Path(f).stem, ptm.read_ptm(f)))
     if not inputs:
         raise ptm.PtmError("nothing to report on: give --capture or --ptm, or drop --no-synthetic")
-    results = reports.build_report(inputs, a.out, quick=a.quick, progress=BARS, area=a.area, force=a.force)
+    results = reports.build_report(inputs, a.out, quick=a.quick, progress=BARS, area=a.area, force=a.force,
+                                   timing_part=a.timing)
     for inp in results["inputs"]:
         line = f"{inp['name']}: {inp['kind']} {inp['width']}x{inp['height']}"
         if "fit" in inp:
