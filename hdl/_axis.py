@@ -301,4 +301,4 @@ def run_axis_bench(design: Design, set_dir, work, sv_text: str | None = None, ti
         (work / f"{name}.sv").write_text(text)
     n = json.loads((Path(set_dir) / "manifest.json").read_text())["vectors"]
     return _sim.simulate([work / f"{k}.sv" for k in srcs], f"tb_{top}", work, cwd=set_dir, params={"N": n},
-                         simulator=simulator, timeout=timeout)
+                         simulator=simulator, timeout=timeout, keep_going=True)

@@ -6,7 +6,10 @@ threshold cases aim at: a rounding tie and one LSB either side, a saturation lim
 neighbours), sampled on the expected value of every stage of every transaction a board compared,
 one frame's transactions at a time (a wire whose binary point moves with the frame takes that
 frame's format). A board samples what it drove, so a bin it never hit is stimulus the design was
-not checked on. Only the evaluation datapaths have thresholds; a stage's design reports none.
+not checked on. A stage's design takes its stage's thresholds (`Stage.thresholds`: the normals' quotient
+rounding and saturation and the disk's edge, the gain stage's term and output rounding and saturation,
+the specular unit's N.H rounding and clamps and its output's, the byte mip's tie), sampled the same way
+on the wires its observation ports carry.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import types
 import numpy as np
 
 import rtl_model
+from rtl_model.stage import StageConfig
 
 __all__ = ["Coverage"]
 
@@ -29,6 +33,7 @@ class Coverage:
 
         self.cfg = cfg
         self.arch = rtl_model.architecture(cfg) if isinstance(cfg, rtl_model.DatapathConfig) else None
+        self.stage = cfg.stage if isinstance(cfg, StageConfig) else None
         self.board = board
         self.db = coverage_db
         self.ports = [(p["name"], p["stage"], p["lane"]) for p in port_map["ports"] if p["role"] == "expected"]
@@ -44,14 +49,19 @@ class Coverage:
     def sample(self, frame: dict, expected: dict) -> None:
         """One transaction the board compared: its frame registers and every expected stage value."""
         shift = frame.get("frame_weight_shift")
-        if self.pending and shift != self.shift:
+        # a new frame's format, or (a stage's, whose formats are the config's) a batch's worth held
+        if self.pending and (shift != self.shift or (self.stage is not None and len(self.pending) >= 4096)):
             self.flush()
         self.shift = shift
         self.pending.append(expected)
 
     def flush(self) -> None:
         """Sample the pending transactions (one frame's) into the cover points."""
-        if not self.pending or self.arch is None:
+        if not self.pending or (self.arch is None and self.stage is None):
+            self.pending = []
+            return
+        if self.stage is not None:
+            self._sample(self._stage_thresholds())
             self.pending = []
             return
         k = len(self.pending)
@@ -67,11 +77,27 @@ class Coverage:
         except KeyError as e:  # a stage the design does not observe: its thresholds cannot be sampled
             self.unobserved.add(str(e.args[0]))
             thresholds = {}
+        self._sample(thresholds)
+        self.pending = []
+
+    def _stage_thresholds(self) -> dict:
+        """A stage design's pending transactions as its traced wires ((k,) or (k, lanes)), into its thresholds."""
+        st = {}
+        for stage, lanes in self.lanes.items():
+            cols = [[t[name] for t in self.pending] for name, s, _ in self.ports if s == stage]
+            a = np.array(cols, dtype=np.int64).T  # (k, lanes)
+            st[stage] = a[:, 0] if lanes == 1 else a
+        try:
+            return self.stage.thresholds(self.cfg, st)
+        except KeyError as e:  # a wire the design does not observe
+            self.unobserved.add(str(e.args[0]))
+            return {}
+
+    def _sample(self, thresholds: dict) -> None:
         for name, (values, points) in thresholds.items():
             fn = self._point(name, [int(p) for p in points])
             for v in np.asarray(values).reshape(-1):
                 fn(int(v))
-        self.pending = []
 
     def _point(self, name: str, points: list[int]):
         if name not in self.points:

@@ -1,4 +1,4 @@
-"""A FuseSoC core file (CAPI2) for a generated design: what `write_design` wrote, as filesets, with a
+"""A FuseSoC core file (CAPI2) for a generated design: the design's files `write_design` wrote, as filesets, with a
 synthesisable default target, a Verilator lint target and a simulation target for the plain testbench
 (`ptmsim hdl generate --fusesoc`; docs/hdl.md, "FuseSoC")."""
 

@@ -21,7 +21,9 @@ def run_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_text
     (default: the set's), run it in ``set_dir`` (where the bench reads the hex files), and return what it
     printed ("PASS N vectors ..." or its MISMATCH lines). ``simulator``: icarus or verilator (default
     `default_simulator`). ``sva``: with the design's SystemVerilog assertions (+define+PTMSIM_SVA, Verilator
-    --assert; Icarus cannot run concurrent assertions). ``model``: the expected values from the C reference
+    --assert; Icarus cannot run concurrent assertions; the first that fires ends the run, a PtmError).
+    Without ``sva`` a design's own ``$error`` (the frame protocol's check) is printed and the bench goes on
+    to its verdict on either simulator. ``model``: the expected values from the C reference
     model through DPI-C, each checked against the set's file first (Verilator; docs/cmodel.md). A build or a
     run that fails is a PtmError quoting its output."""
     return run_built_bench(build_plain_bench(design, set_dir, work, n, sv_text, simulator, sva, model), set_dir,
@@ -29,7 +31,10 @@ def run_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_text
 
 
 def run_built_bench(command: list[str], set_dir, plusargs=(), timeout: float = 300) -> str:
-    """Run a bench `build_plain_bench` built, in ``set_dir``, with ``plusargs``: what it printed."""
+    """Run a bench `build_plain_bench` built, in ``set_dir``, with ``plusargs``: what it printed. On
+    Verilator (two-state) a set with an X or Z in a file is refused first (`hdl._sim.refuse_unknowns`)."""
+    if _sim.two_state(command):
+        _sim.refuse_unknowns(set_dir)
     return _sim.run(command, set_dir, plusargs, timeout)
 
 
@@ -54,7 +59,7 @@ def build_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_te
     return _sim.build([files[0], files[2]], f"tb_{design.top}", work, params, simulator,
                       verilator_args=[*(["--assert", "+define+PTMSIM_SVA"] if sva else []),
                                       *(["-CFLAGS", f"-I{work / 'rtl'}"] if c_files else [])],
-                      c_sources=c_files)
+                      c_sources=c_files, keep_going=not sva)
 
 
 def _parameters(design: Design, set_dir, n: int | None) -> dict[str, int]:

@@ -283,4 +283,3 @@ def timing_search(cfg, part: str, target_mhz: float = 100.0, seed: int = 1, wrap
         if t.fmax_mhz >= target_mhz:
             break
     return tried
-

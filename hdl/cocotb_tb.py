@@ -35,6 +35,7 @@ import golden
 from golden import config_from_manifest, decode_hex
 from hdl._coverage import Coverage
 from rtl_model import ConfigError
+from rtl_model.stage import stage_of
 
 
 def _flags(value) -> int | str:
@@ -170,6 +171,22 @@ def _summary(name: str, sb: _Scoreboard, transactions: int) -> None:
             sb.coverage.db.export_to_yaml(str(p.with_name("coverage.yml")))
 
 
+def _coverage(pm: dict, board: str) -> Coverage | None:
+    """The board's coverage on the design's config: an evaluation datapath's, or a stage's (its preset
+    named first in the port map's ``datapath``); None for a config neither reads."""
+    try:
+        return Coverage(config_from_manifest(pm["config"]), pm, board)
+    except (ConfigError, KeyError, TypeError, ValueError):
+        pass
+    stage = stage_of(str(pm.get("datapath", "")).split("+")[0])
+    if stage is None:
+        return None
+    try:
+        return Coverage(stage.config_from_dict(pm["config"]), pm, board)
+    except (ConfigError, KeyError, TypeError, ValueError):
+        return None
+
+
 def _port_map() -> dict:
     return json.loads(Path(os.environ["PTMSIM_PORTS"]).read_text())
 
@@ -244,10 +261,7 @@ async def _replay(dut, directory: Path, board: str) -> None:
     tables = pm.get("tables", [])  # RAMs filled per case from the set's table files
     cases = {t["name"]: decode_hex((directory / f"{t['case_file']}.hex").read_bytes(), 16, False) for t in tables}
     sb = _Scoreboard(dut, pm)
-    try:  # an evaluation datapath's thresholds are its coverage bins; a stage's design has none
-        sb.coverage = Coverage(config_from_manifest(pm["config"]), pm, board)
-    except (ConfigError, KeyError, TypeError, ValueError):
-        sb.coverage = None
+    sb.coverage = _coverage(pm, board)
     await sb.start()
     for t in tables:
         getattr(dut, t["we"]).value = 0

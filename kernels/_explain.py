@@ -224,7 +224,7 @@ def port_model(listing: tuple[str, ...] | list[str], cpu: str | None) -> dict:
     out (llvm-mca models a straight block repeated); the loop's own counter instructions stay."""
     exe = _llvm_mca()
     if exe is None:
-        return {"missing": "llvm-mca is not installed (Debian: apt-get install llvm; `make` installs it)"}
+        return {"missing": "llvm-mca is not installed (Debian: apt-get install llvm; `make tools` installs it with root)"}
     if not cpu:
         return {"missing": "PoCL's device string names no target CPU"}
     body = [line for line in listing if line and not line.startswith("j")]

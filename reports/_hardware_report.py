@@ -1,7 +1,8 @@
 """The report's hardware-throughput section (`ptmsim report --timing PART`): each evaluation preset placed and
 routed on an FPGA part at the fewest pipeline cuts that meet 100 MHz (`hdl.timing_search`), its throughput
 (Fmax x texels per clock) beside its synthesised area, the seed's 6.5 Mpixel/s and the same datapath's
-OpenCL kernel measured in the report's throughput section; docs/hdl.md, "Timing on FPGA parts"."""
+OpenCL kernel measured in the report's throughput section; docs/hdl.md, "Throughput against area, in the
+report"."""
 
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ def hardware_section(part: str, out: Path, throughput: dict | None = None, names
     """Each preset in ``names`` (default every evaluation preset) as a team integrates it (its result ports
     only: `hdl.generate(..., observe=False)`), timed on ``part`` at the fewest cuts meeting `TARGET_MHZ`
     (inside the pin wrapper where its ports outnumber the part's pins), its generic area synthesised
-    (cached; None without Yosys), and the plot of throughput against area."""
+    (cached), and the plot of throughput against area."""
     import hdl
 
     rows = []
@@ -45,7 +46,7 @@ def hardware_section(part: str, out: Path, throughput: dict | None = None, names
         tried = hdl.timing_search(cfg, part, TARGET_MHZ, wrap=wrap,
                                   design_for=lambda k, cfg=cfg: hdl.generate(cfg, observe=False, cuts=k))
         design, t = tried[-1]
-        area = hdl.synthesise(design)["gate_equivalents"] if hdl.yosys_available() else None
+        area = hdl.synthesise(design)["gate_equivalents"]  # fpga_timing has run Yosys: it is installed
         mtexels = t.fmax_mhz * TEXELS_PER_CLOCK
         kernel = _kernel_mpixels(throughput, name)
         rows.append({"name": name, "top": design.top, "cuts": len(tried) - 1, "latency": design.latency,

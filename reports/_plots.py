@@ -9,6 +9,8 @@ import numpy as np
 
 import ptm
 
+from ._bench import SEED_MPIXELS
+
 
 def _plt():
     import matplotlib
@@ -102,9 +104,7 @@ def hardware_pareto(rows: list[dict], path: Path, part: str) -> str:
             best = mt
     if front:
         ax.step(*zip(*front), where="post", color="grey", lw=0.8, label="Pareto front")
-    if rows:
-        ax.axhline(rows[0]["mtexels_per_s"] / rows[0]["vs_seed"], color="red", lw=0.6, ls="--",
-                   label="the seed's 6.5 Mpixel/s (MMX, 1 GHz)")
+    ax.axhline(SEED_MPIXELS, color="red", lw=0.6, ls="--", label=f"the seed's {SEED_MPIXELS} Mpixel/s (MMX, 1 GHz)")
     ax.set_yscale("log")
     ax.set_xlabel("synthesised area (gate equivalents, Yosys generic flow)")
     ax.set_ylabel(f"Mtexel/s on {part} (Fmax x 1 texel per clock)")

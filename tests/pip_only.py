@@ -12,18 +12,20 @@ need Debian's PoCL."""
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-#: The programs `make tools` installs from Debian (and their helpers), hidden from the command.
-HIDDEN = frozenset({"iverilog", "iverilog-vpi", "vvp", "yosys", "yosys-abc", "yosys-config", "yosys-filterlib",
-                    "yosys-smtbmc", "yosys-witness", "verilator", "verilator_bin", "verilator_bin_dbg",
-                    "verilator_coverage", "verilator_coverage_bin_dbg", "verilator_gantt", "verilator_profcfunc"})
+#: The programs `make tools` installs from Debian (and their helpers), hidden from the command: these names,
+#: and every name starting with one of `HIDDEN_PREFIXES`.
+HIDDEN = frozenset({"iverilog", "iverilog-vpi", "vvp", "yosys"})
+HIDDEN_PREFIXES = ("yosys-", "verilator", "llvm-mca")
 
 
 def hidden(name: str) -> bool:
-    return name in HIDDEN or name.startswith("llvm-mca")
+    return name in HIDDEN or name.startswith(HIDDEN_PREFIXES)
 
 
 def shim_path(folder: Path, path: str | None = None) -> str:
@@ -39,7 +41,7 @@ def shim_path(folder: Path, path: str | None = None) -> str:
             link = folder / exe.name
             if hidden(exe.name) or link.exists() or link.is_symlink() or not exe.is_file() or not os.access(exe, os.X_OK):
                 continue
-            link.symlink_to(exe.resolve())
+            link.symlink_to(exe)  # the name it has on PATH: a wrapper that looks itself up by it still works
     return str(folder)
 
 
@@ -55,10 +57,13 @@ def main(argv: list[str]) -> int:
         print("usage: python -m tests.pip_only CMD [ARGS...]", file=sys.stderr)
         return 2
     folder = Path(tempfile.mkdtemp(prefix="ptmsim_pip_only_"))
-    env = environment(folder)
-    print(f"running without {', '.join(sorted(HIDDEN))} and llvm-mca (PATH={folder})", file=sys.stderr, flush=True)
-    os.execvpe(argv[0], argv, env)
-    return 1  # not reached: exec replaces this process
+    try:
+        env = environment(folder)
+        print(f"running without {', '.join(sorted(HIDDEN))} and {', '.join(p + '*' for p in HIDDEN_PREFIXES)} "
+              f"(PATH={folder})", file=sys.stderr, flush=True)
+        return subprocess.run(argv, env=env).returncode
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import golden
@@ -110,6 +111,14 @@ def test_a_stage_on_both_boards_and_its_mutant(tmp_path, preset):
         assert r[board]["comparisons"] >= 150 * sum(p.role == "expected" for p in design.ports)
     # the random board ran a set of its own (150 drawn), not the golden set (200 drawn)
     assert r["random_transactions"]["transactions"] < r["golden_files"]["transactions"]
+    # coverage: the stage's thresholds, every bin counted as often as the set's own wires reach it
+    from tests.test_rtl_model_stage_thresholds import _wires
+
+    expected = {name: {str(p): int(np.count_nonzero(np.asarray(v).reshape(-1) == p)) for p in points}
+                for name, (v, points) in stage.thresholds(cfg, _wires(stage, cfg, tmp_path / "set")).items()}
+    cov = r["golden_files"]["coverage"]
+    assert expected and cov["bins"] == expected and not cov["unobserved"], cov
+    assert set(r["random_transactions"]["coverage"]["bins"]) == set(expected)
     old, new = MUTANTS[preset]
     r = hdl.run_cocotb(design, sv_text=design.sv.replace(old, new, 1), golden_dir=tmp_path / "set", random=200,
                        seed=3, build_dir=tmp_path / "mutant")

@@ -1,9 +1,11 @@
 """The FuseSoC core file `ptmsim hdl generate --fusesoc` writes: FuseSoC (PyPI's, with edalize) reads it, lints
-the design through it, and builds its plain testbench, which then passes the golden set."""
+the design through it (and fails a design the lint refuses), and builds its plain testbench on Icarus, which
+then passes the golden set."""
 
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -15,14 +17,18 @@ import hdl
 import rtl_model
 from rtl_model import lookup
 from hdl._fusesoc import core_file, core_name
+from hdl._tools import verilator_lint
 from ptmsim.cli import main
 
 pytestmark = pytest.mark.rtl
 
 
 def _fusesoc(root: Path, *args: str) -> subprocess.CompletedProcess:
+    """FuseSoC on the cores in ``root``; edalize runs ``verilator`` from PATH, or ``$VERILATOR_ROOT/bin``:
+    PyPI's wheel, where no Verilator is on PATH (hdl._tools.verilator_lint finds it)."""
+    env = {**os.environ, **verilator_lint()[1]}
     return subprocess.run([sys.executable, "-m", "fusesoc.main", "--cores-root", str(root), *args], cwd=root,
-                          capture_output=True, text=True, timeout=600)
+                          capture_output=True, text=True, timeout=600, env=env)
 
 
 def test_the_core_names_every_file_written_in_its_fileset(tmp_path, capsys):
@@ -51,7 +57,7 @@ def test_a_two_phase_design_and_a_c_model_bench_have_no_icarus_sim_target():
 
 
 @pytest.mark.slow
-def test_fusesoc_lints_builds_and_the_built_bench_passes_the_set(golden_sets, tmp_path):
+def test_fusesoc_reads_the_core_and_lints_the_design_through_it(tmp_path):
     out = tmp_path / "rtl"
     design = hdl.generate(rtl_model.preset("mmx16"))
     hdl.write_design(design, out, fusesoc=True)
@@ -59,8 +65,19 @@ def test_fusesoc_lints_builds_and_the_built_bench_passes_the_set(golden_sets, tm
     assert info.returncode == 0 and "sim" in info.stdout and "lint" in info.stdout, info.stdout + info.stderr
     lint = _fusesoc(out, "run", "--target", "lint", core_name(design))
     assert lint.returncode == 0, (lint.stdout + lint.stderr)[-2000:]
-    if hdl.default_simulator() != "icarus":  # the sim target is Icarus's; without it the lint above is the check
-        return
+    bad = out / f"{design.top}.sv"  # the check can fail: a design Verilator's lint refuses fails the target
+    bad.write_text(design.sv.replace("endmodule", "wire lint_bait;\nendmodule", 1))
+    lint = _fusesoc(out, "run", "--target", "lint", core_name(design))
+    assert lint.returncode != 0 and "lint_bait" in lint.stdout + lint.stderr
+
+
+@pytest.mark.slow
+def test_the_sim_target_builds_a_bench_that_passes_the_set(golden_sets, tmp_path):
+    if shutil.which("iverilog") is None:
+        pytest.skip("the core's sim target runs Icarus, which is not installed (make tools installs it with root)")
+    out = tmp_path / "rtl"
+    design = hdl.generate(rtl_model.preset("mmx16"))
+    hdl.write_design(design, out, fusesoc=True)
     n = json.loads((golden_sets["mmx16"] / "manifest.json").read_text())["vectors"]
     build = _fusesoc(out, "run", "--target", "sim", "--build", core_name(design), f"--N={n}")
     assert build.returncode == 0, (build.stdout + build.stderr)[-2000:]

@@ -12,6 +12,7 @@ from hypothesis import HealthCheck, given, settings
 
 import golden
 import hdl
+import ptm
 import rtl_model
 from tests.helpers import examples
 from tests.strategies import mmx_configs, texel_configs, vlsi_configs
@@ -66,20 +67,24 @@ def test_the_testbench_fails_when_the_count_differs(sets, tmp_path, delta):
 
 
 def test_the_testbench_fails_on_x_and_on_a_wrong_value(sets, tmp_path):
-    """An X in an expected file is named as one by a four-state simulator (Icarus); Verilator is two-state and
-    reads it as 0, so the edited vector is one whose value is not 0, and the bench then fails on the mismatch."""
+    """An X in an expected file is named as one by a four-state simulator (Icarus); on Verilator, which is
+    two-state and would read it as 0, the set is refused before the run, naming the file and line."""
     design = hdl.generate(rtl_model.preset("mmx"))
     lines = (sets["mmx"] / "exp_out_1.hex").read_text().splitlines(keepends=True)
     data = [k for k, ln in enumerate(lines) if not ln.startswith("//")]
     vector = next(v for v, k in enumerate(data) if v >= 3 and int(lines[k], 16) != 0)
     mismatch = f"MISMATCH vector {vector}"
-    for edit, expect in (("xx", "is X or Z" if hdl.default_simulator() == "icarus" else mismatch), ("+1", mismatch)):
+    for edit, expect in (("xx", "is X or Z"), ("+1", mismatch)):
         d = tmp_path / edit.replace("+", "p") / "set"
         shutil.copytree(sets["mmx"], d)
         edited = list(lines)
         k = data[vector]
         edited[k] = "xx\n" if edit == "xx" else f"{(int(lines[k], 16) + 1) & 0xFF:02x}\n"
         (d / "exp_out_1.hex").write_text("".join(edited))
+        if edit == "xx" and hdl.default_simulator() == "verilator":
+            with pytest.raises(ptm.PtmError, match=rf"exp_out_1.hex: line {k + 1} holds an X or Z .*two-state"):
+                _simulate(design, d, d.parent)
+            continue
         out = _simulate(design, d, d.parent)
         assert "PASS" not in out and expect in out, out[-1500:]
 

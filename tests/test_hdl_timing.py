@@ -80,6 +80,7 @@ def test_mmx_places_and_routes_on_the_ecp5(tmp_path, monkeypatch):
                                                            {"engine": "opencl vlsi", "size": 4096, "mpixels_per_s": 1.0}]},
                          names=["mmx"])
     (row,) = h["rows"]
+    assert hdl.cut_points(rtl_model.preset("mmx")) == ()  # so the search tries the uncut design alone
     assert (row["fmax_mhz"], row["cuts"], row["met"], row["wrapped"]) == (t.fmax_mhz, 0, t.fmax_mhz >= 100, False)
     assert row["mtexels_per_s"] == t.fmax_mhz and row["vs_seed"] == t.fmax_mhz / SEED_MPIXELS == t.fmax_mhz / 6.5
     assert row["vs_kernel"] == t.fmax_mhz / 500.0  # the kernel's figure at the largest size timed

@@ -74,14 +74,21 @@ DEVICES = {"OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-rocketlake": 
            "OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-generic": "generic"}
 
 
+def test_llvm_mca_lists_the_cpus_the_names_are_read_against():
+    from kernels._explain import llvm_cpus
+
+    known = llvm_cpus()
+    if not known:  # a machine without root has no llvm-mca; --explain then says so (tests/test_pip_only.py)
+        pytest.skip("llvm-mca is not installed (make tools installs Debian's llvm with root)")
+    assert {"skylake-avx512", "icelake-server", "x86-64", "rocketlake"} <= set(known)
+
+
 @pytest.mark.parametrize("device, cpu", list(DEVICES.items()))
 def test_the_target_cpu_is_the_name_llvm_knows(device, cpu):
     """LLVM's CPU names hold hyphens (skylake-avx512, x86-64-v4): the longest known name that ends the device
     string, from llvm-mca's own list; without one, what follows the four-part target triple."""
-    from kernels._explain import llvm_cpus, target_cpu
+    from kernels._explain import target_cpu
 
-    known = llvm_cpus()
-    assert {"skylake-avx512", "icelake-server", "x86-64", "rocketlake"} <= set(known)  # `make` installs llvm
     assert target_cpu(device) == cpu
     assert target_cpu(device, known=()) == cpu
     # "skylake" is a name too: the longer one wins

@@ -62,4 +62,5 @@ def test_the_hdl_flows_run_on_what_pip_installs(golden_sets, tmp_path):
 
     explain = _run([*ptmsim, "bench", "--explain", "mmx"], env, tmp_path)
     said = explain.stdout + explain.stderr
-    assert "llvm-mca" in said and "Traceback" not in said, said[-2000:]
+    assert explain.returncode == 0 and "Traceback" not in said, said[-2000:]  # the rest of --explain still prints
+    assert "port model: none (llvm-mca is not installed" in said, said[-2000:]

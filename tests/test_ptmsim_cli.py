@@ -98,7 +98,7 @@ def test_usage_errors_exit_2(capsys):
             main(argv)
         assert e.value.code == 2
     err = capsys.readouterr().err  # argparse quotes the choices differently across Python versions
-    assert "--timing: invalid choice: 'ecp5-25f'" in err and all(part in err for part in ("ecp5-25k", "ice40-hx8k"))
+    assert "--timing: invalid choice: 'ecp5-25f'" in err and "ecp5-85k" in err and "ice40" not in err
 
 
 @pytest.mark.slow

@@ -77,10 +77,10 @@ def add_arguments(s) -> None:
                         "its DPI-C wrapper (ptm_dpi.c), and make tb_<top>.sv take its expected values from the "
                         "model (Verilator; docs/cmodel.md). Evaluation datapaths only")
     h.add_argument("--fusesoc", action="store_true",
-                   help="also write <top>.core, a FuseSoC core file (CAPI2) naming every file written: targets "
+                   help="also write <top>.core, a FuseSoC core file (CAPI2) naming the design's files: targets "
                         "default (the design and its constraint files), lint (Verilator) and sim (the plain "
-                        "testbench on Icarus; run it in a golden set's directory with --N=<vectors>; "
-                        "docs/hdl.md, \"FuseSoC\")")
+                        "testbench on Icarus: build it with fusesoc run --target sim --build CORE --N=<vectors>, "
+                        "then run the compiled bench in a golden set's directory; docs/hdl.md, \"FuseSoC\")")
     _part_args(h, "also write the part's constraint file (<top>.lpf for ECP5, <top>.pcf for iCE40): "
                   "the clock at --freq, and <top>.sdc (the clock and the frame registers' multicycle "
                   "paths, for tools that read SDC); ")
@@ -394,7 +394,8 @@ def _extra_benches(a, cfg, design) -> list[str]:
             out.append("C model through DPI-C (Verilator): " + _verdict(said))
         if a.axis:
             core = hdl.generate(cfg, observe=False, flow_control=True, cuts=a.pipeline_cuts)
-            said = hdl.run_axis_bench(core, a.golden, f"{work}/axis", slices=a.register_slices)
+            said = hdl.run_axis_bench(core, a.golden, f"{work}/axis", slices=a.register_slices,
+                                      simulator=a.simulator)
             out.append(f"AXI4-Stream wrapper{' with register slices' if a.register_slices else ''}: " + _verdict(said))
     return out
 

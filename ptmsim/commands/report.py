@@ -32,7 +32,9 @@ def add_arguments(s) -> None:
     area.add_argument("--no-area", dest="area", action="store_false", help="skip synthesis")
     import hdl
 
-    s.add_argument("--timing", choices=list(hdl.PARTS), default=None, metavar="PART",
+    # the ECP5 parts: vlsi-texel fits no iCE40 (and one preset that does not fit would end the report)
+    s.add_argument("--timing", choices=[k for k, p in hdl.PARTS.items() if p.family == "ecp5"], default=None,
+                   metavar="PART",
                    help="also place and route every evaluation preset on this FPGA part (one of %(choices)s) at the "
                         "fewest pipeline cuts that meet 100 MHz, for a hardware-throughput section: Fmax x texels "
                         "per clock against area, the seed's 6.5 Mpixel/s and the OpenCL kernels (nextpnr from "

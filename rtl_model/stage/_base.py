@@ -23,7 +23,7 @@ from .._float import FloatFormat, FloatRounding, float_format
 from .._formats import Format, Overflow, Rounding
 from .._wires import Wire
 
-__all__ = ["Stage", "StageBench", "StageConfig", "StageResult", "scale_bias_registers"]
+__all__ = ["Stage", "StageBench", "StageConfig", "StageResult", "scale_bias_registers", "tie_residue"]
 
 #: Every stage by its config type (filled as stages are made): nested configs find their stage here.
 _BY_CONFIG: dict[type, "Stage"] = {}
@@ -203,6 +203,13 @@ class Stage:
         for name, v in stages.items():
             assert fmts[name].contains(np.asarray(v)), name
 
+    def thresholds(self, cfg, st: dict) -> dict[str, tuple[np.ndarray, list[int]]]:
+        """For each rounding step and saturation threshold of the stage: a value computed from ``st`` (traced
+        wires of some transactions, each (k,) or (k, lanes)) and the points on and either side of the
+        threshold, as `Architecture.thresholds` gives the evaluation datapaths': the cocotb boards'
+        coverage bins (hdl._coverage). A KeyError names a wire ``st`` lacks (the design does not observe it)."""
+        return {}
+
     # -- runs --------------------------------------------------------------------
     def run(self, cfg, *inputs, trace: bool = False) -> StageResult:
         """The model on the stage's own inputs (as a testbench drives it)."""
@@ -217,6 +224,13 @@ class Stage:
         largest side a slow model is timed at; ``cache``: inputs shared between stages, e.g. the normals'
         quotients), or None where the benchmark does not time this stage."""
         return None
+
+
+def tie_residue(x: np.ndarray, s: int) -> np.ndarray:
+    """How far ``x``'s ``s`` dropped bits sit from the rounding tie (half their LSB), in units of the lowest
+    bit: 0 at the tie, -1 and 1 either side (the bins a rounding step's coverage counts). ``s`` >= 1."""
+    x = np.asarray(x, dtype=np.int64)
+    return (x & ((1 << s) - 1)) - (1 << (s - 1))
 
 
 def _show(v):

@@ -17,7 +17,7 @@ from .._exact import dyadic, round_dyadic
 from .._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise, requantise_mask
 from .._wires import Wire, wire
 from . import normals as nrm
-from ._base import Stage, StageBench, StageConfig, StageResult, scale_bias_registers
+from ._base import Stage, StageBench, StageConfig, StageResult, scale_bias_registers, tie_residue
 from ._oracle import round_fraction
 
 __all__ = ["GainConfig", "GAIN_PRESETS", "GAIN", "GainStage", "gain_wires", "gain_registers", "gain_register",
@@ -252,6 +252,30 @@ class GainStage(Stage):
     doc = ("docs/reflectance.md", "Fixed point: the diffuse-gain stage")
     kernel = "ptm_gain.cl"
     wires, run, oracle = staticmethod(gain_wires), staticmethod(run_gain), staticmethod(oracle_texel)
+
+    def thresholds(self, cfg, st):
+        # The three terms' rounding (p3, p4, q to p3r, p4r, qr), and each gained output word's rounding and
+        # saturation (curv's three, lin3, lin4, const5 into out's format). Sampled on every texel's wires:
+        # a texel without a normal computes them too, and its output mux passes its coefficients instead
+        # (the design observes no valid bit).
+        fmt = {w.stage: w.format() for w in gain_wires(cfg)}
+        out = {}
+        for term, rounded in (("p3", "p3r"), ("p4", "p4r"), ("q", "qr")):
+            drop = fmt[term].frac_bits - fmt[rounded].frac_bits
+            if drop > 0:
+                out[f"{rounded} rounding tie, LSBs from it"] = (tie_residue(st[term], drop), [-1, 0, 1])
+        o = fmt["out"]
+        curv = np.asarray(st["curv"], np.int64).reshape(-1, 3)
+        for name, values, src in (("curv", curv, fmt["curv"]), ("lin3", st["lin3"], fmt["lin3"]),
+                                  ("lin4", st["lin4"], fmt["lin4"]), ("const5", st["const5"], fmt["const5"])):
+            values = np.asarray(values, np.int64)
+            drop = src.frac_bits - o.frac_bits
+            if drop > 0:
+                out[f"out rounding tie from {name}, LSBs from it"] = (tie_residue(values, drop), [-1, 0, 1])
+            # the word rounded but not saturated (a format wide enough for it): its distance from out's limits
+            wide = requantise(values, src, Format(src.bits + 2, o.frac_bits, True), cfg.out_round, Overflow.SAT)[0]
+            out[f"out saturation from {name}"] = (wide, [o.min_raw - 1, o.min_raw, o.max_raw, o.max_raw + 1])
+        return out
 
     def run_ptm(self, cfg: GainConfig, p, g: float) -> StageResult:
         """The normals datapath, then this stage, on an LRGB PTM: ``valid`` is the normals' (where

@@ -12,7 +12,7 @@ import numpy as np
 
 from .._formats import ConfigError, Format, Overflow, Rounding, requantise
 from .._wires import Wire, wire
-from ._base import Stage, StageConfig, StageResult
+from ._base import Stage, StageConfig, StageResult, tie_residue
 from ._oracle import round_fraction
 
 __all__ = ["MipConfig", "MIP_PRESETS", "MIP", "MipStage", "mip_wires", "run_mip", "oracle_quad"]
@@ -69,6 +69,10 @@ class MipStage(Stage):
     no_kernel = "no kernel yet: a mip level is built once per PTM, not per frame (ptm.mip_levels runs it in numpy)"
     takes = ""  # it takes blocks of bytes, not a PTM (its RTL: hdl.stage.mip)
     wires, run, oracle = staticmethod(mip_wires), staticmethod(run_mip), staticmethod(oracle_quad)
+
+    def thresholds(self, cfg, st):
+        # the mean's two fraction bits: 1/2 is the tie (the only threshold: the mean cannot exceed 255)
+        return {"out rounding tie, quarters from it": (tie_residue(st["sum"], 2), [-1, 0, 1])}
 
 
 MIP = MipStage()

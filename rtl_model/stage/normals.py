@@ -332,6 +332,25 @@ class NormalsStage(Stage):
     kernel, takes = "ptm_normals.cl", "config"  # channels 1: an LRGB PTM; 3: an RGB one (check_input)
     wires, run, oracle = staticmethod(normals_wires), staticmethod(run_normals), staticmethod(oracle_texel)
 
+    def thresholds(self, cfg, st):
+        # On the concave texels (the divider's result is used only there): the quotients' rounding, 2r - d
+        # in half-LSBs of the quotient from the tie (r the remainder of num 2^F / det); their saturation
+        # to s2.F; and r2 against 1 (the unit disk's edge, where a texel stops being valid).
+        f = cfg.quot_frac
+        concave = np.asarray(st["concave"]).reshape(-1).astype(bool)
+        det = np.asarray(st["det"], np.int64).reshape(-1)[concave]
+        num = np.asarray(st["num"], np.int64).reshape(-1, 2)[concave]
+        n = num << f
+        d = det[:, None]
+        r = n - np.floor_divide(n, d) * d  # 0 <= r < d
+        qmax, qmin = (1 << (f + 1)) - 1, -(1 << (f + 1))
+        raw = np.stack([_round_div(n[:, i], det, cfg.div_round) for i in range(2)], axis=1)
+        one = 1 << (2 * f)
+        r2 = np.asarray(st["r2"], np.int64).reshape(-1)[concave]
+        return {"quot rounding tie, half-LSBs from it": (2 * r - d, [-1, 0, 1]),
+                "quot saturation": (raw, [qmin - 1, qmin, qmax, qmax + 1]),
+                "r2 at 1 (the unit disk's edge)": (r2, [one - 1, one, one + 1])}
+
     def run_ptm(self, cfg: NormalsConfig, p, trace: bool = False, carry: bool = False) -> StageResult:
         return run_normals(cfg, p.coeffs, p.scale, p.bias, trace, carry, kind=p.kind)
 

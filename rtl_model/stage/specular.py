@@ -17,7 +17,7 @@ from .._exact import dyadic, round_dyadic
 from .._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise
 from .._wires import Wire, wire
 from . import normals as nrm
-from ._base import Stage, StageBench, StageConfig, StageResult
+from ._base import Stage, StageBench, StageConfig, StageResult, tie_residue
 from ._oracle import round_fraction
 
 __all__ = ["SpecularConfig", "SPECULAR_PRESETS", "SPECULAR", "SpecularStage", "SpecularFrame", "specular_wires",
@@ -266,6 +266,25 @@ class SpecularStage(Stage):
     doc = ("docs/reflectance.md", "Fixed point: the specular unit")
     kernel = "ptm_specular.cl"
     wires, run, oracle = staticmethod(specular_wires), staticmethod(run_specular), staticmethod(oracle_texel)
+
+    def thresholds(self, cfg, st):
+        # N.H's rounding to dot_frac bits and its clamp to [0, 1]; the output bytes' rounding of mix and their
+        # saturation at 255. Sampled on every texel's wires: a no-normal texel's mix too, which the output
+        # mux then drops for its diffuse term alone (the design observes no valid bit).
+        fmt = {w.stage: w.format() for w in specular_wires(cfg)}
+        d, shift = cfg.dot_frac, fmt["dot"].frac_bits - cfg.dot_frac
+        out = {}
+        if shift > 0:
+            out["ndoth rounding tie, LSBs from it"] = (tie_residue(st["dot"], shift), [-1, 0, 1])
+        nd = requantise(np.asarray(st["dot"], np.int64), fmt["dot"], _S(fmt["dot"].bits, d), cfg.dot_round,
+                        Overflow.SAT)[0]
+        out["ndoth clamp at 0"] = (nd, [-1, 0, 1])
+        out["ndoth saturation at 1"] = (nd, [(1 << d) - 1, 1 << d, (1 << d) + 1])
+        drop = fmt["mix"].frac_bits  # mix's fraction bits: the byte keeps none
+        mix = np.asarray(st["mix"], np.int64)
+        out["out rounding tie, LSBs from it"] = (tie_residue(mix, drop), [-1, 0, 1])
+        out["out saturation at 255"] = ((mix + (1 << (drop - 1))) >> drop, [254, 255, 256])
+        return out
 
     def run_ptm(self, cfg: SpecularConfig, p, light, kd: float, ks: float, n: float, datapath) -> StageResult:
         """The chain on an LRGB PTM under one light: the evaluation ``datapath``'s image as the diffuse
