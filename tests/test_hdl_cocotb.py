@@ -70,8 +70,8 @@ def test_a_failing_run_can_record_its_waveform(tmp_path):
     cfg = rtl_model.preset("vlsi")
     r = hdl.run_cocotb(hdl.generate(cfg), sv_text=mutant("vlsi"), random=2000, build_dir=tmp_path / "sim", waves=True)
     assert not r["passed"] and r["waves"] is not None
-    fst = Path(r["waves"])
-    assert fst.suffix == ".fst" and fst.stat().st_size > 1000
+    waves = Path(r["waves"])  # Icarus writes an FST, Verilator a VCD
+    assert waves.suffix == (".fst" if hdl.default_simulator() == "icarus" else ".vcd") and waves.stat().st_size > 1000
     assert "waves" not in hdl.run_cocotb(hdl.generate(cfg), random=10, build_dir=tmp_path / "sim2")
 
 
