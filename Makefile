@@ -23,7 +23,7 @@ run: $(STAMP) tools
 	$(BIN)/ptmsim report --out reports/latest
 
 # The suite on every core (pytest-xdist; at most 4 workers, each building its own kernels and sets):
-# 6.5-8.3 minutes from a fresh clone with empty caches on the 2-core AMD host, 5.2-6.5 in a warm checkout (the host's speed drifts).
+# 6.5-9.4 minutes from a fresh clone on the 2-core AMD host, 6.4-7.9 in a warm checkout (the host's speed drifts by a third).
 PYTEST_WORKERS ?= -n auto --maxprocesses 4
 test: $(STAMP) tools
 	$(BIN)/python -m pytest -q $(PYTEST_WORKERS)
