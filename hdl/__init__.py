@@ -16,9 +16,9 @@ from ._lint import lint
 from ._plain import run_plain_bench
 from ._sim import SIMULATORS, default_simulator, simulate
 from ._synth import FLOWS, BackgroundSynthesis, synthesise, synthesise_many, yosys_version
-from ._timing import PARTS, Timing, constraints, fpga_timing, sdc, timing_search
+from ._timing import PARTS, Timing, constraints, fpga_timing, port_bits, sdc, timing_search
 from ._tools import verilator_for_cocotb, yosys_available
 
-__all__ = ["cut_points", "axis_testbench", "axis_top", "axis_wrapper", "run_axis_bench", "BUILDERS", "builder", "Design", "FLOWS", "PARTS", "Timing", "constraints", "fpga_timing", "generate", "lint", "timing_search",
+__all__ = ["cut_points", "axis_testbench", "axis_top", "axis_wrapper", "run_axis_bench", "BUILDERS", "builder", "Design", "FLOWS", "PARTS", "Timing", "constraints", "fpga_timing", "generate", "lint", "port_bits", "timing_search",
            "run_cocotb", "run_plain_bench", "sdc", "SIMULATORS", "default_simulator", "simulate", "BackgroundSynthesis", "synthesise", "synthesise_many",
            "verilator_for_cocotb", "write_design", "yosys_available", "yosys_version"]

@@ -42,7 +42,7 @@ def hardware_section(part: str, out: Path, throughput: dict | None = None, names
     names = list(names or rtl_model.PRESETS)
     for i, name in enumerate(names):
         cfg = rtl_model.preset(name)
-        wrap = hdl._timing.port_bits(hdl.generate(cfg, observe=False)) > hdl.PARTS[part].ios
+        wrap = hdl.port_bits(hdl.generate(cfg, observe=False)) > hdl.PARTS[part].ios
         tried = hdl.timing_search(cfg, part, TARGET_MHZ, wrap=wrap,
                                   design_for=lambda k, cfg=cfg: hdl.generate(cfg, observe=False, cuts=k))
         design, t = tried[-1]

@@ -77,3 +77,18 @@ def model_equals_oracle(p: ptm.Ptm, light, cfg):
                 if name not in ("frame", "channels", "light", "terms", "scale", "out"):
                     assert ev.stages[name][y, x].tolist() == want, f"{where} stage {name}"
     return ev
+
+
+def stage_set_wires(stage, cfg, directory) -> dict:
+    """A stage's golden set's wires, each (k,) or (k, lanes), as `Stage.thresholds` takes them."""
+    import golden
+    from golden._check import set_values
+
+    files = golden.read_manifest(directory)["files"]
+    out = {}
+    for w in stage.wires(cfg):
+        if w.lanes == 1 and f"{w.stage}.hex" in files:
+            out[w.stage] = set_values(directory, files, w.stage)
+        elif w.lanes > 1 and f"{w.stage}_0.hex" in files:
+            out[w.stage] = np.stack([set_values(directory, files, f"{w.stage}_{i}") for i in range(w.lanes)], axis=1)
+    return out

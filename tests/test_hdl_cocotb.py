@@ -112,10 +112,10 @@ def test_a_stage_on_both_boards_and_its_mutant(tmp_path, preset):
     # the random board ran a set of its own (150 drawn), not the golden set (200 drawn)
     assert r["random_transactions"]["transactions"] < r["golden_files"]["transactions"]
     # coverage: the stage's thresholds, every bin counted as often as the set's own wires reach it
-    from tests.test_rtl_model_stage_thresholds import _wires
+    from tests.helpers import stage_set_wires
 
     expected = {name: {str(p): int(np.count_nonzero(np.asarray(v).reshape(-1) == p)) for p in points}
-                for name, (v, points) in stage.thresholds(cfg, _wires(stage, cfg, tmp_path / "set")).items()}
+                for name, (v, points) in stage.thresholds(cfg, stage_set_wires(stage, cfg, tmp_path / "set")).items()}
     cov = r["golden_files"]["coverage"]
     assert expected and cov["bins"] == expected and not cov["unobserved"], cov
     assert set(r["random_transactions"]["coverage"]["bins"]) == set(expected)

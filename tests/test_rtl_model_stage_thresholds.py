@@ -10,20 +10,8 @@ import numpy as np
 import pytest
 
 import golden
-from golden._check import set_values
 from rtl_model.stage import STAGES
-
-
-def _wires(stage, cfg, directory) -> dict:
-    """The set's traced wires as a stage's thresholds take them: (k,) or (k, lanes)."""
-    files = golden.read_manifest(directory)["files"]
-    out = {}
-    for w in stage.wires(cfg):
-        if w.lanes == 1 and f"{w.stage}.hex" in files:
-            out[w.stage] = set_values(directory, files, w.stage)
-        elif w.lanes > 1 and f"{w.stage}_0.hex" in files:
-            out[w.stage] = np.stack([set_values(directory, files, f"{w.stage}_{i}") for i in range(w.lanes)], axis=1)
-    return out
+from tests.helpers import stage_set_wires
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +23,7 @@ def sets(tmp_path_factory):
         cfg = stage.preset(preset)
         d = tmp_path_factory.mktemp(preset.replace("-", "_"))
         golden.generate_stage_set(name, cfg, d, seed=8, count=400)
-        out[preset] = (stage, cfg, _wires(stage, cfg, d))
+        out[preset] = (stage, cfg, stage_set_wires(stage, cfg, d))
     return out
 
 
@@ -61,7 +49,7 @@ def test_the_specular_thresholds_are_its_wires_before_their_clamps(sets, preset)
     nd = th["ndoth clamp at 0"][0]
     assert np.array_equal(np.clip(nd, 0, 1 << d), st["ndoth"])  # the pre-clamp N.H is the wire's source
     assert np.array_equal(th["ndoth saturation at 1"][0], nd)
-    drop = [w for w in stage.wires(cfg) if w.stage == "dot"][0].format().frac_bits - d
+    drop = stage.formats(cfg)["dot"].frac_bits - d
     tie = th["ndoth rounding tie, LSBs from it"][0]
     for x, v in zip(st["dot"][:200], tie[:200]):
         assert (Fraction(int(x), 1 << drop) % 1 == Fraction(1, 2)) == (v == 0)
@@ -73,7 +61,8 @@ def test_the_specular_thresholds_are_its_wires_before_their_clamps(sets, preset)
 def test_the_gain_saturation_values_are_the_words_before_out_clamps_them(sets):
     stage, cfg, st = sets["gain"]
     th = stage.thresholds(cfg, st)
-    o = [w for w in stage.wires(cfg) if w.stage == "out"][0].format()
+    fmt = stage.formats(cfg)
+    o = fmt["out"]
     k = st["out"].shape[0]
     words = np.concatenate([th["out saturation from curv"][0], th["out saturation from lin3"][0][:, None],
                             th["out saturation from lin4"][0][:, None], th["out saturation from const5"][0][:, None]],
@@ -84,7 +73,6 @@ def test_the_gain_saturation_values_are_the_words_before_out_clamps_them(sets):
     assert np.array_equal(clamped[gained], st["out"][gained]) and gained.any() and (~gained).any()
     for term, rounded in (("p3", "p3r"), ("p4", "p4r"), ("q", "qr")):
         values, points = th[f"{rounded} rounding tie, LSBs from it"]
-        fmt = {w.stage: w.format() for w in stage.wires(cfg)}
         drop = fmt[term].frac_bits - fmt[rounded].frac_bits
         for x, v in zip(st[term][:200], values[:200]):
             assert (Fraction(int(x), 1 << drop) % 1 == Fraction(1, 2)) == (v == 0)

@@ -258,7 +258,7 @@ class GainStage(Stage):
         # saturation (curv's three, lin3, lin4, const5 into out's format). Sampled on every texel's wires:
         # a texel without a normal computes them too, and its output mux passes its coefficients instead
         # (the design observes no valid bit).
-        fmt = {w.stage: w.format() for w in gain_wires(cfg)}
+        fmt = self.formats(cfg)
         out = {}
         for term, rounded in (("p3", "p3r"), ("p4", "p4r"), ("q", "qr")):
             drop = fmt[term].frac_bits - fmt[rounded].frac_bits

@@ -271,7 +271,7 @@ class SpecularStage(Stage):
         # N.H's rounding to dot_frac bits and its clamp to [0, 1]; the output bytes' rounding of mix and their
         # saturation at 255. Sampled on every texel's wires: a no-normal texel's mix too, which the output
         # mux then drops for its diffuse term alone (the design observes no valid bit).
-        fmt = {w.stage: w.format() for w in specular_wires(cfg)}
+        fmt = self.formats(cfg)
         d, shift = cfg.dot_frac, fmt["dot"].frac_bits - cfg.dot_frac
         out = {}
         if shift > 0:
