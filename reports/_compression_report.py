@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import imagecodecs
 import numpy as np
 
 import ptm
@@ -18,6 +19,31 @@ __all__ = ["compression_section", "render_compression", "SEED_FIGURES"]
 SEED_FIGURES = {"lossless": 27.4, "1 grey level": 17.1, "2 grey levels": 13.5, "4 grey levels": 10.1}
 #: Palette sizes in the table (ptm.palettise, seed 0).
 PALETTE_ENTRIES = (16, 64, 256)
+#: libjxl's effort for the lossless baseline rows (its default; docs/formats.md has effort 9 too).
+JPEG_XL_EFFORT = 7
+
+
+def _jpeg_xl_rows(p: ptm.Ptm) -> list[dict]:
+    """JPEG XL lossless on the same nine byte planes, the baseline ptmsim's lossless form is measured
+    against: each plane as a grey image, and the colour planes as one RGB image (libjxl's reversible
+    colour transforms between them). Not a .ptm form: measured by round trip, each stream decoded and
+    compared with its planes, so the 0 error in the row is measured, not assumed."""
+    planes = np.concatenate([p.coeffs, p.rgb], axis=2)
+    groups = {"JPEG XL lossless per plane (baseline, not a .ptm form)": [[k] for k in range(9)],
+              "JPEG XL lossless, colour as one RGB image (baseline, not a .ptm form)": [[k] for k in range(6)] + [[6, 7, 8]]}
+    rows = []
+    for label, group in groups.items():
+        size = 0
+        for ks in group:
+            image = np.ascontiguousarray(planes[:, :, ks[0]] if len(ks) == 1 else planes[:, :, ks])
+            stream = imagecodecs.jpegxl_encode(image, lossless=True, effort=JPEG_XL_EFFORT)
+            back = imagecodecs.jpegxl_decode(stream).reshape(image.shape)
+            if not np.array_equal(back, image):  # libjxl's lossless mode broke its promise: no row to show
+                raise RuntimeError(f"JPEG XL's lossless round trip changed planes {ks} ({label})")
+            size += len(stream)
+        rows.append({"encoding": label, "bytes": size, "bits_per_texel": 8 * size / (p.width * p.height),
+                     "max_coefficient_error": 0, "relit_max": 0, "relit_mean": 0.0, "baseline": True})
+    return rows
 
 
 def _encodings(p: ptm.Ptm) -> list[tuple[str, dict]]:
@@ -60,6 +86,7 @@ def compression_section(name: str, p: ptm.Ptm, tmp: Path | None = None) -> dict 
         rows.append({"encoding": label, "bytes": len(data), "bits_per_texel": 8 * len(data) / texels,
                      "max_coefficient_error": coef, "relit_max": int(relit.max()),
                      "relit_mean": float(relit.mean())})
+    rows += _jpeg_xl_rows(p)
     out = {"lights": len(lights), "rows": rows, "seed": SEED_FIGURES}
     if tmp is not None:
         out["plot"] = rate_distortion(rows, SEED_FIGURES, tmp / f"rate_distortion_{name}.png",
@@ -87,6 +114,13 @@ def render_compression(inputs: list[dict]) -> list[str]:
         for r in c["rows"]:
             L.append(f"| {r['encoding']} | {r['bits_per_texel']:.2f} | {r['max_coefficient_error']} | "
                      f"{r['relit_max']} | {r['relit_mean']:.3f} |")
+        ours = next(r for r in c["rows"] if r["encoding"] == "JPEG-LS NEAR 0")
+        jxl = min((r for r in c["rows"] if r.get("baseline")), key=lambda r: r["bits_per_texel"])
+        verdict = "beats" if ours["bits_per_texel"] < jxl["bits_per_texel"] else "does not beat"
+        L += ["", f"Lossless, ptmsim's form (JPEG-LS NEAR 0 with plane prediction, "
+              f"{ours['bits_per_texel']:.2f} bits per texel) {verdict} JPEG XL's best here "
+              f"({jxl['bits_per_texel']:.2f}, {jxl['encoding'].split(' (')[0]}; effort {JPEG_XL_EFFORT}). "
+              "docs/formats.md lists the routes measured against it."]
         seed = c["seed"]
         L += ["", "The seed's figures for perceptually lossless results (bits per pixel, an original of 72-144): "
               + ", ".join(f"{k} {v}" for k, v in seed.items()) + ". Their error is in relit grey levels, as the "

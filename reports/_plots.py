@@ -167,7 +167,7 @@ def rate_distortion(rows: list[dict], seed: dict, path: Path, title: str) -> str
     with the seed's "perceptually lossless" figures as points on the max panel."""
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(9.6, 3.8), dpi=100)
-    families = (("JPEG-LS", "o-"), ("JPEG q", "s-"), ("palette", "^"), ("raw", "D"))
+    families = (("JPEG-LS", "o-"), ("JPEG q", "s-"), ("JPEG XL", "x"), ("palette", "^"), ("raw", "D"))
     for ax, key, label in ((axes[0], "relit_max", "relit max (grey levels)"),
                            (axes[1], "relit_mean", "relit mean (grey levels)")):
         for fam, style in families:

@@ -106,3 +106,23 @@ def test_the_search_proposes_nears_per_plane_group(fitted):
     assert any(lb.startswith("JPEG-LS NEAR a0..a5 0, RGB 4") for lb in labels)
     assert any("by scale" in lb for lb in labels)
     assert not any("a0..a5" in c[0] for c in ptm.candidate_encodings(fitted["LRGB"], 0))  # lossless: none
+
+
+def test_the_lossless_routes_example_runs(tmp_path, fitted):
+    """docs/examples/lossless_routes.py, the measurement behind docs/formats.md's routes against JPEG XL,
+    stays runnable: every route's streams round-trip (it checks) and each is printed."""
+    import subprocess
+    import sys
+
+    from tests.helpers import REPO
+
+    p = fitted["LRGB"]
+    small = ptm.Ptm(coeffs=p.coeffs[:48, :64], rgb=p.rgb[:48, :64], scale=p.scale, bias=p.bias)
+    (tmp_path / "small.ptm").write_bytes(ptm.encode_ptm(small, "LRGB"))
+    run = subprocess.run([sys.executable, str(REPO / "docs" / "examples" / "lossless_routes.py"),
+                          str(tmp_path / "small.ptm"), "--effort", "3"], capture_output=True, text=True, cwd=REPO)
+    assert run.returncode == 0, run.stderr
+    lines = run.stdout.splitlines()
+    assert lines[0].startswith(f"{tmp_path / 'small.ptm'} (64x48)") and len(lines) == 9
+    bits = [float(line.split()[0]) for line in lines[1:]]
+    assert all(0 < b < 72 for b in bits) and "ptmsim JPEGLS_LRGB NEAR 0" in lines[-1]

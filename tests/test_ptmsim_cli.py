@@ -132,6 +132,12 @@ def test_report_quick(tmp_path):
     assert comp["raw LRGB"]["relit_max"] == 0 and comp["JPEG-LS NEAR 0"]["relit_max"] == 0
     assert comp["JPEG-LS NEAR 2"]["max_coefficient_error"] <= 2 < comp["JPEG q50"]["max_coefficient_error"]
     assert comp["JPEG-LS NEAR 0"]["bits_per_texel"] < comp["raw LRGB"]["bits_per_texel"] / 2
+    jxl = [r for r in comp.values() if r.get("baseline")]  # JPEG XL lossless, verified by round trip
+    assert len(jxl) == 2 and all(r["encoding"].startswith("JPEG XL lossless") for r in jxl)
+    assert all(0 < r["bits_per_texel"] < comp["raw LRGB"]["bits_per_texel"] / 2 for r in jxl)
+    best = min(r["bits_per_texel"] for r in jxl)
+    verdict = "beats" if comp["JPEG-LS NEAR 0"]["bits_per_texel"] < best else "does not beat"
+    assert f"{verdict} JPEG XL's best here ({best:.2f}," in index
     pal = inp["palette"]
     assert pal["lookup_bit_exact"] and (out / pal["plot"]).is_file() and f"]({pal['plot']})" in index
     for r in pal["rows"]:
