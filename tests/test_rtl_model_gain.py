@@ -169,5 +169,11 @@ def test_refusals():
         G.run_gain(G.GainConfig(), np.zeros((1, 6), np.uint8), np.zeros((1, 2), int), np.ones(1, bool),
                    np.ones(6), [0, 0, 0, 0, 0, 300], 2.0)
     assert e.value.field == "bias"
+    with pytest.raises(ConfigError, match="at most out_frac 36") as e:  # const5, s50.24, moved to 37 bits of fraction
+        G.GainConfig(out_bits=60, out_frac=37)
+    assert e.value.field == "out_frac"
+    rng = np.random.default_rng(1)  # the widest accepted FO runs: every source's left shift fits the host
+    coef, quot = rng.integers(0, 256, (64, 6)).astype(np.uint8), rng.integers(-4096, 4096, (64, 2))
+    G.run_gain(G.GainConfig(out_bits=60, out_frac=36), coef, quot, np.ones(64, bool), np.ones(6), [128] * 6, 2.0)
     cfg = G.GAIN.configure("gain", ["term_frac=10", "normals.quot_frac=10"])
     assert cfg.term_frac == 10 and cfg.normals.quot_frac == 10 and cfg.name.startswith("gain+")

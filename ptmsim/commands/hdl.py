@@ -153,7 +153,8 @@ def _test_parser(hsub) -> None:
     h.add_argument("--register-slices", action="store_true", help="with --axis: the wrapper with register slices")
     h.add_argument("--c-model", action="store_true",
                    help="with --golden: also the plain bench with its expected values from the C reference model "
-                        "through DPI-C (each first checked against the set's file; Verilator; docs/cmodel.md)")
+                        "through DPI-C (each first checked against the set's file; Verilator; docs/cmodel.md); for a "
+                        "stage with a C model (mip, gain, specular, normals), that model against every file of the set")
     _outputs_only_arg(h)
     h.set_defaults(run=run_test)
 
@@ -371,11 +372,31 @@ def _check_slices(a) -> None:
         raise ptm.PtmError("--register-slices shapes the AXI4-Stream wrapper: give --axis too")
 
 
+def _stage_c_model_verdict(cfg, directory, work) -> str:
+    """A stage's C model (hdl/cmodel/stage_<name>.c) on a golden set: PASS with the values it equalled,
+    or FAIL with the mismatching vectors per file."""
+    from pathlib import Path
+
+    from hdl._cmodel_stage import STAGE_C_MODELS, StageCModel, stage_io
+
+    name = cfg.stage.name
+    if name not in STAGE_C_MODELS:
+        raise ptm.PtmError(f"the C models cover the evaluation datapaths and the stages {', '.join(STAGE_C_MODELS)}, "
+                           f"not {cfg.name}")
+    bad = StageCModel(name, work).check_set(directory)
+    outputs = stage_io(directory)[1]
+    vectors = json.loads((Path(directory) / "manifest.json").read_text())["vectors"]
+    if bad:
+        return "FAIL " + ", ".join(f"{stem}: {n} of {vectors} vectors differ" for stem, n in bad.items())
+    return f"PASS {len(outputs) * vectors} values of {vectors} vectors equal the set's {len(outputs)} computed files"
+
+
 def _extra_benches(a, cfg, design) -> list[str]:
     """--sva and --axis: each bench's last line, ``"<bench>: PASS ..."`` or its failure."""
     import tempfile
 
     import hdl
+    import rtl_model
 
     out = []
     with tempfile.TemporaryDirectory(prefix="ptmsim_hdl_test_") as work:
@@ -385,7 +406,10 @@ def _extra_benches(a, cfg, design) -> list[str]:
             except ptm.PtmError as e:  # an assertion stops the simulation: its message is the result
                 said = f"FAIL {e}"
             out.append("assertions (Verilator --assert): " + _verdict(said))
-        if a.c_model:
+        if a.c_model and isinstance(cfg, rtl_model.StageConfig):
+            out.append("C model on the set (ctypes; the stages' models have no DPI-C bench yet): "
+                       + _stage_c_model_verdict(cfg, a.golden, f"{work}/c_model"))
+        elif a.c_model:
             from hdl._cmodel import c_config
 
             c_config(cfg)

@@ -27,6 +27,7 @@ __all__ = ["GainConfig", "GAIN_PRESETS", "GAIN", "GainStage", "gain_wires", "gai
 MAX_GAIN = ptm_mod.MAX_DIFFUSE_GAIN
 _HOST_BITS = HOST_BITS  # the model's int64 arithmetic: every wire within 60 bits
 _CHUNK = 1 << 15  # texels per chunk of the untraced model
+_SHIFT_BITS = 62  # rtl_model.requantise's limit on a value moved left (int64 with its sign and one spare)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,6 +67,12 @@ class GainConfig(StageConfig):
             self.need(bits <= _HOST_BITS, field, f"wire {stage} needs {bits} bits, beyond the host's {_HOST_BITS} (the "
                       "model computes in int64); narrow the normals datapath's scale_fmt or quot_frac, term_frac or "
                       "gain_frac")
+        # each source moves to out_frac by a left shift where out_frac is finer: the widest shifted one bounds it
+        limit, stage, (bits, frac) = min((_SHIFT_BITS - b + fr, name, (b, fr)) for name, (b, fr) in _out_sources(self).items())
+        self.need(self.out_frac <= limit, "out_frac",
+                  f"out_frac {self.out_frac} moves wire {stage} (s{bits}.{frac}) left into "
+                  f"{bits + self.out_frac - frac} bits, beyond the host's {_SHIFT_BITS}; at most out_frac {limit} "
+                  "with these widths")
 
 
 def _dims(cfg: GainConfig) -> tuple[int, int, int, int, int, int]:
@@ -78,6 +85,14 @@ def _widths(cfg: GainConfig) -> dict[str, int]:
     sb, sf, f, fg, ft, fo = _dims(cfg)
     return {"p3": 12 + sb + f, "q": 13 + sb + 2 * f, "qr": 14 + sb - sf + ft, "const5": 22 + sb - sf + ft + fg,
             "out": cfg.out_bits}
+
+
+def _out_sources(cfg: GainConfig) -> dict[str, tuple[int, int]]:
+    """(bits, fraction) of each wire requantised to out (the gained words and the passed coefficients)."""
+    sb, sf, f, fg, ft, fo = _dims(cfg)
+    acc = 20 + sb - sf + ft + fg
+    return {"curv": (16 + sb + fg, sf + fg), "lin3": (acc + 1, ft + fg), "const5": (acc + 2, ft + fg),
+            "coeffs": (9 + sb, sf)}
 
 
 def _S(bits: int, frac: int) -> Format:

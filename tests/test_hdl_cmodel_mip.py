@@ -1,0 +1,52 @@
+"""The byte mip's C model (hdl/cmodel/stage_mip.c, docs/cmodel.md "The stages") equals its golden sets
+in every rounding mode, and a mutant does not."""
+
+from __future__ import annotations
+
+import pytest
+
+import golden
+import rtl_model
+from hdl._cmodel_stage import StageCModel, stage_c_source
+from rtl_model.stage import stage_of
+
+
+@pytest.fixture(scope="module")
+def model(tmp_path_factory):
+    return StageCModel("mip", tmp_path_factory.mktemp("cmodel_mip"))
+
+
+@pytest.mark.parametrize("rounding", list(rtl_model.Rounding))
+def test_every_rounding_mode_equals_its_set(model, tmp_path, rounding):
+    cfg = stage_of("mip").preset("mip").replace(rounding=rounding)
+    manifest = golden.generate_stage_set("mip", cfg, tmp_path / "set", seed=3, count=200)
+    assert manifest["vectors"] > 1021  # every sum 0..1020, so every tie, and the random blocks
+    assert model.check_set(tmp_path / "set") == {}
+
+
+def test_a_mutant_fails(tmp_path):
+    text = stage_c_source("mip").read_text()
+    fragment = "case 2: up = r >= 2; break;"
+    assert fragment in text
+    mutant = StageCModel("mip", tmp_path / "lib", source=text.replace(fragment, "case 2: up = r > 2; break;"))
+    golden.generate_stage_set("mip", stage_of("mip").preset("mip"), tmp_path / "set", count=10)
+    assert set(mutant.check_set(tmp_path / "set")) == {"out"}  # RND's ties, and only the rounded wire
+
+
+def test_hdl_test_c_model_verdict(tmp_path):
+    """`ptmsim hdl test --datapath mip --golden DIR --c-model`'s line for a stage: PASS on the set, FAIL
+    naming the file and count when one file's value is altered."""
+    from golden import decode_hex
+    from ptmsim.commands.hdl import _stage_c_model_verdict
+
+    cfg = stage_of("mip").preset("mip")
+    manifest = golden.generate_stage_set("mip", cfg, tmp_path / "set", count=10)
+    said = _stage_c_model_verdict(cfg, tmp_path / "set", tmp_path / "lib")
+    assert said == f"PASS {2 * manifest['vectors']} values of {manifest['vectors']} vectors equal the set's 2 computed files"
+    out = tmp_path / "set" / "out.hex"
+    lines = out.read_text().splitlines()
+    assert int(decode_hex(out.read_bytes(), 8, False)[5]) == int(lines[5], 16)
+    lines[5] = f"{(int(lines[5], 16) + 1) % 256:02x}"
+    out.write_text("\n".join(lines) + "\n")
+    said = _stage_c_model_verdict(cfg, tmp_path / "set", tmp_path / "lib")
+    assert said == f"FAIL out: 1 of {manifest['vectors']} vectors differ"
