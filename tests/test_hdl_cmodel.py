@@ -115,8 +115,8 @@ def test_hdl_generate_writes_the_model_beside_the_design(tmp_path, capsys):
     names = {p.name for p in (tmp_path / "rtl").iterdir()}
     assert {"ptm_model.c", "ptm_model.h", "ptm_dpi.c", "ptm_config.h", "tb_ptm_mmx.sv"} <= names
     assert "import \"DPI-C\" function int ptm_model_texel" in (tmp_path / "rtl" / "tb_ptm_mmx.sv").read_text()
-    assert main(["hdl", "generate", "--datapath", "mip", "--c-model", "-o", str(tmp_path / "mip")]) != 0
-    assert "covers the evaluation datapaths" in capsys.readouterr().err
+    assert main(["hdl", "generate", "--datapath", "mmx-lut", "--c-model", "-o", str(tmp_path / "lut")]) != 0
+    assert "no C model for the lookup stage" in capsys.readouterr().err and not (tmp_path / "lut").exists()
 
 
 def test_a_product_shifted_past_63_bits(model):

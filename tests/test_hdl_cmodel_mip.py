@@ -45,8 +45,31 @@ def test_hdl_test_c_model_verdict(tmp_path):
     assert said == f"PASS {2 * manifest['vectors']} values of {manifest['vectors']} vectors equal the set's 2 computed files"
     out = tmp_path / "set" / "out.hex"
     lines = out.read_text().splitlines()
-    assert int(decode_hex(out.read_bytes(), 8, False)[5]) == int(lines[5], 16)
-    lines[5] = f"{(int(lines[5], 16) + 1) % 256:02x}"
+    i = [k for k, line in enumerate(lines) if not line.startswith("//")][5]  # vector 5's line
+    assert int(decode_hex(out.read_bytes(), 8, False)[5]) == int(lines[i], 16)
+    lines[i] = f"{(int(lines[i], 16) + 1) % 256:02x}"
     out.write_text("\n".join(lines) + "\n")
     said = _stage_c_model_verdict(cfg, tmp_path / "set", tmp_path / "lib")
     assert said == f"FAIL out: 1 of {manifest['vectors']} vectors differ"
+
+
+def test_generate_writes_the_stage_model_beside_the_design(tmp_path):
+    """`ptmsim hdl generate --datapath mip-trn --c-model`: the stage's C file and its params header beside
+    the design, which a C program compiles and calls (the TRN preset's mean of 1, 2, 3, 4 is 2, RND's 3)."""
+    import shutil
+    import subprocess
+
+    from ptmsim.cli import main
+
+    assert main(["hdl", "generate", "--datapath", "mip-trn", "--c-model", "-o", str(tmp_path / "d")]) == 0
+    header = (tmp_path / "d" / "stage_mip_params.h").read_text()
+    assert "#define PTM_STAGE_PARAMS { 0 }" in header  # TRN's index
+    (tmp_path / "d" / "main.c").write_text(
+        '#include <stdint.h>\n#include <stdio.h>\n#include "stage_mip_params.h"\n'
+        "int ptm_mip_wires(const int64_t *, const int64_t *, const int64_t *, int64_t *);\n"
+        "int main(void) { int64_t p[] = PTM_STAGE_PARAMS, in[] = {1, 2, 3, 4}, out[2];\n"
+        '  int n = ptm_mip_wires(p, in, 0, out); printf("%d %lld %lld\\n", n, (long long)out[0], (long long)out[1]); return 0; }\n')
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    subprocess.run([compiler, "-std=c99", "-Wall", "-Werror", "-o", str(tmp_path / "m"), str(tmp_path / "d" / "main.c"),
+                    str(tmp_path / "d" / "stage_mip.c")], check=True, capture_output=True)
+    assert subprocess.run([str(tmp_path / "m")], capture_output=True, text=True).stdout == "2 10 2\n"

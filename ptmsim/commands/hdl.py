@@ -242,10 +242,17 @@ def run_generate(a) -> int:
     if a.axis:
         a.flow_control, a.outputs_only = True, True
     design = _design(a)
-    if a.c_model:
-        from hdl._cmodel import c_config
+    if a.c_model:  # refused here, before anything is written, for a datapath no C model covers
+        import rtl_model
 
-        c_config(design.cfg)  # refused here, before anything is written, for a datapath it does not cover
+        if isinstance(design.cfg, rtl_model.StageConfig):
+            from hdl._cmodel_stage import stage_c_files
+
+            stage_c_files(design.cfg)
+        else:
+            from hdl._cmodel import c_config
+
+            c_config(design.cfg)
     files = hdl.write_design(design, a.out, a.force, a.part, a.freq, axis=a.axis, axis_slices=a.register_slices,
                              c_model=a.c_model, fusesoc=a.fusesoc)
     observed = {p.stage for p in design.ports if p.role == "expected"}
