@@ -16,7 +16,7 @@ import ptm
 import rtl_model
 from rtl_model import Overflow, Rounding
 
-__all__ = ["C_SOURCES", "c_config", "c_config_header", "c_inputs", "c_outputs", "CModel", "c_model_supported"]
+__all__ = ["C_SOURCES", "build_c_library", "c_config", "c_config_header", "c_inputs", "c_outputs", "CModel", "c_model_supported"]
 
 CMODEL_DIR = Path(__file__).resolve().parent / "cmodel"
 #: The model's C sources (and the DPI-C wrapper), shipped with the package.
@@ -92,27 +92,34 @@ def c_outputs(cfg) -> list[tuple[str, int, bool]]:
     return out
 
 
+def build_c_library(text: str, stem: str, work, what: str, key: str = "") -> ctypes.CDLL:
+    """C source ``text`` compiled as a shared library in ``work`` (C99, -Wall -Wextra -Werror, headers
+    from hdl/cmodel), kept by the digest of ``key`` and the text so a rebuild happens only for new
+    source; gcc or cc, a PtmError naming ``what`` when there is none or the compiler refuses."""
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    if compiler is None:
+        raise ptm.PtmError(f"{what} needs a C compiler (gcc or cc) on PATH")
+    digest = hashlib.sha256((key + text).encode()).hexdigest()[:12]
+    work = Path(work)
+    lib = work / f"lib{stem}_{digest}.so"
+    if not lib.exists():
+        work.mkdir(parents=True, exist_ok=True)
+        src = work / f"{stem}_{digest}.c"
+        src.write_text(text)
+        r = subprocess.run([compiler, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC",
+                            f"-I{CMODEL_DIR}", "-o", str(lib), str(src)], capture_output=True, text=True)
+        if r.returncode != 0:
+            raise ptm.PtmError(f"{compiler} could not build {what}: {(r.stderr or r.stdout).strip()[-800:]}")
+    return ctypes.CDLL(str(lib))
+
+
 class CModel:
     """The model built as a shared library in ``work`` (gcc or cc; a PtmError naming what is missing)."""
 
     def __init__(self, work, source: str | None = None):
         """``source``: another text of ptm_model.c (a mutant), compiled instead."""
-        compiler = shutil.which("gcc") or shutil.which("cc")
-        if compiler is None:
-            raise ptm.PtmError("the C model needs a C compiler (gcc or cc) on PATH")
         text = C_SOURCES["ptm_model.c"].read_text() if source is None else source
-        digest = hashlib.sha256((C_SOURCES["ptm_model.h"].read_text() + text).encode()).hexdigest()[:12]
-        work = Path(work)
-        lib = work / f"libptm_model_{digest}.so"
-        if not lib.exists():
-            work.mkdir(parents=True, exist_ok=True)
-            src = work / f"ptm_model_{digest}.c"
-            src.write_text(text)
-            r = subprocess.run([compiler, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC",
-                                f"-I{CMODEL_DIR}", "-o", str(lib), str(src)], capture_output=True, text=True)
-            if r.returncode != 0:
-                raise ptm.PtmError(f"{compiler} could not build the C model: {(r.stderr or r.stdout).strip()[-800:]}")
-        self.lib = ctypes.CDLL(str(lib))
+        self.lib = build_c_library(text, "ptm_model", work, "the C model", key=C_SOURCES["ptm_model.h"].read_text())
         self.lib.ptm_texel.argtypes = [ctypes.POINTER(_Config), ctypes.POINTER(ctypes.c_int64),
                                        ctypes.POINTER(ctypes.c_int64)]
         self.lib.ptm_texel.restype = ctypes.c_int

@@ -16,11 +16,14 @@ import numpy as np
 
 from ._errors import ConfigError
 
-__all__ = ["Rounding", "Overflow", "Format", "requantise", "requantise_mask", "round_up", "HOST_BITS", "ConfigError"]
+__all__ = ["Rounding", "Overflow", "Format", "requantise", "requantise_mask", "round_up", "HOST_BITS", "SHIFT_BITS", "ConfigError"]
 
 #: Widest wire the numpy model carries: products of two such values are not
 #: formed, and sums of up to 8 stay inside int64.
 HOST_BITS = 60
+#: The widest value `requantise` moves left (int64 with its sign and one bit spare); a config whose
+#: requantisation could need more is refused by the config naming its field, not when it runs.
+SHIFT_BITS = 62
 
 
 #: Other tools' names for the same modes: ac_fixed's and ap_fixed's (AC_/AP_ prefixes, handled by
@@ -230,8 +233,8 @@ def _requantise(x, src: Format, dst: Format, rounding: Rounding, overflow: Overf
     if shift > 0:
         y = _shift_right(x, shift, rounding)
     elif shift < 0:
-        if src.bits - shift > 62:
-            raise ConfigError(f"moving {src} to {dst} needs {src.bits - shift} bits, beyond the host's 62")
+        if src.bits - shift > SHIFT_BITS:
+            raise ConfigError(f"moving {src} to {dst} needs {src.bits - shift} bits, beyond the host's {SHIFT_BITS}")
         y = x << (-shift)
     else:
         y = x.copy()

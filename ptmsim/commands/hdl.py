@@ -382,17 +382,11 @@ def _check_slices(a) -> None:
 def _stage_c_model_verdict(cfg, directory, work) -> str:
     """A stage's C model (hdl/cmodel/stage_<name>.c) on a golden set: PASS with the values it equalled,
     or FAIL with the mismatching vectors per file."""
-    from pathlib import Path
+    from hdl._cmodel_stage import StageCModel, stage_io
 
-    from hdl._cmodel_stage import STAGE_C_MODELS, StageCModel, stage_io
-
-    name = cfg.stage.name
-    if name not in STAGE_C_MODELS:
-        raise ptm.PtmError(f"the C models cover the evaluation datapaths and the stages {', '.join(STAGE_C_MODELS)}, "
-                           f"not {cfg.name}")
-    bad = StageCModel(name, work).check_set(directory)
-    outputs = stage_io(directory)[1]
-    vectors = json.loads((Path(directory) / "manifest.json").read_text())["vectors"]
+    bad = StageCModel(cfg.stage.name, work).check_set(directory)
+    _, outputs, manifest = stage_io(directory)
+    vectors = manifest["vectors"]
     if bad:
         return "FAIL " + ", ".join(f"{stem}: {n} of {vectors} vectors differ" for stem, n in bad.items())
     return f"PASS {len(outputs) * vectors} values of {vectors} vectors equal the set's {len(outputs)} computed files"

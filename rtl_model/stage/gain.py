@@ -14,7 +14,7 @@ import numpy as np
 
 import ptm as ptm_mod
 from .._exact import dyadic, round_dyadic
-from .._formats import HOST_BITS, ConfigError, Format, Overflow, Rounding, requantise, requantise_mask
+from .._formats import HOST_BITS, SHIFT_BITS, ConfigError, Format, Overflow, Rounding, requantise, requantise_mask
 from .._wires import Wire, wire
 from . import normals as nrm
 from ._base import Stage, StageBench, StageConfig, StageResult, scale_bias_registers, tie_residue
@@ -27,7 +27,6 @@ __all__ = ["GainConfig", "GAIN_PRESETS", "GAIN", "GainStage", "gain_wires", "gai
 MAX_GAIN = ptm_mod.MAX_DIFFUSE_GAIN
 _HOST_BITS = HOST_BITS  # the model's int64 arithmetic: every wire within 60 bits
 _CHUNK = 1 << 15  # texels per chunk of the untraced model
-_SHIFT_BITS = 62  # rtl_model.requantise's limit on a value moved left (int64 with its sign and one spare)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,10 +67,11 @@ class GainConfig(StageConfig):
                       "model computes in int64); narrow the normals datapath's scale_fmt or quot_frac, term_frac or "
                       "gain_frac")
         # each source moves to out_frac by a left shift where out_frac is finer: the widest shifted one bounds it
-        limit, stage, (bits, frac) = min((_SHIFT_BITS - b + fr, name, (b, fr)) for name, (b, fr) in _out_sources(self).items())
+        sources = [w for w in gain_wires(self) if w.stage in ("curv", "lin3", "lin4", "const5", "coeffs")]
+        limit, stage, bits, frac = min((SHIFT_BITS - w.bits + w.frac, w.stage, w.bits, w.frac) for w in sources)
         self.need(self.out_frac <= limit, "out_frac",
                   f"out_frac {self.out_frac} moves wire {stage} (s{bits}.{frac}) left into "
-                  f"{bits + self.out_frac - frac} bits, beyond the host's {_SHIFT_BITS}; at most out_frac {limit} "
+                  f"{bits + self.out_frac - frac} bits, beyond the host's {SHIFT_BITS}; at most out_frac {limit} "
                   "with these widths")
 
 
@@ -85,14 +85,6 @@ def _widths(cfg: GainConfig) -> dict[str, int]:
     sb, sf, f, fg, ft, fo = _dims(cfg)
     return {"p3": 12 + sb + f, "q": 13 + sb + 2 * f, "qr": 14 + sb - sf + ft, "const5": 22 + sb - sf + ft + fg,
             "out": cfg.out_bits}
-
-
-def _out_sources(cfg: GainConfig) -> dict[str, tuple[int, int]]:
-    """(bits, fraction) of each wire requantised to out (the gained words and the passed coefficients)."""
-    sb, sf, f, fg, ft, fo = _dims(cfg)
-    acc = 20 + sb - sf + ft + fg
-    return {"curv": (16 + sb + fg, sf + fg), "lin3": (acc + 1, ft + fg), "const5": (acc + 2, ft + fg),
-            "coeffs": (9 + sb, sf)}
 
 
 def _S(bits: int, frac: int) -> Format:
