@@ -85,18 +85,17 @@ def write_design(design: Design, out, force: bool = False, part: str | None = No
     AXI4-Stream wrapper and its testbench (`hdl.axis_wrapper`: ``design`` is then the integration core;
     ``axis_slices``: with a register slice on each stream); with ``c_model`` the C reference model (its
     sources, ``ptm_config.h`` for the config, and the DPI-C wrapper), the testbench then taking its
-    expected values from it (docs/cmodel.md; a stage's: its C file and ``stage_<name>_params.h``, the
-    testbench reading the set as without); with ``fusesoc`` a FuseSoC core file ``<top>.core`` naming
+    expected values from it (docs/cmodel.md; a stage's: its C file, ``stage_<name>_params.h`` and its
+    DPI-C wrapper ``stage_<name>_dpi.c``); with ``fusesoc`` a FuseSoC core file ``<top>.core`` naming
     them all (`hdl._fusesoc.core_file`)."""
     from ._axis import axis_testbench, axis_top, axis_wrapper
     from ._tb_lookup import lookup_testbench
     from ._tb_sv import testbench
     from ._timing import constraints, sdc
 
-    stage_model = c_model and isinstance(design.cfg, rtl_model.StageConfig)  # a stage's model: no DPI-C bench yet
+    stage_model = c_model and isinstance(design.cfg, rtl_model.StageConfig)
     files = {f"{design.top}.sv": design.sv, f"{design.top}.json": json.dumps(design.port_map(), indent=1) + "\n",
-             f"tb_{design.top}.sv": lookup_testbench(design) if design.entry_latency
-             else testbench(design, c_model and not stage_model)}
+             f"tb_{design.top}.sv": lookup_testbench(design) if design.entry_latency else testbench(design, c_model)}
     if stage_model:
         from ._cmodel_stage import stage_c_files
 

@@ -10,6 +10,8 @@ pipeline drains first and the registers load with frame_load, as docs/hdl.md req
 
 from __future__ import annotations
 
+import ptm
+
 from ._emit import sv_type
 
 __all__ = ["testbench", "COUNT_LINES"]
@@ -72,13 +74,7 @@ def testbench(design, model: bool = False) -> str:
               f"    logic [{t.bits - 1}:0] tb_{t.name} [0:{t.depth - 1}];", f"    logic [15:0] f_{t.case_file} [0:N-1];",
               f"    reg [8*64-1:0] name_{t.name};", f"    integer e_{t.name};"]
     if model:
-        from ._cmodel import c_inputs, c_outputs
-
-        L += ["    // The C reference model (docs/cmodel.md), one call per texel.",
-              f"    import \"DPI-C\" function int ptm_model_texel(input longint in_values[{len(c_inputs(design.cfg))}], "
-              f"output longint out_values[{len(c_outputs(design.cfg))}]);",
-              f"    longint model_in [{len(c_inputs(design.cfg))}];", f"    longint model_out [{len(c_outputs(design.cfg))}];",
-              "    integer model_n, model_checks;"]
+        L += _model_declarations(design)
     conn = ", ".join([".clk", ".rst_n", ".in_valid", ".frame_load", ".out_valid", ".stage_valid"]
                      + ([".out_ready", ".in_ready", ".frame_ready"] if fc else []) + [f".{p.name}" for p in files]
                      + [f".{x}" for t in tables for x in (t.we, t.addr, t.data)])
@@ -178,7 +174,7 @@ def testbench(design, model: bool = False) -> str:
               "errors = errors + 1; end",
               f"        else $readmemh(\"{t.case_file}.hex\", f_{t.case_file});"]
     if model:
-        L += _model_lines(design, files)
+        L += _stage_model_lines(design, files) if _is_stage(design) else _model_lines(design, files)
     L += ["        if (errors != 0) begin $display(\"FAIL %0d problems in the files\", errors); $finish; end",
           f"        for (k = 1; k <= {lat}; k = k + 1) at[k] = -1;",
           "        @(posedge clk); @(posedge clk); rst_n = 1;",
@@ -228,6 +224,89 @@ def testbench(design, model: bool = False) -> str:
           "        else $display(\"FAIL %0d of %0d comparisons\", errors, checks + valid_checks);",
           "        $finish;", "    end", "endmodule"]
     return "\n".join(L) + "\n"
+
+
+def _is_stage(design) -> bool:
+    import rtl_model
+
+    return isinstance(design.cfg, rtl_model.StageConfig)
+
+
+def _model_declarations(design) -> list[str]:
+    """The DPI-C import of the C model (an evaluator's ``ptm_model_texel``, a stage's ``ptm_<name>_texel``:
+    hdl/cmodel/stage_dpi.c.in) and the arrays passed to it."""
+    if _is_stage(design):
+        from ._cmodel_stage import model_io
+
+        ins, outs, entries = model_io(design.cfg)
+        name = design.cfg.stage.name
+        return ["    // The stage's C reference model (docs/cmodel.md, \"The stages\"), one call per texel.",
+                f"    import \"DPI-C\" function int ptm_{name}_texel(input longint in_values[{len(ins)}], "
+                f"input longint table_values[{max(1, entries)}], output longint out_values[{len(outs)}]);",
+                f"    longint model_in [{len(ins)}];", f"    longint model_out [{len(outs)}];",
+                f"    longint model_table [{max(1, entries)}];",
+                "    integer model_n, model_checks, model_e;"]
+    from ._cmodel import c_inputs, c_outputs
+
+    return ["    // The C reference model (docs/cmodel.md), one call per texel.",
+            f"    import \"DPI-C\" function int ptm_model_texel(input longint in_values[{len(c_inputs(design.cfg))}], "
+            f"output longint out_values[{len(c_outputs(design.cfg))}]);",
+            f"    longint model_in [{len(c_inputs(design.cfg))}];", f"    longint model_out [{len(c_outputs(design.cfg))}];",
+            "    integer model_n, model_checks;"]
+
+
+def _stage_model_lines(design, files) -> list[str]:
+    """`_model_lines` for a stage's model: its inputs are the set's files of the wires the stage does not
+    compute (a frame wire the design computes, as the gain's one_minus_g, among them), and a table
+    stage's ROM is read from the vector's case file where the case changes."""
+    from ._cmodel_stage import model_io
+
+    arrays = {p.file: p for p in files}
+    ins, outs, entries = model_io(design.cfg)
+    missing = [stem for stem, _, _ in ins if stem not in arrays]
+    if missing:
+        raise ptm.PtmError(f"{design.top}: the C model reads {', '.join(missing)}, which this design has no port for "
+                           "(generate it with its observation ports to run the model's bench)", field="outputs_only")
+    tables = list(design.tables)
+    if len(tables) > 1:
+        raise ValueError(f"{design.top}: a stage's C model takes one ROM, the design has {len(tables)}")
+    L = ["        // The model's value of every computed wire, checked against the set's file, then used as the",
+         "        // expected value: the RTL below is compared with the C model.",
+         "        model_checks = 0;",
+         "        for (model_e = 0; model_e < " + str(max(1, entries)) + "; model_e = model_e + 1) model_table[model_e] = 0;",
+         "        for (i = 0; i < N && errors == 0; i = i + 1) begin"]
+    for t in tables:  # the vector's ROM: its case's table file, read where the case changes
+        L += [f"            if (i == 0 || f_{t.case_file}[i] !== f_{t.case_file}[i - 1]) begin",
+              f"                $sformat(name_{t.name}, \"{t.file_pattern}\", f_{t.case_file}[i]);",
+              f"                lines = count_lines(name_{t.name});",
+              f"                if (lines != {t.depth}) begin",
+              f"                    $display(\"FAIL %0s holds %0d entries, not {t.depth}\", name_{t.name}, lines);",
+              "                    errors = errors + 1;",
+              "                end",
+              f"                $readmemh(name_{t.name}, tb_{t.name});",
+              f"                for (model_e = 0; model_e < {t.depth}; model_e = model_e + 1)",
+              f"                    model_table[model_e] = longint'(tb_{t.name}[model_e]);  // the ROM's entries are unsigned",
+              "            end"]
+    for j, (stem, _, signed) in enumerate(ins):
+        value = f"f_{arrays[stem].name}[i]"
+        L.append(f"            model_in[{j}] = longint'({f'$signed({value})' if signed else value});")
+    L += [f"            model_n = ptm_{design.cfg.stage.name}_texel(model_in, model_table, model_out);",
+          f"            if (model_n != {len(outs)}) begin $display(\"FAIL the model returned %0d values, not {len(outs)}\", "
+          "model_n); errors = errors + 1; end"]
+    for j, (stem, bits, _) in enumerate(outs):
+        if stem not in arrays:
+            continue  # not observed (--outputs-only): the model's value is not compared
+        name = arrays[stem].name
+        L += ["            model_checks = model_checks + 1;",
+              f"            if (f_{name}[i] !== {bits}'(model_out[{j}])) begin",
+              f"                if (errors < 10) $display(\"MODEL MISMATCH vector %0d {stem}: model %h, file %h\", i, "
+              f"{bits}'(model_out[{j}]), f_{name}[i]);",
+              "                errors = errors + 1;",
+              "            end",
+              f"            f_{name}[i] = {bits}'(model_out[{j}]);"]
+    L += ["        end",
+          "        if (errors == 0) $display(\"MODEL %0d values of %0d vectors equal the set's files\", model_checks, N);"]
+    return L
 
 
 def _model_lines(design, files) -> list[str]:

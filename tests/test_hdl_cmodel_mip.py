@@ -64,6 +64,10 @@ def test_generate_writes_the_stage_model_beside_the_design(tmp_path):
     assert main(["hdl", "generate", "--datapath", "mip-trn", "--c-model", "-o", str(tmp_path / "d")]) == 0
     header = (tmp_path / "d" / "stage_mip_params.h").read_text()
     assert "#define PTM_STAGE_PARAMS { 0 }" in header  # TRN's index
+    assert "#define PTM_STAGE_INPUTS 4" in header and "#define PTM_STAGE_OUTPUTS 2" in header
+    # the DPI-C wrapper beside it, and the bench importing it (tests/test_hdl_cmodel_dpi.py runs them)
+    assert "int ptm_mip_texel(" in (tmp_path / "d" / "stage_mip_dpi.c").read_text()
+    assert 'import "DPI-C" function int ptm_mip_texel(' in (tmp_path / "d" / "tb_ptm_mip_trn.sv").read_text()
     (tmp_path / "d" / "main.c").write_text(
         '#include <stdint.h>\n#include <stdio.h>\n#include "stage_mip_params.h"\n'
         "int ptm_mip_wires(const int64_t *, const int64_t *, const int64_t *, int64_t *);\n"

@@ -32,7 +32,7 @@ def test_the_sdist_runs_its_tests(tmp_path):
     for needed in ("LICENSE", "Makefile", ".ci/run", "tests/conftest.py", "tests/helpers.py", "tests/strategies.py",
                    "tests/oracle/mmx_datapath.c", "docs/datapath.md", "docs/examples/own_rtl/my_colour.sv",
                    "kernels/arch_mmx_wide.h", "rtl_model/arch/mmx_wide.py", "hdl/arch/vlsi.py", "hdl/stage/lookup.py",
-                   "hdl/cmodel/ptm_model.c", "hdl/cmodel/ptm_dpi.c"):
+                   "hdl/cmodel/ptm_model.c", "hdl/cmodel/ptm_dpi.c", "hdl/cmodel/stage_dpi.c.in"):
         assert f"{root.name}/{needed}" in names, needed
     pkg_info = (root / "PKG-INFO").read_text()
     assert "License: MIT" in pkg_info or "License-Expression: MIT" in pkg_info

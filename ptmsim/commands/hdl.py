@@ -75,7 +75,8 @@ def add_arguments(s) -> None:
     h.add_argument("--c-model", action="store_true",
                    help="also write the C reference model (ptm_model.c, ptm_model.h), its config (ptm_config.h) and "
                         "its DPI-C wrapper (ptm_dpi.c), and make tb_<top>.sv take its expected values from the "
-                        "model (Verilator; docs/cmodel.md). Evaluation datapaths only")
+                        "model (Verilator; docs/cmodel.md); for a stage with a C model (mip, gain, specular, normals), "
+                        "stage_<name>.c, stage_<name>_params.h and stage_<name>_dpi.c the same way")
     h.add_argument("--fusesoc", action="store_true",
                    help="also write <top>.core, a FuseSoC core file (CAPI2) naming the design's files: targets "
                         "default (the design and its constraint files), lint (Verilator) and sim (the plain "
@@ -154,7 +155,8 @@ def _test_parser(hsub) -> None:
     h.add_argument("--c-model", action="store_true",
                    help="with --golden: also the plain bench with its expected values from the C reference model "
                         "through DPI-C (each first checked against the set's file; Verilator; docs/cmodel.md); for a "
-                        "stage with a C model (mip, gain, specular, normals), that model against every file of the set")
+                        "stage with a C model (mip, gain, specular, normals), that model against every file of the set "
+                        "(ctypes) too")
     _outputs_only_arg(h)
     h.set_defaults(run=run_test)
 
@@ -408,12 +410,12 @@ def _extra_benches(a, cfg, design) -> list[str]:
                 said = f"FAIL {e}"
             out.append("assertions (Verilator --assert): " + _verdict(said))
         if a.c_model and isinstance(cfg, rtl_model.StageConfig):
-            out.append("C model on the set (ctypes; the stages' models have no DPI-C bench yet): "
-                       + _stage_c_model_verdict(cfg, a.golden, f"{work}/c_model"))
-        elif a.c_model:
-            from hdl._cmodel import c_config
+            out.append("C model on the set (ctypes): " + _stage_c_model_verdict(cfg, a.golden, f"{work}/c_model"))
+        if a.c_model:
+            if not isinstance(cfg, rtl_model.StageConfig):
+                from hdl._cmodel import c_config
 
-            c_config(cfg)
+                c_config(cfg)
             try:
                 said = hdl.run_plain_bench(design, a.golden, f"{work}/c_model", model=True)
             except ptm.PtmError as e:
