@@ -183,11 +183,11 @@ def test_normals_equal_the_oracle_bit_for_bit(texels):
     n, path = ops._calculate_normal(np.array(texels, np.int64))
     for i, a in enumerate(texels):
         try:
-            want = oracle.normal(a)
+            want, want_path = oracle.normal_and_path(a)
         except oracle.UndefinedBehaviour:
             continue  # the source writes outside its array (a NaN discriminant): no defined answer
         assert [_model_bits(c) for c in n[i]] == [_bits(c) for c in want], a
-        assert ops.NORMAL_PATHS[path[i]] == _PATHS[oracle.normal_path(a)], a
+        assert ops.NORMAL_PATHS[path[i]] == _PATHS[want_path], a
 
 
 def test_every_normal_path_is_reached_by_the_oracle_comparison():

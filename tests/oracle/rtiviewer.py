@@ -20,24 +20,24 @@ _EMIN = -126  # smallest normal exponent: values below 2^-126 keep a fixed quant
 def nearest(x: Fraction, mant: int, emin: int, emax: int) -> Fraction:
     """The binary floating-point value nearest ``x`` with a ``mant``-bit significand, smallest normal
     exponent ``emin`` (a fixed quantum of 2^(emin - mant + 1) below it) and largest exponent ``emax``,
-    ties to even (finite results only)."""
+    ties to even (finite results only). Integer arithmetic on the numerator and denominator throughout
+    (the oracle's hot spot: a Fraction power or comparison costs a gcd each)."""
     x = Fraction(x)
-    if x == 0:
+    n, d = x.numerator, x.denominator  # d > 0, the fraction in lowest terms
+    if n == 0:
         return Fraction(0)
-    sign = -1 if x < 0 else 1
-    a = abs(x)
-    e = a.numerator.bit_length() - a.denominator.bit_length()  # 2^e <= a < 2^(e+2)
-    while Fraction(2) ** e > a:
-        e -= 1
-    while Fraction(2) ** (e + 1) <= a:
-        e += 1
+    sign = -1 if n < 0 else 1
+    n = abs(n)
+    e = n.bit_length() - d.bit_length()  # 2^(e-1) < n/d < 2^(e+1): one step down at most
+    if (n << -e if e < 0 else n) < (d << e if e > 0 else d):
+        e -= 1  # now 2^e <= n/d < 2^(e+1)
     quantum_exp = max(e, emin) - (mant - 1)
-    scaled = a / Fraction(2) ** quantum_exp
-    q, r = divmod(scaled.numerator, scaled.denominator)
-    if 2 * r > scaled.denominator or (2 * r == scaled.denominator and q % 2 == 1):
+    num, den = (n, d << quantum_exp) if quantum_exp >= 0 else (n << -quantum_exp, d)  # n/d / 2^quantum_exp
+    q, r = divmod(num, den)
+    if 2 * r > den or (2 * r == den and q % 2 == 1):
         q += 1
-    out = sign * Fraction(q) * Fraction(2) ** quantum_exp
-    assert abs(out) < Fraction(2) ** (emax + 1), "overflow: not modelled"
+    out = Fraction(sign * q << quantum_exp) if quantum_exp >= 0 else Fraction(sign * q, 1 << -quantum_exp)
+    assert q.bit_length() + quantum_exp <= emax + 1, "overflow: not modelled"  # q 2^quantum_exp < 2^(emax + 1)
     return out
 
 

@@ -709,6 +709,11 @@ def normal(a) -> tuple:
     return _calculate_normal(a)[0]
 
 
+def normal_and_path(a) -> tuple:
+    """(`normal`, `normal_path`) of one texel, the oracle's slow work done once for both."""
+    return _calculate_normal(a)
+
+
 def normal_path(a) -> str:
     """Which way calculateNormal went: "flat" (a0..a4 all below zerotol), "interior" (a maximum
     strictly inside the disk), "rim" (computeMaximumOnCircle's best root), "rim-search" (its
