@@ -57,8 +57,7 @@ def build_plain_bench(design: Design, set_dir, work, n: int | None = None, sv_te
     c_files = [f for f in files if f.suffix == ".c"]
     params = _parameters(design, set_dir, n)
     return _sim.build([files[0], files[2]], f"tb_{design.top}", work, params, simulator,
-                      verilator_args=[*(["--assert", "+define+PTMSIM_SVA"] if sva else []),
-                                      *(["-CFLAGS", f"-I{work / 'rtl'}"] if c_files else [])],
+                      verilator_args=["--assert", "+define+PTMSIM_SVA"] if sva else [],
                       c_sources=c_files, keep_going=not sva)
 
 
