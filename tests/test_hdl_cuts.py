@@ -168,7 +168,7 @@ def _equivalence_bench(one, cut, every_product: bool = True) -> str:
 
 
 @pytest.mark.parametrize("mode", [pytest.param(m, marks=pytest.mark.slow) if m is Rounding.RND else m for m in Rounding])
-def test_the_split_functions_equal_the_one_step_ones(tmp_path, mode):  # RND: every product, some 10 s (slow)
+def test_the_split_functions_equal_the_one_step_ones(tmp_path, mode):  # RND: every product, some 6 s (slow)
     """The colour products through the one-step /255 and the cut one (quotient, rounding decision, increment
     and saturation, three modules): every 21-bit product for RND (the preset's), the multiples, ties and
     their neighbours and 60,000 random ones for the other modes (they differ from RND only there); and
@@ -181,7 +181,8 @@ def test_the_split_functions_equal_the_one_step_ones(tmp_path, mode):  # RND: ev
     every = mode is Rounding.RND  # the preset's mode on every product; the others where modes differ
     src = tmp_path / "tb.sv"
     src.write_text(_equivalence_bench(one, cut, every_product=every))
-    out = hdl.simulate([src], "tb_cuts", tmp_path / "sim")
+    # every product on Verilator: 2.2 million comparisons take Icarus 16-18 s, a Verilator build and run 5-7 s
+    out = hdl.simulate([src], "tb_cuts", tmp_path / "sim", simulator="verilator" if every else None)
     assert "PASS" in out and "MISMATCH" not in out, out[-1500:]
     n = int(re.search(r"PASS (\d+) comparisons", out).group(1))
     assert n > ((1 << 21) if every else 60000) + 64 * 500  # the products, and every shift's accumulators
