@@ -65,3 +65,27 @@ def test_damage_and_a_wrong_kernel_are_found(spec_set, tmp_path, monkeypatch, ca
     monkeypatch.setitem(kernels.STAGE_KERNELS, "specular", dataclasses.replace(real, run=wrong))
     problems = golden.check(spec_set)
     assert problems and all("kernel out_1 differs" in p for p in problems)
+
+
+#: Configs whose sets must reach every threshold bin too: a coarser and a finer N.H, wider h, a coarse kd and
+#: ks register (P = FK + 6, the finest power whose every KS the register holds), squaring.
+VARIANTS = {"specular": [dict(dot_frac=8), dict(half_frac=16, dot_frac=16), dict(coef_frac=4, pow_frac=10)],
+            "specular-squaring": [dict(pow_frac=8, dot_round="RND_CONV")]}
+
+
+@pytest.mark.parametrize("preset,fields", [(p, {}) for p in VARIANTS] + [(p, f) for p, fs in VARIANTS.items() for f in fs])
+def test_every_threshold_bin_has_vectors(tmp_path, preset, fields):
+    """The directed corners reach what random normals reach about once in 2^(F + FH - D) draws: N.H at
+    dot_round's tie and one LSB either side, at the clamp and the saturation; mix at the output byte's tie
+    and one LSB either side. Every bin the coverage counts (`SpecularStage.thresholds`) holds vectors."""
+    from rtl_model import Rounding
+    from tests.helpers import stage_set_wires
+
+    conv = {k: Rounding.parse(v) if k.endswith("_round") else v for k, v in fields.items()}
+    cfg = SP.SPECULAR.preset(preset).replace(**conv)
+    golden.generate_stage_set("specular", cfg, tmp_path / "set", seed=3, count=200)
+    th = SP.SPECULAR.thresholds(cfg, stage_set_wires(SP.SPECULAR, cfg, tmp_path / "set"))
+    hits = {f"{name}: {p}": int(np.count_nonzero(np.asarray(v).reshape(-1) == p)) for name, (v, pts) in th.items()
+            for p in pts}
+    missing = [k for k, n in hits.items() if n == 0]
+    assert len(hits) == 15 and not missing, (missing, hits)

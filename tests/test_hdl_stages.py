@@ -169,6 +169,18 @@ def test_a_table_write_blocks_texels_with_flow_control(stage_sets, tmp_path):
     assert "PASS" not in out and "HANDSHAKE MISMATCH" in out, out[-1500:]
 
 
+@pytest.mark.parametrize("preset", ["specular", "specular-squaring"])
+def test_the_specular_sets_catch_n_dot_h_rounding_its_ties_down(stage_sets, tmp_path, preset):
+    """N.H's RND taken up only past the half (a tie rounded down): the sets' directed vectors hold N.H exactly
+    at the tie (random normals reach one about once in 4096 draws), so the bench fails at ndoth."""
+    design = hdl.generate(rtl_model.specular.SPECULAR.preset(preset))
+    old = "y = q + ((xw[11]) ? 44'sd1 : 44'sd0);"
+    assert design.sv.count(old) == 1
+    out = _simulate(design, stage_sets[preset], tmp_path,
+                    sv=design.sv.replace(old, "y = q + ((xw[11] && |xw[10:0]) ? 44'sd1 : 44'sd0);"))
+    assert "PASS" not in out and "stage ndoth" in out, out[-1500:]
+
+
 def test_the_specular_sets_reach_both_saturations(stage_sets):
     """N.H rounded above 1 and a sum above 255 both happen in the squaring set (the RTL passes it above)."""
     m = json.loads((stage_sets["specular-squaring"] / "manifest.json").read_text())
