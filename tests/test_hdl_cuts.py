@@ -280,3 +280,20 @@ def test_the_normals_divider_cut_in_every_rounding_mode(tmp_path, mode):
     assert hdl.lint(design) == []
     out = hdl.run_plain_bench(design, d, tmp_path / "sim")
     assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]
+
+
+def test_the_gain_cut_registers_its_terms_products(tmp_path):
+    """The gain stage's seven products of p3, p4 and q a register ahead of their sums: one more cycle, lint
+    clean, its set passes (every wire at its new latency); a sum that drops one of q's products fails."""
+    cfg = rtl_model.STAGES["gain"].preset("gain")
+    assert hdl.cut_points(cfg) == ("terms",)
+    d = tmp_path / "set"
+    golden.generate_stage_set("gain", cfg, d, seed=5, count=300)
+    design = hdl.generate(cfg, cuts=1)
+    assert design.latency == hdl.generate(cfg).latency + 1 and hdl.lint(design) == []
+    out = hdl.run_plain_bench(design, d, tmp_path / "sim")
+    assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]
+    old = "assign result = s_q_products_0 + s_q_products_1 + s_q_products_2;"
+    assert old in design.sv
+    out = hdl.run_plain_bench(design, d, tmp_path / "mutant", sv_text=design.sv.replace(old, old.replace(" + s_q_products_2", "")))
+    assert "PASS" not in out and "stage q " in out, out[-1500:]

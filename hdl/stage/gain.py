@@ -19,8 +19,14 @@ from ._common import registers, stage_pipeline, sx
 __all__ = ["build_gain"]
 
 
-@builds("gain")
-def build_gain(cfg: gain.GainConfig):
+def gain_cuts(cfg: gain.GainConfig) -> tuple[str, ...]:
+    """The cut points (docs/hdl.md, "Pipeline cuts"): ``terms``, the seven products of p3, p4 and q
+    (``p3_products``, ``p4_products``, ``q_products``, no port) a register ahead of their sums."""
+    return ("terms",)
+
+
+@builds("gain", cuts=gain_cuts)
+def build_gain(cfg: gain.GainConfig, cuts: tuple[str, ...] = ()):
     f = cfg.stage.formats(cfg)
     pipe = stage_pipeline(cfg, "gain: the seed's diffuse-gain transform of a texel's six coefficients about its "
                                "normal (u0, v0), in fixed point.")
@@ -45,24 +51,34 @@ def build_gain(cfg: gain.GainConfig):
     pipe.stage("uv", uvf, 3, lambda r: [f"{sx(r('in_quot', a), qf, uvf.bits)} * {sx(r('in_quot', b), qf, uvf.bits)}"
                                         for a, b in ((0, 0), (1, 1), (0, 1))], parallel=True, observe=False)
 
-    def products(r, bits, *terms):
-        """The sum of products, each factor sign-extended to ``bits``: terms are (factor, ...) tuples of
-        (signal, lane, format) and an optional leading integer constant."""
+    def products(r, bits, *terms) -> list[str]:
+        """Each product, every factor sign-extended to ``bits``: terms are (factor, ...) tuples of (signal,
+        lane, format) and an optional leading integer constant."""
         out = []
         for t in terms:
             k = t[0] if isinstance(t[0], int) else 1
             factors = [sx(r(s, lane), fmt, bits) for s, lane, fmt in (t[1:] if isinstance(t[0], int) else t)]
             out.append(" * ".join(([lit(k, bits)] if k != 1 else []) + factors))
-        return " + ".join(out)
+        return out
 
     a = lambda i: ("coeffs", i, co)  # noqa: E731
     u, v = ("in_quot", 0, qf), ("in_quot", 1, qf)
-    p3 = f["p3"]
-    pipe.stage("p3", p3, 1, lambda r: products(r, p3.bits, (2, a(0), u), (a(2), v)))
-    pipe.stage("p4", f["p4"], 1, lambda r: products(r, p3.bits, (2, a(1), v), (a(2), u)), parallel=True)
-    q = f["q"]
-    pipe.stage("q", q, 1, lambda r: products(r, q.bits, (a(0), ("uv", 0, uvf)), (a(1), ("uv", 1, uvf)),
-                                             (a(2), ("uv", 2, uvf))), parallel=True)
+    p3, q = f["p3"], f["q"]
+    sums = {"p3": (p3, lambda r: products(r, p3.bits, (2, a(0), u), (a(2), v))),
+            "p4": (f["p4"], lambda r: products(r, p3.bits, (2, a(1), v), (a(2), u))),
+            "q": (q, lambda r: products(r, q.bits, (a(0), ("uv", 0, uvf)), (a(1), ("uv", 1, uvf)), (a(2), ("uv", 2, uvf))))}
+    if "terms" in cuts:
+        # each product fits its sum's width, which the wire table bounds over every input: the products a
+        # register, then the sums (and curv beside them, so that the stages after read what they read uncut)
+        for j, (name, (fmt, body)) in enumerate(sums.items()):
+            pipe.stage(f"{name}_products", fmt, len(body(lambda *x, **k: "x")), body, parallel=j > 0, observe=False)
+        for j, (name, (fmt, body)) in enumerate(sums.items()):
+            k = len(body(lambda *x, **kw: "x"))
+            pipe.stage(name, fmt, 1, lambda r, name=name, k=k: " + ".join(r(f"{name}_products", i) for i in range(k)),
+                       parallel=j > 0)
+    else:
+        for j, (name, (fmt, body)) in enumerate(sums.items()):
+            pipe.stage(name, fmt, 1, lambda r, body=body: " + ".join(body(r)), parallel=j > 0)
     cv = f["curv"]
     pipe.stage("curv", cv, 3, lambda r: [f"{sx(r('gain'), f['gain'], cv.bits)} * {sx(r('coeffs', i), co, cv.bits)}"
                                          for i in range(3)], parallel=True)
