@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -27,7 +28,9 @@ def run_cocotb(design: Design, golden_dir=None, random: int = 0, seed: int = 0, 
     each test's with its functional coverage (``coverage``: `hdl._coverage`; cocotb-coverage's YAML at
     ``coverage_file``)
     (a stage's random transactions: a set of ``random`` vectors its golden generator draws with ``seed``),
-    and with ``waves`` the path of the waveform (FST, every signal of the design) as ``"waves"``."""
+    and with ``waves`` the path of the waveform (FST, every signal of the design) as ``"waves"``. Without
+    ``build_dir`` the run's directory is a new temporary one that stays for the user (its log, results,
+    coverage and waveform), less the compiled simulation."""
     if design.entry_latency:
         raise ptm.PtmError(f"{design.top} has two phases (entries, then texels); cocotb's boards drive one: run its "
                            "SystemVerilog bench (hdl.run_plain_bench, `ptmsim hdl test`)")
@@ -44,6 +47,7 @@ def run_cocotb(design: Design, golden_dir=None, random: int = 0, seed: int = 0, 
 
 
 def _run(get_runner, design, golden_dir, random, seed, simulator, build_dir, sv_text, waves) -> dict:
+    owned = build_dir is None  # a directory of our own: its compiled simulation goes after the run
     work = Path(build_dir or tempfile.mkdtemp(prefix="ptmsim_cocotb_"))
     work.mkdir(parents=True, exist_ok=True)
     src = work / f"{design.top}.sv"
@@ -91,5 +95,9 @@ def _run(get_runner, design, golden_dir, random, seed, simulator, build_dir, sv_
     out["coverage_file"] = str(work / "coverage.yml") if (work / "coverage.yml").exists() else None
     if waves:  # Icarus writes an FST beside the build, Verilator (built with --trace) a VCD where it runs
         found = [f for f in (work / "build" / f"{design.top}.fst", work / "dump.vcd") if f.exists()]
+        if found and owned and found[0].parent != work:
+            found[0] = Path(shutil.move(found[0], work / found[0].name))
         out["waves"] = str(found[0]) if found else None
+    if owned:  # the compiled simulation (2-5 MB a run); the logs, results, coverage and waves stay for the user
+        shutil.rmtree(work / "build", ignore_errors=True)
     return out

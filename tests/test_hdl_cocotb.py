@@ -123,3 +123,19 @@ def test_a_stage_on_both_boards_and_its_mutant(tmp_path, preset):
     r = hdl.run_cocotb(design, sv_text=design.sv.replace(old, new, 1), golden_dir=tmp_path / "set", random=200,
                        seed=3, build_dir=tmp_path / "mutant")
     assert not r["passed"] and all(r[b]["mismatches"] > 0 for b in ("random_transactions", "golden_files")), r
+
+
+def test_a_run_in_its_own_directory_keeps_what_it_reports_and_not_its_build():
+    """Without build_dir: the log, the coverage and the waveform it names stay (the command line prints their
+    paths), the compiled simulation (2-5 MB a run) does not."""
+    import shutil
+
+    stage = rtl_model.stage_of("mip")
+    r = hdl.run_cocotb(hdl.generate(stage.preset("mip")), random=20, seed=1, waves=True)
+    work = Path(r["log"]).parent
+    try:
+        assert r["passed"] and Path(r["log"]).is_file() and Path(r["coverage_file"]).is_file()
+        assert r["waves"] and Path(r["waves"]).is_file() and Path(r["waves"]).parent == work
+        assert not (work / "build").exists()
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
