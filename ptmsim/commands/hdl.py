@@ -410,7 +410,7 @@ def _extra_benches(a, cfg, design) -> list[str]:
                 said = f"FAIL {e}"
             out.append("assertions (Verilator --assert): " + _verdict(said))
         if a.c_model and isinstance(cfg, rtl_model.StageConfig):
-            out.append("C model on the set (ctypes): " + _stage_c_model_verdict(cfg, a.golden, f"{work}/c_model"))
+            out.append("C model on the set (ctypes): " + _stage_c_model_verdict(cfg, a.golden, f"{work}/c_model_lib"))
         if a.c_model:
             if not isinstance(cfg, rtl_model.StageConfig):
                 from hdl._cmodel import c_config
