@@ -24,6 +24,7 @@ def _build(work: Path, c_sources=()):
     return sim.build([work / "tb_hello.sv"], "tb_hello", work, simulator="verilator", c_sources=c_sources)
 
 
+@pytest.mark.slow  # two Verilator builds, the first compiling the runtime (some 8 s)
 def test_a_build_keeps_its_runtime_objects_and_the_next_links_them(tmp_path, monkeypatch):
     monkeypatch.setenv("PTMSIM_CACHE", str(tmp_path / "cache"))  # empty: the first build compiles and keeps them
     assert "PASS hello" in sim.run(_build(tmp_path / "one"), tmp_path)
