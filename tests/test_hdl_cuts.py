@@ -282,18 +282,23 @@ def test_the_normals_divider_cut_in_every_rounding_mode(tmp_path, mode):
     assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]
 
 
-def test_the_gain_cut_registers_its_terms_products(tmp_path):
-    """The gain stage's seven products of p3, p4 and q a register ahead of their sums: one more cycle, lint
-    clean, its set passes (every wire at its new latency); a sum that drops one of q's products fails."""
+def test_the_gain_cuts_register_its_terms_products_and_q_partials(tmp_path):
+    """The gain stage's seven products of p3, p4 and q a register ahead of their sums, then q's products as
+    partial products of uv's low and high bits a register ahead of theirs: one more cycle each, lint clean,
+    its set passes (every wire at its new latency); a sum that drops one of q's products fails, and so does a
+    high partial shifted one bit short."""
     cfg = rtl_model.STAGES["gain"].preset("gain")
-    assert hdl.cut_points(cfg) == ("terms",)
+    assert hdl.cut_points(cfg) == ("terms", "q_split")
     d = tmp_path / "set"
     golden.generate_stage_set("gain", cfg, d, seed=5, count=300)
-    design = hdl.generate(cfg, cuts=1)
-    assert design.latency == hdl.generate(cfg).latency + 1 and hdl.lint(design) == []
-    out = hdl.run_plain_bench(design, d, tmp_path / "sim")
-    assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]
-    old = "assign result = s_q_products_0 + s_q_products_1 + s_q_products_2;"
-    assert old in design.sv
-    out = hdl.run_plain_bench(design, d, tmp_path / "mutant", sv_text=design.sv.replace(old, old.replace(" + s_q_products_2", "")))
-    assert "PASS" not in out and "stage q " in out, out[-1500:]
+    uncut = hdl.generate(cfg).latency
+    for k, old, new in ((1, "assign result = s_q_products_0 + s_q_products_1 + s_q_products_2;", None),
+                        (2, "assign result_2 = (s_q_partials_5 <<< 14) + s_q_partials_4;", "<<< 13")):
+        design = hdl.generate(cfg, cuts=k)
+        assert design.latency == uncut + k and hdl.lint(design) == []
+        out = hdl.run_plain_bench(design, d, tmp_path / f"sim{k}")
+        assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]
+        assert old in design.sv
+        bad = old.replace(" + s_q_products_2", "") if new is None else old.replace("<<< 14", new)
+        out = hdl.run_plain_bench(design, d, tmp_path / f"mutant{k}", sv_text=design.sv.replace(old, bad))
+        assert "PASS" not in out and "stage q " in out, out[-1500:]

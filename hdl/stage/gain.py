@@ -19,10 +19,18 @@ from ._common import registers, stage_pipeline, sx
 __all__ = ["build_gain"]
 
 
+#: Where q's products split their uv factor: its low bits (unsigned) and its high bits (signed), each
+#: product with a coefficient then one MULT18X18D column narrower.
+_UV_SPLIT = 14
+
+
 def gain_cuts(cfg: gain.GainConfig) -> tuple[str, ...]:
     """The cut points (docs/hdl.md, "Pipeline cuts"): ``terms``, the seven products of p3, p4 and q
-    (``p3_products``, ``p4_products``, ``q_products``, no port) a register ahead of their sums."""
-    return ("terms",)
+    (``p3_products``, ``p4_products``, ``q_products``, no port) a register ahead of their sums;
+    ``q_split``, each of q's three products as two partial products (``q_partials``, no port: a_i times
+    uv_i's low 14 bits, unsigned, and times its high bits, signed) a register ahead of their sum
+    (a_i uv_hi 2^14 + a_i uv_lo, the same product exactly)."""
+    return ("terms", "q_split")
 
 
 @builds("gain", cuts=gain_cuts)
@@ -67,6 +75,15 @@ def build_gain(cfg: gain.GainConfig, cuts: tuple[str, ...] = ()):
     sums = {"p3": (p3, lambda r: products(r, p3.bits, (2, a(0), u), (a(2), v))),
             "p4": (f["p4"], lambda r: products(r, p3.bits, (2, a(1), v), (a(2), u))),
             "q": (q, lambda r: products(r, q.bits, (a(0), ("uv", 0, uvf)), (a(1), ("uv", 1, uvf)), (a(2), ("uv", 2, uvf))))}
+    if "q_split" in cuts:  # a_i uv_i = a_i uv_hi 2^14 + a_i uv_lo: each partial fits q's width, as the product does
+        lo_hi = []
+        for i in range(3):
+            lo_hi += [(i, f"{q.bits}'($signed({{1'b0, X[{_UV_SPLIT - 1}:0]}}))"),
+                      (i, f"{q.bits}'($signed(X[{uvf.bits - 1}:{_UV_SPLIT}]))")]
+        pipe.stage("q_partials", q, 6, lambda r: [f"{sx(r('coeffs', i), co, q.bits)} * {e.replace('X', r('uv', i))}"
+                                                  for i, e in lo_hi], observe=False)
+        sums["q"] = (q, lambda r: [f"({r('q_partials', 2 * i + 1)} <<< {_UV_SPLIT}) + {r('q_partials', 2 * i)}"
+                                   for i in range(3)])
     if "terms" in cuts:
         # each product fits its sum's width, which the wire table bounds over every input: the products a
         # register, then the sums (and curv beside them, so that the stages after read what they read uncut)
