@@ -282,23 +282,26 @@ def test_the_normals_divider_cut_in_every_rounding_mode(tmp_path, mode):
     assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]
 
 
-def test_the_gain_cuts_register_its_terms_products_and_q_partials(tmp_path):
-    """The gain stage's seven products of p3, p4 and q a register ahead of their sums, then q's products as
-    partial products of uv's low and high bits a register ahead of theirs: one more cycle each, lint clean,
-    its set passes (every wire at its new latency); a sum that drops one of q's products fails, and so does a
-    high partial shifted one bit short."""
+def test_the_gain_cuts_register_its_products_then_their_partial_products(tmp_path):
+    """The gain stage's seven products of p3, p4 and q a register ahead of their sums (`terms`), then those
+    products and curv's as partial products of their factors' 17-bit halves a register ahead of theirs
+    (`split`): one more cycle each, lint clean, its set passes (every wire at its new latency); a sum that
+    drops one of q's products fails, and so do a high partial of q, or of curv, shifted one bit short."""
     cfg = rtl_model.STAGES["gain"].preset("gain")
-    assert hdl.cut_points(cfg) == ("terms", "q_split")
+    assert hdl.cut_points(cfg) == ("terms", "split")
     d = tmp_path / "set"
     golden.generate_stage_set("gain", cfg, d, seed=5, count=300)
     uncut = hdl.generate(cfg).latency
-    for k, old, new in ((1, "assign result = s_q_products_0 + s_q_products_1 + s_q_products_2;", None),
-                        (2, "assign result_2 = (s_q_partials_5 <<< 14) + s_q_partials_4;", "<<< 13")):
+    q_sum = "assign result = s_q_products_0 + s_q_products_1 + s_q_products_2;"
+    q_hi = "(s_q_partials_11 <<< 34);"
+    curv_hi = "assign result_0 = s_curv_partials_0_d1 + (s_curv_partials_1_d1 <<< 17);"
+    for k, mutants in ((1, [(q_sum, q_sum.replace(" + s_q_products_2", ""), "stage q ")]),
+                       (2, [(q_hi, q_hi.replace("34", "33"), "stage q "), (curv_hi, curv_hi.replace("17", "16"), "stage curv ")])):
         design = hdl.generate(cfg, cuts=k)
         assert design.latency == uncut + k and hdl.lint(design) == []
         out = hdl.run_plain_bench(design, d, tmp_path / f"sim{k}")
         assert f"PASS {golden.read_manifest(d)['vectors']} vectors" in out, out[-1500:]
-        assert old in design.sv
-        bad = old.replace(" + s_q_products_2", "") if new is None else old.replace("<<< 14", new)
-        out = hdl.run_plain_bench(design, d, tmp_path / f"mutant{k}", sv_text=design.sv.replace(old, bad))
-        assert "PASS" not in out and "stage q " in out, out[-1500:]
+        for n, (old, bad, says) in enumerate(mutants):
+            assert design.sv.count(old) == 1, old
+            out = hdl.run_plain_bench(design, d, tmp_path / f"mutant{k}_{n}", sv_text=design.sv.replace(old, bad))
+            assert "PASS" not in out and says in out, out[-1500:]

@@ -19,18 +19,30 @@ from ._common import registers, stage_pipeline, sx
 __all__ = ["build_gain"]
 
 
-#: Where q's products split their uv factor: its low bits (unsigned) and its high bits (signed), each
-#: product with a coefficient then one MULT18X18D column narrower.
-_UV_SPLIT = 14
+#: Where a product's factor wider than a MULT18X18D's 18-bit signed input splits: its low 17 bits
+#: (unsigned, so 18 bits signed) and its high bits, every partial product then within one DSP.
+_SPLIT = 17
+
+
+def _parts(x: str, fmt, width: int) -> list[tuple[str, int]]:
+    """The signal ``x`` (of format ``fmt``) as (part, shift) pairs summing to it, each part a signed value of
+    ``width`` bits: the value itself when it fits 18 signed bits, else its low `_SPLIT` bits (unsigned) at 0
+    and its high bits (of x's signedness) at `_SPLIT`."""
+    def signed(y: str, unsigned: bool) -> str:
+        return f"{width}'($signed({{1'b0, {y}}}))" if unsigned else f"{width}'($signed({y}))"
+
+    if fmt.bits + (not fmt.signed) <= 18:
+        return [(signed(x, not fmt.signed), 0)]
+    return [(signed(f"{x}[{_SPLIT - 1}:0]", True), 0), (signed(f"{x}[{fmt.bits - 1}:{_SPLIT}]", not fmt.signed), _SPLIT)]
 
 
 def gain_cuts(cfg: gain.GainConfig) -> tuple[str, ...]:
     """The cut points (docs/hdl.md, "Pipeline cuts"): ``terms``, the seven products of p3, p4 and q
-    (``p3_products``, ``p4_products``, ``q_products``, no port) a register ahead of their sums;
-    ``q_split``, each of q's three products as two partial products (``q_partials``, no port: a_i times
-    uv_i's low 14 bits, unsigned, and times its high bits, signed) a register ahead of their sum
-    (a_i uv_hi 2^14 + a_i uv_lo, the same product exactly)."""
-    return ("terms", "q_split")
+    (``p3_products``, ``p4_products``, ``q_products``, no port) a register ahead of their sums; ``split``,
+    those products and curv's as the partial products of their factors' 17-bit low parts (unsigned) and
+    high parts (``<stage>_partials``, no port; each within one MULT18X18D) a register ahead of their sums,
+    shifted into place (the same products exactly)."""
+    return ("terms", "split")
 
 
 @builds("gain", cuts=gain_cuts)
@@ -75,15 +87,34 @@ def build_gain(cfg: gain.GainConfig, cuts: tuple[str, ...] = ()):
     sums = {"p3": (p3, lambda r: products(r, p3.bits, (2, a(0), u), (a(2), v))),
             "p4": (f["p4"], lambda r: products(r, p3.bits, (2, a(1), v), (a(2), u))),
             "q": (q, lambda r: products(r, q.bits, (a(0), ("uv", 0, uvf)), (a(1), ("uv", 1, uvf)), (a(2), ("uv", 2, uvf))))}
-    if "q_split" in cuts:  # a_i uv_i = a_i uv_hi 2^14 + a_i uv_lo: each partial fits q's width, as the product does
-        lo_hi = []
-        for i in range(3):
-            lo_hi += [(i, f"{q.bits}'($signed({{1'b0, X[{_UV_SPLIT - 1}:0]}}))"),
-                      (i, f"{q.bits}'($signed(X[{uvf.bits - 1}:{_UV_SPLIT}]))")]
-        pipe.stage("q_partials", q, 6, lambda r: [f"{sx(r('coeffs', i), co, q.bits)} * {e.replace('X', r('uv', i))}"
-                                                  for i, e in lo_hi], observe=False)
-        sums["q"] = (q, lambda r: [f"({r('q_partials', 2 * i + 1)} <<< {_UV_SPLIT}) + {r('q_partials', 2 * i)}"
-                                   for i in range(3)])
+    # the products as (factor, factor, constant shift): p3 = 2 a0 u + a2 v, p4 = 2 a1 v + a2 u, q = sum a_i uv_i
+    factors = {"p3": [(a(0), u, 1), (a(2), v, 0)], "p4": [(a(1), v, 1), (a(2), u, 0)],
+               "q": [(a(i), ("uv", i, uvf), 0) for i in range(3)],
+               "curv": [(("gain", None, f["gain"]), a(i), 0) for i in range(3)]}
+    widths = {"p3": p3.bits, "p4": p3.bits, "q": q.bits, "curv": f["curv"].bits}
+
+    def partials(name: str) -> list[tuple[int, tuple, tuple, str, int]]:
+        """(product, factor, factor, part template with @A@ and @B@ for them, shift) for each partial product."""
+        out = []
+        for j, (fa, fb, k) in enumerate(factors[name]):
+            out += [(j, fa, fb, f"{pa} * {pb}", sa + sb + k) for pa, sa in _parts("@A@", fa[2], widths[name])
+                    for pb, sb in _parts("@B@", fb[2], widths[name])]
+        return out
+
+    def summed(name: str):
+        """The body of the stage summing ``name``'s partial products, per product, shifted into place."""
+        ps = partials(name)
+        return lambda r: [" + ".join(f"({r(f'{name}_partials', m)} <<< {ps[m][4]})" if ps[m][4] else r(f"{name}_partials", m)
+                                     for m in range(len(ps)) if ps[m][0] == j) for j in range(len(factors[name]))]
+
+    if "split" in cuts:  # each partial product fits its sum's width, as the whole product does
+        for j, name in enumerate(("p3", "p4", "q", "curv")):
+            ps = partials(name)
+            pipe.stage(f"{name}_partials", (widths[name], True), len(ps), lambda r, ps=ps: [
+                t.replace("@A@", r(fa[0], fa[1])).replace("@B@", r(fb[0], fb[1])) for _, fa, fb, t, _ in ps],
+                parallel=j > 0, observe=False)
+        for name in ("p3", "p4", "q"):
+            sums[name] = (sums[name][0], summed(name))
     if "terms" in cuts:
         # each product fits its sum's width, which the wire table bounds over every input: the products a
         # register, then the sums (and curv beside them, so that the stages after read what they read uncut)
@@ -97,8 +128,9 @@ def build_gain(cfg: gain.GainConfig, cuts: tuple[str, ...] = ()):
         for j, (name, (fmt, body)) in enumerate(sums.items()):
             pipe.stage(name, fmt, 1, lambda r, body=body: " + ".join(body(r)), parallel=j > 0)
     cv = f["curv"]
-    pipe.stage("curv", cv, 3, lambda r: [f"{sx(r('gain'), f['gain'], cv.bits)} * {sx(r('coeffs', i), co, cv.bits)}"
-                                         for i in range(3)], parallel=True)
+    pipe.stage("curv", cv, 3, summed("curv") if "split" in cuts else
+               lambda r: [f"{sx(r('gain'), f['gain'], cv.bits)} * {sx(r('coeffs', i), co, cv.bits)}" for i in range(3)],
+               parallel=True)
     rq_p = requantise(pipe, p3, f["p3r"], cfg.term_round, Overflow.SAT)  # cannot saturate: the widths are bounds
     rq_q = requantise(pipe, q, f["qr"], cfg.term_round, Overflow.SAT)
     pipe.stage("p3r", f["p3r"], 1, lambda r: f"{rq_p}({r('p3')})")
