@@ -87,7 +87,8 @@ def build_gain(cfg: gain.GainConfig, cuts: tuple[str, ...] = ()):
     sums = {"p3": (p3, lambda r: products(r, p3.bits, (2, a(0), u), (a(2), v))),
             "p4": (f["p4"], lambda r: products(r, p3.bits, (2, a(1), v), (a(2), u))),
             "q": (q, lambda r: products(r, q.bits, (a(0), ("uv", 0, uvf)), (a(1), ("uv", 1, uvf)), (a(2), ("uv", 2, uvf))))}
-    # the products as (factor, factor, constant shift): p3 = 2 a0 u + a2 v, p4 = 2 a1 v + a2 u, q = sum a_i uv_i
+    # The same products as (factor, factor, constant shift), for the split: p3 = 2 a0 u + a2 v, p4 = 2 a1 v + a2 u,
+    # q = sum a_i uv_i, curv_i = G a_i (sums keeps the one-step text the uncut RTL has always had, byte for byte)
     factors = {"p3": [(a(0), u, 1), (a(2), v, 0)], "p4": [(a(1), v, 1), (a(2), u, 0)],
                "q": [(a(i), ("uv", i, uvf), 0) for i in range(3)],
                "curv": [(("gain", None, f["gain"]), a(i), 0) for i in range(3)]}
