@@ -270,33 +270,42 @@ def _stage_model_lines(design, files) -> list[str]:
     tables = list(design.tables)
     if len(tables) > 1:
         raise ValueError(f"{design.top}: a stage's C model takes one ROM, the design has {len(tables)}")
-    L = ["        // The model's value of every computed wire, checked against the set's file, then used as the",
-         "        // expected value: the RTL below is compared with the C model.",
-         "        model_checks = 0;",
-         "        for (model_e = 0; model_e < " + str(max(1, entries)) + "; model_e = model_e + 1) model_table[model_e] = 0;",
-         "        for (i = 0; i < N && errors == 0; i = i + 1) begin"]
+    setup = [f"        for (model_e = 0; model_e < {max(1, entries)}; model_e = model_e + 1) model_table[model_e] = 0;"]
+    per_vector = []
     for t in tables:  # the vector's ROM: its case's table file, read where the case changes
-        L += [f"            if (i == 0 || f_{t.case_file}[i] !== f_{t.case_file}[i - 1]) begin",
-              f"                $sformat(name_{t.name}, \"{t.file_pattern}\", f_{t.case_file}[i]);",
-              f"                lines = count_lines(name_{t.name});",
-              f"                if (lines != {t.depth}) begin",
-              f"                    $display(\"FAIL %0s holds %0d entries, not {t.depth}\", name_{t.name}, lines);",
-              "                    errors = errors + 1;",
-              "                end",
-              f"                $readmemh(name_{t.name}, tb_{t.name});",
-              f"                for (model_e = 0; model_e < {t.depth}; model_e = model_e + 1)",
-              f"                    model_table[model_e] = longint'(tb_{t.name}[model_e]);  // the ROM's entries are unsigned",
-              "            end"]
-    for j, (stem, _, signed) in enumerate(ins):
-        value = f"f_{arrays[stem].name}[i]"
+        per_vector += [f"            if (i == 0 || f_{t.case_file}[i] !== f_{t.case_file}[i - 1]) begin",
+                       f"                $sformat(name_{t.name}, \"{t.file_pattern}\", f_{t.case_file}[i]);",
+                       f"                lines = count_lines(name_{t.name});",
+                       f"                if (lines != {t.depth}) begin",
+                       f"                    $display(\"FAIL %0s holds %0d entries, not {t.depth}\", name_{t.name}, lines);",
+                       "                    errors = errors + 1;",
+                       "                end",
+                       f"                $readmemh(name_{t.name}, tb_{t.name});",
+                       f"                for (model_e = 0; model_e < {t.depth}; model_e = model_e + 1)",
+                       f"                    model_table[model_e] = longint'(tb_{t.name}[model_e]);  // the ROM's entries are unsigned",
+                       "            end"]
+    return _model_loop(setup, per_vector, [(arrays[stem].name, signed) for stem, _, signed in ins],
+                       f"ptm_{design.cfg.stage.name}_texel(model_in, model_table, model_out)", len(outs),
+                       [(j, stem, bits, arrays[stem].name) for j, (stem, bits, _) in enumerate(outs) if stem in arrays])
+
+
+def _model_loop(setup, per_vector, inputs, call, n_out, outputs) -> list[str]:
+    """The loop both model benches run after the files are read: per vector its ``per_vector`` lines (a
+    table stage's ROM), the model's inputs from the set's arrays (``inputs``: (array, signed)), ``call``,
+    the count it returns against ``n_out``, then each observed output (``outputs``: (index, stem, bits,
+    array); an output the design does not observe, under --outputs-only, is not compared) against the
+    set's file, and in its place as the value the RTL is compared with."""
+    L = ["        // The model's value of every observed wire, checked against the set's file, then used as the",
+         "        // expected value: the RTL below is compared with the C model.",
+         "        model_checks = 0;", *setup,
+         "        for (i = 0; i < N && errors == 0; i = i + 1) begin", *per_vector]
+    for j, (name, signed) in enumerate(inputs):
+        value = f"f_{name}[i]"
         L.append(f"            model_in[{j}] = longint'({f'$signed({value})' if signed else value});")
-    L += [f"            model_n = ptm_{design.cfg.stage.name}_texel(model_in, model_table, model_out);",
-          f"            if (model_n != {len(outs)}) begin $display(\"FAIL the model returned %0d values, not {len(outs)}\", "
+    L += [f"            model_n = {call};",
+          f"            if (model_n != {n_out}) begin $display(\"FAIL the model returned %0d values, not {n_out}\", "
           "model_n); errors = errors + 1; end"]
-    for j, (stem, bits, _) in enumerate(outs):
-        if stem not in arrays:
-            continue  # not observed (--outputs-only): the model's value is not compared
-        name = arrays[stem].name
+    for j, stem, bits, name in outputs:
         L += ["            model_checks = model_checks + 1;",
               f"            if (f_{name}[i] !== {bits}'(model_out[{j}])) begin",
               f"                if (errors < 10) $display(\"MODEL MISMATCH vector %0d {stem}: model %h, file %h\", i, "
@@ -319,29 +328,10 @@ def _model_lines(design, files) -> list[str]:
     missing = [stem for stem in ins if stem not in arrays]
     if missing:
         raise ValueError(f"{design.top}: the model's inputs {missing} are no port of the design")
-    L = ["        // The model's value of every observed wire, checked against the set's file, then used as the",
-         "        // expected value: the RTL below is compared with the C model.",
-         "        model_checks = 0;",
-         "        for (i = 0; i < N && errors == 0; i = i + 1) begin"]
-    L += [f"            model_in[{j}] = longint'({'$signed(' if _signed(design, arrays[stem]) else ''}f_{arrays[stem]}[i]"
-          f"{')' if _signed(design, arrays[stem]) else ''});" for j, stem in enumerate(ins)]
-    L += ["            model_n = ptm_model_texel(model_in, model_out);",
-          f"            if (model_n != {len(c_outputs(design.cfg))}) begin $display(\"FAIL the model returned %0d values\", model_n); "
-          "errors = errors + 1; end"]
-    for j, (stem, bits, _) in enumerate(c_outputs(design.cfg)):
-        if stem not in arrays:
-            continue  # not observed (--outputs-only): the model's value is not compared
-        name = arrays[stem]
-        L += ["            model_checks = model_checks + 1;",
-              f"            if (f_{name}[i] !== {bits}'(model_out[{j}])) begin",
-              f"                if (errors < 10) $display(\"MODEL MISMATCH vector %0d {stem}: model %h, file %h\", i, "
-              f"{bits}'(model_out[{j}]), f_{name}[i]);",
-              "                errors = errors + 1;",
-              "            end",
-              f"            f_{name}[i] = {bits}'(model_out[{j}]);"]
-    L += ["        end",
-          "        if (errors == 0) $display(\"MODEL %0d values of %0d vectors equal the set's files\", model_checks, N);"]
-    return L
+    outs = c_outputs(design.cfg)
+    return _model_loop([], [], [(arrays[stem], _signed(design, arrays[stem])) for stem in ins],
+                       "ptm_model_texel(model_in, model_out)", len(outs),
+                       [(j, stem, bits, arrays[stem]) for j, (stem, bits, _) in enumerate(outs) if stem in arrays])
 
 
 def _signed(design, port_name: str) -> bool:
