@@ -79,11 +79,13 @@ def stage_c_files(cfg) -> dict[str, str]:
             f"stage_{name}_dpi.c": dpi}
 
 
-def _columns(cfg, files) -> tuple[list[str], list[str]]:
-    """(input stems, output stems) of a stage config's model from its vector files ``files`` (stem, wire,
-    lane): outputs are the texel wires the stage computes in its wire table's order, inputs every other
+def _columns(cfg, meta: dict) -> tuple[list[str], list[str]]:
+    """(input stems, output stems) of a stage config's model from a set's manifest entries ``meta`` (its
+    vector files, the ROM's left out): outputs are the texel wires the stage computes in its wire table's order, inputs every other
     file (registers and ``in``/``in_*`` wires) in the same order, the wires the table does not list (an
     ``in_*`` the stage reads) first; each lane by lane."""
+    files = [(n[:-4], m["wire"], m.get("lane", 0)) for n, m in meta.items()
+             if n.endswith(".hex") and m["wire"] not in _TABLE_WIRES]
     order = {w.stage: (k, w) for k, w in enumerate(cfg.stage.wires(cfg))}
     outputs, inputs = [], []
     # the stem last: the RGB normals set's channels share their wire and lane (in_coef_b_0, _g_0, _r_0)
@@ -104,9 +106,7 @@ def stage_io(directory) -> tuple[list[str], list[str], dict]:
     if stage is None:
         raise ptm.PtmError(f"{directory}: {manifest['datapath']} is not a stage's set")
     cfg = stage.config_from_dict(manifest["config"])
-    files = [(n[:-4], m["wire"], m.get("lane", 0)) for n, m in manifest["files"].items()
-             if n.endswith(".hex") and m["wire"] not in _TABLE_WIRES]
-    return (*_columns(cfg, files), manifest)
+    return (*_columns(cfg, manifest["files"]), manifest)
 
 
 def model_io(cfg) -> tuple[list[tuple[str, int, bool]], list[tuple[str, int, bool]], int]:
@@ -118,8 +118,7 @@ def model_io(cfg) -> tuple[list[tuple[str, int, bool]], list[tuple[str, int, boo
 
     files, manifest = stage_set(cfg.stage.name).build(cfg, 0, 1, None, "")
     meta = manifest["files"]
-    inputs, outputs = _columns(cfg, [(n[:-4], m["wire"], m.get("lane", 0)) for n, m in meta.items()
-                                     if n.endswith(".hex") and m["wire"] not in _TABLE_WIRES])
+    inputs, outputs = _columns(cfg, meta)
     table = next((n for n, m in meta.items() if m["wire"] == "pow_table"), None)
     entries = 0 if table is None else len(decode_hex(files[table], meta[table]["bits"], meta[table]["signed"]))
 

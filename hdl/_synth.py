@@ -27,7 +27,7 @@ from pathlib import Path
 import ptm
 
 from ._design import Design
-from ._tools import yosys
+from ._tools import cache_root, yosys
 
 __all__ = ["synthesise", "synthesise_many", "yosys_version", "FLOWS", "BackgroundSynthesis"]
 
@@ -53,7 +53,7 @@ def _work_root() -> Path:
 
 
 def _cache_dir() -> Path:
-    return Path(os.environ.get("PTMSIM_CACHE", Path.home() / ".cache" / "ptmsim")) / "synth"
+    return cache_root() / "synth"
 
 
 def _parse(text: str) -> dict:

@@ -21,6 +21,12 @@ _HOW = {
 }
 
 
+def cache_root() -> Path:
+    """Where ptmsim keeps what it can make again (synthesis and timing results, Verilator's runtime objects):
+    ``$PTMSIM_CACHE``, default ``~/.cache/ptmsim``."""
+    return Path(os.environ.get("PTMSIM_CACHE", Path.home() / ".cache" / "ptmsim"))
+
+
 def which(tool: str) -> str | None:
     return shutil.which(tool)
 

@@ -22,6 +22,8 @@ import shutil
 import subprocess
 from pathlib import Path
 
+from ._tools import cache_root
+
 __all__ = ["runtime_commands", "seed", "store"]
 
 #: Part of the key: bump it if what is kept changes.
@@ -31,7 +33,7 @@ _COMPILE = re.compile(r"\s-c\s+-o\s+(\S+\.o)\s+(\S+\.cpp)\s*$")
 
 
 def _cache_dir() -> Path:
-    return Path(os.environ.get("PTMSIM_CACHE", Path.home() / ".cache" / "ptmsim")) / "verilator"
+    return cache_root() / "verilator"
 
 
 def runtime_commands(obj: Path, make: list[str], root: Path) -> dict[str, str]:
